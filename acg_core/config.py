@@ -1,0 +1,325 @@
+"""The run configuration (TOML), validated with messages that name file, key, value and what
+is accepted.
+
+Layout::
+
+    [run]                       # the run's numbers
+    seed = 0
+    budget = 20000              # B: the most timesteps one attempt may use
+    initial_budget = 40000      # learning M_0 from scratch (default 2 * budget)
+    scratch_budget = 40000      # each task of the scratch baseline (default initial_budget)
+    threshold = 9100            # evaluation return that counts as solved
+    budget_growth = 1.0         # > 1: a stuck iteration is retried with budget * growth ...
+    max_budget = 80000          # ... while the budget stays at most this (default 4 * budget)
+    workers = 1                 # attempts run concurrently (--workers overrides)
+
+    [space]
+    initial = { length1 = 0.3, length2 = 0.3 }   # M_0; key order = dimension order
+    target  = { length1 = 1.1, length2 = 1.1 }   # M_t
+    n = 5                       # values per dimension, or a table { length1 = 5, length2 = 3 }
+    # values = { length1 = [0.3, 0.5, 1.1] }     # explicit values instead (first = initial)
+    distance = "euclidean"      # or "normalised"
+
+    [parametriser]              # one table per plugin kind: `name`, then the plugin's options
+    name = "pendulum"
+    [simulator]
+    name = "mujoco"
+    [learner]
+    name = "ddpg"
+    [cost]                      # optional; default: linear with its defaults
+    name = "linear"
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError
+from .task import Dimension, Task, TaskSpace
+
+__all__ = ["ComponentConfig", "SpaceConfig", "Config", "load_config", "parse_config"]
+
+KINDS = ("parametriser", "simulator", "learner", "cost")
+_RUN_KEYS = {
+    "seed": "an integer >= 0",
+    "budget": "an integer > 0 (timesteps)",
+    "initial_budget": "an integer > 0 (timesteps)",
+    "scratch_budget": "an integer > 0 (timesteps)",
+    "threshold": "a finite number (evaluation return)",
+    "budget_growth": "a number >= 1",
+    "max_budget": "an integer >= budget",
+    "workers": "an integer >= 1",
+}
+_SPACE_KEYS = {
+    "initial": "a table of parameter = number",
+    "target": "a table of parameter = number",
+    "n": "an integer >= 2, or a table of parameter = integer >= 2",
+    "values": "a table of parameter = list of >= 2 distinct numbers",
+    "distance": "'euclidean' or 'normalised'",
+}
+_TOP_KEYS = ("run", "space", *KINDS)
+
+
+@dataclass(frozen=True)
+class ComponentConfig:
+    """The table of one plugin kind: the component's ``name`` and its ``options``."""
+
+    kind: str
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, **self.options}
+
+
+@dataclass(frozen=True)
+class SpaceConfig:
+    dimensions: tuple[Dimension, ...]
+    distance: str = "euclidean"
+
+    def build(self) -> TaskSpace:
+        return TaskSpace(self.dimensions, distance=self.distance)
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration. ``path`` is where it came from (for messages)."""
+
+    path: str
+    seed: int
+    budget: int
+    initial_budget: int
+    scratch_budget: int
+    threshold: float
+    budget_growth: float
+    max_budget: int
+    workers: int
+    space: SpaceConfig
+    parametriser: ComponentConfig
+    simulator: ComponentConfig
+    learner: ComponentConfig
+    cost: ComponentConfig
+
+    def component(self, kind: str) -> ComponentConfig:
+        return getattr(self, kind)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The normalised configuration (what the run directory records)."""
+        return {
+            "run": {
+                "seed": self.seed,
+                "budget": self.budget,
+                "initial_budget": self.initial_budget,
+                "scratch_budget": self.scratch_budget,
+                "threshold": self.threshold,
+                "budget_growth": self.budget_growth,
+                "max_budget": self.max_budget,
+            },
+            "space": {
+                "dimensions": [{"name": d.name, "values": list(d.values)} for d in self.space.dimensions],
+                "distance": self.space.distance,
+            },
+            **{k: self.component(k).to_dict() for k in KINDS},
+        }
+
+    def fingerprint(self) -> str:
+        """A hash of everything that changes results (not ``workers``): a run directory made
+        with another fingerprint is refused on ``--resume``."""
+        text = json.dumps(self.to_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def with_overrides(self, *, seed: int | None = None, workers: int | None = None) -> Config:
+        from dataclasses import replace
+
+        changes: dict[str, Any] = {}
+        if seed is not None:
+            if seed < 0:
+                raise ConfigError("must be >= 0", key="--seed", value=seed, accepted=_RUN_KEYS["seed"])
+            changes["seed"] = seed
+        if workers is not None:
+            if workers < 1:
+                raise ConfigError("must be >= 1", key="--workers", value=workers,
+                                  accepted=_RUN_KEYS["workers"])
+            changes["workers"] = workers
+        return replace(self, **changes)
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a TOML configuration file."""
+    p = Path(path)
+    name = str(path)
+    if not p.exists():
+        raise ConfigError("no such file", file=name, accepted="a path to a TOML configuration")
+    if p.is_dir():
+        raise ConfigError("is a directory, not a file", file=name, accepted="a TOML file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot be read ({exc})", file=name) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"not valid TOML: {exc}", file=name) from None
+    return parse_config(data, path=name)
+
+
+def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
+    """Validate an already-parsed configuration mapping."""
+
+    def err(key: str, value: Any, message: str, accepted: str | None = None) -> ConfigError:
+        return ConfigError(message, file=path, key=key, value=value, accepted=accepted)
+
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise err(key, None, "unknown table", ", ".join(_TOP_KEYS))
+
+    run = data.get("run", {})
+    if not isinstance(run, Mapping):
+        raise err("run", run, "must be a table", "[run]")
+    for key in run:
+        if key not in _RUN_KEYS:
+            raise err(f"run.{key}", run[key], "unknown key", ", ".join(_RUN_KEYS))
+
+    def integer(key: str, default: Any, low: int) -> int:
+        value = run.get(key, default)
+        if value is None:
+            raise err(f"run.{key}", None, "is required", _RUN_KEYS[key])
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise err(f"run.{key}", value, "must be an integer", _RUN_KEYS[key])
+        if value < low:
+            raise err(f"run.{key}", value, f"must be >= {low}", _RUN_KEYS[key])
+        return value
+
+    def number(key: str, default: Any, low: float | None = None) -> float:
+        value = run.get(key, default)
+        if value is None:
+            raise err(f"run.{key}", None, "is required", _RUN_KEYS[key])
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+            raise err(f"run.{key}", value, "must be a finite number", _RUN_KEYS[key])
+        if low is not None and value < low:
+            raise err(f"run.{key}", value, f"must be >= {low:g}", _RUN_KEYS[key])
+        return float(value)
+
+    seed = integer("seed", 0, 0)
+    budget = integer("budget", None, 1)
+    initial_budget = integer("initial_budget", 2 * budget, 1)
+    scratch_budget = integer("scratch_budget", initial_budget, 1)
+    threshold = number("threshold", None)
+    growth = number("budget_growth", 1.0, 1.0)
+    max_budget = integer("max_budget", 4 * budget, 1)
+    if max_budget < budget:
+        raise err("run.max_budget", max_budget, f"must be >= run.budget ({budget})", _RUN_KEYS["max_budget"])
+    workers = integer("workers", 1, 1)
+
+    space = _parse_space(data.get("space"), err)
+
+    components = {}
+    for kind in KINDS:
+        table = data.get(kind)
+        if table is None:
+            if kind == "cost":
+                table = {"name": "linear"}
+            else:
+                raise err(kind, None, f"table [{kind}] is required", f"[{kind}] with name = \"...\"")
+        if not isinstance(table, Mapping):
+            raise err(kind, table, "must be a table", f"[{kind}] with name = \"...\"")
+        name = table.get("name")
+        if not isinstance(name, str) or not name:
+            raise err(f"{kind}.name", name, "must name a plugin", f"see `acg plugins list`")
+        options = {k: v for k, v in table.items() if k != "name"}
+        components[kind] = ComponentConfig(kind, name, options)
+
+    return Config(
+        path=path,
+        seed=seed,
+        budget=budget,
+        initial_budget=initial_budget,
+        scratch_budget=scratch_budget,
+        threshold=threshold,
+        budget_growth=growth,
+        max_budget=max_budget,
+        workers=workers,
+        space=space,
+        **components,
+    )
+
+
+def _parse_space(space: Any, err: Any) -> SpaceConfig:
+    if space is None:
+        raise err("space", None, "table [space] is required", "[space] with initial and target")
+    if not isinstance(space, Mapping):
+        raise err("space", space, "must be a table", "[space]")
+    for key in space:
+        if key not in _SPACE_KEYS:
+            raise err(f"space.{key}", space[key], "unknown key", ", ".join(_SPACE_KEYS))
+    values = space.get("values", {})
+    if not isinstance(values, Mapping):
+        raise err("space.values", values, "must be a table", _SPACE_KEYS["values"])
+    initial = _point(space.get("initial", {}), "space.initial", err)
+    target = _point(space.get("target", {}), "space.target", err)
+    names = list(dict.fromkeys([*initial, *target, *values]))
+    if not names:
+        raise err("space.initial", None, "is required", _SPACE_KEYS["initial"])
+    n_raw = space.get("n", 5)
+
+    dims = []
+    for name in names:
+        if name in values:
+            vals = values[name]
+            key = f"space.values.{name}"
+            if not isinstance(vals, list) or len(vals) < 2:
+                raise err(key, vals, "needs at least 2 values", _SPACE_KEYS["values"])
+            if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in vals):
+                raise err(key, vals, "values must be finite numbers", _SPACE_KEYS["values"])
+            if len(set(vals)) != len(vals):
+                raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
+            for end, point, idx in (("initial", initial, 0), ("target", target, -1)):
+                if name in point and float(point[name]) != float(vals[idx]):
+                    raise err(key, vals, f"must {'start' if idx == 0 else 'end'} with space.{end}.{name} = {point[name]}")
+            dims.append(Dimension(name, tuple(round(float(v), 10) for v in vals)))
+            continue
+        for end, point in (("initial", initial), ("target", target)):
+            if name not in point:
+                raise err(f"space.{end}.{name}", None, f"missing: dimension '{name}' needs both ends",
+                          "a number, or an explicit space.values list")
+        n = n_raw.get(name, 5) if isinstance(n_raw, Mapping) else n_raw
+        nkey = f"space.n.{name}" if isinstance(n_raw, Mapping) else "space.n"
+        if not isinstance(n, int) or isinstance(n, bool):
+            raise err(nkey, n, "must be an integer", _SPACE_KEYS["n"])
+        if n < 2:
+            raise err(nkey, n, "must be >= 2 (the initial and the target value)", _SPACE_KEYS["n"])
+        if initial[name] == target[name]:
+            raise err(f"space.target.{name}", target[name],
+                      f"equals space.initial.{name}; a constant belongs in the parametriser's options",
+                      "a value different from the initial one")
+        dims.append(Dimension.linspace(name, float(initial[name]), float(target[name]), n))
+    if isinstance(n_raw, Mapping):
+        for name in n_raw:
+            if name not in names:
+                raise err(f"space.n.{name}", n_raw[name], "not a dimension of the space", ", ".join(names))
+    distance = space.get("distance", "euclidean")
+    if distance not in TaskSpace.DISTANCES:
+        raise err("space.distance", distance, "unknown distance", _SPACE_KEYS["distance"])
+    return SpaceConfig(tuple(dims), distance)
+
+
+def _point(value: Any, key: str, err: Any) -> dict[str, float]:
+    if not isinstance(value, Mapping):
+        raise err(key, value, "must be a table", "a table of parameter = number")
+    out = {}
+    for name, v in value.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise err(f"{key}.{name}", v, "must be a finite number", "a number")
+        out[name] = float(v)
+    return out
+
+
+def task_of(params: Mapping[str, float]) -> Task:
+    return Task.of(params)

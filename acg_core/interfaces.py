@@ -1,0 +1,303 @@
+"""The four plugin interfaces and the data that crosses them.
+
+=================  ===========================================================================
+kind               what it does
+=================  ===========================================================================
+parametriser       names a family's parameters, their valid ranges and physical meaning, and
+                   turns a :class:`~acg_core.task.Task` into the full set of constants
+                   (``physics``) a simulator needs
+simulator          builds a ``gymnasium.Env`` for a task's physics on one backend
+learner            trains a policy on a task, from scratch or from a prior policy file, within a
+                   budget, and says whether and when the threshold was reached
+cost               scores a solved attempt; Algorithm 1 picks the minimum
+=================  ===========================================================================
+
+Components are constructed by the plugin manager from the config's options
+(``Factory(**options)``) and must be **picklable**: an attempt runs in a worker process, which
+receives the learner and an :class:`EnvFactory` (simulator + physics) by pickling. Policies cross
+processes as files, never as objects.
+
+The engine imports none of the libraries behind these interfaces (gymnasium, SB3, MuJoCo...).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+from .errors import OptionError
+from .task import Task, TaskSpace, format_value
+
+if TYPE_CHECKING:  # pragma: no cover
+    import gymnasium
+
+__all__ = [
+    "ParameterSpec",
+    "Parametriser",
+    "Simulator",
+    "EnvFactory",
+    "AttemptSpec",
+    "AttemptOutcome",
+    "Attempt",
+    "AttemptContext",
+    "NullContext",
+    "Learner",
+    "CostFunction",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# parametriser
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ParameterSpec:
+    """A physical parameter a task dimension may vary.
+
+    :param name: the parameter's name, used as a task dimension and in labels' order.
+    :param default: its value when it is not a task dimension.
+    :param low: smallest valid value (inclusive).
+    :param high: largest valid value (inclusive).
+    :param unit: SI unit, for documentation (``"m"``, ``"kg"``).
+    :param doc: one sentence on its physical meaning.
+    """
+
+    name: str
+    default: float
+    low: float
+    high: float
+    unit: str = ""
+    doc: str = ""
+
+    def check(self, value: float) -> None:
+        """Raise :class:`OptionError` when ``value`` is outside ``[low, high]``."""
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+            raise OptionError("not a finite number", key=self.name, value=value,
+                              accepted=f"a number in [{format_value(self.low)}, {format_value(self.high)}]")
+        if not (self.low <= value <= self.high):
+            unit = f" {self.unit}" if self.unit else ""
+            raise OptionError(
+                "outside the parameter's valid range",
+                key=self.name,
+                value=value,
+                accepted=f"{format_value(self.low)} to {format_value(self.high)}{unit}",
+            )
+
+
+class Parametriser(ABC):
+    """Defines a task family's parameters and their physical meaning.
+
+    Subclasses implement :meth:`parameters` and :meth:`physics`; :meth:`validate` has a default
+    that checks every task value against its :class:`ParameterSpec`.
+    """
+
+    @abstractmethod
+    def parameters(self) -> Mapping[str, ParameterSpec]:
+        """Every parameter a task dimension may vary, by name."""
+
+    def default_dimensions(self) -> tuple[str, ...]:
+        """The dimensions a config gets when it names none (the family's usual space)."""
+        return tuple(self.parameters())
+
+    def validate(self, task: Task) -> None:
+        """Raise :class:`OptionError` naming the first parameter that is unknown or out of
+        range."""
+        params = self.parameters()
+        for name, value in task.items:
+            if name not in params:
+                raise OptionError("not a parameter of this family", key=name, value=value,
+                                  accepted=", ".join(params))
+            params[name].check(value)
+
+    @abstractmethod
+    def physics(self, task: Task) -> dict[str, Any]:
+        """The full, JSON-serialisable set of constants a simulator needs for ``task``: the
+        parametriser's options with the task's values put in."""
+
+
+# --------------------------------------------------------------------------------------------
+# simulator
+# --------------------------------------------------------------------------------------------
+class Simulator(ABC):
+    """Builds a ``gymnasium.Env`` on one physics backend."""
+
+    @abstractmethod
+    def make_env(
+        self, physics: Mapping[str, Any], *, render_mode: str | None = None
+    ) -> gymnasium.Env:
+        """A new environment for the constants ``physics`` (from
+        :meth:`Parametriser.physics`). Each call returns an independent environment; the caller
+        closes it."""
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """A picklable recipe for a task's environment: call it to get a new ``gymnasium.Env``.
+
+    This is what a learner receives; it builds as many environments as it needs (training,
+    evaluation) and closes them.
+    """
+
+    simulator: Simulator
+    task: Task
+    physics: Mapping[str, Any]
+
+    def __call__(self, render_mode: str | None = None) -> gymnasium.Env:
+        return self.simulator.make_env(self.physics, render_mode=render_mode)
+
+
+# --------------------------------------------------------------------------------------------
+# attempts
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class AttemptSpec:
+    """What one attempt is asked to do (the learner's input).
+
+    :param task: the task to learn.
+    :param budget: the most training timesteps the attempt may use (B).
+    :param seed: the attempt's seed, derived from (run seed, method, iteration, task); the
+        learner seeds every random source from it.
+    :param threshold: the evaluation return at which the task counts as solved.
+    :param policy_path: where to save the final policy; the learner may add its suffix and
+        returns the path it wrote in :attr:`AttemptOutcome.policy`.
+    :param prior_policy: the policy file to start from (the prior π), or ``None`` to learn from
+        scratch.
+    :param prior_task: the task the prior policy was trained on, or ``None``.
+    """
+
+    task: Task
+    budget: int
+    seed: int
+    threshold: float
+    policy_path: str
+    prior_policy: str | None = None
+    prior_task: Task | None = None
+
+
+@dataclass(frozen=True)
+class AttemptOutcome:
+    """What a learner reports back.
+
+    :param solved: the evaluation return reached the threshold within the budget.
+    :param timesteps: training timesteps used: at the evaluation that solved the task, else all
+        that were spent (never more than the budget). Evaluation steps are not counted here.
+    :param curve: the learning curve, ``(training timesteps, mean evaluation return)`` per
+        evaluation, in order.
+    :param policy: the policy file written, or ``None``.
+    :param eval_timesteps: environment steps spent on evaluation (reported, not counted).
+    :param info: anything else worth keeping (JSON-serialisable).
+    """
+
+    solved: bool
+    timesteps: int
+    curve: tuple[tuple[int, float], ...] = ()
+    policy: str | None = None
+    eval_timesteps: int = 0
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One finished training run as the engine and the store see it.
+
+    The fields of :class:`AttemptSpec` and :class:`AttemptOutcome`, plus where it belongs
+    (``method``, ``iteration``), its wall time and, when the learner raised, the error.
+    """
+
+    method: str
+    iteration: int
+    task: Task
+    prior: Task | None
+    budget: int
+    seed: int
+    solved: bool
+    timesteps: int
+    curve: tuple[tuple[int, float], ...] = ()
+    policy: str | None = None
+    prior_policy: str | None = None
+    eval_timesteps: int = 0
+    wall_seconds: float = 0.0
+    error: str | None = None
+    cancelled: bool = False
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return self.task.label
+
+    @property
+    def difficult(self) -> bool:
+        """Attempted and not solved within the budget (black in the paper's figures)."""
+        return not self.solved and self.error is None and not self.cancelled
+
+    def with_(self, **changes: Any) -> Attempt:
+        return replace(self, **changes)
+
+
+@runtime_checkable
+class AttemptContext(Protocol):
+    """The learner's line back to the engine while an attempt runs."""
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        """Say how many training timesteps are done (and, after an evaluation, its mean
+        return). Cheap; call it as often as convenient."""
+
+    def cancelled(self) -> bool:
+        """True when the engine no longer needs this attempt (the target was solved in
+        parallel): stop training soon and return whatever outcome you have."""
+
+
+class NullContext:
+    """An :class:`AttemptContext` that records reports and is never cancelled."""
+
+    def __init__(self) -> None:
+        self.reports: list[tuple[int, float | None]] = []
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        self.reports.append((int(timesteps), mean_return))
+
+    def cancelled(self) -> bool:
+        return False
+
+
+# --------------------------------------------------------------------------------------------
+# learner
+# --------------------------------------------------------------------------------------------
+class Learner(ABC):
+    """Trains a policy on a task within a budget.
+
+    Contract (checked by :func:`acg_core.testing.check_learner`):
+
+    * never trains more than ``spec.budget`` timesteps;
+    * from ``spec.prior_policy`` when given (transfer), else from scratch;
+    * evaluates as it goes and stops as soon as the threshold is reached;
+    * saves the final policy to a file and returns its path;
+    * seeds every random source from ``spec.seed``, so the same spec gives the same outcome;
+    * calls ``context.report`` with its progress and returns early when
+      ``context.cancelled()``.
+    """
+
+    @abstractmethod
+    def learn(
+        self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
+    ) -> AttemptOutcome:
+        """Run one attempt and return its outcome."""
+
+
+# --------------------------------------------------------------------------------------------
+# cost
+# --------------------------------------------------------------------------------------------
+class CostFunction(ABC):
+    """Scores a solved attempt; among an iteration's solved tasks the minimum cost is chosen
+    (ties go to the task that comes first in the space's order)."""
+
+    @abstractmethod
+    def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
+        """The cost of choosing ``task`` (solved by ``attempt``) as the next prior."""
+
+
+def curve_from(pairs: Sequence[Sequence[float]]) -> tuple[tuple[int, float], ...]:
+    """Normalise a learning curve to a tuple of ``(int timesteps, float return)``."""
+    return tuple((int(t), float(r)) for t, r in pairs)

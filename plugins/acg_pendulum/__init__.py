@@ -1,0 +1,1 @@
+"""The parametric double inverted pendulum (placeholder until the pendulum plugin lands)."""

@@ -1,0 +1,1 @@
+"""Stable-Baselines3 learners (placeholder until the learner plugin lands)."""
