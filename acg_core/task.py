@@ -61,8 +61,9 @@ class Task:
 
     @property
     def key(self) -> str:
-        """A canonical JSON string of the parameters, unique per task; used by the store."""
-        return json.dumps(self.params, sort_keys=True)
+        """A JSON string of the parameters in dimension order, unique per task; used by the
+        store (and turned back into the task by ``Task.of(json.loads(key))``)."""
+        return json.dumps(self.params)
 
     def __getitem__(self, name: str) -> float:
         for k, v in self.items:

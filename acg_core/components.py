@@ -1,0 +1,94 @@
+"""Turn a validated :class:`~acg_core.config.Config` into live components.
+
+Everything the plugins reject (an unknown name, an unknown option, a target outside the
+parametriser's range) becomes a :class:`~acg_core.errors.ConfigError` naming the config file and
+the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .config import Config
+from .errors import ConfigError, OptionError, PluginError
+from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
+from .plugin.manager import PluginManager, get_plugin_manager
+from .task import Task, TaskSpace
+
+__all__ = ["Components", "build_components"]
+
+_INTERFACES = {
+    "parametriser": Parametriser,
+    "simulator": Simulator,
+    "learner": Learner,
+    "cost": CostFunction,
+}
+
+
+@dataclass
+class Components:
+    """The run's task space and its four components."""
+
+    config: Config
+    space: TaskSpace
+    parametriser: Parametriser
+    simulator: Simulator
+    learner: Learner
+    cost: CostFunction
+
+    def env_factory(self, task: Task) -> EnvFactory:
+        """The picklable environment recipe for ``task``."""
+        return EnvFactory(self.simulator, task, self.parametriser.physics(task))
+
+
+def create_component(manager: PluginManager, kind: str, name: str, options: dict[str, Any],
+                     file: str) -> Any:
+    """Construct one component; errors name ``file`` and ``kind.key``."""
+    try:
+        component = manager.create(kind, name, options)
+    except OptionError as exc:
+        raise exc.located(file, prefix=kind) from None
+    except PluginError as exc:
+        raise ConfigError(str(exc), file=file, key=f"{kind}.name", value=name) from None
+    expected = _INTERFACES[kind]
+    if not isinstance(component, expected):
+        raise PluginError(
+            f"{kind} '{name}' ({manager.get(kind, name).plugin}) returned "
+            f"{type(component).__name__}, which does not implement {expected.__name__}"
+        )
+    return component
+
+
+def build_components(config: Config, manager: PluginManager | None = None) -> Components:
+    """Create the parametriser, simulator, learner and cost, and check the task space against
+    the parametriser's parameters and ranges."""
+    manager = manager or get_plugin_manager()
+    made = {
+        kind: create_component(manager, kind, config.component(kind).name,
+                               config.component(kind).options, config.path)
+        for kind in _INTERFACES
+    }
+    parametriser: Parametriser = made["parametriser"]
+    space = config.space.build()
+    params = parametriser.parameters()
+    for dim in space.dimensions:
+        if dim.name not in params:
+            raise ConfigError(
+                f"not a parameter of parametriser '{config.parametriser.name}'",
+                file=config.path, key=f"space.initial.{dim.name}", accepted=", ".join(params),
+            )
+        for i, value in enumerate(dim.values):
+            try:
+                params[dim.name].check(value)
+            except OptionError as exc:
+                where = "initial" if i == 0 else "target" if i == len(dim.values) - 1 else "values"
+                raise ConfigError(exc.detail, file=config.path, key=f"space.{where}.{dim.name}",
+                                  value=value, accepted=exc.accepted) from None
+    for task in (space.initial, space.target):
+        try:
+            parametriser.validate(task)
+        except OptionError as exc:
+            raise exc.located(config.path, prefix="space.target" if task == space.target
+                              else "space.initial") from None
+    return Components(config, space, parametriser, made["simulator"], made["learner"], made["cost"])

@@ -1,0 +1,265 @@
+"""Executors: where attempts run.
+
+An executor receives the attempts of one iteration as :class:`AttemptJob`s, in the engine's
+order (the target first), runs them, and returns their :class:`~acg_core.interfaces.Attempt`s
+in the same order. When ``stop_when`` is true of a finished attempt (the target was solved),
+the jobs not yet started are skipped and the running ones are told to stop
+(``context.cancelled()``); those come back with ``cancelled=True``.
+
+* :class:`SerialExecutor` runs attempts one after another in this process.
+* :class:`ProcessExecutor` runs up to ``workers`` attempts at once in worker processes
+  (``spawn``: no state leaks from the engine into a worker); learners and environment factories
+  reach them by pickling, policies by file.
+
+Results do not depend on the executor: seeds come from the job, not from the worker.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue as queue_module
+import time
+import traceback
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any
+
+from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
+from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
+
+__all__ = ["AttemptJob", "Executor", "SerialExecutor", "ProcessExecutor", "run_job", "make_executor"]
+
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+_PROGRESS_INTERVAL = 0.1
+
+
+@dataclass(frozen=True)
+class AttemptJob:
+    """One attempt to run: where it belongs, what to learn, and with what."""
+
+    method: str
+    iteration: int
+    spec: AttemptSpec
+    learner: Learner
+    make_env: EnvFactory
+    key: str
+
+    def started_event(self) -> AttemptStarted:
+        return AttemptStarted(self.method, self.iteration, self.spec.task, self.spec.prior_task,
+                              self.spec.budget, self.spec.seed)
+
+
+def limit_threads() -> None:
+    """One thread per worker for BLAS/OpenMP unless the user set these variables."""
+    for var in THREAD_VARS:
+        os.environ.setdefault(var, "1")
+
+
+def run_job(job: AttemptJob, context: Any) -> Attempt:
+    """Run one attempt and turn whatever happens into an :class:`Attempt`.
+
+    A learner that raises, or breaks its contract (more timesteps than the budget), gives an
+    attempt with ``error`` set; the engine then fails the run, naming it.
+    """
+    spec = job.spec
+    started = time.perf_counter()
+    error = None
+    outcome = AttemptOutcome(solved=False, timesteps=0)
+    try:
+        outcome = job.learner.learn(spec, job.make_env, context)
+        if not isinstance(outcome, AttemptOutcome):
+            raise TypeError(f"learner returned {type(outcome).__name__}, not AttemptOutcome")
+        if outcome.timesteps > spec.budget:
+            raise RuntimeError(
+                f"learner used {outcome.timesteps} timesteps, more than the budget {spec.budget}"
+            )
+    except Exception:
+        error = traceback.format_exc(limit=-8)
+    cancelled = bool(context.cancelled()) if error is None else False
+    return Attempt(
+        method=job.method,
+        iteration=job.iteration,
+        task=spec.task,
+        prior=spec.prior_task,
+        budget=spec.budget,
+        seed=spec.seed,
+        solved=bool(outcome.solved) and error is None and not cancelled,
+        timesteps=int(outcome.timesteps),
+        curve=curve_from(outcome.curve),
+        policy=outcome.policy,
+        prior_policy=spec.prior_policy,
+        eval_timesteps=int(outcome.eval_timesteps),
+        wall_seconds=time.perf_counter() - started,
+        error=error,
+        cancelled=cancelled,
+        info=dict(outcome.info),
+    )
+
+
+class Executor(ABC):
+    """Runs the attempts of one iteration."""
+
+    workers: int = 1
+
+    @abstractmethod
+    def run(
+        self,
+        jobs: Sequence[AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: Callable[[Attempt], bool] | None = None,
+    ) -> list[Attempt]:
+        """Run ``jobs``; emit ``AttemptStarted``/``AttemptProgressed``/``AttemptFinished`` as
+        they happen; return the attempts in job order (skipped jobs are left out)."""
+
+    def close(self) -> None:
+        """Release workers."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class _LocalContext:
+    def __init__(self, job: AttemptJob, emit: Callable[[Event], None]) -> None:
+        self.job, self.emit, self._last = job, emit, 0.0
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        now = time.monotonic()
+        if mean_return is None and now - self._last < _PROGRESS_INTERVAL:
+            return
+        self._last = now
+        j = self.job
+        self.emit(AttemptProgressed(j.method, j.iteration, j.spec.task, int(timesteps),
+                                    j.spec.budget, mean_return))
+
+    def cancelled(self) -> bool:
+        return False
+
+
+class SerialExecutor(Executor):
+    """Runs attempts one after another in this process (``--workers 1``)."""
+
+    workers = 1
+
+    def run(self, jobs, emit, stop_when=None):  # type: ignore[override]
+        results = []
+        for job in jobs:
+            emit(job.started_event())
+            attempt = run_job(job, _LocalContext(job, emit))
+            results.append(attempt)
+            emit(AttemptFinished(attempt))
+            if stop_when is not None and stop_when(attempt):
+                break
+        return results
+
+
+class _WorkerContext:
+    """The context inside a worker process: progress through a queue, cancellation through a
+    shared dict, both owned by a manager process."""
+
+    def __init__(self, key: str, progress: Any, cancel: Any) -> None:
+        self.key, self.progress, self.cancel = key, progress, cancel
+        self._last_report = 0.0
+        self._last_check = 0.0
+        self._cancelled = False
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        now = time.monotonic()
+        if mean_return is None and now - self._last_report < _PROGRESS_INTERVAL:
+            return
+        self._last_report = now
+        try:
+            self.progress.put((self.key, int(timesteps), mean_return))
+        except Exception:  # the engine went away; keep training, the result is still useful
+            pass
+
+    def cancelled(self) -> bool:
+        now = time.monotonic()
+        if not self._cancelled and now - self._last_check >= _PROGRESS_INTERVAL:
+            self._last_check = now
+            try:
+                self._cancelled = bool(self.cancel.get(self.key, False))
+            except Exception:
+                self._cancelled = False
+        return self._cancelled
+
+
+def _worker_run(job: AttemptJob, progress: Any, cancel: Any) -> Attempt:
+    return run_job(job, _WorkerContext(job.key, progress, cancel))
+
+
+class ProcessExecutor(Executor):
+    """Runs up to ``workers`` attempts concurrently in ``spawn``ed worker processes."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ValueError("workers must be >= 1")
+        self.workers = workers
+        limit_threads()
+        ctx = mp.get_context("spawn")
+        self._manager = ctx.Manager()
+        self._progress = self._manager.Queue()
+        self._cancel = self._manager.dict()
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=limit_threads)
+
+    def run(self, jobs, emit, stop_when=None):  # type: ignore[override]
+        jobs = list(jobs)
+        by_key = {job.key: job for job in jobs}
+        futures: dict[Future, AttemptJob] = {}
+        pending = list(jobs)
+        results: dict[str, Attempt] = {}
+        stopped = False
+
+        def submit() -> None:
+            while pending and len(futures) - len(results) < self.workers and not stopped:
+                job = pending.pop(0)
+                emit(job.started_event())
+                futures[self._pool.submit(_worker_run, job, self._progress, self._cancel)] = job
+
+        submit()
+        while len(results) < len(futures):
+            running = [f for f, j in futures.items() if j.key not in results]
+            done, _ = wait(running, timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED)
+            self._drain(by_key, emit)
+            for fut in done:
+                job = futures[fut]
+                attempt = fut.result()
+                results[job.key] = attempt
+                emit(AttemptFinished(attempt))
+                if not stopped and stop_when is not None and stop_when(attempt):
+                    stopped = True
+                    pending.clear()
+                    for other in jobs:
+                        self._cancel[other.key] = True
+            submit()
+        self._drain(by_key, emit)
+        for job in jobs:
+            self._cancel.pop(job.key, None)
+        return [results[j.key] for j in jobs if j.key in results]
+
+    def _drain(self, by_key: dict[str, AttemptJob], emit: Callable[[Event], None]) -> None:
+        while True:
+            try:
+                key, timesteps, mean_return = self._progress.get_nowait()
+            except queue_module.Empty:
+                return
+            except (EOFError, OSError):  # pragma: no cover - manager died
+                return
+            job = by_key.get(key)
+            if job is not None:
+                emit(AttemptProgressed(job.method, job.iteration, job.spec.task, timesteps,
+                                       job.spec.budget, mean_return))
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._manager.shutdown()
+
+
+def make_executor(workers: int) -> Executor:
+    """:class:`SerialExecutor` for one worker, :class:`ProcessExecutor` for more."""
+    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers)

@@ -1,0 +1,279 @@
+"""The run store: one SQLite file per run directory, policy files beside it.
+
+``DIR/run.sqlite`` holds the configuration (and its fingerprint), every finished attempt
+(committed before the engine moves on), the engine's decisions (chosen, pruned, iteration and
+run events) and each method's result. ``DIR/policies/`` holds the policy files learners wrote.
+
+``--resume`` reuses every finished attempt whose key (method, iteration, task, prior, budget,
+seed) matches, so an interrupted run ends with the same curriculum and redoes nothing finished.
+A directory made with another configuration is refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from .errors import StoreError
+from .events import (
+    AttemptFinished,
+    AttemptsDiscarded,
+    Event,
+    IterationFinished,
+    IterationStarted,
+    RunFinished,
+    RunStarted,
+    TaskChosen,
+    TasksPruned,
+)
+from .interfaces import Attempt
+from .task import Task
+
+__all__ = ["RunStore", "attempt_key", "STORE_FILE", "SCHEMA"]
+
+STORE_FILE = "run.sqlite"
+SCHEMA = "acg.store/1"
+
+_DDL = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS attempts (
+    key TEXT PRIMARY KEY,
+    method TEXT NOT NULL,
+    iteration INTEGER NOT NULL,
+    label TEXT NOT NULL,
+    params TEXT NOT NULL,
+    prior TEXT,
+    budget INTEGER NOT NULL,
+    seed INTEGER NOT NULL,
+    solved INTEGER NOT NULL,
+    timesteps INTEGER NOT NULL,
+    eval_timesteps INTEGER NOT NULL,
+    curve TEXT NOT NULL,
+    policy TEXT,
+    prior_policy TEXT,
+    wall_seconds REAL NOT NULL,
+    error TEXT,
+    cancelled INTEGER NOT NULL,
+    speculative INTEGER NOT NULL,
+    info TEXT NOT NULL,
+    finished_at REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS attempts_method ON attempts (method, iteration);
+CREATE TABLE IF NOT EXISTS events (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    time REAL NOT NULL,
+    method TEXT NOT NULL,
+    kind TEXT NOT NULL,
+    data TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS runs (
+    method TEXT PRIMARY KEY,
+    status TEXT NOT NULL,
+    result TEXT NOT NULL,
+    finished_at REAL NOT NULL
+);
+"""
+
+
+def attempt_key(method: str, iteration: int, task: Task, prior: Task | None, budget: int,
+                seed: int) -> str:
+    """The identity of an attempt: the same key means the same work, so it can be reused."""
+    text = json.dumps([method, iteration, task.key, prior.key if prior else None, budget, seed])
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+class RunStore:
+    """A run directory's SQLite store.
+
+    :param directory: the run directory (created if missing).
+    :param fingerprint: the configuration's fingerprint (:meth:`Config.fingerprint`).
+    :param config: the normalised configuration, recorded for ``acg report``.
+    :param resume: continue a run already in the directory.
+    :param method: the method about to run (``plan``, ``scratch``, ``direct``); a directory that
+        already holds this method's attempts is refused unless ``resume``.
+    """
+
+    def __init__(self, directory: str | Path, fingerprint: str, config: dict[str, Any], *,
+                 resume: bool = False, method: str | None = None) -> None:
+        self.directory = Path(directory)
+        self.path = self.directory / STORE_FILE
+        existed = self.path.exists()
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            (self.directory / "policies").mkdir(exist_ok=True)
+            probe = self.directory / ".acg-write-test"
+            probe.write_text("")
+            probe.unlink()
+        except OSError as exc:
+            raise StoreError(f"{directory}: output directory is not writable ({exc.strerror or exc}); "
+                             "choose another --out") from None
+        try:
+            self._db = sqlite3.connect(self.path)
+            self._db.executescript(_DDL)
+            stored = dict(self._db.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: not a readable acg run store ({exc})") from None
+        if existed and stored:
+            if stored.get("fingerprint") != fingerprint:
+                raise StoreError(
+                    f"{directory}: holds a run of a different configuration (fingerprint "
+                    f"{stored.get('fingerprint')}, this config {fingerprint}); nothing was changed: "
+                    "use another --out, or the configuration that made it"
+                )
+            if method and not resume and self.has_method(method):
+                raise StoreError(
+                    f"{directory}: already holds a '{method}' run of this configuration; nothing "
+                    "was changed: pass --resume to continue it, or use another --out"
+                )
+        else:
+            with self._db:
+                self._db.executemany(
+                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                    [("schema", SCHEMA), ("fingerprint", fingerprint),
+                     ("config", json.dumps(config, sort_keys=True)),
+                     ("created", str(time.time()))],
+                )
+        self.fingerprint = fingerprint
+
+    # -- reading -----------------------------------------------------------------------------
+    def meta(self, key: str) -> str | None:
+        row = self._db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return row[0] if row else None
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return json.loads(self.meta("config") or "{}")
+
+    def has_method(self, method: str) -> bool:
+        row = self._db.execute("SELECT 1 FROM attempts WHERE method = ? LIMIT 1", (method,)).fetchone()
+        return row is not None
+
+    def lookup(self, key: str) -> Attempt | None:
+        """The finished attempt with this key, if any (cancelled or failed ones are not
+        reused)."""
+        row = self._db.execute(
+            "SELECT * FROM attempts WHERE key = ? AND error IS NULL AND cancelled = 0", (key,)
+        ).fetchone()
+        return _attempt(self._db, row) if row else None
+
+    def attempts(self, method: str | None = None, *, include_speculative: bool = True) -> list[Attempt]:
+        sql = "SELECT * FROM attempts"
+        args: list[Any] = []
+        clauses = []
+        if method:
+            clauses.append("method = ?")
+            args.append(method)
+        if not include_speculative:
+            clauses.append("speculative = 0")
+        if clauses:
+            sql += " WHERE " + " AND ".join(clauses)
+        sql += " ORDER BY finished_at, rowid"
+        cur = self._db.execute(sql, args)
+        return [_attempt(self._db, row, cur) for row in cur.fetchall()]
+
+    def count(self, method: str | None = None) -> int:
+        if method:
+            return self._db.execute("SELECT COUNT(*) FROM attempts WHERE method = ?", (method,)).fetchone()[0]
+        return self._db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0]
+
+    def events(self, method: str | None = None) -> Iterator[tuple[str, str, dict[str, Any]]]:
+        sql, args = "SELECT method, kind, data FROM events", ()
+        if method:
+            sql, args = sql + " WHERE method = ?", (method,)
+        for m, kind, data in self._db.execute(sql + " ORDER BY id", args):
+            yield m, kind, json.loads(data)
+
+    def result(self, method: str) -> dict[str, Any] | None:
+        row = self._db.execute("SELECT status, result FROM runs WHERE method = ?", (method,)).fetchone()
+        return json.loads(row[1]) if row else None
+
+    # -- writing -----------------------------------------------------------------------------
+    def record(self, attempt: Attempt, *, speculative: bool = False) -> None:
+        """Commit a finished attempt (replacing an earlier try with the same key)."""
+        key = attempt_key(attempt.method, attempt.iteration, attempt.task, attempt.prior,
+                          attempt.budget, attempt.seed)
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO attempts VALUES "
+                "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                (
+                    key, attempt.method, attempt.iteration, attempt.label, attempt.task.key,
+                    attempt.prior.key if attempt.prior else None, attempt.budget, attempt.seed,
+                    int(attempt.solved), attempt.timesteps, attempt.eval_timesteps,
+                    json.dumps(attempt.curve), attempt.policy, attempt.prior_policy,
+                    attempt.wall_seconds, attempt.error, int(attempt.cancelled), int(speculative),
+                    json.dumps(dict(attempt.info), default=str), time.time(),
+                ),
+            )
+
+    def log(self, method: str, kind: str, data: dict[str, Any]) -> None:
+        with self._db:
+            self._db.execute("INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)",
+                             (time.time(), method, kind, json.dumps(data, default=str)))
+
+    def finish(self, method: str, status: str, result: dict[str, Any]) -> None:
+        with self._db:
+            self._db.execute("INSERT OR REPLACE INTO runs VALUES (?,?,?,?)",
+                             (method, status, json.dumps(result), time.time()))
+
+    def listener(self, event: Event) -> None:
+        """Consume the engine's events: attempts are committed as they finish."""
+        if isinstance(event, AttemptFinished):
+            if not event.reused:
+                self.record(event.attempt, speculative=event.speculative)
+        elif isinstance(event, AttemptsDiscarded):
+            for attempt in event.attempts:
+                self.record(attempt, speculative=True)
+        elif isinstance(event, RunStarted):
+            self.log(event.method, event.kind, {"seed": event.seed, "budget": event.budget,
+                                                "workers": event.workers})
+        elif isinstance(event, IterationStarted):
+            self.log(event.method, event.kind, {
+                "iteration": event.iteration, "budget": event.budget,
+                "prior": event.prior.params if event.prior else None,
+                "candidates": [t.params for t in event.candidates]})
+        elif isinstance(event, TaskChosen):
+            self.log(event.method, event.kind, {"iteration": event.iteration,
+                                                "task": event.task.params, "cost": event.cost})
+        elif isinstance(event, TasksPruned):
+            self.log(event.method, event.kind, {
+                "iteration": event.iteration, "solved": [t.params for t in event.solved],
+                "not_between": [t.params for t in event.not_between]})
+        elif isinstance(event, IterationFinished):
+            self.log(event.method, event.kind, {
+                "iteration": event.iteration, "solved": [t.params for t in event.solved],
+                "difficult": [t.params for t in event.difficult]})
+        elif isinstance(event, RunFinished):
+            self.finish(event.method, event.status, event.result)
+
+    def close(self) -> None:
+        self._db.close()
+
+
+def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:
+    cols = [c[0] for c in (cur or db.execute("SELECT * FROM attempts LIMIT 0")).description]
+    r = dict(zip(cols, row))
+    prior = r["prior"]
+    return Attempt(
+        method=r["method"],
+        iteration=r["iteration"],
+        task=Task.of(json.loads(r["params"])),
+        prior=Task.of(json.loads(prior)) if prior else None,
+        budget=r["budget"],
+        seed=r["seed"],
+        solved=bool(r["solved"]),
+        timesteps=r["timesteps"],
+        curve=tuple((int(t), float(v)) for t, v in json.loads(r["curve"])),
+        policy=r["policy"],
+        prior_policy=r["prior_policy"],
+        eval_timesteps=r["eval_timesteps"],
+        wall_seconds=r["wall_seconds"],
+        error=r["error"],
+        cancelled=bool(r["cancelled"]),
+        info=json.loads(r["info"]),
+    )

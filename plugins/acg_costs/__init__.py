@@ -1,0 +1,49 @@
+"""Cost functions shipped with acg: ``linear`` (the paper's cost, DESIGN.md step 4)."""
+
+from __future__ import annotations
+
+import math
+
+from acg_core.errors import OptionError
+from acg_core.interfaces import Attempt, CostFunction
+from acg_core.plugin import impl
+from acg_core.task import Task, TaskSpace
+
+__all__ = ["LinearCost", "acg_register_costs"]
+
+
+class LinearCost(CostFunction):
+    """``cost = alpha * (T / B) + beta * dist(M, M_t) / dist(M_0, M_t)``.
+
+    ``T`` is the attempt's timesteps to solve, ``B`` its budget, ``dist`` the task space's
+    distance. The paper writes ``alpha * T + beta * dist`` and minimises it, while its text says
+    a task solved in very few timesteps "does not teach much" and the chosen task should be
+    close to the target. So the default reads the paper's intent: ``alpha < 0`` prefers tasks that
+    used more of the budget, ``beta > 0`` prefers tasks near the target. Both terms are
+    normalised to [0, 1] so that the weights are comparable.
+
+    :param alpha: weight of the budget fraction used (default ``-1.0``).
+    :param beta: weight of the normalised distance to the target (default ``1.0``).
+    """
+
+    def __init__(self, alpha: float = -1.0, beta: float = 1.0) -> None:
+        for key, value in (("alpha", alpha), ("beta", beta)):
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise OptionError("must be a finite number", key=key, value=value,
+                                  accepted="a finite number (default alpha = -1, beta = 1)")
+        self.alpha = float(alpha)
+        self.beta = float(beta)
+
+    def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
+        span = space.distance(space.initial, target) or 1.0
+        used = attempt.timesteps / attempt.budget if attempt.budget else 0.0
+        return self.alpha * used + self.beta * space.distance(task, target) / span
+
+    def __repr__(self) -> str:
+        return f"LinearCost(alpha={self.alpha}, beta={self.beta})"
+
+
+@impl
+def acg_register_costs(register) -> None:  # type: ignore[no-untyped-def]
+    register.add("linear", LinearCost,
+                 description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) (paper's cost, alpha<0)")

@@ -1,0 +1,178 @@
+"""The two backends behind the learners: Stable-Baselines3 (PyTorch) and SBX (JAX).
+
+Everything here runs in the worker process and imports its backend lazily, so that
+``import acg_sb3`` (done by the plugin manager in the main process) never imports torch or JAX.
+The two backends share SB3's algorithm API; they differ in how threads are limited and in how a
+prior's networks are copied into a new model (:func:`load_prior_networks`).
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from typing import Any
+
+__all__ = [
+    "limit_threads",
+    "algorithm_class",
+    "make_action_noise",
+    "read_spaces",
+    "check_spaces",
+    "load_prior_networks",
+    "jax_available",
+]
+
+_CLASS_NAMES = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
+
+
+def jax_available() -> bool:
+    """True when SBX and JAX can be imported (the optional extra ``acg[jax]``)."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("sbx", "jax", "flax"))
+
+
+def limit_threads(threads: int, backend: str) -> None:
+    """Limit torch, BLAS and (before JAX is first imported) XLA to ``threads`` threads.
+
+    Attempts run one per worker process, so more than one thread per worker only makes the
+    workers compete for the same cores.
+    """
+    n = str(threads)
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = n
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(threads)
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn and numpy users
+        pass
+    if backend == "torch":
+        import torch
+
+        if torch.get_num_threads() != threads:
+            torch.set_num_threads(threads)
+    else:
+        flags = os.environ.get("XLA_FLAGS", "")
+        if "intra_op_parallelism_threads" not in flags:
+            extra = "--xla_cpu_multi_thread_eigen=false" if threads == 1 else ""
+            os.environ["XLA_FLAGS"] = f"{flags} {extra} intra_op_parallelism_threads={n}".strip()
+        os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+
+def algorithm_class(algorithm: str, backend: str) -> type:
+    """The SB3 (``torch``) or SBX (``jax``) class of ``algorithm``."""
+    name = _CLASS_NAMES[algorithm]
+    if backend == "torch":
+        import stable_baselines3
+
+        return getattr(stable_baselines3, name)
+    try:
+        import sbx
+    except ImportError as exc:
+        raise ImportError(
+            "backend = 'jax' needs SBX: pip install 'acg[jax]' (sbx-rl and jax)"
+        ) from exc
+    return getattr(sbx, name)
+
+
+def make_action_noise(std: float, kind: str, action_dim: int) -> Any:
+    """Exploration noise on the normalised action ([-1, 1]); ``None`` when ``std`` is 0.
+
+    SB3 adds the noise to the scaled action, so ``std`` is a fraction of the half range.
+    """
+    if std <= 0:
+        return None
+    import numpy as np
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    mean, sigma = np.zeros(action_dim), std * np.ones(action_dim)
+    if kind == "normal":
+        return NormalActionNoise(mean, sigma)
+    return OrnsteinUhlenbeckActionNoise(mean, sigma)
+
+
+def read_spaces(path: str) -> tuple[Any, Any]:
+    """The observation and action spaces recorded in an SB3/SBX policy zip."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"prior policy {path!r} does not exist")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"prior policy {path!r} is not an SB3 zip file")
+    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+    if data is None:
+        raise ValueError(f"prior policy {path!r} has no data record")
+    return data.get("observation_space"), data.get("action_space")
+
+
+def _same_space(a: Any, b: Any) -> bool:
+    import numpy as np
+
+    if type(a) is not type(b) or getattr(a, "shape", None) != getattr(b, "shape", None):
+        return False
+    if hasattr(a, "low"):
+        return bool(np.allclose(a.low, b.low) and np.allclose(a.high, b.high))
+    return a == b
+
+
+def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:
+    """Raise ``ValueError`` naming both spaces when the prior's spaces differ from the task's."""
+    prior_obs, prior_act = read_spaces(path)
+    for what, prior, task in (("observation", prior_obs, observation_space),
+                              ("action", prior_act, action_space)):
+        if not _same_space(prior, task):
+            raise ValueError(
+                f"the prior policy {path!r} was trained with {what} space {prior}, but this "
+                f"task's {what} space is {task}; transfer needs the same spaces "
+                "(same simulator family and observation layout)"
+            )
+
+
+def load_prior_networks(model: Any, path: str, backend: str) -> None:
+    """Copy every network of the prior at ``path`` into ``model``: actor, critic and their
+    target networks, their optimiser states and, for SAC, the entropy coefficient.
+
+    The model keeps its own (configured) hyperparameters; only learned state is copied.
+    :raises ValueError: when the networks' shapes differ (a different ``net_arch``).
+    """
+    if backend == "torch":
+        _load_torch(model, path)
+    else:
+        _load_jax(model, path)
+
+
+def _load_torch(model: Any, path: str) -> None:
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    try:
+        model.set_parameters(path, exact_match=True, device="cpu")
+    except (RuntimeError, ValueError) as exc:
+        raise ValueError(
+            f"the prior policy {path!r} does not fit this learner's networks "
+            f"(same algorithm and policy_kwargs.net_arch needed): {str(exc).splitlines()[0]}"
+        ) from None
+    # set_parameters loads state dicts only; SAC's log entropy coefficient is a plain tensor.
+    _, _, variables = load_from_zip_file(path, device="cpu", load_data=False)
+    log_ent = (variables or {}).get("log_ent_coef")
+    if log_ent is not None and getattr(model, "log_ent_coef", None) is not None:
+        with torch.no_grad():
+            model.log_ent_coef.copy_(log_ent)
+
+
+def _load_jax(model: Any, path: str) -> None:
+    import jax
+
+    prior = type(model).load(path, device="cpu")
+    for name in ("actor_state", "qf_state"):
+        new, old = getattr(model.policy, name), getattr(prior.policy, name)
+        shapes = lambda s: jax.tree_util.tree_map(lambda x: getattr(x, "shape", None), s.params)
+        if shapes(new) != shapes(old):
+            raise ValueError(
+                f"the prior policy {path!r} does not fit this learner's networks ({name}: "
+                "same algorithm and policy_kwargs.net_arch needed)"
+            )
+        setattr(model.policy, name, old)
+    if getattr(prior, "ent_coef_state", None) is not None and hasattr(model, "ent_coef_state"):
+        model.ent_coef_state = prior.ent_coef_state

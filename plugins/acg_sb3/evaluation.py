@@ -1,0 +1,132 @@
+"""Evaluation and the attempt's rules inside SB3's training loop.
+
+:class:`AttemptCallback` is the one place where the solve and budget semantics live:
+
+* every ``eval_every`` training timesteps (and once at the budget) the current policy runs
+  ``eval_episodes`` deterministic episodes on a separate evaluation environment; the mean
+  return is a point of the learning curve;
+* the attempt is solved when that mean reaches the threshold; training stops at once and the
+  attempt's timesteps are the training timesteps at that evaluation;
+* training never goes past the budget (SB3 collects whole ``train_freq`` rollouts and would
+  otherwise overshoot by up to ``train_freq - 1`` steps);
+* on transfer, gradient updates are held back for ``transfer_learning_starts`` timesteps while
+  the prior's own policy (plus noise) fills the replay buffer -- never random actions.
+
+SB3 calls ``_on_step`` right after each environment step, once ``num_timesteps`` counts it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["evaluate", "AttemptCallback", "make_callback"]
+
+
+def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:
+    """Mean return of ``episodes`` deterministic episodes of ``model`` on ``env``, and the
+    environment steps they took. ``env`` is a plain ``gymnasium.Env`` already seeded."""
+    returns, steps = [], 0
+    for _ in range(episodes):
+        obs, _ = env.reset()
+        done, total = False, 0.0
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            total += float(reward)
+            steps += 1
+            done = terminated or truncated
+        returns.append(total)
+    return float(np.mean(returns)), steps
+
+
+def make_callback(**kwargs: Any) -> Any:
+    """Build an :class:`AttemptCallback` (a subclass of SB3's ``BaseCallback``, created here so
+    that importing this module does not import SB3)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Callback(AttemptCallback, BaseCallback):
+        def __init__(self) -> None:
+            BaseCallback.__init__(self)
+            AttemptCallback.__init__(self, **kwargs)
+
+    return _Callback()
+
+
+class AttemptCallback:
+    """Evaluates, reports, enforces the budget and stops on solve or cancel.
+
+    :param eval_env: the evaluation environment (seeded by the caller).
+    :param budget: the most training timesteps.
+    :param threshold: mean evaluation return that counts as solved.
+    :param eval_every: training timesteps between evaluations.
+    :param eval_episodes: episodes per evaluation.
+    :param context: the engine's :class:`~acg_core.interfaces.AttemptContext`.
+    :param report_every: timesteps between progress reports and cancel checks.
+    :param hold_updates: timesteps during which gradient updates are held back (transfer).
+    """
+
+    model: Any
+
+    def __init__(
+        self,
+        *,
+        eval_env: Any,
+        budget: int,
+        threshold: float,
+        eval_every: int,
+        eval_episodes: int,
+        context: Any,
+        report_every: int = 100,
+        hold_updates: int = 0,
+    ) -> None:
+        self.eval_env = eval_env
+        self.budget = budget
+        self.threshold = threshold
+        self.eval_every = eval_every
+        self.eval_episodes = eval_episodes
+        self.context = context
+        self.report_every = report_every
+        self.hold_updates = hold_updates
+        self.curve: list[tuple[int, float]] = []
+        self.eval_timesteps = 0
+        self.solved_at: int | None = None
+        self.cancelled = False
+        self.timesteps = 0
+        self._gradient_steps: int | None = None
+
+    # -- SB3 hooks -------------------------------------------------------------------------
+    def _on_training_start(self) -> None:
+        if self.hold_updates > 0:
+            self._gradient_steps = self.model.gradient_steps
+            self.model.gradient_steps = 0  # SB3 skips train() when this is 0
+
+    def _on_step(self) -> bool:
+        t = self.model.num_timesteps
+        self.timesteps = t
+        if self._gradient_steps is not None and t >= self.hold_updates:
+            self.model.gradient_steps, self._gradient_steps = self._gradient_steps, None
+        if t % self.eval_every == 0 or t >= self.budget:
+            mean, steps = evaluate(self.model, self.eval_env, self.eval_episodes)
+            self.eval_timesteps += steps
+            self.curve.append((t, mean))
+            self.context.report(t, mean)
+            if mean >= self.threshold:
+                self.solved_at = t
+                return False
+        elif t % self.report_every == 0:
+            self.context.report(t)
+        if t % self.report_every == 0 and self.context.cancelled():
+            self.cancelled = True
+            return False
+        return t < self.budget
+
+    def _on_training_end(self) -> None:
+        if self._gradient_steps is not None:
+            self.model.gradient_steps, self._gradient_steps = self._gradient_steps, None
+
+    # -- result ----------------------------------------------------------------------------
+    @property
+    def solved(self) -> bool:
+        return self.solved_at is not None

@@ -1,0 +1,179 @@
+"""The learners: DDPG (the default), TD3 and SAC over Stable-Baselines3, or SBX with
+``backend = "jax"``.
+
+A learner instance holds only its validated options, so it pickles to a worker process
+cheaply; torch, JAX and SB3 are imported inside :meth:`SB3Learner.learn`.
+
+One attempt, from scratch or by transfer::
+
+    model = Algorithm(policy, train_env, seed=spec.seed, action_noise=..., **options)
+    if spec.prior_policy:                       # transfer
+        check the prior's spaces against the task's   (ValueError naming both)
+        copy all of its networks into the model       (actor, critic, targets, optimisers)
+        learning_starts = 0                           (no random warm-up actions, ever)
+        optionally load its replay buffer             (carry_replay_buffer = true)
+    model.learn(budget, callback=AttemptCallback)    (evaluate, solve, budget, cancel)
+    model.save(policy_path)                          (a zip that plain DDPG.load opens)
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping
+from typing import Any
+
+from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
+
+from .options import validate_options
+
+__all__ = ["SB3Learner", "DDPGLearner", "TD3Learner", "SACLearner", "REPLAY_SUFFIX"]
+
+#: A policy saved with ``carry_replay_buffer = true`` has its replay buffer beside it.
+REPLAY_SUFFIX = ".replay.pkl"
+
+
+class SB3Learner(Learner):
+    """An off-policy SB3/SBX algorithm as an ``acg`` learner.
+
+    :param options: the ``[learner]`` table without ``name``; see ``docs/learners.md`` for
+        every key and its default. Unknown or invalid keys raise
+        :class:`~acg_core.errors.OptionError` here, in the main process.
+    """
+
+    #: ``ddpg``, ``td3`` or ``sac``; set by the subclasses.
+    algorithm: str = ""
+
+    def __init__(self, **options: Any) -> None:
+        self.given = dict(options)
+        self.options = validate_options(self.algorithm, options)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and other.options == self.options  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self), repr(sorted(self.options.items()))))
+
+    @property
+    def backend(self) -> str:
+        return str(self.options["backend"])
+
+    # -- the attempt ----------------------------------------------------------------------
+    def learn(
+        self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
+    ) -> AttemptOutcome:
+        """Run one attempt (see the module docstring) and return its outcome."""
+        from .backends import limit_threads
+
+        limit_threads(int(self.options["threads"]), self.backend)
+        start = time.perf_counter()
+        train_env = make_env()
+        eval_env = make_env()
+        try:
+            return self._learn(spec, train_env, eval_env, context, start)
+        finally:
+            train_env.close()
+            eval_env.close()
+
+    def build_model(self, spec: AttemptSpec, train_env: Any) -> Any:
+        """The algorithm object for ``spec``: configured, seeded and, on transfer, holding the
+        prior's networks. Public so that benchmarks can time plain SB3 ``learn()`` on the
+        exact same model."""
+        from .backends import (algorithm_class, check_spaces, load_prior_networks,
+                               make_action_noise)
+        from .options import constructor_kwargs
+
+        cls = algorithm_class(self.algorithm, self.backend)
+        kwargs = constructor_kwargs(self.algorithm, self.options)
+        transfer = spec.prior_policy is not None
+        if transfer:
+            check_spaces(str(spec.prior_policy), train_env.observation_space,
+                         train_env.action_space)
+            # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
+            # that would throw the prior's behaviour away, so warm-up is for scratch only.
+            kwargs["learning_starts"] = 0
+        noise = make_action_noise(float(self.options["noise_std"]), str(self.options["noise_type"]),
+                                  int(train_env.action_space.shape[0]))
+        model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)
+        if transfer:
+            load_prior_networks(model, str(spec.prior_policy), self.backend)
+            replay = str(spec.prior_policy) + REPLAY_SUFFIX
+            if self.options["carry_replay_buffer"] and os.path.exists(replay):
+                model.load_replay_buffer(replay)
+        return model
+
+    def _learn(self, spec: AttemptSpec, train_env: Any, eval_env: Any,
+               context: AttemptContext, start: float) -> AttemptOutcome:
+        from .evaluation import make_callback
+
+        model = self.build_model(spec, train_env)
+        transfer = spec.prior_policy is not None
+        eval_env.reset(seed=spec.seed + 1_000_003)  # a stream apart from the training env's
+        eval_env.action_space.seed(spec.seed + 1_000_003)
+        callback = make_callback(
+            eval_env=eval_env,
+            budget=spec.budget,
+            threshold=spec.threshold,
+            eval_every=int(self.options["eval_every"]),
+            eval_episodes=int(self.options["eval_episodes"]),
+            context=context,
+            report_every=int(self.options["report_every"]),
+            hold_updates=int(self.options["transfer_learning_starts"]) if transfer else 0,
+        )
+        model.learn(total_timesteps=spec.budget, callback=callback, reset_num_timesteps=True)
+        timesteps = callback.solved_at if callback.solved else min(callback.timesteps, spec.budget)
+        context.report(timesteps)
+        policy = self._save(model, spec.policy_path)
+        return AttemptOutcome(
+            solved=callback.solved,
+            timesteps=int(timesteps),
+            curve=tuple(callback.curve),
+            policy=policy,
+            eval_timesteps=int(callback.eval_timesteps),
+            info={
+                "algorithm": self.algorithm,
+                "backend": self.backend,
+                "transfer": transfer,
+                "cancelled": callback.cancelled,
+                "wall_seconds": round(time.perf_counter() - start, 3),
+                "steps_per_second": round(callback.timesteps / max(time.perf_counter() - start, 1e-9), 1),
+            },
+        )
+
+    def _save(self, model: Any, policy_path: str) -> str:
+        path = policy_path if policy_path.endswith(".zip") else policy_path + ".zip"
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        model.save(path)
+        if self.options["carry_replay_buffer"]:
+            model.save_replay_buffer(path + REPLAY_SUFFIX)
+        return path
+
+
+class DDPGLearner(SB3Learner):
+    """DDPG (Lillicrap et al.), the paper's learner and the default: deterministic actor,
+    one critic, Gaussian exploration noise."""
+
+    algorithm = "ddpg"
+
+
+class TD3Learner(SB3Learner):
+    """TD3 (Fujimoto et al.): DDPG with twin critics, delayed actor updates and target policy
+    smoothing."""
+
+    algorithm = "td3"
+
+
+class SACLearner(SB3Learner):
+    """SAC (Haarnoja et al.): stochastic actor with an entropy bonus; no added action noise by
+    default, the policy explores by itself. Transfer also carries the entropy coefficient."""
+
+    algorithm = "sac"
+
+
+def learner_for(name: str, options: Mapping[str, Any]) -> SB3Learner:
+    """Build the learner registered as ``name`` (``ddpg``, ``td3``, ``sac``)."""
+    classes = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
+    return classes[name](**options)

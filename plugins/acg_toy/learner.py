@@ -1,0 +1,118 @@
+"""The toy learner: analytic timesteps-to-solve (see the package docstring)."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from acg_core.errors import OptionError
+from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
+from acg_core.task import Task
+
+__all__ = ["ToyLearner", "POLICY_SUFFIX"]
+
+POLICY_SUFFIX = ".toy.json"
+_NUMBERS = ("scratch_base", "scratch_per_unit", "transfer_base", "transfer_per_unit", "power",
+            "noise", "seconds_per_eval")
+
+
+class ToyLearner(Learner):
+    """Analytic learner.
+
+    :param scratch_base: timesteps to learn any task from scratch, before the slope (1000).
+    :param scratch_per_unit: extra timesteps per unit of the sum of the task's values (1000).
+    :param transfer_base: timesteps of any transfer (200).
+    :param transfer_per_unit: timesteps per unit of ``dist(prior, task) ** power`` (1000).
+    :param power: exponent of the distance (2: far jumps get expensive quickly).
+    :param eval_every: timesteps between evaluations (100).
+    :param noise: relative noise on T from the attempt's seed (0: none).
+    :param unsolvable: labels of tasks that are never solved (``["2-2"]``).
+    :param seconds_per_eval: wall time to sleep per evaluation, so a live view has something to
+        show (0).
+    """
+
+    def __init__(self, scratch_base: float = 1000, scratch_per_unit: float = 1000,
+                 transfer_base: float = 200, transfer_per_unit: float = 1000, power: float = 2.0,
+                 eval_every: int = 100, noise: float = 0.0, unsolvable: Sequence[str] = (),
+                 seconds_per_eval: float = 0.0) -> None:
+        values = dict(scratch_base=scratch_base, scratch_per_unit=scratch_per_unit,
+                      transfer_base=transfer_base, transfer_per_unit=transfer_per_unit,
+                      power=power, noise=noise, seconds_per_eval=seconds_per_eval)
+        for key in _NUMBERS:
+            v = values[key]
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v < 0:
+                raise OptionError("must be a number >= 0", key=key, value=v, accepted="a number >= 0")
+        if noise >= 1:
+            raise OptionError("must be < 1", key="noise", value=noise, accepted="0 <= noise < 1")
+        if not isinstance(eval_every, int) or isinstance(eval_every, bool) or eval_every < 1:
+            raise OptionError("must be an integer >= 1", key="eval_every", value=eval_every,
+                              accepted="an integer >= 1")
+        if isinstance(unsolvable, str) or not all(isinstance(u, str) for u in unsolvable):
+            raise OptionError("must be a list of task labels", key="unsolvable", value=unsolvable,
+                              accepted='a list of labels, e.g. ["2-2"]')
+        self.scratch_base = float(scratch_base)
+        self.scratch_per_unit = float(scratch_per_unit)
+        self.transfer_base = float(transfer_base)
+        self.transfer_per_unit = float(transfer_per_unit)
+        self.power = float(power)
+        self.eval_every = eval_every
+        self.noise = float(noise)
+        self.unsolvable = tuple(unsolvable)
+        self.seconds_per_eval = float(seconds_per_eval)
+
+    # -- the documented function ---------------------------------------------------------------
+    def timesteps_to_solve(self, task: Task, prior: Task | None, seed: int = 0) -> float:
+        """``T`` for learning ``task`` from ``prior`` (``None``: from scratch); ``inf`` when the
+        task is unsolvable."""
+        if task.label in self.unsolvable:
+            return math.inf
+        if prior is None:
+            t = self.scratch_base + self.scratch_per_unit * sum(task.values)
+        else:
+            dist = math.sqrt(sum((task[n] - prior[n]) ** 2 for n in task.names))
+            t = self.transfer_base + self.transfer_per_unit * dist ** self.power
+        if self.noise:
+            t *= 1.0 + self.noise * random.Random(seed).uniform(-1.0, 1.0)
+        return t
+
+    def learn(self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext) -> AttemptOutcome:
+        prior = None
+        if spec.prior_policy is not None:
+            data = json.loads(Path(spec.prior_policy).read_text())
+            prior = Task.of(data["task"])
+            if spec.prior_task is not None and prior != spec.prior_task:
+                raise ValueError(f"prior policy {spec.prior_policy} was trained on {prior.label}, "
+                                 f"not {spec.prior_task.label}")
+        need = self.timesteps_to_solve(spec.task, prior, spec.seed)
+        curve: list[tuple[int, float]] = []
+        solved_at = None
+        t = 0
+        while t < spec.budget:
+            t = min(t + self.eval_every, spec.budget)
+            if self.seconds_per_eval:
+                time.sleep(self.seconds_per_eval)
+            ret = spec.threshold * min(1.0, t / need) if math.isfinite(need) else 0.0
+            curve.append((t, ret))
+            context.report(t, ret)
+            if t >= need:
+                solved_at = t
+                break
+            if context.cancelled():
+                break
+        path = spec.policy_path + POLICY_SUFFIX
+        used = solved_at if solved_at is not None else t
+        Path(path).write_text(json.dumps({"learner": "toy", "task": spec.task.params,
+                                          "prior": prior.params if prior else None,
+                                          "trained_timesteps": used}))
+        return AttemptOutcome(
+            solved=solved_at is not None,
+            timesteps=used,
+            curve=tuple(curve),
+            policy=path,
+            eval_timesteps=0,
+            info={"timesteps_needed": need if math.isfinite(need) else None},
+        )

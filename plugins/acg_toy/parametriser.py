@@ -1,0 +1,64 @@
+"""The toy parametriser and simulator."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from acg_core.errors import OptionError
+from acg_core.interfaces import ParameterSpec, Parametriser, Simulator
+from acg_core.task import Task
+
+__all__ = ["ToyParametriser", "ToySimulator"]
+
+
+class ToyParametriser(Parametriser):
+    """Parameters named by ``names``, each valid in ``[low, high]``.
+
+    :param names: the parameters a task dimension may use (default ``x, y, z, w``).
+    :param low: smallest valid value of every parameter (default 0).
+    :param high: largest valid value (default 10).
+    """
+
+    def __init__(self, names: Sequence[str] = ("x", "y", "z", "w"), low: float = 0.0,
+                 high: float = 10.0) -> None:
+        if isinstance(names, str) or not all(isinstance(n, str) and n for n in names) or not names:
+            raise OptionError("must be a list of parameter names", key="names", value=names,
+                              accepted='a non-empty list of strings, e.g. ["x", "y"]')
+        for key, value in (("low", low), ("high", high)):
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise OptionError("must be a finite number", key=key, value=value, accepted="a number")
+        if low >= high:
+            raise OptionError("must be less than high", key="low", value=low, accepted=f"< {high}")
+        self.names, self.low, self.high = tuple(names), float(low), float(high)
+
+    def parameters(self) -> Mapping[str, ParameterSpec]:
+        return {n: ParameterSpec(n, self.low, self.low, self.high, "", f"toy parameter {n}")
+                for n in self.names}
+
+    def default_dimensions(self) -> tuple[str, ...]:
+        return self.names[:2]
+
+    def physics(self, task: Task) -> dict[str, Any]:
+        self.validate(task)
+        return {"params": task.params, "mass": 1.0 + sum(task.values) / max(self.high, 1.0)}
+
+
+class ToySimulator(Simulator):
+    """Builds :class:`acg_core.testing.envs.PointMassEnv` with the physics' ``mass``.
+
+    :param max_steps: episode length (default 100).
+    """
+
+    def __init__(self, max_steps: int = 100) -> None:
+        if not isinstance(max_steps, int) or isinstance(max_steps, bool) or max_steps < 1:
+            raise OptionError("must be an integer >= 1", key="max_steps", value=max_steps,
+                              accepted="an integer >= 1")
+        self.max_steps = max_steps
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None):  # type: ignore[no-untyped-def]
+        from acg_core.testing.envs import PointMassEnv
+
+        return PointMassEnv(mass=float(physics.get("mass", 1.0)), max_steps=self.max_steps,
+                            render_mode=render_mode)
