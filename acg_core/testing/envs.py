@@ -30,7 +30,7 @@ class PointMassEnv(gym.Env):
                  render_mode: str | None = None) -> None:
         self.mass, self.dt, self.max_steps = float(mass), float(dt), int(max_steps)
         self.render_mode = render_mode
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-5.0, 5.0, shape=(2,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._state = np.zeros(2)
         self._steps = 0

@@ -1,0 +1,248 @@
+"""Contract checks as plain functions, usable without pytest.
+
+Each ``check_*`` raises ``AssertionError`` with a message that says what is wrong and what the
+contract asks for (see ``docs/plugins.md``). The ``*_CHECKS`` lists hold the individual checks so
+that a runner (``acg plugins check``) can report each one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import OptionError
+from ..interfaces import (
+    Attempt,
+    AttemptOutcome,
+    AttemptSpec,
+    CostFunction,
+    EnvFactory,
+    Learner,
+    NullContext,
+    ParameterSpec,
+    Parametriser,
+    Simulator,
+)
+from ..task import Dimension, Task, TaskSpace
+
+__all__ = [
+    "check_parametriser",
+    "check_simulator",
+    "check_learner",
+    "check_cost",
+    "PARAMETRISER_CHECKS",
+    "SIMULATOR_CHECKS",
+    "LEARNER_CHECKS",
+    "COST_CHECKS",
+    "PointMassSimulator",
+    "run_checks",
+]
+
+DOCS = "docs/plugins.md"
+
+
+def _fail(message: str) -> AssertionError:
+    return AssertionError(f"{message} (see {DOCS})")
+
+
+# --------------------------------------------------------------------------------------------
+# parametriser
+# --------------------------------------------------------------------------------------------
+def _corner_tasks(p: Parametriser) -> tuple[Task, Task]:
+    params = p.parameters()
+    dims = p.default_dimensions()
+    low = Task.of({d: params[d].low for d in dims})
+    high = Task.of({d: params[d].high for d in dims})
+    return low, high
+
+
+def check_parameters_declared(p: Parametriser) -> None:
+    params = p.parameters()
+    if not isinstance(params, Mapping) or not params:
+        raise _fail("parameters() must return a non-empty mapping name -> ParameterSpec")
+    for name, spec in params.items():
+        if not isinstance(spec, ParameterSpec) or spec.name != name:
+            raise _fail(f"parameters()[{name!r}] must be a ParameterSpec named {name!r}")
+        if not all(math.isfinite(v) for v in (spec.low, spec.default, spec.high)):
+            raise _fail(f"parameter {name!r}: low, default and high must be finite")
+        if not spec.low <= spec.default <= spec.high or spec.low == spec.high:
+            raise _fail(f"parameter {name!r}: need low <= default <= high and low < high, got "
+                        f"{spec.low}, {spec.default}, {spec.high}")
+    dims = p.default_dimensions()
+    if not dims or any(d not in params for d in dims):
+        raise _fail(f"default_dimensions() {dims} must be non-empty parameters of the family")
+
+
+def check_physics_serialisable(p: Parametriser) -> None:
+    for task in _corner_tasks(p):
+        physics = p.physics(task)
+        if not isinstance(physics, dict):
+            raise _fail(f"physics({task.label}) must return a dict")
+        try:
+            json.dumps(physics)
+        except (TypeError, ValueError) as exc:
+            raise _fail(f"physics({task.label}) must be JSON-serialisable: {exc}") from None
+
+
+def check_physics_depends_on_task(p: Parametriser) -> None:
+    low, high = _corner_tasks(p)
+    if p.physics(low) == p.physics(high):
+        raise _fail(f"physics() gives the same constants for {low.label} and {high.label}: a task "
+                    "dimension must change the physics")
+
+
+def check_rejects_out_of_range(p: Parametriser) -> None:
+    params = p.parameters()
+    name = p.default_dimensions()[0]
+    spec = params[name]
+    bad = Task.of({name: spec.high + max(1.0, abs(spec.high))})
+    try:
+        p.validate(bad)
+    except OptionError as exc:
+        if exc.key != name:
+            raise _fail(f"validate() must name the parameter {name!r}, named {exc.key!r}") from None
+    else:
+        raise _fail(f"validate() accepted {name} = {bad[name]} above its high {spec.high}; raise "
+                    "acg_core.errors.OptionError")
+    try:
+        p.validate(Task.of({"no-such-parameter": 1.0}))
+    except OptionError:
+        pass
+    else:
+        raise _fail("validate() accepted an unknown parameter; raise OptionError")
+
+
+def check_parametriser_picklable(p: Parametriser) -> None:
+    clone = pickle.loads(pickle.dumps(p))
+    for task in _corner_tasks(p):
+        if clone.physics(task) != p.physics(task):
+            raise _fail("a pickled copy of the parametriser gives other physics")
+
+
+PARAMETRISER_CHECKS: list[Callable[[Parametriser], None]] = [
+    check_parameters_declared,
+    check_physics_serialisable,
+    check_physics_depends_on_task,
+    check_rejects_out_of_range,
+    check_parametriser_picklable,
+]
+
+
+def check_parametriser(p: Parametriser) -> None:
+    """Run every parametriser check."""
+    if not isinstance(p, Parametriser):
+        raise _fail(f"{type(p).__name__} does not subclass acg_core.interfaces.Parametriser")
+    for check in PARAMETRISER_CHECKS:
+        check(p)
+
+
+# --------------------------------------------------------------------------------------------
+# simulator
+# --------------------------------------------------------------------------------------------
+def _rollout(env: Any, seed: int, steps: int) -> list[Any]:
+    import numpy as np
+
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [np.asarray(obs).copy()]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        trace.append((np.asarray(obs).copy(), float(reward)))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return trace
+
+
+def check_env_api(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+
+    env = sim.make_env(physics)
+    try:
+        if not isinstance(env, gymnasium.Env):
+            raise _fail(f"make_env() returned {type(env).__name__}, not a gymnasium.Env")
+        check_env(env.unwrapped, skip_render_check=True)
+    finally:
+        env.close()
+
+
+def check_env_deterministic(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    import numpy as np
+
+    a, b = sim.make_env(physics), sim.make_env(physics)
+    try:
+        ta, tb = _rollout(a, 123, 20), _rollout(b, 123, 20)
+    finally:
+        a.close()
+        b.close()
+    for x, y in zip(ta, tb):
+        xs = x if isinstance(x, tuple) else (x,)
+        ys = y if isinstance(y, tuple) else (y,)
+        for u, v in zip(xs, ys):
+            if not np.allclose(u, v):
+                raise _fail("two environments reset with the same seed and given the same actions "
+                            "diverged: seed every random source from reset(seed=...)")
+
+
+def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    import numpy as np
+
+    a, b = sim.make_env(physics), sim.make_env(physics)
+    try:
+        oa, _ = a.reset(seed=7)
+        ob, _ = b.reset(seed=7)
+        for _ in range(5):
+            a.step(a.action_space.high)
+        ob2, *_ = b.step(np.zeros(b.action_space.shape, dtype=b.action_space.dtype))
+        c = sim.make_env(physics)
+        try:
+            c.reset(seed=7)
+            oc, *_ = c.step(np.zeros(c.action_space.shape, dtype=c.action_space.dtype))
+        finally:
+            c.close()
+        if not np.allclose(ob2, oc):
+            raise _fail("stepping one environment changed another: make_env() must return "
+                        "independent environments (one physics client each)")
+    finally:
+        a.close()
+        b.close()
+
+
+def check_simulator_picklable(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    clone = pickle.loads(pickle.dumps(sim))
+    env = clone.make_env(physics)
+    env.close()
+
+
+SIMULATOR_CHECKS: list[Callable[[Simulator, Mapping[str, Any]], None]] = [
+    check_env_api,
+    check_env_deterministic,
+    check_envs_independent,
+    check_simulator_picklable,
+]
+
+
+def check_simulator(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    """Run every simulator check on environments built from ``physics``."""
+    if not isinstance(sim, Simulator):
+        raise _fail(f"{type(sim).__name__} does not subclass acg_core.interfaces.Simulator")
+    for check in SIMULATOR_CHECKS:
+        check(sim, physics)
+
+
+class PointMassSimulator(Simulator):
+    """A simulator of :class:`~acg_core.testing.envs.PointMassEnv`, for learner checks."""
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None):  # type: ignore[no-untyped-def]
+        from .envs import PointMassEnv
+
+        return PointMassEnv(mass=float(physics.get("mass", 1.0)), render_mode=render_mode)
+
+
+def point_mass_factory(mass: float = 1.0) -> EnvFactory:
+    return EnvFactory(PointMassSimulator(), Task.of({"mass": mass}), {"mass": mass})

@@ -1,0 +1,126 @@
+"""Contract suites as pytest mixin classes (fsspec's pattern).
+
+A plugin author writes, in their own test suite::
+
+    from acg_core.testing import LearnerContract
+
+    class TestMyLearner(LearnerContract):
+        def make_learner(self):
+            return MyLearner(eval_every=100)
+
+        def make_env_factory(self):
+            return my_env_factory()
+
+Fixtures are plain methods that raise ``NotImplementedError("must be overridden")``; nothing
+depends on a conftest the author cannot see. Optional methods (``budget``, ``threshold``,
+``deterministic``) have defaults.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from ..interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
+from . import checks, learner_checks
+
+__all__ = ["ParametriserContract", "SimulatorContract", "LearnerContract", "CostContract"]
+
+
+class ParametriserContract:
+    """Override :meth:`make_parametriser`."""
+
+    def make_parametriser(self) -> Parametriser:
+        raise NotImplementedError("must be overridden")
+
+    def test_parameters_declared(self) -> None:
+        checks.check_parameters_declared(self.make_parametriser())
+
+    def test_physics_serialisable(self) -> None:
+        checks.check_physics_serialisable(self.make_parametriser())
+
+    def test_physics_depends_on_task(self) -> None:
+        checks.check_physics_depends_on_task(self.make_parametriser())
+
+    def test_rejects_out_of_range(self) -> None:
+        checks.check_rejects_out_of_range(self.make_parametriser())
+
+    def test_parametriser_picklable(self) -> None:
+        checks.check_parametriser_picklable(self.make_parametriser())
+
+
+class SimulatorContract:
+    """Override :meth:`make_simulator` and :meth:`physics`."""
+
+    def make_simulator(self) -> Simulator:
+        raise NotImplementedError("must be overridden")
+
+    def physics(self) -> Mapping[str, Any]:
+        raise NotImplementedError("must be overridden")
+
+    def test_env_api(self) -> None:
+        checks.check_env_api(self.make_simulator(), self.physics())
+
+    def test_env_deterministic(self) -> None:
+        checks.check_env_deterministic(self.make_simulator(), self.physics())
+
+    def test_envs_independent(self) -> None:
+        checks.check_envs_independent(self.make_simulator(), self.physics())
+
+    def test_simulator_picklable(self) -> None:
+        checks.check_simulator_picklable(self.make_simulator(), self.physics())
+
+
+class LearnerContract:
+    """Override :meth:`make_learner` and :meth:`make_env_factory`; optionally :meth:`budget`,
+    :meth:`threshold` and :meth:`deterministic`."""
+
+    def make_learner(self) -> Learner:
+        raise NotImplementedError("must be overridden")
+
+    def make_env_factory(self) -> EnvFactory:
+        raise NotImplementedError("must be overridden")
+
+    def budget(self) -> int:
+        return 500
+
+    def threshold(self) -> float:
+        return 0.0
+
+    def deterministic(self) -> bool:
+        return True
+
+    def _run(self, check: Any, tmp_path: Any) -> None:
+        check(self.make_learner(), self.make_env_factory(), tmp_path, self.budget(), self.threshold())
+
+    def test_learner_picklable(self, tmp_path: Any) -> None:
+        self._run(learner_checks.check_learner_picklable, tmp_path)
+
+    def test_learner_scratch_within_budget(self, tmp_path: Any) -> None:
+        self._run(learner_checks.check_learner_scratch, tmp_path)
+
+    def test_learner_transfer(self, tmp_path: Any) -> None:
+        self._run(learner_checks.check_learner_transfer, tmp_path)
+
+    def test_learner_cancels(self, tmp_path: Any) -> None:
+        self._run(learner_checks.check_learner_cancels, tmp_path)
+
+    def test_learner_deterministic(self, tmp_path: Any) -> None:
+        if not self.deterministic():
+            import pytest
+
+            pytest.skip("the learner declares itself non-deterministic")
+        self._run(learner_checks.check_learner_deterministic, tmp_path)
+
+
+class CostContract:
+    """Override :meth:`make_cost`."""
+
+    def make_cost(self) -> CostFunction:
+        raise NotImplementedError("must be overridden")
+
+    def test_cost_finite(self) -> None:
+        learner_checks.check_cost_finite(self.make_cost())
+
+    def test_cost_deterministic(self) -> None:
+        learner_checks.check_cost_deterministic(self.make_cost())

@@ -1,0 +1,180 @@
+"""Contract checks for learners and cost functions."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..interfaces import (
+    Attempt,
+    AttemptOutcome,
+    AttemptSpec,
+    CostFunction,
+    EnvFactory,
+    Learner,
+    NullContext,
+)
+from ..task import Dimension, Task, TaskSpace
+from .checks import _fail
+
+__all__ = ["check_learner", "check_cost", "LEARNER_CHECKS", "COST_CHECKS"]
+
+_UNREACHABLE = 1e12
+
+
+def _spec(make_env: EnvFactory, workdir: Path, name: str, budget: int, threshold: float,
+          seed: int = 0, prior: str | None = None) -> AttemptSpec:
+    return AttemptSpec(task=make_env.task, budget=budget, seed=seed, threshold=threshold,
+                       policy_path=str(workdir / name), prior_policy=prior,
+                       prior_task=make_env.task if prior else None)
+
+
+def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutcome:
+    if not isinstance(out, AttemptOutcome):
+        raise _fail(f"learn() returned {type(out).__name__}, not AttemptOutcome")
+    if not 0 <= out.timesteps <= spec.budget:
+        raise _fail(f"learn() used {out.timesteps} timesteps with a budget of {spec.budget}")
+    steps = [t for t, _ in out.curve]
+    if steps != sorted(steps) or any(t > spec.budget for t in steps):
+        raise _fail(f"the learning curve's timesteps must be increasing and <= budget: {steps}")
+    if not all(math.isfinite(r) for _, r in out.curve):
+        raise _fail("the learning curve holds a non-finite return")
+    if out.solved:
+        if not out.curve or out.curve[-1][1] < spec.threshold:
+            raise _fail("solved=True, but the last evaluation is below the threshold")
+        if out.curve[-1][0] != out.timesteps:
+            raise _fail("a solved attempt's timesteps must equal the solving evaluation's")
+    if out.policy is None or not Path(out.policy).exists():
+        raise _fail(f"learn() must save its policy to a file and return its path, got {out.policy!r}")
+    reported = [t for t, _ in ctx.reports]
+    if not reported:
+        raise _fail("learn() never called context.report(timesteps, ...)")
+    if reported != sorted(reported) or reported[-1] > spec.budget:
+        raise _fail("context.report() timesteps must be non-decreasing and <= budget")
+    return out
+
+
+def check_learner_scratch(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
+                          threshold: float) -> None:
+    spec = _spec(make_env, workdir, "scratch", budget, _UNREACHABLE)
+    ctx = NullContext()
+    out = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
+    if out.solved:
+        raise _fail("solved an unreachable threshold")
+    if out.timesteps != budget:
+        raise _fail(f"an unsolved attempt must train the whole budget ({budget}), trained "
+                    f"{out.timesteps}")
+
+
+def check_learner_transfer(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
+                           threshold: float) -> None:
+    first = _spec(make_env, workdir, "prior", budget, threshold)
+    prior = learner.learn(first, make_env, NullContext())
+    spec = _spec(make_env, workdir, "transfer", budget, threshold, seed=1, prior=prior.policy)
+    ctx = NullContext()
+    _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
+
+
+def check_learner_deterministic(learner: Learner, make_env: EnvFactory, workdir: Path,
+                                budget: int, threshold: float) -> None:
+    a = learner.learn(_spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env, NullContext())
+    b = learner.learn(_spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env, NullContext())
+    if (a.solved, a.timesteps) != (b.solved, b.timesteps) or not all(
+        ta == tb and math.isclose(ra, rb, rel_tol=1e-6, abs_tol=1e-6)
+        for (ta, ra), (tb, rb) in zip(a.curve, b.curve)
+    ):
+        raise _fail("the same spec (same seed) gave different outcomes: seed every random source "
+                    "from spec.seed")
+
+
+class _CancelAfterFirst(NullContext):
+    def cancelled(self) -> bool:
+        return bool(self.reports)
+
+
+def check_learner_cancels(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
+                          threshold: float) -> None:
+    big = budget * 20
+    spec = _spec(make_env, workdir, "cancel", big, _UNREACHABLE)
+    out = learner.learn(spec, make_env, _CancelAfterFirst())
+    if out.timesteps >= big:
+        raise _fail("learn() ignored context.cancelled() and trained the whole budget")
+
+
+def check_learner_picklable(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
+                            threshold: float) -> None:
+    pickle.loads(pickle.dumps(learner))
+    pickle.loads(pickle.dumps(make_env))
+
+
+LEARNER_CHECKS: list[Callable[..., None]] = [
+    check_learner_picklable,
+    check_learner_scratch,
+    check_learner_transfer,
+    check_learner_cancels,
+    check_learner_deterministic,
+]
+
+
+def check_learner(learner: Learner, make_env: EnvFactory, workdir: str | Path, *, budget: int = 500,
+                  threshold: float = 0.0, deterministic: bool = True) -> None:
+    """Run every learner check with attempts of ``budget`` timesteps in ``workdir``.
+
+    :param threshold: a return the learner can reach within ``budget`` or not; only the
+        unreachable threshold of the scratch check is asserted on.
+    :param deterministic: also check that the same seed gives the same outcome.
+    """
+    if not isinstance(learner, Learner):
+        raise _fail(f"{type(learner).__name__} does not subclass acg_core.interfaces.Learner")
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    for check in LEARNER_CHECKS:
+        if check is check_learner_deterministic and not deterministic:
+            continue
+        check(learner, make_env, workdir, budget, threshold)
+
+
+# --------------------------------------------------------------------------------------------
+# cost
+# --------------------------------------------------------------------------------------------
+def _cost_space() -> TaskSpace:
+    return TaskSpace([Dimension.linspace("a", 0.0, 1.0, 3), Dimension.linspace("b", 0.0, 1.0, 3)])
+
+
+def _attempt(task: Task, timesteps: int, budget: int = 1000) -> Attempt:
+    return Attempt(method="plan", iteration=1, task=task, prior=None, budget=budget, seed=0,
+                   solved=True, timesteps=timesteps, curve=((timesteps, 1.0),))
+
+
+def check_cost_finite(cost: CostFunction) -> None:
+    space = _cost_space()
+    for task in space.tasks:
+        for t in (1, 500, 1000):
+            value = cost.cost(_attempt(task, t), task, space.target, space)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise _fail(f"cost() returned {value!r} for {task.label}; return a finite float")
+
+
+def check_cost_deterministic(cost: CostFunction) -> None:
+    space = _cost_space()
+    task = space.tasks[4]
+    a = cost.cost(_attempt(task, 300), task, space.target, space)
+    b = cost.cost(_attempt(task, 300), task, space.target, space)
+    clone = pickle.loads(pickle.dumps(cost))
+    c = clone.cost(_attempt(task, 300), task, space.target, space)
+    if not a == b == c:
+        raise _fail("cost() must be a pure function of its arguments (and survive pickling)")
+
+
+COST_CHECKS: list[Callable[[CostFunction], None]] = [check_cost_finite, check_cost_deterministic]
+
+
+def check_cost(cost: CostFunction) -> None:
+    """Run every cost check."""
+    if not isinstance(cost, CostFunction):
+        raise _fail(f"{type(cost).__name__} does not subclass acg_core.interfaces.CostFunction")
+    for check in COST_CHECKS:
+        check(cost)
