@@ -1,1 +1,77 @@
-"""The parametric double inverted pendulum (placeholder until the pendulum plugin lands)."""
+"""The parametric double inverted pendulum: the paper's task family, on MuJoCo and PyBullet.
+
+Registers, through the ``acg`` entry-point group,
+
+* the parametriser ``pendulum`` (:class:`PendulumParametriser`), and
+* the simulators ``mujoco`` (:class:`MujocoSimulator`) and ``pybullet``
+  (:class:`PybulletSimulator`),
+
+and, when imported, the gymnasium environment ``acg/DoubleInvertedPendulum-v0``::
+
+    import gymnasium as gym
+    import acg_pendulum  # registers the id (or write "acg_pendulum:acg/DoubleInvertedPendulum-v0")
+
+    env = gym.make("acg/DoubleInvertedPendulum-v0", length1=0.3, length2=1.1, backend="pybullet")
+
+Gymnasium 1.x has no entry-point discovery of third-party environments, hence the import (or
+the ``module:`` prefix, which makes ``gym.make`` import the module itself). The physics, the
+presets and the reward are documented in ``docs/pendulum.md``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from acg_core.plugin import impl
+
+from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants
+from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv
+from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid
+from .simulators import MujocoSimulator, PybulletSimulator
+
+__all__ = [
+    "ENV_ID",
+    "OBSERVATION_NAMES",
+    "PAPER_VALUES",
+    "PARAMETERS",
+    "PRESETS",
+    "DEFAULT_PRESET",
+    "DoubleInvertedPendulumEnv",
+    "PendulumParametriser",
+    "MujocoSimulator",
+    "PybulletSimulator",
+    "paper_grid",
+    "register_env",
+    "resolve_constants",
+]
+
+
+def register_env() -> None:
+    """Register ``acg/DoubleInvertedPendulum-v0`` with gymnasium (idempotent).
+
+    No ``max_episode_steps``: the environment truncates itself after its ``episode_steps``
+    constant, which is a keyword argument like every other constant.
+    """
+    import gymnasium
+
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="acg_pendulum.env:DoubleInvertedPendulumEnv")
+
+
+register_env()
+
+
+@impl
+def acg_register_parametrisers(register: Any) -> None:
+    register.add("pendulum", PendulumParametriser,
+                 description="double inverted pendulum on a cart; pole lengths (and any "
+                             "constant) as dimensions; presets roboschool, gymnasium")
+
+
+@impl
+def acg_register_simulators(register: Any) -> None:
+    register.add("mujoco", MujocoSimulator,
+                 description="acg/DoubleInvertedPendulum-v0 on MuJoCo (model built in memory)")
+    register.add("pybullet", PybulletSimulator,
+                 description="acg/DoubleInvertedPendulum-v0 on PyBullet (DIRECT, one client "
+                             "per env)")

@@ -38,7 +38,7 @@ from gymnasium import spaces
 
 from acg_core.errors import OptionError
 
-from .constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT, resolve_constants
+from .constants import DEFAULT_PRESET, PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT, resolve_constants
 
 __all__ = ["Backend", "DoubleInvertedPendulumEnv", "BACKENDS", "OBSERVATION_NAMES", "ENV_ID"]
 
@@ -120,7 +120,7 @@ class DoubleInvertedPendulumEnv(gym.Env):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise OptionError("unsupported render mode", key="render_mode", value=render_mode,
                               accepted="None, " + ", ".join(self.metadata["render_modes"]))
-        self.constants = resolve_constants(preset or "roboschool", **constants)
+        self.constants = resolve_constants(preset or DEFAULT_PRESET, **constants)
         self.backend_name = backend
         self.render_mode = render_mode
         self.render_width, self.render_height = int(render_width), int(render_height)

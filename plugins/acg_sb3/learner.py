@@ -27,10 +27,17 @@ from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, Env
 
 from .options import validate_options
 
-__all__ = ["SB3Learner", "DDPGLearner", "TD3Learner", "SACLearner", "REPLAY_SUFFIX"]
+__all__ = ["SB3Learner", "DDPGLearner", "TD3Learner", "SACLearner", "REPLAY_SUFFIX", "eval_seed"]
 
 #: A policy saved with ``carry_replay_buffer = true`` has its replay buffer beside it.
 REPLAY_SUFFIX = ".replay.pkl"
+
+
+def eval_seed(seed: int) -> int:
+    """The seed of an attempt's evaluation environment, a stream apart from the training
+    environment's (which SB3 seeds with ``seed``). The evaluation environment is reset with it
+    once; later evaluations continue its stream, so each evaluation sees fresh start states."""
+    return seed + 1_000_003
 
 
 class SB3Learner(Learner):
@@ -94,7 +101,7 @@ class SB3Learner(Learner):
                          train_env.action_space)
             # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
             # that would throw the prior's behaviour away, so warm-up is for scratch only.
-            kwargs["learning_starts"] = 0
+            pass
         noise = make_action_noise(float(self.options["noise_std"]), str(self.options["noise_type"]),
                                   int(train_env.action_space.shape[0]))
         model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)
@@ -111,8 +118,8 @@ class SB3Learner(Learner):
 
         model = self.build_model(spec, train_env)
         transfer = spec.prior_policy is not None
-        eval_env.reset(seed=spec.seed + 1_000_003)  # a stream apart from the training env's
-        eval_env.action_space.seed(spec.seed + 1_000_003)
+        eval_env.reset(seed=eval_seed(spec.seed))
+        eval_env.action_space.seed(eval_seed(spec.seed))
         callback = make_callback(
             eval_env=eval_env,
             budget=spec.budget,

@@ -1,0 +1,36 @@
+"""``acg config check``."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from ..components import build_components
+from ..config import load_config
+from . import user_errors
+
+__all__ = ["app"]
+
+app = typer.Typer(help="Validate configurations.", no_args_is_help=True)
+
+
+@app.command("check")
+@user_errors
+def check(config: Annotated[str, typer.Argument(help="the TOML configuration")]) -> None:
+    """Validate CONFIG fully (plugins, options, ranges) without running anything."""
+    cfg = load_config(config)
+    comps = build_components(cfg)
+    space = comps.space
+    dims = ", ".join(f"{d.name} {len(d.values)} values {d.values[0]:g}…{d.values[-1]:g}"
+                     for d in space.dimensions)
+    typer.echo(f"{config}: ok")
+    typer.echo(f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
+               f"target {space.target.label}")
+    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, threshold {cfg.threshold:g}, "
+               f"seed {cfg.seed}")
+    for kind in ("parametriser", "simulator", "learner", "cost"):
+        c = cfg.component(kind)
+        opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
+        typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))
+    typer.echo(f"  fingerprint {cfg.fingerprint()}")

@@ -1,0 +1,123 @@
+"""``acg plugins list`` and ``acg plugins check``."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from typing import Annotated, Any, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ..config import load_config
+from ..errors import PluginError
+from ..plugin.manager import KINDS, get_plugin_manager
+from . import user_errors
+
+__all__ = ["app"]
+
+app = typer.Typer(help="List and check installed plugins.", no_args_is_help=True)
+
+
+@app.command("list")
+@user_errors
+def list_plugins(as_json: Annotated[bool, typer.Option("--json", help="machine-readable output")] = False) -> None:
+    """Every component: kind, name, providing plugin, distribution and version."""
+    pm = get_plugin_manager()
+    comps = pm.components()
+    if as_json:
+        typer.echo(json.dumps({
+            "components": [c.to_dict() for c in comps],
+            "failures": [{"plugin": f.plugin, "distribution": f.distribution, "error": f.error}
+                         for f in pm.failures],
+        }, indent=2))
+        return
+    table = Table("kind", "name", "plugin", "distribution", "version", "description")
+    for c in comps:
+        table.add_row(c.kind, c.name, c.plugin, c.distribution, c.version, c.description)
+    console = Console()
+    console.print(table)
+    for f in pm.failures:
+        typer.echo(f"failed to load plugin '{f.plugin}' ({f.distribution}): {f.error}", err=True)
+
+
+def _physics_for(sim: Any, config: str | None, sim_name: str) -> tuple[Any, str]:
+    if config:
+        from ..components import build_components
+
+        cfg = load_config(config)
+        comps = build_components(cfg)
+        return comps.parametriser.physics(comps.space.initial), f"initial task of {config}"
+    default = getattr(sim, "default_physics", None)
+    if callable(default):
+        physics = default()
+        if physics is not None:
+            return physics, "the simulator's default_physics()"
+    pm = get_plugin_manager()
+    if sim_name in pm.names("parametriser"):
+        from ..task import Task
+
+        par = pm.create("parametriser", sim_name, {})
+        params = par.parameters()
+        task = Task.of({d: params[d].default for d in par.default_dimensions()})
+        return par.physics(task), f"defaults of parametriser '{sim_name}'"
+    return None, ""
+
+
+@app.command("check")
+@user_errors
+def check(name: Annotated[str, typer.Argument(help="component name (every kind that has it is checked)")],
+          kind: Annotated[Optional[str], typer.Option("--kind", help=f"only this kind: {', '.join(KINDS)}")] = None,
+          config: Annotated[Optional[str], typer.Option("--config", help="take options and physics from this config")] = None,
+          budget: Annotated[int, typer.Option("--budget", help="timesteps per learner check attempt")] = 300) -> None:
+    """Run the contract checks of acg_core.testing on an installed component."""
+    from .. import testing
+    from ..testing import checks, learner_checks
+
+    pm = get_plugin_manager()
+    kinds = [kind] if kind else [k for k in KINDS if name in pm.names(k)]
+    if kind and kind not in KINDS:
+        raise PluginError(f"unknown kind {kind!r} (accepted: {', '.join(KINDS)})")
+    if not kinds:
+        every = sorted({c.name for c in pm.components()})
+        raise PluginError(f"no component named {name!r} (available: {', '.join(every)})")
+    options: dict[str, dict[str, Any]] = {}
+    if config:
+        cfg = load_config(config)
+        options = {k: cfg.component(k).options for k in KINDS if cfg.component(k).name == name}
+    failures = 0
+    for k in kinds:
+        comp = pm.create(k, name, options.get(k, {}))
+        typer.echo(f"{k} '{name}' ({pm.get(k, name).plugin}, {pm.get(k, name).distribution}):")
+        if k == "parametriser":
+            runs = [(c.__name__, lambda c=c: c(comp)) for c in checks.PARAMETRISER_CHECKS]
+        elif k == "simulator":
+            physics, source = _physics_for(comp, config, name)
+            if physics is None:
+                typer.echo("  skipped: no physics to build an environment from; pass --config")
+                continue
+            typer.echo(f"  physics: {source}")
+            runs = [(c.__name__, lambda c=c: c(comp, physics)) for c in checks.SIMULATOR_CHECKS]
+        elif k == "learner":
+            factory = testing.point_mass_factory()
+            workdir = tempfile.mkdtemp(prefix="acg-check-")
+            from pathlib import Path
+
+            runs = [(c.__name__, lambda c=c: c(comp, factory, Path(workdir), budget, 0.0))
+                    for c in learner_checks.LEARNER_CHECKS]
+        else:
+            runs = [(c.__name__, lambda c=c: c(comp)) for c in learner_checks.COST_CHECKS]
+        for check_name, run in runs:
+            try:
+                run()
+            except AssertionError as exc:
+                failures += 1
+                typer.echo(f"  FAIL {check_name}: {exc}")
+            except Exception as exc:  # a crash is a failed check too, reported, not a traceback
+                failures += 1
+                typer.echo(f"  FAIL {check_name}: {type(exc).__name__}: {exc}")
+            else:
+                typer.echo(f"  ok   {check_name}")
+    typer.echo(f"{failures} failed" if failures else "all checks passed")
+    raise typer.Exit(1 if failures else 0)

@@ -1,0 +1,335 @@
+"""The live view of ``acg plan`` and the plain event log.
+
+:class:`LiveState` folds the engine's events into what the screen shows; :func:`render` is a
+pure function of it (tested on its text); :class:`LiveView` drives ``rich.live.Live`` with it.
+:class:`PlainLog` prints one line per event instead, for ``--plain`` and non-terminals.
+
+Cells of the task grid: ``·`` pending, ``▶ 40%`` running, timesteps on a grey that darkens with
+the fraction of the budget used (solved), ``■■`` on black (difficult), ``╱╱╱`` (pruned or
+removed), ``★`` (chosen: on the curriculum's path), ``◎`` the target.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import IO, Any
+
+from rich.console import Console, Group, RenderableType
+from rich.live import Live
+from rich.progress_bar import ProgressBar
+from rich.table import Table
+from rich.text import Text
+
+from .events import (
+    AttemptFinished,
+    AttemptProgressed,
+    AttemptsDiscarded,
+    AttemptStarted,
+    Event,
+    IterationFinished,
+    IterationStarted,
+    RunFinished,
+    RunStarted,
+    TaskChosen,
+    TasksPruned,
+)
+from .task import Task, TaskSpace, format_value
+
+__all__ = ["LiveState", "render", "LiveView", "PlainLog", "format_steps", "format_seconds"]
+
+
+def format_steps(n: float | None) -> str:
+    """``950``, ``12.3k``, ``1.20M``."""
+    if n is None:
+        return "-"
+    n = float(n)
+    if n < 1000:
+        return f"{n:.0f}"
+    if n < 1_000_000:
+        return f"{n / 1000:.1f}k"
+    return f"{n / 1e6:.2f}M"
+
+
+def format_seconds(s: float) -> str:
+    s = max(0, int(round(s)))
+    h, rem = divmod(s, 3600)
+    m, sec = divmod(rem, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+@dataclass
+class Cell:
+    status: str = "pending"  # pending | running | solved | difficult | pruned | error
+    timesteps: int | None = None
+    budget: int | None = None
+    progress: int = 0
+    chosen_at: int | None = None
+
+
+@dataclass
+class LiveState:
+    """What the live view knows, folded from events."""
+
+    method: str = ""
+    space: TaskSpace | None = None
+    iteration: int = 0
+    prior: Task | None = None
+    budget: int = 0
+    workers: int = 1
+    started: float = field(default_factory=time.monotonic)
+    cells: dict[Task, Cell] = field(default_factory=dict)
+    running: dict[Task, tuple[int, int]] = field(default_factory=dict)
+    path: list[Task] = field(default_factory=list)
+    search_timesteps: int = 0
+    attempts: int = 0
+    reused: int = 0
+    status: str = "running"
+    last: str = ""
+    now: float | None = None  # fixed clock for tests
+
+    def clock(self) -> float:
+        return self.now if self.now is not None else time.monotonic()
+
+    def apply(self, event: Event) -> None:
+        if isinstance(event, RunStarted):
+            self.method, self.space, self.workers = event.method, event.space, event.workers
+            self.cells = {t: Cell() for t in event.space.tasks}
+        elif isinstance(event, IterationStarted):
+            self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
+            for t in event.candidates:
+                self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
+            self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
+        elif isinstance(event, AttemptStarted):
+            self.running[event.task] = (0, event.budget)
+            self.cells.setdefault(event.task, Cell()).status = "running"
+        elif isinstance(event, AttemptProgressed):
+            if event.task in self.running:
+                self.running[event.task] = (event.timesteps, event.budget)
+        elif isinstance(event, AttemptFinished):
+            a = event.attempt
+            self.running.pop(a.task, None)
+            cell = self.cells.setdefault(a.task, Cell())
+            cell.timesteps, cell.budget = a.timesteps, a.budget
+            cell.status = ("error" if a.error else "solved" if a.solved
+                           else "pending" if a.cancelled else "difficult")
+            self.attempts += 1
+            self.reused += int(event.reused)
+            self.search_timesteps += a.timesteps
+            self.last = (f"{a.label} {'solved' if a.solved else 'not solved'} in "
+                         f"{format_steps(a.timesteps)}" + (" (reused)" if event.reused else ""))
+        elif isinstance(event, AttemptsDiscarded):
+            for a in event.attempts:
+                self.search_timesteps -= a.timesteps
+                self.cells[a.task].status = "pending"
+        elif isinstance(event, TaskChosen):
+            self.path.append(event.task)
+            self.cells[event.task].chosen_at = event.iteration
+            self.last = f"iteration {event.iteration}: chose {event.task.label}"
+        elif isinstance(event, TasksPruned):
+            for t in (*event.solved, *event.not_between):
+                if self.cells[t].chosen_at is None:
+                    self.cells[t].status = "pruned"
+        elif isinstance(event, IterationFinished):
+            if event.iteration == 0 and event.solved and not self.path:
+                self.path.append(event.solved[0])
+                self.cells[event.solved[0]].chosen_at = 0
+        elif isinstance(event, RunFinished):
+            self.status = event.status
+            self.last = f"run {event.status}"
+
+    def estimate_left(self) -> float | None:
+        """Seconds until this iteration ends at the latest: the timesteps still allowed to the
+        running and pending attempts, at the throughput seen so far."""
+        elapsed = self.clock() - self.started
+        done = self.search_timesteps + sum(t for t, _ in self.running.values())
+        if done <= 0 or elapsed <= 0:
+            return None
+        rate = done / elapsed
+        pending = sum(1 for c in self.cells.values() if c.status == "pending" and c.budget)
+        left = pending * self.budget + sum(b - t for t, b in self.running.values())
+        return left / rate
+
+
+_STYLE = {
+    "pending": "dim",
+    "running": "bold yellow",
+    "difficult": "white on black",
+    "pruned": "grey50",
+    "error": "bold white on red",
+}
+
+
+def _cell_text(task: Task, cell: Cell, state: LiveState) -> Text:
+    target = state.space.target if state.space else None
+    if cell.status == "running":
+        t, b = state.running.get(task, (0, cell.budget or 1))
+        text, style = f"▶{100 * t / max(b, 1):3.0f}%", _STYLE["running"]
+    elif cell.status == "solved":
+        frac = min(1.0, (cell.timesteps or 0) / max(cell.budget or 1, 1))
+        grey = 93 - int(frac * 43)  # grey93 (few timesteps) .. grey50 (the whole budget)
+        text, style = format_steps(cell.timesteps), f"black on grey{grey}"
+    elif cell.status == "difficult":
+        text, style = "■■■■", _STYLE["difficult"]
+    elif cell.status == "pruned":
+        text, style = "╱╱╱╱", _STYLE["pruned"]
+    elif cell.status == "error":
+        text, style = "err!", _STYLE["error"]
+    else:
+        text, style = ("◎" if task == target else "·"), _STYLE["pending"]
+    if cell.chosen_at is not None:
+        text = f"★{text}" if cell.status != "pruned" else f"★{format_steps(cell.timesteps)}"
+        style += " bold underline"
+    return Text(f"{text:^7}", style=style)
+
+
+def _grid(state: LiveState) -> RenderableType:
+    space = state.space
+    assert space is not None
+    dims = space.dimensions
+    if len(dims) == 1:
+        table = Table(show_header=True, box=None, pad_edge=False)
+        for v in dims[0].values:
+            table.add_column(format_value(v), justify="center")
+        table.add_row(*[_cell_text(t, state.cells[t], state) for t in space.tasks])
+        table.title = dims[0].name
+        return table
+    if len(dims) == 2:
+        d1, d2 = dims
+        table = Table(box=None, pad_edge=False, title=f"{d2.name} ↑   {d1.name} →")
+        table.add_column("", justify="right", style="bold")
+        for v in d1.values:
+            table.add_column(format_value(v), justify="center")
+        for v2 in reversed(d2.values):
+            row = [Text(format_value(v2))]
+            for v1 in d1.values:
+                task = space.task({d1.name: v1, d2.name: v2})
+                row.append(_cell_text(task, state.cells[task], state))
+            table.add_row(*row)
+        return table
+    table = Table(box=None, title="tasks")
+    table.add_column("task")
+    table.add_column("state")
+    for t in space.tasks:
+        cell = state.cells[t]
+        table.add_row(t.label, _cell_text(t, cell, state))
+    return table
+
+
+def render(state: LiveState) -> RenderableType:
+    """The whole screen for ``state``."""
+    if state.space is None:
+        return Text("starting…")
+    elapsed = state.clock() - state.started
+    left = state.estimate_left()
+    prior = state.prior.label if state.prior else "scratch"
+    header = Text.assemble(
+        (f"acg {state.method}", "bold"),
+        f" · iteration {state.iteration} · prior {prior} · budget {format_steps(state.budget)}"
+        f" · elapsed {format_seconds(elapsed)}",
+        f" · iteration ends in ≤ ~{format_seconds(left)}" if left is not None and state.running else "",
+        f" · {state.status}" if state.status != "running" else "",
+    )
+    parts: list[RenderableType] = [header, _grid(state)]
+    if state.running:
+        bars = Table(box=None, show_header=False, pad_edge=False)
+        bars.add_column(justify="right")
+        bars.add_column(width=30)
+        bars.add_column()
+        for task, (t, b) in sorted(state.running.items()):
+            bars.add_row(task.label, ProgressBar(total=max(b, 1), completed=t, width=30),
+                         f"{format_steps(t)}/{format_steps(b)}")
+        parts.append(bars)
+    path = " → ".join(t.label for t in state.path) or "-"
+    parts.append(Text(
+        f"path {path}\nsearch timesteps {format_steps(state.search_timesteps)} · attempts "
+        f"{state.attempts} ({state.reused} reused) · workers {state.workers}"))
+    parts.append(Text("· pending  ▶ running  grey: solved (timesteps)  ■ difficult  ╱ pruned  "
+                      "★ chosen  ◎ target", style="dim"))
+    if state.last:
+        parts.append(Text(state.last, style="italic"))
+    return Group(*parts)
+
+
+class LiveView:
+    """A listener that keeps a ``rich`` live screen up to date."""
+
+    def __init__(self, console: Console | None = None) -> None:
+        import threading
+
+        self.state = LiveState()
+        self.console = console or Console()
+        self._lock = threading.Lock()
+        self._live = Live(console=self.console, refresh_per_second=8, transient=False,
+                          get_renderable=self._render)
+
+    def _render(self) -> RenderableType:
+        with self._lock:
+            return render(self.state)
+
+    def __enter__(self) -> LiveView:
+        self._live.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._live.refresh()
+        self._live.__exit__(*exc)
+
+    def __call__(self, event: Event) -> None:
+        with self._lock:
+            self.state.apply(event)
+
+
+class PlainLog:
+    """A listener that prints one plain line per event (progress events are skipped)."""
+
+    def __init__(self, stream: IO[str] | None = None) -> None:
+        import sys
+
+        self.stream = stream or sys.stdout
+        self.started = time.monotonic()
+
+    def __enter__(self) -> PlainLog:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.stream.flush()
+
+    def line(self, event: Event) -> str | None:
+        e: Any = event
+        if isinstance(event, AttemptProgressed):
+            return None
+        if isinstance(event, RunStarted):
+            body = f"method={e.method} tasks={len(e.space)} seed={e.seed} budget={e.budget} workers={e.workers}"
+        elif isinstance(event, IterationStarted):
+            prior = e.prior.label if e.prior else "scratch"
+            body = f"iteration={e.iteration} prior={prior} budget={e.budget} candidates={len(e.candidates)}"
+        elif isinstance(event, AttemptStarted):
+            prior = e.prior.label if e.prior else "scratch"
+            body = f"iteration={e.iteration} task={e.task.label} prior={prior} budget={e.budget} seed={e.seed}"
+        elif isinstance(event, AttemptFinished):
+            a = e.attempt
+            state = "error" if a.error else "solved" if a.solved else "cancelled" if a.cancelled else "difficult"
+            body = (f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
+                    f"wall={a.wall_seconds:.2f}s" + (" reused" if e.reused else ""))
+        elif isinstance(event, AttemptsDiscarded):
+            body = f"iteration={e.iteration} discarded={','.join(a.label for a in e.attempts)}"
+        elif isinstance(event, TaskChosen):
+            body = f"iteration={e.iteration} chosen={e.task.label} cost={e.cost:.4g}"
+        elif isinstance(event, TasksPruned):
+            body = (f"iteration={e.iteration} removed_solved={','.join(t.label for t in e.solved) or '-'} "
+                    f"pruned={','.join(t.label for t in e.not_between) or '-'}")
+        elif isinstance(event, IterationFinished):
+            body = (f"iteration={e.iteration} solved={len(e.solved)} "
+                    f"difficult={','.join(t.label for t in e.difficult) or '-'}")
+        elif isinstance(event, RunFinished):
+            totals = e.result.get("totals", {})
+            body = f"method={e.method} status={e.status} " + " ".join(f"{k}={v}" for k, v in totals.items())
+        else:  # pragma: no cover
+            body = repr(event)
+        return f"[{time.monotonic() - self.started:8.2f}s] {event.kind:<18} {body}"
+
+    def __call__(self, event: Event) -> None:
+        text = self.line(event)
+        if text is not None:
+            print(text, file=self.stream, flush=True)

@@ -1,0 +1,77 @@
+"""The ``mujoco`` and ``pybullet`` simulators: both build ``acg/DoubleInvertedPendulum-v0``
+through ``gymnasium.make``, differing only in the backend (and its engine options).
+
+They hold only their options, so they pickle into worker processes; every environment they
+make is independent and owns its engine (a MuJoCo model, or a PyBullet DIRECT client).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+
+from acg_core.errors import OptionError
+from acg_core.interfaces import Simulator
+
+from .env import ENV_ID
+
+__all__ = ["MujocoSimulator", "PybulletSimulator", "make_env", "INTEGRATOR_NAMES"]
+
+#: MuJoCo integrators (:data:`acg_pendulum.mujoco_backend.INTEGRATORS`, named without
+#: importing mujoco).
+INTEGRATOR_NAMES = ("RK4", "Euler", "implicit", "implicitfast")
+
+
+def make_env(backend: str, physics: Mapping[str, Any], *, render_mode: str | None = None,
+             backend_options: Mapping[str, Any] | None = None) -> gym.Env:
+    """``gymnasium.make("acg/DoubleInvertedPendulum-v0", backend=..., **physics)``."""
+    from . import register_env
+
+    register_env()
+    return gym.make(ENV_ID, backend=backend, render_mode=render_mode,
+                    backend_options=dict(backend_options or {}), **dict(physics))
+
+
+class MujocoSimulator(Simulator):
+    """The pendulum on MuJoCo, its model built in memory for each task.
+
+    :param integrator: ``"RK4"`` (default, as gymnasium's model), ``"Euler"``, ``"implicit"``
+        or ``"implicitfast"``.
+    """
+
+    def __init__(self, integrator: str = "RK4") -> None:
+        if integrator not in INTEGRATOR_NAMES:
+            raise OptionError("unknown MuJoCo integrator", key="integrator", value=integrator,
+                              accepted=", ".join(INTEGRATOR_NAMES))
+        self.integrator = integrator
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
+        return make_env("mujoco", physics, render_mode=render_mode,
+                        backend_options={"integrator": self.integrator})
+
+    def __repr__(self) -> str:
+        return f"MujocoSimulator(integrator={self.integrator!r})"
+
+
+class PybulletSimulator(Simulator):
+    """The pendulum on PyBullet (DIRECT mode, one physics client per environment).
+
+    :param solver_iterations: constraint-solver iterations per timestep (default 50; only the
+        rail limit uses the solver).
+    """
+
+    def __init__(self, solver_iterations: int = 50) -> None:
+        if isinstance(solver_iterations, bool) or not isinstance(solver_iterations, int) \
+                or not 1 <= solver_iterations <= 1000:
+            raise OptionError("must be a whole number", key="solver_iterations",
+                              value=solver_iterations, accepted="an integer in [1, 1000]")
+        self.solver_iterations = solver_iterations
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
+        return make_env("pybullet", physics, render_mode=render_mode,
+                        backend_options={"solver_iterations": self.solver_iterations})
+
+    def __repr__(self) -> str:
+        return f"PybulletSimulator(solver_iterations={self.solver_iterations})"

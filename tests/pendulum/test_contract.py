@@ -1,0 +1,41 @@
+"""The pendulum plugins pass the contract suites of :mod:`acg_core.testing`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from acg_core.task import Task
+from acg_core.testing import ParametriserContract, SimulatorContract
+
+from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
+
+
+def _physics() -> Mapping[str, Any]:
+    return PendulumParametriser().physics(Task.of({"length1": 0.3, "length2": 1.1}))
+
+
+class TestPendulumParametriser(ParametriserContract):
+    def make_parametriser(self) -> PendulumParametriser:
+        return PendulumParametriser()
+
+
+class TestGymnasiumPresetParametriser(ParametriserContract):
+    def make_parametriser(self) -> PendulumParametriser:
+        return PendulumParametriser(preset="gymnasium", pole_mass=6.0)
+
+
+class TestMujocoSimulator(SimulatorContract):
+    def make_simulator(self) -> MujocoSimulator:
+        return MujocoSimulator()
+
+    def physics(self) -> Mapping[str, Any]:
+        return _physics()
+
+
+class TestPybulletSimulator(SimulatorContract):
+    def make_simulator(self) -> PybulletSimulator:
+        return PybulletSimulator()
+
+    def physics(self) -> Mapping[str, Any]:
+        return _physics()

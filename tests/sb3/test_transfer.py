@@ -1,0 +1,166 @@
+"""Transfer semantics: an attempt with a prior starts from all of the prior's networks, acts
+with the prior's policy from step 0 (never random warm-up), starts with an empty replay buffer
+unless told otherwise, and refuses a prior whose spaces differ from the task's."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from acg_core.interfaces import EnvFactory, NullContext
+from acg_core.task import Task
+from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
+from acg_sb3.backends import jax_available
+from acg_sb3.evaluation import evaluate
+from acg_sb3.learner import eval_seed
+
+import sb3_helpers
+from sb3_helpers import GymSimulator, point_factory, spec
+
+CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
+BACKENDS = ["torch", pytest.param("jax", marks=pytest.mark.skipif(
+    not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])"))]
+FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
+
+
+def make_prior(tmp_path: Path, algorithm: str = "ddpg", backend: str = "torch", **options) -> str:
+    """A prior trained for 150 steps (so it is neither the initialisation nor random)."""
+    learner = CLASSES[algorithm](**{**FAST, **options}, backend=backend)
+    out = learner.learn(spec(tmp_path, f"prior-{algorithm}-{backend}", budget=150),
+                        point_factory(), NullContext())
+    return str(out.policy)
+
+
+def load(algorithm: str, backend: str, path: str):
+    if backend == "torch":
+        import stable_baselines3 as lib
+    else:
+        import sbx as lib
+    return getattr(lib, algorithm.upper()).load(path, device="cpu")
+
+
+def training_steps() -> list[tuple[np.ndarray, np.ndarray]]:
+    """The recorded steps of the first environment stepped (the training env: evaluation
+    comes only after eval_every training steps)."""
+    first = sb3_helpers.ACTIONS[0][0]
+    return [(o, a) for env_id, o, a in sb3_helpers.ACTIONS if env_id == first]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("algorithm", ["ddpg", "td3"])
+def test_transfer_acts_with_the_prior_from_step_0(algorithm: str, backend: str,
+                                                  tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path, algorithm, backend)
+    prior = load(algorithm, backend, prior_path)
+    sb3_helpers.ACTIONS.clear()
+    # learning_starts = 1000 is the scratch warm-up: on transfer it must not make actions random.
+    learner = CLASSES[algorithm](eval_every=500, eval_episodes=1, learning_starts=1000,
+                                 noise_std=0.0, transfer_learning_starts=60, backend=backend)
+    learner.learn(spec(tmp_path, budget=60, prior=prior_path), point_factory(record=True),
+                  NullContext())
+    steps = training_steps()
+    assert len(steps) == 60
+    for obs, action in steps:  # no update before step 60: every action is the prior's
+        expected, _ = prior.predict(obs, deterministic=True)
+        np.testing.assert_allclose(action, expected, atol=1e-5)
+
+
+def test_transfer_with_noise_is_the_prior_action_plus_small_noise(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path)
+    prior = load("ddpg", "torch", prior_path)
+    sb3_helpers.ACTIONS.clear()
+    learner = DDPGLearner(eval_every=500, learning_starts=1000, noise_std=0.1)
+    learner.learn(spec(tmp_path, budget=40, prior=prior_path), point_factory(record=True),
+                  NullContext())
+    steps = training_steps()
+    first_obs, first_action = steps[0]
+    expected, _ = prior.predict(first_obs, deterministic=True)
+    assert abs(float(first_action[0] - expected[0])) < 0.5  # 5 sigma, not a uniform sample
+    diffs = [abs(float(a[0] - prior.predict(o, deterministic=True)[0][0])) for o, a in steps[:10]]
+    assert 0 < np.mean(diffs) < 0.2  # noise is on (not 0), and small (uniform would be ~0.5+)
+
+
+def test_scratch_attempt_does_use_random_warm_up(tmp_path: Path) -> None:
+    """The contrast to the transfer tests: from scratch, learning_starts means random actions."""
+    sb3_helpers.ACTIONS.clear()
+    out = DDPGLearner(eval_every=500, learning_starts=1000, noise_std=0.0).learn(
+        spec(tmp_path, budget=40), point_factory(record=True), NullContext())
+    model = load("ddpg", "torch", str(out.policy))  # no update happened: this is the initial policy
+    diffs = [abs(float(a[0] - model.predict(o, deterministic=True)[0][0]))
+             for o, a in training_steps()]
+    assert np.mean(diffs) > 0.2
+
+
+@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
+def test_transfer_copies_every_network(algorithm: str, tmp_path: Path) -> None:
+    import torch
+
+    prior_path = make_prior(tmp_path, algorithm)
+    prior = load(algorithm, "torch", prior_path)
+    learner = CLASSES[algorithm](**FAST)
+    model = learner.build_model(spec(tmp_path, budget=100, prior=prior_path), point_factory()())
+    ours, theirs = model.policy.state_dict(), prior.policy.state_dict()
+    assert set(ours) == set(theirs)
+    prefixes = {k.split(".")[0] for k in ours}
+    assert {"actor", "critic", "critic_target"} <= prefixes
+    for key in ours:
+        assert torch.equal(ours[key], theirs[key]), key
+    assert model.learning_starts == 0
+    assert model.replay_buffer.size() == 0  # empty by default
+    if algorithm == "sac":
+        assert torch.equal(model.log_ent_coef, prior.log_ent_coef)
+
+
+def test_carry_replay_buffer(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path, carry_replay_buffer=True)
+    assert Path(prior_path + ".replay.pkl").is_file()
+    learner = DDPGLearner(**FAST, carry_replay_buffer=True)
+    model = learner.build_model(spec(tmp_path, budget=100, prior=prior_path), point_factory()())
+    # The budget's last step ends training inside SB3's loop, before its transition is stored.
+    assert model.replay_buffer.size() == 149
+
+
+def test_prior_that_already_solves_is_solved_at_the_first_evaluation(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path)
+    env = point_factory()()
+    env.reset(seed=eval_seed(3))
+    prior_return, _ = evaluate(load("ddpg", "torch", prior_path), env, 2)
+    learner = DDPGLearner(**FAST, transfer_learning_starts=100)
+    out = learner.learn(spec(tmp_path, budget=1000, threshold=prior_return, seed=3,
+                             prior=prior_path), point_factory(), NullContext())
+    assert out.solved and out.timesteps == 100
+    assert out.curve == ((100, prior_return),)
+
+
+def test_prior_with_other_spaces_is_refused_naming_both(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path)
+    pendulum = EnvFactory(GymSimulator(), Task.of({"g": 10.0}), {"id": "Pendulum-v1"})
+    with pytest.raises(ValueError) as err:
+        DDPGLearner(**FAST).learn(spec(tmp_path, budget=100, prior=prior_path), pendulum,
+                                  NullContext())
+    message = str(err.value)
+    assert "observation space" in message and "(2,)" in message and "(3,)" in message
+
+
+def test_prior_with_other_networks_is_refused(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path)
+    learner = DDPGLearner(**FAST, policy_kwargs={"net_arch": [8]})
+    with pytest.raises(ValueError, match="net_arch"):
+        learner.learn(spec(tmp_path, budget=100, prior=prior_path), point_factory(), NullContext())
+
+
+@pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
+def test_jax_transfer_copies_actor_critic_and_targets(tmp_path: Path) -> None:
+    import jax
+
+    prior_path = make_prior(tmp_path, "td3", "jax")
+    prior = load("td3", "jax", prior_path)
+    model = TD3Learner(**FAST, backend="jax").build_model(
+        spec(tmp_path, budget=100, prior=prior_path), point_factory()())
+    for name in ("actor_state", "qf_state"):
+        for field in ("params", "target_params"):
+            a = jax.tree_util.tree_leaves(getattr(getattr(model.policy, name), field))
+            b = jax.tree_util.tree_leaves(getattr(getattr(prior.policy, name), field))
+            assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True)), (name, field)
