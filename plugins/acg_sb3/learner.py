@@ -101,7 +101,7 @@ class SB3Learner(Learner):
                          train_env.action_space)
             # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
             # that would throw the prior's behaviour away, so warm-up is for scratch only.
-            pass
+            kwargs["learning_starts"] = 0
         noise = make_action_noise(float(self.options["noise_std"]), str(self.options["noise_type"]),
                                   int(train_env.action_space.shape[0]))
         model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)

@@ -51,29 +51,24 @@ def test_same_integrator_gives_the_same_trajectory(task) -> None:
     np.testing.assert_allclose(pb, mj, atol=1e-6)
 
 
+@pytest.mark.parametrize("timestep", [None, 0.001], ids=["preset-dt", "dt=1ms"])
 @pytest.mark.parametrize("preset", ["roboschool", "gymnasium"])
 @pytest.mark.parametrize("task", CORNERS, ids=lambda t: t.label)
-def test_open_loop_angles_agree_at_the_preset_timestep(task, preset: str) -> None:
-    """At the presets' timesteps MuJoCo integrates with RK4 (error O(dt⁴)) and Bullet with
-    semi-implicit Euler (O(dt)). Euler's relative error over a horizon T on a mode growing
-    like e^{λt} is about λ²·dt·T/2; with the fastest unstable λ ≈ 13.5 /s (0.3-0.3), dt =
-    0.0165 s and T = 0.3 s that is ≈ 0.45 % per unit λ·T... in practice under 8 % of the
-    excursion (measured: 0.3-0.3 worst). We allow 12 % of the largest excursion + 1 mrad."""
-    c = resolve_constants(preset, **task.params)
+def test_open_loop_angles_agree(task, preset: str, timestep: float | None) -> None:
+    """MuJoCo integrates with RK4 (error O(dt⁴)), Bullet with semi-implicit Euler, a
+    first-order method: its local error on a mode growing like e^{λt} is O((λ·dt)²) of the
+    state per step and it accumulates over the ~1/(λ·dt) steps of each e-folding, so the
+    difference is O(λ·dt) of the excursion. We allow ``λ_max · dt`` of the largest excursion
+    (λ_max the fastest unstable eigenvalue of the analytic model) + 0.1 mrad; measured, the
+    difference is 0.45-0.8 of that at the presets' timesteps and shrinks with dt."""
+    params = dict(task.params, **({"timestep": timestep} if timestep else {}))
+    c = resolve_constants(preset, **params)
     mj = _open_loop("mujoco", c, 0.3)
     pb = _open_loop("pybullet", c, 0.3)
     excursion = np.abs(mj).max()
-    assert excursion > 0.02
-    assert np.abs(mj - pb).max() <= 0.12 * excursion + 1e-3
-
-
-@pytest.mark.parametrize("task", CORNERS, ids=lambda t: t.label)
-def test_open_loop_angles_converge_with_the_timestep(task) -> None:
-    """At a 1 ms timestep Euler's error is 16× smaller: 1 % of the excursion + 0.1 mrad."""
-    c = resolve_constants("gymnasium", **{**task.params, "timestep": 0.001})
-    mj = _open_loop("mujoco", c, 0.3)
-    pb = _open_loop("pybullet", c, 0.3)
-    assert np.abs(mj - pb).max() <= 0.01 * np.abs(mj).max() + 1e-4
+    assert excursion > 0.02  # the poles did move
+    rate = linearise(c).eigenvalues().real.max()
+    assert np.abs(mj - pb).max() <= rate * c["timestep"] * excursion + 1e-4
 
 
 def _fd_eigenvalues(backend: str, constants: dict[str, Any], eps: float = 1e-5) -> np.ndarray:

@@ -1,0 +1,224 @@
+"""Environment-step throughput of ``acg/DoubleInvertedPendulum-v0`` on both backends.
+
+One command::
+
+    python benchmarks/bench_env_step.py            # writes docs/results/bench_env_step.md
+
+measures, in the same run and process,
+
+* env steps/s of each backend (through the simulator plugins, i.e. ``gymnasium.make`` with its
+  wrappers, as a learner gets them) on three tasks of the paper's grid, default preset;
+* the same with the ``gymnasium`` preset (5 physics steps per env step) beside gymnasium's own
+  ``InvertedDoublePendulum-v5``, the like-for-like comparison;
+* the raw engine rates: ``mujoco.mj_step`` on our model and on gymnasium's XML model, and
+  ``pybullet.stepSimulation`` on our multibody and on pybullet_data's MJCF pendulum,
+
+and reports the ratios: how much of the raw engine rate an env step keeps (the overhead of
+observation, reward and wrappers), and ours against gymnasium's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+import acg_pendulum
+from acg_core.task import Task
+from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
+from acg_pendulum.env import BACKENDS
+
+__all__ = ["main"]
+
+TASKS = ("0.3-0.3", "0.7-0.7", "1.1-1.1")
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "docs" / "results" / "bench_env_step.md"
+
+
+def _rate(run: Callable[[int], None], seconds: float, repeats: int) -> float:
+    """Median calls/s of ``run(n)`` over ``repeats`` timed runs of about ``seconds`` each."""
+    run(50)  # warm up (lazy imports, renderer-free first step)
+    n = 200
+    while True:  # size the batch so one run lasts about `seconds`
+        start = time.perf_counter()
+        run(n)
+        elapsed = time.perf_counter() - start
+        if elapsed > seconds / 4:
+            break
+        n *= 4
+    n = max(1, int(n * seconds / elapsed))
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run(n)
+        rates.append(n / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
+def _env_loop(env: gym.Env) -> Callable[[int], None]:
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(4096, 1)).astype(np.float32)
+    env.reset(seed=0)
+
+    def run(n: int) -> None:
+        for i in range(n):
+            _, _, terminated, truncated, _ = env.step(actions[i % 4096])
+            if terminated or truncated:
+                env.reset()
+
+    return run
+
+
+def _task(label: str) -> Task:
+    a, b = (float(v) for v in label.split("-"))
+    return Task.of({"length1": a, "length2": b})
+
+
+def _mj_raw(model: mujoco.MjModel) -> Callable[[int], None]:
+    data = mujoco.MjData(model)
+
+    def run(n: int) -> None:
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+            if abs(data.qpos[1]) > 1.0:
+                mujoco.mj_resetData(model, data)
+
+    return run
+
+
+def _pb_raw(client: int, body: int, joint: int) -> Callable[[int], None]:
+    def run(n: int) -> None:
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=client)
+        pb.resetJointState(body, joint, 0.05, 0.0, physicsClientId=client)
+
+    return run
+
+
+def measure(seconds: float, repeats: int) -> dict[str, float]:
+    """Every rate, by row name (steps/s)."""
+    rates: dict[str, float] = {}
+    sims = {"mujoco": MujocoSimulator(), "pybullet": PybulletSimulator()}
+    for preset in ("roboschool", "gymnasium"):
+        parametriser = PendulumParametriser(preset=preset)
+        labels = TASKS if preset == "roboschool" else ("0.6-0.6",)
+        for backend, sim in sims.items():
+            for label in labels:
+                env = sim.make_env(parametriser.physics(_task(label)))
+                rates[f"env {backend} {preset} {label}"] = _rate(_env_loop(env), seconds, repeats)
+                env.close()
+    v5 = gym.make("InvertedDoublePendulum-v5")
+    rates["env gymnasium InvertedDoublePendulum-v5"] = _rate(_env_loop(v5), seconds, repeats)
+    v5.close()
+
+    constants = acg_pendulum.resolve_constants("gymnasium")
+    ours = BACKENDS["mujoco"](constants)
+    rates["raw mj_step acg model (RK4, 0.6-0.6)"] = _rate(_mj_raw(ours.model), seconds, repeats)
+    xml = Path(gym.__file__).parent / "envs" / "mujoco" / "assets" / "inverted_double_pendulum.xml"
+    rates["raw mj_step gymnasium XML (RK4)"] = _rate(
+        _mj_raw(mujoco.MjModel.from_xml_path(str(xml))), seconds, repeats)
+    ours.close()
+
+    mine = BACKENDS["pybullet"](constants)
+    mine.set_state(np.array([0.0, 0.05, 0.0]), np.zeros(3))
+    rates["raw stepSimulation acg multibody (0.6-0.6)"] = _rate(
+        _pb_raw(mine.client, mine.body, 1), seconds, repeats)
+    mine.close()
+    client = pb.connect(pb.DIRECT)
+    bodies = pb.loadMJCF(os.path.join(pybullet_data.getDataPath(), "mjcf",
+                                      "inverted_double_pendulum.xml"), physicsClientId=client)
+    pb.setGravity(0, 0, -9.8, physicsClientId=client)
+    rates["raw stepSimulation pybullet_data MJCF"] = _rate(
+        _pb_raw(client, bodies[-1], 2), seconds, repeats)
+    pb.disconnect(physicsClientId=client)
+    return rates
+
+
+def report(rates: dict[str, float], seconds: float, repeats: int) -> str:
+    """The results as a markdown page."""
+    raw_mj = rates["raw mj_step acg model (RK4, 0.6-0.6)"]
+    raw_pb = rates["raw stepSimulation acg multibody (0.6-0.6)"]
+    v5 = rates["env gymnasium InvertedDoublePendulum-v5"]
+    lines = [
+        "# Env-step benchmark: `acg/DoubleInvertedPendulum-v0`",
+        "",
+        f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC.",
+        f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; "
+        f"gymnasium {gym.__version__}, mujoco {mujoco.__version__}, pybullet "
+        f"{pb.getAPIVersion()}; median of {repeats} runs of ~{seconds:g} s each, one process, "
+        "one core (other jobs were running on the machine: compare rows of one run, not runs).",
+        "",
+        "Env steps go through `gymnasium.make` (OrderEnforcing and PassiveEnvChecker wrappers),",
+        "with uniform random actions and a reset whenever an episode ends (resets included).",
+        "",
+        "## Env steps per second",
+        "",
+        "| backend | preset | task | physics steps / env step | env steps/s | env step ÷ raw engine step time (same preset's physics) | vs gymnasium v5 |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for name, rate in rates.items():
+        if not name.startswith("env ") or "InvertedDoublePendulum-v5" in name:
+            continue
+        _, backend, preset, label = name.split()
+        substeps = 1 if preset == "roboschool" else 5
+        raw = raw_mj if backend == "mujoco" else raw_pb
+        overhead = (raw / substeps) / rate
+        lines.append(f"| {backend} | {preset} | {label} | {substeps} | {rate:,.0f} | "
+                     f"{overhead:.2f}× | {rate / v5:.2f} |")
+    lines.append(f"| gymnasium `InvertedDoublePendulum-v5` (MuJoCo) | — | 0.6-0.6 | 5 | {v5:,.0f} | "
+                 f"{(rates['raw mj_step gymnasium XML (RK4)'] / 5) / v5:.2f}× | 1.00 |")
+    lines += [
+        "",
+        "The ratio column is (time of one env step) ÷ (time of its physics steps alone): 1.00× would",
+        "mean no overhead at all; the rest is observation, reward, tip kinematics and wrappers.",
+        "The MuJoCo raw rate is measured with RK4 at 0.01 s (the integrator of both presets);",
+        "PyBullet's with the gymnasium preset's constants (its cost does not depend on them).",
+        "",
+        "## Raw engine steps per second",
+        "",
+        "| engine call | model | steps/s | ours ÷ reference |",
+        "| --- | --- | ---: | ---: |",
+        f"| `mujoco.mj_step` | acg model (MjSpec, 0.6-0.6) | {raw_mj:,.0f} | "
+        f"{raw_mj / rates['raw mj_step gymnasium XML (RK4)']:.2f} |",
+        f"| `mujoco.mj_step` | gymnasium's XML | {rates['raw mj_step gymnasium XML (RK4)']:,.0f} | 1.00 |",
+        f"| `pybullet.stepSimulation` | acg multibody (0.6-0.6) | {raw_pb:,.0f} | "
+        f"{raw_pb / rates['raw stepSimulation pybullet_data MJCF']:.2f} |",
+        f"| `pybullet.stepSimulation` | pybullet_data's MJCF | "
+        f"{rates['raw stepSimulation pybullet_data MJCF']:,.0f} | 1.00 |",
+        "",
+        "PyBullet's env step also reads the joint velocities once per physics step to apply the",
+        "joint damping (gymnasium preset only; the roboschool preset has none).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=1.0, help="length of one timed run")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per row (median)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="markdown file to write")
+    args = parser.parse_args(argv)
+    rates = measure(args.seconds, args.repeats)
+    text = report(rates, args.seconds, args.repeats)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text, encoding="utf-8")
+    print(text)
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
