@@ -78,11 +78,14 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
                 f"not a parameter of parametriser '{config.parametriser.name}'",
                 file=config.path, key=f"space.initial.{dim.name}", accepted=", ".join(params),
             )
-        for i, value in enumerate(dim.values):
+        last = len(dim.values) - 1
+        # the ends first: "the target is out of range" is the message the user needs
+        for i in (last, 0, *range(1, last)):
+            value = dim.values[i]
             try:
                 params[dim.name].check(value)
             except OptionError as exc:
-                where = "initial" if i == 0 else "target" if i == len(dim.values) - 1 else "values"
+                where = "initial" if i == 0 else "target" if i == last else "values"
                 raise ConfigError(exc.detail, file=config.path, key=f"space.{where}.{dim.name}",
                                   value=value, accepted=exc.accepted) from None
     for task in (space.initial, space.target):

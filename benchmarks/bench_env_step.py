@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import importlib.metadata as md
 import os
 import platform
 import statistics
@@ -67,18 +68,27 @@ def _rate(run: Callable[[int], None], seconds: float, repeats: int) -> float:
     return statistics.median(rates)
 
 
-def _env_loop(env: gym.Env) -> Callable[[int], None]:
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, size=(4096, 1)).astype(np.float32)
-    env.reset(seed=0)
+class _EnvLoop:
+    """Steps ``env`` with random actions, resetting when an episode ends; counts episodes."""
 
-    def run(n: int) -> None:
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+        self.actions = np.random.default_rng(0).uniform(-1, 1, size=(4096, 1)).astype(np.float32)
+        self.steps = self.episodes = 0
+        env.reset(seed=0)
+
+    def __call__(self, n: int) -> None:
+        env, actions = self.env, self.actions
         for i in range(n):
             _, _, terminated, truncated, _ = env.step(actions[i % 4096])
             if terminated or truncated:
                 env.reset()
+                self.episodes += 1
+        self.steps += n
 
-    return run
+    @property
+    def mean_episode(self) -> float:
+        return self.steps / max(1, self.episodes)
 
 
 def _task(label: str) -> Task:
@@ -107,9 +117,11 @@ def _pb_raw(client: int, body: int, joint: int) -> Callable[[int], None]:
     return run
 
 
-def measure(seconds: float, repeats: int) -> dict[str, float]:
-    """Every rate, by row name (steps/s)."""
+def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Every rate, by row name (steps/s), and the mean episode length under random actions,
+    by task label."""
     rates: dict[str, float] = {}
+    episodes: dict[str, float] = {}
     sims = {"mujoco": MujocoSimulator(), "pybullet": PybulletSimulator()}
     for preset in ("roboschool", "gymnasium"):
         parametriser = PendulumParametriser(preset=preset)
@@ -117,11 +129,20 @@ def measure(seconds: float, repeats: int) -> dict[str, float]:
         for backend, sim in sims.items():
             for label in labels:
                 env = sim.make_env(parametriser.physics(_task(label)))
-                rates[f"env {backend} {preset} {label}"] = _rate(_env_loop(env), seconds, repeats)
+                loop = _EnvLoop(env)
+                rates[f"env {backend} {preset} {label}"] = _rate(loop, seconds, repeats)
+                episodes[f"{backend} {preset} {label}"] = loop.mean_episode
                 env.close()
-    v5 = gym.make("InvertedDoublePendulum-v5")
-    rates["env gymnasium InvertedDoublePendulum-v5"] = _rate(_env_loop(v5), seconds, repeats)
-    v5.close()
+    try:
+        v5 = gym.make("InvertedDoublePendulum-v5")
+    except ImportError as exc:  # gymnasium's MuJoCo envs need the extra gymnasium[mujoco]
+        print(f"InvertedDoublePendulum-v5 not measured: {exc} "
+              "(pip install 'gymnasium[mujoco]')", file=sys.stderr)
+    else:
+        loop = _EnvLoop(v5)
+        rates["env gymnasium InvertedDoublePendulum-v5"] = _rate(loop, seconds, repeats)
+        episodes["v5"] = loop.mean_episode
+        v5.close()
 
     constants = acg_pendulum.resolve_constants("gymnasium")
     ours = BACKENDS["mujoco"](constants)
@@ -143,21 +164,22 @@ def measure(seconds: float, repeats: int) -> dict[str, float]:
     rates["raw stepSimulation pybullet_data MJCF"] = _rate(
         _pb_raw(client, bodies[-1], 2), seconds, repeats)
     pb.disconnect(physicsClientId=client)
-    return rates
+    return rates, episodes
 
 
-def report(rates: dict[str, float], seconds: float, repeats: int) -> str:
+def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
+           repeats: int) -> str:
     """The results as a markdown page."""
     raw_mj = rates["raw mj_step acg model (RK4, 0.6-0.6)"]
     raw_pb = rates["raw stepSimulation acg multibody (0.6-0.6)"]
-    v5 = rates["env gymnasium InvertedDoublePendulum-v5"]
+    v5 = rates.get("env gymnasium InvertedDoublePendulum-v5", float("nan"))
     lines = [
         "# Env-step benchmark: `acg/DoubleInvertedPendulum-v0`",
         "",
         f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC.",
         f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; "
         f"gymnasium {gym.__version__}, mujoco {mujoco.__version__}, pybullet "
-        f"{pb.getAPIVersion()}; median of {repeats} runs of ~{seconds:g} s each, one process, "
+        f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, one process, "
         "one core (other jobs were running on the machine: compare rows of one run, not runs).",
         "",
         "Env steps go through `gymnasium.make` (OrderEnforcing and PassiveEnvChecker wrappers),",
@@ -165,8 +187,8 @@ def report(rates: dict[str, float], seconds: float, repeats: int) -> str:
         "",
         "## Env steps per second",
         "",
-        "| backend | preset | task | physics steps / env step | env steps/s | env step ÷ raw engine step time (same preset's physics) | vs gymnasium v5 |",
-        "| --- | --- | --- | ---: | ---: | ---: | ---: |",
+        "| backend | preset | task | physics steps / env step | mean episode (steps) | env steps/s | env step time ÷ its physics time | ÷ gymnasium v5 rate |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for name, rate in rates.items():
         if not name.startswith("env ") or "InvertedDoublePendulum-v5" in name:
@@ -175,14 +197,18 @@ def report(rates: dict[str, float], seconds: float, repeats: int) -> str:
         substeps = 1 if preset == "roboschool" else 5
         raw = raw_mj if backend == "mujoco" else raw_pb
         overhead = (raw / substeps) / rate
-        lines.append(f"| {backend} | {preset} | {label} | {substeps} | {rate:,.0f} | "
+        episode = episodes[f"{backend} {preset} {label}"]
+        lines.append(f"| {backend} | {preset} | {label} | {substeps} | {episode:.0f} | {rate:,.0f} | "
                      f"{overhead:.2f}× | {rate / v5:.2f} |")
-    lines.append(f"| gymnasium `InvertedDoublePendulum-v5` (MuJoCo) | — | 0.6-0.6 | 5 | {v5:,.0f} | "
+    lines.append(f"| gymnasium `InvertedDoublePendulum-v5` (MuJoCo) | — | 0.6-0.6 | 5 | "
+                 f"{episodes.get('v5', float('nan')):.0f} | {v5:,.0f} | "
                  f"{(rates['raw mj_step gymnasium XML (RK4)'] / 5) / v5:.2f}× | 1.00 |")
     lines += [
         "",
         "The ratio column is (time of one env step) ÷ (time of its physics steps alone): 1.00× would",
-        "mean no overhead at all; the rest is observation, reward, tip kinematics and wrappers.",
+        "mean no overhead at all; the rest is observation, reward, tip kinematics, wrappers and",
+        "resets. Random actions end short-pole episodes within a few steps, so those rows spend a",
+        "larger share of their time in `reset` (the mean episode column).",
         "The MuJoCo raw rate is measured with RK4 at 0.01 s (the integrator of both presets);",
         "PyBullet's with the gymnasium preset's constants (its cost does not depend on them).",
         "",
@@ -211,8 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per row (median)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="markdown file to write")
     args = parser.parse_args(argv)
-    rates = measure(args.seconds, args.repeats)
-    text = report(rates, args.seconds, args.repeats)
+    rates, episodes = measure(args.seconds, args.repeats)
+    text = report(rates, episodes, args.seconds, args.repeats)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text, encoding="utf-8")
     print(text)

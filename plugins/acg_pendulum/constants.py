@@ -26,6 +26,7 @@ from acg_core.interfaces import ParameterSpec
 __all__ = [
     "PARAMETERS",
     "INTEGER_PARAMETERS",
+    "CHOICES",
     "PRESETS",
     "DEFAULT_PRESET",
     "REFERENCE_HEIGHT",
@@ -94,10 +95,18 @@ PARAMETERS: dict[str, ParameterSpec] = {
 #: Constants that must be whole numbers.
 INTEGER_PARAMETERS = frozenset({"frame_skip", "episode_steps"})
 
+#: Constants that are a choice among names: options, never task dimensions. ``pole_shape``
+#: sets how a pole's (given) mass is spread: a uniform solid ``cylinder`` of the pole's length
+#: (the textbook rod), or a ``capsule``, that cylinder with hemispherical caps of the pole's
+#: radius at both ends, as MuJoCo computes gymnasium's poles.
+CHOICES: dict[str, tuple[str, ...]] = {"pole_shape": ("cylinder", "capsule")}
+_CHOICE_DEFAULTS = {"pole_shape": "cylinder"}
+
 #: Preset name -> the constants that differ from :data:`PARAMETERS`' defaults.
-PRESETS: dict[str, dict[str, float]] = {
+PRESETS: dict[str, dict[str, float | str]] = {
     "roboschool": {},
     "gymnasium": {
+        "pole_shape": "capsule",
         "motor_force": 500.0,
         "damping": 0.05,
         "gravity": 9.81,
@@ -111,20 +120,26 @@ PRESETS: dict[str, dict[str, float]] = {
 DEFAULT_PRESET = "roboschool"
 
 
-def preset_constants(preset: str = DEFAULT_PRESET) -> dict[str, float]:
+def preset_constants(preset: str = DEFAULT_PRESET) -> dict[str, Any]:
     """Every constant of ``preset``, by name (a new dict)."""
-    if preset not in PRESETS:
+    if not isinstance(preset, str) or preset not in PRESETS:
         raise OptionError("unknown preset", key="preset", value=preset, accepted=", ".join(PRESETS))
-    values: dict[str, float] = {name: spec.default for name, spec in PARAMETERS.items()}
+    values: dict[str, Any] = {name: spec.default for name, spec in PARAMETERS.items()}
+    values.update(_CHOICE_DEFAULTS)
     values.update(PRESETS[preset])
     return values
 
 
-def check_constant(name: str, value: Any) -> float | int:
+def check_constant(name: str, value: Any) -> float | int | str:
     """``value`` as the constant ``name`` accepts it, or :class:`OptionError`."""
+    if name in CHOICES:
+        if value not in CHOICES[name]:
+            raise OptionError("not one of the choices", key=name, value=value,
+                              accepted=", ".join(CHOICES[name]))
+        return str(value)
     if name not in PARAMETERS:
         raise OptionError("not a constant of the pendulum", key=name, value=value,
-                          accepted=", ".join(PARAMETERS))
+                          accepted=", ".join([*PARAMETERS, *CHOICES]))
     PARAMETERS[name].check(value)
     if name in INTEGER_PARAMETERS:
         if float(value) != int(value):
@@ -135,7 +150,7 @@ def check_constant(name: str, value: Any) -> float | int:
     return float(value)
 
 
-def resolve_constants(preset: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, float | int]:
+def resolve_constants(preset: str = DEFAULT_PRESET, **overrides: Any) -> dict[str, Any]:
     """The preset's constants with ``overrides`` put in, every value checked.
 
     :raises OptionError: for an unknown preset or constant, or a value outside its range.
@@ -148,31 +163,52 @@ def resolve_constants(preset: str = DEFAULT_PRESET, **overrides: Any) -> dict[st
 
 @dataclass(frozen=True)
 class Rod:
-    """One pole as a uniform solid cylinder hinged at one end.
+    """One pole hinged at one end: a uniform solid cylinder, or that cylinder with
+    hemispherical caps (``shape="capsule"``, the caps' mass beyond the hinge and the tip).
 
-    :param length: hinge-to-end length (m).
+    Either way the centre of mass is at the middle and the mass is the given one; the shape
+    only sets the inertia.
+
+    :param length: hinge-to-tip length (m).
     :param mass: kg.
     :param radius: m.
+    :param shape: ``"cylinder"`` or ``"capsule"``.
     """
 
     length: float
     mass: float
     radius: float
+    shape: str = "cylinder"
 
     @property
     def com(self) -> float:
         """Distance from the hinge to the centre of mass (m)."""
         return self.length / 2.0
 
+    def _split(self) -> tuple[float, float]:
+        """(cylinder mass, caps' mass) for a uniform density."""
+        if self.shape == "cylinder":
+            return self.mass, 0.0
+        cylinder = math.pi * self.radius**2 * self.length
+        caps = 4.0 / 3.0 * math.pi * self.radius**3
+        return self.mass * cylinder / (cylinder + caps), self.mass * caps / (cylinder + caps)
+
     @property
     def inertia_transverse(self) -> float:
-        """Moment of inertia about an axis through the centre of mass, across the pole."""
-        return self.mass * (self.length**2 / 12.0 + self.radius**2 / 4.0)
+        """Moment of inertia about an axis through the centre of mass, across the pole.
+
+        Cylinder ``m_c (3r² + h²)/12``; the two caps together, a sphere's worth of mass
+        ``m_s``, add ``m_s (2r²/5 + h²/4 + 3hr/8)`` (MuJoCo's capsule formula).
+        """
+        cyl, caps = self._split()
+        r, h = self.radius, self.length
+        return cyl * (3 * r**2 + h**2) / 12.0 + caps * (2 * r**2 / 5 + h**2 / 4 + 3 * h * r / 8)
 
     @property
     def inertia_axial(self) -> float:
         """Moment of inertia about the pole's own axis."""
-        return self.mass * self.radius**2 / 2.0
+        cyl, caps = self._split()
+        return cyl * self.radius**2 / 2.0 + caps * 2 * self.radius**2 / 5.0
 
     @property
     def inertia_diagonal(self) -> tuple[float, float, float]:
@@ -184,7 +220,8 @@ class Rod:
 def rods(constants: Mapping[str, Any]) -> tuple[Rod, Rod]:
     """The lower and upper pole of ``constants`` (the same for every backend)."""
     total, ratio, radius = constants["pole_mass"], constants["mass_ratio"], constants["pole_radius"]
+    shape = str(constants.get("pole_shape", _CHOICE_DEFAULTS["pole_shape"]))
     return (
-        Rod(float(constants["length1"]), float(total * ratio), float(radius)),
-        Rod(float(constants["length2"]), float(total * (1.0 - ratio)), float(radius)),
+        Rod(float(constants["length1"]), float(total * ratio), float(radius), shape),
+        Rod(float(constants["length2"]), float(total * (1.0 - ratio)), float(radius), shape),
     )

@@ -22,7 +22,7 @@ from acg_core.errors import OptionError, check_options
 from acg_core.interfaces import ParameterSpec, Parametriser
 from acg_core.task import Task
 
-from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, check_constant, resolve_constants
+from .constants import CHOICES, DEFAULT_PRESET, PARAMETERS, PRESETS, check_constant, resolve_constants
 
 __all__ = ["PendulumParametriser", "PAPER_VALUES", "DEFAULT_DIMENSIONS", "paper_grid"]
 
@@ -53,7 +53,7 @@ class PendulumParametriser(Parametriser):
         if not isinstance(preset, str) or preset not in PRESETS:
             raise OptionError("unknown preset", key="preset", value=preset,
                               accepted=", ".join(PRESETS))
-        check_options(constants, PARAMETERS, plugin="pendulum")
+        check_options(constants, [*PARAMETERS, *CHOICES], plugin="pendulum")
         self.preset = preset
         self.constants = resolve_constants(preset, **constants)
 
@@ -67,6 +67,9 @@ class PendulumParametriser(Parametriser):
 
     def validate(self, task: Task) -> None:
         for name, value in task.items:
+            if name not in PARAMETERS:  # choices (pole_shape) are options, not dimensions
+                raise OptionError("not a parameter of this family", key=name, value=value,
+                                  accepted=", ".join(PARAMETERS))
             check_constant(name, value)
 
     def physics(self, task: Task) -> dict[str, Any]:

@@ -44,6 +44,7 @@ class PybulletBackend:
                               value=solver_iterations, accepted="an integer >= 1")
         self.constants = constants
         self._damping = float(constants["damping"])
+        self._state: tuple[np.ndarray, np.ndarray] | None = None  # joint state, until it changes
         self.client = pb.connect(pb.DIRECT)
         try:
             self._build(solver_iterations)
@@ -104,17 +105,22 @@ class PybulletBackend:
                                      forces=[0.0, 0.0, 0.0], physicsClientId=cid)
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        self._state = None
         for joint in _JOINTS:
             pb.resetJointState(self.body, joint, float(qpos[joint]), float(qvel[joint]),
                                physicsClientId=self.client)
 
     def get_state(self) -> tuple[np.ndarray, np.ndarray]:
-        states = pb.getJointStates(self.body, list(_JOINTS), physicsClientId=self.client)
-        return (np.array([s[0] for s in states], dtype=np.float64),
-                np.array([s[1] for s in states], dtype=np.float64))
+        # observation and reward both read the state after a step: ask the engine once
+        if self._state is None:
+            states = pb.getJointStates(self.body, list(_JOINTS), physicsClientId=self.client)
+            self._state = (np.array([s[0] for s in states], dtype=np.float64),
+                           np.array([s[1] for s in states], dtype=np.float64))
+        return self._state[0].copy(), self._state[1].copy()
 
     def step(self, force: float, substeps: int) -> None:
         cid, d = self.client, self._damping
+        self._state = None
         for _ in range(substeps):
             if d:
                 qdot = [s[1] for s in pb.getJointStates(self.body, list(_JOINTS),

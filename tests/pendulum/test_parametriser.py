@@ -12,7 +12,7 @@ from acg_core.plugin.manager import PluginManager
 from acg_core.task import Task
 
 from acg_pendulum import PARAMETERS, MujocoSimulator, PendulumParametriser, PybulletSimulator, paper_grid
-from acg_pendulum.constants import preset_constants
+from acg_pendulum.constants import preset_constants, rods
 
 
 def test_default_preset_is_roboschool_and_dimensions_are_the_pole_lengths() -> None:
@@ -25,9 +25,10 @@ def test_default_preset_is_roboschool_and_dimensions_are_the_pole_lengths() -> N
 
 @pytest.mark.parametrize("preset, expected", [
     ("roboschool", {"motor_force": 200.0, "timestep": 0.0165, "frame_skip": 1, "gravity": 9.8,
-                    "damping": 0.0, "velocity_weight1": 0.0}),
+                    "damping": 0.0, "velocity_weight1": 0.0, "pole_shape": "cylinder"}),
     ("gymnasium", {"motor_force": 500.0, "timestep": 0.01, "frame_skip": 5, "gravity": 9.81,
-                   "damping": 0.05, "velocity_weight1": 1e-3, "velocity_weight2": 5e-3}),
+                   "damping": 0.05, "velocity_weight1": 1e-3, "velocity_weight2": 5e-3,
+                   "pole_shape": "capsule"}),
 ])
 def test_presets_hold_the_documented_constants(preset: str, expected: dict) -> None:
     constants = PendulumParametriser(preset=preset).constants
@@ -68,6 +69,7 @@ def test_any_constant_can_be_a_task_dimension() -> None:
     ({"motor_force": "strong"}, "motor_force"),
     ({"pole_length": 0.4}, "pole_length"),
     ({"preset": "roboschool2"}, "preset"),
+    ({"pole_shape": "cube"}, "pole_shape"),
 ])
 def test_bad_options_are_option_errors_naming_the_key(options: dict, key: str) -> None:
     with pytest.raises(OptionError) as raised:
@@ -87,6 +89,18 @@ def test_out_of_range_task_values_are_option_errors(params: dict, key: str) -> N
         with pytest.raises(OptionError) as raised:
             call(Task.of(params))
         assert raised.value.key == key
+
+
+def test_pole_shape_sets_the_inertia_not_the_mass() -> None:
+    task = Task.of({"length1": 0.3, "length2": 0.3})
+    poles = {shape: rods(PendulumParametriser(pole_shape=shape).physics(task))
+             for shape in ("cylinder", "capsule")}
+    assert poles["cylinder"][0].mass == poles["capsule"][0].mass
+    # the caps put mass beyond both ends: more inertia
+    assert poles["capsule"][0].inertia_transverse > poles["cylinder"][0].inertia_transverse
+    cylinder = poles["cylinder"][0]
+    assert cylinder.inertia_transverse == pytest.approx(
+        cylinder.mass * (0.3**2 / 12 + 0.045**2 / 4))
 
 
 def test_valid_ranges_are_declared_and_contain_both_presets() -> None:

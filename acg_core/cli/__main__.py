@@ -1,0 +1,5 @@
+"""``python -m acg_core.cli`` runs the ``acg`` command."""
+
+from acg_core.cli import main
+
+main()
