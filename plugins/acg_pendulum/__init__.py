@@ -20,14 +20,20 @@ presets and the reward are documented in ``docs/pendulum.md``.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
-from acg_core.plugin import impl
+# MuJoCo picks its OpenGL platform when it is first imported; offscreen rendering on a machine
+# without a display needs EGL (the default, GLFW, needs a display). Only when nothing is set.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
 
-from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants
-from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv
-from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid
-from .simulators import MujocoSimulator, PybulletSimulator
+from acg_core.plugin import impl  # noqa: E402
+
+from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants  # noqa: E402
+from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv  # noqa: E402
+from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid  # noqa: E402
+from .simulators import MujocoSimulator, PybulletSimulator  # noqa: E402
 
 __all__ = [
     "ENV_ID",

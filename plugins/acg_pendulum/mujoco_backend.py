@@ -10,21 +10,14 @@ exactly those of the PyBullet backend; the geoms are only drawn (no contacts).
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
+import mujoco
 import numpy as np
 
-# MuJoCo picks its OpenGL platform when it is imported; a headless machine needs EGL (or
-# OSMesa) for offscreen rendering, and the default (GLFW) needs a display.
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
+from acg_core.errors import OptionError
 
-import mujoco  # noqa: E402
-
-from acg_core.errors import OptionError  # noqa: E402
-
-from .constants import rods  # noqa: E402
+from .constants import rods
 
 __all__ = ["MujocoBackend", "build_spec", "INTEGRATORS"]
 
@@ -129,6 +122,9 @@ class MujocoBackend:
         return float(x), float(z)
 
     def render(self, width: int, height: int) -> np.ndarray:
+        """Offscreen rendering needs an OpenGL context: on a machine without a display, set
+        ``MUJOCO_GL=egl`` (or ``osmesa``) before MuJoCo is first imported; importing
+        ``acg_pendulum`` first does that for you."""
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
             if self._renderer is not None:
                 self._renderer.close()

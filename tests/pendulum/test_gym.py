@@ -104,7 +104,8 @@ def _render_or_skip(backend: str, **kwargs) -> tuple[np.ndarray, np.ndarray]:
         env.close()
         if backend == "mujoco":
             pytest.skip(f"no offscreen OpenGL for MuJoCo (MUJOCO_GL="
-                        f"{os.environ.get('MUJOCO_GL')!r}): {exc}")
+                        f"{os.environ.get('MUJOCO_GL')!r}; it must be set before mujoco is "
+                        f"first imported): {exc}")
         raise
     env.set_state([0.5, 1.0, -1.0], [0.0, 0.0, 0.0])
     second = env.render()
