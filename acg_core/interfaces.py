@@ -131,6 +131,11 @@ class Simulator(ABC):
         :meth:`Parametriser.physics`). Each call returns an independent environment; the caller
         closes it."""
 
+    def default_physics(self) -> Mapping[str, Any] | None:
+        """Constants of a representative task, used by ``acg plugins check`` when no config is
+        given; ``None`` (the default) when the simulator cannot build one by itself."""
+        return None
+
 
 @dataclass(frozen=True)
 class EnvFactory:

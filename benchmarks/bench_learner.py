@@ -1,7 +1,8 @@
 """Learner benchmark: framework overhead, backend speed against a FLOP bound, sample efficiency.
 
 One command (``python benchmarks/bench_learner.py``, ``--help`` for sizes) measures, on the
-pendulum family's initial task (``acg/DoubleInvertedPendulum-v0``, L1 = L2 = 0.3, MuJoCo):
+pendulum family's initial task (``acg/DoubleInvertedPendulum-v0``, L1 = L2 = 0.3, MuJoCo,
+``--preset gymnasium`` by default):
 
 1. **overhead** -- env steps/s of an ``acg`` attempt (``Learner.learn``, evaluation disabled)
    against plain SB3/SBX ``model.learn()`` on the same model, env and step count; each pair
@@ -73,13 +74,16 @@ def matmul_gflops(seconds: float = 1.0) -> float:
     return 2 * BATCH * 64 * 64 * n / (time.perf_counter() - start) / 1e9
 
 
+PRESET = "gymnasium"  # set by --preset
+
+
 def _factory(length1: float = 0.3, length2: float = 0.3) -> Any:
     from acg_core.interfaces import EnvFactory
     from acg_core.task import Task
     from acg_pendulum import MujocoSimulator, PendulumParametriser
 
     task = Task.of({"length1": length1, "length2": length2})
-    return EnvFactory(MujocoSimulator(), task, PendulumParametriser().physics(task))
+    return EnvFactory(MujocoSimulator(), task, PendulumParametriser(preset=PRESET).physics(task))
 
 
 def _learner(algorithm: str, **options: Any) -> Any:
@@ -209,10 +213,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sample-algorithms", default=None, help="default: --algorithms")
     parser.add_argument("--sample-backends", default="torch")
     parser.add_argument("--skip", default="", help="comma list of overhead,speed,samples")
+    parser.add_argument("--preset", default="gymnasium", help="the pendulum's constants preset")
     parser.add_argument("--out", default=None, help="write the Markdown report here")
     args = parser.parse_args(argv)
 
     from acg_sb3.backends import jax_available, limit_threads
+
+    global PRESET
+    PRESET = args.preset
 
     limit_threads(1, "jax")
     limit_threads(1, "torch")
@@ -223,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     lines = [f"# Learner benchmark\n",
              f"`python benchmarks/bench_learner.py {' '.join(argv if argv is not None else sys.argv[1:])}`"
              f" on {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-             f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo). Single-thread "
+             f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo, preset "
+             f"`{args.preset}`). Single-thread "
              f"float32 matmul at 256x64x64: {gflops:.0f} GFLOP/s.\n"]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)

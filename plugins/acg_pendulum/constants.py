@@ -71,7 +71,7 @@ PARAMETERS: dict[str, ParameterSpec] = {
               "fraction of pole_mass in the lower pole (0.5: equal masses)"),
         _spec("cart_mass", _CART_MASS, 0.1, 100.0, "kg", "mass of the cart"),
         _spec("pole_radius", 0.045, 0.001, 0.2, "m",
-              "radius of each pole, a uniform solid cylinder (enters its inertia)"),
+              "radius of each pole (enters its inertia, see pole_shape)"),
         _spec("motor_force", 200.0, 1.0, 5000.0, "N", "force on the cart at action ±1"),
         _spec("damping", 0.0, 0.0, 10.0, "N·s/m, N·m·s/rad",
               "viscous damping of each joint (slider and both hinges)"),

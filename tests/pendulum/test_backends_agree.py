@@ -149,3 +149,16 @@ def test_small_motion_follows_the_analytic_linear_model(backend: str, task) -> N
     sim.close()
     assert excursion > 2e-3
     assert worst <= 0.05 * excursion
+
+
+def test_joint_damping_is_the_same_on_both_backends() -> None:
+    """PyBullet has no joint damping of its own; ours is an explicit torque per timestep. With
+    strong damping it moves the fast stable mode from -11 to -23 /s; at a 1 ms timestep
+    (explicit damping's error is O(λ·dt)) both backends match the analytic model within 2 %."""
+    base = resolve_constants("roboschool", length1=0.3, length2=1.1, timestep=0.001)
+    damped = {**base, "damping": 1.0}
+    analytic = linearise(damped).eigenvalues()
+    undamped = linearise(base).eigenvalues()
+    assert abs(analytic[0] - undamped[0]) > 0.5 * abs(undamped[0])  # damping matters here
+    for backend in ("mujoco", "pybullet"):
+        _assert_eigenvalues_close(_fd_eigenvalues(backend, damped), analytic, rel=0.02)
