@@ -232,7 +232,7 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
             raise err(kind, table, "must be a table", f"[{kind}] with name = \"...\"")
         name = table.get("name")
         if not isinstance(name, str) or not name:
-            raise err(f"{kind}.name", name, "must name a plugin", f"see `acg plugins list`")
+            raise err(f"{kind}.name", name, "must name a plugin", "see `acg plugins list`")
         options = {k: v for k, v in table.items() if k != "name"}
         components[kind] = ComponentConfig(kind, name, options)
 

@@ -30,16 +30,16 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import acg_pendulum
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pybullet as pb
 import pybullet_data
-
-import acg_pendulum
-from acg_core.task import Task
 from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
 from acg_pendulum.env import BACKENDS
+
+from acg_core.task import Task
 
 __all__ = ["main"]
 

@@ -10,37 +10,25 @@ from __future__ import annotations
 import json
 import math
 import pickle
-import tempfile
 from collections.abc import Callable, Mapping
-from pathlib import Path
 from typing import Any
 
 from ..errors import OptionError
 from ..interfaces import (
-    Attempt,
-    AttemptOutcome,
-    AttemptSpec,
-    CostFunction,
     EnvFactory,
-    Learner,
-    NullContext,
     ParameterSpec,
     Parametriser,
     Simulator,
 )
-from ..task import Dimension, Task, TaskSpace
+from ..task import Task
 
 __all__ = [
     "check_parametriser",
     "check_simulator",
-    "check_learner",
-    "check_cost",
     "PARAMETRISER_CHECKS",
     "SIMULATOR_CHECKS",
-    "LEARNER_CHECKS",
-    "COST_CHECKS",
     "PointMassSimulator",
-    "run_checks",
+    "point_mass_factory",
 ]
 
 DOCS = "docs/plugins.md"

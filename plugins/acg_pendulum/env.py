@@ -36,11 +36,24 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from acg_core.errors import OptionError
+from acg_core.errors import OptionError, check_options
 
-from .constants import DEFAULT_PRESET, PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT, resolve_constants
+from .constants import (
+    DEFAULT_PRESET,
+    PENALTY_HEIGHT,
+    REFERENCE_HEIGHT,
+    TERMINATION_HEIGHT,
+    resolve_constants,
+)
 
-__all__ = ["Backend", "DoubleInvertedPendulumEnv", "BACKENDS", "OBSERVATION_NAMES", "ENV_ID"]
+__all__ = [
+    "Backend",
+    "DoubleInvertedPendulumEnv",
+    "BACKENDS",
+    "BACKEND_OPTIONS",
+    "OBSERVATION_NAMES",
+    "ENV_ID",
+]
 
 ENV_ID = "acg/DoubleInvertedPendulum-v0"
 OBSERVATION_NAMES = ("x", "sin_theta1", "sin_theta2", "cos_theta1", "cos_theta2",
@@ -84,6 +97,9 @@ def _pybullet(constants: dict[str, Any], **options: Any) -> Backend:
 
 #: backend name -> ``factory(constants, **backend_options)``
 BACKENDS: dict[str, Callable[..., Backend]] = {"mujoco": _mujoco, "pybullet": _pybullet}
+#: backend name -> the ``backend_options`` it accepts
+BACKEND_OPTIONS: dict[str, tuple[str, ...]] = {"mujoco": ("integrator",),
+                                               "pybullet": ("solver_iterations",)}
 
 
 class DoubleInvertedPendulumEnv(gym.Env):
@@ -114,7 +130,7 @@ class DoubleInvertedPendulumEnv(gym.Env):
         render_height: int = 480,
         **constants: Any,
     ) -> None:
-        if backend not in BACKENDS:
+        if not isinstance(backend, str) or backend not in BACKENDS:
             raise OptionError("unknown backend", key="backend", value=backend,
                               accepted=", ".join(BACKENDS))
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -130,7 +146,9 @@ class DoubleInvertedPendulumEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / self.dt)))}
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64)
-        self._sim: Backend | None = BACKENDS[backend](c, **(backend_options or {}))
+        options = dict(backend_options or {})
+        check_options(options, BACKEND_OPTIONS[backend], plugin=backend)
+        self._sim: Backend | None = BACKENDS[backend](c, **options)
         self._steps = 0
 
     # -- gymnasium API -----------------------------------------------------------------------

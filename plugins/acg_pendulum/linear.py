@@ -70,16 +70,31 @@ class Linearisation:
         n = self.A.shape[0]
         block = np.zeros((n + 1, n + 1))
         block[:n, :n], block[:n, n] = self.A * dt, self.b * dt
-        from scipy.linalg import expm
-
-        full = expm(block)
+        full = _expm(block)
         return full[:n, :n], full[:n, n]
+
+
+def _expm(matrix: np.ndarray) -> np.ndarray:
+    """The matrix exponential by scaling and squaring of a Taylor series (enough for these
+    small, well-scaled matrices; avoids a SciPy dependency). Works for defective matrices
+    too, like the cart's double zero eigenvalue."""
+    norm = float(np.abs(matrix).sum(axis=1).max())
+    squarings = max(0, int(np.ceil(np.log2(norm / 0.25))) if norm > 0.25 else 0)
+    scaled = matrix / 2.0**squarings
+    result, term = np.eye(len(matrix)), np.eye(len(matrix))
+    for k in range(1, 20):
+        term = term @ scaled / k
+        result = result + term
+    for _ in range(squarings):
+        result = result @ result
+    return result
 
 
 def linearise(constants: Mapping[str, Any]) -> Linearisation:
     """The analytic linearisation of the pendulum of ``constants`` (see the module doc)."""
     lower, upper = rods(constants)
-    cart, g, d = float(constants["cart_mass"]), float(constants["gravity"]), float(constants["damping"])
+    cart = float(constants["cart_mass"])
+    g, d = float(constants["gravity"]), float(constants["damping"])
     m1, m2 = lower.mass, upper.mass
     big_l1, l1, l2 = lower.length, lower.com, upper.com
     j1, j2 = lower.inertia_transverse, upper.inertia_transverse

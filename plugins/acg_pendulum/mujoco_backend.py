@@ -125,7 +125,8 @@ class MujocoBackend:
         """Offscreen rendering needs an OpenGL context: on a machine without a display, set
         ``MUJOCO_GL=egl`` (or ``osmesa``) before MuJoCo is first imported; importing
         ``acg_pendulum`` first does that for you."""
-        if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
+        size = (width, height)
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != size:
             if self._renderer is not None:
                 self._renderer.close()
             self.model.vis.global_.offwidth = max(width, self.model.vis.global_.offwidth)

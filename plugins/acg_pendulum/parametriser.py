@@ -22,7 +22,14 @@ from acg_core.errors import OptionError, check_options
 from acg_core.interfaces import ParameterSpec, Parametriser
 from acg_core.task import Task
 
-from .constants import CHOICES, DEFAULT_PRESET, PARAMETERS, PRESETS, check_constant, resolve_constants
+from .constants import (
+    CHOICES,
+    DEFAULT_PRESET,
+    PARAMETERS,
+    PRESETS,
+    check_constant,
+    resolve_constants,
+)
 
 __all__ = ["PendulumParametriser", "PAPER_VALUES", "DEFAULT_DIMENSIONS", "paper_grid"]
 

@@ -137,7 +137,8 @@ class PybulletBackend:
                                 physicsClientId=self.client)
         frame_pos, frame_orn = state[4], state[5]
         rotation = np.array(pb.getMatrixFromQuaternion(frame_orn)).reshape(3, 3)
-        tip = np.asarray(frame_pos) + rotation @ np.array([0.0, 0.0, float(self.constants["length2"])])
+        along_pole = np.array([0.0, 0.0, float(self.constants["length2"])])
+        tip = np.asarray(frame_pos) + rotation @ along_pole
         return float(tip[0]), float(tip[2])
 
     def render(self, width: int, height: int) -> np.ndarray:
@@ -154,8 +155,16 @@ class PybulletBackend:
         image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         return image[:, :, :3].copy()
 
+    def __del__(self) -> None:
+        # an environment dropped without close() must not keep its physics client
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may already be gone
+            pass
+
     def close(self) -> None:
-        if self.client is not None and self.client >= 0:
-            if pb.isConnected(physicsClientId=self.client):
-                pb.disconnect(physicsClientId=self.client)
+        client = getattr(self, "client", None)
+        if client is not None and client >= 0:
+            if pb.isConnected(physicsClientId=client):
+                pb.disconnect(physicsClientId=client)
             self.client = None  # type: ignore[assignment]

@@ -18,7 +18,7 @@ from acg_core.events import (
     TasksPruned,
 )
 from acg_core.interfaces import Attempt
-from acg_core.task import Dimension, Task, TaskSpace
+from acg_core.task import Dimension, TaskSpace
 from acg_core.tui import LiveState, PlainLog, render
 
 

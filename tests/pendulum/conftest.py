@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import pytest
-
 import acg_pendulum  # noqa: F401  -- before any test imports mujoco: sets MUJOCO_GL=egl headless
+import pytest
 
 BACKEND_NAMES = ("mujoco", "pybullet")
 

@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 from acg_pendulum import paper_grid, resolve_constants
 from acg_pendulum.env import BACKENDS
 from acg_pendulum.linear import linearise

@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
+
 from acg_core.task import Task
 from acg_core.testing import ParametriserContract, SimulatorContract
-
-from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
 
 
 def _physics() -> Mapping[str, Any]:

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from acg_pendulum.constants import CHOICES, PARAMETERS, preset_constants
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "pendulum.md"

@@ -7,8 +7,6 @@ import warnings
 
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
-
 from acg_pendulum import (
     OBSERVATION_NAMES,
     MujocoSimulator,
@@ -16,6 +14,7 @@ from acg_pendulum import (
     PybulletSimulator,
     paper_grid,
 )
+from gymnasium.utils.env_checker import check_env
 
 SIMULATORS = {"mujoco": MujocoSimulator(), "pybullet": PybulletSimulator()}
 

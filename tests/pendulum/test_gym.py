@@ -7,15 +7,14 @@ import os
 import subprocess
 import sys
 
+import acg_pendulum
 import gymnasium as gym
 import numpy as np
 import pybullet as pb
 import pytest
+from acg_pendulum import ENV_ID
 
 from acg_core.errors import OptionError
-
-import acg_pendulum
-from acg_pendulum import ENV_ID
 
 
 def test_gym_make_works_without_importing_the_plugin_first() -> None:
@@ -53,6 +52,7 @@ def test_gym_make_takes_the_lengths_backend_and_constants(backend_name: str) -> 
     ({"backend": "mujoco", "pole_lenght": 1.0}, "pole_lenght"),
     ({"backend": "pybullet", "backend_options": {"solver_iterations": -2}}, "solver_iterations"),
     ({"backend": "mujoco", "backend_options": {"integrator": "verlet"}}, "integrator"),
+    ({"backend": "mujoco", "backend_options": {"solver_iterations": 5}}, "solver_iterations"),
 ])
 def test_bad_keyword_arguments_are_option_errors(kwargs: dict, key: str) -> None:
     with pytest.raises(OptionError) as raised:
@@ -83,6 +83,16 @@ def test_each_pybullet_env_owns_a_client_that_close_disconnects() -> None:
     assert not pb.isConnected(physicsClientId=b)
     with pytest.raises(RuntimeError, match="closed"):
         second.step(np.zeros(1))
+
+
+def test_a_dropped_pybullet_env_releases_its_client() -> None:
+    import gc
+
+    env = acg_pendulum.DoubleInvertedPendulumEnv(backend="pybullet")
+    client = env.sim.client  # type: ignore[attr-defined]
+    del env
+    gc.collect()
+    assert not pb.isConnected(physicsClientId=client)
 
 
 def test_mujoco_model_is_built_without_files(tmp_path, monkeypatch) -> None:

@@ -14,7 +14,6 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
-
 from acg_pendulum import resolve_constants
 from acg_pendulum.env import BACKENDS
 

@@ -6,13 +6,18 @@ import json
 import pickle
 
 import pytest
+from acg_pendulum import (
+    PARAMETERS,
+    MujocoSimulator,
+    PendulumParametriser,
+    PybulletSimulator,
+    paper_grid,
+)
+from acg_pendulum.constants import preset_constants, rods
 
 from acg_core.errors import OptionError
 from acg_core.plugin.manager import PluginManager
 from acg_core.task import Task
-
-from acg_pendulum import PARAMETERS, MujocoSimulator, PendulumParametriser, PybulletSimulator, paper_grid
-from acg_pendulum.constants import preset_constants, rods
 
 
 def test_default_preset_is_roboschool_and_dimensions_are_the_pole_lengths() -> None:

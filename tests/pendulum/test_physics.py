@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 import pytest
-
 from acg_pendulum import DoubleInvertedPendulumEnv, PendulumParametriser, paper_grid
 from acg_pendulum.constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT
 
