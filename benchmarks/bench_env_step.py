@@ -48,24 +48,34 @@ ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "results" / "bench_env_step.md"
 
 
-def _rate(run: Callable[[int], None], seconds: float, repeats: int) -> float:
-    """Median calls/s of ``run(n)`` over ``repeats`` timed runs of about ``seconds`` each."""
-    run(50)  # warm up (lazy imports, renderer-free first step)
+def _batch(run: Callable[[int], None], seconds: float) -> int:
+    """How many calls of ``run`` take about ``seconds`` (after a warm-up)."""
+    run(50)  # warm up: lazy imports, first-step checks
     n = 200
-    while True:  # size the batch so one run lasts about `seconds`
+    while True:
         start = time.perf_counter()
         run(n)
         elapsed = time.perf_counter() - start
         if elapsed > seconds / 4:
-            break
+            return max(1, int(n * seconds / elapsed))
         n *= 4
-    n = max(1, int(n * seconds / elapsed))
-    rates = []
+
+
+def _rates(runs: dict[str, Callable[[int], None]], seconds: float,
+           repeats: int) -> dict[str, float]:
+    """Median calls/s of each run over ``repeats`` timed runs of about ``seconds``.
+
+    The timed runs go round-robin over the rows, so a change of load on a shared machine
+    affects every row alike instead of the rows measured at that moment.
+    """
+    sizes = {name: _batch(run, seconds) for name, run in runs.items()}
+    samples: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(repeats):
-        start = time.perf_counter()
-        run(n)
-        rates.append(n / (time.perf_counter() - start))
-    return statistics.median(rates)
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run(sizes[name])
+            samples[name].append(sizes[name] / (time.perf_counter() - start))
+    return {name: statistics.median(values) for name, values in samples.items()}
 
 
 class _EnvLoop:
@@ -119,9 +129,9 @@ def _pb_raw(client: int, body: int, joint: int) -> Callable[[int], None]:
 
 def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, float]]:
     """Every rate, by row name (steps/s), and the mean episode length under random actions,
-    by task label."""
-    rates: dict[str, float] = {}
-    episodes: dict[str, float] = {}
+    by row."""
+    runs: dict[str, Callable[[int], None]] = {}
+    loops: dict[str, _EnvLoop] = {}
     sims = {"mujoco": MujocoSimulator(), "pybullet": PybulletSimulator()}
     for preset in ("roboschool", "gymnasium"):
         parametriser = PendulumParametriser(preset=preset)
@@ -129,42 +139,39 @@ def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, f
         for backend, sim in sims.items():
             for label in labels:
                 env = sim.make_env(parametriser.physics(_task(label)))
-                loop = _EnvLoop(env)
-                rates[f"env {backend} {preset} {label}"] = _rate(loop, seconds, repeats)
-                episodes[f"{backend} {preset} {label}"] = loop.mean_episode
-                env.close()
+                loops[f"{backend} {preset} {label}"] = _EnvLoop(env)
+                runs[f"env {backend} {preset} {label}"] = loops[f"{backend} {preset} {label}"]
     try:
         v5 = gym.make("InvertedDoublePendulum-v5")
     except ImportError as exc:  # gymnasium's MuJoCo envs need the extra gymnasium[mujoco]
         print(f"InvertedDoublePendulum-v5 not measured: {exc} "
               "(pip install 'gymnasium[mujoco]')", file=sys.stderr)
     else:
-        loop = _EnvLoop(v5)
-        rates["env gymnasium InvertedDoublePendulum-v5"] = _rate(loop, seconds, repeats)
-        episodes["v5"] = loop.mean_episode
-        v5.close()
+        loops["v5"] = _EnvLoop(v5)
+        runs["env gymnasium InvertedDoublePendulum-v5"] = loops["v5"]
 
     constants = acg_pendulum.resolve_constants("gymnasium")
-    ours = BACKENDS["mujoco"](constants)
-    rates["raw mj_step acg model (RK4, 0.6-0.6)"] = _rate(_mj_raw(ours.model), seconds, repeats)
+    ours_mj = BACKENDS["mujoco"](constants)
+    runs["raw mj_step acg model (RK4, 0.6-0.6)"] = _mj_raw(ours_mj.model)
     xml = Path(gym.__file__).parent / "envs" / "mujoco" / "assets" / "inverted_double_pendulum.xml"
-    rates["raw mj_step gymnasium XML (RK4)"] = _rate(
-        _mj_raw(mujoco.MjModel.from_xml_path(str(xml))), seconds, repeats)
-    ours.close()
-
-    mine = BACKENDS["pybullet"](constants)
-    mine.set_state(np.array([0.0, 0.05, 0.0]), np.zeros(3))
-    rates["raw stepSimulation acg multibody (0.6-0.6)"] = _rate(
-        _pb_raw(mine.client, mine.body, 1), seconds, repeats)
-    mine.close()
+    runs["raw mj_step gymnasium XML (RK4)"] = _mj_raw(mujoco.MjModel.from_xml_path(str(xml)))
+    ours_pb = BACKENDS["pybullet"](constants)
+    ours_pb.set_state(np.array([0.0, 0.05, 0.0]), np.zeros(3))
+    runs["raw stepSimulation acg multibody (0.6-0.6)"] = _pb_raw(ours_pb.client, ours_pb.body, 1)
     client = pb.connect(pb.DIRECT)
     bodies = pb.loadMJCF(os.path.join(pybullet_data.getDataPath(), "mjcf",
                                       "inverted_double_pendulum.xml"), physicsClientId=client)
     pb.setGravity(0, 0, -9.8, physicsClientId=client)
-    rates["raw stepSimulation pybullet_data MJCF"] = _rate(
-        _pb_raw(client, bodies[-1], 2), seconds, repeats)
-    pb.disconnect(physicsClientId=client)
-    return rates, episodes
+    runs["raw stepSimulation pybullet_data MJCF"] = _pb_raw(client, bodies[-1], 2)
+    try:
+        rates = _rates(runs, seconds, repeats)
+    finally:
+        for loop in loops.values():
+            loop.env.close()
+        ours_mj.close()
+        ours_pb.close()
+        pb.disconnect(physicsClientId=client)
+    return rates, {name: loop.mean_episode for name, loop in loops.items()}
 
 
 def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
@@ -179,8 +186,9 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
         f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC.",
         f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; "
         f"gymnasium {gym.__version__}, mujoco {mujoco.__version__}, pybullet "
-        f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, one process, "
-        "one core (other jobs were running on the machine: compare rows of one run, not runs).",
+        f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, taken round-robin over "
+        "the rows; one process, one core (other jobs share the machine: compare rows of one run, "
+        "not numbers across runs).",
         "",
         "Env steps go through `gymnasium.make` (OrderEnforcing and PassiveEnvChecker wrappers),",
         "with uniform random actions and a reset whenever an episode ends (resets included).",
@@ -237,8 +245,8 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=1.0, help="length of one timed run")
-    parser.add_argument("--repeats", type=int, default=3, help="timed runs per row (median)")
+    parser.add_argument("--seconds", type=float, default=0.6, help="length of one timed run")
+    parser.add_argument("--repeats", type=int, default=5, help="timed runs per row (median)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="markdown file to write")
     args = parser.parse_args(argv)
     rates, episodes = measure(args.seconds, args.repeats)

@@ -40,7 +40,7 @@ import numpy as np
 
 from .constants import rods
 
-__all__ = ["Linearisation", "linearise"]
+__all__ = ["Linearisation", "linearise", "lqr_gain"]
 
 
 @dataclass(frozen=True)
@@ -115,3 +115,29 @@ def linearise(constants: Mapping[str, Any]) -> Linearisation:
     a[3:, 3:] = -inv @ damping
     b = np.concatenate([np.zeros(3), inv @ np.array([1.0, 0.0, 0.0])])
     return Linearisation(mass=mass, stiffness=stiffness, damping=damping, A=a, b=b)
+
+
+def lqr_gain(
+    model: Linearisation,
+    dt: float,
+    state_weights: tuple[float, ...] = (1.0, 10.0, 10.0, 0.1, 0.1, 0.1),
+    force_weight: float = 1e-4,
+    iterations: int = 5000,
+) -> np.ndarray:
+    """The discrete-time LQR gain ``K`` (force ``F = −K s``) for steps of ``dt`` seconds.
+
+    Solves the discrete Riccati equation by fixed-point iteration (no SciPy). A reference
+    controller: it shows a task can be balanced, and with which return.
+    """
+    phi, gamma = model.discrete(dt)
+    gamma = gamma.reshape(-1, 1)
+    q = np.diag(state_weights)
+    p = q.copy()
+    for _ in range(iterations):
+        gain = np.linalg.solve(force_weight + gamma.T @ p @ gamma, gamma.T @ p @ phi)
+        nxt = q + phi.T @ p @ (phi - gamma @ gain)
+        if np.allclose(nxt, p, rtol=1e-11, atol=1e-11):
+            p = nxt
+            break
+        p = nxt
+    return np.linalg.solve(force_weight + gamma.T @ p @ gamma, gamma.T @ p @ phi).ravel()

@@ -148,10 +148,11 @@ def _load_torch(model: Any, path: str) -> None:
 
     try:
         model.set_parameters(path, exact_match=True, device="cpu")
-    except (RuntimeError, ValueError) as exc:
+    except (RuntimeError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(
             f"the prior policy {path!r} does not fit this learner's networks "
-            f"(same algorithm and policy_kwargs.net_arch needed): {str(exc).splitlines()[0]}"
+            "(same algorithm, backend and policy_kwargs.net_arch needed): "
+            f"{(str(exc).splitlines() or [type(exc).__name__])[0]}"
         ) from None
     # set_parameters loads state dicts only; SAC's log entropy coefficient is a plain tensor.
     _, _, variables = load_from_zip_file(path, device="cpu", load_data=False)
@@ -164,7 +165,13 @@ def _load_torch(model: Any, path: str) -> None:
 def _load_jax(model: Any, path: str) -> None:
     import jax
 
-    prior = type(model).load(path, device="cpu")
+    try:
+        prior = type(model).load(path, device="cpu")
+    except Exception as exc:  # a torch zip, or another algorithm's, fails deep inside SBX
+        raise ValueError(
+            f"the prior policy {path!r} cannot be loaded by {type(model).__name__} of SBX "
+            f"(a prior must come from the same algorithm and backend): {exc}"
+        ) from None
     for name in ("actor_state", "qf_state"):
         new, old = getattr(model.policy, name), getattr(prior.policy, name)
         shapes = lambda s: jax.tree_util.tree_map(lambda x: getattr(x, "shape", None), s.params)

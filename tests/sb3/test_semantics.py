@@ -12,7 +12,7 @@ from acg_core.interfaces import NullContext
 from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
 
-from sb3_helpers import point_factory, spec
+from .sb3_helpers import point_factory, spec
 
 FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
 

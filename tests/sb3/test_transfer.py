@@ -16,8 +16,8 @@ from acg_sb3.backends import jax_available
 from acg_sb3.evaluation import evaluate
 from acg_sb3.learner import eval_seed
 
-import sb3_helpers
-from sb3_helpers import GymSimulator, point_factory, spec
+from . import sb3_helpers
+from .sb3_helpers import GymSimulator, point_factory, spec
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
 BACKENDS = ["torch", pytest.param("jax", marks=pytest.mark.skipif(
@@ -164,3 +164,18 @@ def test_jax_transfer_copies_actor_critic_and_targets(tmp_path: Path) -> None:
             a = jax.tree_util.tree_leaves(getattr(getattr(model.policy, name), field))
             b = jax.tree_util.tree_leaves(getattr(getattr(prior.policy, name), field))
             assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True)), (name, field)
+
+
+def test_prior_of_another_algorithm_is_refused(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path, "sac")
+    with pytest.raises(ValueError, match="same algorithm"):
+        DDPGLearner(**FAST).learn(spec(tmp_path, budget=100, prior=prior_path), point_factory(),
+                                  NullContext())
+
+
+@pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
+def test_prior_of_another_backend_is_refused(tmp_path: Path) -> None:
+    prior_path = make_prior(tmp_path, "ddpg", "torch")
+    with pytest.raises(ValueError, match="same algorithm and backend"):
+        DDPGLearner(**FAST, backend="jax").learn(spec(tmp_path, budget=100, prior=prior_path),
+                                                 point_factory(), NullContext())
