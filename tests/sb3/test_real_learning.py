@@ -36,7 +36,8 @@ def test_ddpg_defaults_solve_the_initial_pendulum_task_from_scratch(tmp_path: Pa
     out = DDPGLearner().learn(spec, factory, ctx)
     assert out.solved, f"not solved within {BUDGET} timesteps; curve {out.curve}"
     assert out.timesteps <= BUDGET and out.timesteps % 1000 == 0
-    assert out.curve[-1] == (out.timesteps, pytest.approx(out.curve[-1][1]))
-    assert out.curve[-1][1] >= THRESHOLD
-    assert out.eval_timesteps >= 5  # evaluation ran, and is reported apart from training
+    assert out.curve[-1][0] == out.timesteps and out.curve[-1][1] >= THRESHOLD
+    assert all(r < THRESHOLD for _, r in out.curve[:-1])  # stopped at the first solve
+    # the solving evaluation alone is 5 episodes of ~1000 steps; reported, not counted
+    assert out.eval_timesteps >= 5 * 900
     assert Path(out.policy).is_file()
