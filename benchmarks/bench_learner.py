@@ -47,7 +47,9 @@ def flops_per_step(algorithm: str, arch: list[int], batch: int = BATCH) -> float
     forward FLOPs per sample: DDPG critic update ``fa + 4 fq`` (target actor and critic forward,
     critic forward and backward), actor update ``3 fa + 3 fq``; TD3 has two critics and updates
     the actor every second step; SAC has two critics, its actor outputs mean and log-std and
-    its actor loss back-propagates through both critics.
+    its actor loss back-propagates through both critics. This counts torch's work, which also
+    computes the critic's (unused) parameter gradients in the actor update; JAX skips them, so
+    its arithmetic is about one critic forward pass smaller.
     """
     fa = _mlp_flops([OBS, *arch, ACT * (2 if algorithm == "sac" else 1)])
     fq = _mlp_flops([OBS + ACT, *arch, 1])
@@ -59,19 +61,39 @@ def flops_per_step(algorithm: str, arch: list[int], batch: int = BATCH) -> float
     return float(per_sample * batch)
 
 
-def matmul_gflops(seconds: float = 1.0) -> float:
-    """Single-thread float32 matmul rate of this CPU at the benchmark's shapes (256 x 64 x 64,
-    the batch through a hidden layer), in GFLOP/s: the optimistic ceiling of the arithmetic."""
+def matmul_gflops(seconds: float = 1.0, size: int = 1024) -> dict[str, float]:
+    """This CPU's single-thread float32 matmul rate in GFLOP/s, the best of three timings of a
+    ``size``-cubed product in torch and (when installed) in JAX: the arithmetic ceiling the
+    FLOP bound divides by. Small products (a 256 x 64 batch through a 64-unit layer) run
+    well below it, which is why the small network is far from its bound."""
     import torch
 
     torch.set_num_threads(1)
-    a, w = torch.randn(BATCH, 64), torch.randn(64, 64)
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for _ in range(200):
-            a @ w
-        n += 200
-    return 2 * BATCH * 64 * 64 * n / (time.perf_counter() - start) / 1e9
+    rates: dict[str, float] = {}
+    a, w = torch.randn(size, size), torch.randn(size, size)
+    rates["torch"] = _best_rate(lambda: a @ w, size, seconds)
+    from acg_sb3.backends import jax_available
+
+    if jax_available():
+        import jax
+        import jax.numpy as jnp
+
+        ja, jw = jnp.asarray(a.numpy()), jnp.asarray(w.numpy())
+        product = jax.jit(lambda x, y: x @ y)
+        rates["jax"] = _best_rate(lambda: product(ja, jw).block_until_ready(), size, seconds)
+    return rates
+
+
+def _best_rate(run: Any, size: int, seconds: float) -> float:
+    run()
+    best = 0.0
+    for _ in range(3):
+        n, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds / 3:
+            run()
+            n += 1
+        best = max(best, 2 * size**3 * n / (time.perf_counter() - start) / 1e9)
+    return best
 
 
 PRESET = "gymnasium"  # set by --preset
@@ -155,6 +177,27 @@ def bench_overhead(algorithms: list[str], backends: list[str], steps: int, repea
     return rows
 
 
+def callback_microseconds(steps: int = 200_000) -> float:
+    """The attempt callback's own cost per training step, evaluation excluded (microseconds):
+    the part of the overhead that the end-to-end comparison cannot resolve on a shared CPU."""
+    from types import SimpleNamespace
+
+    from acg_core.interfaces import NullContext
+    from acg_sb3.evaluation import make_callback
+
+    callback = make_callback(eval_env=None, budget=10 * steps, threshold=0.0,
+                             eval_every=10 * steps, eval_episodes=1, context=NullContext())
+    callback.model = SimpleNamespace(num_timesteps=0, gradient_steps=1)
+    start = time.perf_counter()
+    local_vars = {"rewards": 0.0, "dones": [False], "infos": [{}]}
+    for t in range(1, steps + 1):
+        callback.model.num_timesteps = t
+        callback.update_locals(local_vars)  # what SB3 calls on every step ...
+        callback.on_step()  # ... then this
+
+    return (time.perf_counter() - start) / steps * 1e6
+
+
 def bench_speed(algorithms: list[str], backends: list[str], steps: int, gflops: float,
                 workdir: Path) -> list[str]:
     rows = ["| algorithm | backend | net_arch | train_freq | steps/s | FLOP bound steps/s | of bound |",
@@ -227,18 +270,23 @@ def main(argv: list[str] | None = None) -> int:
     algorithms = args.algorithms.split(",")
     backends = [b for b in args.backends.split(",") if b != "jax" or jax_available()]
     skip = set(filter(None, args.skip.split(",")))
-    gflops = matmul_gflops()
+    rates = matmul_gflops()
+    gflops = max(rates.values())
     lines = [f"# Learner benchmark\n",
              f"`python benchmarks/bench_learner.py {' '.join(argv if argv is not None else sys.argv[1:])}`"
              f" on {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
              f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo, preset "
-             f"`{args.preset}`). Single-thread "
-             f"float32 matmul at 256x64x64: {gflops:.0f} GFLOP/s.\n"]
+             f"`{args.preset}`). Single-thread float32 1024^3 matmul, best of 3: "
+             + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items())
+             + f"; the FLOP bound uses {gflops:.0f}.\n"]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         if "overhead" not in skip:
             lines += [f"## Overhead ({args.overhead_steps} steps, best of {args.repeats})\n",
-                      *bench_overhead(algorithms, backends, args.overhead_steps, args.repeats, workdir), ""]
+                      *bench_overhead(algorithms, backends, args.overhead_steps, args.repeats, workdir), "",
+                      f"The attempt callback itself (reports, cancel checks, budget; evaluation "
+                      f"excluded) costs {callback_microseconds():.2f} µs per training step, "
+                      f"against 1e6/steps-per-second ≈ 2,000-5,000 µs per step above.\n"]
         if "speed" not in skip:
             lines += [f"## Speed against the FLOP bound ({args.speed_steps} steps, batch {BATCH})\n",
                       *bench_speed(algorithms, backends, args.speed_steps, gflops, workdir), ""]

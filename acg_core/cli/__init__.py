@@ -51,12 +51,13 @@ app = typer.Typer(
     add_completion=False,
 )
 
-from . import config_cmd, plan_cmd, plugins_cmd, report_cmd  # noqa: E402
+from . import config_cmd, plan_cmd, plugins_cmd, report_cmd, study_cmd  # noqa: E402
 
 app.add_typer(plugins_cmd.app, name="plugins")
 app.add_typer(config_cmd.app, name="config")
 plan_cmd.register(app)
 report_cmd.register(app)
+study_cmd.register(app)
 
 
 def main() -> None:

@@ -1,0 +1,149 @@
+"""``acg report``: figures and tables of a run or study directory, from its stores.
+
+:func:`build_report` reads the directory (:mod:`.data`), computes the tables (:mod:`.tables`),
+draws the figures (:mod:`.figures`) and writes them as PNG or SVG files, or as one
+self-contained HTML page (:mod:`.html`); the tables are always written as CSV and as
+``report.json`` too. Nothing is retrained.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, StoreError
+from .data import StudyData, load
+from .figures import Drawn, baseline_heatmap, figure_bytes, iteration_map, target_curves
+from .html import render_html
+from .tables import (
+    CONFIDENCE,
+    method_rows,
+    paired_rows,
+    seed_rows,
+    text_summary,
+    write_csv,
+)
+
+__all__ = ["FORMATS", "REPORT_SCHEMA", "Report", "build_report", "load", "text_summary"]
+
+FORMATS = ("png", "svg", "html")
+REPORT_SCHEMA = "acg.report/1"
+
+
+@dataclass
+class Report:
+    """What :func:`build_report` wrote."""
+
+    directory: Path
+    files: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    study: StudyData | None = None
+
+
+def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Drawn]:
+    drawn: list[Drawn] = []
+    p = len(study.space.dimensions)
+    for method in ("scratch", "direct"):
+        if p > 2:
+            notes.append(f"{method} heatmap skipped: the space has {p} dimensions (drawn for 1 or 2)")
+            continue
+        fig = baseline_heatmap(study, method)
+        if fig is None:
+            notes.append(f"{method} heatmap skipped: no seed has a finished {method} baseline")
+        else:
+            drawn.append(fig)
+    if p > 2:
+        notes.append(f"iteration maps skipped: the space has {p} dimensions (drawn for 1 or 2)")
+    else:
+        for run in study.runs:
+            for view in run.iterations():
+                if view.iteration >= 1:
+                    drawn.append(iteration_map(run, view))
+    if not any(run.results.get("plan") for run in study.runs):
+        notes.append("iteration maps skipped: no seed has a finished Algorithm 1 run")
+    if any(run.path(m) for run in study.runs for m in ("scratch", "direct", "plan")):
+        drawn.append(target_curves(study, paper_style=paper_style))
+    else:
+        notes.append("learning curves skipped: no finished method")
+    return drawn
+
+
+def _clean(value: Any) -> Any:
+    """JSON without NaN: non-finite floats become null; dict keys become strings."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def build_report(directory: str | Path, out: str | Path | None = None, fmt: str = "png", *,
+                 paper_style: bool = False, study: StudyData | None = None) -> Report:
+    """Write the report of ``directory`` into ``out`` (default ``DIR/report``).
+
+    :param fmt: ``png`` or ``svg`` (one file per figure) or ``html`` (one self-contained page).
+    :param paper_style: draw the curves with the paper's 1/3-2/3 rescaling of intermediate
+        tasks (labelled as such).
+    :param study: the directory already read by :func:`load` (read again when ``None``).
+    """
+    if fmt not in FORMATS:
+        raise ConfigError("unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS))
+    study = study if study is not None else load(directory)
+    target = Path(out) if out is not None else Path(directory) / "report"
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"{target}: report directory is not writable ({exc.strerror or exc}); "
+                         "choose another --out") from None
+    report = Report(target, notes=list(study.notes), study=study)
+    for run in study.runs:
+        for m, s in run.summaries.items():
+            if s["status"] == "pending":
+                report.notes.append(f"seed {run.seed}: {m} has no finished result (excluded from its "
+                                    "means)")
+    drawn = _figures(study, paper_style, report.notes)
+    methods, paired, seeds = method_rows(study), paired_rows(study), seed_rows(study)
+    figure_files: dict[str, str] = {}
+    if fmt == "html":
+        page = target / "report.html"
+        title = f"acg report: {Path(directory).resolve().name}"
+        summary = {"directory": str(directory), "kind": study.kind,
+                   "seeds": ", ".join(map(str, study.seeds)),
+                   "tasks": len(study.space.tasks), "initial": study.space.initial.label,
+                   "target": study.space.target.label,
+                   "budget B": study.runs[0].config["run"]["budget"], "threshold": study.threshold}
+        page.write_text(render_html(title, summary, methods, paired, seeds, drawn, report.notes))
+        report.files.append(page)
+        figure_files = {d.name: "report.html" for d in drawn}
+    else:
+        for d in drawn:
+            path = target / f"{d.name}.{fmt}"
+            path.write_bytes(figure_bytes(d.figure, fmt))
+            report.files.append(path)
+            figure_files[d.name] = path.name
+    report.files += write_csv(study, target)
+    data = {
+        "schema": REPORT_SCHEMA,
+        "directory": str(directory),
+        "kind": study.kind,
+        "seeds": study.seeds,
+        "space": study.space.to_dict(),
+        "threshold": study.threshold,
+        "confidence": CONFIDENCE,
+        "interval": "mean ± t(0.975, n-1)·s/√n over the seeds whose target was solved",
+        "curves": "paper-style (intermediate tasks rescaled)" if paper_style else "real evaluation returns",
+        "methods": methods,
+        "paired": paired,
+        "per_seed": seeds,
+        "figures": [{"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn],
+        "notes": report.notes,
+    }
+    json_path = target / "report.json"
+    json_path.write_text(json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
+    report.files.append(json_path)
+    return report

@@ -1,0 +1,250 @@
+"""Read a run directory or a study directory into what the report draws and tabulates.
+
+Everything comes from the stores (``run.sqlite``: the attempts with their learning curves, and
+each method's result); nothing is retrained and no policy file is opened. A study directory is
+one with ``study.json`` or ``seed-<s>/run.sqlite`` folders; a run directory (``acg plan`` /
+``acg baseline``) is read as a study of one seed.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sqlite3
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import StoreError
+from ..interfaces import Attempt
+from ..store import STORE_FILE, RunStore
+from ..study import STUDY_FILE, STUDY_METHODS, summarise_method
+from ..task import Task, TaskSpace
+
+__all__ = ["Segment", "IterationView", "RunData", "StudyData", "load", "curve_of"]
+
+_SEED_DIR = re.compile(r"^seed-(\d+)$")
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One attempt on a method's way to the target, placed after the ones before it."""
+
+    label: str
+    start: int  # timesteps trained on the way before this attempt
+    timesteps: int
+    solved: bool
+    curve: tuple[tuple[int, float], ...]
+
+
+@dataclass(frozen=True)
+class IterationView:
+    """One iteration of Algorithm 1 as Figs. 5-7 draw it."""
+
+    iteration: int
+    budget: int
+    prior: Task
+    attempts: dict[Task, tuple[bool, int]]  # task -> (solved, timesteps)
+    chosen: Task | None
+    pruned: frozenset[Task]  # no longer between the chosen task and the target
+    removed: frozenset[Task]  # not a candidate in this iteration (removed earlier, or M_0)
+
+
+@dataclass
+class RunData:
+    """One run directory (one seed): its space, stored results and attempts."""
+
+    seed: int
+    directory: Path
+    space: TaskSpace
+    config: dict[str, Any]
+    results: dict[str, dict[str, Any] | None]
+    attempts: dict[str, list[Attempt]]  # method (and "initial") -> non-speculative attempts
+    summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    @property
+    def threshold(self) -> float:
+        return float(self.config["run"]["threshold"])
+
+    def baseline(self, method: str) -> dict[Task, Attempt]:
+        """The baseline's attempt on each task (direct: π₀ on the initial task)."""
+        rows = {a.task: a for a in self.attempts.get(method, []) if a.error is None}
+        if method == "direct" and self.results.get("direct") is not None:
+            for a in self.attempts.get("initial", []):
+                rows.setdefault(a.task, a)
+        return rows
+
+    def initial_attempt(self) -> Attempt | None:
+        return next((a for a in self.attempts.get("initial", []) if a.task == self.space.initial), None)
+
+    def iterations(self) -> list[IterationView]:
+        """Algorithm 1's iterations (1, 2, …) replayed from the stored curriculum: the
+        candidates of iteration i+1 are those of i minus the tasks solved in i and those
+        pruned after i."""
+        result = self.results.get("plan")
+        if not result:
+            return []
+        space = self.space
+        candidates = set(space.tasks) - {space.initial}
+        views = []
+        for it in result["iterations"]:
+            attempts = {space.task(a["params"]): (bool(a["solved"]), int(a["timesteps"]))
+                        for a in it["attempts"]}
+            chosen = space.task(it["chosen"]) if it.get("chosen") else None
+            pruned = frozenset(space.task(p) for p in it.get("pruned", []))
+            views.append(IterationView(it["iteration"], it["budget"], space.task(it["prior"]), attempts,
+                                       chosen, pruned, frozenset(set(space.tasks) - candidates)))
+            if chosen is not None:
+                candidates -= {t for t, (ok, _) in attempts.items() if ok} | pruned
+        return views
+
+    def path(self, method: str) -> list[Segment]:
+        """The attempts the method trained on its way to the target, in order: scratch — the
+        target from scratch; direct — π₀, then the target from π₀; plan — π₀, each chosen task,
+        and (stuck) the last iteration's unsolved attempt on the target. Empty when the method
+        has no stored result."""
+        if self.results.get(method) is None:
+            return []
+        target = self.space.target
+        chain: list[Attempt] = []
+        if method == "scratch":
+            chain = [a for a in self.attempts.get("scratch", []) if a.task == target][:1]
+        else:
+            a0 = self.initial_attempt()
+            chain = [a0] if a0 else []
+            if method == "direct":
+                chain += [a for a in self.attempts.get("direct", []) if a.task == target][:1]
+            else:
+                plan = self.attempts.get("plan", [])
+                by_key = {(a.iteration, a.task): a for a in plan}
+                last_target = None
+                for view in self.iterations():
+                    if view.chosen is not None and (view.iteration, view.chosen) in by_key:
+                        chain.append(by_key[(view.iteration, view.chosen)])
+                    elif (view.iteration, target) in by_key:
+                        last_target = by_key[(view.iteration, target)]
+                if (not chain or chain[-1].task != target) and last_target is not None:
+                    chain.append(last_target)
+        segments, start = [], 0
+        for a in chain:
+            segments.append(Segment(a.label, start, a.timesteps, a.solved, a.curve))
+            start += a.timesteps
+        return segments
+
+
+@dataclass
+class StudyData:
+    """The seeds of a study (or the one seed of a run directory)."""
+
+    directory: Path
+    kind: str  # "study" | "run"
+    runs: list[RunData]
+    record: dict[str, Any] | None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def space(self) -> TaskSpace:
+        return self.runs[0].space
+
+    @property
+    def threshold(self) -> float:
+        return self.runs[0].threshold
+
+    @property
+    def seeds(self) -> list[int]:
+        return [r.seed for r in self.runs]
+
+
+def curve_of(segments: list[Segment], threshold: float, *, paper_style: bool = False
+             ) -> tuple[list[float], list[float], list[tuple[float, str]]]:
+    """The points of a method's curve along cumulative timesteps, and its switches
+    ``(timesteps, label of the next task)``.
+
+    Each attempt's evaluation curve is cut at its timesteps (where it solved, so the next task
+    starts there) and shifted by the timesteps before it. ``paper_style``: the k attempts before
+    the last are rescaled so that attempt j ends at j/(k+1) of the threshold (the paper's
+    drawing of intermediate tasks at 1/3 and 2/3); those returns are then not real.
+    """
+    xs: list[float] = []
+    ys: list[float] = []
+    switches: list[tuple[float, str]] = []
+    k = len(segments) - 1
+    for j, seg in enumerate(segments):
+        if j > 0:
+            switches.append((float(seg.start), seg.label))
+        points = [(t, r) for t, r in seg.curve if t <= seg.timesteps] or list(seg.curve)
+        scale = None
+        if paper_style and j < k and points:
+            top = max(r for _, r in points) or 1.0
+            scale = (j + 1) / (k + 1) * threshold / top
+        for t, r in points:
+            xs.append(float(seg.start + t))
+            ys.append(float(r * scale) if scale is not None else float(r))
+    return xs, ys, switches
+
+
+def _open(directory: Path) -> RunStore:
+    path = directory / STORE_FILE
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
+        db.close()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{path}: not a readable acg run store ({exc})") from None
+    if "fingerprint" not in meta:
+        raise StoreError(f"{path}: not an acg run store (no fingerprint); accepted: the --out of "
+                         "acg plan, acg baseline or acg study")
+    return RunStore(directory, meta["fingerprint"], json.loads(meta.get("config", "{}")), resume=True)
+
+
+def load_run(directory: Path, seed: int | None = None) -> RunData:
+    """One run directory, read from its store."""
+    store = _open(directory)
+    try:
+        config = store.config
+        space = TaskSpace.from_dict(config["space"])
+        results = {m: store.result(m) for m in STUDY_METHODS}
+        attempts: dict[str, list[Attempt]] = {}
+        for a in store.attempts(include_speculative=False):
+            attempts.setdefault(a.method, []).append(a)
+    finally:
+        store.close()
+    run = RunData(seed if seed is not None else int(config["run"]["seed"]), directory, space, config,
+                  results, attempts)
+    run.summaries = {m: summarise_method(m, results[m]) for m in STUDY_METHODS}
+    return run
+
+
+def load(directory: str | Path) -> StudyData:
+    """A study directory or a run directory; :class:`StoreError` (exit 2) for anything else."""
+    d = Path(directory)
+    seed_dirs = sorted((int(m.group(1)), p) for p in (d.iterdir() if d.is_dir() else [])
+                       if (m := _SEED_DIR.match(p.name)) and (p / STORE_FILE).exists())
+    record = None
+    if (d / STUDY_FILE).exists():
+        try:
+            record = json.loads((d / STUDY_FILE).read_text())
+        except ValueError as exc:
+            raise StoreError(f"{d / STUDY_FILE}: not a readable acg study file ({exc})") from None
+    if record is not None or seed_dirs:
+        notes = []
+        listed = [int(s) for s in (record or {}).get("seeds", [])]
+        found = dict(seed_dirs)
+        for s in listed:
+            if s not in found:
+                notes.append(f"seed {s} is listed in {STUDY_FILE} but has no run store yet (not reported)")
+        runs = [load_run(p, s) for s, p in seed_dirs]
+        if not runs:
+            raise StoreError(f"{directory}: a study directory with no finished attempts yet "
+                             "(no seed-<s>/run.sqlite); continue it with acg study --resume")
+        fingerprints = {json.dumps({**r.config, "run": {k: v for k, v in r.config["run"].items()
+                                                        if k != "seed"}}, sort_keys=True)
+                        for r in runs}
+        if len(fingerprints) > 1:
+            raise StoreError(f"{directory}: its seed directories hold different configurations; "
+                             "accepted: a directory made by one acg study")
+        return StudyData(d, "study", runs, record, notes)
+    if (d / STORE_FILE).exists():
+        return StudyData(d, "run", [load_run(d)], None, [])
+    raise StoreError(f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "
+                     f"(no {STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study")

@@ -1,0 +1,192 @@
+"""The report's tables: per method, per seed, and the paired per-seed differences.
+
+Unsolved targets are reported honestly: a seed whose target was not solved within the budget
+has no timesteps-to-solve (``None``, shown as ``not solved``); it is left out of the means and
+intervals, and the rows say how many seeds were left out and which. It is never given the
+budget. Methods not finished yet (an interrupted study) are left out the same way.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+from ..study import STUDY_METHODS
+from ..tui import format_steps
+from .data import StudyData
+from .stats import mean_ci
+
+__all__ = ["METHOD_NAMES", "COMPARISONS", "MEASURES", "seed_rows", "method_rows", "paired_rows",
+           "write_csv", "text_summary", "CONFIDENCE"]
+
+CONFIDENCE = 0.95
+METHOD_NAMES = {"scratch": "scratch", "direct": "direct transfer", "plan": "curriculum (Algorithm 1)"}
+#: paired differences, each "a − b" per seed
+COMPARISONS = (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
+MEASURES = ("target_timesteps", "path_timesteps")
+
+
+def _wall(study: StudyData, seed: int, method: str, result: dict[str, Any] | None) -> float | None:
+    """Wall seconds of one method on one seed: summed over the sessions that ran it
+    (``study.json``), or, for a plain run directory, the session that finished it."""
+    for run in (study.record or {}).get("runs", []):
+        if run.get("seed") == seed and method in run.get("methods", {}):
+            value = run["methods"][method].get("wall_seconds")
+            if value:
+                return float(value)
+    if result is not None:
+        return result.get("totals", {}).get("wall_seconds")
+    return None
+
+
+def seed_rows(study: StudyData) -> list[dict[str, Any]]:
+    """One row per (seed, method): what the store says, unrounded."""
+    rows = []
+    for run in study.runs:
+        for m in STUDY_METHODS:
+            s = run.summaries[m]
+            rows.append({
+                "seed": run.seed, "method": m, "status": s["status"],
+                "target_solved": s["target_solved"], "target_timesteps": s["target_timesteps"],
+                "path_timesteps": s["path_timesteps"], "search_timesteps": s["search_timesteps"],
+                "wall_seconds": _wall(study, run.seed, m, run.results[m]),
+                "curriculum": " → ".join(s.get("curriculum", [])) if m == "plan" else "",
+            })
+    return rows
+
+
+def _stat(values: dict[int, Any]) -> dict[str, Any]:
+    usable = [float(v) for v in values.values() if v is not None]
+    mean, low, high = mean_ci(usable, CONFIDENCE)
+    return {"mean": mean, "ci_low": low, "ci_high": high, "n": len(usable),
+            "excluded": [s for s, v in values.items() if v is None], "per_seed": values}
+
+
+def method_rows(study: StudyData) -> list[dict[str, Any]]:
+    """One row per method: timesteps to solve the target, path and search timesteps (means
+    and 95 % t-intervals over the seeds whose target was solved) and wall time."""
+    seeds = seed_rows(study)
+    out = []
+    for m in STUDY_METHODS:
+        mine = [r for r in seeds if r["method"] == m]
+        finished = [r for r in mine if r["status"] not in ("pending", "interrupted")]
+        solved = {r["seed"] for r in finished if r["target_solved"]}
+        row: dict[str, Any] = {
+            "method": m, "name": METHOD_NAMES[m], "seeds": len(mine), "finished": len(finished),
+            "not_finished": [r["seed"] for r in mine if r not in finished],
+            "target_solved": len(solved),
+            "target_not_solved": [r["seed"] for r in finished if not r["target_solved"]],
+        }
+        for measure in ("target_timesteps", "path_timesteps"):
+            row[measure] = _stat({r["seed"]: r[measure] for r in mine})
+        if m == "plan":
+            row["search_timesteps"] = _stat({r["seed"]: r["search_timesteps"] if r["seed"] in solved else None
+                                             for r in mine})
+        else:
+            row["search_timesteps"] = None
+        row["wall_seconds"] = _stat({r["seed"]: r["wall_seconds"] for r in finished})
+        out.append(row)
+    return out
+
+
+def paired_rows(study: StudyData) -> list[dict[str, Any]]:
+    """Per-seed differences a − b for every comparison and measure, over the seeds where both
+    methods solved the target; the others are listed as excluded."""
+    seeds = {(r["seed"], r["method"]): r for r in seed_rows(study)}
+    out = []
+    for a, b in COMPARISONS:
+        for measure in MEASURES:
+            diffs: dict[int, Any] = {}
+            for run in study.runs:
+                va, vb = seeds[(run.seed, a)][measure], seeds[(run.seed, b)][measure]
+                diffs[run.seed] = va - vb if va is not None and vb is not None else None
+            stat = _stat(diffs)
+            out.append({"comparison": f"{a} - {b}", "a": a, "b": b, "measure": measure, **stat})
+    return out
+
+
+def _per_seed(values: dict[int, Any], missing: str = "not solved") -> str:
+    return ";".join(f"{s}:{missing if v is None else _num(v)}" for s, v in values.items())
+
+
+def _num(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float) and not v.is_integer():
+        return f"{v:.6g}"
+    return str(int(v)) if isinstance(v, (int, float)) else str(v)
+
+
+def write_csv(study: StudyData, out: Path) -> list[Path]:
+    """``methods.csv``, ``seeds.csv``, ``paired.csv`` in ``out``; returns their paths."""
+    files = []
+    methods = out / "methods.csv"
+    with methods.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "name", "seeds", "finished", "target_solved", "target_not_solved",
+                    *(f"{m}_{k}" for m in ("target", "path", "search") for k in ("mean", "ci_low", "ci_high", "n", "per_seed")),
+                    "wall_seconds_mean", "wall_seconds_per_seed"])
+        for r in method_rows(study):
+            cells = [r["method"], r["name"], r["seeds"], r["finished"], r["target_solved"],
+                     ";".join(map(str, r["target_not_solved"]))]
+            for key in ("target_timesteps", "path_timesteps", "search_timesteps"):
+                s = r[key]
+                cells += ([_num(s["mean"]), _num(s["ci_low"]), _num(s["ci_high"]), s["n"], _per_seed(s["per_seed"])]
+                          if s else ["", "", "", "", ""])
+            cells += [_num(r["wall_seconds"]["mean"]), _per_seed(r["wall_seconds"]["per_seed"], "-")]
+            w.writerow(cells)
+    files.append(methods)
+    seeds = out / "seeds.csv"
+    with seeds.open("w", newline="") as f:
+        rows = seed_rows(study)
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: _num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+                        for k, v in row.items()})
+    files.append(seeds)
+    paired = out / "paired.csv"
+    with paired.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["comparison", "measure", "n_pairs", "excluded", "mean", "ci_low", "ci_high", "per_seed"])
+        for r in paired_rows(study):
+            w.writerow([r["comparison"], r["measure"], r["n"], ";".join(map(str, r["excluded"])),
+                        _num(r["mean"]), _num(r["ci_low"]), _num(r["ci_high"]),
+                        _per_seed(r["per_seed"], "excluded")])
+    files.append(paired)
+    return files
+
+
+def _signed(v: float) -> str:
+    return ("−" if v < 0 else "+") + format_steps(abs(v))
+
+
+def _fmt_stat(s: dict[str, Any] | None, *, signed: bool = False, none: str = "no seed solved") -> str:
+    if s is None:
+        return "-"
+    if s["mean"] is None:
+        return none
+    f = _signed if signed else format_steps
+    text = f(s["mean"])
+    if s["ci_low"] is not None:
+        text += f" [{f(s['ci_low'])}, {f(s['ci_high'])}]"
+    if s["excluded"]:
+        text += f" (n={s['n']}, {len(s['excluded'])} excluded)"
+    return text
+
+
+def text_summary(study: StudyData) -> list[str]:
+    """The tables as lines for the terminal."""
+    lines = [f"study of {len(study.runs)} seed(s) ({', '.join(map(str, study.seeds))}); "
+             "mean [95% CI] over seeds whose target was solved"]
+    for r in method_rows(study):
+        lines.append(f"  {r['name']}: target solved {r['target_solved']}/{r['finished']} finished; "
+                     f"target timesteps {_fmt_stat(r['target_timesteps'])}; path {_fmt_stat(r['path_timesteps'])}"
+                     + (f"; search {_fmt_stat(r['search_timesteps'])}" if r["search_timesteps"] else "")
+                     + (f"; not finished: seeds {r['not_finished']}" if r["not_finished"] else ""))
+    lines.append("paired per-seed differences (negative: the first needed fewer timesteps)")
+    for r in paired_rows(study):
+        lines.append(f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
+                     + _fmt_stat(r, signed=True, none="no seed where both solved the target"))
+    return lines

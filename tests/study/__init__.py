@@ -1,0 +1,1 @@
+"""Tests of acg study and acg report."""

@@ -1,0 +1,65 @@
+"""Bad input exits 2 with one line; other shapes of task space are drawn or skipped with a note."""
+
+from __future__ import annotations
+
+import json
+
+from typer.testing import CliRunner
+
+from acg_core.cli import app
+from acg_core.config import load_config
+from acg_core.report import build_report
+from acg_core.study import Study
+
+from .helpers import write_config
+
+runner = CliRunner()
+
+
+def one_line(res) -> str:
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2, res.output
+    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.output
+    assert "Traceback" not in res.output
+    return lines[0]
+
+
+def test_bad_study_and_report_input(tmp_path):
+    cfg = write_config(tmp_path)
+    assert "--seeds = 0" in one_line(runner.invoke(app, ["study", str(cfg), "--seeds", "0", "--out", str(tmp_path / "o")]))
+    assert not (tmp_path / "o").exists()
+    assert "--workers = 0" in one_line(runner.invoke(app, ["study", str(cfg), "--workers", "0", "--out", str(tmp_path / "o")]))
+    assert "no such file" in one_line(runner.invoke(app, ["study", str(tmp_path / "nope.toml")]))
+    (tmp_path / "file").write_text("")
+    assert "not writable" in one_line(runner.invoke(app, ["study", str(cfg), "--out", str(tmp_path / "file" / "s")]))
+    line = one_line(runner.invoke(app, ["report", str(tmp_path / "empty")]))
+    assert "not a run directory" in line and "study" in line
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "run.sqlite").write_text("not a database")
+    assert "not a readable acg run store" in one_line(runner.invoke(app, ["report", str(tmp_path / "junk")]))
+    res = runner.invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "s"), "--plain"])
+    assert res.exit_code == 0, res.output
+    line = one_line(runner.invoke(app, ["report", str(tmp_path / "s"), "--format", "pdf"]))
+    assert "--format = 'pdf'" in line and "png, svg, html" in line
+    before = (tmp_path / "s" / "study.json").read_text()
+    assert "--resume" in one_line(runner.invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "s")]))
+    assert (tmp_path / "s" / "study.json").read_text() == before
+    other = write_config(tmp_path, target="{ x = 2.0, y = 1.0 }", name="other.toml")
+    line = one_line(runner.invoke(app, ["study", str(other), "--out", str(tmp_path / "s"), "--resume"]))
+    assert "different configuration" in line
+
+
+def test_one_dimension_is_a_strip_and_three_are_noted(tmp_path, toy_manager):
+    one = load_config(write_config(tmp_path, initial="{ x = 0.0 }", target="{ x = 2.0 }", name="one.toml"))
+    Study(one, 2, tmp_path / "one", manager=toy_manager).run()
+    rep = build_report(tmp_path / "one")
+    names = {p.name for p in rep.files}
+    assert {"heatmap_scratch.png", "heatmap_direct.png", "curves_target.png"} <= names
+    three = load_config(write_config(tmp_path, initial="{ x = 0.0, y = 0.0, z = 0.0 }",
+                                     target="{ x = 1.0, y = 1.0, z = 1.0 }", n=2, name="three.toml"))
+    Study(three, 1, tmp_path / "three", manager=toy_manager).run()
+    rep = build_report(tmp_path / "three", fmt="svg")
+    assert any("3 dimensions" in n for n in rep.notes)
+    names = {p.name for p in rep.files}
+    assert "curves_target.svg" in names and not any(n.startswith(("heatmap", "iteration")) for n in names)
+    assert json.loads((tmp_path / "three" / "report" / "report.json").read_text())["notes"] == rep.notes

@@ -1,0 +1,123 @@
+"""An interrupted study resumes where it stopped: no finished attempt is redone, and the study
+ends as an uninterrupted one does."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from acg_core.config import load_config
+from acg_core.errors import StoreError
+from acg_core.events import AttemptFinished, AttemptStarted
+from acg_core.report import build_report
+from acg_core.store import attempt_key
+from acg_core.study import Study
+
+from .helpers import stored_keys, write_config
+
+
+def _outcomes(record):
+    """study.json without wall times (they differ between sessions)."""
+    return {r["seed"]: {m: {k: v for k, v in s.items() if k != "wall_seconds"} for m, s in r["methods"].items()}
+            for r in record["runs"]}
+
+
+def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
+    cfg = load_config(write_config(tmp_path))
+    fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run()
+
+    finished = []
+
+    def interrupt_after_25(event):
+        if isinstance(event, AttemptFinished) and not event.reused:
+            finished.append(event.attempt)
+            if len(finished) == 25:  # seed 0's scratch (9) and direct (9) and part of its plan
+                raise KeyboardInterrupt
+
+    out = tmp_path / "study"
+    with pytest.raises(KeyboardInterrupt):
+        Study(cfg, 2, out, manager=toy_manager, listeners=[interrupt_after_25]).run()
+    record = json.loads((out / "study.json").read_text())
+    assert record["status"] == "incomplete"
+    seed0 = record["runs"][0]["methods"]
+    assert seed0["scratch"]["status"] in ("solved", "unsolved") and seed0["direct"]["status"] == "unsolved"
+    assert seed0["plan"]["status"] == "interrupted" and record["runs"][1]["methods"]["plan"]["status"] == "pending"
+    before = stored_keys(out)
+    assert len(before) == 25  # every finished attempt was committed
+
+    # an interrupted study can be reported: what is not finished is excluded and said so
+    partial = build_report(out, tmp_path / "partial")
+    assert any("seed 0: plan has no finished result" in n for n in partial.notes)
+    assert any("seed 1 is listed in study.json but has no run store" in n for n in partial.notes)
+    plan_row = next(r for r in json.loads((tmp_path / "partial" / "report.json").read_text())["methods"]
+                    if r["method"] == "plan")
+    assert plan_row["finished"] == 0 and plan_row["not_finished"] == [0]
+    assert stored_keys(out) == before  # reporting changed nothing
+
+    with pytest.raises(StoreError, match="--resume"):  # refused without --resume, nothing changed
+        Study(cfg, 2, out, manager=toy_manager).run()
+    assert stored_keys(out) == before
+
+    started = []
+
+    def keys_started(event):
+        if isinstance(event, AttemptStarted):
+            started.append(attempt_key(event.method, event.iteration, event.task, event.prior, event.budget,
+                                       event.seed))
+
+    resumed = Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[keys_started]).run()
+    assert resumed["status"] == "complete"
+    assert not set(started) & set(before)  # no finished attempt redone
+    after = stored_keys(out)
+    assert {k: after[k] for k in before} == before  # and none rewritten
+    assert _outcomes(resumed) == _outcomes(fresh)
+    assert resumed["runs"][0]["methods"]["plan"]["wall_seconds"] > 0
+
+    # resuming a finished study runs nothing; more seeds extend it
+    started.clear()
+    again = Study(cfg, 3, out, resume=True, manager=toy_manager, listeners=[keys_started]).run()
+    assert again["seeds"] == [0, 1, 2] and {k: stored_keys(out)[k] for k in after} == after
+    assert started and not set(started) & set(after)
+
+
+def test_resume_refuses_another_configuration(tmp_path, toy_manager):
+    cfg = load_config(write_config(tmp_path))
+    Study(cfg, 1, tmp_path / "s", manager=toy_manager).run()
+    other = load_config(write_config(tmp_path, target="{ x = 2.0, y = 1.0 }", name="other.toml"))
+    with pytest.raises(StoreError, match="different configuration"):
+        Study(other, 1, tmp_path / "s", resume=True, manager=toy_manager).run()
+
+
+def test_subprocess_sigint_then_resume(tmp_path):
+    """A real `acg study` process interrupted with SIGINT exits 130 and resumes with --resume."""
+    cfg = write_config(tmp_path, seconds=0.003)
+    out = tmp_path / "study"
+    cmd = [sys.executable, "-m", "acg_core.cli", "study", str(cfg), "--seeds", "1", "--out", str(out), "--plain"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    seen = 0
+    deadline = time.time() + 60
+    while time.time() < deadline and seen < 12:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        seen += "attempt finished" in line
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "continue with --resume" in err and "Traceback" not in err
+    assert json.loads((out / "study.json").read_text())["status"] == "incomplete"
+    before = stored_keys(out)
+    assert len(before) >= 12
+    done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "study.json").read_text())["status"] == "complete"
+    after = stored_keys(out)
+    assert {k: after[k] for k in before} == before
+    reused = sum("reused" in line and "attempt finished" in line for line in done.stdout.splitlines())
+    assert reused >= len(before) - 9  # scratch's 9 attempts are not re-run at all once it finished
