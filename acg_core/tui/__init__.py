@@ -1,0 +1,13 @@
+"""Terminal output: the live views (rich) and the plain event logs.
+
+``run_view`` is ``acg plan``/``acg baseline``'s screen, ``study_view`` is ``acg study``'s. Each view
+folds events into a state object and draws it with a pure ``render`` function.
+"""
+
+from __future__ import annotations
+
+from .run_view import LiveState, LiveView, PlainLog, format_seconds, format_steps, render
+from .study_view import StudyLog, StudyState, StudyView, render_study
+
+__all__ = ["LiveState", "render", "LiveView", "PlainLog", "format_steps", "format_seconds",
+           "StudyState", "render_study", "StudyView", "StudyLog"]
