@@ -49,6 +49,10 @@ STUDY_SCHEMA = "acg.study/1"
 STUDY_FILE = "study.json"
 #: the order in which a seed's methods run: the baselines first, as in the paper's figures
 STUDY_METHODS = ("scratch", "direct", "plan")
+#: The order runs are made in: every seed's Algorithm 1 first, then the direct baselines, then
+#: the scratch baselines (by far the most timesteps), so that a study cut short by a session's
+#: end has the comparisons that matter most and resumes with the rest.
+RUN_ORDER = ("plan", "direct", "scratch")
 
 
 @dataclass(frozen=True)
@@ -268,8 +272,8 @@ class Study:
                                cfg.scratch_budget, executor.workers))
         index = 0
         try:
-            for seed in self.seeds:
-                for method in STUDY_METHODS:
+            for method in RUN_ORDER:
+                for seed in self.seeds:
                     index += 1
                     if (seed, method) in finished:
                         continue

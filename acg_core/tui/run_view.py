@@ -319,7 +319,8 @@ class PlainLog:
         elif isinstance(event, AttemptsDiscarded):
             body = f"iteration={e.iteration} discarded={','.join(a.label for a in e.attempts)}"
         elif isinstance(event, TaskChosen):
-            body = f"iteration={e.iteration} chosen={e.task.label} cost={e.cost:.4g}"
+            cost = "- (the target)" if e.cost != e.cost else f"{e.cost:.4g}"  # NaN: target solved
+            body = f"iteration={e.iteration} chosen={e.task.label} cost={cost}"
         elif isinstance(event, TasksPruned):
             body = (f"iteration={e.iteration} removed_solved={','.join(t.label for t in e.solved) or '-'} "
                     f"pruned={','.join(t.label for t in e.not_between) or '-'}")

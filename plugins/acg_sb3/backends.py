@@ -29,7 +29,10 @@ def jax_available() -> bool:
     """True when SBX and JAX can be imported (the optional extra ``acg[jax]``)."""
     import importlib.util
 
-    return all(importlib.util.find_spec(m) is not None for m in ("sbx", "jax", "flax"))
+    try:
+        return all(importlib.util.find_spec(m) is not None for m in ("sbx", "jax", "flax"))
+    except (ImportError, ValueError):  # a module set to None in sys.modules, a broken install
+        return False
 
 
 def limit_threads(threads: int, backend: str) -> None:

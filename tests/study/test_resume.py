@@ -16,7 +16,7 @@ from acg_core.errors import StoreError
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.report import build_report
 from acg_core.store import attempt_key
-from acg_core.study import Study
+from acg_core.study import RUN_ORDER, Study
 
 from .helpers import stored_keys, write_config
 
@@ -36,7 +36,7 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     def interrupt_after_25(event):
         if isinstance(event, AttemptFinished) and not event.reused:
             finished.append(event.attempt)
-            if len(finished) == 25:  # seed 0's scratch (9) and direct (9) and part of its plan
+            if len(finished) == 25:
                 raise KeyboardInterrupt
 
     out = tmp_path / "study"
@@ -44,19 +44,25 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
         Study(cfg, 2, out, manager=toy_manager, listeners=[interrupt_after_25]).run()
     record = json.loads((out / "study.json").read_text())
     assert record["status"] == "incomplete"
-    seed0 = record["runs"][0]["methods"]
-    assert seed0["scratch"]["status"] in ("solved", "unsolved") and seed0["direct"]["status"] == "unsolved"
-    assert seed0["plan"]["status"] == "interrupted" and record["runs"][1]["methods"]["plan"]["status"] == "pending"
+    # runs are made method by method (RUN_ORDER), every seed's plan first: the finished ones
+    # form a prefix, then the interrupted one, then the pending ones
+    order = [(method, run["seed"]) for method in RUN_ORDER for run in record["runs"]]
+    states = [next(r for r in record["runs"] if r["seed"] == seed)["methods"][method]["status"]
+              for method, seed in order]
+    cut = states.index("interrupted")
+    assert all(s in ("solved", "unsolved", "stuck") for s in states[:cut]), states
+    assert all(s == "pending" for s in states[cut + 1:]), states
+    assert order[0] == ("plan", 0) and states[0] == "solved"
     before = stored_keys(out)
     assert len(before) == 25  # every finished attempt was committed
 
     # an interrupted study can be reported: what is not finished is excluded and said so
+    method, seed = order[cut]
     partial = build_report(out, tmp_path / "partial")
-    assert any("seed 0: plan has no finished result" in n for n in partial.notes)
-    assert any("seed 1 is listed in study.json but has no run store" in n for n in partial.notes)
-    plan_row = next(r for r in json.loads((tmp_path / "partial" / "report.json").read_text())["methods"]
-                    if r["method"] == "plan")
-    assert plan_row["finished"] == 0 and plan_row["not_finished"] == [0]
+    assert any(f"seed {seed}: {method} has no finished result" in n for n in partial.notes), partial.notes
+    row = next(r for r in json.loads((tmp_path / "partial" / "report.json").read_text())["methods"]
+               if r["method"] == method)
+    assert seed in row["not_finished"]
     assert stored_keys(out) == before  # reporting changed nothing
 
     with pytest.raises(StoreError, match="--resume"):  # refused without --resume, nothing changed
@@ -106,7 +112,7 @@ def test_subprocess_sigint_then_resume(tmp_path):
         line = proc.stdout.readline()
         if not line:
             break
-        seen += "attempt finished" in line
+        seen += "attempt finished" in line and "reused" not in line
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -119,5 +125,5 @@ def test_subprocess_sigint_then_resume(tmp_path):
     assert json.loads((out / "study.json").read_text())["status"] == "complete"
     after = stored_keys(out)
     assert {k: after[k] for k in before} == before
-    reused = sum("reused" in line and "attempt finished" in line for line in done.stdout.splitlines())
-    assert reused >= len(before) - 9  # scratch's 9 attempts are not re-run at all once it finished
+    started = sum("attempt started" in line for line in done.stdout.splitlines())
+    assert started == len(after) - len(before)  # only the attempts not finished before ran
