@@ -213,6 +213,26 @@ class ProcessExecutor(Executor):
         futures: dict[Future, AttemptJob] = {}
         pending = list(jobs)
         results: dict[str, Attempt] = {}
+        try:
+            self._loop(jobs, by_key, futures, pending, results, emit, stop_when)
+        except BaseException:
+            # interrupted (Ctrl-C, an error in a listener): tell running attempts to stop so that
+            # shutting the pool down does not wait for them to train to the end of their budget
+            pending.clear()
+            for fut in futures:
+                fut.cancel()
+            try:
+                for job in jobs:
+                    self._cancel[job.key] = True
+            except Exception:  # the manager died with the same Ctrl-C; workers die with it too
+                pass
+            raise
+        self._drain(by_key, emit)
+        for job in jobs:
+            self._cancel.pop(job.key, None)
+        return [results[j.key] for j in jobs if j.key in results]
+
+    def _loop(self, jobs, by_key, futures, pending, results, emit, stop_when):  # type: ignore[no-untyped-def]
         stopped = False
 
         def submit() -> None:
@@ -237,10 +257,6 @@ class ProcessExecutor(Executor):
                     for other in jobs:
                         self._cancel[other.key] = True
             submit()
-        self._drain(by_key, emit)
-        for job in jobs:
-            self._cancel.pop(job.key, None)
-        return [results[j.key] for j in jobs if j.key in results]
 
     def _drain(self, by_key: dict[str, AttemptJob], emit: Callable[[Event], None]) -> None:
         while True:
