@@ -34,6 +34,16 @@ def make_env(backend: str, physics: Mapping[str, Any], *, render_mode: str | Non
                     backend_options=dict(backend_options or {}), **dict(physics))
 
 
+def _default_physics() -> dict[str, Any]:
+    """The default preset's constants at the paper's initial task 0.3-0.3, for
+    ``acg plugins check`` without a config."""
+    from acg_core.task import Task
+
+    from .parametriser import PendulumParametriser
+
+    return PendulumParametriser().physics(Task.of({"length1": 0.3, "length2": 0.3}))
+
+
 class MujocoSimulator(Simulator):
     """The pendulum on MuJoCo, its model built in memory for each task.
 
@@ -46,6 +56,9 @@ class MujocoSimulator(Simulator):
             raise OptionError("unknown MuJoCo integrator", key="integrator", value=integrator,
                               accepted=", ".join(INTEGRATOR_NAMES))
         self.integrator = integrator
+
+    def default_physics(self) -> dict[str, Any]:
+        return _default_physics()
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
         return make_env("mujoco", physics, render_mode=render_mode,
@@ -68,6 +81,9 @@ class PybulletSimulator(Simulator):
             raise OptionError("must be a whole number", key="solver_iterations",
                               value=solver_iterations, accepted="an integer in [1, 1000]")
         self.solver_iterations = solver_iterations
+
+    def default_physics(self) -> dict[str, Any]:
+        return _default_physics()
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
         return make_env("pybullet", physics, render_mode=render_mode,

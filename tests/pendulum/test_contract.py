@@ -39,3 +39,17 @@ class TestPybulletSimulator(SimulatorContract):
 
     def physics(self) -> Mapping[str, Any]:
         return _physics()
+
+
+def test_plugins_check_runs_without_a_config():
+    """`acg plugins check mujoco|pybullet` builds environments from the simulator's own
+    default_physics() (the default preset at 0.3-0.3)."""
+    from typer.testing import CliRunner
+
+    from acg_core.cli import app
+
+    for name in ("mujoco", "pybullet"):
+        res = CliRunner().invoke(app, ["plugins", "check", name])
+        assert res.exit_code == 0, res.output
+        assert "physics: the simulator's default_physics()" in res.output
+        assert "ok   check_env_api" in res.output and "FAIL" not in res.output
