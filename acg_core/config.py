@@ -65,6 +65,9 @@ _SPACE_KEYS = {
     "distance": "'euclidean' or 'normalised'",
 }
 _TOP_KEYS = ("run", "space", *KINDS)
+#: The largest task space accepted: Algorithm 1 attempts every candidate, so a space far larger
+#: than this is a mistake (a typo in ``n``), not an experiment.
+MAX_TASKS = 10_000
 
 
 @dataclass(frozen=True)
@@ -280,6 +283,13 @@ def _parse_space(space: Any, err: Any) -> SpaceConfig:
                 raise err(key, vals, "values must be finite numbers", _SPACE_KEYS["values"])
             if len(set(vals)) != len(vals):
                 raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
+            steps = [b - a for a, b in zip(vals, vals[1:])]
+            if not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
+                raise err(key, vals, "values must go monotonically from the initial to the target value",
+                          "an increasing or a decreasing list")
+            if isinstance(n_raw, Mapping) and name in n_raw:
+                raise err(f"space.n.{name}", n_raw[name], f"dimension '{name}' is given by space.values",
+                          "either space.n or space.values for a dimension, not both")
             for end, point, idx in (("initial", initial, 0), ("target", target, -1)):
                 if name in point and float(point[name]) != float(vals[idx]):
                     raise err(key, vals, f"must {'start' if idx == 0 else 'end'} with space.{end}.{name} = {point[name]}")
@@ -295,6 +305,8 @@ def _parse_space(space: Any, err: Any) -> SpaceConfig:
             raise err(nkey, n, "must be an integer", _SPACE_KEYS["n"])
         if n < 2:
             raise err(nkey, n, "must be >= 2 (the initial and the target value)", _SPACE_KEYS["n"])
+        if n > MAX_TASKS:
+            raise err(nkey, n, "too many values", f"at most {MAX_TASKS} tasks in the whole space")
         if initial[name] == target[name]:
             raise err(f"space.target.{name}", target[name],
                       f"equals space.initial.{name}; a constant belongs in the parametriser's options",
@@ -304,6 +316,10 @@ def _parse_space(space: Any, err: Any) -> SpaceConfig:
         for name in n_raw:
             if name not in names:
                 raise err(f"space.n.{name}", n_raw[name], "not a dimension of the space", ", ".join(names))
+    size = math.prod(len(d.values) for d in dims)
+    if size > MAX_TASKS:
+        raise err("space.n", n_raw, f"the space would hold {size} tasks",
+                  f"at most {MAX_TASKS} tasks (the product of the values per dimension)")
     distance = space.get("distance", "euclidean")
     if distance not in TaskSpace.DISTANCES:
         raise err("space.distance", distance, "unknown distance", _SPACE_KEYS["distance"])

@@ -283,6 +283,7 @@ class Engine:
             "tasks": [{**self._attempt_row(a, None), "prior": a.prior.params if a.prior else None,
                        "budget": a.budget, "policy": self._rel(a.policy)} for a in rows],
             "totals": {"search_timesteps": sum(a.timesteps for a in rows),
+                       "eval_timesteps": sum(a.eval_timesteps for a in rows),
                        "wall_seconds": round(time.perf_counter() - started, 3)},
         }
         if error:
@@ -303,7 +304,7 @@ class Engine:
     @staticmethod
     def _attempt_row(a: Attempt, cost: float | None) -> dict[str, Any]:
         return {"params": a.task.params, "label": a.label, "solved": a.solved,
-                "timesteps": a.timesteps, "cost": cost}
+                "timesteps": a.timesteps, "cost": cost, "eval_timesteps": a.eval_timesteps}
 
     def _curriculum(self, status: str, path: list[Attempt], iterations: list[dict[str, Any]],
                     attempts: list[Attempt], speculative: list[Attempt], wall: float,
@@ -319,6 +320,7 @@ class Engine:
             "totals": {
                 "path_timesteps": sum(a.timesteps for a in path),
                 "search_timesteps": sum(a.timesteps for a in attempts),
+                "eval_timesteps": sum(a.eval_timesteps for a in attempts),
                 "wall_seconds": round(wall, 3),
             },
             "execution": {

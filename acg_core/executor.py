@@ -99,6 +99,14 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
     )
 
 
+def _failed(job: AttemptJob, exc: BaseException) -> Attempt:
+    spec = job.spec
+    return Attempt(method=job.method, iteration=job.iteration, task=spec.task, prior=spec.prior_task,
+                   budget=spec.budget, seed=spec.seed, solved=False, timesteps=0,
+                   prior_policy=spec.prior_policy,
+                   error=f"worker process failed: {type(exc).__name__}: {exc}")
+
+
 class Executor(ABC):
     """Runs the attempts of one iteration."""
 
@@ -248,7 +256,10 @@ class ProcessExecutor(Executor):
             self._drain(by_key, emit)
             for fut in done:
                 job = futures[fut]
-                attempt = fut.result()
+                try:
+                    attempt = fut.result()
+                except Exception as exc:  # the worker died (crash, out of memory) or could not
+                    attempt = _failed(job, exc)  # send its result back: the run fails, naming it
                 results[job.key] = attempt
                 emit(AttemptFinished(attempt))
                 if not stopped and stop_when is not None and stop_when(attempt):

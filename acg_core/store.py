@@ -150,7 +150,11 @@ class RunStore:
         return json.loads(self.meta("config") or "{}")
 
     def has_method(self, method: str) -> bool:
+        """True when this method has attempts or a result here (a run that failed at ``M_0``
+        has only the latter)."""
         row = self._db.execute("SELECT 1 FROM attempts WHERE method = ? LIMIT 1", (method,)).fetchone()
+        if row is None:
+            row = self._db.execute("SELECT 1 FROM runs WHERE method = ? LIMIT 1", (method,)).fetchone()
         return row is not None
 
     def lookup(self, key: str) -> Attempt | None:

@@ -225,13 +225,31 @@ class PluginManager:
         options = dict(options or {})
         try:
             return comp.factory(**options)
+        except AcgError:
+            raise
         except TypeError as exc:
             match = re.search(r"unexpected keyword argument '([^']+)'", str(exc))
             if match:
                 key = match.group(1)
                 raise OptionError(f"unknown option of {kind} '{name}'", key=key,
-                                  value=options.get(key)) from None
-            raise
+                                  value=options.get(key), accepted=_parameters(comp.factory)) from None
+            raise PluginError(f"{kind} '{name}' ({comp.plugin}) rejected its options "
+                              f"{options!r}: {_one_line(exc)}") from None
+        except Exception as exc:  # a plugin's own bug or check: one line, not a traceback
+            raise PluginError(f"{kind} '{name}' ({comp.plugin}) could not be created with options "
+                              f"{options!r}: {_one_line(exc)}") from None
+
+
+def _parameters(factory: Callable[..., Any]) -> str:
+    """The keyword options a factory accepts, for an "unknown option" message."""
+    import inspect
+
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return "see the plugin's documentation"
+    names = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    return ", ".join(names) or "none"
 
 
 def _one_line(exc: BaseException) -> str:

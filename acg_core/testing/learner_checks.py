@@ -82,7 +82,7 @@ def check_learner_deterministic(learner: Learner, make_env: EnvFactory, workdir:
                                 budget: int, threshold: float) -> None:
     a = learner.learn(_spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env, NullContext())
     b = learner.learn(_spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env, NullContext())
-    if (a.solved, a.timesteps) != (b.solved, b.timesteps) or not all(
+    if (a.solved, a.timesteps, len(a.curve)) != (b.solved, b.timesteps, len(b.curve)) or not all(
         ta == tb and math.isclose(ra, rb, rel_tol=1e-6, abs_tol=1e-6)
         for (ta, ra), (tb, rb) in zip(a.curve, b.curve)
     ):

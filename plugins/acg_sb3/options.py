@@ -140,10 +140,66 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
                           value=merged["carry_replay_buffer"], accepted="true, false")
     _check_train_freq(merged.get("train_freq"))
     _check_policy_kwargs(merged.get("policy_kwargs"))
+    for key in options:
+        if key in _PASS_THROUGH:
+            check, accepted_text = _PASS_THROUGH[key]
+            if not check(options[key]):
+                raise OptionError("invalid value", key=key, value=options[key], accepted=accepted_text)
     if backend == "jax" and merged.get("device", "cpu") not in ("cpu", "auto"):
         raise OptionError("the jax backend chooses its device itself", key="device",
                           value=merged["device"], accepted="leave it out")
     return merged
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+#: Constructor arguments passed through to SB3/SBX, checked here so that a bad value is refused
+#: when the config is loaded (exit 2) instead of failing the first attempt.
+_PASS_THROUGH: dict[str, tuple[Any, str]] = {
+    "policy": (lambda v: v == "MlpPolicy", '"MlpPolicy" (observations are vectors)'),
+    "learning_rate": (lambda v: _is_number(v) and v > 0, "a number > 0"),
+    "tau": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gamma": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gradient_steps": (lambda v: _is_int(v) and (v >= 1 or v == -1),
+                       "an integer >= 1, or -1 (as many as environment steps)"),
+    "verbose": (lambda v: _is_int(v) and 0 <= v <= 2, "0, 1 or 2"),
+    "device": (lambda v: isinstance(v, str) and v in ("cpu", "auto"),
+               '"cpu" or "auto" (this toolkit trains on the CPU)'),
+    "replay_buffer_class": (lambda v: False, "leave it out (a class cannot be given in TOML)"),
+    "replay_buffer_kwargs": (lambda v: isinstance(v, Mapping), "a table"),
+    "tensorboard_log": (lambda v: isinstance(v, str), "a directory path"),
+    "optimize_memory_usage": (lambda v: isinstance(v, bool), "true or false"),
+    "n_steps": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "policy_delay": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "target_policy_noise": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "target_noise_clip": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "stats_window_size": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "ent_coef": (lambda v: (_is_number(v) and v >= 0) or (isinstance(v, str) and (
+        v == "auto" or (v.startswith("auto_") and _is_float_text(v[5:])))),
+        '"auto", "auto_<initial value>" or a number >= 0'),
+    "target_update_interval": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+    "target_entropy": (lambda v: _is_number(v) or v == "auto", '"auto" or a number'),
+    "use_sde": (lambda v: isinstance(v, bool), "true or false"),
+    "sde_sample_freq": (lambda v: _is_int(v) and v >= -1, "an integer >= -1"),
+    "use_sde_at_warmup": (lambda v: isinstance(v, bool), "true or false"),
+}
+
+_POLICY_KWARGS = ("net_arch", "activation_fn", "n_critics", "share_features_extractor",
+                  "normalize_images", "optimizer_kwargs", "log_std_init", "use_expln",
+                  "clip_mean", "layer_norm", "dropout_rate")
+
+
+def _is_float_text(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
 
 
 def _check_train_freq(value: Any) -> None:
@@ -165,11 +221,16 @@ def _check_policy_kwargs(value: Any) -> None:
     if not isinstance(value, Mapping):
         raise OptionError("must be a table", key="policy_kwargs", value=value,
                           accepted="a table such as { net_arch = [64, 64] }")
+    for key in value:
+        if key not in _POLICY_KWARGS:
+            raise OptionError("unknown policy argument", key=f"policy_kwargs.{key}", value=value[key],
+                              accepted=", ".join(_POLICY_KWARGS))
     arch = value.get("net_arch")
     if arch is not None:
         layers = arch if isinstance(arch, list) else None
         if isinstance(arch, Mapping):
-            layers = [*arch.get("pi", []), *arch.get("qf", [])]
+            parts = [arch.get("pi", []), arch.get("qf", [])]
+            layers = [*parts[0], *parts[1]] if all(isinstance(p, list) for p in parts) else None
         if layers is None or not all(isinstance(n, int) and not isinstance(n, bool) and n > 0
                                      for n in layers):
             raise OptionError("invalid network architecture", key="policy_kwargs.net_arch",

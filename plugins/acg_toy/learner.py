@@ -51,7 +51,7 @@ class ToyLearner(Learner):
         if not isinstance(eval_every, int) or isinstance(eval_every, bool) or eval_every < 1:
             raise OptionError("must be an integer >= 1", key="eval_every", value=eval_every,
                               accepted="an integer >= 1")
-        if isinstance(unsolvable, str) or not all(isinstance(u, str) for u in unsolvable):
+        if not isinstance(unsolvable, (list, tuple)) or not all(isinstance(u, str) for u in unsolvable):
             raise OptionError("must be a list of task labels", key="unsolvable", value=unsolvable,
                               accepted='a list of labels, e.g. ["2-2"]')
         self.scratch_base = float(scratch_base)

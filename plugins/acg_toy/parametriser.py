@@ -23,7 +23,7 @@ class ToyParametriser(Parametriser):
 
     def __init__(self, names: Sequence[str] = ("x", "y", "z", "w"), low: float = 0.0,
                  high: float = 10.0) -> None:
-        if isinstance(names, str) or not all(isinstance(n, str) and n for n in names) or not names:
+        if not isinstance(names, (list, tuple)) or not names or not all(isinstance(n, str) and n for n in names):
             raise OptionError("must be a list of parameter names", key="names", value=names,
                               accepted='a non-empty list of strings, e.g. ["x", "y"]')
         for key, value in (("low", low), ("high", high)):

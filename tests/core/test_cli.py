@@ -105,12 +105,26 @@ BAD = [
      ["learner.evil_every = 3", "unknown option"]),
     ("bad plugin option value", ("eval_every = 100", "eval_every = -100"),
      ["learner.eval_every = -100", "integer >= 1"]),
-    ("unknown dimension", ("initial = { x = 0.0, y = 0.0 }", "initial = { x = 0.0, q = 0.0 }"),
-     ["space"]),
+    ("unknown dimension", ("initial = { x = 0.0, y = 0.0 }\ntarget = { x = 4.0, y = 4.0 }",
+                           "initial = { x = 0.0, q = 0.0 }\ntarget = { x = 4.0, q = 4.0 }"),
+     ["space.initial.q", "not a parameter of parametriser 'toy'", "accepted: x, y, z, w"]),
+    ("dimension missing from target", ("target = { x = 4.0, y = 4.0 }", "target = { x = 4.0 }"),
+     ["space.target.y", "needs both ends"]),
     ("unknown table", ("[space]", "[spaces]\n[space]"), ["spaces", "unknown table"]),
     ("threshold missing", ("threshold = 100.0 ", ""), ["run.threshold", "is required"]),
     ("max_budget below budget", ("seed = 0", "seed = 0\nmax_budget = 10"), ["run.max_budget = 10"]),
     ("bad distance", ("n = 5 ", 'n = 5\ndistance = "manhattan" '), ["space.distance = 'manhattan'", "euclidean"]),
+    ("space too large", ("n = 5 ", "n = 1000 "), ["space.n = 1000", "1000000 tasks", "at most 10000"]),
+    ("n of a dimension given by values", ("n = 5 ", "n = { x = 3 }\nvalues = { x = [0.0, 2.0, 4.0] }"),
+     ["space.n.x = 3", "given by space.values"]),
+    ("values not monotone", ("n = 5 ", "values = { x = [0.0, 3.0, 1.0, 4.0] }"),
+     ["space.values.x", "monotonically"]),
+    ("values not starting at initial", ("n = 5 ", "values = { x = [1.0, 2.0, 4.0] }"),
+     ["space.values.x", "must start with space.initial.x"]),
+    ("unknown option lists accepted", ("[cost]\nname = \"linear\"", "[cost]\nname = \"linear\"\ngamma = 2"),
+     ["cost.gamma = 2", "unknown option", "accepted: alpha, beta"]),
+    ("plugin option of the wrong type", ("eval_every = 100", "eval_every = 100\nunsolvable = 3"),
+     ["learner.unsolvable = 3", "list of task labels"]),
 ]
 
 
@@ -155,6 +169,22 @@ def test_bad_command_line_values_and_directories(tmp_path):
     assert res.exit_code == 2 and "not a run directory" in res.output
 
 
+def test_failed_run_is_not_rerun_without_resume(tmp_path):
+    """A run that failed at M_0 stored only a result; re-running it still needs --resume."""
+    cfg = fast_toy(tmp_path, **{"initial_budget = 6000": "initial_budget = 500"})
+    res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "f"), "--plain"])
+    assert res.exit_code == 1 and "status: failed" in res.output
+    res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "f"), "--plain"])
+    assert res.exit_code == 2 and "--resume" in res.output
+
+
+@pytest.mark.parametrize("example", sorted(p.name for p in (ROOT / "examples").glob("*.toml")))
+def test_every_shipped_example_passes_config_check(example):
+    res = runner.invoke(app, ["config", "check", str(ROOT / "examples" / example)])
+    assert res.exit_code == 0, res.output
+    assert f"{example}: ok" in res.output
+
+
 def test_stuck_run_exits_1(tmp_path):
     cfg = fast_toy(tmp_path, **{"budget = 3000 ": "budget = 1000 "})
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "s"), "--plain"])
@@ -191,8 +221,8 @@ def test_subprocess_interrupt_then_resume(tmp_path):
     assert stdout.count("reused") == data["execution"]["reused_attempts"]
 
 
-def test_console_script_runs_the_shipped_example(tmp_path):
-    """The README's main command, through the installed `acg` script."""
+def test_console_script_runs_the_dry_run_example(tmp_path):
+    """The README's dry run, through the installed `acg` script."""
     env = dict(os.environ)
     proc = subprocess.run(["acg", "plan", str(TOY), "--out", str(tmp_path / "toy")], capture_output=True,
                           text=True, timeout=120, env=env)

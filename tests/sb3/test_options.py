@@ -14,7 +14,7 @@ from acg_core.errors import OptionError
 from acg_core.plugin.manager import PluginManager
 from acg_sb3 import ACG_OPTIONS, DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
-from acg_sb3.options import MANAGED, constructor_arguments, constructor_kwargs
+from acg_sb3.options import MANAGED, constructor_arguments, constructor_kwargs, validate_options
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
 
@@ -116,3 +116,26 @@ def test_registered_through_the_entry_point() -> None:
         assert component.factory is cls and component.plugin == "sb3"
     with pytest.raises(OptionError):
         pm.create("learner", "ddpg", {"no_such_option": 1})
+
+
+import pytest as _pytest
+
+from acg_core.errors import OptionError as _OptionError
+
+
+@_pytest.mark.parametrize("algorithm,key,value", [
+    ("ddpg", "learning_rate", "fast"), ("ddpg", "tau", 0.0), ("ddpg", "gamma", 5.0),
+    ("ddpg", "device", 3), ("ddpg", "verbose", "x"), ("ddpg", "policy", "CnnPolicy"),
+    ("ddpg", "gradient_steps", 0), ("ddpg", "replay_buffer_class", "x"),
+    ("ddpg", "policy_kwargs", {"foo": 1}), ("ddpg", "policy_kwargs", {"net_arch": {"pi": 3, "qf": [64]}}),
+    ("td3", "policy_delay", "x"), ("sac", "ent_coef", "x"), ("sac", "use_sde", 1),
+])
+def test_pass_through_arguments_are_checked_when_the_config_is_loaded(algorithm, key, value):
+    with _pytest.raises(_OptionError) as info:
+        validate_options(algorithm, {key: value})
+    assert info.value.key.split(".")[0] == key and info.value.accepted
+
+
+def test_valid_pass_through_values_are_kept():
+    merged = validate_options("sac", {"ent_coef": "auto_0.1", "gamma": 0.98, "device": "cpu"})
+    assert (merged["ent_coef"], merged["gamma"], merged["device"]) == ("auto_0.1", 0.98, "cpu")
