@@ -11,12 +11,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from .config import Config
-from .errors import ConfigError, OptionError, PluginError
+from .errors import AcgError, ConfigError, OptionError, PluginError
 from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
 from .plugin.manager import PluginManager, get_plugin_manager
 from .task import Task, TaskSpace
 
-__all__ = ["Components", "build_components"]
+__all__ = ["Components", "build_components", "probe_environments"]
 
 _INTERFACES = {
     "parametriser": Parametriser,
@@ -58,6 +58,34 @@ def create_component(manager: PluginManager, kind: str, name: str, options: dict
             f"{type(component).__name__}, which does not implement {expected.__name__}"
         )
     return component
+
+
+def probe_environments(components: Components) -> list[str]:
+    """Build (and close) the environments of the initial and the target task, so that a
+    simulator that cannot simulate the parametriser's physics is reported before any training.
+
+    :returns: one line per task describing its observation and action spaces.
+    :raises ConfigError: naming ``simulator.name`` and the simulator's error.
+    """
+    cfg = components.config
+    lines = []
+    for task in (components.space.initial, components.space.target):
+        try:
+            env = components.env_factory(task)()
+            try:
+                lines.append(f"{task.label}: observation {env.observation_space}, action {env.action_space}")
+            finally:
+                env.close()
+        except AcgError as exc:
+            raise ConfigError(f"cannot build an environment for task {task.label} from parametriser "
+                              f"'{cfg.parametriser.name}': {exc}", file=cfg.path, key="simulator.name",
+                              value=cfg.simulator.name) from None
+        except Exception as exc:
+            first = (str(exc).strip().splitlines() or [""])[0]
+            raise ConfigError(f"cannot build an environment for task {task.label} from parametriser "
+                              f"'{cfg.parametriser.name}': {type(exc).__name__}: {first}",
+                              file=cfg.path, key="simulator.name", value=cfg.simulator.name) from None
+    return lines
 
 
 def build_components(config: Config, manager: PluginManager | None = None) -> Components:

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from ..components import build_components
+from ..components import build_components, probe_environments
 from ..config import load_config
 from . import user_errors
 
@@ -18,9 +18,11 @@ app = typer.Typer(help="Validate configurations.", no_args_is_help=True)
 @app.command("check")
 @user_errors
 def check(config: Annotated[str, typer.Argument(help="the TOML configuration")]) -> None:
-    """Validate CONFIG fully (plugins, options, ranges) without running anything."""
+    """Validate CONFIG fully (plugins, options, ranges, and that the simulator builds the
+    initial and the target task's environments) without training anything."""
     cfg = load_config(config)
     comps = build_components(cfg)
+    environments = probe_environments(comps)
     space = comps.space
     dims = ", ".join(f"{d.name} {len(d.values)} values {d.values[0]:g}…{d.values[-1]:g}"
                      for d in space.dimensions)
@@ -33,4 +35,6 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
         c = cfg.component(kind)
         opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))
+    for line in environments:
+        typer.echo(f"  environment {line}")
     typer.echo(f"  fingerprint {cfg.fingerprint()}")

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from ..components import build_components
+from ..components import build_components, probe_environments
 from ..config import Config, load_config
 from ..engine import Engine
 from ..executor import make_executor
@@ -43,6 +43,7 @@ def run_method(method: str, config: str, out: str | None, seed: int | None, work
     """Load, build, open the store and run ``method``; return (result, config, out)."""
     cfg = load_config(config).with_overrides(seed=seed, workers=workers)
     components = build_components(cfg)
+    probe_environments(components)
     out = out or default_out(config)
     store = RunStore(out, cfg.fingerprint(), cfg.to_dict(), resume=resume, method=method)
     live = not plain and sys.stdout.isatty() and os.environ.get("TERM") != "dumb"

@@ -60,5 +60,8 @@ class ToySimulator(Simulator):
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None):  # type: ignore[no-untyped-def]
         from acg_core.testing.envs import PointMassEnv
 
+        if set(physics) != {"params", "mass"}:
+            raise ValueError(f"toy simulator needs the toy parametriser's physics (params, mass), "
+                             f"got {', '.join(sorted(physics))}")
         return PointMassEnv(mass=float(physics.get("mass", 1.0)), max_steps=self.max_steps,
                             render_mode=render_mode)

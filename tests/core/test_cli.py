@@ -185,6 +185,17 @@ def test_every_shipped_example_passes_config_check(example):
     assert f"{example}: ok" in res.output
 
 
+def test_simulator_that_cannot_simulate_the_family_is_refused(tmp_path):
+    cfg = fast_toy(tmp_path, **{'[simulator]\nname = "toy"': '[simulator]\nname = "mujoco"'})
+    for argv in (["config", "check", str(cfg)], ["plan", str(cfg), "--out", str(tmp_path / "o"), "--plain"]):
+        res = runner.invoke(app, argv)
+        assert res.exit_code == 2, res.output
+        lines = [line for line in res.output.splitlines() if line.strip()]
+        assert len(lines) == 1 and "simulator.name = 'mujoco'" in lines[0]
+        assert "cannot build an environment for task 0-0 from parametriser 'toy'" in lines[0]
+    assert not (tmp_path / "o").exists()
+
+
 def test_stuck_run_exits_1(tmp_path):
     cfg = fast_toy(tmp_path, **{"budget = 3000 ": "budget = 1000 "})
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "s"), "--plain"])
