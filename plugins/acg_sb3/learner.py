@@ -116,10 +116,28 @@ class SB3Learner(Learner):
                context: AttemptContext, start: float) -> AttemptOutcome:
         from .evaluation import make_callback
 
+        from .evaluation import evaluate
+
         model = self.build_model(spec, train_env)
         transfer = spec.prior_policy is not None
         eval_env.reset(seed=eval_seed(spec.seed))
         eval_env.action_space.seed(eval_seed(spec.seed))
+        first: tuple[int, float] | None = None
+        first_steps = 0
+        if transfer and self.options["evaluate_prior"]:
+            # A prior that already reaches the threshold solves the task with no training
+            # (and is not first degraded by updates from a near-empty replay buffer).
+            mean, first_steps = evaluate(model, eval_env, int(self.options["eval_episodes"]))
+            first = (0, mean)
+            context.report(0, mean)
+            if mean >= spec.threshold:
+                return AttemptOutcome(
+                    solved=True, timesteps=0, curve=(first,),
+                    policy=self._save(model, spec.policy_path), eval_timesteps=first_steps,
+                    info={"algorithm": self.algorithm, "backend": self.backend, "transfer": True,
+                          "cancelled": False, "solved_by_prior": True,
+                          "wall_seconds": round(time.perf_counter() - start, 3)},
+                )
         callback = make_callback(
             eval_env=eval_env,
             budget=spec.budget,
@@ -137,9 +155,9 @@ class SB3Learner(Learner):
         return AttemptOutcome(
             solved=callback.solved,
             timesteps=int(timesteps),
-            curve=tuple(callback.curve),
+            curve=((first,) if first else ()) + tuple(callback.curve),
             policy=policy,
-            eval_timesteps=int(callback.eval_timesteps),
+            eval_timesteps=int(callback.eval_timesteps) + first_steps,
             info={
                 "algorithm": self.algorithm,
                 "backend": self.backend,

@@ -37,6 +37,7 @@ ACG_OPTIONS: dict[str, Any] = {
     "noise_type": "normal",  # "normal" or "ornstein-uhlenbeck"
     "transfer_learning_starts": 0,  # on transfer: prior-policy steps before gradient updates
     "carry_replay_buffer": False,  # on transfer: start from the prior's replay buffer
+    "evaluate_prior": True,  # on transfer: evaluate the prior before training (solved at 0?)
     "threads": 1,  # torch intra-op, BLAS and XLA threads of the worker
     "report_every": 100,  # training timesteps between progress reports / cancel checks
 }
@@ -135,9 +136,10 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
     if merged["noise_type"] not in _NOISES:
         raise OptionError("unknown noise type", key="noise_type", value=merged["noise_type"],
                           accepted=", ".join(_NOISES))
-    if not isinstance(merged["carry_replay_buffer"], bool):
-        raise OptionError("must be true or false", key="carry_replay_buffer",
-                          value=merged["carry_replay_buffer"], accepted="true, false")
+    for flag in ("carry_replay_buffer", "evaluate_prior"):
+        if not isinstance(merged[flag], bool):
+            raise OptionError("must be true or false", key=flag, value=merged[flag],
+                              accepted="true, false")
     _check_train_freq(merged.get("train_freq"))
     _check_policy_kwargs(merged.get("policy_kwargs"))
     for key in options:

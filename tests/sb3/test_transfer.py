@@ -42,9 +42,10 @@ def load(algorithm: str, backend: str, path: str):
 
 
 def training_steps() -> list[tuple[np.ndarray, np.ndarray]]:
-    """The recorded steps of the first environment stepped (the training env: evaluation
-    comes only after eval_every training steps)."""
-    first = sb3_helpers.ACTIONS[0][0]
+    """The recorded steps of the training environment: the learner builds it before the
+    evaluation environment, so it has the smaller id (the evaluation environment may be
+    stepped first, by the transfer attempt's t=0 evaluation of the prior)."""
+    first = min(env_id for env_id, _, _ in sb3_helpers.ACTIONS)
     return [(o, a) for env_id, o, a in sb3_helpers.ACTIONS if env_id == first]
 
 
@@ -122,12 +123,38 @@ def test_carry_replay_buffer(tmp_path: Path) -> None:
     assert model.replay_buffer.size() == 149
 
 
+@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
+def test_prior_that_already_solves_is_solved_before_any_training(algorithm: str, tmp_path: Path) -> None:
+    """With the default options a transfer attempt first evaluates the prior: a task it already
+    solves is solved at timestep 0, before updates from a near-empty buffer can degrade it."""
+    prior_path = make_prior(tmp_path, algorithm)
+    env = point_factory()()
+    env.reset(seed=eval_seed(3))
+    prior_return, steps = evaluate(load(algorithm, "torch", prior_path), env, 2)
+    sb3_helpers.ACTIONS.clear()
+    out = CLASSES[algorithm](**FAST).learn(
+        spec(tmp_path, budget=1000, threshold=prior_return, seed=3, prior=prior_path),
+        point_factory(record=True), NullContext())
+    assert out.solved and out.timesteps == 0
+    assert out.curve == ((0, prior_return),) and out.eval_timesteps == steps
+    assert out.info["solved_by_prior"]
+    assert load(algorithm, "torch", str(out.policy))  # the saved policy opens with plain SB3
+    # and when the prior falls short, the t=0 point starts the curve and training goes on
+    out = CLASSES[algorithm](**FAST).learn(
+        spec(tmp_path, budget=200, threshold=prior_return + 1e6, seed=3, prior=prior_path),
+        point_factory(), NullContext())
+    assert not out.solved and out.timesteps == 200
+    assert out.curve[0] == (0, prior_return) and [t for t, _ in out.curve[1:]] == [100, 200]
+
+
 def test_prior_that_already_solves_is_solved_at_the_first_evaluation(tmp_path: Path) -> None:
+    """Without the t=0 evaluation, holding updates back keeps the prior's behaviour until the
+    first evaluation."""
     prior_path = make_prior(tmp_path)
     env = point_factory()()
     env.reset(seed=eval_seed(3))
     prior_return, _ = evaluate(load("ddpg", "torch", prior_path), env, 2)
-    learner = DDPGLearner(**FAST, transfer_learning_starts=100)
+    learner = DDPGLearner(**FAST, transfer_learning_starts=100, evaluate_prior=False)
     out = learner.learn(spec(tmp_path, budget=1000, threshold=prior_return, seed=3,
                              prior=prior_path), point_factory(), NullContext())
     assert out.solved and out.timesteps == 100
