@@ -40,7 +40,8 @@ from ..events import (
 )
 from ..task import Task, TaskSpace, format_value
 
-__all__ = ["LiveState", "render", "LiveView", "PlainLog", "format_steps", "format_seconds"]
+__all__ = ["LiveState", "render", "LiveScreen", "LiveView", "PlainLog", "format_steps",
+           "format_seconds"]
 
 
 def format_steps(n: float | None) -> str:
@@ -255,13 +256,17 @@ def render(state: LiveState) -> RenderableType:
     return Group(*parts)
 
 
-class LiveView:
-    """A listener that keeps a ``rich`` live screen up to date."""
+class LiveScreen:
+    """A listener that keeps a ``rich`` live screen of ``state`` drawn by ``draw`` up to date.
 
-    def __init__(self, console: Console | None = None) -> None:
+    Events are folded into the state under a lock; the screen refreshes 8 times a second from
+    its own thread, drawing under the same lock."""
+
+    def __init__(self, state: Any, draw: Any, console: Console | None = None) -> None:
         import threading
 
-        self.state = LiveState()
+        self.state = state
+        self._draw = draw
         self.console = console or Console()
         self._lock = threading.Lock()
         self._live = Live(console=self.console, refresh_per_second=8, transient=False,
@@ -269,9 +274,9 @@ class LiveView:
 
     def _render(self) -> RenderableType:
         with self._lock:
-            return render(self.state)
+            return self._draw(self.state)
 
-    def __enter__(self) -> LiveView:
+    def __enter__(self) -> Any:
         self._live.__enter__()
         return self
 
@@ -282,6 +287,13 @@ class LiveView:
     def __call__(self, event: Event) -> None:
         with self._lock:
             self.state.apply(event)
+
+
+class LiveView(LiveScreen):
+    """The live screen of ``acg plan`` and ``acg baseline``."""
+
+    def __init__(self, console: Console | None = None) -> None:
+        super().__init__(LiveState(), render, console)
 
 
 class PlainLog:

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from typing import IO, Any
 
 from rich.console import Console, Group, RenderableType
-from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
@@ -16,7 +15,7 @@ from ..events import (
     Event,
 )
 
-from .run_view import LiveState, PlainLog, format_seconds, render
+from .run_view import LiveScreen, LiveState, PlainLog, format_seconds, render
 
 __all__ = ["StudyState", "render_study", "StudyView", "StudyLog"]
 
@@ -169,33 +168,11 @@ def render_study(state: StudyState) -> RenderableType:
     return Group(*parts)
 
 
-class StudyView:
+class StudyView(LiveScreen):
     """A listener that keeps the study's ``rich`` live screen up to date."""
 
     def __init__(self, console: Console | None = None) -> None:
-        import threading
-
-        self.state = StudyState()
-        self.console = console or Console()
-        self._lock = threading.Lock()
-        self._live = Live(console=self.console, refresh_per_second=8, transient=False,
-                          get_renderable=self._render)
-
-    def _render(self) -> RenderableType:
-        with self._lock:
-            return render_study(self.state)
-
-    def __enter__(self) -> StudyView:
-        self._live.__enter__()
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self._live.refresh()
-        self._live.__exit__(*exc)
-
-    def __call__(self, event: Event) -> None:
-        with self._lock:
-            self.state.apply(event)
+        super().__init__(StudyState(), render_study, console)
 
 
 class StudyLog(PlainLog):
