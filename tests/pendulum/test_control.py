@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from acg_pendulum import DoubleInvertedPendulumEnv, PendulumParametriser, paper_grid
+from acg_core.task import Task
 from acg_pendulum.linear import linearise, lqr_gain
 
 THRESHOLD = 9100.0  # pybullet_envs' reward threshold for its 1000-step episodes
@@ -48,4 +49,19 @@ def test_doing_nothing_is_far_below_the_threshold(backend: str) -> None:
     for task in paper_grid()[::4]:
         env = DoubleInvertedPendulumEnv(backend=backend, **PendulumParametriser().physics(task))
         assert _episode(env, None, seed=1) < 0.2 * THRESHOLD, task.label
+        env.close()
+
+
+def test_lqr_balances_the_hard_variant_up_to_its_target(backend: str) -> None:
+    """examples/hard.toml stretches the lengths to 1.5 m on gymnasium's constants: the
+    regulator still earns the threshold on its target, its corners and its diagonal, so a
+    failed attempt there is the learner's, not an impossible task's."""
+    values = (0.3, 0.7, 1.1, 1.5)
+    tasks = [Task.of({"length1": a, "length2": b}) for a in values for b in values
+             if a == b or {a, b} <= {0.3, 1.5}]
+    for task in tasks:
+        physics = PendulumParametriser(preset="gymnasium").physics(task)
+        env = DoubleInvertedPendulumEnv(backend=backend, **physics)
+        gain = lqr_gain(linearise(physics), env.dt)
+        assert _episode(env, gain, seed=1) >= THRESHOLD, task.label
         env.close()
