@@ -85,7 +85,11 @@ class Engine:
 
     def _job(self, method: str, iteration: int, task: Task, prior: Attempt | None,
              budget: int) -> AttemptJob:
-        seed = derive_seed(self.config.seed, method, iteration, task.label)
+        # DESIGN.md: the seed comes from (run seed, iteration, task), not the method, so the
+        # direct baseline's attempt on a task is the same training run as Algorithm 1's first
+        # iteration's, and the scratch baseline's on M_0 is π₀ (common random numbers: the
+        # methods' differences are the methods', not the seeds'), and is done once.
+        seed = derive_seed(self.config.seed, iteration, task.label)
         prior_task = prior.task if prior else None
         key = attempt_key(method, iteration, task, prior_task, budget, seed)
         folder = self.directory / "policies" / method
@@ -107,6 +111,8 @@ class Engine:
         reused: dict[str, Attempt] = {}
         for job in jobs:
             found = self.store.lookup(job.key)
+            if found is None:
+                found = self._same_work(job)
             if found is not None:
                 reused[job.key] = found
         # target-first: a stored solved first job ends the batch without running anything
@@ -127,6 +133,20 @@ class Engine:
             elif job.spec.task in ran:
                 out.append(ran[job.spec.task])
         return out
+
+    def _same_work(self, job: AttemptJob) -> Attempt | None:
+        """The attempt another method made with exactly this job's work, copied into this
+        method (and committed as its own), or ``None``."""
+        spec = job.spec
+        other = self.store.same_work(job.iteration, spec.task, spec.prior_task, spec.budget,
+                                     spec.seed, spec.prior_policy)
+        if other is None or other.method == job.method:
+            return None
+        copy = other.with_(method=job.method,
+                           info={**other.info, "same_as": {"method": other.method,
+                                                           "iteration": other.iteration}})
+        self.store.record(copy)
+        return copy
 
     @staticmethod
     def _failure(attempt: Attempt) -> str:
@@ -285,6 +305,7 @@ class Engine:
             "totals": {"search_timesteps": sum(a.timesteps for a in rows),
                        "eval_timesteps": sum(a.eval_timesteps for a in rows),
                        "wall_seconds": round(time.perf_counter() - started, 3)},
+            "execution": {"workers": self.executor.workers, "reused_attempts": self._reused},
         }
         if error:
             result["error"] = error

@@ -6,7 +6,11 @@ run events) and each method's result. ``DIR/policies/`` holds the policy files l
 
 ``--resume`` reuses every finished attempt whose key (method, iteration, task, prior, budget,
 seed) matches, so an interrupted run ends with the same curriculum and redoes nothing finished.
-A directory made with another configuration is refused.
+An attempt another method already did -- the same task, prior policy, budget and seed, e.g. the
+direct baseline's attempts that Algorithm 1's first iteration made, or the scratch baseline's
+attempt on the initial task, which is π₀ -- is found by :meth:`RunStore.same_work` and copied
+under the new method rather than trained again. A directory made with another configuration is
+refused.
 """
 
 from __future__ import annotations
@@ -162,6 +166,19 @@ class RunStore:
         reused)."""
         row = self._db.execute(
             "SELECT * FROM attempts WHERE key = ? AND error IS NULL AND cancelled = 0", (key,)
+        ).fetchone()
+        return _attempt(self._db, row) if row else None
+
+    def same_work(self, iteration: int, task: Task, prior: Task | None, budget: int, seed: int,
+                  prior_policy: str | None) -> Attempt | None:
+        """A finished attempt of any method that did exactly this work: the same iteration,
+        task, prior task and prior policy file, budget and seed (so the same training run), or
+        ``None``. Cancelled or failed attempts are not offered."""
+        row = self._db.execute(
+            "SELECT * FROM attempts WHERE iteration = ? AND params = ? AND prior IS ? AND budget = ?"
+            " AND seed = ? AND prior_policy IS ? AND error IS NULL AND cancelled = 0"
+            " ORDER BY finished_at, rowid LIMIT 1",
+            (iteration, task.key, prior.key if prior else None, budget, seed, prior_policy),
         ).fetchone()
         return _attempt(self._db, row) if row else None
 

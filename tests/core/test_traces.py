@@ -139,6 +139,7 @@ def test_baselines(tmp_path, toy_manager):
     assert [(t["label"], t["solved"], t["timesteps"]) for t in d["tasks"]] == [
         ("0", True, 1000), ("1", True, 1200), ("2", False, 1500)]
     assert json.loads((tmp_path / "direct.json").read_text())["schema"] == "acg.baseline/1"
-    # the plan in the same directory shares pi_0 with the direct baseline
+    # the plan in the same directory shares pi_0 with the direct baseline, and its first
+    # iteration is the direct baseline's work (same tasks, prior, budget and seeds): reused
     p = run_toy(cfg, tmp_path, toy_manager)
-    assert p["execution"]["reused_attempts"] == 1
+    assert p["execution"]["reused_attempts"] == 3

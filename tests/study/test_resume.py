@@ -31,9 +31,11 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     cfg = load_config(write_config(tmp_path))
     fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run()
 
-    finished = []
+    finished, copied = [], []
 
     def interrupt_after_25(event):
+        if isinstance(event, AttemptFinished) and event.reused and "same_as" in event.attempt.info:
+            copied.append(event.attempt)  # another method's identical attempt, stored again
         if isinstance(event, AttemptFinished) and not event.reused:
             finished.append(event.attempt)
             if len(finished) == 25:
@@ -54,7 +56,8 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     assert all(s == "pending" for s in states[cut + 1:]), states
     assert order[0] == ("plan", 0) and states[0] == "solved"
     before = stored_keys(out)
-    assert len(before) == 25  # every finished attempt was committed
+    assert copied  # the direct baselines are Algorithm 1's first iterations (same seeds)
+    assert len(before) == 25 + len(copied)  # every finished attempt was committed
 
     # an interrupted study can be reported: what is not finished is excluded and said so
     method, seed = order[cut]
