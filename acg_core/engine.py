@@ -19,8 +19,10 @@ Algorithm 1 (DESIGN.md):
    in which case it is retried with ``B * budget_growth`` while that stays within
    ``max_budget`` (the grown budget then stays for the rest of the run).
 
-Attempt seeds come from (run seed, method, iteration, task label). ``M_0``'s attempt belongs to
-the method ``initial``, so the plan and the direct baseline share π_0 in one run directory.
+Attempt seeds come from (run seed, iteration, task label), not the method. ``M_0``'s attempt
+belongs to the method ``initial``, so the plan and the direct baseline share π_0 in one run
+directory; the direct baseline's attempts (iteration 1, from π_0) are the same training runs as
+Algorithm 1's first iteration, and are copied from the store when the plan made them.
 """
 
 from __future__ import annotations

@@ -162,7 +162,7 @@ class AttemptSpec:
 
     :param task: the task to learn.
     :param budget: the most training timesteps the attempt may use (B).
-    :param seed: the attempt's seed, derived from (run seed, method, iteration, task); the
+    :param seed: the attempt's seed, derived from (run seed, iteration, task); the
         learner seeds every random source from it.
     :param threshold: the evaluation return at which the task counts as solved.
     :param policy_path: where to save the final policy; the learner may add its suffix and

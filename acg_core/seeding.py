@@ -1,7 +1,8 @@
 """Seeds derived from the run seed.
 
-Each attempt's seed comes from (run seed, method, iteration, task label) through SHA-256, so
-results depend neither on the order nor on the parallelism in which attempts run (DESIGN.md).
+Each attempt's seed comes from (run seed, iteration, task label) through SHA-256, so results
+depend neither on the order nor on the parallelism in which attempts run (DESIGN.md), and not on
+the method: the baselines and Algorithm 1 share their common attempts (docs/algorithm.md).
 """
 
 from __future__ import annotations
