@@ -208,7 +208,11 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
         colour = COLOURS[m]
         curves = np.array([on_grid(xs, ys, grid) for _, xs, ys, _ in per_seed])
         mean, low, high, _ = band(curves)
-        ax.plot(grid, mean, color=colour, linewidth=2, label=f"{NAMES[m]} (n={len(per_seed)})")
+        label = f"{NAMES[m]} (n={len(per_seed)})"
+        if len(per_seed) == 1:  # one seed: its own points, not their interpolation on the grid
+            ax.plot(per_seed[0][1], per_seed[0][2], color=colour, linewidth=2, label=label)
+        else:
+            ax.plot(grid, mean, color=colour, linewidth=2, label=label)
         if np.any(np.isfinite(low)):
             ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
         for seed, xs, ys, switches in per_seed:
@@ -232,7 +236,8 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
         title += " — paper-style: intermediate tasks drawn at j/(k+1) of the threshold"
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
-    how = (f"Mean over seeds of curves interpolated linearly onto {GRID_POINTS} points from 0 to "
+    how = ("A method with one seed is drawn through its own evaluations. "
+           f"Otherwise: mean over seeds of curves interpolated linearly onto {GRID_POINTS} points from 0 to "
            f"{format_steps(end)} timesteps (a curve's last value is carried forward after it ends; "
            "points before a curve's first evaluation are left out); band: 95 % t-interval of the "
            "mean over the seeds with a value there (none with one seed; clipped to the plotted range). Dotted lines: a switch to "
