@@ -5,12 +5,15 @@ Every user error exits with code 2 and one line on stderr naming file, key, valu
 accepted; nothing already stored is lost.
 
 Exit codes: 0 done (``plan``: target solved), 1 the run failed or is stuck, 2 bad input,
-130 interrupted (resume with ``--resume``).
+130 interrupted (Ctrl-C, SIGINT) and 143 terminated (SIGTERM, what ``kill`` and cluster
+schedulers send); both stop the same orderly way, and the run resumes with ``--resume``.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from functools import wraps
 from typing import Any, TypeVar
@@ -24,20 +27,37 @@ __all__ = ["app", "main"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be, so that it stops a run the same orderly way
+    (workers told to stop, the store closed, ``study.json`` written)."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
 def user_errors(func: F) -> F:
-    """Turn :class:`AcgError` into one line on stderr and exit code 2."""
+    """Turn :class:`AcgError` into one line on stderr and exit code 2, Ctrl-C into 130 and
+    SIGTERM into 143."""
 
     @wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _terminate)
         try:
             return func(*args, **kwargs)
         except AcgError as exc:
             typer.echo(f"acg: error: {exc}", err=True)
             raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt:
-            typer.echo("acg: interrupted; finished attempts are stored, continue with --resume",
+        except KeyboardInterrupt as exc:
+            what, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            typer.echo(f"acg: {what}; finished attempts are stored, continue with --resume",
                        err=True)
-            raise typer.Exit(130) from None
+            raise typer.Exit(code) from None
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
     return wrapper  # type: ignore[return-value]
 

@@ -207,8 +207,10 @@ def _acg(*args: str, **kw) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
-def test_subprocess_interrupt_then_resume(tmp_path):
-    """A real `acg plan` process interrupted mid-run (SIGINT) resumes without redoing work."""
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_subprocess_interrupt_then_resume(tmp_path, signum, code):
+    """A real `acg plan` process interrupted mid-run (Ctrl-C, or SIGTERM as `kill` and
+    schedulers send) resumes without redoing work."""
     cfg = fast_toy(tmp_path, **{"seconds_per_eval = 0.0": "seconds_per_eval = 0.01"})
     out = tmp_path / "run"
     proc = _acg("plan", str(cfg), "--out", str(out), "--plain")
@@ -220,9 +222,9 @@ def test_subprocess_interrupt_then_resume(tmp_path):
         seen.append(line)
         if sum("attempt finished" in s for s in seen) >= 5:
             break
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert "continue with --resume" in err and "Traceback" not in err
     resumed = _acg("plan", str(cfg), "--out", str(out), "--resume", "--plain")
     stdout, err = resumed.communicate(timeout=120)

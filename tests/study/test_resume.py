@@ -102,8 +102,11 @@ def test_resume_refuses_another_configuration(tmp_path, toy_manager):
         Study(other, 1, tmp_path / "s", resume=True, manager=toy_manager).run()
 
 
-def test_subprocess_sigint_then_resume(tmp_path):
-    """A real `acg study` process interrupted with SIGINT exits 130 and resumes with --resume."""
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_subprocess_sigint_then_resume(tmp_path, signum, code):
+    """A real `acg study` process interrupted with SIGINT (exit 130) or SIGTERM (exit 143)
+    stops in order -- study.json written, the interrupted method's wall time kept -- and
+    resumes with --resume."""
     cfg = write_config(tmp_path, seconds=0.003)
     out = tmp_path / "study"
     cmd = [sys.executable, "-m", "acg_core.cli", "study", str(cfg), "--seeds", "1", "--out", str(out), "--plain"]
@@ -116,11 +119,14 @@ def test_subprocess_sigint_then_resume(tmp_path):
         if not line:
             break
         seen += "attempt finished" in line and "reused" not in line
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert "continue with --resume" in err and "Traceback" not in err
-    assert json.loads((out / "study.json").read_text())["status"] == "incomplete"
+    record = json.loads((out / "study.json").read_text())
+    assert record["status"] == "incomplete"
+    cut = [m for r in record["runs"] for m in r["methods"].values() if m["status"] == "interrupted"]
+    assert len(cut) == 1 and cut[0]["wall_seconds"] > 0
     before = stored_keys(out)
     assert len(before) >= 12
     done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
