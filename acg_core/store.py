@@ -144,6 +144,30 @@ class RunStore:
                 )
         self.fingerprint = fingerprint
 
+    @classmethod
+    def read_only(cls, directory: str | Path) -> RunStore:
+        """Open an existing store for reading only: nothing is created or written (a report
+        of a study in a read-only checkout, or of one still running).
+
+        :raises StoreError: if ``directory`` holds no readable acg run store.
+        """
+        self = cls.__new__(cls)
+        self.directory = Path(directory)
+        self.path = self.directory / STORE_FILE
+        try:
+            if not self.path.is_file():
+                raise sqlite3.DatabaseError("no such file")
+            self._db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
+            stored = dict(self._db.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: not a readable acg run store ({exc})") from None
+        if "fingerprint" not in stored:
+            self._db.close()
+            raise StoreError(f"{self.path}: not an acg run store (no fingerprint); accepted: the "
+                             "--out of acg plan, acg baseline or acg study")
+        self.fingerprint = stored["fingerprint"]
+        return self
+
     # -- reading -----------------------------------------------------------------------------
     def meta(self, key: str) -> str | None:
         row = self._db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import re
-import sqlite3
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,17 +183,7 @@ def curve_of(segments: list[Segment], threshold: float, *, paper_style: bool = F
 
 
 def _open(directory: Path) -> RunStore:
-    path = directory / STORE_FILE
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-        meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
-        db.close()
-    except sqlite3.DatabaseError as exc:
-        raise StoreError(f"{path}: not a readable acg run store ({exc})") from None
-    if "fingerprint" not in meta:
-        raise StoreError(f"{path}: not an acg run store (no fingerprint); accepted: the --out of "
-                         "acg plan, acg baseline or acg study")
-    return RunStore(directory, meta["fingerprint"], json.loads(meta.get("config", "{}")), resume=True)
+    return RunStore.read_only(directory)
 
 
 def load_run(directory: Path, seed: int | None = None) -> RunData:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+import shutil
 import statistics
 from pathlib import Path
 
@@ -184,3 +185,21 @@ def test_report_of_a_single_run_directory_keeps_its_summary(tmp_path):
     names = {p.name for p in (tmp_path / "run" / "report").iterdir()}
     assert {"curves_target.png", "iteration_seed0_1.png", "report.json"} <= names
     assert "heatmap_scratch.png" not in names
+
+
+def test_report_reads_a_study_without_policies_and_changes_nothing(study_dir, tmp_path):
+    """What docs/results/ ships: a study copied without its policy files. acg report reads it
+    as it is, and writes nothing into it (no folder, no store change): it works on a
+    read-only checkout and on a study still running."""
+    shipped = tmp_path / "shipped"
+    shutil.copytree(study_dir, shipped, ignore=shutil.ignore_patterns("policies"))
+
+    def tree():
+        return {str(p.relative_to(shipped)): p.read_bytes() if p.is_file() else None
+                for p in shipped.rglob("*")}
+
+    before = tree()
+    res = runner.invoke(app, ["report", str(shipped), "--out", str(tmp_path / "r")])
+    assert res.exit_code == 0, res.output
+    assert tree() == before
+    assert (tmp_path / "r" / "heatmap_scratch.png").exists()
