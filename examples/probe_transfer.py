@@ -10,6 +10,15 @@ interface, without a run store: nothing here is resumable, it is a quick look.
     python examples/probe_transfer.py examples/hard.toml --seed 0 1.5-1.5 1.1-1.1
     python examples/probe_transfer.py examples/hard.toml --seed 0 --via 1.1-1.1 1.5-1.5
 
+With ``--continue RUN_DIR --budget N`` it instead re-runs, with budget ``N``, the attempts a
+study or ``acg plan``/``acg baseline direct`` run made on the given tasks from π₀ (iteration 1:
+the same seed, the same π₀ file): how far past B direct transfer would have needed. Training is
+deterministic for a seed, so the continued curve repeats the stored one up to the old budget;
+each line says whether it did (``same_curve_to_budget``).
+
+    python examples/probe_transfer.py examples/hard.toml 1.5-1.5 \
+        --continue runs/hard-study/seed-2 --budget 30000
+
 Tasks are written as ``acg`` labels, the values of the space's dimensions in order joined by
 ``-`` (``1.1-1.5`` = length1 1.1, length2 1.5). One JSON line per attempt goes to stdout.
 """
@@ -28,6 +37,7 @@ from acg_core.config import load_config
 from acg_core.errors import AcgError, OptionError
 from acg_core.interfaces import AttemptOutcome, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
+from acg_core.store import RunStore
 from acg_core.task import Task
 
 
@@ -51,6 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="probe seed (default 0)")
     parser.add_argument("--via", help="first transfer to this task, then from it to the tasks")
     parser.add_argument("--out", help="folder for the policies (default: a temporary one)")
+    parser.add_argument("--continue", dest="run_dir", metavar="RUN_DIR",
+                        help="re-run RUN_DIR's attempts from π₀ on the tasks, with --budget")
+    parser.add_argument("--budget", type=int, help="the budget of the attempts (default: B)")
     args = parser.parse_args(argv)
     try:
         components = build_components(load_config(args.config))
@@ -59,12 +72,39 @@ def main(argv: list[str] | None = None) -> int:
         via = None if args.via is None else _task(args.via, names)
         for task in [*probes, *([via] if via else [])]:
             components.parametriser.validate(task)
+        if args.budget is not None and args.budget <= 0:
+            raise OptionError("must be a positive integer", key="--budget", value=args.budget,
+                              accepted="an integer > 0 (timesteps)")
+        stored = _stored_attempts(args.run_dir, probes, components) if args.run_dir else None
     except AcgError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     config, space = components.config, components.space
+    budget = args.budget or config.budget
     folder = Path(args.out or tempfile.mkdtemp(prefix="acg-probe-"))
     folder.mkdir(parents=True, exist_ok=True)
+
+    if stored is not None:
+        for old in stored:
+            spec = AttemptSpec(task=old.task, budget=budget, seed=old.seed,
+                               threshold=config.threshold,
+                               policy_path=str(folder / f"continued-{old.label}"),
+                               prior_policy=old.prior_policy, prior_task=old.prior)
+            start = time.perf_counter()
+            outcome = components.learner.learn(spec, components.env_factory(old.task),
+                                               NullContext())
+            prefix = tuple((t, r) for t, r in outcome.curve if t <= old.budget)
+            expected = tuple((t, r) for t, r in old.curve if t <= min(old.budget, budget))
+            print(json.dumps({
+                "run": args.run_dir, "task": old.label, "prior": old.prior.label,
+                "seed": old.seed, "stored": {"method": old.method, "budget": old.budget,
+                                             "solved": old.solved, "timesteps": old.timesteps},
+                "solved": outcome.solved, "timesteps": outcome.timesteps, "budget": budget,
+                "same_curve_to_budget": all(
+                    a[0] == b[0] and abs(a[1] - b[1]) <= 1e-6 * max(1.0, abs(b[1]))
+                    for a, b in zip(prefix, expected)) and len(prefix) >= len(expected),
+                "wall_s": round(time.perf_counter() - start, 1)}), flush=True)
+        return 0
 
     def attempt(task: Task, budget: int, prior: tuple[Task, AttemptOutcome] | None,
                 tag: str) -> AttemptOutcome:
@@ -92,8 +132,31 @@ def main(argv: list[str] | None = None) -> int:
         if not prior[1].solved:
             return 1
     for task in probes:
-        attempt(task, config.budget, prior, "probe")
+        attempt(task, budget, prior, "probe")
     return 0
+
+
+def _stored_attempts(run_dir: str, tasks: list[Task], components) -> list:
+    """The attempts ``run_dir`` made on ``tasks`` from π₀ (iteration 1), one per task."""
+    store = RunStore.read_only(run_dir)
+    try:
+        if store.fingerprint != components.config.with_overrides(
+                seed=json.loads(store.meta("config") or "{}").get("run", {}).get(
+                    "seed", components.config.seed)).fingerprint():
+            raise OptionError("was made with another configuration", key="--continue",
+                              value=run_dir, accepted=f"a run directory of {components.config.path}")
+        found = []
+        for task in tasks:
+            rows = [a for a in store.attempts() if a.iteration == 1 and a.task == task
+                    and a.prior == components.space.initial and not a.cancelled and not a.error]
+            if not rows:
+                raise OptionError("has no attempt from π₀ on this task", key="--continue",
+                                  value=f"{run_dir} ({task.label})",
+                                  accepted="a run directory with a direct baseline or a plan")
+            found.append(rows[0])
+        return found
+    finally:
+        store.close()
 
 
 if __name__ == "__main__":

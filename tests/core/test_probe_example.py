@@ -46,3 +46,22 @@ def test_bad_task_label_is_exit_2():
         rc, lines, err = _probe(label)
         assert rc == 2 and lines == [], label
         assert err.count("\n") == 1 and "Traceback" not in err and label.split("-")[0] in err
+
+
+def test_continue_a_stored_direct_attempt_past_its_budget(tmp_path):
+    """--continue re-runs a run's attempt from π₀ with a larger budget: the same seed and
+    prior, so the curve repeats up to the old budget and the toy's T = 200 + 1000 d² shows
+    where it would have been solved (4-4 from 0-0: d² = 32 -> 32,200, seen at the next
+    evaluation, every 100 timesteps)."""
+    run = tmp_path / "run"
+    done = subprocess.run([sys.executable, "-m", "acg_core.cli", "plan", str(TOY), "--out", str(run)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    rc, lines, _ = _probe("4-4", "--continue", str(run), "--budget", "40000")
+    assert rc == 0 and len(lines) == 1
+    line = lines[0]
+    assert line["stored"] == {"method": "plan", "budget": 3000, "solved": False, "timesteps": 3000}
+    assert line["same_curve_to_budget"] is True
+    assert line["solved"] and line["timesteps"] == 32300
+    rc, _, err = _probe("4-4", "--continue", str(tmp_path / "missing"), "--budget", "40000")
+    assert rc == 2 and "not a readable acg run store" in err
