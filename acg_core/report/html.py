@@ -88,14 +88,18 @@ def render_html(title: str, summary: dict[str, Any], methods: list[dict[str, Any
                           _e(", ".join(map(str, r["excluded"])) or "-"),
                           *_stat(r, "excluded", "no seed where both solved")] for r in paired]))
     parts.append("<h2>Per seed</h2><p>Search timesteps of a baseline are those of every task of "
-                 "the space (trained for the heatmaps), not what reaching the target cost it.</p>")
+                 "the space (trained for the heatmaps), not what reaching the target cost it. Wall s: "
+                 "the method's elapsed time, summed over sessions; attempt s: the compute its attempts "
+                 "took (their wall seconds summed, one worker each; π₀ counted with the plan, "
+                 "attempts copied from another method with that one).</p>")
     parts.append(_table(["seed", "method", "status", "target timesteps", "path timesteps",
-                         "search timesteps", "wall s", "curriculum"],
+                         "search timesteps", "wall s", "attempt s", "curriculum"],
                         [[str(s["seed"]), _e(s["method"]), _e(s["status"]),
                           "<i>not solved</i>" if s["target_timesteps"] is None else str(s["target_timesteps"]),
                           "-" if s["path_timesteps"] is None else str(s["path_timesteps"]),
                           "-" if s["search_timesteps"] is None else str(s["search_timesteps"]),
                           "-" if s["wall_seconds"] is None else f"{s['wall_seconds']:.2f}",
+                          "-" if s["attempt_seconds"] is None else f"{s['attempt_seconds']:.1f}",
                           _e(s["curriculum"])] for s in seeds]))
     parts.append("<h2>Figures</h2>")
     for d in figures:

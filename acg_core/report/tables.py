@@ -40,6 +40,19 @@ def _wall(study: StudyData, seed: int, method: str, result: dict[str, Any] | Non
     return None
 
 
+def _attempt_seconds(run: Any, method: str) -> float | None:
+    """The compute a method's attempts took: the sum of their wall seconds (each attempt runs
+    on one worker), independent of the number of workers and of sessions. π₀ counts with the
+    plan; an attempt copied from another method (``info.same_as``) counts with that one;
+    speculative attempts are not included."""
+    if run.results.get(method) is None:
+        return None
+    rows = [a for a in run.attempts.get(method, []) if "same_as" not in a.info]
+    if method == "plan":
+        rows += [a for a in run.attempts.get("initial", []) if "same_as" not in a.info]
+    return round(sum(a.wall_seconds for a in rows), 3)
+
+
 def seed_rows(study: StudyData) -> list[dict[str, Any]]:
     """One row per (seed, method): what the store says, unrounded."""
     rows = []
@@ -51,6 +64,7 @@ def seed_rows(study: StudyData) -> list[dict[str, Any]]:
                 "target_solved": s["target_solved"], "target_timesteps": s["target_timesteps"],
                 "path_timesteps": s["path_timesteps"], "search_timesteps": s["search_timesteps"],
                 "wall_seconds": _wall(study, run.seed, m, run.results[m]),
+                "attempt_seconds": _attempt_seconds(run, m),
                 "curriculum": " → ".join(s.get("curriculum", [])) if m == "plan" else "",
             })
     return rows
@@ -86,6 +100,7 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
         else:
             row["search_timesteps"] = None
         row["wall_seconds"] = _stat({r["seed"]: r["wall_seconds"] for r in finished})
+        row["attempt_seconds"] = _stat({r["seed"]: r["attempt_seconds"] for r in finished})
         out.append(row)
     return out
 
@@ -126,7 +141,8 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
         w = csv.writer(f)
         w.writerow(["method", "name", "seeds", "finished", "target_solved", "target_not_solved",
                     *(f"{m}_{k}" for m in ("target", "path", "search") for k in ("mean", "ci_low", "ci_high", "n", "per_seed")),
-                    "wall_seconds_mean", "wall_seconds_per_seed"])
+                    "wall_seconds_mean", "wall_seconds_per_seed",
+                    "attempt_seconds_mean", "attempt_seconds_per_seed"])
         for r in method_rows(study):
             cells = [r["method"], r["name"], r["seeds"], r["finished"], r["target_solved"],
                      ";".join(map(str, r["target_not_solved"]))]
@@ -134,7 +150,8 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
                 s = r[key]
                 cells += ([_num(s["mean"]), _num(s["ci_low"]), _num(s["ci_high"]), s["n"], _per_seed(s["per_seed"])]
                           if s else ["", "", "", "", ""])
-            cells += [_num(r["wall_seconds"]["mean"]), _per_seed(r["wall_seconds"]["per_seed"], "-")]
+            cells += [_num(r["wall_seconds"]["mean"]), _per_seed(r["wall_seconds"]["per_seed"], "-"),
+                      _num(r["attempt_seconds"]["mean"]), _per_seed(r["attempt_seconds"]["per_seed"], "-")]
             w.writerow(cells)
     files.append(methods)
     seeds = out / "seeds.csv"
