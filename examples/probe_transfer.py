@@ -145,10 +145,11 @@ def _stored_attempts(run_dir: str, tasks: list[Task], components) -> list:
                     "seed", components.config.seed)).fingerprint():
             raise OptionError("was made with another configuration", key="--continue",
                               value=run_dir, accepted=f"a run directory of {components.config.path}")
+        from_pi0 = [a for a in store.attempts() if a.iteration == 1 and not a.cancelled
+                    and not a.error and a.prior == components.space.initial]
         found = []
         for task in tasks:
-            rows = [a for a in store.attempts() if a.iteration == 1 and a.task == task
-                    and a.prior == components.space.initial and not a.cancelled and not a.error]
+            rows = [a for a in from_pi0 if a.task == task]
             if not rows:
                 raise OptionError("has no attempt from π₀ on this task", key="--continue",
                                   value=f"{run_dir} ({task.label})",
