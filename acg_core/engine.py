@@ -2,9 +2,11 @@
 
 The engine knows only the interfaces of :mod:`acg_core.interfaces`: no simulator, no learning
 library, no pendulum. It asks the store for attempts already finished (``--resume``), sends the
-rest to an executor, and emits events for the store, the live view and the log.
+rest to an executor, turns each iteration's attempts into a decision with the pure functions of
+:mod:`acg_core.decision`, and records the decision as events (for the store, the live view and
+the log) and as the typed records of :mod:`acg_core.results`.
 
-Algorithm 1 (DESIGN.md):
+Algorithm 1 (``docs/algorithm.md``):
 
 1. the task space: ``n`` values per dimension from the initial to the target task;
 2. learn ``M_0`` from scratch with ``initial_budget``; not solved → status ``failed``;
@@ -27,13 +29,13 @@ Algorithm 1's first iteration, and are copied from the store when the plan made 
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterable, Sequence
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass, field
 
 from .components import Components
+from .decision import Decision, Outcome, attempt_order, decide
+from .directory import RunDirectory
 from .events import (
     AttemptFinished,
     AttemptsDiscarded,
@@ -47,16 +49,39 @@ from .events import (
 )
 from .executor import AttemptJob, Executor, SerialExecutor
 from .interfaces import Attempt, AttemptSpec
+from .methods import INITIAL, Method
+from .results import (
+    BASELINE_SCHEMA,
+    CURRICULUM_SCHEMA,
+    AttemptRow,
+    BaselineResult,
+    BaselineRow,
+    Curriculum,
+    Execution,
+    IterationRecord,
+    MethodResult,
+    PathStep,
+    RunSettings,
+    Totals,
+)
 from .seeding import derive_seed
 from .store import RunStore, attempt_key
 from .task import Task
 
-__all__ = ["Engine", "CURRICULUM_SCHEMA", "BASELINE_SCHEMA", "METHODS"]
+__all__ = ["BASELINE_SCHEMA", "CURRICULUM_SCHEMA", "METHODS", "Engine"]
 
-CURRICULUM_SCHEMA = "acg.curriculum/1"
-BASELINE_SCHEMA = "acg.baseline/1"
-METHODS = ("plan", "scratch", "direct")
-INITIAL = "initial"
+METHODS = tuple(m.value for m in (Method.PLAN, Method.SCRATCH, Method.DIRECT))
+
+
+@dataclass
+class _Trace:
+    """What Algorithm 1 has done so far in one run."""
+
+    started: float = field(default_factory=time.perf_counter)
+    path: list[Attempt] = field(default_factory=list)
+    attempts: list[Attempt] = field(default_factory=list)
+    speculative: list[Attempt] = field(default_factory=list)
+    iterations: list[IterationRecord] = field(default_factory=list)
 
 
 class Engine:
@@ -77,8 +102,14 @@ class Engine:
         self.store = store
         self.executor = executor or SerialExecutor()
         self.listeners = [store.listener, *listeners]
-        self.directory = Path(store.directory)
+        self.directory = RunDirectory(store.directory)
         self._reused = 0
+
+    def run(self, method: str) -> MethodResult:
+        """Run ``method`` (``plan``, ``scratch`` or ``direct``) and write its result file."""
+        if Method.parse(method) is Method.PLAN:
+            return self.plan()
+        return self.baseline(method)
 
     # -- plumbing ----------------------------------------------------------------------------
     def emit(self, event: Event) -> None:
@@ -87,284 +118,231 @@ class Engine:
 
     def _job(self, method: str, iteration: int, task: Task, prior: Attempt | None,
              budget: int) -> AttemptJob:
-        # DESIGN.md: the seed comes from (run seed, iteration, task), not the method, so the
-        # direct baseline's attempt on a task is the same training run as Algorithm 1's first
+        # The seed comes from (run seed, iteration, task), not the method, so the direct
+        # baseline's attempt on a task is the same training run as Algorithm 1's first
         # iteration's, and the scratch baseline's on M_0 is π₀ (common random numbers: the
         # methods' differences are the methods', not the seeds'), and is done once.
         seed = derive_seed(self.config.seed, iteration, task.label)
         prior_task = prior.task if prior else None
         key = attempt_key(method, iteration, task, prior_task, budget, seed)
-        folder = self.directory / "policies" / method
-        folder.mkdir(parents=True, exist_ok=True)
         spec = AttemptSpec(
             task=task,
             budget=budget,
             seed=seed,
             threshold=self.config.threshold,
-            policy_path=str(folder / f"{iteration:02d}-{task.label}-{key[:8]}"),
+            policy_path=str(self.directory.policy_path(method, iteration, task, key)),
             prior_policy=prior.policy if prior else None,
             prior_task=prior_task,
         )
         return AttemptJob(method, iteration, spec, self.c.learner, self.c.env_factory(task), key)
 
-    def _run(self, jobs: Sequence[AttemptJob],
-             stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
-        """Reuse stored attempts, run the others, return attempts in job order."""
-        reused: dict[str, Attempt] = {}
-        for job in jobs:
-            found = self.store.lookup(job.key)
-            if found is None:
-                found = self._same_work(job)
-            if found is not None:
-                reused[job.key] = found
-        # target-first: a stored solved first job ends the batch without running anything
-        if jobs and jobs[0].key in reused and stop_when and stop_when(reused[jobs[0].key]):
-            self._reused += 1
-            self.emit(AttemptFinished(reused[jobs[0].key], reused=True))
-            return [reused[jobs[0].key]]
-        for job in jobs:
-            if job.key in reused:
-                self._reused += 1
-                self.emit(AttemptFinished(reused[job.key], reused=True))
-        todo = [job for job in jobs if job.key not in reused]
-        ran = {a.task: a for a in self.executor.run(todo, self.emit, stop_when)} if todo else {}
-        out = []
-        for job in jobs:
-            if job.key in reused:
-                out.append(reused[job.key])
-            elif job.spec.task in ran:
-                out.append(ran[job.spec.task])
-        return out
-
-    def _same_work(self, job: AttemptJob) -> Attempt | None:
-        """The attempt another method made with exactly this job's work, copied into this
-        method (and committed as its own), or ``None``."""
+    def _stored(self, job: AttemptJob) -> tuple[Attempt, bool] | None:
+        """The job's attempt from the store, and whether it is another method's identical
+        attempt taken under this method (``copied``)."""
+        found = self.store.lookup(job.key)
+        if found is not None:
+            return found, False
         spec = job.spec
         other = self.store.same_work(job.iteration, spec.task, spec.prior_task, spec.budget,
                                      spec.seed, spec.prior_policy)
         if other is None or other.method == job.method:
             return None
-        copy = other.with_(method=job.method,
-                           info={**other.info, "same_as": {"method": other.method,
-                                                           "iteration": other.iteration}})
-        self.store.record(copy)
-        return copy
+        same_as = {"method": other.method, "iteration": other.iteration}
+        return other.with_(method=job.method, info={**other.info, "same_as": same_as}), True
+
+    def _reuse(self, attempt: Attempt, copied: bool) -> None:
+        self._reused += 1
+        self.emit(AttemptFinished(attempt, reused=True, copied=copied))
+
+    def _run(self, jobs: Sequence[AttemptJob],
+             stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
+        """Reuse stored attempts, run the others, return attempts in job order."""
+        stored = {job.key: found for job in jobs if (found := self._stored(job)) is not None}
+        # target-first: a stored solved first job ends the batch without running anything
+        if jobs and jobs[0].key in stored and stop_when and stop_when(stored[jobs[0].key][0]):
+            self._reuse(*stored[jobs[0].key])
+            return [stored[jobs[0].key][0]]
+        for job in jobs:
+            if job.key in stored:
+                self._reuse(*stored[job.key])
+        todo = [job for job in jobs if job.key not in stored]
+        ran = {a.task: a for a in self.executor.run(todo, self.emit, stop_when)} if todo else {}
+        out = []
+        for job in jobs:
+            if job.key in stored:
+                out.append(stored[job.key][0])
+            elif job.spec.task in ran:
+                out.append(ran[job.spec.task])
+        return out
 
     @staticmethod
     def _failure(attempt: Attempt) -> str:
         last = (attempt.error or "").strip().splitlines()[-1:] or ["unknown error"]
         return f"attempt on {attempt.label} (iteration {attempt.iteration}) raised: {last[0]}"
 
-    # -- Algorithm 1 ---------------------------------------------------------------------------
-    def plan(self) -> dict[str, Any]:
-        """Run Algorithm 1 and write ``DIR/curriculum.json``; return its content."""
-        method = "plan"
-        started = time.perf_counter()
-        space, target = self.space, self.space.target
-        cfg = self.config
-        self.emit(RunStarted(method, space, cfg.seed, cfg.budget, self.executor.workers))
-
-        attempts_done: list[Attempt] = []
-        speculative: list[Attempt] = []
-        iterations: list[dict[str, Any]] = []
-
-        def finish(status: str, path: list[Attempt], **extra: Any) -> dict[str, Any]:
-            result = self._curriculum(status, path, iterations, attempts_done, speculative,
-                                      time.perf_counter() - started, **extra)
-            self._write("curriculum.json", result)
-            self.emit(RunFinished(method, status, result))
-            return result
-
-        # step 2: M_0 from scratch
-        self.emit(IterationStarted(method, 0, None, (space.initial,), cfg.initial_budget))
-        a0 = self._run([self._job(INITIAL, 0, space.initial, None, cfg.initial_budget)])[0]
-        attempts_done.append(a0)
+    def _initial(self, trace: _Trace | None = None) -> tuple[Attempt, str | None]:
+        """Learn ``M_0`` from scratch (or take it from the store); the error that ends the
+        run, if any."""
+        cfg, initial = self.config, self.space.initial
+        a0 = self._run([self._job(INITIAL, 0, initial, None, cfg.initial_budget)])[0]
+        if trace is not None:
+            trace.attempts.append(a0)
         if a0.error:
-            return finish("failed", [], error=self._failure(a0))
+            return a0, self._failure(a0)
         if not a0.solved:
-            return finish("failed", [], error=(
-                f"the initial task {a0.label} was not solved from scratch within "
-                f"run.initial_budget = {cfg.initial_budget} timesteps"))
-        self.emit(IterationFinished(method, 0, (a0.task,), ()))
+            return a0, (f"the initial task {a0.label} was not solved from scratch within "
+                        f"run.initial_budget = {cfg.initial_budget} timesteps")
+        return a0, None
 
-        path = [a0]
-        prior = a0
-        candidates = [t for t in space.tasks if t != space.initial]
-        budget = cfg.budget
-        iteration = 1
+    # -- Algorithm 1 ---------------------------------------------------------------------------
+    def plan(self) -> Curriculum:
+        """Run Algorithm 1 and write ``DIR/curriculum.json``; return it."""
+        method, space, cfg = Method.PLAN.value, self.space, self.config
+        trace = _Trace()
+        self.emit(RunStarted(method, space, cfg.seed, cfg.budget, self.executor.workers))
+        self.emit(IterationStarted(method, 0, None, (space.initial,), cfg.initial_budget))
+        a0, error = self._initial(trace)
+        if error:
+            return self._finish_plan(trace, "failed", error)
+        self.emit(IterationFinished(method, 0, (a0.task,), ()))
+        trace.path.append(a0)
+        candidates = tuple(t for t in space.tasks if t != space.initial)
+        prior, budget, iteration = a0, cfg.budget, 1
         while True:
-            ordered = [target, *(t for t in candidates if t != target)]
-            self.emit(IterationStarted(method, iteration, prior.task, tuple(ordered), budget))
-            jobs = [self._job(method, iteration, t, prior, budget) for t in ordered]
-            is_target_solved = (lambda a: a.task == target and a.solved)
-            results = self._run(jobs, stop_when=is_target_solved)
-            failed = [a for a in results if a.error]
-            first = results[0]
-            record: dict[str, Any] = {"iteration": iteration, "prior": prior.task.params,
-                                      "prior_label": prior.label, "budget": budget}
-            if first.solved and first.task == target:
-                extra = [a for a in results[1:]]
-                if extra:
-                    speculative.extend(extra)
-                    self.emit(AttemptsDiscarded(method, iteration, tuple(extra)))
-                attempts_done.append(first)
-                record.update(attempts=[self._attempt_row(first, None)], chosen=target.params,
-                              chosen_label=target.label, pruned=[], difficult=[])
-                iterations.append(record)
-                self.emit(TaskChosen(method, iteration, target, math.nan))
-                self.emit(IterationFinished(method, iteration, (target,), ()))
-                path.append(first)
-                return finish("solved", path)
-            attempts_done.extend(results)
-            if failed:
-                record.update(attempts=[self._attempt_row(a, None) for a in results], chosen=None,
-                              chosen_label=None, pruned=[], difficult=[])
-                iterations.append(record)
-                return finish("failed", path, error=self._failure(failed[0]))
-            solved = [a for a in results if a.solved]
-            difficult = [a for a in results if a.difficult]
-            if not solved:
-                record.update(attempts=[self._attempt_row(a, None) for a in results], chosen=None,
-                              chosen_label=None, pruned=[],
-                              difficult=[a.task.params for a in difficult])
-                iterations.append(record)
-                self.emit(IterationFinished(method, iteration, (), tuple(a.task for a in difficult)))
-                grown = math.ceil(budget * cfg.budget_growth)
-                if cfg.budget_growth > 1 and grown <= cfg.max_budget:
-                    budget = grown
-                    iteration += 1
-                    continue
-                labels = ", ".join(a.label for a in difficult)
-                return finish("stuck", path, error=(
-                    f"iteration {iteration} solved no task within budget {budget} "
-                    f"(difficult: {labels})"))
-            costs = {a.task: float(self.c.cost.cost(a, a.task, target, space)) for a in solved}
-            chosen = min(solved, key=lambda a: (costs[a.task], space.index(a.task)))
-            solved_tasks = {a.task for a in solved}
-            not_between = [t for t in candidates if t not in solved_tasks
-                           and not space.between(t, chosen.task, target)]
-            self.emit(TaskChosen(method, iteration, chosen.task, costs[chosen.task]))
-            self.emit(TasksPruned(method, iteration, tuple(sorted(solved_tasks, key=space.index)),
-                                  tuple(not_between)))
-            self.emit(IterationFinished(method, iteration, tuple(a.task for a in solved),
-                                        tuple(a.task for a in difficult)))
-            record.update(
-                attempts=[self._attempt_row(a, costs.get(a.task)) for a in results],
-                chosen=chosen.task.params, chosen_label=chosen.label,
-                pruned=[t.params for t in not_between],
-                difficult=[a.task.params for a in difficult],
-            )
-            iterations.append(record)
-            removed = solved_tasks | set(not_between)
-            candidates = [t for t in candidates if t not in removed]
-            path.append(chosen)
-            prior = chosen
-            iteration += 1
-            if target not in candidates:  # pragma: no cover - the target is always between
-                return finish("stuck", path, error="the target left the candidates")
+            results = self._iterate(iteration, prior, candidates, budget)
+            decision = decide(results, candidates, space, self.c.cost, budget,
+                              growth=cfg.budget_growth, max_budget=cfg.max_budget)
+            self._record(trace, iteration, prior, budget, results, decision)
+            if decision.ends_run:
+                status, error = _ending(iteration, decision, self._failure)
+                return self._finish_plan(trace, status, error)
+            if decision.outcome is Outcome.CHOSEN:
+                prior = next(a for a in results if a.task == decision.chosen)
+                trace.path.append(prior)
+            candidates, budget, iteration = decision.candidates, decision.budget, iteration + 1
+
+    def _iterate(self, iteration: int, prior: Attempt, candidates: Sequence[Task],
+                 budget: int) -> list[Attempt]:
+        """Attempt every candidate from ``prior`` (the target first, stopping the rest when it
+        is solved)."""
+        target = self.space.target
+        ordered = attempt_order(candidates, target)
+        self.emit(IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered),
+                                   budget))
+        jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
+        return self._run(jobs, stop_when=lambda a: a.task == target and a.solved)
+
+    def _record(self, trace: _Trace, iteration: int, prior: Attempt, budget: int,
+                results: list[Attempt], decision: Decision) -> None:
+        """Turn an iteration's decision into events and its :class:`IterationRecord`."""
+        method, space = Method.PLAN.value, self.space
+        traced = results[:1] if decision.outcome is Outcome.COMPLETE else results
+        trace.attempts.extend(traced)
+        record = IterationRecord(
+            iteration=iteration, prior=dict(prior.task.params), prior_label=prior.label,
+            budget=budget,
+            attempts=tuple(AttemptRow.of(a, decision.cost_of(a.task)) for a in traced),
+            chosen=dict(decision.chosen.params) if decision.chosen else None,
+            chosen_label=decision.chosen.label if decision.chosen else None,
+            pruned=tuple(dict(t.params) for t in decision.pruned),
+            difficult=tuple(dict(t.params) for t in decision.difficult))
+        trace.iterations.append(record)
+        if decision.outcome is Outcome.FAILED:
+            return
+        if decision.outcome is Outcome.COMPLETE:
+            if decision.discarded:
+                trace.speculative.extend(decision.discarded)
+                self.emit(AttemptsDiscarded(method, iteration, decision.discarded))
+            self.emit(TaskChosen(method, iteration, space.target, None))
+            trace.path.append(results[0])
+        elif decision.chosen is not None:
+            self.emit(TaskChosen(method, iteration, decision.chosen,
+                                 decision.costs[decision.chosen]))
+            self.emit(TasksPruned(method, iteration, tuple(sorted(decision.solved,
+                                                                  key=space.index)),
+                                  decision.pruned))
+        self.emit(IterationFinished(method, iteration, decision.solved, decision.difficult))
+
+    def _finish_plan(self, trace: _Trace, status: str, error: str | None) -> Curriculum:
+        a = trace.attempts
+        result = Curriculum(
+            status=status, initial=dict(self.space.initial.params),
+            target=dict(self.space.target.params),
+            curriculum=tuple(PathStep(params=dict(s.task.params), label=s.label,
+                                      timesteps=s.timesteps,
+                                      policy=self.directory.relative(s.policy))
+                             for s in trace.path),
+            iterations=tuple(trace.iterations),
+            totals=Totals(path_timesteps=sum(s.timesteps for s in trace.path),
+                          search_timesteps=sum(x.timesteps for x in a),
+                          eval_timesteps=sum(x.eval_timesteps for x in a),
+                          wall_seconds=round(time.perf_counter() - trace.started, 3)),
+            execution=Execution(workers=self.executor.workers, reused_attempts=self._reused,
+                                speculative_timesteps=sum(x.timesteps for x in trace.speculative)),
+            config=RunSettings(fingerprint=self.store.fingerprint, seed=self.config.seed,
+                               budget=self.config.budget, threshold=self.config.threshold),
+            error=error)
+        self.directory.write_result(Method.PLAN, result.to_json())
+        self.emit(RunFinished(Method.PLAN.value, status, result))
+        return result
 
     # -- baselines -----------------------------------------------------------------------------
-    def baseline(self, kind: str) -> dict[str, Any]:
+    def baseline(self, kind: str) -> BaselineResult:
         """``scratch``: every task from scratch (``scratch_budget``). ``direct``: ``M_0`` from
         scratch, then every other task from π_0 (budget ``B``). Writes ``DIR/KIND.json``."""
-        if kind not in ("scratch", "direct"):
+        if kind not in (Method.SCRATCH, Method.DIRECT):
             raise ValueError(f"unknown baseline {kind!r}")
         started = time.perf_counter()
         cfg, space = self.config, self.space
         self.emit(RunStarted(kind, space, cfg.seed, cfg.budget, self.executor.workers))
-        rows: list[Attempt] = []
-        error = None
-        if kind == "scratch":
-            self.emit(IterationStarted(kind, 0, None, space.tasks, cfg.scratch_budget))
-            jobs = [self._job(kind, 0, t, None, cfg.scratch_budget) for t in space.tasks]
-            rows = self._run(jobs)
+        if kind == Method.SCRATCH:
+            rows, error = self._scratch(), None
         else:
-            self.emit(IterationStarted(kind, 0, None, (space.initial,), cfg.initial_budget))
-            a0 = self._run([self._job(INITIAL, 0, space.initial, None, cfg.initial_budget)])[0]
-            rows = [a0]
-            if a0.error:
-                error = self._failure(a0)
-            elif not a0.solved:
-                error = (f"the initial task {a0.label} was not solved from scratch within "
-                         f"run.initial_budget = {cfg.initial_budget} timesteps")
-            else:
-                others = [t for t in space.tasks if t != space.initial]
-                self.emit(IterationStarted(kind, 1, a0.task, tuple(others), cfg.budget))
-                rows += self._run([self._job(kind, 1, t, a0, cfg.budget) for t in others])
+            rows, error = self._direct()
         failed = [a for a in rows if a.error]
         if failed and error is None:
             error = self._failure(failed[0])
         target_row = next((a for a in rows if a.task == space.target), None)
-        status = "failed" if error else ("solved" if target_row and target_row.solved else "unsolved")
-        result: dict[str, Any] = {
-            "schema": BASELINE_SCHEMA,
-            "method": kind,
-            "status": status,
-            "initial": space.initial.params,
-            "target": space.target.params,
-            "tasks": [{**self._attempt_row(a, None), "prior": a.prior.params if a.prior else None,
-                       "budget": a.budget, "policy": self._rel(a.policy)} for a in rows],
-            "totals": {"search_timesteps": sum(a.timesteps for a in rows),
-                       "eval_timesteps": sum(a.eval_timesteps for a in rows),
-                       "wall_seconds": round(time.perf_counter() - started, 3)},
-            "execution": {"workers": self.executor.workers, "reused_attempts": self._reused},
-        }
-        if error:
-            result["error"] = error
-        self._write(f"{kind}.json", result)
+        status = ("failed" if error else
+                  "solved" if target_row and target_row.solved else "unsolved")
+        result = BaselineResult(
+            method=kind, status=status, initial=dict(space.initial.params),
+            target=dict(space.target.params),
+            tasks=tuple(BaselineRow.of_attempt(a, self.directory.relative(a.policy))
+                        for a in rows),
+            totals=Totals(search_timesteps=sum(a.timesteps for a in rows),
+                          eval_timesteps=sum(a.eval_timesteps for a in rows),
+                          wall_seconds=round(time.perf_counter() - started, 3)),
+            execution=Execution(workers=self.executor.workers, reused_attempts=self._reused),
+            error=error)
+        self.directory.write_result(kind, result.to_json())
         self.emit(RunFinished(kind, status, result))
         return result
 
-    # -- output ----------------------------------------------------------------------------------
-    def _rel(self, policy: str | None) -> str | None:
-        if not policy:
-            return None
-        try:
-            return str(Path(policy).resolve().relative_to(self.directory.resolve()))
-        except ValueError:
-            return policy
+    def _scratch(self) -> list[Attempt]:
+        cfg, space, kind = self.config, self.space, Method.SCRATCH.value
+        self.emit(IterationStarted(kind, 0, None, space.tasks, cfg.scratch_budget))
+        return self._run([self._job(kind, 0, t, None, cfg.scratch_budget) for t in space.tasks])
 
-    @staticmethod
-    def _attempt_row(a: Attempt, cost: float | None) -> dict[str, Any]:
-        return {"params": a.task.params, "label": a.label, "solved": a.solved,
-                "timesteps": a.timesteps, "cost": cost, "eval_timesteps": a.eval_timesteps}
-
-    def _curriculum(self, status: str, path: list[Attempt], iterations: list[dict[str, Any]],
-                    attempts: list[Attempt], speculative: list[Attempt], wall: float,
-                    **extra: Any) -> dict[str, Any]:
-        result: dict[str, Any] = {
-            "schema": CURRICULUM_SCHEMA,
-            "status": status,
-            "initial": self.space.initial.params,
-            "target": self.space.target.params,
-            "curriculum": [{"params": a.task.params, "label": a.label, "timesteps": a.timesteps,
-                            "policy": self._rel(a.policy)} for a in path],
-            "iterations": iterations,
-            "totals": {
-                "path_timesteps": sum(a.timesteps for a in path),
-                "search_timesteps": sum(a.timesteps for a in attempts),
-                "eval_timesteps": sum(a.eval_timesteps for a in attempts),
-                "wall_seconds": round(wall, 3),
-            },
-            "execution": {
-                "workers": self.executor.workers,
-                "speculative_timesteps": sum(a.timesteps for a in speculative),
-                "reused_attempts": self._reused,
-            },
-            "config": {"fingerprint": self.store.fingerprint, "seed": self.config.seed,
-                       "budget": self.config.budget, "threshold": self.config.threshold},
-        }
-        result.update(extra)
-        return result
-
-    def _write(self, name: str, data: dict[str, Any]) -> None:
-        import json
-
-        path = self.directory / name
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(data, indent=2, allow_nan=False, default=_nan_to_none) + "\n")
-        tmp.replace(path)
+    def _direct(self) -> tuple[list[Attempt], str | None]:
+        cfg, space, kind = self.config, self.space, Method.DIRECT.value
+        self.emit(IterationStarted(kind, 0, None, (space.initial,), cfg.initial_budget))
+        a0, error = self._initial()
+        if error:
+            return [a0], error
+        others = [t for t in space.tasks if t != space.initial]
+        self.emit(IterationStarted(kind, 1, a0.task, tuple(others), cfg.budget))
+        return [a0, *self._run([self._job(kind, 1, t, a0, cfg.budget) for t in others])], None
 
 
-def _nan_to_none(value: Any) -> Any:  # pragma: no cover - json's default is for non-floats
-    return None
+def _ending(iteration: int, decision: Decision,
+            failure: Callable[[Attempt], str]) -> tuple[str, str | None]:
+    """The run's status and error for a decision that ends it."""
+    if decision.outcome is Outcome.COMPLETE:
+        return "solved", None
+    if decision.outcome is Outcome.FAILED:
+        assert decision.failure is not None
+        return "failed", failure(decision.failure)
+    labels = ", ".join(t.label for t in decision.difficult)
+    return "stuck", (f"iteration {iteration} solved no task within budget {decision.budget} "
+                     f"(difficult: {labels})")

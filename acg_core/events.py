@@ -1,41 +1,92 @@
-"""Events the engine emits while it runs.
+"""Events the engine and the study emit while they run.
 
-The run store, the live view and the plain log are all listeners: callables that receive each
+The run store, the live views and the plain logs are all listeners: callables that receive each
 event in order, synchronously, on the engine's thread. A listener must not raise.
+
+Each event owns what is said about it: :meth:`Event.describe` is its one plain-log line (without
+the time stamp and kind), :meth:`Event.persist` what the run store keeps of it. Listeners do not
+dispatch on the event's class for either.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from .interfaces import Attempt
 from .task import Task, TaskSpace
 
+if TYPE_CHECKING:  # pragma: no cover
+    from .results import MethodResult
+
 __all__ = [
-    "Event",
-    "RunStarted",
-    "IterationStarted",
-    "AttemptStarted",
-    "AttemptProgressed",
     "AttemptFinished",
+    "AttemptProgressed",
+    "AttemptStarted",
     "AttemptsDiscarded",
+    "Event",
+    "EventSink",
+    "IterationFinished",
+    "IterationStarted",
+    "Listener",
+    "MethodFinished",
+    "MethodStarted",
+    "RunFinished",
+    "RunStarted",
+    "StudyFinished",
+    "StudyStarted",
     "TaskChosen",
     "TasksPruned",
-    "IterationFinished",
-    "RunFinished",
-    "Listener",
 ]
+
+
+class EventSink(Protocol):
+    """What :meth:`Event.persist` writes to (the run store)."""
+
+    def record(self, attempt: Attempt, *, speculative: bool = False) -> None: ...
+    def log(self, method: str, kind: str, data: dict[str, Any]) -> None: ...
+    def finish(self, method: str, result: MethodResult) -> None: ...
+
+
+def _prior(task: Task | None) -> str:
+    return task.label if task is not None else "scratch"
+
+
+def _labels(tasks: tuple[Task, ...]) -> str:
+    return ",".join(t.label for t in tasks) or "-"
+
+
+def _params(tasks: tuple[Task, ...]) -> list[dict[str, float]]:
+    return [dict(t.params) for t in tasks]
 
 
 @dataclass(frozen=True)
 class Event:
-    """Base class; ``kind`` is the event's name in the plain log."""
+    """Base class; ``kind`` is the event's name in the plain log and the store."""
 
     kind: str = field(init=False, default="event")
+    #: the plain log names the method on this event's line (a run's first and last)
+    names_method: ClassVar[bool] = False
+    #: the plain log leaves this event out (progress ticks)
+    quiet: ClassVar[bool] = False
+
+    def describe(self) -> str:
+        """The event's plain-log line, after the time stamp and the kind."""
+        return repr(self)  # pragma: no cover - every event says more
+
+    def data(self) -> dict[str, Any] | None:
+        """What the store's event log keeps of it (``None``: nothing)."""
+        return None
+
+    def persist(self, sink: EventSink) -> None:
+        """Write what the store keeps of this event."""
+        data = self.data()
+        if data is not None:
+            sink.log(getattr(self, "method", ""), self.kind, data)
 
 
+# -- a run -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class RunStarted(Event):
     method: str
@@ -44,6 +95,14 @@ class RunStarted(Event):
     budget: int
     workers: int
     kind: str = field(init=False, default="run started")
+    names_method: ClassVar[bool] = True
+
+    def describe(self) -> str:
+        return (f"tasks={len(self.space)} seed={self.seed} budget={self.budget} "
+                f"workers={self.workers}")
+
+    def data(self) -> dict[str, Any]:
+        return {"seed": self.seed, "budget": self.budget, "workers": self.workers}
 
 
 @dataclass(frozen=True)
@@ -54,6 +113,15 @@ class IterationStarted(Event):
     candidates: tuple[Task, ...]
     budget: int
     kind: str = field(init=False, default="iteration started")
+
+    def describe(self) -> str:
+        return (f"iteration={self.iteration} prior={_prior(self.prior)} budget={self.budget} "
+                f"candidates={len(self.candidates)}")
+
+    def data(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "budget": self.budget,
+                "prior": dict(self.prior.params) if self.prior else None,
+                "candidates": _params(self.candidates)}
 
 
 @dataclass(frozen=True)
@@ -66,6 +134,10 @@ class AttemptStarted(Event):
     seed: int
     kind: str = field(init=False, default="attempt started")
 
+    def describe(self) -> str:
+        return (f"iteration={self.iteration} task={self.task.label} prior={_prior(self.prior)} "
+                f"budget={self.budget} seed={self.seed}")
+
 
 @dataclass(frozen=True)
 class AttemptProgressed(Event):
@@ -76,14 +148,38 @@ class AttemptProgressed(Event):
     budget: int
     mean_return: float | None = None
     kind: str = field(init=False, default="attempt progressed")
+    quiet: ClassVar[bool] = True
+
+    def describe(self) -> str:
+        return f"iteration={self.iteration} task={self.task.label} timesteps={self.timesteps}"
 
 
 @dataclass(frozen=True)
 class AttemptFinished(Event):
+    """An attempt ended. ``reused``: it was taken from the store, not trained; ``copied``: it
+    is another method's identical attempt (same task, prior policy, budget and seed), taken
+    under this method, so the store commits it as this method's own."""
+
     attempt: Attempt
     reused: bool = False
     speculative: bool = False
+    copied: bool = False
     kind: str = field(init=False, default="attempt finished")
+
+    @property
+    def method(self) -> str:
+        return self.attempt.method
+
+    def describe(self) -> str:
+        a = self.attempt
+        state = ("error" if a.error else "solved" if a.solved
+                 else "cancelled" if a.cancelled else "difficult")
+        return (f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
+                f"wall={a.wall_seconds:.2f}s" + (" reused" if self.reused else ""))
+
+    def persist(self, sink: EventSink) -> None:
+        if self.copied or not self.reused:
+            sink.record(self.attempt, speculative=self.speculative)
 
 
 @dataclass(frozen=True)
@@ -96,14 +192,31 @@ class AttemptsDiscarded(Event):
     attempts: tuple[Attempt, ...]
     kind: str = field(init=False, default="attempts discarded")
 
+    def describe(self) -> str:
+        return f"iteration={self.iteration} discarded={','.join(a.label for a in self.attempts)}"
+
+    def persist(self, sink: EventSink) -> None:
+        for attempt in self.attempts:
+            sink.record(attempt, speculative=True)
+
 
 @dataclass(frozen=True)
 class TaskChosen(Event):
+    """The task whose policy becomes the prior; ``cost`` is ``None`` when it is the target
+    (solved: the curriculum is complete, no cost was compared)."""
+
     method: str
     iteration: int
     task: Task
-    cost: float
+    cost: float | None
     kind: str = field(init=False, default="task chosen")
+
+    def describe(self) -> str:
+        cost = "- (the target)" if self.cost is None else f"{self.cost:.4g}"
+        return f"iteration={self.iteration} chosen={self.task.label} cost={cost}"
+
+    def data(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "task": dict(self.task.params), "cost": self.cost}
 
 
 @dataclass(frozen=True)
@@ -114,6 +227,14 @@ class TasksPruned(Event):
     not_between: tuple[Task, ...]
     kind: str = field(init=False, default="tasks pruned")
 
+    def describe(self) -> str:
+        return (f"iteration={self.iteration} removed_solved={_labels(self.solved)} "
+                f"pruned={_labels(self.not_between)}")
+
+    def data(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "solved": _params(self.solved),
+                "not_between": _params(self.not_between)}
+
 
 @dataclass(frozen=True)
 class IterationFinished(Event):
@@ -123,13 +244,93 @@ class IterationFinished(Event):
     difficult: tuple[Task, ...]
     kind: str = field(init=False, default="iteration finished")
 
+    def describe(self) -> str:
+        return (f"iteration={self.iteration} solved={len(self.solved)} "
+                f"difficult={_labels(self.difficult)}")
+
+    def data(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "solved": _params(self.solved),
+                "difficult": _params(self.difficult)}
+
 
 @dataclass(frozen=True)
 class RunFinished(Event):
     method: str
     status: str
-    result: dict[str, Any]
+    result: MethodResult
     kind: str = field(init=False, default="run finished")
+    names_method: ClassVar[bool] = True
 
+    def describe(self) -> str:
+        totals = self.result.totals.to_json()
+        return f"status={self.status} " + " ".join(f"{k}={v}" for k, v in totals.items())
+
+    def persist(self, sink: EventSink) -> None:
+        sink.finish(self.method, self.result)
+
+
+# -- a study -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StudyStarted(Event):
+    """The study's plan: every (seed, method) run, and those already finished in the store."""
+
+    seeds: tuple[int, ...]
+    methods: tuple[str, ...]
+    finished: tuple[tuple[int, str], ...]
+    tasks: int
+    budget: int
+    initial_budget: int
+    scratch_budget: int
+    workers: int
+    kind: str = field(init=False, default="study started")
+
+    def describe(self) -> str:
+        return (f"seeds={','.join(map(str, self.seeds))} methods={','.join(self.methods)} "
+                f"runs={len(self.seeds) * len(self.methods)} stored={len(self.finished)} "
+                f"workers={self.workers}")
+
+
+@dataclass(frozen=True)
+class MethodStarted(Event):
+    seed: int
+    method: str
+    index: int  # 1-based position among the study's runs
+    total: int
+    kind: str = field(init=False, default="method started")
+
+    def describe(self) -> str:
+        return f"seed={self.seed} method={self.method} run={self.index}/{self.total}"
+
+
+@dataclass(frozen=True)
+class MethodFinished(Event):
+    """A (seed, method) run ended; ``trained`` are the timesteps trained in this session,
+    ``reused`` the attempts taken from the store."""
+
+    seed: int
+    method: str
+    status: str
+    seconds: float
+    trained: int
+    reused: int
+    kind: str = field(init=False, default="method finished")
+
+    def describe(self) -> str:
+        return (f"seed={self.seed} method={self.method} status={self.status} "
+                f"wall={self.seconds:.2f}s trained={self.trained} reused={self.reused}")
+
+
+@dataclass(frozen=True)
+class StudyFinished(Event):
+    status: str  # complete | incomplete
+    seconds: float
+    kind: str = field(init=False, default="study finished")
+
+    def describe(self) -> str:
+        return f"status={self.status} wall={self.seconds:.2f}s"
+
+
+#: study events: the study log prints them without a (seed, method) prefix
+STUDY_EVENTS = (StudyStarted, MethodStarted, MethodFinished, StudyFinished)
 
 Listener = Callable[[Event], None]

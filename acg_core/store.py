@@ -23,24 +23,15 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from .directory import STORE_FILE
 from .errors import StoreError
-from .events import (
-    AttemptFinished,
-    AttemptsDiscarded,
-    Event,
-    IterationFinished,
-    IterationStarted,
-    RunFinished,
-    RunStarted,
-    TaskChosen,
-    TasksPruned,
-)
+from .events import Event
 from .interfaces import Attempt
+from .results import MethodResult, result_from_json
 from .task import Task
 
 __all__ = ["RunStore", "attempt_key", "STORE_FILE", "SCHEMA"]
 
-STORE_FILE = "run.sqlite"
 SCHEMA = "acg.store/1"
 
 _DDL = """
@@ -233,9 +224,19 @@ class RunStore:
         for m, kind, data in self._db.execute(sql + " ORDER BY id", args):
             yield m, kind, json.loads(data)
 
-    def result(self, method: str) -> dict[str, Any] | None:
-        row = self._db.execute("SELECT status, result FROM runs WHERE method = ?", (method,)).fetchone()
-        return json.loads(row[1]) if row else None
+    def result(self, method: str) -> MethodResult | None:
+        """The method's stored result, or ``None`` when it has not finished here.
+
+        :raises StoreError: if the stored result is not a readable result record.
+        """
+        row = self._db.execute("SELECT result FROM runs WHERE method = ?", (method,)).fetchone()
+        if row is None:
+            return None
+        try:
+            return result_from_json(json.loads(row[0]))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise StoreError(f"{self.path}: the stored '{method}' result is not readable "
+                             f"({type(exc).__name__}: {exc}); accepted: a store written by acg") from None
 
     # -- writing -----------------------------------------------------------------------------
     def record(self, attempt: Attempt, *, speculative: bool = False) -> None:
@@ -261,40 +262,16 @@ class RunStore:
             self._db.execute("INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)",
                              (time.time(), method, kind, json.dumps(data, default=str)))
 
-    def finish(self, method: str, status: str, result: dict[str, Any]) -> None:
+    def finish(self, method: str, result: MethodResult) -> None:
+        """Commit a method's result (replacing an earlier one)."""
         with self._db:
             self._db.execute("INSERT OR REPLACE INTO runs VALUES (?,?,?,?)",
-                             (method, status, json.dumps(result), time.time()))
+                             (method, result.status, json.dumps(result.to_json()), time.time()))
 
     def listener(self, event: Event) -> None:
-        """Consume the engine's events: attempts are committed as they finish."""
-        if isinstance(event, AttemptFinished):
-            if not event.reused:
-                self.record(event.attempt, speculative=event.speculative)
-        elif isinstance(event, AttemptsDiscarded):
-            for attempt in event.attempts:
-                self.record(attempt, speculative=True)
-        elif isinstance(event, RunStarted):
-            self.log(event.method, event.kind, {"seed": event.seed, "budget": event.budget,
-                                                "workers": event.workers})
-        elif isinstance(event, IterationStarted):
-            self.log(event.method, event.kind, {
-                "iteration": event.iteration, "budget": event.budget,
-                "prior": event.prior.params if event.prior else None,
-                "candidates": [t.params for t in event.candidates]})
-        elif isinstance(event, TaskChosen):
-            self.log(event.method, event.kind, {"iteration": event.iteration,
-                                                "task": event.task.params, "cost": event.cost})
-        elif isinstance(event, TasksPruned):
-            self.log(event.method, event.kind, {
-                "iteration": event.iteration, "solved": [t.params for t in event.solved],
-                "not_between": [t.params for t in event.not_between]})
-        elif isinstance(event, IterationFinished):
-            self.log(event.method, event.kind, {
-                "iteration": event.iteration, "solved": [t.params for t in event.solved],
-                "difficult": [t.params for t in event.difficult]})
-        elif isinstance(event, RunFinished):
-            self.finish(event.method, event.status, event.result)
+        """Consume the engine's events: attempts are committed as they finish, and each
+        event's own record (:meth:`Event.persist`) is kept."""
+        event.persist(self)
 
     def close(self) -> None:
         self._db.close()

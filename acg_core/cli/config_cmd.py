@@ -8,7 +8,7 @@ import typer
 
 from ..components import build_components, probe_environments
 from ..config import load_config
-from . import user_errors
+from .common import user_errors
 
 __all__ = ["app"]
 

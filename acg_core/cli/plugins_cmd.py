@@ -13,7 +13,7 @@ from rich.table import Table
 from ..config import load_config
 from ..errors import PluginError
 from ..plugin.manager import KINDS, get_plugin_manager
-from . import user_errors
+from .common import user_errors
 
 __all__ = ["app"]
 

@@ -2,21 +2,33 @@
 
 from __future__ import annotations
 
-import os
-import sys
-from contextlib import ExitStack
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
 from ..config import load_config
 from ..executor import make_executor
-from ..study import STUDY_FILE, STUDY_METHODS, Study
-from ..tui import StudyLog, StudyView, format_seconds, format_steps
-from . import user_errors
+from ..formatting import format_seconds, format_steps
+from ..methods import STUDY_METHODS
+from ..results import MethodSummary
+from ..study import Study
+from ..tui import StudyLog, StudyView
+from .common import live_output, user_errors
 
-__all__ = ["register", "default_study_out"]
+__all__ = ["app", "default_study_out"]
+
+app = typer.Typer()
+
+SeedsOpt = Annotated[int, typer.Option("--seeds", help="number of seeds K: run.seed + 0..K-1")]
+WorkersOpt = Annotated[int | None, typer.Option(
+    "--workers", help="attempts run concurrently (override run.workers)")]
+OutOpt = Annotated[str | None, typer.Option(
+    "--out", help="study directory (default: runs/<config name>-study)")]
+ResumeOpt = Annotated[bool, typer.Option(
+    "--resume", help="continue the study in --out, reusing finished attempts")]
+PlainOpt = Annotated[bool, typer.Option(
+    "--plain", help="one plain line per event instead of the live view")]
 
 
 def default_study_out(config_path: str) -> str:
@@ -24,46 +36,42 @@ def default_study_out(config_path: str) -> str:
     return str(Path("runs") / f"{Path(config_path).stem}-study")
 
 
-def _cell(m: dict) -> str:
-    if m["status"] in ("pending", "interrupted"):
-        return m["status"]
-    if not m["target_solved"]:
-        return f"{m['status']} (target not solved)"
-    return f"{m['status']}, target {format_steps(m['target_timesteps'])}, path {format_steps(m['path_timesteps'])}"
+def _cell(m: MethodSummary) -> str:
+    if m.status in ("pending", "interrupted"):
+        return m.status
+    if not m.target_solved:
+        return f"{m.status} (target not solved)"
+    return (f"{m.status}, target {format_steps(m.target_timesteps)}, "
+            f"path {format_steps(m.path_timesteps)}")
 
 
-def register(app: typer.Typer) -> None:
-    @app.command()
-    @user_errors
-    def study(
-        config: Annotated[str, typer.Argument(help="the study's TOML configuration", show_default=False)],
-        seeds: Annotated[int, typer.Option("--seeds", help="number of seeds K: run.seed + 0..K-1")] = 3,
-        workers: Annotated[Optional[int], typer.Option("--workers", help="attempts run concurrently (override run.workers)")] = None,
-        out: Annotated[Optional[str], typer.Option("--out", help="study directory (default: runs/<config name>-study)")] = None,
-        resume: Annotated[bool, typer.Option("--resume", help="continue the study in --out, reusing finished attempts")] = False,
-        plain: Annotated[bool, typer.Option("--plain", help="one plain line per event instead of the live view")] = False,
-    ) -> None:
-        """Run the paper's study: for each seed the scratch baseline, the direct baseline and
-        Algorithm 1, each seed in DIR/seed-<s>/; writes DIR/study.json (schema acg.study/1).
+@app.command()
+@user_errors
+def study(
+    config: Annotated[str, typer.Argument(help="the study's TOML configuration",
+                                          show_default=False)],
+    seeds: SeedsOpt = 3, workers: WorkersOpt = None, out: OutOpt = None,
+    resume: ResumeOpt = False, plain: PlainOpt = False,
+) -> None:
+    """Run the paper's study: for each seed the scratch baseline, the direct baseline and
+    Algorithm 1, each seed in DIR/seed-<s>/; writes DIR/study.json (schema acg.study/1).
 
-        Exit 0 when every run finished (whatever it found), 1 when a run failed, 2 for bad
-        input, 130 when interrupted (continue with --resume). Then: acg report DIR.
-        """
-        cfg = load_config(config).with_overrides(workers=workers)
-        out_dir = out or default_study_out(config)
-        runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config)
-        live = not plain and sys.stdout.isatty() and os.environ.get("TERM") != "dumb"
-        with ExitStack() as stack:
-            executor = stack.enter_context(make_executor(cfg.workers))
-            view = stack.enter_context(StudyView() if live else StudyLog())
-            runner.listeners.append(view)
-            record = runner.run(executor)
-        failed = 0
-        for run in record["runs"]:
-            cells = "; ".join(f"{m}: {_cell(run['methods'][m])}" for m in STUDY_METHODS)
-            failed += sum(run["methods"][m]["status"] == "failed" for m in STUDY_METHODS)
-            typer.echo(f"seed {run['seed']} ({format_seconds(run['wall_seconds'])}): {cells}")
-        typer.echo(f"study {record['status']}: {len(record['runs'])} seeds, wall "
-                   f"{format_seconds(record['totals']['wall_seconds'])}")
-        typer.echo(f"wrote {Path(out_dir) / STUDY_FILE}; figures and tables: acg report {out_dir}")
-        raise typer.Exit(1 if failed else 0)
+    Exit 0 when every run finished (whatever it found), 1 when a run failed, 2 for bad
+    input, 130 when interrupted (continue with --resume). Then: acg report DIR.
+    """
+    cfg = load_config(config).with_overrides(workers=workers)
+    out_dir = out or default_study_out(config)
+    runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config)
+    with make_executor(cfg.workers) as executor, \
+            StudyView() if live_output(plain) else StudyLog() as view:
+        runner.listeners.append(view)
+        record = runner.run(executor)
+    failed = 0
+    for run in record.runs:
+        cells = "; ".join(f"{m}: {_cell(run.methods[m])}" for m in STUDY_METHODS)
+        failed += sum(run.methods[m].status == "failed" for m in STUDY_METHODS)
+        typer.echo(f"seed {run.seed} ({format_seconds(run.wall_seconds)}): {cells}")
+    typer.echo(f"study {record.status}: {len(record.runs)} seeds, wall "
+               f"{format_seconds(record.wall_seconds)}")
+    typer.echo(f"wrote {runner.path}; figures and tables: acg report {out_dir}")
+    raise typer.Exit(1 if failed else 0)

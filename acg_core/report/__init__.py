@@ -103,7 +103,7 @@ def build_report(directory: str | Path, out: str | Path | None = None, fmt: str 
     report = Report(target, notes=list(study.notes), study=study)
     for run in study.runs:
         for m, s in run.summaries.items():
-            if s["status"] == "pending":
+            if s.status == "pending":
                 report.notes.append(f"seed {run.seed}: {m} has no finished result (excluded from its "
                                     "means)")
     drawn = _figures(study, paper_style, report.notes)

@@ -9,20 +9,19 @@ one with ``study.json`` or ``seed-<s>/run.sqlite`` folders; a run directory (``a
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..directory import STORE_FILE, STUDY_FILE, RunDirectory, StudyDirectory, study_fingerprint
 from ..errors import StoreError
 from ..interfaces import Attempt
-from ..store import STORE_FILE, RunStore
-from ..study import STUDY_FILE, STUDY_METHODS, summarise_method
+from ..methods import STUDY_METHODS
+from ..results import Curriculum, MethodResult, MethodSummary, StudyRecord
+from ..store import RunStore
 from ..task import Task, TaskSpace
 
 __all__ = ["Segment", "IterationView", "RunData", "StudyData", "load", "curve_of"]
-
-_SEED_DIR = re.compile(r"^seed-(\d+)$")
 
 
 @dataclass(frozen=True)
@@ -57,9 +56,9 @@ class RunData:
     directory: Path
     space: TaskSpace
     config: dict[str, Any]
-    results: dict[str, dict[str, Any] | None]
+    results: dict[str, MethodResult | None]
     attempts: dict[str, list[Attempt]]  # method (and "initial") -> non-speculative attempts
-    summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
+    summaries: dict[str, MethodSummary] = field(default_factory=dict)
 
     @property
     def threshold(self) -> float:
@@ -81,17 +80,16 @@ class RunData:
         candidates of iteration i+1 are those of i minus the tasks solved in i and those
         pruned after i."""
         result = self.results.get("plan")
-        if not result:
+        if not isinstance(result, Curriculum):
             return []
         space = self.space
         candidates = set(space.tasks) - {space.initial}
         views = []
-        for it in result["iterations"]:
-            attempts = {space.task(a["params"]): (bool(a["solved"]), int(a["timesteps"]))
-                        for a in it["attempts"]}
-            chosen = space.task(it["chosen"]) if it.get("chosen") else None
-            pruned = frozenset(space.task(p) for p in it.get("pruned", []))
-            views.append(IterationView(it["iteration"], it["budget"], space.task(it["prior"]), attempts,
+        for it in result.iterations:
+            attempts = {space.task(a.params): (a.solved, a.timesteps) for a in it.attempts}
+            chosen = space.task(it.chosen) if it.chosen else None
+            pruned = frozenset(space.task(p) for p in it.pruned)
+            views.append(IterationView(it.iteration, it.budget, space.task(it.prior), attempts,
                                        chosen, pruned, frozenset(set(space.tasks) - candidates)))
             if chosen is not None:
                 candidates -= {t for t, (ok, _) in attempts.items() if ok} | pruned
@@ -138,7 +136,7 @@ class StudyData:
     directory: Path
     kind: str  # "study" | "run"
     runs: list[RunData]
-    record: dict[str, Any] | None
+    record: StudyRecord | None
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -200,40 +198,39 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         store.close()
     run = RunData(seed if seed is not None else int(config["run"]["seed"]), directory, space, config,
                   results, attempts)
-    run.summaries = {m: summarise_method(m, results[m]) for m in STUDY_METHODS}
+    run.summaries = {m: r.summary() if (r := results[m]) else MethodSummary.pending()
+                     for m in STUDY_METHODS}
     return run
+
+
+def _study_record(path: Path) -> StudyRecord | None:
+    if not path.exists():
+        return None
+    try:
+        return StudyRecord.from_json(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise StoreError(f"{path}: not a readable acg study file ({exc})") from None
 
 
 def load(directory: str | Path) -> StudyData:
     """A study directory or a run directory; :class:`StoreError` (exit 2) for anything else."""
     d = Path(directory)
-    seed_dirs = sorted((int(m.group(1)), p) for p in (d.iterdir() if d.is_dir() else [])
-                       if (m := _SEED_DIR.match(p.name)) and (p / STORE_FILE).exists())
-    record = None
-    if (d / STUDY_FILE).exists():
-        try:
-            record = json.loads((d / STUDY_FILE).read_text())
-        except ValueError as exc:
-            raise StoreError(f"{d / STUDY_FILE}: not a readable acg study file ({exc})") from None
+    study = StudyDirectory(d)
+    seed_dirs = study.seeds()
+    record = _study_record(study.record)
     if record is not None or seed_dirs:
-        notes = []
-        listed = [int(s) for s in (record or {}).get("seeds", [])]
         found = dict(seed_dirs)
-        for s in listed:
-            if s not in found:
-                notes.append(f"seed {s} is listed in {STUDY_FILE} but has no run store yet (not reported)")
-        runs = [load_run(p, s) for s, p in seed_dirs]
+        notes = [f"seed {s} is listed in {STUDY_FILE} but has no run store yet (not reported)"
+                 for s in (record.seeds if record else ()) if s not in found]
+        runs = [load_run(folder.path, s) for s, folder in seed_dirs]
         if not runs:
             raise StoreError(f"{directory}: a study directory with no finished attempts yet "
                              "(no seed-<s>/run.sqlite); continue it with acg study --resume")
-        fingerprints = {json.dumps({**r.config, "run": {k: v for k, v in r.config["run"].items()
-                                                        if k != "seed"}}, sort_keys=True)
-                        for r in runs}
-        if len(fingerprints) > 1:
+        if len({study_fingerprint(r.config) for r in runs}) > 1:
             raise StoreError(f"{directory}: its seed directories hold different configurations; "
                              "accepted: a directory made by one acg study")
         return StudyData(d, "study", runs, record, notes)
-    if (d / STORE_FILE).exists():
+    if RunDirectory(d).exists():
         return StudyData(d, "run", [load_run(d)], None, [])
     raise StoreError(f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "
                      f"(no {STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study")

@@ -26,7 +26,8 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
 from ..task import Task, TaskSpace, format_value  # noqa: E402
-from ..tui import format_steps  # noqa: E402
+from ..formatting import format_steps  # noqa: E402
+from ..methods import STUDY_METHODS  # noqa: E402
 from .data import IterationView, RunData, StudyData, curve_of  # noqa: E402
 from .stats import band, on_grid  # noqa: E402
 
@@ -34,7 +35,7 @@ __all__ = ["Drawn", "baseline_heatmap", "iteration_map", "target_curves", "figur
 
 GRID_POINTS = 300
 COLOURS = {"scratch": "tab:blue", "direct": "tab:orange", "plan": "tab:green"}
-NAMES = {"scratch": "scratch", "direct": "direct transfer", "plan": "curriculum (Algorithm 1)"}
+NAMES = {m.value: m.label for m in STUDY_METHODS}
 
 
 @dataclass

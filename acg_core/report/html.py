@@ -7,7 +7,7 @@ import base64
 import html
 from typing import Any
 
-from ..tui import format_steps
+from ..formatting import format_steps
 from .figures import Drawn, figure_bytes
 
 __all__ = ["render_html"]

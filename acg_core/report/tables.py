@@ -12,8 +12,9 @@ import csv
 from pathlib import Path
 from typing import Any
 
-from ..study import STUDY_METHODS
-from ..tui import format_steps
+from ..formatting import format_steps
+from ..methods import STUDY_METHODS
+from ..results import MethodResult
 from .data import StudyData
 from .stats import mean_ci
 
@@ -21,22 +22,22 @@ __all__ = ["METHOD_NAMES", "COMPARISONS", "MEASURES", "seed_rows", "method_rows"
            "write_csv", "text_summary", "CONFIDENCE"]
 
 CONFIDENCE = 0.95
-METHOD_NAMES = {"scratch": "scratch", "direct": "direct transfer", "plan": "curriculum (Algorithm 1)"}
+METHOD_NAMES = {m.value: m.label for m in STUDY_METHODS}
 #: paired differences, each "a − b" per seed
 COMPARISONS = (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
 MEASURES = ("target_timesteps", "path_timesteps")
 
 
-def _wall(study: StudyData, seed: int, method: str, result: dict[str, Any] | None) -> float | None:
+def _wall(study: StudyData, seed: int, method: str, result: MethodResult | None) -> float | None:
     """Wall seconds of one method on one seed: summed over the sessions that ran it
     (``study.json``), or, for a plain run directory, the session that finished it."""
-    for run in (study.record or {}).get("runs", []):
-        if run.get("seed") == seed and method in run.get("methods", {}):
-            value = run["methods"][method].get("wall_seconds")
-            if value:
-                return float(value)
+    run = study.record.run(seed) if study.record else None
+    if run is not None and method in run.methods:
+        value = run.methods[method].wall_seconds
+        if value:
+            return float(value)
     if result is not None:
-        return result.get("totals", {}).get("wall_seconds")
+        return result.totals.wall_seconds
     return None
 
 
@@ -60,12 +61,12 @@ def seed_rows(study: StudyData) -> list[dict[str, Any]]:
         for m in STUDY_METHODS:
             s = run.summaries[m]
             rows.append({
-                "seed": run.seed, "method": m, "status": s["status"],
-                "target_solved": s["target_solved"], "target_timesteps": s["target_timesteps"],
-                "path_timesteps": s["path_timesteps"], "search_timesteps": s["search_timesteps"],
+                "seed": run.seed, "method": m, "status": s.status,
+                "target_solved": s.target_solved, "target_timesteps": s.target_timesteps,
+                "path_timesteps": s.path_timesteps, "search_timesteps": s.search_timesteps,
                 "wall_seconds": _wall(study, run.seed, m, run.results[m]),
                 "attempt_seconds": _attempt_seconds(run, m),
-                "curriculum": " → ".join(s.get("curriculum", [])) if m == "plan" else "",
+                "curriculum": " → ".join(s.curriculum or ()) if m == "plan" else "",
             })
     return rows
 

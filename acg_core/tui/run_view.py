@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import singledispatchmethod
 from typing import IO, Any
 
 from rich.console import Console, Group, RenderableType
@@ -38,29 +39,11 @@ from ..events import (
     TaskChosen,
     TasksPruned,
 )
+from ..formatting import format_seconds, format_steps
 from ..task import Task, TaskSpace, format_value
 
 __all__ = ["LiveState", "render", "LiveScreen", "LiveView", "PlainLog", "format_steps",
            "format_seconds"]
-
-
-def format_steps(n: float | None) -> str:
-    """``950``, ``12.3k``, ``1.20M``."""
-    if n is None:
-        return "-"
-    n = float(n)
-    if n < 1000:
-        return f"{n:.0f}"
-    if n < 1_000_000:
-        return f"{n / 1000:.1f}k"
-    return f"{n / 1e6:.2f}M"
-
-
-def format_seconds(s: float) -> str:
-    s = max(0, int(round(s)))
-    h, rem = divmod(s, 3600)
-    m, sec = divmod(rem, 60)
-    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
 
 
 @dataclass
@@ -96,52 +79,75 @@ class LiveState:
     def clock(self) -> float:
         return self.now if self.now is not None else time.monotonic()
 
+    @singledispatchmethod
     def apply(self, event: Event) -> None:
-        if isinstance(event, RunStarted):
-            self.method, self.space, self.workers = event.method, event.space, event.workers
-            self.cells = {t: Cell() for t in event.space.tasks}
-        elif isinstance(event, IterationStarted):
-            self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
-            for t in event.candidates:
-                self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
-            self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
-        elif isinstance(event, AttemptStarted):
-            self.running[event.task] = (0, event.budget)
-            self.cells.setdefault(event.task, Cell()).status = "running"
-        elif isinstance(event, AttemptProgressed):
-            if event.task in self.running:
-                self.running[event.task] = (event.timesteps, event.budget)
-        elif isinstance(event, AttemptFinished):
-            a = event.attempt
-            self.running.pop(a.task, None)
-            cell = self.cells.setdefault(a.task, Cell())
-            cell.timesteps, cell.budget = a.timesteps, a.budget
-            cell.status = ("error" if a.error else "solved" if a.solved
-                           else "pending" if a.cancelled else "difficult")
-            self.attempts += 1
-            self.reused += int(event.reused)
-            self.search_timesteps += a.timesteps
-            self.last = (f"{a.label} {'solved' if a.solved else 'not solved'} in "
-                         f"{format_steps(a.timesteps)}" + (" (reused)" if event.reused else ""))
-        elif isinstance(event, AttemptsDiscarded):
-            for a in event.attempts:
-                self.search_timesteps -= a.timesteps
-                self.cells[a.task].status = "pending"
-        elif isinstance(event, TaskChosen):
-            self.path.append(event.task)
-            self.cells[event.task].chosen_at = event.iteration
-            self.last = f"iteration {event.iteration}: chose {event.task.label}"
-        elif isinstance(event, TasksPruned):
-            for t in (*event.solved, *event.not_between):
-                if self.cells[t].chosen_at is None:
-                    self.cells[t].status = "pruned"
-        elif isinstance(event, IterationFinished):
-            if event.iteration == 0 and event.solved and not self.path:
-                self.path.append(event.solved[0])
-                self.cells[event.solved[0]].chosen_at = 0
-        elif isinstance(event, RunFinished):
-            self.status = event.status
-            self.last = f"run {event.status}"
+        """Fold one event into the state (events the view does not show are ignored)."""
+
+    @apply.register
+    def _(self, event: RunStarted) -> None:
+        self.method, self.space, self.workers = event.method, event.space, event.workers
+        self.cells = {t: Cell() for t in event.space.tasks}
+
+    @apply.register
+    def _(self, event: IterationStarted) -> None:
+        self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
+        for t in event.candidates:
+            self.cells[t] = Cell(budget=event.budget,
+                                 chosen_at=self.cells.get(t, Cell()).chosen_at)
+        self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
+
+    @apply.register
+    def _(self, event: AttemptStarted) -> None:
+        self.running[event.task] = (0, event.budget)
+        self.cells.setdefault(event.task, Cell()).status = "running"
+
+    @apply.register
+    def _(self, event: AttemptProgressed) -> None:
+        if event.task in self.running:
+            self.running[event.task] = (event.timesteps, event.budget)
+
+    @apply.register
+    def _(self, event: AttemptFinished) -> None:
+        a = event.attempt
+        self.running.pop(a.task, None)
+        cell = self.cells.setdefault(a.task, Cell())
+        cell.timesteps, cell.budget = a.timesteps, a.budget
+        cell.status = ("error" if a.error else "solved" if a.solved
+                       else "pending" if a.cancelled else "difficult")
+        self.attempts += 1
+        self.reused += int(event.reused)
+        self.search_timesteps += a.timesteps
+        self.last = (f"{a.label} {'solved' if a.solved else 'not solved'} in "
+                     f"{format_steps(a.timesteps)}" + (" (reused)" if event.reused else ""))
+
+    @apply.register
+    def _(self, event: AttemptsDiscarded) -> None:
+        for a in event.attempts:
+            self.search_timesteps -= a.timesteps
+            self.cells[a.task].status = "pending"
+
+    @apply.register
+    def _(self, event: TaskChosen) -> None:
+        self.path.append(event.task)
+        self.cells[event.task].chosen_at = event.iteration
+        self.last = f"iteration {event.iteration}: chose {event.task.label}"
+
+    @apply.register
+    def _(self, event: TasksPruned) -> None:
+        for t in (*event.solved, *event.not_between):
+            if self.cells[t].chosen_at is None:
+                self.cells[t].status = "pruned"
+
+    @apply.register
+    def _(self, event: IterationFinished) -> None:
+        if event.iteration == 0 and event.solved and not self.path:
+            self.path.append(event.solved[0])
+            self.cells[event.solved[0]].chosen_at = 0
+
+    @apply.register
+    def _(self, event: RunFinished) -> None:
+        self.status = event.status
+        self.last = f"run {event.status}"
 
     def estimate_left(self) -> float | None:
         """Seconds until this iteration ends at the latest: the timesteps still allowed to the
@@ -311,40 +317,17 @@ class PlainLog:
     def __exit__(self, *exc: Any) -> None:
         self.stream.flush()
 
+    def stamp(self) -> str:
+        return f"[{time.monotonic() - self.started:8.2f}s]"
+
     def line(self, event: Event) -> str | None:
-        e: Any = event
-        if isinstance(event, AttemptProgressed):
+        """The event's line (``None`` for the quiet ones): time, kind, its description."""
+        if event.quiet:
             return None
-        if isinstance(event, RunStarted):
-            body = f"method={e.method} tasks={len(e.space)} seed={e.seed} budget={e.budget} workers={e.workers}"
-        elif isinstance(event, IterationStarted):
-            prior = e.prior.label if e.prior else "scratch"
-            body = f"iteration={e.iteration} prior={prior} budget={e.budget} candidates={len(e.candidates)}"
-        elif isinstance(event, AttemptStarted):
-            prior = e.prior.label if e.prior else "scratch"
-            body = f"iteration={e.iteration} task={e.task.label} prior={prior} budget={e.budget} seed={e.seed}"
-        elif isinstance(event, AttemptFinished):
-            a = e.attempt
-            state = "error" if a.error else "solved" if a.solved else "cancelled" if a.cancelled else "difficult"
-            body = (f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
-                    f"wall={a.wall_seconds:.2f}s" + (" reused" if e.reused else ""))
-        elif isinstance(event, AttemptsDiscarded):
-            body = f"iteration={e.iteration} discarded={','.join(a.label for a in e.attempts)}"
-        elif isinstance(event, TaskChosen):
-            cost = "- (the target)" if e.cost != e.cost else f"{e.cost:.4g}"  # NaN: target solved
-            body = f"iteration={e.iteration} chosen={e.task.label} cost={cost}"
-        elif isinstance(event, TasksPruned):
-            body = (f"iteration={e.iteration} removed_solved={','.join(t.label for t in e.solved) or '-'} "
-                    f"pruned={','.join(t.label for t in e.not_between) or '-'}")
-        elif isinstance(event, IterationFinished):
-            body = (f"iteration={e.iteration} solved={len(e.solved)} "
-                    f"difficult={','.join(t.label for t in e.difficult) or '-'}")
-        elif isinstance(event, RunFinished):
-            totals = e.result.get("totals", {})
-            body = f"method={e.method} status={e.status} " + " ".join(f"{k}={v}" for k, v in totals.items())
-        else:  # pragma: no cover
-            body = repr(event)
-        return f"[{time.monotonic() - self.started:8.2f}s] {event.kind:<18} {body}"
+        body = event.describe()
+        if event.names_method:
+            body = f"method={getattr(event, 'method', '')} {body}"
+        return f"{self.stamp()} {event.kind:<18} {body}"
 
     def __call__(self, event: Event) -> None:
         text = self.line(event)

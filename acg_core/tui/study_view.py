@@ -4,24 +4,34 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import IO, Any
+from functools import singledispatchmethod
+from typing import IO
 
 from rich.console import Console, Group, RenderableType
 from rich.table import Table
 from rich.text import Text
 
 from ..events import (
+    STUDY_EVENTS,
     AttemptFinished,
     Event,
+    MethodFinished,
+    MethodStarted,
+    StudyFinished,
+    StudyStarted,
 )
-
-from .run_view import LiveScreen, LiveState, PlainLog, format_seconds, render
+from ..formatting import format_seconds
+from ..methods import Method
+from .run_view import LiveScreen, LiveState, PlainLog, render
 
 __all__ = ["StudyState", "render_study", "StudyView", "StudyLog"]
 
 
-# -- acg study ---------------------------------------------------------------------------------
-_METHOD_NAMES = {"scratch": "scratch", "direct": "direct transfer", "plan": "Algorithm 1"}
+def _label(method: str) -> str:
+    try:
+        return Method(method).label
+    except ValueError:
+        return method
 
 
 @dataclass
@@ -53,30 +63,38 @@ class StudyState:
     def clock(self) -> float:
         return self.now if self.now is not None else time.monotonic()
 
+    @singledispatchmethod
     def apply(self, event: Event) -> None:
-        from ..study import MethodFinished, MethodStarted, StudyFinished, StudyStarted
+        """Fold one event in: study events here, the running method's into its own state."""
+        if isinstance(event, AttemptFinished) and not event.reused:
+            self.trained += event.attempt.timesteps
+        self.run.now = self.now
+        self.run.apply(event)
 
-        e: Any = event
-        if isinstance(event, StudyStarted):
-            self.seeds, self.methods, self.workers = e.seeds, e.methods, e.workers
-            self.tasks, self.budget = e.tasks, e.budget
-            self.initial_budget, self.scratch_budget = e.initial_budget, e.scratch_budget
-            self.stored = set(e.finished)
-            self.total = len(e.seeds) * len(e.methods)
-        elif isinstance(event, MethodStarted):
-            self.seed, self.method, self.index, self.total = e.seed, e.method, e.index, e.total
-            self.run_started = self.clock()
-            self.run = LiveState(started=self.clock(), now=self.now)
-        elif isinstance(event, MethodFinished):
-            self.done[(e.seed, e.method)] = (e.status, e.seconds, e.reused == 0 and e.trained > 0)
-            self.method = None
-        elif isinstance(event, StudyFinished):
-            self.status = e.status
-        else:
-            if isinstance(event, AttemptFinished) and not event.reused:
-                self.trained += event.attempt.timesteps
-            self.run.now = self.now
-            self.run.apply(event)
+    @apply.register
+    def _(self, event: StudyStarted) -> None:
+        self.seeds, self.methods, self.workers = event.seeds, event.methods, event.workers
+        self.tasks, self.budget = event.tasks, event.budget
+        self.initial_budget, self.scratch_budget = event.initial_budget, event.scratch_budget
+        self.stored = set(event.finished)
+        self.total = len(event.seeds) * len(event.methods)
+
+    @apply.register
+    def _(self, event: MethodStarted) -> None:
+        self.seed, self.method = event.seed, event.method
+        self.index, self.total = event.index, event.total
+        self.run_started = self.clock()
+        self.run = LiveState(started=self.clock(), now=self.now)
+
+    @apply.register
+    def _(self, event: MethodFinished) -> None:
+        measured = event.reused == 0 and event.trained > 0
+        self.done[(event.seed, event.method)] = (event.status, event.seconds, measured)
+        self.method = None
+
+    @apply.register
+    def _(self, event: StudyFinished) -> None:
+        self.status = event.status
 
     def _bound(self, method: str) -> int:
         """The most timesteps a method's run may train (plan: assumed like direct)."""
@@ -153,13 +171,13 @@ def render_study(state: StudyState) -> RenderableType:
     where = ""
     if state.method is not None and state.seed is not None:
         k = state.seeds.index(state.seed) + 1 if state.seed in state.seeds else 0
-        where = (f" · seed {state.seed} ({k}/{len(state.seeds)}) · {_METHOD_NAMES.get(state.method, state.method)}"
+        where = (f" · seed {state.seed} ({k}/{len(state.seeds)}) · {_label(state.method)}"
                  f" · iteration {state.run.iteration} · run {state.index}/{state.total}")
     header = Text.assemble(("acg study", "bold"), where, f" · elapsed {format_seconds(elapsed)}", left)
     seeds = Table(box=None, pad_edge=False)
     seeds.add_column("seed", justify="right")
     for m in state.methods:
-        seeds.add_column(_METHOD_NAMES.get(m, m))
+        seeds.add_column(_label(m))
     for seed in state.seeds:
         seeds.add_row(str(seed), *[state.cell(seed, m) for m in state.methods])
     parts: list[RenderableType] = [header, seeds]
@@ -183,30 +201,14 @@ class StudyLog(PlainLog):
         self.state = StudyState()
 
     def line(self, event: Event) -> str | None:
-        from ..study import MethodFinished, MethodStarted, StudyFinished, StudyStarted
-
         self.state.apply(event)
-        e: Any = event
-        if isinstance(event, StudyStarted):
-            body = (f"seeds={','.join(map(str, e.seeds))} methods={','.join(e.methods)} "
-                    f"runs={len(e.seeds) * len(e.methods)} stored={len(e.finished)} workers={e.workers}")
-        elif isinstance(event, MethodStarted):
-            body = f"seed={e.seed} method={e.method} run={e.index}/{e.total}"
-        elif isinstance(event, MethodFinished):
+        if event.quiet:
+            return None
+        body = event.describe()
+        if isinstance(event, MethodFinished):
             est = self.state.estimate_left()
-            left = f" study_left~{format_seconds(est[0])} ({est[1]})" if est else ""
-            body = (f"seed={e.seed} method={e.method} status={e.status} wall={e.seconds:.2f}s "
-                    f"trained={e.trained} reused={e.reused}{left}")
-        elif isinstance(event, StudyFinished):
-            body = f"status={e.status} wall={e.seconds:.2f}s"
-        else:
-            text = super().line(event)
-            if text is None:
-                return None
-            stamp, _, rest = text.partition("] ")
-            body = rest[len(f"{event.kind:<18} "):]
-            if body.startswith("method="):
-                body = body.split(" ", 1)[1] if " " in body else ""
-            where = f"seed={self.state.seed} method={self.state.method}"
-            return f"{stamp}] {event.kind:<18} {where} {body}".rstrip()
-        return f"[{time.monotonic() - self.started:8.2f}s] {event.kind:<18} {body}"
+            if est:
+                body += f" study_left~{format_seconds(est[0])} ({est[1]})"
+        elif not isinstance(event, STUDY_EVENTS):
+            body = f"seed={self.state.seed} method={self.state.method} {body}"
+        return f"{self.stamp()} {event.kind:<18} {body}".rstrip()

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any
 
-from acg_core.components import build_components
 from acg_core.config import parse_config
-from acg_core.engine import Engine
-from acg_core.executor import make_executor
-from acg_core.store import RunStore
+from acg_core.events import Event
+from acg_core.plugin.manager import PluginManager
+from acg_core.results import MethodResult
+from acg_core.run import run_method
 
 
 def toy_config(initial: dict[str, float], target: dict[str, float], *, n: Any = 3,
@@ -26,17 +28,15 @@ def toy_config(initial: dict[str, float], target: dict[str, float], *, n: Any = 
     }
 
 
-def run_toy(data: dict[str, Any], directory, manager, *, method: str = "plan", workers: int = 1,
-            resume: bool = False, listeners=()) -> dict[str, Any]:
-    cfg = parse_config(data, path="test.toml").with_overrides(workers=workers)
-    comps = build_components(cfg, manager)
-    store = RunStore(directory, cfg.fingerprint(), cfg.to_dict(), resume=resume, method=method)
-    try:
-        with make_executor(workers) as ex:
-            engine = Engine(comps, store, ex, listeners)
-            return engine.plan() if method == "plan" else engine.baseline(method)
-    finally:
-        store.close()
+def run_toy(data: dict[str, Any], directory: str | Path, manager: PluginManager, *,
+            method: str = "plan", workers: int = 1, resume: bool = False,
+            listeners: Iterable[Callable[[Event], None]] = ()) -> dict[str, Any]:
+    """Run ``method`` of a toy configuration through the one run service; returns its result
+    as the public JSON schema (what ``curriculum.json`` / ``KIND.json`` hold)."""
+    cfg = parse_config(data, path="test.toml")
+    result: MethodResult = run_method(cfg, directory, method, workers=workers, resume=resume,
+                                      listeners=listeners, manager=manager)
+    return result.to_json()
 
 
 def labels(result: dict[str, Any]) -> list[str]:

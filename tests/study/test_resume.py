@@ -29,7 +29,7 @@ def _outcomes(record):
 
 def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     cfg = load_config(write_config(tmp_path))
-    fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run()
+    fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run().to_json()
 
     finished, copied = [], []
 
@@ -79,7 +79,7 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
             started.append(attempt_key(event.method, event.iteration, event.task, event.prior, event.budget,
                                        event.seed))
 
-    resumed = Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[keys_started]).run()
+    resumed = Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[keys_started]).run().to_json()
     assert resumed["status"] == "complete"
     assert not set(started) & set(before)  # no finished attempt redone
     after = stored_keys(out)
@@ -89,7 +89,7 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
 
     # resuming a finished study runs nothing; more seeds extend it
     started.clear()
-    again = Study(cfg, 3, out, resume=True, manager=toy_manager, listeners=[keys_started]).run()
+    again = Study(cfg, 3, out, resume=True, manager=toy_manager, listeners=[keys_started]).run().to_json()
     assert again["seeds"] == [0, 1, 2] and {k: stored_keys(out)[k] for k in after} == after
     assert started and not set(started) & set(after)
 

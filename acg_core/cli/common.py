@@ -1,0 +1,60 @@
+"""What every ``acg`` command shares: the user-error wrapper (exit codes 2, 130, 143) and the
+choice between the live view and the plain log."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable
+from functools import wraps
+from typing import Any, TypeVar
+
+import typer
+
+from ..errors import AcgError
+
+__all__ = ["Terminated", "live_output", "user_errors"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be, so that it stops a run the same orderly way
+    (workers told to stop, the store closed, ``study.json`` written)."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
+def user_errors(func: F) -> F:
+    """Turn :class:`AcgError` into one line on stderr and exit code 2, Ctrl-C into 130 and
+    SIGTERM into 143."""
+
+    @wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _terminate)
+        try:
+            return func(*args, **kwargs)
+        except AcgError as exc:
+            typer.echo(f"acg: error: {exc}", err=True)
+            raise typer.Exit(exc.exit_code) from None
+        except KeyboardInterrupt as exc:
+            what, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            typer.echo(f"acg: {what}; finished attempts are stored, continue with --resume",
+                       err=True)
+            raise typer.Exit(code) from None
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def live_output(plain: bool) -> bool:
+    """The live view, unless ``--plain`` or stdout is not a terminal."""
+    return not plain and sys.stdout.isatty() and os.environ.get("TERM") != "dumb"

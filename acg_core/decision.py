@@ -1,0 +1,112 @@
+"""Algorithm 1's decisions, as pure functions of an iteration's attempts.
+
+:func:`attempt_order` says in which order an iteration attempts its candidates; :func:`decide`
+says what the iteration's attempts mean: the curriculum is complete, a task is chosen (with the
+tasks it prunes), the budget grows, or the run is stuck or failed. Neither runs anything, writes
+anything or emits anything: the engine does that with the :class:`Decision` (steps 3–6 of
+Algorithm 1 in ``docs/algorithm.md``). This is the seam search strategies plug into.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from .interfaces import Attempt, CostFunction
+from .task import Task, TaskSpace
+
+__all__ = ["Decision", "Outcome", "attempt_order", "decide"]
+
+
+class Outcome(StrEnum):
+    """How an iteration ends."""
+
+    COMPLETE = "complete"  # the target was solved: the curriculum is complete
+    CHOSEN = "chosen"  # a task was chosen; the next iteration starts from its policy
+    GROW = "grow"  # nothing solved: retry the same candidates with a larger budget
+    STUCK = "stuck"  # nothing solved and the budget may not grow: the run ends
+    FAILED = "failed"  # an attempt raised: the run ends
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What Algorithm 1 concludes from one iteration.
+
+    :param outcome: how the iteration ends.
+    :param chosen: the chosen task (``COMPLETE``: the target; ``None`` otherwise).
+    :param costs: the cost of every solved task (``CHOSEN`` only).
+    :param solved: the tasks solved in this iteration, in attempt order.
+    :param difficult: the tasks attempted and not solved within the budget, in attempt order.
+    :param pruned: the candidates no longer between the chosen task and the target.
+    :param candidates: the next iteration's candidates (the same ones for ``GROW``).
+    :param budget: the next iteration's budget.
+    :param discarded: attempts that ran beside a solved target (``COMPLETE``): not part of the
+        algorithm's trace.
+    :param failure: the first attempt that raised (``FAILED``).
+    """
+
+    outcome: Outcome
+    budget: int
+    chosen: Task | None = None
+    costs: Mapping[Task, float] = field(default_factory=dict)
+    solved: tuple[Task, ...] = ()
+    difficult: tuple[Task, ...] = ()
+    pruned: tuple[Task, ...] = ()
+    candidates: tuple[Task, ...] = ()
+    discarded: tuple[Attempt, ...] = ()
+    failure: Attempt | None = None
+
+    @property
+    def ends_run(self) -> bool:
+        return self.outcome not in (Outcome.CHOSEN, Outcome.GROW)
+
+    def cost_of(self, task: Task) -> float | None:
+        return self.costs.get(task)
+
+
+def attempt_order(candidates: Sequence[Task], target: Task) -> list[Task]:
+    """The target first (if it is solved the curriculum is complete and the other attempts need
+    not run), then the other candidates in the space's order."""
+    return [target, *(t for t in candidates if t != target)]
+
+
+def decide(attempts: Sequence[Attempt], candidates: Sequence[Task], space: TaskSpace,
+           cost: CostFunction, budget: int, *, growth: float = 1.0,
+           max_budget: int | None = None) -> Decision:
+    """Algorithm 1's steps 3–6 for one iteration.
+
+    :param attempts: the iteration's attempts, in :func:`attempt_order` (the target's first).
+    :param candidates: the iteration's candidates.
+    :param space: the task space (its target, ``between`` and order break ties).
+    :param cost: scores each solved attempt; the minimum is chosen (ties: the first task in the
+        space's order).
+    :param budget: this iteration's budget ``B``.
+    :param growth: a stuck iteration is retried with ``ceil(B * growth)`` when ``growth > 1``
+        and that is at most ``max_budget``.
+    """
+    target = space.target
+    if attempts and attempts[0].task == target and attempts[0].solved:
+        return Decision(Outcome.COMPLETE, budget, chosen=target, solved=(target,),
+                        discarded=tuple(attempts[1:]))
+    failed = next((a for a in attempts if a.error), None)
+    if failed is not None:
+        return Decision(Outcome.FAILED, budget, failure=failed)
+    solved = [a for a in attempts if a.solved]
+    difficult = tuple(a.task for a in attempts if a.difficult)
+    if not solved:
+        grown = math.ceil(budget * growth)
+        if growth > 1 and grown <= (max_budget if max_budget is not None else grown):
+            return Decision(Outcome.GROW, grown, difficult=difficult,
+                            candidates=tuple(candidates))
+        return Decision(Outcome.STUCK, budget, difficult=difficult)
+    costs = {a.task: float(cost.cost(a, a.task, target, space)) for a in solved}
+    chosen = min(solved, key=lambda a: (costs[a.task], space.index(a.task))).task
+    solved_tasks = {a.task for a in solved}
+    pruned = tuple(t for t in candidates
+                   if t not in solved_tasks and not space.between(t, chosen, target))
+    removed = solved_tasks | set(pruned)
+    return Decision(Outcome.CHOSEN, budget, chosen=chosen, costs=costs,
+                    solved=tuple(a.task for a in solved), difficult=difficult, pruned=pruned,
+                    candidates=tuple(t for t in candidates if t not in removed))

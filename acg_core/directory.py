@@ -1,0 +1,137 @@
+"""Run and study directories: the one place their layout is written down.
+
+A **run directory** (``acg plan``, ``acg baseline``, one seed of a study)::
+
+    run.sqlite                  the store: configuration, attempts, events, results
+    curriculum.json             Algorithm 1's result (acg.curriculum/1)
+    scratch.json, direct.json   the baselines' results (acg.baseline/1)
+    policies/<method>/          the policy files the learners wrote
+
+A **study directory** (``acg study``)::
+
+    study.json                  every seed's summary (acg.study/1)
+    seed-<s>/                   one run directory per seed
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+from .methods import Method
+from .task import Task
+
+__all__ = [
+    "POLICIES",
+    "STORE_FILE",
+    "STUDY_FILE",
+    "RunDirectory",
+    "StudyDirectory",
+    "directory_kind",
+    "study_fingerprint",
+    "write_json",
+]
+
+STORE_FILE = "run.sqlite"
+STUDY_FILE = "study.json"
+POLICIES = "policies"
+_SEED_DIR = re.compile(r"^seed-(\d+)$")
+
+
+def write_json(path: Path, data: Mapping[str, Any]) -> None:
+    """Write ``data`` atomically (a reader never sees half a file), indented, finite numbers
+    only."""
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    tmp.replace(path)
+
+
+def study_fingerprint(config: Mapping[str, Any]) -> str:
+    """A hash of a normalised configuration (``Config.to_dict()``) without its seed: every seed
+    of one study shares it."""
+    data = dict(config)
+    data["run"] = {k: v for k, v in data["run"].items() if k != "seed"}
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class RunDirectory:
+    """The paths of one run directory (nothing is created by constructing it)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    def __repr__(self) -> str:
+        return f"RunDirectory({str(self.path)!r})"
+
+    @property
+    def store(self) -> Path:
+        return self.path / STORE_FILE
+
+    def exists(self) -> bool:
+        return self.store.exists()
+
+    def result_file(self, method: str) -> Path:
+        return self.path / Method(method).result_file
+
+    def policy_folder(self, method: str) -> Path:
+        return self.path / POLICIES / method
+
+    def policy_path(self, method: str, iteration: int, task: Task, key: str) -> Path:
+        """Where an attempt's learner writes its policy (the folder is created)."""
+        folder = self.policy_folder(method)
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder / f"{iteration:02d}-{task.label}-{key[:8]}"
+
+    def relative(self, policy: str | None) -> str | None:
+        """A policy path as the result files write it: relative to this directory."""
+        if not policy:
+            return None
+        try:
+            return str(Path(policy).resolve().relative_to(self.path.resolve()))
+        except ValueError:
+            return policy
+
+    def write_result(self, method: str, data: Mapping[str, Any]) -> Path:
+        path = self.result_file(method)
+        write_json(path, data)
+        return path
+
+
+class StudyDirectory:
+    """The paths of one study directory."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    @property
+    def record(self) -> Path:
+        return self.path / STUDY_FILE
+
+    def seed(self, seed: int) -> RunDirectory:
+        """``DIR/seed-<s>``: one run directory per seed."""
+        return RunDirectory(self.path / f"seed-{seed}")
+
+    def seeds(self) -> list[tuple[int, RunDirectory]]:
+        """The seeds whose run directory holds a store, in order."""
+        if not self.path.is_dir():
+            return []
+        found = [(int(m.group(1)), RunDirectory(p)) for p in self.path.iterdir()
+                 if (m := _SEED_DIR.match(p.name)) and (p / STORE_FILE).exists()]
+        return sorted(found, key=lambda pair: pair[0])
+
+    def exists(self) -> bool:
+        return self.record.exists() or bool(self.seeds())
+
+
+def directory_kind(path: str | Path) -> Literal["study", "run"] | None:
+    """``study`` (a ``study.json`` or ``seed-<s>/run.sqlite`` folders), ``run`` (a
+    ``run.sqlite``), or ``None``."""
+    if StudyDirectory(path).exists():
+        return "study"
+    if RunDirectory(path).exists():
+        return "run"
+    return None

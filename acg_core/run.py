@@ -1,0 +1,60 @@
+"""One run service: configuration → components → store → executor → engine → result.
+
+:func:`run_method` is what ``acg plan``, ``acg baseline``, ``acg study`` and the tests call to
+run one method in one run directory; nothing else puts a run together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from contextlib import ExitStack
+from pathlib import Path
+
+from .components import Components, build_components
+from .config import Config
+from .directory import RunDirectory, StudyDirectory, directory_kind
+from .engine import Engine
+from .events import Event
+from .executor import Executor, make_executor
+from .methods import Method
+from .plugin.manager import PluginManager
+from .results import MethodResult
+from .store import RunStore
+
+__all__ = ["RunDirectory", "StudyDirectory", "directory_kind", "open_store", "run_method"]
+
+
+def open_store(config: Config, directory: str | Path, *, resume: bool = False,
+               method: str | None = None) -> RunStore:
+    """The run directory's store for ``config`` (created, or checked against the one there:
+    another configuration, or a method already run without ``resume``, is refused)."""
+    return RunStore(directory, config.fingerprint(), config.to_dict(), resume=resume,
+                    method=method)
+
+
+def run_method(config: Config, directory: str | Path, method: str, *,
+               workers: int | None = None, resume: bool = False,
+               listeners: Iterable[Callable[[Event], None]] = (),
+               executor: Executor | None = None, manager: PluginManager | None = None,
+               components: Components | None = None) -> MethodResult:
+    """Run ``method`` (``plan``, ``scratch`` or ``direct``) of ``config`` in ``directory`` and
+    return its result (also written to the directory's result file and store).
+
+    :param workers: attempts run concurrently (default: ``run.workers``); ignored when an
+        ``executor`` is given.
+    :param resume: continue a run already in ``directory``, reusing its finished attempts.
+    :param listeners: called with every event, after the store.
+    :param executor: run attempts here (left open); default: a new one for this call.
+    :param manager: the plugin manager (default: the installed plugins).
+    :param components: already built components of ``config`` (default: built here).
+    """
+    name = Method.parse(method).value
+    if workers is not None:
+        config = config.with_overrides(workers=workers)
+    components = components or build_components(config, manager)
+    store = open_store(config, directory, resume=resume, method=name)
+    with ExitStack() as stack:
+        stack.callback(store.close)
+        if executor is None:
+            executor = stack.enter_context(make_executor(config.workers))
+        return Engine(components, store, executor, listeners).run(name)
