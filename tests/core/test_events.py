@@ -35,7 +35,7 @@ class Sink:
 def test_every_event_describes_itself() -> None:
     classes = [c for c in vars(events).values()
                if isinstance(c, type) and issubclass(c, Event) and c is not Event]
-    assert len(classes) == 15
+    assert len(classes) == len(events.__all__) - 3  # less Event, EventSink and Listener
     for cls in classes:
         assert cls.describe is not Event.describe, f"{cls.__name__} has no describe()"
 
