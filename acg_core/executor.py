@@ -154,7 +154,8 @@ class SerialExecutor(Executor):
 
     workers = 1
 
-    def run(self, jobs, emit, stop_when=None):  # type: ignore[override]
+    def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
+            stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
         results = []
         for job in jobs:
             emit(job.started_event())
@@ -215,10 +216,11 @@ class ProcessExecutor(Executor):
         self._cancel = self._manager.dict()
         self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=limit_threads)
 
-    def run(self, jobs, emit, stop_when=None):  # type: ignore[override]
+    def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
+            stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
         jobs = list(jobs)
         by_key = {job.key: job for job in jobs}
-        futures: dict[Future, AttemptJob] = {}
+        futures: dict[Future[Attempt], AttemptJob] = {}
         pending = list(jobs)
         results: dict[str, Attempt] = {}
         try:
@@ -240,7 +242,10 @@ class ProcessExecutor(Executor):
             self._cancel.pop(job.key, None)
         return [results[j.key] for j in jobs if j.key in results]
 
-    def _loop(self, jobs, by_key, futures, pending, results, emit, stop_when):  # type: ignore[no-untyped-def]
+    def _loop(self, jobs: list[AttemptJob], by_key: dict[str, AttemptJob],
+              futures: dict[Future[Attempt], AttemptJob], pending: list[AttemptJob],
+              results: dict[str, Attempt], emit: Callable[[Event], None],
+              stop_when: Callable[[Attempt], bool] | None) -> None:
         stopped = False
 
         def submit() -> None:

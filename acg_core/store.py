@@ -218,9 +218,9 @@ class RunStore:
         return self._db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0]
 
     def events(self, method: str | None = None) -> Iterator[tuple[str, str, dict[str, Any]]]:
-        sql, args = "SELECT method, kind, data FROM events", ()
+        sql, args = "SELECT method, kind, data FROM events", []
         if method:
-            sql, args = sql + " WHERE method = ?", (method,)
+            sql, args = sql + " WHERE method = ?", [method]
         for m, kind, data in self._db.execute(sql + " ORDER BY id", args):
             yield m, kind, json.loads(data)
 

@@ -188,7 +188,7 @@ class Study:
 
     def _finished_in_stores(self) -> set[tuple[int, str]]:
         """(seed, method) whose result is stored and not ``failed``: not run again."""
-        done = set()
+        done: set[tuple[int, str]] = set()
         for seed in self.seeds:
             folder = self.directory.seed(seed)
             if not folder.exists():

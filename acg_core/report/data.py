@@ -190,7 +190,7 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
     try:
         config = store.config
         space = TaskSpace.from_dict(config["space"])
-        results = {m: store.result(m) for m in STUDY_METHODS}
+        results: dict[str, MethodResult | None] = {m: store.result(m) for m in STUDY_METHODS}
         attempts: dict[str, list[Attempt]] = {}
         for a in store.attempts(include_speculative=False):
             attempts.setdefault(a.method, []).append(a)

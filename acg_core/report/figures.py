@@ -21,6 +21,7 @@ import matplotlib
 matplotlib.use("Agg")  # no display needed; the object API below does not touch pyplot
 
 import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
@@ -68,7 +69,15 @@ def _position(space: TaskSpace, task: Task) -> tuple[int, int]:
     return i, j
 
 
-def _axes_for(space: TaskSpace, title: str) -> tuple[Figure, object]:
+def _fraction(grid: np.ndarray, value: float) -> float:
+    """Where ``value`` lies in the colour scale (``imshow`` spans the grid's finite values),
+    0 to 1, for a legible label colour."""
+    finite = grid[np.isfinite(grid)]
+    low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
+    return (value - low) / (high - low) if high > low else 0.0
+
+
+def _axes_for(space: TaskSpace, title: str) -> tuple[Figure, Axes]:
     xs, ys, xname, yname = _layout(space)
     rows = len(ys) if ys else 1
     fig = Figure(figsize=(1.0 + 1.1 * len(xs), 1.4 + 1.0 * rows))
@@ -126,8 +135,8 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
             ax.text(i, j, "✗\nnot solved", ha="center", va="center", fontsize=7,
                     bbox={"facecolor": "white", "edgecolor": "none", "pad": 1})
             continue
-        label = format_steps(np.mean(solved)) + (f"\n{len(solved)}/{k}" if len(solved) < k else "")
-        bright = np.isfinite(grid[j, i]) and image.norm(grid[j, i]) > 0.6
+        label = format_steps(float(np.mean(solved))) + (f"\n{len(solved)}/{k}" if len(solved) < k else "")
+        bright = np.isfinite(grid[j, i]) and _fraction(grid, float(grid[j, i])) > 0.6
         ax.text(i, j, label, ha="center", va="center", fontsize=7, color="black" if bright else "white")
     caption = (f"{NAMES[method]} on every task (the paper's Fig. {3 if method == 'scratch' else 4}). "
                "Colour: timesteps to reach the threshold, mean over the seeds that solved the task; "

@@ -158,10 +158,10 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
     seeds = out / "seeds.csv"
     with seeds.open("w", newline="") as f:
         rows = seed_rows(study)
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
+        dw = csv.DictWriter(f, fieldnames=list(rows[0]))
+        dw.writeheader()
         for row in rows:
-            w.writerow({k: _num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+            dw.writerow({k: _num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
                         for k, v in row.items()})
     files.append(seeds)
     paired = out / "paired.csv"
