@@ -16,6 +16,7 @@ Results do not depend on the executor: seeds come from the job, not from the wor
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_module
@@ -30,7 +31,7 @@ from typing import Any
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
 
-__all__ = ["AttemptJob", "Executor", "SerialExecutor", "ProcessExecutor", "run_job", "make_executor"]
+__all__ = ["AttemptJob", "Executor", "ProcessExecutor", "SerialExecutor", "make_executor", "run_job"]
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _PROGRESS_INTERVAL = 0.1
@@ -122,7 +123,7 @@ class Executor(ABC):
         """Run ``jobs``; emit ``AttemptStarted``/``AttemptProgressed``/``AttemptFinished`` as
         they happen; return the attempts in job order (skipped jobs are left out)."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional: executors without workers keep it
         """Release workers."""
 
     def __enter__(self) -> Executor:
@@ -182,10 +183,9 @@ class _WorkerContext:
         if mean_return is None and now - self._last_report < _PROGRESS_INTERVAL:
             return
         self._last_report = now
-        try:
+        # the engine may have gone away: keep training, the result is still useful
+        with contextlib.suppress(Exception):
             self.progress.put((self.key, int(timesteps), mean_return))
-        except Exception:  # the engine went away; keep training, the result is still useful
-            pass
 
     def cancelled(self) -> bool:
         now = time.monotonic()

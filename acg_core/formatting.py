@@ -19,7 +19,7 @@ def format_steps(n: float | None) -> str:
 
 def format_seconds(s: float) -> str:
     """``0:07``, ``12:34``, ``1:02:03``."""
-    s = max(0, int(round(s)))
+    s = max(0, round(s))
     h, rem = divmod(s, 3600)
     m, sec = divmod(rem, 60)
     return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"

@@ -35,17 +35,17 @@ if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
 
 __all__ = [
+    "Attempt",
+    "AttemptContext",
+    "AttemptOutcome",
+    "AttemptSpec",
+    "CostFunction",
+    "EnvFactory",
+    "Learner",
+    "NullContext",
     "ParameterSpec",
     "Parametriser",
     "Simulator",
-    "EnvFactory",
-    "AttemptSpec",
-    "AttemptOutcome",
-    "Attempt",
-    "AttemptContext",
-    "NullContext",
-    "Learner",
-    "CostFunction",
 ]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-__all__ = ["INITIAL", "Method", "RUN_ORDER", "STUDY_METHODS"]
+__all__ = ["INITIAL", "RUN_ORDER", "STUDY_METHODS", "Method"]
 
 
 class Method(StrEnum):

@@ -30,7 +30,7 @@ from .interfaces import Attempt
 from .results import MethodResult, result_from_json
 from .task import Task
 
-__all__ = ["RunStore", "attempt_key", "STORE_FILE", "SCHEMA"]
+__all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key"]
 
 SCHEMA = "acg.store/1"
 
@@ -279,7 +279,7 @@ class RunStore:
 
 def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:
     cols = [c[0] for c in (cur or db.execute("SELECT * FROM attempts LIMIT 0")).description]
-    r = dict(zip(cols, row))
+    r = dict(zip(cols, row, strict=True))
     prior = r["prior"]
     return Attempt(
         method=r["method"],

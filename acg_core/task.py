@@ -16,7 +16,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Task", "Dimension", "TaskSpace", "format_value"]
+__all__ = ["Dimension", "Task", "TaskSpace", "format_value"]
 
 _DECIMALS = 10
 
@@ -127,7 +127,7 @@ class TaskSpace:
         self.dimensions: tuple[Dimension, ...] = tuple(dimensions)
         self.distance_kind = distance
         self._tasks = tuple(
-            Task.of(list(zip(names, combo)))
+            Task.of(list(zip(names, combo, strict=True)))
             for combo in itertools.product(*(d.values for d in self.dimensions))
         )
         self._index = {t: i for i, t in enumerate(self._tasks)}

@@ -183,7 +183,7 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
     lines = [
         "# Env-step benchmark: `acg/DoubleInvertedPendulum-v0`",
         "",
-        f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC.",
+        f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC.",
         f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; "
         f"gymnasium {gym.__version__}, mujoco {mujoco.__version__}, pybullet "
         f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, taken round-robin over "

@@ -21,6 +21,7 @@ It prints a Markdown report and, with ``--out``, writes it to a file
 from __future__ import annotations
 
 import argparse
+import itertools
 import platform
 import statistics
 import sys
@@ -29,7 +30,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["flops_per_step", "matmul_gflops", "main"]
+__all__ = ["flops_per_step", "main", "matmul_gflops"]
 
 OBS, ACT, BATCH = 8, 1, 256
 SB3_DEFAULT_ARCH = {"ddpg": [400, 300], "td3": [400, 300], "sac": [256, 256]}
@@ -37,7 +38,7 @@ SB3_DEFAULT_ARCH = {"ddpg": [400, 300], "td3": [400, 300], "sac": [256, 256]}
 
 def _mlp_flops(sizes: list[int]) -> int:
     """Forward FLOPs per sample of an MLP (2 per multiply-add)."""
-    return sum(2 * a * b for a, b in zip(sizes, sizes[1:]))
+    return sum(2 * a * b for a, b in itertools.pairwise(sizes))
 
 
 def flops_per_step(algorithm: str, arch: list[int], batch: int = BATCH) -> float:
@@ -100,9 +101,10 @@ PRESET = "gymnasium"  # set by --preset
 
 
 def _factory(length1: float = 0.3, length2: float = 0.3) -> Any:
+    from acg_pendulum import MujocoSimulator, PendulumParametriser
+
     from acg_core.interfaces import EnvFactory
     from acg_core.task import Task
-    from acg_pendulum import MujocoSimulator, PendulumParametriser
 
     task = Task.of({"length1": length1, "length2": length2})
     return EnvFactory(MujocoSimulator(), task, PendulumParametriser(preset=PRESET).physics(task))
@@ -149,8 +151,9 @@ def acg_rate(learner: Any, steps: int, workdir: Path) -> float:
 def warm_up(learner: Any, workdir: Path) -> None:
     """One short untimed attempt with the same configuration: imports, JAX compilation and
     allocator warm-up are not what the timed runs measure."""
-    from acg_core.interfaces import NullContext
     from acg_sb3 import SB3Learner
+
+    from acg_core.interfaces import NullContext
 
     options = {**learner.given, "learning_starts": 100}
     short = type(learner)(**options) if isinstance(learner, SB3Learner) else learner
@@ -182,8 +185,9 @@ def callback_microseconds(steps: int = 200_000) -> float:
     the part of the overhead that the end-to-end comparison cannot resolve on a shared CPU."""
     from types import SimpleNamespace
 
-    from acg_core.interfaces import NullContext
     from acg_sb3.evaluation import make_callback
+
+    from acg_core.interfaces import NullContext
 
     callback = make_callback(eval_env=None, budget=10 * steps, threshold=0.0,
                              eval_every=10 * steps, eval_episodes=1, context=NullContext())
@@ -272,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     skip = set(filter(None, args.skip.split(",")))
     rates = matmul_gflops()
     gflops = max(rates.values())
-    lines = [f"# Learner benchmark\n",
+    lines = ["# Learner benchmark\n",
              f"`python benchmarks/bench_learner.py {' '.join(argv if argv is not None else sys.argv[1:])}`"
              f" on {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
              f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo, preset "

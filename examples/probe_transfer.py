@@ -48,7 +48,7 @@ def _task(label: str, names: list[str]) -> Task:
     if len(values) != len(names):
         raise OptionError("not a task label", key="task", value=label, accepted=accepted)
     try:
-        return Task.of({name: float(v) for name, v in zip(names, values)})
+        return Task.of({name: float(v) for name, v in zip(names, values, strict=True)})
     except ValueError:
         raise OptionError("not a task label", key="task", value=label,
                           accepted=accepted) from None
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
                 "solved": outcome.solved, "timesteps": outcome.timesteps, "budget": budget,
                 "same_curve_to_budget": all(
                     a[0] == b[0] and abs(a[1] - b[1]) <= 1e-6 * max(1.0, abs(b[1]))
-                    for a, b in zip(prefix, expected)) and len(prefix) >= len(expected),
+                    for a, b in zip(prefix, expected, strict=False)) and len(prefix) >= len(expected),
                 "wall_s": round(time.perf_counter() - start, 1)}), flush=True)
         return 0
 

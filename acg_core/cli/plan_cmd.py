@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -32,7 +32,7 @@ PlainOpt = Annotated[bool, typer.Option(
     "--plain", help="one plain line per event instead of the live view")]
 
 
-class Baseline(str, Enum):
+class Baseline(StrEnum):
     scratch = "scratch"
     direct = "direct"
 

@@ -21,7 +21,7 @@ from ..results import Curriculum, MethodResult, MethodSummary, StudyRecord
 from ..store import RunStore
 from ..task import Task, TaskSpace
 
-__all__ = ["Segment", "IterationView", "RunData", "StudyData", "load", "curve_of"]
+__all__ = ["IterationView", "RunData", "Segment", "StudyData", "curve_of", "load"]
 
 
 @dataclass(frozen=True)

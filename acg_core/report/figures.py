@@ -20,19 +20,19 @@ import matplotlib
 
 matplotlib.use("Agg")  # no display needed; the object API below does not touch pyplot
 
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch, Rectangle  # noqa: E402
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
 
-from ..task import Task, TaskSpace, format_value  # noqa: E402
-from ..formatting import format_steps  # noqa: E402
-from ..methods import STUDY_METHODS  # noqa: E402
-from .data import IterationView, RunData, StudyData, curve_of  # noqa: E402
-from .stats import band, on_grid  # noqa: E402
+from ..formatting import format_steps
+from ..methods import STUDY_METHODS
+from ..task import Task, TaskSpace, format_value
+from .data import IterationView, RunData, StudyData, curve_of
+from .stats import band, on_grid
 
-__all__ = ["Drawn", "baseline_heatmap", "iteration_map", "target_curves", "figure_bytes", "GRID_POINTS"]
+__all__ = ["GRID_POINTS", "Drawn", "baseline_heatmap", "figure_bytes", "iteration_map", "target_curves"]
 
 GRID_POINTS = 300
 COLOURS = {"scratch": "tab:blue", "direct": "tab:orange", "plan": "tab:green"}
@@ -196,21 +196,31 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
                  caption, fig)
 
 
-def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
-    """Figs. 8/9: the methods' curves on their way to the target, mean and 95 % band."""
-    threshold = study.threshold
-    series = {}
+_Curve = tuple[int, list[float], list[float], list[tuple[float, str]]]
+
+
+def _series(study: StudyData, paper_style: bool) -> tuple[dict[str, list[_Curve]], float]:
+    """Each method's curve per seed (seed, xs, ys, switches), and the last timestep drawn."""
+    series: dict[str, list[_Curve]] = {}
     end = 0.0
-    for m in ("scratch", "direct", "plan"):
-        per_seed = []
+    for m in STUDY_METHODS:
+        per_seed: list[_Curve] = []
         for run in study.runs:
             segments = run.path(m)
             if segments:
-                per_seed.append((run.seed, *curve_of(segments, threshold, paper_style=paper_style)))
+                per_seed.append((run.seed, *curve_of(segments, study.threshold,
+                                                     paper_style=paper_style)))
                 if per_seed[-1][1]:
                     end = max(end, per_seed[-1][1][-1])
         if per_seed:
             series[m] = per_seed
+    return series, end
+
+
+def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
+    """Figs. 8/9: the methods' curves on their way to the target, mean and 95 % band."""
+    threshold = study.threshold
+    series, end = _series(study, paper_style)
     fig = Figure(figsize=(9, 5))
     ax = fig.add_subplot()
     grid = np.linspace(0.0, end or 1.0, GRID_POINTS)
@@ -225,7 +235,7 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
             ax.plot(grid, mean, color=colour, linewidth=2, label=label)
         if np.any(np.isfinite(low)):
             ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
-        for seed, xs, ys, switches in per_seed:
+        for _, xs, ys, switches in per_seed:
             if len(per_seed) > 1:
                 ax.plot(xs, ys, color=colour, linewidth=0.6, alpha=0.35)
             for x, label in switches:

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["t_quantile", "mean_ci", "on_grid", "band"]
+__all__ = ["band", "mean_ci", "on_grid", "t_quantile"]
 
 
 def _t_two_sided(t: float, df: int) -> float:

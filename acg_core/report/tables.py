@@ -18,8 +18,17 @@ from ..results import MethodResult
 from .data import StudyData
 from .stats import mean_ci
 
-__all__ = ["METHOD_NAMES", "COMPARISONS", "MEASURES", "seed_rows", "method_rows", "paired_rows",
-           "write_csv", "text_summary", "CONFIDENCE"]
+__all__ = [
+    "COMPARISONS",
+    "CONFIDENCE",
+    "MEASURES",
+    "METHOD_NAMES",
+    "method_rows",
+    "paired_rows",
+    "seed_rows",
+    "text_summary",
+    "write_csv",
+]
 
 CONFIDENCE = 0.95
 METHOD_NAMES = {m.value: m.label for m in STUDY_METHODS}

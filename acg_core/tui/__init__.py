@@ -9,5 +9,15 @@ from __future__ import annotations
 from .run_view import LiveState, LiveView, PlainLog, format_seconds, format_steps, render
 from .study_view import StudyLog, StudyState, StudyView, render_study
 
-__all__ = ["LiveState", "render", "LiveView", "PlainLog", "format_steps", "format_seconds",
-           "StudyState", "render_study", "StudyView", "StudyLog"]
+__all__ = [
+           "LiveState",
+           "LiveView",
+           "PlainLog",
+           "StudyLog",
+           "StudyState",
+           "StudyView",
+           "format_seconds",
+           "format_steps",
+           "render",
+           "render_study",
+]

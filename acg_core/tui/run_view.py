@@ -42,8 +42,15 @@ from ..events import (
 from ..formatting import format_seconds, format_steps
 from ..task import Task, TaskSpace, format_value
 
-__all__ = ["LiveState", "render", "LiveScreen", "LiveView", "PlainLog", "format_steps",
-           "format_seconds"]
+__all__ = [
+    "LiveScreen",
+    "LiveState",
+    "LiveView",
+    "PlainLog",
+    "format_seconds",
+    "format_steps",
+    "render",
+]
 
 
 @dataclass

@@ -24,7 +24,7 @@ from ..formatting import format_seconds
 from ..methods import Method
 from .run_view import LiveScreen, LiveState, PlainLog, render
 
-__all__ = ["StudyState", "render_study", "StudyView", "StudyLog"]
+__all__ = ["StudyLog", "StudyState", "StudyView", "render_study"]
 
 
 def _label(method: str) -> str:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from acg_costs import LinearCost
 
 from acg_core.decision import Outcome, attempt_order, decide
 from acg_core.interfaces import Attempt, CostFunction
 from acg_core.task import Dimension, Task, TaskSpace
-from acg_costs import LinearCost
 
 SPACE = TaskSpace([Dimension.linspace("x", 0.0, 2.0, 3), Dimension.linspace("y", 0.0, 2.0, 3)])
 T = SPACE.by_label

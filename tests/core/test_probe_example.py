@@ -17,13 +17,13 @@ TOY = ROOT / "examples" / "toy.toml"
 def _probe(*args: str) -> tuple[int, list[dict], str]:
     proc = subprocess.run([sys.executable, str(SCRIPT), str(TOY), *args],
                           capture_output=True, text=True, timeout=120)
-    return proc.returncode, [json.loads(l) for l in proc.stdout.splitlines()], proc.stderr
+    return proc.returncode, [json.loads(line) for line in proc.stdout.splitlines()], proc.stderr
 
 
 def test_probe_from_the_initial_task(tmp_path):
     rc, lines, _ = _probe("--seed", "3", "--out", str(tmp_path), "1-1", "2-2")
     assert rc == 0
-    assert [(l["task"], l["prior"]) for l in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
+    assert [(row["task"], row["prior"]) for row in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
                                                          ("2-2", "0-0")]
     first, near, far = lines
     assert first["budget"] == 6000 and near["budget"] == far["budget"] == 3000
@@ -34,9 +34,9 @@ def test_probe_from_the_initial_task(tmp_path):
 def test_probe_via_an_intermediate_task():
     rc, lines, _ = _probe("--via", "1-1", "2-2")
     assert rc == 0
-    assert [(l["task"], l["prior"]) for l in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
+    assert [(row["task"], row["prior"]) for row in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
                                                          ("2-2", "1-1")]
-    direct_rc, direct, _ = _probe("2-2")
+    _, direct, _ = _probe("2-2")
     # one unit from 1-1 is cheaper than two units from 0-0 (T = 200 + 1000 d^2 in toy.toml)
     assert lines[2]["timesteps"] < direct[1]["timesteps"]
 

@@ -63,5 +63,5 @@ def test_pending_summary_keeps_its_wall_time_when_updated() -> None:
 
 
 def test_unknown_schema_is_refused() -> None:
-    with pytest.raises(ValueError, match="acg.curriculum/1"):
+    with pytest.raises(ValueError, match=r"acg\.curriculum/1"):
         result_from_json({"schema": "other/1"})

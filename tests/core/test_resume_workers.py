@@ -58,7 +58,7 @@ def test_store_refuses_rerun_and_other_config_and_keeps_what_it_has(tmp_path, to
     run_toy(_config(), tmp_path, toy_manager)
     db = tmp_path / "run.sqlite"
     before = db.read_bytes()
-    with pytest.raises(StoreError, match="already holds a 'plan' run.*--resume"):
+    with pytest.raises(StoreError, match=r"already holds a 'plan' run.*--resume"):
         run_toy(_config(), tmp_path, toy_manager)
     other = _config()
     other["run"]["budget"] = 1400

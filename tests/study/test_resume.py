@@ -129,7 +129,7 @@ def test_subprocess_sigint_then_resume(tmp_path, signum, code):
     assert len(cut) == 1 and cut[0]["wall_seconds"] > 0
     before = stored_keys(out)
     assert len(before) >= 12
-    done = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "study.json").read_text())["status"] == "complete"
     after = stored_keys(out)

@@ -115,8 +115,9 @@ def test_table_numbers_equal_the_stores(study_dir):
         # compute: the wall seconds of the attempts the method trained itself (pi_0 with the plan)
         methods = {"plan": ("initial", "plan")}.get(row["method"], (row["method"],))
         trained = store_rows(study_dir / f"seed-{row['seed']}",
-                             "SELECT SUM(wall_seconds) FROM attempts WHERE method IN (%s) AND "
-                             "speculative = 0 AND info NOT LIKE '%%same_as%%'" % ",".join("?" * len(methods)),
+                             f"SELECT SUM(wall_seconds) FROM attempts WHERE method IN "
+                             f"({','.join('?' * len(methods))}) AND speculative = 0 AND "
+                             "info NOT LIKE '%same_as%'",
                              methods)[0][0] or 0.0
         assert float(row["attempt_seconds"]) == pytest.approx(trained, abs=2e-3)
     report = json.loads((out / "report.json").read_text())
