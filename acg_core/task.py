@@ -1,4 +1,4 @@
-"""Tasks and the task space (DESIGN.md, Algorithm 1 step 1).
+"""Tasks and the task space (docs/algorithm.md, step 1).
 
 A :class:`Task` is one point of the parameter space: an immutable, ordered mapping from a
 parameter name to its value, labelled like the paper (``0.9-0.3``). A :class:`TaskSpace` holds
@@ -191,7 +191,7 @@ class TaskSpace:
 
     def between(self, task: Task, chosen: Task, target: Task | None = None) -> bool:
         """True when, on every dimension, ``task`` lies in the closed interval spanned by
-        ``chosen`` and ``target`` (DESIGN.md step 5)."""
+        ``chosen`` and ``target`` (docs/algorithm.md, step 5)."""
         target = target or self.target
         eps = 10.0 ** (-_DECIMALS + 1)
         for d in self.dimensions:

@@ -1,4 +1,4 @@
-"""Cost functions shipped with acg: ``linear`` (the paper's cost, DESIGN.md step 4)."""
+"""Cost functions shipped with acg: ``linear`` (the paper's cost, docs/algorithm.md step 4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Common random numbers across methods (DESIGN.md: an attempt's seed comes from the run seed,
+"""Common random numbers across methods (docs/algorithm.md, "Seeds": an attempt's seed comes from the run seed,
 the iteration and the task): the direct baseline's attempt on a task *is* Algorithm 1's
 first-iteration attempt on it, and the scratch baseline's attempt on M_0 *is* π₀, so they are
 trained once and copied, and a difference between methods is never a difference of seeds."""
