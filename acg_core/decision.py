@@ -17,7 +17,7 @@ from enum import StrEnum
 from .interfaces import Attempt, CostFunction
 from .task import Task, TaskSpace
 
-__all__ = ["Decision", "Outcome", "attempt_order", "decide"]
+__all__ = ["Bounds", "Decision", "Outcome", "attempt_order", "decide", "must_attempt", "skip_order"]
 
 
 class Outcome(StrEnum):
@@ -110,3 +110,57 @@ def decide(attempts: Sequence[Attempt], candidates: Sequence[Task], space: TaskS
     return Decision(Outcome.CHOSEN, budget, chosen=chosen, costs=costs,
                     solved=tuple(a.task for a in solved), difficult=difficult, pruned=pruned,
                     candidates=tuple(t for t in candidates if t not in removed))
+
+
+def skip_order(candidates: Sequence[Task], space: TaskSpace) -> list[Task]:
+    """:func:`attempt_order` for exact skipping: the target first, then the other candidates
+    nearest to the target first (ties: the space's order), so that cheap bounds appear early."""
+    target = space.target
+    rest = sorted((t for t in candidates if t != target),
+                  key=lambda t: (space.distance(t, target), space.index(t)))
+    return [target, *rest]
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Exact skipping for one iteration (``docs/algorithm.md``, "Exact skipping").
+
+    A candidate ``k`` is **skipped** when a candidate ``j`` before it in the attempt order was
+    solved with a cost strictly below ``k``'s lower bound: ``k`` cannot be chosen, whatever it
+    would have done. The set of skipped tasks depends only on the attempts' results and the
+    order, never on which finished first, so it is the same for any number of workers.
+
+    :param order: the iteration's attempt order.
+    :param bound: each task's lower bound (``None``: never skipped).
+    """
+
+    order: tuple[Task, ...]
+    bound: Mapping[Task, float | None]
+
+    @classmethod
+    def of(cls, order: Sequence[Task], space: TaskSpace, cost: CostFunction,
+           budget: int) -> Bounds:
+        target = space.target
+        return cls(tuple(order), {t: cost.lower_bound(t, target, space, budget) for t in order})
+
+    def skipped(self, task: Task, finished: Mapping[Task, float]) -> bool:
+        """Whether ``task`` is skipped, given the costs of the solved attempts finished so far
+        (``finished``: task → cost). Once true it stays true as more attempts finish."""
+        low = self.bound.get(task)
+        if low is None:
+            return False
+        index = self.order.index(task)
+        return any(c < low for t, c in finished.items() if self.order.index(t) < index)
+
+    def skipped_set(self, finished: Mapping[Task, float]) -> tuple[Task, ...]:
+        """Every skipped task, in attempt order."""
+        return tuple(t for t in self.order if self.skipped(t, finished))
+
+
+def must_attempt(decision: Decision, skipped: Sequence[Task], space: TaskSpace) -> list[Task]:
+    """Skipped tasks that lie between the chosen task and the target: they could still leave
+    the candidates by being solved, so they are attempted after all (empty for the ``linear``
+    cost with ``beta > 0``, where a skipped task is always outside that box)."""
+    if decision.outcome is not Outcome.CHOSEN or decision.chosen is None:
+        return []
+    return [t for t in skipped if space.between(t, decision.chosen, space.target)]

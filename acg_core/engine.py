@@ -34,7 +34,15 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from .components import Components
-from .decision import Decision, Outcome, attempt_order, decide
+from .decision import (
+    Bounds,
+    Decision,
+    Outcome,
+    attempt_order,
+    decide,
+    must_attempt,
+    skip_order,
+)
 from .directory import RunDirectory
 from .events import (
     AttemptFinished,
@@ -46,8 +54,9 @@ from .events import (
     RunStarted,
     TaskChosen,
     TasksPruned,
+    TasksSkipped,
 )
-from .executor import AttemptJob, Executor, SerialExecutor
+from .executor import AttemptJob, Executor, SerialExecutor, Skip
 from .interfaces import Attempt, AttemptSpec
 from .methods import INITIAL, Method
 from .results import (
@@ -82,6 +91,18 @@ class _Trace:
     attempts: list[Attempt] = field(default_factory=list)
     speculative: list[Attempt] = field(default_factory=list)
     iterations: list[IterationRecord] = field(default_factory=list)
+    skipped: int = 0
+    skipped_budget: int = 0
+
+
+@dataclass
+class _Iteration:
+    """One iteration's attempts: those the decision sees (``kept``, in attempt order), the
+    candidates skipped, and the attempts that ran on skipped candidates before they were."""
+
+    kept: list[Attempt]
+    skipped: tuple[Task, ...] = ()
+    spent: list[Attempt] = field(default_factory=list)
 
 
 class Engine:
@@ -92,11 +113,16 @@ class Engine:
     :param store: the run directory's store (finished attempts are reused from it).
     :param executor: where attempts run (default: serially in this process).
     :param listeners: called with every event, after the store.
+    :param exact_skip: skip candidates that cannot be chosen (``docs/algorithm.md``, "Exact
+        skipping"; default: the configuration's ``search.exact_skip``, on unless set off).
     """
 
     def __init__(self, components: Components, store: RunStore, executor: Executor | None = None,
-                 listeners: Iterable[Callable[[Event], None]] = ()) -> None:
+                 listeners: Iterable[Callable[[Event], None]] = (),
+                 exact_skip: bool | None = None) -> None:
         self.c = components
+        self.exact_skip = (exact_skip if exact_skip is not None
+                           else bool(getattr(components.config, "exact_skip", True)))
         self.config = components.config
         self.space = components.space
         self.store = store
@@ -155,8 +181,10 @@ class Engine:
         self.emit(AttemptFinished(attempt, reused=True, copied=copied))
 
     def _run(self, jobs: Sequence[AttemptJob],
-             stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
-        """Reuse stored attempts, run the others, return attempts in job order."""
+             stop_when: Callable[[Attempt], bool] | None = None,
+             bounds: Bounds | None = None) -> list[Attempt]:
+        """Reuse stored attempts, run the others (skipping those ``bounds`` rule out), return
+        attempts in job order."""
         stored = {job.key: found for job in jobs if (found := self._stored(job)) is not None}
         # target-first: a stored solved first job ends the batch without running anything
         if jobs and jobs[0].key in stored and stop_when and stop_when(stored[jobs[0].key][0]):
@@ -166,7 +194,9 @@ class Engine:
             if job.key in stored:
                 self._reuse(*stored[job.key])
         todo = [job for job in jobs if job.key not in stored]
-        ran = {a.task: a for a in self.executor.run(todo, self.emit, stop_when)} if todo else {}
+        skip = self._skip(bounds, [a for a, _ in stored.values()]) if bounds else None
+        ran = ({a.task: a for a in self.executor.run(todo, self.emit, stop_when, skip)}
+               if todo else {})
         out = []
         for job in jobs:
             if job.key in stored:
@@ -174,6 +204,17 @@ class Engine:
             elif job.spec.task in ran:
                 out.append(ran[job.spec.task])
         return out
+
+    def _costs(self, attempts: Iterable[Attempt]) -> dict[Task, float]:
+        """The cost of every solved, finished attempt."""
+        space = self.space
+        return {a.task: float(self.c.cost.cost(a, a.task, space.target, space))
+                for a in attempts if a.solved and not a.cancelled and not a.error}
+
+    def _skip(self, bounds: Bounds, stored: list[Attempt]) -> Skip:
+        def skip(job: AttemptJob, finished: Sequence[Attempt]) -> bool:
+            return bounds.skipped(job.spec.task, self._costs([*stored, *finished]))
+        return skip
 
     @staticmethod
     def _failure(attempt: Attempt) -> str:
@@ -209,35 +250,60 @@ class Engine:
         candidates = tuple(t for t in space.tasks if t != space.initial)
         prior, budget, iteration = a0, cfg.budget, 1
         while True:
-            results = self._iterate(iteration, prior, candidates, budget)
-            decision = decide(results, candidates, space, self.c.cost, budget,
+            done = self._iterate(iteration, prior, candidates, budget)
+            decision = decide(done.kept, candidates, space, self.c.cost, budget,
                               growth=cfg.budget_growth, max_budget=cfg.max_budget)
-            self._record(trace, iteration, prior, budget, results, decision)
+            late = must_attempt(decision, done.skipped, space)
+            if late:  # a cost function whose bound does not imply "outside the box"
+                done = self._attempt_late(iteration, prior, budget, done, late)
+                decision = decide(done.kept, candidates, space, self.c.cost, budget,
+                                  growth=cfg.budget_growth, max_budget=cfg.max_budget)
+            self._record(trace, iteration, prior, budget, done, decision)
             if decision.ends_run:
                 status, error = _ending(iteration, decision, self._failure)
                 return self._finish_plan(trace, status, error)
             if decision.outcome is Outcome.CHOSEN:
-                prior = next(a for a in results if a.task == decision.chosen)
+                prior = next(a for a in done.kept if a.task == decision.chosen)
                 trace.path.append(prior)
             candidates, budget, iteration = decision.candidates, decision.budget, iteration + 1
 
     def _iterate(self, iteration: int, prior: Attempt, candidates: Sequence[Task],
-                 budget: int) -> list[Attempt]:
+                 budget: int) -> _Iteration:
         """Attempt every candidate from ``prior`` (the target first, stopping the rest when it
-        is solved)."""
-        target = self.space.target
-        ordered = attempt_order(candidates, target)
+        is solved), skipping those that cannot be chosen when exact skipping is on."""
+        space, target = self.space, self.space.target
+        ordered = (skip_order(candidates, space) if self.exact_skip
+                   else attempt_order(candidates, target))
         self.emit(IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered),
                                    budget))
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
-        return self._run(jobs, stop_when=lambda a: a.task == target and a.solved)
+        bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.exact_skip else None
+        results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved,
+                            bounds=bounds)
+        if bounds is None or (results and results[0].task == target and results[0].solved):
+            return _Iteration(results)
+        skipped = bounds.skipped_set(self._costs(results))
+        return _Iteration([a for a in results if a.task not in skipped], skipped,
+                          [a for a in results if a.task in skipped])
+
+    def _attempt_late(self, iteration: int, prior: Attempt, budget: int, done: _Iteration,
+                      late: list[Task]) -> _Iteration:
+        """Attempt skipped tasks the decision needs after all (see :func:`must_attempt`)."""
+        jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in late]
+        ran = {a.task: a for a in self._run(jobs)}
+        order = [t for t in (a.task for a in done.kept)] + late
+        kept = {a.task: a for a in done.kept} | ran
+        return _Iteration([kept[t] for t in order if t in kept],
+                          tuple(t for t in done.skipped if t not in ran),
+                          [a for a in done.spent if a.task not in ran])
 
     def _record(self, trace: _Trace, iteration: int, prior: Attempt, budget: int,
-                results: list[Attempt], decision: Decision) -> None:
+                done: _Iteration, decision: Decision) -> None:
         """Turn an iteration's decision into events and its :class:`IterationRecord`."""
-        method, space = Method.PLAN.value, self.space
+        method, space, results = Method.PLAN.value, self.space, done.kept
         traced = results[:1] if decision.outcome is Outcome.COMPLETE else results
         trace.attempts.extend(traced)
+        self._record_skipped(trace, iteration, budget, done)
         record = IterationRecord(
             iteration=iteration, prior=dict(prior.task.params), prior_label=prior.label,
             budget=budget,
@@ -245,7 +311,8 @@ class Engine:
             chosen=dict(decision.chosen.params) if decision.chosen else None,
             chosen_label=decision.chosen.label if decision.chosen else None,
             pruned=tuple(dict(t.params) for t in decision.pruned),
-            difficult=tuple(dict(t.params) for t in decision.difficult))
+            difficult=tuple(dict(t.params) for t in decision.difficult),
+            skipped=tuple(dict(t.params) for t in done.skipped))
         trace.iterations.append(record)
         if decision.outcome is Outcome.FAILED:
             return
@@ -263,6 +330,20 @@ class Engine:
                                   decision.pruned))
         self.emit(IterationFinished(method, iteration, decision.solved, decision.difficult))
 
+    def _record_skipped(self, trace: _Trace, iteration: int, budget: int,
+                        done: _Iteration) -> None:
+        """Skipped candidates: attempts that ran on them are discarded (their timesteps are
+        speculative, like those beside a solved target), the rest is the budget saved."""
+        method = Method.PLAN.value
+        if done.spent:
+            trace.speculative.extend(done.spent)
+            self.emit(AttemptsDiscarded(method, iteration, tuple(done.spent)))
+        if done.skipped:
+            spent = sum(a.timesteps for a in done.spent)
+            trace.skipped += len(done.skipped)
+            trace.skipped_budget += budget * len(done.skipped) - spent
+            self.emit(TasksSkipped(method, iteration, done.skipped))
+
     def _finish_plan(self, trace: _Trace, status: str, error: str | None) -> Curriculum:
         a = trace.attempts
         result = Curriculum(
@@ -278,7 +359,9 @@ class Engine:
                           eval_timesteps=sum(x.eval_timesteps for x in a),
                           wall_seconds=round(time.perf_counter() - trace.started, 3)),
             execution=Execution(workers=self.executor.workers, reused_attempts=self._reused,
-                                speculative_timesteps=sum(x.timesteps for x in trace.speculative)),
+                                speculative_timesteps=sum(x.timesteps for x in trace.speculative),
+                                skipped_attempts=trace.skipped if self.exact_skip else None,
+                                skipped_budget=trace.skipped_budget if self.exact_skip else None),
             config=RunSettings(fingerprint=self.store.fingerprint, seed=self.config.seed,
                                budget=self.config.budget, threshold=self.config.threshold),
             error=error)

@@ -38,6 +38,7 @@ __all__ = [
     "StudyStarted",
     "TaskChosen",
     "TasksPruned",
+    "TasksSkipped",
 ]
 
 
@@ -198,6 +199,23 @@ class AttemptsDiscarded(Event):
     def persist(self, sink: EventSink) -> None:
         for attempt in self.attempts:
             sink.record(attempt, speculative=True)
+
+
+@dataclass(frozen=True)
+class TasksSkipped(Event):
+    """Candidates of an iteration that were not attempted (or were stopped) because a task
+    before them in the attempt order was solved at a cost below their lower bound."""
+
+    method: str
+    iteration: int
+    tasks: tuple[Task, ...]
+    kind: str = field(init=False, default="tasks skipped")
+
+    def describe(self) -> str:
+        return f"iteration={self.iteration} skipped={_labels(self.tasks)}"
+
+    def data(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "tasks": _params(self.tasks)}
 
 
 @dataclass(frozen=True)

@@ -119,9 +119,17 @@ class Executor(ABC):
         jobs: Sequence[AttemptJob],
         emit: Callable[[Event], None],
         stop_when: Callable[[Attempt], bool] | None = None,
+        skip: Skip | None = None,
     ) -> list[Attempt]:
-        """Run ``jobs``; emit ``AttemptStarted``/``AttemptProgressed``/``AttemptFinished`` as
-        they happen; return the attempts in job order (skipped jobs are left out)."""
+        """Run ``jobs`` in order; emit ``AttemptStarted``/``AttemptProgressed``/
+        ``AttemptFinished`` as they happen; return the attempts in job order.
+
+        :param stop_when: after an attempt finishes: true stops every other job (those not
+            started are dropped, running ones are told to stop through ``context.cancelled()``).
+        :param skip: ``skip(job, finished)`` with the attempts finished so far: true drops a
+            job not started yet and tells a running one to stop. Dropped jobs are left out of
+            the result; stopped ones come back with ``cancelled`` set.
+        """
 
     def close(self) -> None:  # noqa: B027 - optional: executors without workers keep it
         """Release workers."""
@@ -131,6 +139,10 @@ class Executor(ABC):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+#: ``skip(job, finished)``: whether to drop (or stop) ``job``, given the attempts finished so far.
+Skip = Callable[[AttemptJob, Sequence[Attempt]], bool]
 
 
 class _LocalContext:
@@ -156,9 +168,12 @@ class SerialExecutor(Executor):
     workers = 1
 
     def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
-            stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
-        results = []
+            stop_when: Callable[[Attempt], bool] | None = None,
+            skip: Skip | None = None) -> list[Attempt]:
+        results: list[Attempt] = []
         for job in jobs:
+            if skip is not None and skip(job, results):
+                continue
             emit(job.started_event())
             attempt = run_job(job, _LocalContext(job, emit))
             results.append(attempt)
@@ -217,14 +232,15 @@ class ProcessExecutor(Executor):
         self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=limit_threads)
 
     def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
-            stop_when: Callable[[Attempt], bool] | None = None) -> list[Attempt]:
+            stop_when: Callable[[Attempt], bool] | None = None,
+            skip: Skip | None = None) -> list[Attempt]:
         jobs = list(jobs)
         by_key = {job.key: job for job in jobs}
         futures: dict[Future[Attempt], AttemptJob] = {}
         pending = list(jobs)
         results: dict[str, Attempt] = {}
         try:
-            self._loop(jobs, by_key, futures, pending, results, emit, stop_when)
+            self._loop(jobs, by_key, futures, pending, results, emit, stop_when, skip)
         except BaseException:
             # interrupted (Ctrl-C, an error in a listener): tell running attempts to stop so that
             # shutting the pool down does not wait for them to train to the end of their budget
@@ -245,12 +261,14 @@ class ProcessExecutor(Executor):
     def _loop(self, jobs: list[AttemptJob], by_key: dict[str, AttemptJob],
               futures: dict[Future[Attempt], AttemptJob], pending: list[AttemptJob],
               results: dict[str, Attempt], emit: Callable[[Event], None],
-              stop_when: Callable[[Attempt], bool] | None) -> None:
+              stop_when: Callable[[Attempt], bool] | None, skip: Skip | None) -> None:
         stopped = False
 
         def submit() -> None:
             while pending and len(futures) - len(results) < self.workers and not stopped:
                 job = pending.pop(0)
+                if skip is not None and skip(job, list(results.values())):
+                    continue
                 emit(job.started_event())
                 futures[self._pool.submit(_worker_run, job, self._progress, self._cancel)] = job
 
@@ -272,7 +290,17 @@ class ProcessExecutor(Executor):
                     pending.clear()
                     for other in jobs:
                         self._cancel[other.key] = True
+            if skip is not None and done:
+                self._stop_skipped(futures, results, skip)
             submit()
+
+    def _stop_skipped(self, futures: dict[Future[Attempt], AttemptJob],
+                      results: dict[str, Attempt], skip: Skip) -> None:
+        """Tell running attempts that are now skipped to stop."""
+        finished = list(results.values())
+        for job in futures.values():
+            if job.key not in results and not self._cancel.get(job.key) and skip(job, finished):
+                self._cancel[job.key] = True
 
     def _drain(self, by_key: dict[str, AttemptJob], emit: Callable[[Event], None]) -> None:
         while True:

@@ -302,6 +302,14 @@ class CostFunction(ABC):
     def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
         """The cost of choosing ``task`` (solved by ``attempt``) as the next prior."""
 
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace,
+                    budget: int) -> float | None:
+        """The least cost any attempt solving ``task`` within ``budget`` could have, or
+        ``None`` (unknown: the task is never skipped). Optional: a cost function that gives
+        one lets the engine skip candidates that cannot be chosen (``docs/algorithm.md``,
+        "Exact skipping"); it must never exceed :meth:`cost` of such an attempt."""
+        return None
+
 
 def curve_from(pairs: Sequence[Sequence[float]]) -> tuple[tuple[int, float], ...]:
     """Normalise a learning curve to a tuple of ``(int timesteps, float return)``."""

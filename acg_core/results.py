@@ -137,15 +137,21 @@ class IterationRecord:
     chosen_label: str | None = None
     pruned: tuple[Params, ...] = ()
     difficult: tuple[Params, ...] = ()
+    #: candidates not attempted (or stopped) because they could not be chosen; written only
+    #: when there are some
+    skipped: tuple[Params, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        return {"iteration": self.iteration, "prior": dict(self.prior),
-                "prior_label": self.prior_label, "budget": self.budget,
-                "attempts": [a.to_json() for a in self.attempts],
-                "chosen": dict(self.chosen) if self.chosen is not None else None,
-                "chosen_label": self.chosen_label,
-                "pruned": [dict(p) for p in self.pruned],
-                "difficult": [dict(p) for p in self.difficult]}
+        out = {"iteration": self.iteration, "prior": dict(self.prior),
+               "prior_label": self.prior_label, "budget": self.budget,
+               "attempts": [a.to_json() for a in self.attempts],
+               "chosen": dict(self.chosen) if self.chosen is not None else None,
+               "chosen_label": self.chosen_label,
+               "pruned": [dict(p) for p in self.pruned],
+               "difficult": [dict(p) for p in self.difficult]}
+        if self.skipped:
+            out["skipped"] = [dict(p) for p in self.skipped]
+        return out
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> IterationRecord:
@@ -156,7 +162,8 @@ class IterationRecord:
                    chosen=dict(chosen) if chosen is not None else None,
                    chosen_label=d.get("chosen_label"),
                    pruned=tuple(dict(p) for p in d.get("pruned", [])),
-                   difficult=tuple(dict(p) for p in d.get("difficult", [])))
+                   difficult=tuple(dict(p) for p in d.get("difficult", [])),
+                   skipped=tuple(dict(p) for p in d.get("skipped", [])))
 
     def solved_labels(self) -> list[str]:
         return [a.label for a in self.attempts if a.solved]
@@ -211,22 +218,30 @@ class Totals:
 @dataclass(frozen=True, kw_only=True)
 class Execution:
     """How a method ran, which does not change its result: workers, attempts taken from the
-    store, and (Algorithm 1) timesteps of attempts discarded because the target was solved."""
+    store, and (Algorithm 1) timesteps of attempts that ran in parallel and were discarded
+    (beside a solved target, or skipped after they had started); with exact skipping on, the
+    candidates skipped and the budget they were not given (the most skipping saved)."""
 
     workers: int
     reused_attempts: int
     speculative_timesteps: int | None = None
+    skipped_attempts: int | None = None
+    skipped_budget: int | None = None
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"workers": self.workers}
         _put(out, "speculative_timesteps", self.speculative_timesteps)
         out["reused_attempts"] = self.reused_attempts
+        _put(out, "skipped_attempts", self.skipped_attempts)
+        _put(out, "skipped_budget", self.skipped_budget)
         return out
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Execution:
         return cls(workers=int(d["workers"]), reused_attempts=int(d["reused_attempts"]),
-                   speculative_timesteps=d.get("speculative_timesteps"))
+                   speculative_timesteps=d.get("speculative_timesteps"),
+                   skipped_attempts=d.get("skipped_attempts"),
+                   skipped_budget=d.get("skipped_budget"))
 
 
 @dataclass(frozen=True, kw_only=True)

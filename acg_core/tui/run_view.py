@@ -38,6 +38,7 @@ from ..events import (
     RunStarted,
     TaskChosen,
     TasksPruned,
+    TasksSkipped,
 )
 from ..formatting import format_seconds, format_steps
 from ..task import Task, TaskSpace, format_value
@@ -55,7 +56,7 @@ __all__ = [
 
 @dataclass
 class Cell:
-    status: str = "pending"  # pending | running | solved | difficult | pruned | error
+    status: str = "pending"  # pending | running | solved | difficult | pruned | skipped | error
     timesteps: int | None = None
     budget: int | None = None
     progress: int = 0
@@ -77,6 +78,7 @@ class LiveState:
     running: dict[Task, tuple[int, int]] = field(default_factory=dict)
     path: list[Task] = field(default_factory=list)
     search_timesteps: int = 0
+    skipped: int = 0
     attempts: int = 0
     reused: int = 0
     status: str = "running"
@@ -134,6 +136,13 @@ class LiveState:
             self.cells[a.task].status = "pending"
 
     @apply.register
+    def _(self, event: TasksSkipped) -> None:
+        for t in event.tasks:
+            self.cells[t].status = "skipped"
+        self.skipped += len(event.tasks)
+        self.last = f"iteration {event.iteration}: skipped {len(event.tasks)}"
+
+    @apply.register
     def _(self, event: TaskChosen) -> None:
         self.path.append(event.task)
         self.cells[event.task].chosen_at = event.iteration
@@ -174,6 +183,7 @@ _STYLE = {
     "running": "bold yellow",
     "difficult": "white on black",
     "pruned": "grey50",
+    "skipped": "grey50",
     "error": "bold white on red",
 }
 
@@ -191,6 +201,8 @@ def _cell_text(task: Task, cell: Cell, state: LiveState) -> Text:
         text, style = "■■■■", _STYLE["difficult"]
     elif cell.status == "pruned":
         text, style = "╱╱╱╱", _STYLE["pruned"]
+    elif cell.status == "skipped":
+        text, style = "skip", _STYLE["skipped"]
     elif cell.status == "error":
         text, style = "err!", _STYLE["error"]
     else:
@@ -262,8 +274,10 @@ def render(state: LiveState) -> RenderableType:
     parts.append(Text(
         f"path {path}\nsearch timesteps {format_steps(state.search_timesteps)} · attempts "
         f"{state.attempts} ({state.reused} reused) · workers {state.workers}"))
+    if state.skipped:
+        parts.append(Text(f"skipped {state.skipped} (could not be chosen)", style="dim"))
     parts.append(Text("· pending  ▶ running  grey: solved (timesteps)  ■ difficult  ╱ pruned  "
-                      "★ chosen  ◎ target", style="dim"))
+                      "skip: skipped  ★ chosen  ◎ target", style="dim"))
     if state.last:
         parts.append(Text(state.last, style="italic"))
     return Group(*parts)
