@@ -56,6 +56,7 @@ from .events import (
     TasksPruned,
     TasksSkipped,
 )
+from .environment import capture
 from .executor import AttemptJob, Executor, SerialExecutor, Skip
 from .interfaces import Attempt, AttemptSpec
 from .methods import INITIAL, Method
@@ -364,7 +365,7 @@ class Engine:
                                 skipped_budget=trace.skipped_budget if self.exact_skip else None),
             config=RunSettings(fingerprint=self.store.fingerprint, seed=self.config.seed,
                                budget=self.config.budget, threshold=self.config.threshold),
-            error=error)
+            error=error, environment=capture())
         self.directory.write_result(Method.PLAN, result.to_json())
         self.emit(RunFinished(Method.PLAN.value, status, result))
         return result
@@ -397,7 +398,7 @@ class Engine:
                           eval_timesteps=sum(a.eval_timesteps for a in rows),
                           wall_seconds=round(time.perf_counter() - started, 3)),
             execution=Execution(workers=self.executor.workers, reused_attempts=self._reused),
-            error=error)
+            error=error, environment=capture())
         self.directory.write_result(kind, result.to_json())
         self.emit(RunFinished(kind, status, result))
         return result

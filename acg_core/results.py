@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
+from .environment import Environment
 from .interfaces import Attempt
 from .task import Task
 
@@ -47,6 +48,11 @@ STUDY_SCHEMA = "acg.study/1"
 
 #: A task as the JSON files write it: parameter name → value, in the space's dimension order.
 Params = Mapping[str, float]
+
+
+def _environment(d: Mapping[str, Any]) -> Environment | None:
+    env = d.get("environment")
+    return Environment.from_json(env) if env else None
 
 
 def _params(task: Task | None) -> dict[str, float] | None:
@@ -323,6 +329,7 @@ class Curriculum:
     execution: Execution | None = None
     config: RunSettings | None = None
     error: str | None = None
+    environment: Environment | None = None
     schema: str = CURRICULUM_SCHEMA
 
     method = "plan"
@@ -352,6 +359,7 @@ class Curriculum:
         _put(out, "execution", self.execution.to_json() if self.execution else None)
         _put(out, "config", self.config.to_json() if self.config else None)
         _put(out, "error", self.error)
+        _put(out, "environment", self.environment.to_json() if self.environment else None)
         return out
 
     @classmethod
@@ -364,7 +372,7 @@ class Curriculum:
                    totals=Totals.from_json(d["totals"]),
                    execution=Execution.from_json(execution) if execution else None,
                    config=RunSettings.from_json(config) if config else None,
-                   error=d.get("error"))
+                   error=d.get("error"), environment=_environment(d))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -380,6 +388,7 @@ class BaselineResult:
     totals: Totals
     execution: Execution | None = None
     error: str | None = None
+    environment: Environment | None = None
     schema: str = BASELINE_SCHEMA
 
     def row(self, params: Params) -> BaselineRow | None:
@@ -417,6 +426,7 @@ class BaselineResult:
             "tasks": [t.to_json() for t in self.tasks], "totals": self.totals.to_json()}
         _put(out, "execution", self.execution.to_json() if self.execution else None)
         _put(out, "error", self.error)
+        _put(out, "environment", self.environment.to_json() if self.environment else None)
         return out
 
     @classmethod
@@ -427,7 +437,7 @@ class BaselineResult:
                    tasks=tuple(BaselineRow.from_json(t) for t in d["tasks"]),
                    totals=Totals.from_json(d["totals"]),
                    execution=Execution.from_json(execution) if execution else None,
-                   error=d.get("error"))
+                   error=d.get("error"), environment=_environment(d))
 
 
 #: What a method writes: Algorithm 1's curriculum or a baseline's result.
@@ -507,6 +517,7 @@ class StudyRecord:
     runs: tuple[SeedRecord, ...]
     wall_seconds: float = 0.0
     updated: str | None = None
+    environment: Environment | None = None
     schema: str = STUDY_SCHEMA
 
     def run(self, seed: int) -> SeedRecord | None:
@@ -519,6 +530,7 @@ class StudyRecord:
                                "runs": [r.to_json() for r in self.runs],
                                "totals": {"wall_seconds": self.wall_seconds}}
         _put(out, "updated", self.updated)
+        _put(out, "environment", self.environment.to_json() if self.environment else None)
         return out
 
     @classmethod
@@ -528,4 +540,4 @@ class StudyRecord:
                    seeds=tuple(int(s) for s in d["seeds"]), methods=tuple(d["methods"]),
                    runs=tuple(SeedRecord.from_json(r) for r in d["runs"]),
                    wall_seconds=float(d.get("totals", {}).get("wall_seconds", 0.0)),
-                   updated=d.get("updated"))
+                   updated=d.get("updated"), environment=_environment(d))

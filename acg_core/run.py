@@ -6,6 +6,7 @@ run one method in one run directory; nothing else puts a run together.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterable
 from contextlib import ExitStack
 from pathlib import Path
@@ -14,6 +15,7 @@ from .components import Components, build_components
 from .config import Config
 from .directory import RunDirectory, StudyDirectory, directory_kind
 from .engine import Engine
+from .environment import capture, differences
 from .events import Event
 from .executor import Executor, make_executor
 from .methods import Method
@@ -22,6 +24,20 @@ from .results import MethodResult
 from .store import RunStore
 
 __all__ = ["RunDirectory", "StudyDirectory", "directory_kind", "open_store", "run_method"]
+
+log = logging.getLogger("acg")
+
+
+def warn_if_environment_changed(store: RunStore) -> list[str]:
+    """Warn (logger ``acg``) when the store was made under another environment: its attempts
+    stay valid, new ones may differ in the last bits and so in their results."""
+    stored = store.environment
+    changed = differences(stored, capture()) if stored is not None else []
+    if changed:
+        log.warning("%s was made under another environment (%s): stored attempts are reused, "
+                    "new ones may not match what that environment would give",
+                    store.directory, "; ".join(changed[:4]) + ("; …" if len(changed) > 4 else ""))
+    return changed
 
 
 def open_store(config: Config, directory: str | Path, *, resume: bool = False,
@@ -55,6 +71,8 @@ def run_method(config: Config, directory: str | Path, method: str, *,
     store = open_store(config, directory, resume=resume, method=name)
     with ExitStack() as stack:
         stack.callback(store.close)
+        if resume:
+            warn_if_environment_changed(store)
         if executor is None:
             executor = stack.enter_context(make_executor(config.workers))
         return Engine(components, store, executor, listeners).run(name)

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from .directory import STORE_FILE
+from .environment import Environment, capture
 from .errors import StoreError
 from .events import Event
 from .interfaces import Attempt
@@ -131,7 +132,8 @@ class RunStore:
                     "INSERT OR REPLACE INTO meta VALUES (?, ?)",
                     [("schema", SCHEMA), ("fingerprint", fingerprint),
                      ("config", json.dumps(config, sort_keys=True)),
-                     ("created", str(time.time()))],
+                     ("created", str(time.time())),
+                     ("environment", json.dumps(capture().to_json()))],
                 )
         self.fingerprint = fingerprint
 
@@ -167,6 +169,18 @@ class RunStore:
     @property
     def config(self) -> dict[str, Any]:
         return json.loads(self.meta("config") or "{}")
+
+    @property
+    def environment(self) -> Environment | None:
+        """The environment the store was created in (``None``: a store older than that)."""
+        text = self.meta("environment")
+        if not text:
+            return None
+        try:
+            return Environment.from_json(json.loads(text))
+        except (ValueError, KeyError, TypeError):
+            raise StoreError(f"{self.path}: its recorded environment is not readable; accepted: "
+                             "a store written by acg") from None
 
     def has_method(self, method: str) -> bool:
         """True when this method has attempts or a result here (a run that failed at ``M_0``

@@ -23,6 +23,7 @@ from pathlib import Path
 from .config import Config
 from .directory import StudyDirectory, study_fingerprint, write_json
 from .errors import ConfigError, StoreError
+from .environment import capture
 from .events import (
     AttemptFinished,
     Event,
@@ -125,7 +126,8 @@ class Study:
         return StudyRecord(status=self._status, config=self._settings(),
                            seeds=tuple(self._runs), methods=tuple(STUDY_METHODS), runs=runs,
                            wall_seconds=round(sum(r.wall_seconds for r in runs), 3),
-                           updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+                           updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                           environment=capture())
 
     def _write(self) -> None:
         write_json(self.path, self.record().to_json())

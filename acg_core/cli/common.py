@@ -3,6 +3,7 @@ choice between the live view and the plain log."""
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import sys
@@ -20,6 +21,19 @@ __all__ = ["Terminated", "live_output", "user_errors"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+class _Echo(logging.Handler):
+    """The ``acg`` logger's warnings as ``acg: warning: ...`` lines on (the current) stderr."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        typer.echo(f"acg: {record.levelname.lower()}: {record.getMessage()}", err=True)
+
+
+def _log_to_stderr() -> None:
+    log = logging.getLogger("acg")
+    if not any(isinstance(h, _Echo) for h in log.handlers):
+        log.addHandler(_Echo(logging.WARNING))
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Ctrl-C would be, so that it stops a run the same orderly way
     (workers told to stop, the store closed, ``study.json`` written)."""
@@ -35,6 +49,7 @@ def user_errors(func: F) -> F:
 
     @wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        _log_to_stderr()
         previous = None
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGTERM, _terminate)

@@ -59,6 +59,8 @@ def report(
                          "acg baseline or acg study")
     study = load(d)  # a bad store is refused before anything is printed
     lines = text_summary(study) if kind == "study" else run_summary(RunDirectory(d))
+    if kind == "run" and study.runs[0].environment is not None:
+        lines.append(f"environment: {study.runs[0].environment.summary()}")
     for line in lines:
         typer.echo(line)
     written = build_report(d, out, fmt, paper_style=paper_style, study=study)

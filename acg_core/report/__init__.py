@@ -82,6 +82,11 @@ def _clean(value: Any) -> Any:
     return value
 
 
+def _environment_line(study: StudyData) -> str:
+    env = next((r.environment for r in study.runs if r.environment is not None), None)
+    return env.summary() if env else "not recorded (a store older than acg 0.2)"
+
+
 def build_report(directory: str | Path, out: str | Path | None = None, fmt: str = "png", *,
                  paper_style: bool = False, study: StudyData | None = None) -> Report:
     """Write the report of ``directory`` into ``out`` (default ``DIR/report``).
@@ -116,7 +121,8 @@ def build_report(directory: str | Path, out: str | Path | None = None, fmt: str 
                    "seeds": ", ".join(map(str, study.seeds)),
                    "tasks": len(study.space.tasks), "initial": study.space.initial.label,
                    "target": study.space.target.label,
-                   "budget B": study.runs[0].config["run"]["budget"], "threshold": study.threshold}
+                   "budget B": study.runs[0].config["run"]["budget"], "threshold": study.threshold,
+                   "environment": _environment_line(study)}
         page.write_text(render_html(title, summary, methods, paired, seeds, drawn, report.notes))
         report.files.append(page)
         figure_files = {d.name: "report.html" for d in drawn}
@@ -141,6 +147,8 @@ def build_report(directory: str | Path, out: str | Path | None = None, fmt: str 
         "paired": paired,
         "per_seed": seeds,
         "figures": [{"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn],
+        "environments": {str(r.seed): r.environment.to_json() if r.environment else None
+                         for r in study.runs},
         "notes": report.notes,
     }
     json_path = target / "report.json"

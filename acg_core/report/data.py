@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..directory import STORE_FILE, STUDY_FILE, RunDirectory, StudyDirectory, study_fingerprint
+from ..environment import Environment, differences
 from ..errors import StoreError
 from ..interfaces import Attempt
 from ..methods import STUDY_METHODS
@@ -59,6 +60,7 @@ class RunData:
     results: dict[str, MethodResult | None]
     attempts: dict[str, list[Attempt]]  # method (and "initial") -> non-speculative attempts
     summaries: dict[str, MethodSummary] = field(default_factory=dict)
+    environment: Environment | None = None
 
     @property
     def threshold(self) -> float:
@@ -194,13 +196,33 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         attempts: dict[str, list[Attempt]] = {}
         for a in store.attempts(include_speculative=False):
             attempts.setdefault(a.method, []).append(a)
+        environment = store.environment
     finally:
         store.close()
-    run = RunData(seed if seed is not None else int(config["run"]["seed"]), directory, space, config,
-                  results, attempts)
+    run = RunData(seed if seed is not None else int(config["run"]["seed"]), directory, space,
+                  config, results, attempts, environment=environment)
     run.summaries = {m: r.summary() if (r := results[m]) else MethodSummary.pending()
                      for m in STUDY_METHODS}
     return run
+
+
+def environment_notes(runs: list[RunData]) -> list[str]:
+    """A note for every seed whose store was made under another environment than the first
+    seed's: its figures reproduce only in distribution, not exactly."""
+    known = [r for r in runs if r.environment is not None]
+    if not known:
+        return []
+    first = known[0]
+    assert first.environment is not None
+    notes = []
+    for run in known[1:]:
+        assert run.environment is not None
+        changed = differences(first.environment, run.environment)
+        if changed:
+            notes.append(f"seed {run.seed} ran under another environment than seed {first.seed} "
+                         f"({'; '.join(changed[:3])}): the seeds are comparable in "
+                         "distribution only")
+    return notes
 
 
 def _study_record(path: Path) -> StudyRecord | None:
@@ -229,7 +251,7 @@ def load(directory: str | Path) -> StudyData:
         if len({study_fingerprint(r.config) for r in runs}) > 1:
             raise StoreError(f"{directory}: its seed directories hold different configurations; "
                              "accepted: a directory made by one acg study")
-        return StudyData(d, "study", runs, record, notes)
+        return StudyData(d, "study", runs, record, notes + environment_notes(runs))
     if RunDirectory(d).exists():
         return StudyData(d, "run", [load_run(d)], None, [])
     raise StoreError(f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "

@@ -216,4 +216,7 @@ def text_summary(study: StudyData) -> list[str]:
     for r in paired_rows(study):
         lines.append(f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
                      + _fmt_stat(r, signed=True, none="no seed where both solved the target"))
+    env = next((r.environment for r in study.runs if r.environment is not None), None)
+    if env is not None:
+        lines.append(f"environment (seed {study.runs[0].seed}): {env.summary()}")
     return lines

@@ -1,0 +1,86 @@
+"""Exact skipping changes what is spent, never what Algorithm 1 finds (docs/algorithm.md,
+"Exact skipping")."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.core.helpers import labels, run_toy, toy_config
+
+GRIDS = [({"x": 0.0}, {"x": 4.0}, 5), ({"x": 0.0, "y": 0.0}, {"x": 3.0, "y": 2.0}, 4),
+         ({"x": 0.0, "y": 0.0, "z": 0.0}, {"x": 2.0, "y": 2.0, "z": 1.0}, 3)]
+
+
+def _removed(iteration: dict[str, Any]) -> set[str]:
+    """What an iteration takes out of the candidates: its solved tasks and the pruned ones."""
+    solved = {a["label"] for a in iteration["attempts"] if a["solved"]}
+    return solved | {"-".join(f"{v:g}" for v in p.values()) for p in iteration["pruned"]}
+
+
+def _runs(tmp_path: Any, toy_manager: Any, data: dict[str, Any], name: str,
+          workers: int = 1) -> tuple[dict[str, Any], dict[str, Any]]:
+    on = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / f"{name}-on", toy_manager,
+                 workers=workers)
+    off = run_toy({**data, "search": {"exact_skip": False}}, tmp_path / f"{name}-off",
+                  toy_manager)
+    return on, off
+
+
+def _assert_same_result(on: dict[str, Any], off: dict[str, Any]) -> None:
+    assert on["status"] == off["status"]
+    assert labels(on) == labels(off)
+    assert len(on["iterations"]) == len(off["iterations"])
+    for a, b in zip(on["iterations"], off["iterations"], strict=True):
+        assert a["chosen"] == b["chosen"]
+        assert _removed(a) == _removed(b)
+        assert a["difficult"] == [d for d in b["difficult"] if d not in a.get("skipped", [])]
+    assert on["totals"]["path_timesteps"] == off["totals"]["path_timesteps"]
+    assert on["totals"]["search_timesteps"] <= off["totals"]["search_timesteps"]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(grid=st.sampled_from(GRIDS), budget=st.integers(600, 4000),
+       alpha=st.floats(-2.0, 2.0), beta=st.floats(-0.5, 2.0),
+       noise=st.floats(0.0, 0.9), transfer=st.floats(50, 3000), power=st.floats(0.5, 3.0),
+       seed=st.integers(0, 10_000), unsolvable=st.lists(st.integers(0, 30), max_size=4))
+def test_skipping_keeps_every_decision(tmp_path_factory: Any, toy_manager: Any, grid: Any,
+                                       budget: int, alpha: float, beta: float, noise: float,
+                                       transfer: float, power: float, seed: int,
+                                       unsolvable: list[int]) -> None:
+    initial, target, n = grid
+    data = toy_config(initial, target, n=n, budget=budget, cost={"alpha": alpha, "beta": beta},
+                      run={"seed": seed, "initial_budget": 100_000},
+                      learner={"noise": noise, "transfer_per_unit": transfer, "power": power})
+    from acg_core.config import parse_config
+
+    space = parse_config(data).space.build()
+    bad = [space.tasks[i % len(space)].label for i in unsolvable]
+    data["learner"]["unsolvable"] = [b for b in bad if b not in (space.initial.label,)]
+    on, off = _runs(tmp_path_factory.mktemp("skip"), toy_manager, data, "p")
+    _assert_same_result(on, off)
+
+
+def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) -> None:
+    data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
+                      run={"initial_budget": 20_000})
+    on, off = _runs(tmp_path, toy_manager, data, "toy")
+    _assert_same_result(on, off)
+    skipped = on["execution"]["skipped_attempts"]
+    assert skipped > 0 and on["execution"]["skipped_budget"] > 0
+    assert sum(len(it.get("skipped", [])) for it in on["iterations"]) == skipped
+    assert on["totals"]["search_timesteps"] < off["totals"]["search_timesteps"]
+    assert off["execution"].get("skipped_attempts") is None
+    assert all("skipped" not in it for it in off["iterations"])
+
+
+def test_two_workers_skip_the_same_tasks(tmp_path: Any, toy_manager: Any) -> None:
+    data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
+                      run={"initial_budget": 20_000})
+    one = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "one", toy_manager)
+    two = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "two", toy_manager,
+                  workers=2)
+    assert one["iterations"] == two["iterations"]
+    assert one["totals"]["search_timesteps"] == two["totals"]["search_timesteps"]
