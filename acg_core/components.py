@@ -13,17 +13,11 @@ from typing import Any
 from .config import Config
 from .errors import AcgError, ConfigError, OptionError, PluginError
 from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
+from .plugin.kinds import KINDS, get_kind
 from .plugin.manager import PluginManager, get_plugin_manager
 from .task import Task, TaskSpace
 
-__all__ = ["Components", "build_components", "probe_environments"]
-
-_INTERFACES = {
-    "parametriser": Parametriser,
-    "simulator": Simulator,
-    "learner": Learner,
-    "cost": CostFunction,
-}
+__all__ = ["Components", "build_components", "create_component", "probe_environments"]
 
 
 @dataclass
@@ -44,14 +38,15 @@ class Components:
 
 def create_component(manager: PluginManager, kind: str, name: str, options: dict[str, Any],
                      file: str) -> Any:
-    """Construct one component; errors name ``file`` and ``kind.key``."""
+    """Construct one component and check that it implements its kind's interface; errors
+    name ``file`` and ``kind.key``."""
     try:
         component = manager.create(kind, name, options)
     except OptionError as exc:
         raise exc.located(file, prefix=kind) from None
     except PluginError as exc:
         raise ConfigError(str(exc), file=file, key=f"{kind}.name", value=name) from None
-    expected = _INTERFACES[kind]
+    expected = get_kind(kind).interface
     if not isinstance(component, expected):
         raise PluginError(
             f"{kind} '{name}' ({manager.get(kind, name).plugin}) returned "
@@ -73,29 +68,30 @@ def probe_environments(components: Components) -> list[str]:
         try:
             env = components.env_factory(task)()
             try:
-                lines.append(f"{task.label}: observation {env.observation_space}, action {env.action_space}")
+                lines.append(f"{task.label}: observation {env.observation_space}, "
+                             f"action {env.action_space}")
             finally:
                 env.close()
-        except AcgError as exc:
-            raise ConfigError(f"cannot build an environment for task {task.label} from parametriser "
-                              f"'{cfg.parametriser.name}': {exc}", file=cfg.path, key="simulator.name",
-                              value=cfg.simulator.name) from None
         except Exception as exc:
-            first = (str(exc).strip().splitlines() or [""])[0]
-            raise ConfigError(f"cannot build an environment for task {task.label} from parametriser "
-                              f"'{cfg.parametriser.name}': {type(exc).__name__}: {first}",
-                              file=cfg.path, key="simulator.name", value=cfg.simulator.name) from None
+            if isinstance(exc, AcgError):
+                reason = str(exc)
+            else:
+                first = (str(exc).strip().splitlines() or [""])[0]
+                reason = f"{type(exc).__name__}: {first}"
+            raise ConfigError(f"cannot build an environment for task {task.label} from "
+                              f"parametriser '{cfg.parametriser.name}': {reason}", file=cfg.path,
+                              key="simulator.name", value=cfg.simulator.name) from None
     return lines
 
 
 def build_components(config: Config, manager: PluginManager | None = None) -> Components:
-    """Create the parametriser, simulator, learner and cost, and check the task space against
-    the parametriser's parameters and ranges."""
+    """Create one component of every plugin kind, and check the task space against the
+    parametriser's parameters and ranges."""
     manager = manager or get_plugin_manager()
     made = {
-        kind: create_component(manager, kind, config.component(kind).name,
-                               config.component(kind).options, config.path)
-        for kind in _INTERFACES
+        kind.name: create_component(manager, kind.name, config.component(kind.name).name,
+                                    config.component(kind.name).options, config.path)
+        for kind in KINDS
     }
     parametriser: Parametriser = made["parametriser"]
     space = config.space.build()

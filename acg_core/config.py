@@ -28,25 +28,33 @@ Layout::
     name = "ddpg"
     [cost]                      # optional; default: linear with its defaults
     name = "linear"
+
+The plugin tables, and which of them may be left out, are the records of
+:data:`acg_core.plugin.kinds.KINDS`.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError
-from .task import Dimension, Task, TaskSpace
+from .errors import ConfigError, OptionError
+from .plugin.kinds import KINDS as _KINDS
+from .plugin.kinds import NAMES, Kind
+from .task import Dimension, TaskSpace
+from .validate import integer, is_finite_number, is_integer, number
 
-__all__ = ["ComponentConfig", "SpaceConfig", "Config", "load_config", "parse_config"]
+__all__ = ["ComponentConfig", "Config", "SpaceConfig", "load_config", "parse_config"]
 
-KINDS = ("parametriser", "simulator", "learner", "cost")
+#: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
+KINDS = NAMES
 _RUN_KEYS = {
     "seed": "an integer >= 0",
     "budget": "an integer > 0 (timesteps)",
@@ -64,7 +72,7 @@ _SPACE_KEYS = {
     "values": "a table of parameter = list of >= 2 distinct numbers",
     "distance": "'euclidean' or 'normalised'",
 }
-_TOP_KEYS = ("run", "space", *KINDS)
+_TOP_KEYS = ("run", "space", *NAMES)
 #: The largest task space accepted: Algorithm 1 attempts every candidate, so a space far larger
 #: than this is a mistake (a typo in ``n``), not an experiment.
 MAX_TASKS = 10_000
@@ -84,16 +92,24 @@ class ComponentConfig:
 
 @dataclass(frozen=True)
 class SpaceConfig:
+    """The ``[space]`` table: the task space's dimensions and its distance."""
+
     dimensions: tuple[Dimension, ...]
     distance: str = "euclidean"
 
     def build(self) -> TaskSpace:
+        """The :class:`~acg_core.task.TaskSpace` these dimensions span."""
         return TaskSpace(self.dimensions, distance=self.distance)
 
 
 @dataclass(frozen=True)
 class Config:
-    """A validated configuration. ``path`` is where it came from (for messages)."""
+    """A validated configuration. ``path`` is where it came from (for messages).
+
+    ``components`` holds one :class:`ComponentConfig` per plugin kind, in the order of
+    :data:`~acg_core.plugin.kinds.KINDS`; :meth:`component` and the properties
+    ``parametriser``, ``simulator``, ``learner`` and ``cost`` read it.
+    """
 
     path: str
     seed: int
@@ -105,13 +121,27 @@ class Config:
     max_budget: int
     workers: int
     space: SpaceConfig
-    parametriser: ComponentConfig
-    simulator: ComponentConfig
-    learner: ComponentConfig
-    cost: ComponentConfig
+    components: Mapping[str, ComponentConfig]
 
     def component(self, kind: str) -> ComponentConfig:
-        return getattr(self, kind)
+        """The table of plugin kind ``kind``."""
+        return self.components[kind]
+
+    @property
+    def parametriser(self) -> ComponentConfig:
+        return self.components["parametriser"]
+
+    @property
+    def simulator(self) -> ComponentConfig:
+        return self.components["simulator"]
+
+    @property
+    def learner(self) -> ComponentConfig:
+        return self.components["learner"]
+
+    @property
+    def cost(self) -> ComponentConfig:
+        return self.components["cost"]
 
     def to_dict(self) -> dict[str, Any]:
         """The normalised configuration (what the run directory records)."""
@@ -126,10 +156,11 @@ class Config:
                 "max_budget": self.max_budget,
             },
             "space": {
-                "dimensions": [{"name": d.name, "values": list(d.values)} for d in self.space.dimensions],
+                "dimensions": [{"name": d.name, "values": list(d.values)}
+                               for d in self.space.dimensions],
                 "distance": self.space.distance,
             },
-            **{k: self.component(k).to_dict() for k in KINDS},
+            **{k: self.component(k).to_dict() for k in NAMES},
         }
 
     def fingerprint(self) -> str:
@@ -139,12 +170,12 @@ class Config:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def with_overrides(self, *, seed: int | None = None, workers: int | None = None) -> Config:
-        from dataclasses import replace
-
+        """A copy with the command line's ``--seed`` and ``--workers`` put in."""
         changes: dict[str, Any] = {}
         if seed is not None:
             if seed < 0:
-                raise ConfigError("must be >= 0", key="--seed", value=seed, accepted=_RUN_KEYS["seed"])
+                raise ConfigError("must be >= 0", key="--seed", value=seed,
+                                  accepted=_RUN_KEYS["seed"])
             changes["seed"] = seed
         if workers is not None:
             if workers < 1:
@@ -175,86 +206,86 @@ def load_config(path: str | Path) -> Config:
 
 def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
     """Validate an already-parsed configuration mapping."""
-
-    def err(key: str, value: Any, message: str, accepted: str | None = None) -> ConfigError:
-        return ConfigError(message, file=path, key=key, value=value, accepted=accepted)
-
+    err = _ErrorAt(path)
     for key in data:
         if key not in _TOP_KEYS:
             raise err(key, None, "unknown table", ", ".join(_TOP_KEYS))
+    run = _parse_run(data.get("run", {}), err)
+    space = _parse_space(data.get("space"), err)
+    components = {kind.name: _parse_component(kind, data.get(kind.name), err) for kind in _KINDS}
+    return Config(path=path, **run, space=space, components=components)
 
-    run = data.get("run", {})
+
+@dataclass(frozen=True)
+class _ErrorAt:
+    """Makes the :class:`ConfigError` of one key of the file at ``path``."""
+
+    path: str
+
+    def __call__(self, key: str, value: Any, message: str,
+                 accepted: str | None = None) -> ConfigError:
+        return ConfigError(message, file=self.path, key=key, value=value, accepted=accepted)
+
+
+def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
+    """The ``[run]`` table's numbers, defaults filled in, as :class:`Config`'s keywords."""
     if not isinstance(run, Mapping):
         raise err("run", run, "must be a table", "[run]")
     for key in run:
         if key not in _RUN_KEYS:
             raise err(f"run.{key}", run[key], "unknown key", ", ".join(_RUN_KEYS))
 
-    def integer(key: str, default: Any, low: int) -> int:
+    def given(key: str, default: Any) -> Any:
         value = run.get(key, default)
         if value is None:
             raise err(f"run.{key}", None, "is required", _RUN_KEYS[key])
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise err(f"run.{key}", value, "must be an integer", _RUN_KEYS[key])
-        if value < low:
-            raise err(f"run.{key}", value, f"must be >= {low}", _RUN_KEYS[key])
         return value
 
-    def number(key: str, default: Any, low: float | None = None) -> float:
-        value = run.get(key, default)
-        if value is None:
-            raise err(f"run.{key}", None, "is required", _RUN_KEYS[key])
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-            raise err(f"run.{key}", value, "must be a finite number", _RUN_KEYS[key])
-        if low is not None and value < low:
-            raise err(f"run.{key}", value, f"must be >= {low:g}", _RUN_KEYS[key])
-        return float(value)
+    def whole(key: str, default: Any, low: int) -> int:
+        try:
+            return integer(key, given(key, default), low=low, accepted=_RUN_KEYS[key])
+        except OptionError as exc:
+            raise exc.located(err.path, prefix="run") from None
 
-    seed = integer("seed", 0, 0)
-    budget = integer("budget", None, 1)
-    initial_budget = integer("initial_budget", 2 * budget, 1)
-    scratch_budget = integer("scratch_budget", initial_budget, 1)
-    threshold = number("threshold", None)
-    growth = number("budget_growth", 1.0, 1.0)
-    max_budget = integer("max_budget", 4 * budget, 1)
+    def real(key: str, default: Any, low: float | None = None) -> float:
+        try:
+            return number(key, given(key, default), low=low, accepted=_RUN_KEYS[key])
+        except OptionError as exc:
+            raise exc.located(err.path, prefix="run") from None
+
+    seed = whole("seed", 0, 0)
+    budget = whole("budget", None, 1)
+    initial_budget = whole("initial_budget", 2 * budget, 1)
+    scratch_budget = whole("scratch_budget", initial_budget, 1)
+    threshold = real("threshold", None)
+    growth = real("budget_growth", 1.0, 1.0)
+    max_budget = whole("max_budget", 4 * budget, 1)
     if max_budget < budget:
-        raise err("run.max_budget", max_budget, f"must be >= run.budget ({budget})", _RUN_KEYS["max_budget"])
-    workers = integer("workers", 1, 1)
-
-    space = _parse_space(data.get("space"), err)
-
-    components = {}
-    for kind in KINDS:
-        table = data.get(kind)
-        if table is None:
-            if kind == "cost":
-                table = {"name": "linear"}
-            else:
-                raise err(kind, None, f"table [{kind}] is required", f"[{kind}] with name = \"...\"")
-        if not isinstance(table, Mapping):
-            raise err(kind, table, "must be a table", f"[{kind}] with name = \"...\"")
-        name = table.get("name")
-        if not isinstance(name, str) or not name:
-            raise err(f"{kind}.name", name, "must name a plugin", "see `acg plugins list`")
-        options = {k: v for k, v in table.items() if k != "name"}
-        components[kind] = ComponentConfig(kind, name, options)
-
-    return Config(
-        path=path,
-        seed=seed,
-        budget=budget,
-        initial_budget=initial_budget,
-        scratch_budget=scratch_budget,
-        threshold=threshold,
-        budget_growth=growth,
-        max_budget=max_budget,
-        workers=workers,
-        space=space,
-        **components,
-    )
+        raise err("run.max_budget", max_budget, f"must be >= run.budget ({budget})",
+                  _RUN_KEYS["max_budget"])
+    workers = whole("workers", 1, 1)
+    return {"seed": seed, "budget": budget, "initial_budget": initial_budget,
+            "scratch_budget": scratch_budget, "threshold": threshold, "budget_growth": growth,
+            "max_budget": max_budget, "workers": workers}
 
 
-def _parse_space(space: Any, err: Any) -> SpaceConfig:
+def _parse_component(kind: Kind, table: Any, err: _ErrorAt) -> ComponentConfig:
+    """The table of one plugin kind; a missing optional table names the kind's default."""
+    accepted = f'[{kind.name}] with name = "..."'
+    if table is None:
+        if kind.default is None:
+            raise err(kind.name, None, f"table [{kind.name}] is required", accepted)
+        table = {"name": kind.default}
+    if not isinstance(table, Mapping):
+        raise err(kind.name, table, "must be a table", accepted)
+    name = table.get("name")
+    if not isinstance(name, str) or not name:
+        raise err(f"{kind.name}.name", name, "must name a plugin", "see `acg plugins list`")
+    options = {k: v for k, v in table.items() if k != "name"}
+    return ComponentConfig(kind.name, name, options)
+
+
+def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
     if space is None:
         raise err("space", None, "table [space] is required", "[space] with initial and target")
     if not isinstance(space, Mapping):
@@ -271,51 +302,14 @@ def _parse_space(space: Any, err: Any) -> SpaceConfig:
     if not names:
         raise err("space.initial", None, "is required", _SPACE_KEYS["initial"])
     n_raw = space.get("n", 5)
-
-    dims = []
-    for name in names:
-        if name in values:
-            vals = values[name]
-            key = f"space.values.{name}"
-            if not isinstance(vals, list) or len(vals) < 2:
-                raise err(key, vals, "needs at least 2 values", _SPACE_KEYS["values"])
-            if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in vals):
-                raise err(key, vals, "values must be finite numbers", _SPACE_KEYS["values"])
-            if len(set(vals)) != len(vals):
-                raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
-            steps = [b - a for a, b in zip(vals, vals[1:])]
-            if not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
-                raise err(key, vals, "values must go monotonically from the initial to the target value",
-                          "an increasing or a decreasing list")
-            if isinstance(n_raw, Mapping) and name in n_raw:
-                raise err(f"space.n.{name}", n_raw[name], f"dimension '{name}' is given by space.values",
-                          "either space.n or space.values for a dimension, not both")
-            for end, point, idx in (("initial", initial, 0), ("target", target, -1)):
-                if name in point and float(point[name]) != float(vals[idx]):
-                    raise err(key, vals, f"must {'start' if idx == 0 else 'end'} with space.{end}.{name} = {point[name]}")
-            dims.append(Dimension(name, tuple(round(float(v), 10) for v in vals)))
-            continue
-        for end, point in (("initial", initial), ("target", target)):
-            if name not in point:
-                raise err(f"space.{end}.{name}", None, f"missing: dimension '{name}' needs both ends",
-                          "a number, or an explicit space.values list")
-        n = n_raw.get(name, 5) if isinstance(n_raw, Mapping) else n_raw
-        nkey = f"space.n.{name}" if isinstance(n_raw, Mapping) else "space.n"
-        if not isinstance(n, int) or isinstance(n, bool):
-            raise err(nkey, n, "must be an integer", _SPACE_KEYS["n"])
-        if n < 2:
-            raise err(nkey, n, "must be >= 2 (the initial and the target value)", _SPACE_KEYS["n"])
-        if n > MAX_TASKS:
-            raise err(nkey, n, "too many values", f"at most {MAX_TASKS} tasks in the whole space")
-        if initial[name] == target[name]:
-            raise err(f"space.target.{name}", target[name],
-                      f"equals space.initial.{name}; a constant belongs in the parametriser's options",
-                      "a value different from the initial one")
-        dims.append(Dimension.linspace(name, float(initial[name]), float(target[name]), n))
+    ends = (initial, target)
+    dims = [_listed_dimension(name, values[name], n_raw, ends, err) if name in values
+            else _spaced_dimension(name, n_raw, ends, err) for name in names]
     if isinstance(n_raw, Mapping):
         for name in n_raw:
             if name not in names:
-                raise err(f"space.n.{name}", n_raw[name], "not a dimension of the space", ", ".join(names))
+                raise err(f"space.n.{name}", n_raw[name], "not a dimension of the space",
+                          ", ".join(names))
     size = math.prod(len(d.values) for d in dims)
     if size > MAX_TASKS:
         raise err("space.n", n_raw, f"the space would hold {size} tasks",
@@ -326,16 +320,60 @@ def _parse_space(space: Any, err: Any) -> SpaceConfig:
     return SpaceConfig(tuple(dims), distance)
 
 
-def _point(value: Any, key: str, err: Any) -> dict[str, float]:
+def _listed_dimension(name: str, vals: Any, n_raw: Any,
+                      ends: tuple[dict[str, float], dict[str, float]],
+                      err: _ErrorAt) -> Dimension:
+    """A dimension given by ``space.values.<name>``."""
+    key = f"space.values.{name}"
+    if not isinstance(vals, list) or len(vals) < 2:
+        raise err(key, vals, "needs at least 2 values", _SPACE_KEYS["values"])
+    if not all(is_finite_number(v) for v in vals):
+        raise err(key, vals, "values must be finite numbers", _SPACE_KEYS["values"])
+    if len(set(vals)) != len(vals):
+        raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
+    steps = [b - a for a, b in itertools.pairwise(vals)]
+    if not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
+        raise err(key, vals, "values must go monotonically from the initial to the target value",
+                  "an increasing or a decreasing list")
+    if isinstance(n_raw, Mapping) and name in n_raw:
+        raise err(f"space.n.{name}", n_raw[name], f"dimension '{name}' is given by space.values",
+                  "either space.n or space.values for a dimension, not both")
+    for end, point, idx in (("initial", ends[0], 0), ("target", ends[1], -1)):
+        if name in point and float(point[name]) != float(vals[idx]):
+            verb = "start" if idx == 0 else "end"
+            raise err(key, vals, f"must {verb} with space.{end}.{name} = {point[name]}")
+    return Dimension(name, tuple(round(float(v), 10) for v in vals))
+
+
+def _spaced_dimension(name: str, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]],
+                      err: _ErrorAt) -> Dimension:
+    """A dimension of ``space.n`` equally spaced values from its initial to its target value."""
+    initial, target = ends
+    for end, point in (("initial", initial), ("target", target)):
+        if name not in point:
+            raise err(f"space.{end}.{name}", None, f"missing: dimension '{name}' needs both ends",
+                      "a number, or an explicit space.values list")
+    n = n_raw.get(name, 5) if isinstance(n_raw, Mapping) else n_raw
+    nkey = f"space.n.{name}" if isinstance(n_raw, Mapping) else "space.n"
+    if not is_integer(n):
+        raise err(nkey, n, "must be an integer", _SPACE_KEYS["n"])
+    if n < 2:
+        raise err(nkey, n, "must be >= 2 (the initial and the target value)", _SPACE_KEYS["n"])
+    if n > MAX_TASKS:
+        raise err(nkey, n, "too many values", f"at most {MAX_TASKS} tasks in the whole space")
+    if initial[name] == target[name]:
+        raise err(f"space.target.{name}", target[name],
+                  f"equals space.initial.{name}; a constant belongs in the parametriser's options",
+                  "a value different from the initial one")
+    return Dimension.linspace(name, float(initial[name]), float(target[name]), n)
+
+
+def _point(value: Any, key: str, err: _ErrorAt) -> dict[str, float]:
     if not isinstance(value, Mapping):
         raise err(key, value, "must be a table", "a table of parameter = number")
     out = {}
     for name, v in value.items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        if not is_finite_number(v):
             raise err(f"{key}.{name}", v, "must be a finite number", "a number")
         out[name] = float(v)
     return out
-
-
-def task_of(params: Mapping[str, float]) -> Task:
-    return Task.of(params)

@@ -8,6 +8,7 @@ import typer
 
 from ..components import build_components, probe_environments
 from ..config import load_config
+from ..plugin.kinds import NAMES
 from . import user_errors
 
 __all__ = ["app"]
@@ -29,9 +30,9 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     typer.echo(f"{config}: ok")
     typer.echo(f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
                f"target {space.target.label}")
-    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, threshold {cfg.threshold:g}, "
-               f"seed {cfg.seed}")
-    for kind in ("parametriser", "simulator", "learner", "cost"):
+    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
+               f"threshold {cfg.threshold:g}, seed {cfg.seed}")
+    for kind in NAMES:
         c = cfg.component(kind)
         opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))

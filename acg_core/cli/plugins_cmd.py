@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import tempfile
-from typing import Annotated, Any, Optional
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -12,7 +15,8 @@ from rich.table import Table
 
 from ..config import load_config
 from ..errors import PluginError
-from ..plugin.manager import KINDS, get_plugin_manager
+from ..plugin.kinds import NAMES
+from ..plugin.manager import get_plugin_manager
 from . import user_errors
 
 __all__ = ["app"]
@@ -22,7 +26,9 @@ app = typer.Typer(help="List and check installed plugins.", no_args_is_help=True
 
 @app.command("list")
 @user_errors
-def list_plugins(as_json: Annotated[bool, typer.Option("--json", help="machine-readable output")] = False) -> None:
+def list_plugins(
+    as_json: Annotated[bool, typer.Option("--json", help="machine-readable output")] = False,
+) -> None:
     """Every component: kind, name, providing plugin, distribution and version."""
     pm = get_plugin_manager()
     comps = pm.components()
@@ -65,59 +71,105 @@ def _physics_for(sim: Any, config: str | None, sim_name: str) -> tuple[Any, str]
     return None, ""
 
 
+#: one contract check, ready to run: (its name, a call without arguments)
+Check = tuple[str, Callable[[], object]]
+
+
+def _parametriser_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from ..testing import checks
+
+    return [(c.__name__, partial(c, comp)) for c in checks.PARAMETRISER_CHECKS]
+
+
+def _simulator_checks(comp: Any, name: str, config: str | None,
+                      budget: int) -> list[Check] | None:
+    from ..testing import checks
+
+    physics, source = _physics_for(comp, config, name)
+    if physics is None:
+        typer.echo("  skipped: no physics to build an environment from; pass --config")
+        return None
+    typer.echo(f"  physics: {source}")
+    return [(c.__name__, partial(c, comp, physics)) for c in checks.SIMULATOR_CHECKS]
+
+
+def _learner_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from .. import testing
+    from ..testing import learner_checks
+
+    factory = testing.point_mass_factory()
+    workdir = Path(tempfile.mkdtemp(prefix="acg-check-"))
+    return [(c.__name__, partial(c, comp, factory, workdir, budget, 0.0))
+            for c in learner_checks.LEARNER_CHECKS]
+
+
+def _cost_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from ..testing import learner_checks
+
+    return [(c.__name__, partial(c, comp)) for c in learner_checks.COST_CHECKS]
+
+
+#: plugin kind -> the contract checks of ``acg_core.testing`` for one of its components
+#: (``None``: skipped, and the reason said)
+_CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = {
+    "parametriser": _parametriser_checks,
+    "simulator": _simulator_checks,
+    "learner": _learner_checks,
+    "cost": _cost_checks,
+}
+
+
+def _run(checks: list[Check]) -> int:
+    """Run ``checks``, one line each; the number that failed."""
+    failures = 0
+    for check_name, run in checks:
+        try:
+            run()
+        except AssertionError as exc:
+            failures += 1
+            typer.echo(f"  FAIL {check_name}: {exc}")
+        except Exception as exc:  # a crash is a failed check too, reported, not a traceback
+            failures += 1
+            typer.echo(f"  FAIL {check_name}: {type(exc).__name__}: {exc}")
+        else:
+            typer.echo(f"  ok   {check_name}")
+    return failures
+
+
 @app.command("check")
 @user_errors
-def check(name: Annotated[str, typer.Argument(help="component name (every kind that has it is checked)")],
-          kind: Annotated[Optional[str], typer.Option("--kind", help=f"only this kind: {', '.join(KINDS)}")] = None,
-          config: Annotated[Optional[str], typer.Option("--config", help="take options and physics from this config")] = None,
-          budget: Annotated[int, typer.Option("--budget", help="timesteps per learner check attempt")] = 300) -> None:
+def check(
+    name: Annotated[str, typer.Argument(
+        help="component name (every kind that has it is checked)")],
+    kind: Annotated[str | None, typer.Option(
+        "--kind", help=f"only this kind: {', '.join(NAMES)}")] = None,
+    config: Annotated[str | None, typer.Option(
+        "--config", help="take options and physics from this config")] = None,
+    budget: Annotated[int, typer.Option(
+        "--budget", help="timesteps per learner check attempt")] = 300,
+) -> None:
     """Run the contract checks of acg_core.testing on an installed component."""
-    from .. import testing
-    from ..testing import checks, learner_checks
-
     pm = get_plugin_manager()
-    kinds = [kind] if kind else [k for k in KINDS if name in pm.names(k)]
-    if kind and kind not in KINDS:
-        raise PluginError(f"unknown kind {kind!r} (accepted: {', '.join(KINDS)})")
+    kinds = [kind] if kind else [k for k in NAMES if name in pm.names(k)]
+    if kind and kind not in NAMES:
+        raise PluginError(f"unknown kind {kind!r} (accepted: {', '.join(NAMES)})")
     if not kinds:
         every = sorted({c.name for c in pm.components()})
         raise PluginError(f"no component named {name!r} (available: {', '.join(every)})")
     options: dict[str, dict[str, Any]] = {}
     if config:
         cfg = load_config(config)
-        options = {k: cfg.component(k).options for k in KINDS if cfg.component(k).name == name}
+        options = {k: cfg.component(k).options for k in NAMES if cfg.component(k).name == name}
     failures = 0
     for k in kinds:
         comp = pm.create(k, name, options.get(k, {}))
         typer.echo(f"{k} '{name}' ({pm.get(k, name).plugin}, {pm.get(k, name).distribution}):")
-        if k == "parametriser":
-            runs = [(c.__name__, lambda c=c: c(comp)) for c in checks.PARAMETRISER_CHECKS]
-        elif k == "simulator":
-            physics, source = _physics_for(comp, config, name)
-            if physics is None:
-                typer.echo("  skipped: no physics to build an environment from; pass --config")
-                continue
-            typer.echo(f"  physics: {source}")
-            runs = [(c.__name__, lambda c=c: c(comp, physics)) for c in checks.SIMULATOR_CHECKS]
-        elif k == "learner":
-            factory = testing.point_mass_factory()
-            workdir = tempfile.mkdtemp(prefix="acg-check-")
-            from pathlib import Path
-
-            runs = [(c.__name__, lambda c=c: c(comp, factory, Path(workdir), budget, 0.0))
-                    for c in learner_checks.LEARNER_CHECKS]
-        else:
-            runs = [(c.__name__, lambda c=c: c(comp)) for c in learner_checks.COST_CHECKS]
-        for check_name, run in runs:
-            try:
-                run()
-            except AssertionError as exc:
-                failures += 1
-                typer.echo(f"  FAIL {check_name}: {exc}")
-            except Exception as exc:  # a crash is a failed check too, reported, not a traceback
-                failures += 1
-                typer.echo(f"  FAIL {check_name}: {type(exc).__name__}: {exc}")
-            else:
-                typer.echo(f"  ok   {check_name}")
+        make = _CHECKS.get(k)
+        if make is None:
+            typer.echo(f"  skipped: acg_core.testing has no contract checks for a {k}")
+            continue
+        checks = make(comp, name, config, budget)
+        if checks is not None:
+            failures += _run(checks)
     typer.echo(f"{failures} failed" if failures else "all checks passed")
     raise typer.Exit(1 if failures else 0)

@@ -4,17 +4,18 @@ called X?".
 It wraps :class:`pluggy.PluginManager`, honours ``ACG_DISABLE_PLUGIN_AUTOLOAD`` and
 ``ACG_BLOCK_PLUGINS``, calls ``check_pending()`` so a misspelt hook fails loudly, and keeps
 going when one plugin fails to import (the failure is recorded, named, and shown by
-``acg plugins list``).
+``acg plugins list``). The kinds it knows are the records of :mod:`acg_core.plugin.kinds`;
+each plugin's hook receives a :class:`~acg_core.plugin.registry.Registry` (re-exported here,
+where it used to live).
 """
 
 from __future__ import annotations
 
 import importlib.metadata as md
+import inspect
 import os
-import re
-import sys
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,44 +23,19 @@ import pluggy
 
 from ..errors import AcgError, OptionError, PluginError
 from . import PROJECT
-from .spec import HOOKS
+from . import spec as hookspecs
+from .kinds import KINDS as _KINDS
+from .kinds import NAMES, get_kind
+from .registry import Component, Registry
 
-__all__ = ["Component", "LoadFailure", "Registry", "PluginManager", "KINDS", "get_plugin_manager"]
+__all__ = ["KINDS", "Component", "LoadFailure", "PluginManager", "Registry", "get_plugin_manager"]
 
-KINDS = tuple(HOOKS)
+#: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
+KINDS = NAMES
 ENV_DISABLE = "ACG_DISABLE_PLUGIN_AUTOLOAD"
 ENV_BLOCK = "ACG_BLOCK_PLUGINS"
-_NAME = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")
-
-
-@dataclass(frozen=True)
-class Component:
-    """One registered component.
-
-    :param kind: ``parametriser``, ``simulator``, ``learner`` or ``cost``.
-    :param name: what a config's ``name`` key refers to.
-    :param factory: called with the config's options; returns the component.
-    :param plugin: the plugin (entry-point name or registered name) that registered it.
-    :param distribution: the distribution that provides the plugin, with ``version``.
-    """
-
-    kind: str
-    name: str
-    factory: Callable[..., Any]
-    description: str
-    plugin: str
-    distribution: str
-    version: str
-
-    def to_dict(self) -> dict[str, str]:
-        return {
-            "kind": self.kind,
-            "name": self.name,
-            "description": self.description,
-            "plugin": self.plugin,
-            "distribution": self.distribution,
-            "version": self.version,
-        }
+#: the parameter kinds an option (a keyword argument) can bind to
+_KEYWORD = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
 
 
 @dataclass(frozen=True)
@@ -71,37 +47,6 @@ class LoadFailure:
     error: str
 
 
-class Registry:
-    """What a registration hook receives: ``register.add(name, factory, description=...)``."""
-
-    def __init__(self, kind: str) -> None:
-        self.kind = kind
-        self._plugin = "?"
-        self._dist = ("?", "?")
-        self.entries: list[Component] = []
-
-    def add(self, name: str, factory: Callable[..., Any], *, description: str = "") -> None:
-        """Register ``factory`` under ``name`` for this registry's plugin kind.
-
-        :param name: lower-case, digits, ``-``, ``_`` or ``.``; unique per kind.
-        :param factory: ``factory(**options)`` returns the component (often the class itself).
-        :param description: one line shown by ``acg plugins list``.
-        """
-        if not isinstance(name, str) or not _NAME.match(name):
-            raise PluginError(
-                f"plugin '{self._plugin}' registers a {self.kind} with an invalid name {name!r} "
-                "(accepted: lower-case letters, digits, '-', '_', '.')"
-            )
-        if not callable(factory):
-            raise PluginError(f"plugin '{self._plugin}': {self.kind} '{name}' factory is not callable")
-        doc = description or (factory.__doc__ or "").strip().splitlines()[0:1]
-        if isinstance(doc, list):
-            doc = doc[0] if doc else ""
-        self.entries.append(
-            Component(self.kind, name, factory, doc, self._plugin, self._dist[0], self._dist[1])
-        )
-
-
 class PluginManager:
     """Loads plugins and looks components up by kind and name.
 
@@ -111,8 +56,6 @@ class PluginManager:
     """
 
     def __init__(self, autoload: bool | None = None, block: Iterable[str] | None = None) -> None:
-        from . import spec as hookspecs
-
         self._pm = pluggy.PluginManager(PROJECT)
         self._pm.add_hookspecs(hookspecs)
         if autoload is None:
@@ -162,46 +105,50 @@ class PluginManager:
     def _collect(self) -> dict[str, dict[str, list[Component]]]:
         if self._components is not None:
             return self._components
-        found: dict[str, dict[str, list[Component]]] = {k: {} for k in KINDS}
-        for kind, hook_name in HOOKS.items():
-            hook = getattr(self._pm.hook, hook_name)
+        found: dict[str, dict[str, list[Component]]] = {k.name: {} for k in _KINDS}
+        for kind in _KINDS:
+            hook = getattr(self._pm.hook, kind.hook)
             for hookimpl in hook.get_hookimpls():
-                registry = Registry(kind)
-                registry._plugin = hookimpl.plugin_name
-                registry._dist = self._dists.get(hookimpl.plugin_name, ("?", "?"))
-                try:
-                    hookimpl.function(register=registry)
-                except AcgError as exc:
-                    self.failures.append(LoadFailure(hookimpl.plugin_name, registry._dist[0], str(exc)))
-                    continue
-                except Exception as exc:
-                    self.failures.append(
-                        LoadFailure(hookimpl.plugin_name, registry._dist[0], _one_line(exc))
-                    )
-                    continue
-                for comp in registry.entries:
-                    found[kind].setdefault(comp.name, []).append(comp)
+                registry = self._call(hookimpl, kind.name)
+                for comp in registry.entries if registry else ():
+                    found[kind.name].setdefault(comp.name, []).append(comp)
         self._components = found
         return found
+
+    def _call(self, hookimpl: pluggy.HookImpl, kind: str) -> Registry | None:
+        """Call one plugin's registration hook; ``None`` (and a recorded failure) when it
+        raises, so that one broken plugin does not hide the others."""
+        plugin = hookimpl.plugin_name
+        distribution, version = self._dists.get(plugin, ("?", "?"))
+        registry = Registry(kind, plugin, distribution, version)
+        try:
+            hookimpl.function(register=registry)
+        except AcgError as exc:
+            self.failures.append(LoadFailure(plugin, distribution, str(exc)))
+            return None
+        except Exception as exc:
+            self.failures.append(LoadFailure(plugin, distribution, _one_line(exc)))
+            return None
+        return registry
 
     def components(self, kind: str | None = None) -> list[Component]:
         """Every registered component (of ``kind``), sorted by kind and name; names that two
         plugins registered appear twice."""
         found = self._collect()
-        out = []
-        for k in KINDS if kind is None else (kind,):
+        out: list[Component] = []
+        for k in NAMES if kind is None else (kind,):
             for name in sorted(found[k]):
                 out.extend(found[k][name])
         return out
 
     def names(self, kind: str) -> list[str]:
+        """The names registered for ``kind``, sorted."""
         return sorted(self._collect()[kind])
 
     def get(self, kind: str, name: str) -> Component:
         """The component ``name`` of ``kind``; :class:`PluginError` when it is unknown (listing
         the available names) or registered by more than one plugin."""
-        if kind not in KINDS:
-            raise PluginError(f"unknown plugin kind {kind!r} (accepted: {', '.join(KINDS)})")
+        get_kind(kind)  # an unknown kind is a PluginError listing the kinds
         found = self._collect()[kind]
         if name not in found:
             available = ", ".join(sorted(found)) or "none installed"
@@ -216,39 +163,57 @@ class PluginManager:
                               f"block one with {ENV_BLOCK}")
         return found[name][0]
 
-    def create(self, kind: str, name: str, options: dict[str, Any] | None = None) -> Any:
+    def create(self, kind: str, name: str, options: Mapping[str, Any] | None = None) -> Any:
         """Construct component ``name`` of ``kind`` with ``options``.
 
-        Unknown options the factory does not accept become an :class:`OptionError`.
+        The options are checked against the factory's signature before it is called: one it
+        does not accept is an :class:`OptionError` naming the key and the accepted options. A
+        factory taking ``**options`` receives every option and checks them itself.
+
+        :raises OptionError: for an option the factory's signature does not accept, or one the
+            factory rejects.
+        :raises PluginError: when the factory fails in any other way (one line, no traceback).
         """
         comp = self.get(kind, name)
-        options = dict(options or {})
+        given = dict(options or {})
+        unknown = _unknown_option(comp.factory, given)
+        if unknown is not None:
+            raise OptionError(f"unknown option of {kind} '{name}'", key=unknown,
+                              value=given[unknown], accepted=_parameters(comp.factory))
         try:
-            return comp.factory(**options)
+            return comp.factory(**given)
         except AcgError:
             raise
         except TypeError as exc:
-            match = re.search(r"unexpected keyword argument '([^']+)'", str(exc))
-            if match:
-                key = match.group(1)
-                raise OptionError(f"unknown option of {kind} '{name}'", key=key,
-                                  value=options.get(key), accepted=_parameters(comp.factory)) from None
             raise PluginError(f"{kind} '{name}' ({comp.plugin}) rejected its options "
-                              f"{options!r}: {_one_line(exc)}") from None
+                              f"{given!r}: {_one_line(exc)}") from None
         except Exception as exc:  # a plugin's own bug or check: one line, not a traceback
-            raise PluginError(f"{kind} '{name}' ({comp.plugin}) could not be created with options "
-                              f"{options!r}: {_one_line(exc)}") from None
+            raise PluginError(f"{kind} '{name}' ({comp.plugin}) could not be created with "
+                              f"options {given!r}: {_one_line(exc)}") from None
+
+
+def _unknown_option(factory: Callable[..., Any], options: Mapping[str, Any]) -> str | None:
+    """The first key of ``options`` that ``factory``'s signature cannot take as a keyword
+    argument; ``None`` when it takes them all (or takes ``**kwargs``, or has no signature)."""
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # a builtin without a signature: let the call decide
+        return None
+    try:
+        signature.bind_partial(**options)
+    except TypeError:
+        keywords = {n for n, p in signature.parameters.items() if p.kind in _KEYWORD}
+        return next((key for key in options if key not in keywords), None)
+    return None
 
 
 def _parameters(factory: Callable[..., Any]) -> str:
     """The keyword options a factory accepts, for an "unknown option" message."""
-    import inspect
-
     try:
         params = inspect.signature(factory).parameters.values()
     except (TypeError, ValueError):
         return "see the plugin's documentation"
-    names = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    names = [p.name for p in params if p.kind in _KEYWORD]
     return ", ".join(names) or "none"
 
 
@@ -276,18 +241,9 @@ def _distribution_of(module: str) -> tuple[str, str]:
 _default: PluginManager | None = None
 
 
-def get_plugin_manager(refresh: bool = False) -> PluginManager:
+def get_plugin_manager() -> PluginManager:
     """The process-wide plugin manager (created on first use)."""
     global _default
-    if _default is None or refresh:
+    if _default is None:
         _default = PluginManager()
     return _default
-
-
-def _reset_for_tests() -> None:
-    global _default
-    _default = None
-
-
-if sys.version_info < (3, 11):  # pragma: no cover
-    raise RuntimeError("acg needs Python >= 3.11")

@@ -1,23 +1,23 @@
 """Hook specifications. Every hook name starts with ``acg_``.
 
 Each registration hook is called once, when the plugin manager is first asked for a component,
-with a :class:`~acg_core.plugin.manager.Registry` for one plugin kind. Return values are ignored.
+with a :class:`~acg_core.plugin.registry.Registry` for one plugin kind. Return values are
+ignored. Each hook belongs to one record of :data:`acg_core.plugin.kinds.KINDS`, which names
+the kind, its interface and its config table; a meta test keeps the two in step.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from . import hookspec
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .manager import Registry
+from .kinds import KINDS
+from .registry import Registry
 
 __all__ = [
+    "HOOKS",
+    "acg_register_costs",
+    "acg_register_learners",
     "acg_register_parametrisers",
     "acg_register_simulators",
-    "acg_register_learners",
-    "acg_register_costs",
 ]
 
 
@@ -66,10 +66,5 @@ def acg_register_costs(register: Registry) -> None:
     """
 
 
-#: plugin kind -> the hook that registers it
-HOOKS = {
-    "parametriser": "acg_register_parametrisers",
-    "simulator": "acg_register_simulators",
-    "learner": "acg_register_learners",
-    "cost": "acg_register_costs",
-}
+#: plugin kind -> the hook that registers it (read from :data:`~acg_core.plugin.kinds.KINDS`)
+HOOKS: dict[str, str] = {k.name: k.hook for k in KINDS}

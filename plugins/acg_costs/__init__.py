@@ -6,7 +6,7 @@ import math
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import Attempt, CostFunction
-from acg_core.plugin import impl
+from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
 
 __all__ = ["LinearCost", "acg_register_costs"]
@@ -44,6 +44,6 @@ class LinearCost(CostFunction):
 
 
 @impl
-def acg_register_costs(register) -> None:  # type: ignore[no-untyped-def]
+def acg_register_costs(register: Registry) -> None:
     register.add("linear", LinearCost,
                  description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) (paper's cost, alpha<0)")

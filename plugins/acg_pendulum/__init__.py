@@ -20,31 +20,25 @@ presets and the reward are documented in ``docs/pendulum.md``.
 
 from __future__ import annotations
 
-import os
-from typing import Any
+from acg_core.plugin import Registry, impl
 
-# MuJoCo picks its OpenGL platform when it is first imported; offscreen rendering on a machine
-# without a display needs EGL (the default, GLFW, needs a display). Only when nothing is set.
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
-
-from acg_core.plugin import impl  # noqa: E402
-
-from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants  # noqa: E402
-from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv  # noqa: E402
-from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid  # noqa: E402
-from .simulators import MujocoSimulator, PybulletSimulator  # noqa: E402
+# first: sets MUJOCO_GL=egl on a machine without a display, before anything imports MuJoCo
+from . import _gl  # noqa: F401
+from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants
+from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv
+from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid
+from .simulators import MujocoSimulator, PybulletSimulator
 
 __all__ = [
+    "DEFAULT_PRESET",
     "ENV_ID",
     "OBSERVATION_NAMES",
     "PAPER_VALUES",
     "PARAMETERS",
     "PRESETS",
-    "DEFAULT_PRESET",
     "DoubleInvertedPendulumEnv",
-    "PendulumParametriser",
     "MujocoSimulator",
+    "PendulumParametriser",
     "PybulletSimulator",
     "paper_grid",
     "register_env",
@@ -68,14 +62,14 @@ register_env()
 
 
 @impl
-def acg_register_parametrisers(register: Any) -> None:
+def acg_register_parametrisers(register: Registry) -> None:
     register.add("pendulum", PendulumParametriser,
                  description="double inverted pendulum on a cart; pole lengths (and any "
                              "constant) as dimensions; presets roboschool, gymnasium")
 
 
 @impl
-def acg_register_simulators(register: Any) -> None:
+def acg_register_simulators(register: Registry) -> None:
     register.add("mujoco", MujocoSimulator,
                  description="acg/DoubleInvertedPendulum-v0 on MuJoCo (model built in memory)")
     register.add("pybullet", PybulletSimulator,

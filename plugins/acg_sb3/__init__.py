@@ -13,25 +13,25 @@ from __future__ import annotations
 
 from typing import Any
 
-from acg_core.plugin import impl
+from acg_core.plugin import Registry, impl
 
 from .learner import REPLAY_SUFFIX, DDPGLearner, SACLearner, SB3Learner, TD3Learner
 from .options import ACG_OPTIONS, ALGORITHM_DEFAULTS
 
 __all__ = [
-    "SB3Learner",
-    "DDPGLearner",
-    "TD3Learner",
-    "SACLearner",
     "ACG_OPTIONS",
     "ALGORITHM_DEFAULTS",
     "REPLAY_SUFFIX",
+    "DDPGLearner",
+    "SACLearner",
+    "SB3Learner",
+    "TD3Learner",
     "acg_register_learners",
 ]
 
 
 @impl
-def acg_register_learners(register: Any) -> None:
+def acg_register_learners(register: Registry) -> None:
     """Register ``ddpg``, ``td3`` and ``sac``."""
     register.add("ddpg", DDPGLearner,
                  description="DDPG over Stable-Baselines3 (torch) or SBX (backend='jax'); the default")

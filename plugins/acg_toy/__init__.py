@@ -18,7 +18,7 @@ transfer reads its prior task from the prior's file.
 
 from __future__ import annotations
 
-from acg_core.plugin import impl
+from acg_core.plugin import Registry, impl
 
 from .learner import ToyLearner
 from .parametriser import ToyParametriser, ToySimulator
@@ -27,15 +27,15 @@ __all__ = ["ToyLearner", "ToyParametriser", "ToySimulator"]
 
 
 @impl
-def acg_register_parametrisers(register) -> None:  # type: ignore[no-untyped-def]
+def acg_register_parametrisers(register: Registry) -> None:
     register.add("toy", ToyParametriser, description="synthetic family: any dimensions in [low, high]")
 
 
 @impl
-def acg_register_simulators(register) -> None:  # type: ignore[no-untyped-def]
+def acg_register_simulators(register: Registry) -> None:
     register.add("toy", ToySimulator, description="a 1-D point mass whose mass grows with the task")
 
 
 @impl
-def acg_register_learners(register) -> None:  # type: ignore[no-untyped-def]
+def acg_register_learners(register: Registry) -> None:
     register.add("toy", ToyLearner, description="analytic learner: timesteps from (prior, task)")

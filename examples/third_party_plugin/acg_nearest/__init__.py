@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import Attempt, CostFunction
-from acg_core.plugin import impl
+from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
 
 __all__ = ["NearestCost"]
@@ -31,5 +31,5 @@ class NearestCost(CostFunction):
 
 
 @impl
-def acg_register_costs(register) -> None:  # type: ignore[no-untyped-def]
+def acg_register_costs(register: Registry) -> None:
     register.add("nearest", NearestCost, description="greedy: the solved task nearest the target")

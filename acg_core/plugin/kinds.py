@@ -1,0 +1,73 @@
+"""The plugin kinds: the one place a kind is declared.
+
+Every other module -- the config loader, the plugin manager, the hook specifications'
+consumers, :mod:`acg_core.components` and the CLI -- reads :data:`KINDS`. Adding a kind means
+adding one :class:`Kind` record here, its hook specification in :mod:`acg_core.plugin.spec`
+and its interface in :mod:`acg_core.interfaces`; a meta test checks that the records and the
+hook specifications agree.
+
+This module imports only :mod:`acg_core.interfaces` (which imports no plugin code and no heavy
+library), so the config loader can read it cheaply.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from ..errors import PluginError
+from ..interfaces import CostFunction, Learner, Parametriser, Simulator
+
+__all__ = ["KINDS", "NAMES", "Kind", "get_kind"]
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One plugin kind.
+
+    :param name: the kind's name; also the name of its config table (``[learner]``).
+    :param hook: the registration hook's name (starts with ``acg_``).
+    :param interface: the class every component of this kind must be an instance of.
+    :param description: one line saying what a component of this kind does.
+    :param default: the component used when the config has no table of this kind; ``None``
+        when the table is required.
+    """
+
+    name: str
+    hook: str
+    interface: type
+    description: str
+    default: str | None = None
+
+    @property
+    def optional(self) -> bool:
+        """Whether a config may leave this kind's table out (``default`` is then used)."""
+        return self.default is not None
+
+
+#: Every plugin kind, in the order the config, the manager and ``acg plugins list`` use.
+KINDS: tuple[Kind, ...] = (
+    Kind("parametriser", "acg_register_parametrisers", Parametriser,
+         "names a task family's parameters and turns a task into physics constants"),
+    Kind("simulator", "acg_register_simulators", Simulator,
+         "builds a gymnasium environment for a task's physics on one backend"),
+    Kind("learner", "acg_register_learners", Learner,
+         "trains a policy on a task within a budget, from scratch or from a prior"),
+    Kind("cost", "acg_register_costs", CostFunction,
+         "scores a solved attempt; the minimum is chosen", default="linear"),
+)
+
+#: The kinds' names, in order.
+NAMES: tuple[str, ...] = tuple(k.name for k in KINDS)
+
+_BY_NAME: Mapping[str, Kind] = {k.name: k for k in KINDS}
+
+
+def get_kind(name: str) -> Kind:
+    """The record of kind ``name``; :class:`PluginError` listing the kinds when it is unknown."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise PluginError(
+            f"unknown plugin kind {name!r} (accepted: {', '.join(NAMES)})"
+        ) from None
