@@ -25,18 +25,18 @@ from .contracts import CostContract, LearnerContract, ParametriserContract, Simu
 from .learner_checks import COST_CHECKS, LEARNER_CHECKS, check_cost, check_learner
 
 __all__ = [
-    "check_parametriser",
-    "check_simulator",
-    "check_learner",
-    "check_cost",
-    "ParametriserContract",
-    "SimulatorContract",
-    "LearnerContract",
-    "CostContract",
+    "COST_CHECKS",
+    "LEARNER_CHECKS",
     "PARAMETRISER_CHECKS",
     "SIMULATOR_CHECKS",
-    "LEARNER_CHECKS",
-    "COST_CHECKS",
+    "CostContract",
+    "LearnerContract",
+    "ParametriserContract",
     "PointMassSimulator",
+    "SimulatorContract",
+    "check_cost",
+    "check_learner",
+    "check_parametriser",
+    "check_simulator",
     "point_mass_factory",
 ]

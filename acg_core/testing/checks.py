@@ -23,11 +23,11 @@ from ..interfaces import (
 from ..task import Task
 
 __all__ = [
-    "check_parametriser",
-    "check_simulator",
     "PARAMETRISER_CHECKS",
     "SIMULATOR_CHECKS",
     "PointMassSimulator",
+    "check_parametriser",
+    "check_simulator",
     "point_mass_factory",
 ]
 

@@ -24,7 +24,7 @@ from typing import Any
 from ..interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
 from . import checks, learner_checks
 
-__all__ = ["ParametriserContract", "SimulatorContract", "LearnerContract", "CostContract"]
+__all__ = ["CostContract", "LearnerContract", "ParametriserContract", "SimulatorContract"]
 
 
 class ParametriserContract:

@@ -20,7 +20,7 @@ from ..interfaces import (
 from ..task import Dimension, Task, TaskSpace
 from .checks import _fail
 
-__all__ = ["check_learner", "check_cost", "LEARNER_CHECKS", "COST_CHECKS"]
+__all__ = ["COST_CHECKS", "LEARNER_CHECKS", "check_cost", "check_learner"]
 
 _UNREACHABLE = 1e12
 

@@ -24,13 +24,13 @@ from acg_core.errors import OptionError
 from acg_core.interfaces import ParameterSpec
 
 __all__ = [
-    "PARAMETERS",
-    "INTEGER_PARAMETERS",
     "CHOICES",
-    "PRESETS",
     "DEFAULT_PRESET",
-    "REFERENCE_HEIGHT",
+    "INTEGER_PARAMETERS",
+    "PARAMETERS",
     "PENALTY_HEIGHT",
+    "PRESETS",
+    "REFERENCE_HEIGHT",
     "TERMINATION_HEIGHT",
     "Rod",
     "check_constant",

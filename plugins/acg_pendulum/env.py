@@ -47,12 +47,12 @@ from .constants import (
 )
 
 __all__ = [
-    "Backend",
-    "DoubleInvertedPendulumEnv",
     "BACKENDS",
     "BACKEND_OPTIONS",
-    "OBSERVATION_NAMES",
     "ENV_ID",
+    "OBSERVATION_NAMES",
+    "Backend",
+    "DoubleInvertedPendulumEnv",
 ]
 
 ENV_ID = "acg/DoubleInvertedPendulum-v0"

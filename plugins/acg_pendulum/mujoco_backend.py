@@ -19,7 +19,7 @@ from acg_core.errors import OptionError
 
 from .constants import rods
 
-__all__ = ["MujocoBackend", "build_spec", "INTEGRATORS"]
+__all__ = ["INTEGRATORS", "MujocoBackend", "build_spec"]
 
 INTEGRATORS = {
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,

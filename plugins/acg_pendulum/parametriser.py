@@ -31,7 +31,7 @@ from .constants import (
     resolve_constants,
 )
 
-__all__ = ["PendulumParametriser", "PAPER_VALUES", "DEFAULT_DIMENSIONS", "paper_grid"]
+__all__ = ["DEFAULT_DIMENSIONS", "PAPER_VALUES", "PendulumParametriser", "paper_grid"]
 
 #: The paper's grid: each pole length takes these values (25 tasks, 0.3-0.3 to 1.1-1.1).
 PAPER_VALUES = (0.3, 0.5, 0.7, 0.9, 1.1)

@@ -17,7 +17,7 @@ from acg_core.interfaces import Simulator
 
 from .env import ENV_ID
 
-__all__ = ["MujocoSimulator", "PybulletSimulator", "make_env", "INTEGRATOR_NAMES"]
+__all__ = ["INTEGRATOR_NAMES", "MujocoSimulator", "PybulletSimulator", "make_env"]
 
 #: MuJoCo integrators (:data:`acg_pendulum.mujoco_backend.INTEGRATORS`, named without
 #: importing mujoco).

@@ -13,7 +13,7 @@ from acg_core.errors import OptionError
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
 from acg_core.task import Task
 
-__all__ = ["ToyLearner", "POLICY_SUFFIX"]
+__all__ = ["POLICY_SUFFIX", "ToyLearner"]
 
 POLICY_SUFFIX = ".toy.json"
 _NUMBERS = ("scratch_base", "scratch_per_unit", "transfer_base", "transfer_per_unit", "power",

@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from acg_pendulum import DoubleInvertedPendulumEnv, PendulumParametriser, paper_grid
-from acg_core.task import Task
 from acg_pendulum.linear import linearise, lqr_gain
+
+from acg_core.task import Task
 
 THRESHOLD = 9100.0  # pybullet_envs' reward threshold for its 1000-step episodes
 BEST = 1000 * (10.0 - 0.64)

@@ -85,7 +85,7 @@ def test_at_rest_upright_reward_and_termination_are_the_same_on_every_task(backe
 def test_termination_is_at_the_same_fraction_of_the_height(backend: str, fraction: float,
                                                            ends: bool) -> None:
     """Gymnasium ends at ``y ≤ 1`` for a 1.2 m pendulum: here at 5/6 of ``L1 + L2``."""
-    assert TERMINATION_HEIGHT / REFERENCE_HEIGHT == pytest.approx(5 / 6)
+    assert pytest.approx(5 / 6) == TERMINATION_HEIGHT / REFERENCE_HEIGHT
     for task in CORNERS:
         env = _env(backend, task)
         angle = float(np.arccos(fraction))  # both poles tilted together: tip at fraction · H
