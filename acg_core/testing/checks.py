@@ -11,7 +11,7 @@ import json
 import math
 import pickle
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from ..errors import OptionError
 from ..interfaces import (
@@ -21,6 +21,9 @@ from ..interfaces import (
     Simulator,
 )
 from ..task import Task
+
+if TYPE_CHECKING:  # gymnasium is imported when an environment is made
+    from .envs import PointMassEnv
 
 __all__ = [
     "PARAMETRISER_CHECKS",
@@ -137,7 +140,7 @@ def _rollout(env: Any, seed: int, steps: int) -> list[Any]:
 
     obs, _ = env.reset(seed=seed)
     env.action_space.seed(seed)
-    trace = [np.asarray(obs).copy()]
+    trace: list[Any] = [np.asarray(obs).copy()]
     for _ in range(steps):
         obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
         trace.append((np.asarray(obs).copy(), float(reward)))
@@ -168,10 +171,10 @@ def check_env_deterministic(sim: Simulator, physics: Mapping[str, Any]) -> None:
     finally:
         a.close()
         b.close()
-    for x, y in zip(ta, tb):
+    for x, y in zip(ta, tb, strict=True):  # _rollout always returns steps + 1 entries
         xs = x if isinstance(x, tuple) else (x,)
         ys = y if isinstance(y, tuple) else (y,)
-        for u, v in zip(xs, ys):
+        for u, v in zip(xs, ys, strict=True):
             if not np.allclose(u, v):
                 raise _fail("two environments reset with the same seed and given the same actions "
                             "diverged: seed every random source from reset(seed=...)")
@@ -182,10 +185,12 @@ def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
 
     a, b = sim.make_env(physics), sim.make_env(physics)
     try:
-        oa, _ = a.reset(seed=7)
-        ob, _ = b.reset(seed=7)
+        a.reset(seed=7)
+        b.reset(seed=7)
+        # the checks drive continuous (Box) actions: push one environment to the limit
+        high = cast(Any, a.action_space).high
         for _ in range(5):
-            a.step(a.action_space.high)
+            a.step(high)
         ob2, *_ = b.step(np.zeros(b.action_space.shape, dtype=b.action_space.dtype))
         c = sim.make_env(physics)
         try:
@@ -226,7 +231,8 @@ def check_simulator(sim: Simulator, physics: Mapping[str, Any]) -> None:
 class PointMassSimulator(Simulator):
     """A simulator of :class:`~acg_core.testing.envs.PointMassEnv`, for learner checks."""
 
-    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None):  # type: ignore[no-untyped-def]
+    def make_env(self, physics: Mapping[str, Any], *,
+                 render_mode: str | None = None) -> PointMassEnv:
         from .envs import PointMassEnv
 
         return PointMassEnv(mass=float(physics.get("mass", 1.0)), render_mode=render_mode)

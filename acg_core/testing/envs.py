@@ -24,7 +24,8 @@ class PointMassEnv(gym.Env):
     :param render_mode: ``"rgb_array"`` gives a 32x64 image of the mass's position.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    # gymnasium.Env declares metadata an instance attribute, so mypy refuses a ClassVar here
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}  # noqa: RUF012
 
     def __init__(self, mass: float = 1.0, dt: float = 0.05, max_steps: int = 100,
                  render_mode: str | None = None) -> None:

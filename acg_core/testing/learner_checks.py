@@ -18,6 +18,7 @@ from ..interfaces import (
     NullContext,
 )
 from ..task import Dimension, Task, TaskSpace
+from ..validate import is_finite_number
 from .checks import _fail
 
 __all__ = ["COST_CHECKS", "LEARNER_CHECKS", "check_cost", "check_learner"]
@@ -48,7 +49,8 @@ def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutc
         if out.curve[-1][0] != out.timesteps:
             raise _fail("a solved attempt's timesteps must equal the solving evaluation's")
     if out.policy is None or not Path(out.policy).exists():
-        raise _fail(f"learn() must save its policy to a file and return its path, got {out.policy!r}")
+        raise _fail("learn() must save its policy to a file and return its path, "
+                    f"got {out.policy!r}")
     reported = [t for t, _ in ctx.reports]
     if not reported:
         raise _fail("learn() never called context.report(timesteps, ...)")
@@ -80,11 +82,13 @@ def check_learner_transfer(learner: Learner, make_env: EnvFactory, workdir: Path
 
 def check_learner_deterministic(learner: Learner, make_env: EnvFactory, workdir: Path,
                                 budget: int, threshold: float) -> None:
-    a = learner.learn(_spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env, NullContext())
-    b = learner.learn(_spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env, NullContext())
+    a = learner.learn(_spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env,
+                      NullContext())
+    b = learner.learn(_spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env,
+                      NullContext())
     if (a.solved, a.timesteps, len(a.curve)) != (b.solved, b.timesteps, len(b.curve)) or not all(
         ta == tb and math.isclose(ra, rb, rel_tol=1e-6, abs_tol=1e-6)
-        for (ta, ra), (tb, rb) in zip(a.curve, b.curve)
+        for (ta, ra), (tb, rb) in zip(a.curve, b.curve, strict=True)  # lengths compared above
     ):
         raise _fail("the same spec (same seed) gave different outcomes: seed every random source "
                     "from spec.seed")
@@ -154,7 +158,7 @@ def check_cost_finite(cost: CostFunction) -> None:
     for task in space.tasks:
         for t in (1, 500, 1000):
             value = cost.cost(_attempt(task, t), task, space.target, space)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise _fail(f"cost() returned {value!r} for {task.label}; return a finite float")
 
 

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
-from acg_core.errors import OptionError
 from acg_core.interfaces import Attempt, CostFunction
 from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
+from acg_core.validate import number
 
 __all__ = ["LinearCost", "acg_register_costs"]
 
@@ -27,12 +25,9 @@ class LinearCost(CostFunction):
     """
 
     def __init__(self, alpha: float = -1.0, beta: float = 1.0) -> None:
-        for key, value in (("alpha", alpha), ("beta", beta)):
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-                raise OptionError("must be a finite number", key=key, value=value,
-                                  accepted="a finite number (default alpha = -1, beta = 1)")
-        self.alpha = float(alpha)
-        self.beta = float(beta)
+        accepted = "a finite number (default alpha = -1, beta = 1)"
+        self.alpha = number("alpha", alpha, accepted=accepted)
+        self.beta = number("beta", beta, accepted=accepted)
 
     def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
         span = space.distance(space.initial, target) or 1.0
@@ -46,4 +41,5 @@ class LinearCost(CostFunction):
 @impl
 def acg_register_costs(register: Registry) -> None:
     register.add("linear", LinearCost,
-                 description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) (paper's cost, alpha<0)")
+                 description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) "
+                             "(paper's cost, alpha<0)")

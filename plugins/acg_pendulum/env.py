@@ -117,7 +117,8 @@ class DoubleInvertedPendulumEnv(gym.Env):
     :raises OptionError: for an unknown backend or constant, or a value out of range.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 61}
+    # gymnasium.Env declares metadata an instance attribute, so mypy refuses a ClassVar here
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 61}  # noqa: RUF012
 
     def __init__(
         self,
@@ -143,7 +144,7 @@ class DoubleInvertedPendulumEnv(gym.Env):
         c = self.constants
         self.height = float(c["length1"] + c["length2"])
         self.dt = float(c["timestep"] * c["frame_skip"])
-        self.metadata = {**self.metadata, "render_fps": max(1, int(round(1.0 / self.dt)))}
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64)
         options = dict(backend_options or {})

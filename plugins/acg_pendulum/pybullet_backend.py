@@ -15,12 +15,13 @@ timestep of the MuJoCo backend, and:
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import numpy as np
 import pybullet as pb
 
-from acg_core.errors import OptionError
+from acg_core.validate import integer
 
 from .constants import rods
 
@@ -39,9 +40,8 @@ class PybulletBackend:
     """
 
     def __init__(self, constants: dict[str, Any], solver_iterations: int = 50) -> None:
-        if not isinstance(solver_iterations, int) or solver_iterations < 1:
-            raise OptionError("must be a positive integer", key="solver_iterations",
-                              value=solver_iterations, accepted="an integer >= 1")
+        integer("solver_iterations", solver_iterations, low=1, accepted="an integer >= 1",
+                message="must be a positive integer")
         self.constants = constants
         self._damping = float(constants["damping"])
         self._state: tuple[np.ndarray, np.ndarray] | None = None  # joint state, until it changes
@@ -90,7 +90,7 @@ class PybulletBackend:
         inertias = [(0.05, 0.05, 0.05), lower.inertia_diagonal, upper.inertia_diagonal]
         # One setting per call: PyBullet 3.2 drops localInertiaDiagonal when it is passed
         # together with linearDamping/angularDamping/maxJointVelocity.
-        for link, inertia in zip((-1, *_JOINTS), [(0.0, 0.0, 0.0), *inertias]):
+        for link, inertia in zip((-1, *_JOINTS), [(0.0, 0.0, 0.0), *inertias], strict=True):
             if link >= 0:
                 pb.changeDynamics(self.body, link, localInertiaDiagonal=list(inertia),
                                   physicsClientId=cid)
@@ -157,14 +157,12 @@ class PybulletBackend:
 
     def __del__(self) -> None:
         # an environment dropped without close() must not keep its physics client
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown: pybullet may be gone
             self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
 
     def close(self) -> None:
         client = getattr(self, "client", None)
         if client is not None and client >= 0:
             if pb.isConnected(physicsClientId=client):
                 pb.disconnect(physicsClientId=client)
-            self.client = None  # type: ignore[assignment]
+            self.client = None

@@ -14,6 +14,7 @@ import gymnasium as gym
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import Simulator
+from acg_core.validate import integer
 
 from .env import ENV_ID
 
@@ -76,11 +77,9 @@ class PybulletSimulator(Simulator):
     """
 
     def __init__(self, solver_iterations: int = 50) -> None:
-        if isinstance(solver_iterations, bool) or not isinstance(solver_iterations, int) \
-                or not 1 <= solver_iterations <= 1000:
-            raise OptionError("must be a whole number", key="solver_iterations",
-                              value=solver_iterations, accepted="an integer in [1, 1000]")
-        self.solver_iterations = solver_iterations
+        self.solver_iterations = integer("solver_iterations", solver_iterations, low=1,
+                                         high=1000, accepted="an integer in [1, 1000]",
+                                         message="must be a whole number")
 
     def default_physics(self) -> dict[str, Any]:
         return _default_physics()

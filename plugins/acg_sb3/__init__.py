@@ -11,8 +11,6 @@ package imports neither torch nor JAX.
 
 from __future__ import annotations
 
-from typing import Any
-
 from acg_core.plugin import Registry, impl
 
 from .learner import REPLAY_SUFFIX, DDPGLearner, SACLearner, SB3Learner, TD3Learner
@@ -34,7 +32,8 @@ __all__ = [
 def acg_register_learners(register: Registry) -> None:
     """Register ``ddpg``, ``td3`` and ``sac``."""
     register.add("ddpg", DDPGLearner,
-                 description="DDPG over Stable-Baselines3 (torch) or SBX (backend='jax'); the default")
+                 description="DDPG over Stable-Baselines3 (torch) or SBX (backend='jax'); "
+                             "the default")
     register.add("td3", TD3Learner,
                  description="TD3 over Stable-Baselines3 (torch) or SBX (backend='jax')")
     register.add("sac", SACLearner,

@@ -12,6 +12,7 @@ from pathlib import Path
 from acg_core.errors import OptionError
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
 from acg_core.task import Task
+from acg_core.validate import integer, number
 
 __all__ = ["POLICY_SUFFIX", "ToyLearner"]
 
@@ -42,27 +43,24 @@ class ToyLearner(Learner):
         values = dict(scratch_base=scratch_base, scratch_per_unit=scratch_per_unit,
                       transfer_base=transfer_base, transfer_per_unit=transfer_per_unit,
                       power=power, noise=noise, seconds_per_eval=seconds_per_eval)
-        for key in _NUMBERS:
-            v = values[key]
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v < 0:
-                raise OptionError("must be a number >= 0", key=key, value=v, accepted="a number >= 0")
+        checked = {key: number(key, values[key], low=0, accepted="a number >= 0",
+                               message="must be a number >= 0") for key in _NUMBERS}
         if noise >= 1:
             raise OptionError("must be < 1", key="noise", value=noise, accepted="0 <= noise < 1")
-        if not isinstance(eval_every, int) or isinstance(eval_every, bool) or eval_every < 1:
-            raise OptionError("must be an integer >= 1", key="eval_every", value=eval_every,
-                              accepted="an integer >= 1")
-        if not isinstance(unsolvable, (list, tuple)) or not all(isinstance(u, str) for u in unsolvable):
+        self.eval_every = integer("eval_every", eval_every, low=1, accepted="an integer >= 1",
+                                  message="must be an integer >= 1")
+        if not isinstance(unsolvable, (list, tuple)) \
+                or not all(isinstance(u, str) for u in unsolvable):
             raise OptionError("must be a list of task labels", key="unsolvable", value=unsolvable,
                               accepted='a list of labels, e.g. ["2-2"]')
-        self.scratch_base = float(scratch_base)
-        self.scratch_per_unit = float(scratch_per_unit)
-        self.transfer_base = float(transfer_base)
-        self.transfer_per_unit = float(transfer_per_unit)
-        self.power = float(power)
-        self.eval_every = eval_every
-        self.noise = float(noise)
+        self.scratch_base = checked["scratch_base"]
+        self.scratch_per_unit = checked["scratch_per_unit"]
+        self.transfer_base = checked["transfer_base"]
+        self.transfer_per_unit = checked["transfer_per_unit"]
+        self.power = checked["power"]
+        self.noise = checked["noise"]
         self.unsolvable = tuple(unsolvable)
-        self.seconds_per_eval = float(seconds_per_eval)
+        self.seconds_per_eval = checked["seconds_per_eval"]
 
     # -- the documented function ---------------------------------------------------------------
     def timesteps_to_solve(self, task: Task, prior: Task | None, seed: int = 0) -> float:
@@ -79,7 +77,8 @@ class ToyLearner(Learner):
             t *= 1.0 + self.noise * random.Random(seed).uniform(-1.0, 1.0)
         return t
 
-    def learn(self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext) -> AttemptOutcome:
+    def learn(self, spec: AttemptSpec, make_env: EnvFactory,
+              context: AttemptContext) -> AttemptOutcome:
         prior = None
         if spec.prior_policy is not None:
             data = json.loads(Path(spec.prior_policy).read_text())

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import ParameterSpec, Parametriser, Simulator
 from acg_core.task import Task
+from acg_core.validate import integer, number
+
+if TYPE_CHECKING:  # the environment (and gymnasium) is imported when one is made
+    from acg_core.testing.envs import PointMassEnv
 
 __all__ = ["ToyParametriser", "ToySimulator"]
 
@@ -23,15 +26,15 @@ class ToyParametriser(Parametriser):
 
     def __init__(self, names: Sequence[str] = ("x", "y", "z", "w"), low: float = 0.0,
                  high: float = 10.0) -> None:
-        if not isinstance(names, (list, tuple)) or not names or not all(isinstance(n, str) and n for n in names):
+        if not isinstance(names, (list, tuple)) or not names \
+                or not all(isinstance(n, str) and n for n in names):
             raise OptionError("must be a list of parameter names", key="names", value=names,
                               accepted='a non-empty list of strings, e.g. ["x", "y"]')
-        for key, value in (("low", low), ("high", high)):
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-                raise OptionError("must be a finite number", key=key, value=value, accepted="a number")
+        self.names = tuple(names)
+        self.low = number("low", low, accepted="a number")
+        self.high = number("high", high, accepted="a number")
         if low >= high:
             raise OptionError("must be less than high", key="low", value=low, accepted=f"< {high}")
-        self.names, self.low, self.high = tuple(names), float(low), float(high)
 
     def parameters(self) -> Mapping[str, ParameterSpec]:
         return {n: ParameterSpec(n, self.low, self.low, self.high, "", f"toy parameter {n}")
@@ -52,12 +55,11 @@ class ToySimulator(Simulator):
     """
 
     def __init__(self, max_steps: int = 100) -> None:
-        if not isinstance(max_steps, int) or isinstance(max_steps, bool) or max_steps < 1:
-            raise OptionError("must be an integer >= 1", key="max_steps", value=max_steps,
-                              accepted="an integer >= 1")
-        self.max_steps = max_steps
+        self.max_steps = integer("max_steps", max_steps, low=1, accepted="an integer >= 1",
+                                 message="must be an integer >= 1")
 
-    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None):  # type: ignore[no-untyped-def]
+    def make_env(self, physics: Mapping[str, Any], *,
+                 render_mode: str | None = None) -> PointMassEnv:
         from acg_core.testing.envs import PointMassEnv
 
         if set(physics) != {"params", "mass"}:

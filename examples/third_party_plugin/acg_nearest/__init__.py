@@ -4,10 +4,10 @@ plugin (see docs/plugins.md)."""
 
 from __future__ import annotations
 
-from acg_core.errors import OptionError
 from acg_core.interfaces import Attempt, CostFunction
 from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
+from acg_core.validate import number
 
 __all__ = ["NearestCost"]
 
@@ -20,16 +20,17 @@ class NearestCost(CostFunction):
     """
 
     def __init__(self, tie_break: float = 1e-3) -> None:
-        if not isinstance(tie_break, (int, float)) or not 0 <= tie_break <= 0.1:
-            raise OptionError("must be a number in [0, 0.1]", key="tie_break", value=tie_break,
-                              accepted="0 <= tie_break <= 0.1")
-        self.tie_break = float(tie_break)
+        self.tie_break = number("tie_break", tie_break, low=0, high=0.1,
+                                accepted="0 <= tie_break <= 0.1",
+                                message="must be a number in [0, 0.1]")
 
     def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
         span = space.distance(space.initial, target) or 1.0
-        return space.distance(task, target) / span - self.tie_break * attempt.timesteps / attempt.budget
+        return (space.distance(task, target) / span
+                - self.tie_break * attempt.timesteps / attempt.budget)
 
 
 @impl
 def acg_register_costs(register: Registry) -> None:
-    register.add("nearest", NearestCost, description="greedy: the solved task nearest the target")
+    register.add("nearest", NearestCost,
+                 description="greedy: the solved task nearest the target")
