@@ -7,6 +7,7 @@ import ast
 import importlib.metadata as md
 import inspect
 import math
+import os
 import pathlib
 import subprocess
 import sys
@@ -25,6 +26,13 @@ from acg_core.plugin.kinds import KINDS, NAMES, get_kind
 from acg_core.plugin.manager import PluginManager
 
 ROOT = pathlib.Path(__file__).parents[2]
+
+
+def _python(code: str) -> subprocess.CompletedProcess[str]:
+    """Run ``code`` in a fresh interpreter that imports this checkout's acg_core and plugins."""
+    path = os.pathsep.join([str(ROOT), str(ROOT / "plugins"), os.environ.get("PYTHONPATH", "")])
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                          env={**os.environ, "PYTHONPATH": path})
 
 
 def _plugin(**hooks) -> types.SimpleNamespace:
@@ -288,9 +296,8 @@ def test_reading_a_config_imports_no_heavy_library():
     code = ("import sys, acg_core.config, acg_core.plugin.kinds; "
             "print(sorted(m for m in ('numpy', 'gymnasium', 'torch', 'mujoco', 'pybullet', "
             "'stable_baselines3', 'matplotlib', 'rich', 'typer') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=ROOT)
-    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+    out = _python(code)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
 
 
 # -- options are checked against the factory's signature ------------------------------------
@@ -476,8 +483,7 @@ def test_a_fifth_kind_needs_only_a_record_a_hookspec_and_an_interface():
     the CLI pick a new record up with no other change."""
     import json
 
-    run = subprocess.run([sys.executable, "-c", FIFTH_KIND], capture_output=True, text=True,
-                         cwd=ROOT)
+    run = _python(FIFTH_KIND)
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout.strip().splitlines()[-1])
     assert out["default"] == "algorithm1" and out["cost"] == "linear"
