@@ -25,13 +25,14 @@ GRID = paper_grid()
 CORNERS = [t for t in GRID if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1")]
 
 
-def _open_loop(backend: str, constants: dict[str, Any], horizon: float, **options: Any) -> np.ndarray:
+def _open_loop(backend: str, constants: dict[str, Any], horizon: float,
+               **options: Any) -> np.ndarray:
     """Pole angles after each physics timestep under a fixed sinusoidal cart force."""
     sim = BACKENDS[backend](constants, **options)
     dt = constants["timestep"]
     sim.set_state(np.array([0.0, 0.02, -0.01]), np.zeros(3))
     angles = []
-    for k in range(int(round(horizon / dt))):
+    for k in range(round(horizon / dt)):
         sim.step(10.0 * np.sin(2 * np.pi * k * dt / 0.4), 1)
         angles.append(sim.get_state()[0][1:])
     sim.close()
@@ -95,7 +96,7 @@ def _assert_eigenvalues_close(actual: np.ndarray, expected: np.ndarray, rel: flo
     """The two stable and two unstable pole modes within ``rel``; the cart's two modes (a
     double zero, or 0 and -d/M with damping) within 0.05 /s, as a relative error of a zero is
     meaningless."""
-    for a, e in zip(actual, expected):
+    for a, e in zip(actual, expected, strict=True):
         if abs(e) > 0.5:
             assert abs(a - e) <= rel * abs(e), (actual, expected)
         else:
@@ -103,7 +104,8 @@ def _assert_eigenvalues_close(actual: np.ndarray, expected: np.ndarray, rel: flo
 
 
 @pytest.mark.parametrize("preset", ["roboschool", "gymnasium"])
-def test_linearised_eigenvalues_agree_between_backends_and_with_the_analytic_model(preset: str) -> None:
+def test_linearised_eigenvalues_agree_between_backends_and_with_the_analytic_model(
+        preset: str) -> None:
     for task in GRID:
         c = resolve_constants(preset, **task.params)
         analytic = linearise(c).eigenvalues()

@@ -41,7 +41,8 @@ def test_both_backends_have_the_same_spaces_and_observation_layout() -> None:
         assert mj.action_space == pb.action_space
         obs_space, action_space = mj.observation_space, mj.action_space
         assert obs_space.shape == (len(OBSERVATION_NAMES),) == (8,)
-        assert action_space.shape == (1,) and action_space.low[0] == -1 and action_space.high[0] == 1
+        assert action_space.shape == (1,)
+        assert action_space.low[0] == -1 and action_space.high[0] == 1
         q, v = [0.2, 0.1, -0.3], [0.5, -20.0, 0.7]
         expected = np.array([0.2, np.sin(0.1), np.sin(-0.3), np.cos(0.1), np.cos(-0.3),
                              0.5, -10.0, 0.7])  # θ̇1 clipped to -10 like gymnasium's

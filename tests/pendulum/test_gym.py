@@ -70,7 +70,7 @@ def test_unsupported_render_mode_is_an_option_error() -> None:
 def test_each_pybullet_env_owns_a_client_that_close_disconnects() -> None:
     first = acg_pendulum.DoubleInvertedPendulumEnv(backend="pybullet")
     second = acg_pendulum.DoubleInvertedPendulumEnv(backend="pybullet")
-    a, b = first.sim.client, second.sim.client  # type: ignore[attr-defined]
+    a, b = first.sim.client, second.sim.client
     assert a != b and pb.isConnected(physicsClientId=a) and pb.isConnected(physicsClientId=b)
     first.reset(seed=0)
     second.reset(seed=0)
@@ -89,7 +89,7 @@ def test_a_dropped_pybullet_env_releases_its_client() -> None:
     import gc
 
     env = acg_pendulum.DoubleInvertedPendulumEnv(backend="pybullet")
-    client = env.sim.client  # type: ignore[attr-defined]
+    client = env.sim.client
     del env
     gc.collect()
     assert not pb.isConnected(physicsClientId=client)

@@ -32,9 +32,10 @@ def _read_back(env: DoubleInvertedPendulumEnv) -> list[tuple[float, float]]:
     """(mass, largest principal inertia) of the two poles, from the engine."""
     sim = env.sim
     if env.backend_name == "mujoco":
-        m = sim.model  # type: ignore[attr-defined]
-        return [(float(m.body(n).mass[0]), float(max(m.body(n).inertia))) for n in ("pole1", "pole2")]
-    body, cid = sim.body, sim.client  # type: ignore[attr-defined]
+        m = sim.model
+        return [(float(m.body(n).mass[0]), float(max(m.body(n).inertia)))
+                for n in ("pole1", "pole2")]
+    body, cid = sim.body, sim.client
     out = []
     for link in (1, 2):
         info = pb.getDynamicsInfo(body, link, physicsClientId=cid)
@@ -55,10 +56,12 @@ def test_engine_inertias_match_the_textbook(backend: str, preset: str, shape: st
         env.close()
     total, ratio, radius = physics["pole_mass"], physics["mass_ratio"], physics["pole_radius"]
     expected_masses = (total * ratio, total * (1 - ratio))
-    for (mass, inertia), m, length in zip(poles, expected_masses, (task["length1"], task["length2"])):
+    lengths = (task["length1"], task["length2"])
+    for (mass, inertia), m, length in zip(poles, expected_masses, lengths, strict=True):
         assert mass == pytest.approx(m, rel=1e-6)
         # PyBullet keeps inertias in single precision
-        assert inertia == pytest.approx(textbook_transverse_inertia(shape, m, length, radius), rel=1e-5)
+        expected = textbook_transverse_inertia(shape, m, length, radius)
+        assert inertia == pytest.approx(expected, rel=1e-5)
 
 
 def test_the_reference_formula_can_tell_the_shapes_apart() -> None:

@@ -12,7 +12,8 @@ from acg_pendulum.constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION
 
 GRID = paper_grid()
 #: the corners and the centre of the grid, for the slower checks
-CORNERS = tuple(t for t in GRID if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1", "0.7-0.7"))
+CORNERS = tuple(t for t in GRID
+                if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1", "0.7-0.7"))
 
 
 def _env(backend: str, task, preset: str = "roboschool", **extra) -> DoubleInvertedPendulumEnv:
@@ -23,9 +24,9 @@ def _env(backend: str, task, preset: str = "roboschool", **extra) -> DoubleInver
 def _engine_pole_masses(env: DoubleInvertedPendulumEnv) -> tuple[float, float]:
     sim = env.sim
     if env.backend_name == "mujoco":
-        m = sim.model  # type: ignore[attr-defined]
+        m = sim.model
         return float(m.body("pole1").mass[0]), float(m.body("pole2").mass[0])
-    body, cid = sim.body, sim.client  # type: ignore[attr-defined]
+    body, cid = sim.body, sim.client
     return tuple(pb.getDynamicsInfo(body, link, physicsClientId=cid)[0] for link in (1, 2))
 
 
@@ -61,7 +62,8 @@ def test_tip_follows_the_forward_kinematics(backend: str, task) -> None:
     for _ in range(5):
         x, t1, t2 = rng.uniform(-0.8, 0.8), rng.uniform(-2, 2), rng.uniform(-2, 2)
         env.set_state([x, t1, t2], [0.0, 0.0, 0.0])
-        expected = (x + l1 * np.sin(t1) + l2 * np.sin(t1 + t2), l1 * np.cos(t1) + l2 * np.cos(t1 + t2))
+        expected = (x + l1 * np.sin(t1) + l2 * np.sin(t1 + t2),
+                    l1 * np.cos(t1) + l2 * np.cos(t1 + t2))
         assert env.sim.tip() == pytest.approx(expected, abs=1e-6)
     env.close()
 
@@ -90,7 +92,7 @@ def test_termination_is_at_the_same_fraction_of_the_height(backend: str, fractio
         env = _env(backend, task)
         angle = float(np.arccos(fraction))  # both poles tilted together: tip at fraction · H
         env.set_state([0.0, angle, 0.0], [0.0, 0.0, 0.0])
-        reward, terminated, info = env.reward()
+        _, terminated, info = env.reward()
         env.close()
         assert info["tip_height_fraction"] == pytest.approx(fraction, abs=1e-6)
         assert terminated is ends, task.label
