@@ -8,7 +8,6 @@ import typer
 
 from ..components import build_components, probe_environments
 from ..config import load_config
-from ..plugin.kinds import NAMES
 from . import user_errors
 
 __all__ = ["app"]
@@ -32,8 +31,7 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
                f"target {space.target.label}")
     typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
                f"threshold {cfg.threshold:g}, seed {cfg.seed}")
-    for kind in NAMES:
-        c = cfg.component(kind)
+    for kind, c in cfg.components.items():  # one table per plugin kind, in the kinds' order
         opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))
     for line in environments:

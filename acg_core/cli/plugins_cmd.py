@@ -15,8 +15,7 @@ from rich.table import Table
 
 from ..config import load_config
 from ..errors import PluginError
-from ..plugin.kinds import NAMES
-from ..plugin.manager import get_plugin_manager
+from ..plugin.manager import KINDS, get_plugin_manager
 from . import user_errors
 
 __all__ = ["app"]
@@ -142,7 +141,7 @@ def check(
     name: Annotated[str, typer.Argument(
         help="component name (every kind that has it is checked)")],
     kind: Annotated[str | None, typer.Option(
-        "--kind", help=f"only this kind: {', '.join(NAMES)}")] = None,
+        "--kind", help=f"only this kind: {', '.join(KINDS)}")] = None,
     config: Annotated[str | None, typer.Option(
         "--config", help="take options and physics from this config")] = None,
     budget: Annotated[int, typer.Option(
@@ -150,16 +149,16 @@ def check(
 ) -> None:
     """Run the contract checks of acg_core.testing on an installed component."""
     pm = get_plugin_manager()
-    kinds = [kind] if kind else [k for k in NAMES if name in pm.names(k)]
-    if kind and kind not in NAMES:
-        raise PluginError(f"unknown kind {kind!r} (accepted: {', '.join(NAMES)})")
+    kinds = [kind] if kind else [k for k in KINDS if name in pm.names(k)]
+    if kind and kind not in KINDS:
+        raise PluginError(f"unknown kind {kind!r} (accepted: {', '.join(KINDS)})")
     if not kinds:
         every = sorted({c.name for c in pm.components()})
         raise PluginError(f"no component named {name!r} (available: {', '.join(every)})")
     options: dict[str, dict[str, Any]] = {}
     if config:
         cfg = load_config(config)
-        options = {k: cfg.component(k).options for k in NAMES if cfg.component(k).name == name}
+        options = {k: cfg.component(k).options for k in KINDS if cfg.component(k).name == name}
     failures = 0
     for k in kinds:
         comp = pm.create(k, name, options.get(k, {}))
