@@ -4,7 +4,12 @@ Every other module -- the config loader, the plugin manager, the hook specificat
 consumers, :mod:`acg_core.components` and the CLI -- reads :data:`KINDS`. Adding a kind means
 adding one :class:`Kind` record here, its hook specification in :mod:`acg_core.plugin.spec`
 and its interface in :mod:`acg_core.interfaces`; a meta test checks that the records and the
-hook specifications agree.
+hook specifications agree. The search strategies, for instance, will be::
+
+    Kind("strategy", "acg_register_strategies", Strategy,
+         "decides what to attempt next and which task to transfer from", default="algorithm1"),
+
+and a config without a ``[strategy]`` table then uses ``algorithm1``.
 
 This module imports only :mod:`acg_core.interfaces` (which imports no plugin code and no heavy
 library), so the config loader can read it cheaply.
