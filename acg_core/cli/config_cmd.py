@@ -29,10 +29,9 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     typer.echo(f"{config}: ok")
     typer.echo(f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
                f"target {space.target.label}")
-    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, threshold {cfg.threshold:g}, "
-               f"seed {cfg.seed}")
-    for kind in ("parametriser", "simulator", "learner", "cost"):
-        c = cfg.component(kind)
+    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
+               f"threshold {cfg.threshold:g}, seed {cfg.seed}")
+    for kind, c in cfg.components.items():  # one table per plugin kind, in the kinds' order
         opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))
     for line in environments:
