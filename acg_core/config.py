@@ -72,7 +72,10 @@ _SPACE_KEYS = {
     "values": "a table of parameter = list of >= 2 distinct numbers",
     "distance": "'euclidean' or 'normalised'",
 }
-_TOP_KEYS = ("run", "space", *NAMES)
+_SEARCH_KEYS = {
+    "exact_skip": "true or false (default true: skip candidates that cannot be chosen)",
+}
+_TOP_KEYS = ("run", "space", "search", *NAMES)
 #: The largest task space accepted: Algorithm 1 attempts every candidate, so a space far larger
 #: than this is a mistake (a typo in ``n``), not an experiment.
 MAX_TASKS = 10_000
@@ -122,6 +125,9 @@ class Config:
     workers: int
     space: SpaceConfig
     components: Mapping[str, ComponentConfig]
+    #: ``[search] exact_skip``: how much is spent, never what is found, so (like ``workers``)
+    #: it is not part of the fingerprint
+    exact_skip: bool = True
 
     def component(self, kind: str) -> ComponentConfig:
         """The table of plugin kind ``kind``."""
@@ -213,7 +219,21 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
     run = _parse_run(data.get("run", {}), err)
     space = _parse_space(data.get("space"), err)
     components = {kind.name: _parse_component(kind, data.get(kind.name), err) for kind in _KINDS}
-    return Config(path=path, **run, space=space, components=components)
+    search = _parse_search(data.get("search", {}), err)
+    return Config(path=path, **run, space=space, components=components, **search)
+
+
+def _parse_search(search: Any, err: _ErrorAt) -> dict[str, Any]:
+    """The ``[search]`` table: how the engine spends its timesteps."""
+    if not isinstance(search, Mapping):
+        raise err("search", search, "must be a table", "[search]")
+    for key in search:
+        if key not in _SEARCH_KEYS:
+            raise err(f"search.{key}", search[key], "unknown key", ", ".join(_SEARCH_KEYS))
+    skip = search.get("exact_skip", True)
+    if not isinstance(skip, bool):
+        raise err("search.exact_skip", skip, "must be true or false", _SEARCH_KEYS["exact_skip"])
+    return {"exact_skip": skip}
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,17 @@ class LinearCost(CostFunction):
         used = attempt.timesteps / attempt.budget if attempt.budget else 0.0
         return self.alpha * used + self.beta * space.distance(task, target) / span
 
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace,
+                    budget: int) -> float | None:
+        """``beta * d / d0 + min(alpha, 0)``: the budget term is at least ``min(alpha, 0)``
+        (``T = B`` when ``alpha < 0``, ``T = 0`` otherwise). Exact skipping's proof that a
+        skipped task lies outside the box between the chosen task and the target needs
+        ``beta > 0`` (``docs/algorithm.md``); with ``beta <= 0`` no bound is given."""
+        if self.beta <= 0:
+            return None
+        span = space.distance(space.initial, target) or 1.0
+        return self.beta * space.distance(task, target) / span + min(self.alpha, 0.0)
+
     def __repr__(self) -> str:
         return f"LinearCost(alpha={self.alpha}, beta={self.beta})"
 

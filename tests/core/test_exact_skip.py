@@ -36,7 +36,9 @@ def _assert_same_result(on: dict[str, Any], off: dict[str, Any]) -> None:
     for a, b in zip(on["iterations"], off["iterations"], strict=True):
         assert a["chosen"] == b["chosen"]
         assert _removed(a) == _removed(b)
-        assert a["difficult"] == [d for d in b["difficult"] if d not in a.get("skipped", [])]
+        key = lambda p: tuple(p.values())  # noqa: E731
+        assert sorted(map(key, a["difficult"])) == sorted(
+            key(d) for d in b["difficult"] if d not in a.get("skipped", []))
     assert on["totals"]["path_timesteps"] == off["totals"]["path_timesteps"]
     assert on["totals"]["search_timesteps"] <= off["totals"]["search_timesteps"]
 
@@ -64,8 +66,10 @@ def test_skipping_keeps_every_decision(tmp_path_factory: Any, toy_manager: Any, 
 
 
 def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) -> None:
+    # with alpha = -1 the bound (d/d0 - 1) beats a solved task only when that task used almost
+    # its whole budget, and on the toy nothing is skipped; alpha = -0.25 skips 10 candidates
     data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
-                      run={"initial_budget": 20_000})
+                      run={"initial_budget": 20_000}, cost={"alpha": -0.25})
     on, off = _runs(tmp_path, toy_manager, data, "toy")
     _assert_same_result(on, off)
     skipped = on["execution"]["skipped_attempts"]
@@ -78,9 +82,10 @@ def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) 
 
 def test_two_workers_skip_the_same_tasks(tmp_path: Any, toy_manager: Any) -> None:
     data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
-                      run={"initial_budget": 20_000})
+                      run={"initial_budget": 20_000}, cost={"alpha": 0.0})
     one = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "one", toy_manager)
     two = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "two", toy_manager,
                   workers=2)
+    assert sum(len(it.get("skipped", [])) for it in one["iterations"]) > 0
     assert one["iterations"] == two["iterations"]
     assert one["totals"]["search_timesteps"] == two["totals"]["search_timesteps"]

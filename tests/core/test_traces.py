@@ -2,7 +2,10 @@
 
 With the toy defaults, learning from scratch takes ``1000 + 1000 * sum(task)`` timesteps and a
 transfer ``200 + 1000 * dist(prior, task)**2`` (evaluations every 100 timesteps), so every number
-below can be checked by hand; the derivation is beside each assertion.
+below can be checked by hand; the derivation is beside each assertion. The traces follow the
+paper's attempt order (the target, then the space's order), so exact skipping, which attempts
+the nearest tasks first and leaves out those that cannot be chosen, is off here;
+``test_exact_skip.py`` shows that it finds the same curricula.
 """
 
 from __future__ import annotations
@@ -11,7 +14,12 @@ import json
 
 import pytest
 
-from .helpers import attempts, labels, run_toy, toy_config
+from .helpers import attempts, labels, run_toy
+from .helpers import toy_config as _toy_config
+
+
+def toy_config(*args, **kwargs):
+    return {**_toy_config(*args, **kwargs), "search": {"exact_skip": False}}
 
 
 def test_two_intermediate_tasks_and_a_difficult_task_retried(tmp_path, toy_manager):
