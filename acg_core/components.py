@@ -12,9 +12,10 @@ from typing import Any
 
 from .config import Config
 from .errors import AcgError, ConfigError, OptionError, PluginError
-from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
+from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator, Strategy
 from .plugin.kinds import KINDS, get_kind
 from .plugin.manager import PluginManager, get_plugin_manager
+
 from .task import Task, TaskSpace
 
 __all__ = ["Components", "build_components", "create_component", "probe_environments"]
@@ -22,7 +23,7 @@ __all__ = ["Components", "build_components", "create_component", "probe_environm
 
 @dataclass
 class Components:
-    """The run's task space and its four components."""
+    """The run's task space and its components, one per plugin kind."""
 
     config: Config
     space: TaskSpace
@@ -30,6 +31,7 @@ class Components:
     simulator: Simulator
     learner: Learner
     cost: CostFunction
+    strategy: Strategy
 
     def env_factory(self, task: Task) -> EnvFactory:
         """The picklable environment recipe for ``task``."""
@@ -118,4 +120,5 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
         except OptionError as exc:
             raise exc.located(config.path, prefix="space.target" if task == space.target
                               else "space.initial") from None
-    return Components(config, space, parametriser, made["simulator"], made["learner"], made["cost"])
+    return Components(config, space, parametriser, made["simulator"], made["learner"],
+                      made["cost"], made["strategy"])

@@ -11,59 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from enum import StrEnum
+from dataclasses import dataclass
 
-from .interfaces import Attempt, CostFunction
+from .interfaces import Attempt, CostFunction, Decision, Outcome
 from .task import Task, TaskSpace
 
 __all__ = ["Bounds", "Decision", "Outcome", "attempt_order", "decide", "must_attempt", "skip_order"]
-
-
-class Outcome(StrEnum):
-    """How an iteration ends."""
-
-    COMPLETE = "complete"  # the target was solved: the curriculum is complete
-    CHOSEN = "chosen"  # a task was chosen; the next iteration starts from its policy
-    GROW = "grow"  # nothing solved: retry the same candidates with a larger budget
-    STUCK = "stuck"  # nothing solved and the budget may not grow: the run ends
-    FAILED = "failed"  # an attempt raised: the run ends
-
-
-@dataclass(frozen=True)
-class Decision:
-    """What Algorithm 1 concludes from one iteration.
-
-    :param outcome: how the iteration ends.
-    :param chosen: the chosen task (``COMPLETE``: the target; ``None`` otherwise).
-    :param costs: the cost of every solved task (``CHOSEN`` only).
-    :param solved: the tasks solved in this iteration, in attempt order.
-    :param difficult: the tasks attempted and not solved within the budget, in attempt order.
-    :param pruned: the candidates no longer between the chosen task and the target.
-    :param candidates: the next iteration's candidates (the same ones for ``GROW``).
-    :param budget: the next iteration's budget.
-    :param discarded: attempts that ran beside a solved target (``COMPLETE``): not part of the
-        algorithm's trace.
-    :param failure: the first attempt that raised (``FAILED``).
-    """
-
-    outcome: Outcome
-    budget: int
-    chosen: Task | None = None
-    costs: Mapping[Task, float] = field(default_factory=dict)
-    solved: tuple[Task, ...] = ()
-    difficult: tuple[Task, ...] = ()
-    pruned: tuple[Task, ...] = ()
-    candidates: tuple[Task, ...] = ()
-    discarded: tuple[Attempt, ...] = ()
-    failure: Attempt | None = None
-
-    @property
-    def ends_run(self) -> bool:
-        return self.outcome not in (Outcome.CHOSEN, Outcome.GROW)
-
-    def cost_of(self, task: Task) -> float | None:
-        return self.costs.get(task)
+# Decision and Outcome live in acg_core.interfaces, beside the Strategy interface that returns
+# them; they are re-exported here, where the decisions are made.
 
 
 def attempt_order(candidates: Sequence[Task], target: Task) -> list[Task]:

@@ -34,15 +34,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from .components import Components
-from .decision import (
-    Bounds,
-    Decision,
-    Outcome,
-    attempt_order,
-    decide,
-    must_attempt,
-    skip_order,
-)
+from .decision import Bounds, Decision, Outcome, must_attempt, skip_order
 from .directory import RunDirectory
 from .events import (
     AttemptFinished,
@@ -123,7 +115,9 @@ class Engine:
                  exact_skip: bool | None = None) -> None:
         self.c = components
         self.exact_skip = (exact_skip if exact_skip is not None
-                           else bool(getattr(components.config, "exact_skip", True)))
+                           else components.config.exact_skip)
+        #: exact skipping is used: asked for, and sound for the strategy's decisions
+        self.skipping = self.exact_skip and components.strategy.skippable
         self.config = components.config
         self.space = components.space
         self.store = store
@@ -252,13 +246,11 @@ class Engine:
         prior, budget, iteration = a0, cfg.budget, 1
         while True:
             done = self._iterate(iteration, prior, candidates, budget)
-            decision = decide(done.kept, candidates, space, self.c.cost, budget,
-                              growth=cfg.budget_growth, max_budget=cfg.max_budget)
+            decision = self._decide(done, candidates, budget)
             late = must_attempt(decision, done.skipped, space)
             if late:  # a cost function whose bound does not imply "outside the box"
                 done = self._attempt_late(iteration, prior, budget, done, late)
-                decision = decide(done.kept, candidates, space, self.c.cost, budget,
-                                  growth=cfg.budget_growth, max_budget=cfg.max_budget)
+                decision = self._decide(done, candidates, budget)
             self._record(trace, iteration, prior, budget, done, decision)
             if decision.ends_run:
                 status, error = _ending(iteration, decision, self._failure)
@@ -268,17 +260,23 @@ class Engine:
                 trace.path.append(prior)
             candidates, budget, iteration = decision.candidates, decision.budget, iteration + 1
 
+    def _decide(self, done: _Iteration, candidates: Sequence[Task], budget: int) -> Decision:
+        cfg = self.config
+        return self.c.strategy.decide(done.kept, candidates, self.space, self.c.cost, budget,
+                                      growth=cfg.budget_growth, max_budget=cfg.max_budget)
+
     def _iterate(self, iteration: int, prior: Attempt, candidates: Sequence[Task],
                  budget: int) -> _Iteration:
         """Attempt every candidate from ``prior`` (the target first, stopping the rest when it
         is solved), skipping those that cannot be chosen when exact skipping is on."""
         space, target = self.space, self.space.target
-        ordered = (skip_order(candidates, space) if self.exact_skip
-                   else attempt_order(candidates, target))
+        ordered = self.c.strategy.select(candidates, prior.task, space)
+        if self.skipping:
+            ordered = skip_order(ordered, space)
         self.emit(IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered),
                                    budget))
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
-        bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.exact_skip else None
+        bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.skipping else None
         results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved,
                             bounds=bounds)
         if bounds is None or (results and results[0].task == target and results[0].solved):
@@ -361,8 +359,8 @@ class Engine:
                           wall_seconds=round(time.perf_counter() - trace.started, 3)),
             execution=Execution(workers=self.executor.workers, reused_attempts=self._reused,
                                 speculative_timesteps=sum(x.timesteps for x in trace.speculative),
-                                skipped_attempts=trace.skipped if self.exact_skip else None,
-                                skipped_budget=trace.skipped_budget if self.exact_skip else None),
+                                skipped_attempts=trace.skipped if self.skipping else None,
+                                skipped_budget=trace.skipped_budget if self.skipping else None),
             config=RunSettings(fingerprint=self.store.fingerprint, seed=self.config.seed,
                                budget=self.config.budget, threshold=self.config.threshold),
             error=error, environment=capture())

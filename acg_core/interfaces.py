@@ -1,4 +1,4 @@
-"""The four plugin interfaces and the data that crosses them.
+"""The five plugin interfaces and the data that crosses them.
 
 =================  ===========================================================================
 kind               what it does
@@ -10,6 +10,8 @@ simulator          builds a ``gymnasium.Env`` for a task's physics on one backen
 learner            trains a policy on a task, from scratch or from a prior policy file, within a
                    budget, and says whether and when the threshold was reached
 cost               scores a solved attempt; Algorithm 1 picks the minimum
+strategy           decides what an iteration attempts and what its attempts mean (a
+                   :class:`Decision`); ``algorithm1`` (the paper's, exact) is the default
 =================  ===========================================================================
 
 Components are constructed by the plugin manager from the config's options
@@ -26,6 +28,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from .errors import OptionError
@@ -40,12 +43,15 @@ __all__ = [
     "AttemptOutcome",
     "AttemptSpec",
     "CostFunction",
+    "Decision",
     "EnvFactory",
     "Learner",
     "NullContext",
+    "Outcome",
     "ParameterSpec",
     "Parametriser",
     "Simulator",
+    "Strategy",
 ]
 
 
@@ -309,6 +315,85 @@ class CostFunction(ABC):
         one lets the engine skip candidates that cannot be chosen (``docs/algorithm.md``,
         "Exact skipping"); it must never exceed :meth:`cost` of such an attempt."""
         return None
+
+
+# --------------------------------------------------------------------------------------------
+# strategy
+# --------------------------------------------------------------------------------------------
+class Outcome(StrEnum):
+    """How an iteration ends."""
+
+    COMPLETE = "complete"  # the target was solved: the curriculum is complete
+    CHOSEN = "chosen"  # a task was chosen; the next iteration starts from its policy
+    GROW = "grow"  # nothing solved: retry the same candidates with a larger budget
+    STUCK = "stuck"  # nothing solved and the budget may not grow: the run ends
+    FAILED = "failed"  # an attempt raised: the run ends
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What Algorithm 1 concludes from one iteration.
+
+    :param outcome: how the iteration ends.
+    :param chosen: the chosen task (``COMPLETE``: the target; ``None`` otherwise).
+    :param costs: the cost of every solved task (``CHOSEN`` only).
+    :param solved: the tasks solved in this iteration, in attempt order.
+    :param difficult: the tasks attempted and not solved within the budget, in attempt order.
+    :param pruned: the candidates no longer between the chosen task and the target.
+    :param candidates: the next iteration's candidates (the same ones for ``GROW``).
+    :param budget: the next iteration's budget.
+    :param discarded: attempts that ran beside a solved target (``COMPLETE``): not part of the
+        algorithm's trace.
+    :param failure: the first attempt that raised (``FAILED``).
+    """
+
+    outcome: Outcome
+    budget: int
+    chosen: Task | None = None
+    costs: Mapping[Task, float] = field(default_factory=dict)
+    solved: tuple[Task, ...] = ()
+    difficult: tuple[Task, ...] = ()
+    pruned: tuple[Task, ...] = ()
+    candidates: tuple[Task, ...] = ()
+    discarded: tuple[Attempt, ...] = ()
+    failure: Attempt | None = None
+
+    @property
+    def ends_run(self) -> bool:
+        return self.outcome not in (Outcome.CHOSEN, Outcome.GROW)
+
+    def cost_of(self, task: Task) -> float | None:
+        return self.costs.get(task)
+
+
+
+class Strategy(ABC):
+    """Decides, from an iteration's attempts, what to attempt next and which task to transfer
+    from.
+
+    ``exact``: the strategy finds Algorithm 1's curriculum. ``skippable``: its decision is "the
+    solved task of minimum cost; prune what is not between it and the target", so the engine's
+    exact skipping (``[search] exact_skip``) leaves its result unchanged. ``gives_up``: what a
+    strategy that is not exact gives up, one sentence for the docs and ``acg plugins list``.
+    """
+
+    exact: bool = False
+    skippable: bool = False
+    gives_up: str = ""
+
+    @abstractmethod
+    def select(self, remaining: Sequence[Task], prior: Task, space: TaskSpace) -> list[Task]:
+        """The tasks to attempt in this iteration, from ``remaining`` (the candidates), in the
+        order they are attempted. The target, when it remains, must come first: if it is
+        solved the curriculum is complete and the other attempts are dropped."""
+
+    @abstractmethod
+    def decide(self, attempts: Sequence[Attempt], remaining: Sequence[Task], space: TaskSpace,
+               cost: CostFunction, budget: int, *, growth: float = 1.0,
+               max_budget: int | None = None) -> Decision:
+        """What the iteration's ``attempts`` (in :meth:`select`'s order, the skipped ones left
+        out) mean: complete, a chosen task with the candidates that remain, a larger budget,
+        stuck or failed (:class:`Decision`)."""
 
 
 def curve_from(pairs: Sequence[Sequence[float]]) -> tuple[tuple[int, float], ...]:

@@ -13,9 +13,10 @@ import pytest  # noqa: E402
 
 @pytest.fixture
 def toy_manager():
-    """A plugin manager with only the toy and cost plugins, isolated from whatever else is
-    installed (datasette's habit)."""
+    """A plugin manager with only the toy, cost and strategy plugins, isolated from whatever
+    else is installed (datasette's habit)."""
     import acg_costs
+    import acg_strategies
     import acg_toy
 
     from acg_core.plugin.manager import PluginManager
@@ -23,4 +24,5 @@ def toy_manager():
     pm = PluginManager(autoload=False)
     pm.register(acg_toy, "toy")
     pm.register(acg_costs, "costs")
+    pm.register(acg_strategies, "strategies")
     return pm

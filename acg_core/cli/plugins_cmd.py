@@ -108,6 +108,12 @@ def _cost_checks(comp: Any, name: str, config: str | None, budget: int) -> list[
     return [(c.__name__, partial(c, comp)) for c in learner_checks.COST_CHECKS]
 
 
+def _strategy_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from ..testing import strategy_checks
+
+    return [(c.__name__, partial(c, comp)) for c in strategy_checks.STRATEGY_CHECKS]
+
+
 #: plugin kind -> the contract checks of ``acg_core.testing`` for one of its components
 #: (``None``: skipped, and the reason said)
 _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = {
@@ -115,6 +121,7 @@ _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = 
     "simulator": _simulator_checks,
     "learner": _learner_checks,
     "cost": _cost_checks,
+    "strategy": _strategy_checks,
 }
 
 

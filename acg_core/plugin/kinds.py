@@ -3,16 +3,12 @@
 Every other module -- the config loader, the plugin manager, the hook specifications'
 consumers, :mod:`acg_core.components` and the CLI -- reads :data:`KINDS`. Adding a kind means
 adding one :class:`Kind` record here, its hook specification in :mod:`acg_core.plugin.spec`
-and its interface in :mod:`acg_core.interfaces`; a meta test checks that the records and the
-hook specifications agree. The search strategies, for instance, will be::
+and its interface (:mod:`acg_core.interfaces`, or :mod:`acg_core.strategy` for the search
+strategies); a meta test checks that the records and the hook specifications agree. A config
+without an optional kind's table uses the kind's default (``linear``, ``algorithm1``).
 
-    Kind("strategy", "acg_register_strategies", Strategy,
-         "decides what to attempt next and which task to transfer from", default="algorithm1"),
-
-and a config without a ``[strategy]`` table then uses ``algorithm1``.
-
-This module imports only :mod:`acg_core.interfaces` (which imports no plugin code and no heavy
-library), so the config loader can read it cheaply.
+This module imports only the interfaces (which import no plugin code and no heavy library),
+so the config loader can read it cheaply.
 """
 
 from __future__ import annotations
@@ -21,7 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..errors import PluginError
-from ..interfaces import CostFunction, Learner, Parametriser, Simulator
+from ..interfaces import CostFunction, Learner, Parametriser, Simulator, Strategy
 
 __all__ = ["KINDS", "NAMES", "Kind", "get_kind"]
 
@@ -60,6 +56,9 @@ KINDS: tuple[Kind, ...] = (
          "trains a policy on a task within a budget, from scratch or from a prior"),
     Kind("cost", "acg_register_costs", CostFunction,
          "scores a solved attempt; the minimum is chosen", default="linear"),
+    Kind("strategy", "acg_register_strategies", Strategy,
+         "decides what to attempt in an iteration and which task to transfer from",
+         default="algorithm1"),
 )
 
 #: The kinds' names, in order.

@@ -18,6 +18,7 @@ __all__ = [
     "acg_register_learners",
     "acg_register_parametrisers",
     "acg_register_simulators",
+    "acg_register_strategies",
 ]
 
 
@@ -67,4 +68,15 @@ def acg_register_costs(register: Registry) -> None:
 
 
 #: plugin kind -> the hook that registers it (read from :data:`~acg_core.plugin.kinds.KINDS`)
+@hookspec
+def acg_register_strategies(register: Registry) -> None:
+    """Register search strategies.
+
+    :param register: ``register.add(name, factory, description=...)``; ``factory(**options)``
+        returns an :class:`acg_core.strategy.Strategy`.
+
+    .. versionadded:: 0.2
+    """
+
+
 HOOKS: dict[str, str] = {k.name: k.hook for k in KINDS}

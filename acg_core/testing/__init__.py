@@ -3,10 +3,11 @@
 Two ways to use them:
 
 * plain functions — ``check_parametriser(p)``, ``check_simulator(sim, physics)``,
-  ``check_learner(learner, make_env, workdir, budget=..., threshold=...)``, ``check_cost(cost)`` —
+  ``check_learner(learner, make_env, workdir, budget=..., threshold=...)``, ``check_cost(cost)``,
+  ``check_strategy(strategy)`` —
   raise ``AssertionError`` saying what to fix;
 * pytest mixins — :class:`ParametriserContract`, :class:`SimulatorContract`,
-  :class:`LearnerContract`, :class:`CostContract` — whose fixtures are methods you override.
+  :class:`LearnerContract`, :class:`CostContract`, :class:`StrategyContract` — whose fixtures are methods you override.
 
 ``acg plugins check NAME`` runs the plain checks on an installed plugin.
 """
@@ -21,22 +22,32 @@ from .checks import (
     check_simulator,
     point_mass_factory,
 )
-from .contracts import CostContract, LearnerContract, ParametriserContract, SimulatorContract
+from .contracts import (
+    CostContract,
+    LearnerContract,
+    ParametriserContract,
+    SimulatorContract,
+    StrategyContract,
+)
 from .learner_checks import COST_CHECKS, LEARNER_CHECKS, check_cost, check_learner
+from .strategy_checks import STRATEGY_CHECKS, check_strategy
 
 __all__ = [
     "COST_CHECKS",
     "LEARNER_CHECKS",
     "PARAMETRISER_CHECKS",
     "SIMULATOR_CHECKS",
+    "STRATEGY_CHECKS",
     "CostContract",
     "LearnerContract",
     "ParametriserContract",
     "PointMassSimulator",
     "SimulatorContract",
+    "StrategyContract",
     "check_cost",
     "check_learner",
     "check_parametriser",
     "check_simulator",
+    "check_strategy",
     "point_mass_factory",
 ]

@@ -21,8 +21,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator
-from . import checks, learner_checks
+from ..interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator, Strategy
+from . import checks, learner_checks, strategy_checks
 
 __all__ = ["CostContract", "LearnerContract", "ParametriserContract", "SimulatorContract"]
 
@@ -125,3 +125,25 @@ class CostContract:
 
     def test_cost_deterministic(self) -> None:
         learner_checks.check_cost_deterministic(self.make_cost())
+
+    def test_cost_lower_bound(self) -> None:
+        learner_checks.check_cost_lower_bound(self.make_cost())
+
+
+class StrategyContract:
+    """Override :meth:`make_strategy`."""
+
+    def make_strategy(self) -> Strategy:
+        raise NotImplementedError("must be overridden")
+
+    def test_strategy_selects_from_the_candidates(self) -> None:
+        strategy_checks.check_strategy_selects(self.make_strategy())
+
+    def test_strategy_completes_on_a_solved_target(self) -> None:
+        strategy_checks.check_strategy_completes(self.make_strategy())
+
+    def test_strategy_chooses_a_solved_task(self) -> None:
+        strategy_checks.check_strategy_chooses(self.make_strategy())
+
+    def test_strategy_is_deterministic(self) -> None:
+        strategy_checks.check_strategy_deterministic(self.make_strategy())

@@ -173,7 +173,27 @@ def check_cost_deterministic(cost: CostFunction) -> None:
         raise _fail("cost() must be a pure function of its arguments (and survive pickling)")
 
 
-COST_CHECKS: list[Callable[[CostFunction], None]] = [check_cost_finite, check_cost_deterministic]
+def check_cost_lower_bound(cost: CostFunction) -> None:
+    """A lower bound, where the cost gives one, never exceeds the cost of an attempt that solved
+    the task within the budget (exact skipping relies on it)."""
+    space = _cost_space()
+    for task in space.tasks:
+        low = cost.lower_bound(task, space.target, space, 1000)
+        if low is None:
+            continue
+        if not is_finite_number(low):
+            raise _fail(f"lower_bound() returned {low!r} for {task.label}; return a finite "
+                        "float or None")
+        for t in (0, 1, 250, 500, 999, 1000):
+            value = cost.cost(_attempt(task, t), task, space.target, space)
+            if value < low:
+                raise _fail(f"lower_bound() = {low} for {task.label} exceeds cost() = {value} "
+                            f"of an attempt solving it in {t} of 1000 timesteps; the bound must "
+                            "hold for every T in [0, budget] (or return None)")
+
+
+COST_CHECKS: list[Callable[[CostFunction], None]] = [check_cost_finite, check_cost_deterministic,
+                                                     check_cost_lower_bound]
 
 
 def check_cost(cost: CostFunction) -> None:

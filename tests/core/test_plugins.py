@@ -182,11 +182,12 @@ def test_every_kind_is_documented_with_its_interface_and_hook():
         assert k.optional == (k.default is not None)
         row = f"| {k.name} | `{k.interface.__name__}` | `{k.hook}` |"
         assert row in docs, f"docs/plugins.md has no row {row!r}"
-    assert [k.name for k in KINDS if k.optional] == ["cost"]
+    assert [k.name for k in KINDS if k.optional] == ["cost", "strategy"]
     assert get_kind("cost").default == "linear"
-    with pytest.raises(PluginError, match=r"unknown plugin kind 'strategy' \(accepted: "
-                                          r"parametriser, simulator, learner, cost\)"):
-        get_kind("strategy")
+    assert get_kind("strategy").default == "algorithm1"
+    with pytest.raises(PluginError, match=r"unknown plugin kind 'sampler' \(accepted: "
+                                          r"parametriser, simulator, learner, cost, strategy\)"):
+        get_kind("sampler")
 
 
 def test_the_config_manager_and_cli_read_the_kinds_table():
@@ -411,12 +412,12 @@ FIFTH_KIND = textwrap.dedent('''
     import json, types
     from acg_core.plugin import Registry, hookspec, impl, kinds
 
-    class Strategy:
-        """Decides what to attempt next."""
+    class Sampler:
+        """Samples something."""
 
     # what adding one record to kinds.KINDS does (NAMES and the lookup derive from it)
-    record = kinds.Kind("strategy", "acg_register_strategies", Strategy,
-                        "decides what to attempt next", default="algorithm1")
+    record = kinds.Kind("sampler", "acg_register_samplers", Sampler,
+                        "samples something", default="uniform")
     kinds.KINDS = (*kinds.KINDS, record)
     kinds.NAMES = (*kinds.NAMES, record.name)
     kinds._BY_NAME = {**kinds._BY_NAME, record.name: record}
@@ -424,12 +425,12 @@ FIFTH_KIND = textwrap.dedent('''
     from acg_core.plugin import spec
 
     @hookspec
-    def acg_register_strategies(register: Registry) -> None:
-        """Register strategies."""
+    def acg_register_samplers(register: Registry) -> None:
+        """Register samplers."""
 
-    spec.acg_register_strategies = acg_register_strategies
+    spec.acg_register_samplers = acg_register_samplers
 
-    import acg_costs, acg_toy
+    import acg_costs, acg_strategies, acg_toy
     from typer.testing import CliRunner
     from acg_core.cli import app
     from acg_core.components import build_components
@@ -437,18 +438,18 @@ FIFTH_KIND = textwrap.dedent('''
     from acg_core.errors import AcgError
     from acg_core.plugin import manager
 
-    class Algorithm1(Strategy):
+    class Uniform(Sampler):
         def __init__(self, patience: int = 1) -> None:
             self.patience = patience
 
     def register(register: Registry) -> None:
-        register.add("algorithm1", Algorithm1, description="the paper's")
+        register.add("uniform", Uniform, description="the plain one")
         register.add("broken", object)
 
     pm = manager.PluginManager(autoload=False)
-    for name, plugin in (("toy", acg_toy), ("costs", acg_costs),
-                         ("strategies", types.SimpleNamespace(
-                             acg_register_strategies=impl(register)))):
+    for name, plugin in (("toy", acg_toy), ("costs", acg_costs), ("strategies", acg_strategies),
+                         ("samplers", types.SimpleNamespace(
+                             acg_register_samplers=impl(register)))):
         pm.register(plugin, name)
     manager._default = pm
 
@@ -457,8 +458,8 @@ FIFTH_KIND = textwrap.dedent('''
             "parametriser": {"name": "toy"}, "simulator": {"name": "toy"},
             "learner": {"name": "toy"}}
     cfg = parse_config(data, path="t.toml")
-    out = {"default": cfg.component("strategy").name, "cost": cfg.component("cost").name,
-           "recorded": cfg.to_dict()["strategy"],
+    out = {"default": cfg.component("sampler").name, "cost": cfg.component("cost").name,
+           "recorded": cfg.to_dict()["sampler"],
            "listed": [[c.kind, c.name] for c in pm.components()],
            "built": type(build_components(cfg, pm).learner).__name__}
     def error(**tables):
@@ -466,34 +467,34 @@ FIFTH_KIND = textwrap.dedent('''
             build_components(parse_config({**data, **tables}, path="t.toml"), pm)
         except AcgError as exc:
             return str(exc)
-    out["unknown_option"] = error(strategy={"name": "algorithm1", "bogus": 1})
-    out["wrong_type"] = error(strategy={"name": "broken"})
-    out["unknown_table"] = error(strategyy={})
+    out["unknown_option"] = error(sampler={"name": "uniform", "bogus": 1})
+    out["wrong_type"] = error(sampler={"name": "broken"})
+    out["unknown_table"] = error(samplerr={})
     runner = CliRunner()
     listing = runner.invoke(app, ["plugins", "list", "--json"])
     out["cli_list"] = [[c["kind"], c["name"]] for c in json.loads(listing.output)["components"]]
-    checked = runner.invoke(app, ["plugins", "check", "algorithm1"])
+    checked = runner.invoke(app, ["plugins", "check", "uniform"])
     out["cli_check"] = [checked.exit_code, checked.output]
     print(json.dumps(out))
 ''')
 
 
-def test_a_fifth_kind_needs_only_a_record_a_hookspec_and_an_interface():
-    """What adding ``strategy`` later will take: the config, the manager, the components and
-    the CLI pick a new record up with no other change."""
+def test_a_new_kind_needs_only_a_record_a_hookspec_and_an_interface():
+    """What adding a kind takes (``strategy`` was added this way): the config, the manager, the
+    components and the CLI pick a new record up with no other change."""
     import json
 
     run = _python(FIFTH_KIND)
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout.strip().splitlines()[-1])
-    assert out["default"] == "algorithm1" and out["cost"] == "linear"
-    assert out["recorded"] == {"name": "algorithm1"}
-    assert ["strategy", "algorithm1"] in out["listed"] and out["built"] == "ToyLearner"
-    assert out["unknown_option"] == ("t.toml: strategy.bogus = 1: unknown option of strategy "
-                                     "'algorithm1' (accepted: patience)")
-    assert "returned object, which does not implement Strategy" in out["wrong_type"]
-    assert out["unknown_table"].endswith("(accepted: run, space, parametriser, simulator, "
-                                         "learner, cost, strategy)")
+    assert out["default"] == "uniform" and out["cost"] == "linear"
+    assert out["recorded"] == {"name": "uniform"}
+    assert ["sampler", "uniform"] in out["listed"] and out["built"] == "ToyLearner"
+    assert out["unknown_option"] == ("t.toml: sampler.bogus = 1: unknown option of sampler "
+                                     "'uniform' (accepted: patience)")
+    assert "returned object, which does not implement Sampler" in out["wrong_type"]
+    assert out["unknown_table"].endswith("(accepted: run, space, search, parametriser, "
+                                         "simulator, learner, cost, strategy, sampler)")
     assert out["cli_list"] == out["listed"]
     code, text = out["cli_check"]
-    assert code == 0 and "no contract checks for a strategy" in text, text
+    assert code == 0 and "no contract checks for a sampler" in text, text
