@@ -15,7 +15,6 @@ from .errors import AcgError, ConfigError, OptionError, PluginError
 from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator, Strategy
 from .plugin.kinds import KINDS, get_kind
 from .plugin.manager import PluginManager, get_plugin_manager
-
 from .task import Task, TaskSpace
 
 __all__ = ["Components", "build_components", "create_component", "probe_environments"]
@@ -38,8 +37,9 @@ class Components:
         return EnvFactory(self.simulator, task, self.parametriser.physics(task))
 
 
-def create_component(manager: PluginManager, kind: str, name: str, options: dict[str, Any],
-                     file: str) -> Any:
+def create_component(
+    manager: PluginManager, kind: str, name: str, options: dict[str, Any], file: str
+) -> Any:
     """Construct one component and check that it implements its kind's interface; errors
     name ``file`` and ``kind.key``."""
     try:
@@ -70,8 +70,9 @@ def probe_environments(components: Components) -> list[str]:
         try:
             env = components.env_factory(task)()
             try:
-                lines.append(f"{task.label}: observation {env.observation_space}, "
-                             f"action {env.action_space}")
+                lines.append(
+                    f"{task.label}: observation {env.observation_space}, action {env.action_space}"
+                )
             finally:
                 env.close()
         except Exception as exc:
@@ -80,9 +81,13 @@ def probe_environments(components: Components) -> list[str]:
             else:
                 first = (str(exc).strip().splitlines() or [""])[0]
                 reason = f"{type(exc).__name__}: {first}"
-            raise ConfigError(f"cannot build an environment for task {task.label} from "
-                              f"parametriser '{cfg.parametriser.name}': {reason}", file=cfg.path,
-                              key="simulator.name", value=cfg.simulator.name) from None
+            raise ConfigError(
+                f"cannot build an environment for task {task.label} from "
+                f"parametriser '{cfg.parametriser.name}': {reason}",
+                file=cfg.path,
+                key="simulator.name",
+                value=cfg.simulator.name,
+            ) from None
     return lines
 
 
@@ -91,8 +96,13 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
     parametriser's parameters and ranges."""
     manager = manager or get_plugin_manager()
     made = {
-        kind.name: create_component(manager, kind.name, config.component(kind.name).name,
-                                    config.component(kind.name).options, config.path)
+        kind.name: create_component(
+            manager,
+            kind.name,
+            config.component(kind.name).name,
+            config.component(kind.name).options,
+            config.path,
+        )
         for kind in KINDS
     }
     parametriser: Parametriser = made["parametriser"]
@@ -102,7 +112,9 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
         if dim.name not in params:
             raise ConfigError(
                 f"not a parameter of parametriser '{config.parametriser.name}'",
-                file=config.path, key=f"space.initial.{dim.name}", accepted=", ".join(params),
+                file=config.path,
+                key=f"space.initial.{dim.name}",
+                accepted=", ".join(params),
             )
         last = len(dim.values) - 1
         # the ends first: "the target is out of range" is the message the user needs
@@ -112,13 +124,26 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
                 params[dim.name].check(value)
             except OptionError as exc:
                 where = "initial" if i == 0 else "target" if i == last else "values"
-                raise ConfigError(exc.detail, file=config.path, key=f"space.{where}.{dim.name}",
-                                  value=value, accepted=exc.accepted) from None
+                raise ConfigError(
+                    exc.detail,
+                    file=config.path,
+                    key=f"space.{where}.{dim.name}",
+                    value=value,
+                    accepted=exc.accepted,
+                ) from None
     for task in (space.initial, space.target):
         try:
             parametriser.validate(task)
         except OptionError as exc:
-            raise exc.located(config.path, prefix="space.target" if task == space.target
-                              else "space.initial") from None
-    return Components(config, space, parametriser, made["simulator"], made["learner"],
-                      made["cost"], made["strategy"])
+            raise exc.located(
+                config.path, prefix="space.target" if task == space.target else "space.initial"
+            ) from None
+    return Components(
+        config,
+        space,
+        parametriser,
+        made["simulator"],
+        made["learner"],
+        made["cost"],
+        made["strategy"],
+    )

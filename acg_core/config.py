@@ -162,8 +162,9 @@ class Config:
                 "max_budget": self.max_budget,
             },
             "space": {
-                "dimensions": [{"name": d.name, "values": list(d.values)}
-                               for d in self.space.dimensions],
+                "dimensions": [
+                    {"name": d.name, "values": list(d.values)} for d in self.space.dimensions
+                ],
                 "distance": self.space.distance,
             },
             **{k: self.component(k).to_dict() for k in NAMES},
@@ -180,13 +181,15 @@ class Config:
         changes: dict[str, Any] = {}
         if seed is not None:
             if seed < 0:
-                raise ConfigError("must be >= 0", key="--seed", value=seed,
-                                  accepted=_RUN_KEYS["seed"])
+                raise ConfigError(
+                    "must be >= 0", key="--seed", value=seed, accepted=_RUN_KEYS["seed"]
+                )
             changes["seed"] = seed
         if workers is not None:
             if workers < 1:
-                raise ConfigError("must be >= 1", key="--workers", value=workers,
-                                  accepted=_RUN_KEYS["workers"])
+                raise ConfigError(
+                    "must be >= 1", key="--workers", value=workers, accepted=_RUN_KEYS["workers"]
+                )
             changes["workers"] = workers
         return replace(self, **changes)
 
@@ -242,8 +245,9 @@ class _ErrorAt:
 
     path: str
 
-    def __call__(self, key: str, value: Any, message: str,
-                 accepted: str | None = None) -> ConfigError:
+    def __call__(
+        self, key: str, value: Any, message: str, accepted: str | None = None
+    ) -> ConfigError:
         return ConfigError(message, file=self.path, key=key, value=value, accepted=accepted)
 
 
@@ -281,12 +285,23 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
     growth = real("budget_growth", 1.0, 1.0)
     max_budget = whole("max_budget", 4 * budget, 1)
     if max_budget < budget:
-        raise err("run.max_budget", max_budget, f"must be >= run.budget ({budget})",
-                  _RUN_KEYS["max_budget"])
+        raise err(
+            "run.max_budget",
+            max_budget,
+            f"must be >= run.budget ({budget})",
+            _RUN_KEYS["max_budget"],
+        )
     workers = whole("workers", 1, 1)
-    return {"seed": seed, "budget": budget, "initial_budget": initial_budget,
-            "scratch_budget": scratch_budget, "threshold": threshold, "budget_growth": growth,
-            "max_budget": max_budget, "workers": workers}
+    return {
+        "seed": seed,
+        "budget": budget,
+        "initial_budget": initial_budget,
+        "scratch_budget": scratch_budget,
+        "threshold": threshold,
+        "budget_growth": growth,
+        "max_budget": max_budget,
+        "workers": workers,
+    }
 
 
 def _parse_component(kind: Kind, table: Any, err: _ErrorAt) -> ComponentConfig:
@@ -323,26 +338,35 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
         raise err("space.initial", None, "is required", _SPACE_KEYS["initial"])
     n_raw = space.get("n", 5)
     ends = (initial, target)
-    dims = [_listed_dimension(name, values[name], n_raw, ends, err) if name in values
-            else _spaced_dimension(name, n_raw, ends, err) for name in names]
+    dims = [
+        _listed_dimension(name, values[name], n_raw, ends, err)
+        if name in values
+        else _spaced_dimension(name, n_raw, ends, err)
+        for name in names
+    ]
     if isinstance(n_raw, Mapping):
         for name in n_raw:
             if name not in names:
-                raise err(f"space.n.{name}", n_raw[name], "not a dimension of the space",
-                          ", ".join(names))
+                raise err(
+                    f"space.n.{name}", n_raw[name], "not a dimension of the space", ", ".join(names)
+                )
     size = math.prod(len(d.values) for d in dims)
     if size > MAX_TASKS:
-        raise err("space.n", n_raw, f"the space would hold {size} tasks",
-                  f"at most {MAX_TASKS} tasks (the product of the values per dimension)")
+        raise err(
+            "space.n",
+            n_raw,
+            f"the space would hold {size} tasks",
+            f"at most {MAX_TASKS} tasks (the product of the values per dimension)",
+        )
     distance = space.get("distance", "euclidean")
     if distance not in TaskSpace.DISTANCES:
         raise err("space.distance", distance, "unknown distance", _SPACE_KEYS["distance"])
     return SpaceConfig(tuple(dims), distance)
 
 
-def _listed_dimension(name: str, vals: Any, n_raw: Any,
-                      ends: tuple[dict[str, float], dict[str, float]],
-                      err: _ErrorAt) -> Dimension:
+def _listed_dimension(
+    name: str, vals: Any, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]], err: _ErrorAt
+) -> Dimension:
     """A dimension given by ``space.values.<name>``."""
     key = f"space.values.{name}"
     if not isinstance(vals, list) or len(vals) < 2:
@@ -353,11 +377,19 @@ def _listed_dimension(name: str, vals: Any, n_raw: Any,
         raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
     steps = [b - a for a, b in itertools.pairwise(vals)]
     if not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
-        raise err(key, vals, "values must go monotonically from the initial to the target value",
-                  "an increasing or a decreasing list")
+        raise err(
+            key,
+            vals,
+            "values must go monotonically from the initial to the target value",
+            "an increasing or a decreasing list",
+        )
     if isinstance(n_raw, Mapping) and name in n_raw:
-        raise err(f"space.n.{name}", n_raw[name], f"dimension '{name}' is given by space.values",
-                  "either space.n or space.values for a dimension, not both")
+        raise err(
+            f"space.n.{name}",
+            n_raw[name],
+            f"dimension '{name}' is given by space.values",
+            "either space.n or space.values for a dimension, not both",
+        )
     for end, point, idx in (("initial", ends[0], 0), ("target", ends[1], -1)):
         if name in point and float(point[name]) != float(vals[idx]):
             verb = "start" if idx == 0 else "end"
@@ -365,14 +397,19 @@ def _listed_dimension(name: str, vals: Any, n_raw: Any,
     return Dimension(name, tuple(round(float(v), 10) for v in vals))
 
 
-def _spaced_dimension(name: str, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]],
-                      err: _ErrorAt) -> Dimension:
+def _spaced_dimension(
+    name: str, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]], err: _ErrorAt
+) -> Dimension:
     """A dimension of ``space.n`` equally spaced values from its initial to its target value."""
     initial, target = ends
     for end, point in (("initial", initial), ("target", target)):
         if name not in point:
-            raise err(f"space.{end}.{name}", None, f"missing: dimension '{name}' needs both ends",
-                      "a number, or an explicit space.values list")
+            raise err(
+                f"space.{end}.{name}",
+                None,
+                f"missing: dimension '{name}' needs both ends",
+                "a number, or an explicit space.values list",
+            )
     n = n_raw.get(name, 5) if isinstance(n_raw, Mapping) else n_raw
     nkey = f"space.n.{name}" if isinstance(n_raw, Mapping) else "space.n"
     if not is_integer(n):
@@ -382,9 +419,12 @@ def _spaced_dimension(name: str, n_raw: Any, ends: tuple[dict[str, float], dict[
     if n > MAX_TASKS:
         raise err(nkey, n, "too many values", f"at most {MAX_TASKS} tasks in the whole space")
     if initial[name] == target[name]:
-        raise err(f"space.target.{name}", target[name],
-                  f"equals space.initial.{name}; a constant belongs in the parametriser's options",
-                  "a value different from the initial one")
+        raise err(
+            f"space.target.{name}",
+            target[name],
+            f"equals space.initial.{name}; a constant belongs in the parametriser's options",
+            "a value different from the initial one",
+        )
     return Dimension.linspace(name, float(initial[name]), float(target[name]), n)
 
 

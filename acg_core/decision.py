@@ -27,9 +27,16 @@ def attempt_order(candidates: Sequence[Task], target: Task) -> list[Task]:
     return [target, *(t for t in candidates if t != target)]
 
 
-def decide(attempts: Sequence[Attempt], candidates: Sequence[Task], space: TaskSpace,
-           cost: CostFunction, budget: int, *, growth: float = 1.0,
-           max_budget: int | None = None) -> Decision:
+def decide(
+    attempts: Sequence[Attempt],
+    candidates: Sequence[Task],
+    space: TaskSpace,
+    cost: CostFunction,
+    budget: int,
+    *,
+    growth: float = 1.0,
+    max_budget: int | None = None,
+) -> Decision:
     """Algorithm 1's steps 3–6 for one iteration.
 
     :param attempts: the iteration's attempts, in :func:`attempt_order` (the target's first).
@@ -43,8 +50,9 @@ def decide(attempts: Sequence[Attempt], candidates: Sequence[Task], space: TaskS
     """
     target = space.target
     if attempts and attempts[0].task == target and attempts[0].solved:
-        return Decision(Outcome.COMPLETE, budget, chosen=target, solved=(target,),
-                        discarded=tuple(attempts[1:]))
+        return Decision(
+            Outcome.COMPLETE, budget, chosen=target, solved=(target,), discarded=tuple(attempts[1:])
+        )
     failed = next((a for a in attempts if a.error), None)
     if failed is not None:
         return Decision(Outcome.FAILED, budget, failure=failed)
@@ -53,26 +61,35 @@ def decide(attempts: Sequence[Attempt], candidates: Sequence[Task], space: TaskS
     if not solved:
         grown = math.ceil(budget * growth)
         if growth > 1 and grown <= (max_budget if max_budget is not None else grown):
-            return Decision(Outcome.GROW, grown, difficult=difficult,
-                            candidates=tuple(candidates))
+            return Decision(Outcome.GROW, grown, difficult=difficult, candidates=tuple(candidates))
         return Decision(Outcome.STUCK, budget, difficult=difficult)
     costs = {a.task: float(cost.cost(a, a.task, target, space)) for a in solved}
     chosen = min(solved, key=lambda a: (costs[a.task], space.index(a.task))).task
     solved_tasks = {a.task for a in solved}
-    pruned = tuple(t for t in candidates
-                   if t not in solved_tasks and not space.between(t, chosen, target))
+    pruned = tuple(
+        t for t in candidates if t not in solved_tasks and not space.between(t, chosen, target)
+    )
     removed = solved_tasks | set(pruned)
-    return Decision(Outcome.CHOSEN, budget, chosen=chosen, costs=costs,
-                    solved=tuple(a.task for a in solved), difficult=difficult, pruned=pruned,
-                    candidates=tuple(t for t in candidates if t not in removed))
+    return Decision(
+        Outcome.CHOSEN,
+        budget,
+        chosen=chosen,
+        costs=costs,
+        solved=tuple(a.task for a in solved),
+        difficult=difficult,
+        pruned=pruned,
+        candidates=tuple(t for t in candidates if t not in removed),
+    )
 
 
 def skip_order(candidates: Sequence[Task], space: TaskSpace) -> list[Task]:
     """:func:`attempt_order` for exact skipping: the target first, then the other candidates
     nearest to the target first (ties: the space's order), so that cheap bounds appear early."""
     target = space.target
-    rest = sorted((t for t in candidates if t != target),
-                  key=lambda t: (space.distance(t, target), space.index(t)))
+    rest = sorted(
+        (t for t in candidates if t != target),
+        key=lambda t: (space.distance(t, target), space.index(t)),
+    )
     return [target, *rest]
 
 
@@ -93,8 +110,7 @@ class Bounds:
     bound: Mapping[Task, float | None]
 
     @classmethod
-    def of(cls, order: Sequence[Task], space: TaskSpace, cost: CostFunction,
-           budget: int) -> Bounds:
+    def of(cls, order: Sequence[Task], space: TaskSpace, cost: CostFunction, budget: int) -> Bounds:
         target = space.target
         return cls(tuple(order), {t: cost.lower_bound(t, target, space, budget) for t in order})
 

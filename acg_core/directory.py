@@ -119,8 +119,11 @@ class StudyDirectory:
         """The seeds whose run directory holds a store, in order."""
         if not self.path.is_dir():
             return []
-        found = [(int(m.group(1)), RunDirectory(p)) for p in self.path.iterdir()
-                 if (m := _SEED_DIR.match(p.name)) and (p / STORE_FILE).exists()]
+        found = [
+            (int(m.group(1)), RunDirectory(p))
+            for p in self.path.iterdir()
+            if (m := _SEED_DIR.match(p.name)) and (p / STORE_FILE).exists()
+        ]
         return sorted(found, key=lambda pair: pair[0])
 
     def exists(self) -> bool:

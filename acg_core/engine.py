@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from .components import Components
 from .decision import Bounds, Decision, Outcome, must_attempt, skip_order
 from .directory import RunDirectory
+from .environment import capture
 from .events import (
     AttemptFinished,
     AttemptsDiscarded,
@@ -48,7 +49,6 @@ from .events import (
     TasksPruned,
     TasksSkipped,
 )
-from .environment import capture
 from .executor import AttemptJob, Executor, SerialExecutor, Skip
 from .interfaces import Attempt, AttemptSpec
 from .methods import INITIAL, Method
@@ -110,12 +110,16 @@ class Engine:
         skipping"; default: the configuration's ``search.exact_skip``, on unless set off).
     """
 
-    def __init__(self, components: Components, store: RunStore, executor: Executor | None = None,
-                 listeners: Iterable[Callable[[Event], None]] = (),
-                 exact_skip: bool | None = None) -> None:
+    def __init__(
+        self,
+        components: Components,
+        store: RunStore,
+        executor: Executor | None = None,
+        listeners: Iterable[Callable[[Event], None]] = (),
+        exact_skip: bool | None = None,
+    ) -> None:
         self.c = components
-        self.exact_skip = (exact_skip if exact_skip is not None
-                           else components.config.exact_skip)
+        self.exact_skip = exact_skip if exact_skip is not None else components.config.exact_skip
         #: exact skipping is used: asked for, and sound for the strategy's decisions
         self.skipping = self.exact_skip and components.strategy.skippable
         self.config = components.config
@@ -137,8 +141,9 @@ class Engine:
         for listener in self.listeners:
             listener(event)
 
-    def _job(self, method: str, iteration: int, task: Task, prior: Attempt | None,
-             budget: int) -> AttemptJob:
+    def _job(
+        self, method: str, iteration: int, task: Task, prior: Attempt | None, budget: int
+    ) -> AttemptJob:
         # The seed comes from (run seed, iteration, task), not the method, so the direct
         # baseline's attempt on a task is the same training run as Algorithm 1's first
         # iteration's, and the scratch baseline's on M_0 is π₀ (common random numbers: the
@@ -164,8 +169,9 @@ class Engine:
         if found is not None:
             return found, False
         spec = job.spec
-        other = self.store.same_work(job.iteration, spec.task, spec.prior_task, spec.budget,
-                                     spec.seed, spec.prior_policy)
+        other = self.store.same_work(
+            job.iteration, spec.task, spec.prior_task, spec.budget, spec.seed, spec.prior_policy
+        )
         if other is None or other.method == job.method:
             return None
         same_as = {"method": other.method, "iteration": other.iteration}
@@ -175,9 +181,12 @@ class Engine:
         self._reused += 1
         self.emit(AttemptFinished(attempt, reused=True, copied=copied))
 
-    def _run(self, jobs: Sequence[AttemptJob],
-             stop_when: Callable[[Attempt], bool] | None = None,
-             bounds: Bounds | None = None) -> list[Attempt]:
+    def _run(
+        self,
+        jobs: Sequence[AttemptJob],
+        stop_when: Callable[[Attempt], bool] | None = None,
+        bounds: Bounds | None = None,
+    ) -> list[Attempt]:
         """Reuse stored attempts, run the others (skipping those ``bounds`` rule out), return
         attempts in job order."""
         stored = {job.key: found for job in jobs if (found := self._stored(job)) is not None}
@@ -190,8 +199,9 @@ class Engine:
                 self._reuse(*stored[job.key])
         todo = [job for job in jobs if job.key not in stored]
         skip = self._skip(bounds, [a for a, _ in stored.values()]) if bounds else None
-        ran = ({a.task: a for a in self.executor.run(todo, self.emit, stop_when, skip)}
-               if todo else {})
+        ran = (
+            {a.task: a for a in self.executor.run(todo, self.emit, stop_when, skip)} if todo else {}
+        )
         out = []
         for job in jobs:
             if job.key in stored:
@@ -203,12 +213,16 @@ class Engine:
     def _costs(self, attempts: Iterable[Attempt]) -> dict[Task, float]:
         """The cost of every solved, finished attempt."""
         space = self.space
-        return {a.task: float(self.c.cost.cost(a, a.task, space.target, space))
-                for a in attempts if a.solved and not a.cancelled and not a.error}
+        return {
+            a.task: float(self.c.cost.cost(a, a.task, space.target, space))
+            for a in attempts
+            if a.solved and not a.cancelled and not a.error
+        }
 
     def _skip(self, bounds: Bounds, stored: list[Attempt]) -> Skip:
         def skip(job: AttemptJob, finished: Sequence[Attempt]) -> bool:
             return bounds.skipped(job.spec.task, self._costs([*stored, *finished]))
+
         return skip
 
     @staticmethod
@@ -226,8 +240,10 @@ class Engine:
         if a0.error:
             return a0, self._failure(a0)
         if not a0.solved:
-            return a0, (f"the initial task {a0.label} was not solved from scratch within "
-                        f"run.initial_budget = {cfg.initial_budget} timesteps")
+            return a0, (
+                f"the initial task {a0.label} was not solved from scratch within "
+                f"run.initial_budget = {cfg.initial_budget} timesteps"
+            )
         return a0, None
 
     # -- Algorithm 1 ---------------------------------------------------------------------------
@@ -262,56 +278,80 @@ class Engine:
 
     def _decide(self, done: _Iteration, candidates: Sequence[Task], budget: int) -> Decision:
         cfg = self.config
-        return self.c.strategy.decide(done.kept, candidates, self.space, self.c.cost, budget,
-                                      growth=cfg.budget_growth, max_budget=cfg.max_budget)
+        return self.c.strategy.decide(
+            done.kept,
+            candidates,
+            self.space,
+            self.c.cost,
+            budget,
+            growth=cfg.budget_growth,
+            max_budget=cfg.max_budget,
+        )
 
-    def _iterate(self, iteration: int, prior: Attempt, candidates: Sequence[Task],
-                 budget: int) -> _Iteration:
+    def _iterate(
+        self, iteration: int, prior: Attempt, candidates: Sequence[Task], budget: int
+    ) -> _Iteration:
         """Attempt every candidate from ``prior`` (the target first, stopping the rest when it
         is solved), skipping those that cannot be chosen when exact skipping is on."""
         space, target = self.space, self.space.target
         ordered = self.c.strategy.select(candidates, prior.task, space)
         if self.skipping:
             ordered = skip_order(ordered, space)
-        self.emit(IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered),
-                                   budget))
+        self.emit(
+            IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered), budget)
+        )
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
         bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.skipping else None
-        results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved,
-                            bounds=bounds)
+        results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved, bounds=bounds)
         if bounds is None or (results and results[0].task == target and results[0].solved):
             return _Iteration(results)
         skipped = bounds.skipped_set(self._costs(results))
-        return _Iteration([a for a in results if a.task not in skipped], skipped,
-                          [a for a in results if a.task in skipped])
+        return _Iteration(
+            [a for a in results if a.task not in skipped],
+            skipped,
+            [a for a in results if a.task in skipped],
+        )
 
-    def _attempt_late(self, iteration: int, prior: Attempt, budget: int, done: _Iteration,
-                      late: list[Task]) -> _Iteration:
+    def _attempt_late(
+        self, iteration: int, prior: Attempt, budget: int, done: _Iteration, late: list[Task]
+    ) -> _Iteration:
         """Attempt skipped tasks the decision needs after all (see :func:`must_attempt`)."""
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in late]
         ran = {a.task: a for a in self._run(jobs)}
         order = [t for t in (a.task for a in done.kept)] + late
         kept = {a.task: a for a in done.kept} | ran
-        return _Iteration([kept[t] for t in order if t in kept],
-                          tuple(t for t in done.skipped if t not in ran),
-                          [a for a in done.spent if a.task not in ran])
+        return _Iteration(
+            [kept[t] for t in order if t in kept],
+            tuple(t for t in done.skipped if t not in ran),
+            [a for a in done.spent if a.task not in ran],
+        )
 
-    def _record(self, trace: _Trace, iteration: int, prior: Attempt, budget: int,
-                done: _Iteration, decision: Decision) -> None:
+    def _record(
+        self,
+        trace: _Trace,
+        iteration: int,
+        prior: Attempt,
+        budget: int,
+        done: _Iteration,
+        decision: Decision,
+    ) -> None:
         """Turn an iteration's decision into events and its :class:`IterationRecord`."""
         method, space, results = Method.PLAN.value, self.space, done.kept
         traced = results[:1] if decision.outcome is Outcome.COMPLETE else results
         trace.attempts.extend(traced)
         self._record_skipped(trace, iteration, budget, done)
         record = IterationRecord(
-            iteration=iteration, prior=dict(prior.task.params), prior_label=prior.label,
+            iteration=iteration,
+            prior=dict(prior.task.params),
+            prior_label=prior.label,
             budget=budget,
             attempts=tuple(AttemptRow.of(a, decision.cost_of(a.task)) for a in traced),
             chosen=dict(decision.chosen.params) if decision.chosen else None,
             chosen_label=decision.chosen.label if decision.chosen else None,
             pruned=tuple(dict(t.params) for t in decision.pruned),
             difficult=tuple(dict(t.params) for t in decision.difficult),
-            skipped=tuple(dict(t.params) for t in done.skipped))
+            skipped=tuple(dict(t.params) for t in done.skipped),
+        )
         trace.iterations.append(record)
         if decision.outcome is Outcome.FAILED:
             return
@@ -322,15 +362,20 @@ class Engine:
             self.emit(TaskChosen(method, iteration, space.target, None))
             trace.path.append(results[0])
         elif decision.chosen is not None:
-            self.emit(TaskChosen(method, iteration, decision.chosen,
-                                 decision.costs[decision.chosen]))
-            self.emit(TasksPruned(method, iteration, tuple(sorted(decision.solved,
-                                                                  key=space.index)),
-                                  decision.pruned))
+            self.emit(
+                TaskChosen(method, iteration, decision.chosen, decision.costs[decision.chosen])
+            )
+            self.emit(
+                TasksPruned(
+                    method,
+                    iteration,
+                    tuple(sorted(decision.solved, key=space.index)),
+                    decision.pruned,
+                )
+            )
         self.emit(IterationFinished(method, iteration, decision.solved, decision.difficult))
 
-    def _record_skipped(self, trace: _Trace, iteration: int, budget: int,
-                        done: _Iteration) -> None:
+    def _record_skipped(self, trace: _Trace, iteration: int, budget: int, done: _Iteration) -> None:
         """Skipped candidates: attempts that ran on them are discarded (their timesteps are
         speculative, like those beside a solved target), the rest is the budget saved."""
         method = Method.PLAN.value
@@ -346,24 +391,41 @@ class Engine:
     def _finish_plan(self, trace: _Trace, status: str, error: str | None) -> Curriculum:
         a = trace.attempts
         result = Curriculum(
-            status=status, initial=dict(self.space.initial.params),
+            status=status,
+            initial=dict(self.space.initial.params),
             target=dict(self.space.target.params),
-            curriculum=tuple(PathStep(params=dict(s.task.params), label=s.label,
-                                      timesteps=s.timesteps,
-                                      policy=self.directory.relative(s.policy))
-                             for s in trace.path),
+            curriculum=tuple(
+                PathStep(
+                    params=dict(s.task.params),
+                    label=s.label,
+                    timesteps=s.timesteps,
+                    policy=self.directory.relative(s.policy),
+                )
+                for s in trace.path
+            ),
             iterations=tuple(trace.iterations),
-            totals=Totals(path_timesteps=sum(s.timesteps for s in trace.path),
-                          search_timesteps=sum(x.timesteps for x in a),
-                          eval_timesteps=sum(x.eval_timesteps for x in a),
-                          wall_seconds=round(time.perf_counter() - trace.started, 3)),
-            execution=Execution(workers=self.executor.workers, reused_attempts=self._reused,
-                                speculative_timesteps=sum(x.timesteps for x in trace.speculative),
-                                skipped_attempts=trace.skipped if self.skipping else None,
-                                skipped_budget=trace.skipped_budget if self.skipping else None),
-            config=RunSettings(fingerprint=self.store.fingerprint, seed=self.config.seed,
-                               budget=self.config.budget, threshold=self.config.threshold),
-            error=error, environment=capture())
+            totals=Totals(
+                path_timesteps=sum(s.timesteps for s in trace.path),
+                search_timesteps=sum(x.timesteps for x in a),
+                eval_timesteps=sum(x.eval_timesteps for x in a),
+                wall_seconds=round(time.perf_counter() - trace.started, 3),
+            ),
+            execution=Execution(
+                workers=self.executor.workers,
+                reused_attempts=self._reused,
+                speculative_timesteps=sum(x.timesteps for x in trace.speculative),
+                skipped_attempts=trace.skipped if self.skipping else None,
+                skipped_budget=trace.skipped_budget if self.skipping else None,
+            ),
+            config=RunSettings(
+                fingerprint=self.store.fingerprint,
+                seed=self.config.seed,
+                budget=self.config.budget,
+                threshold=self.config.threshold,
+            ),
+            error=error,
+            environment=capture(),
+        )
         self.directory.write_result(Method.PLAN, result.to_json())
         self.emit(RunFinished(Method.PLAN.value, status, result))
         return result
@@ -385,18 +447,22 @@ class Engine:
         if failed and error is None:
             error = self._failure(failed[0])
         target_row = next((a for a in rows if a.task == space.target), None)
-        status = ("failed" if error else
-                  "solved" if target_row and target_row.solved else "unsolved")
+        status = "failed" if error else "solved" if target_row and target_row.solved else "unsolved"
         result = BaselineResult(
-            method=kind, status=status, initial=dict(space.initial.params),
+            method=kind,
+            status=status,
+            initial=dict(space.initial.params),
             target=dict(space.target.params),
-            tasks=tuple(BaselineRow.of_attempt(a, self.directory.relative(a.policy))
-                        for a in rows),
-            totals=Totals(search_timesteps=sum(a.timesteps for a in rows),
-                          eval_timesteps=sum(a.eval_timesteps for a in rows),
-                          wall_seconds=round(time.perf_counter() - started, 3)),
+            tasks=tuple(BaselineRow.of_attempt(a, self.directory.relative(a.policy)) for a in rows),
+            totals=Totals(
+                search_timesteps=sum(a.timesteps for a in rows),
+                eval_timesteps=sum(a.eval_timesteps for a in rows),
+                wall_seconds=round(time.perf_counter() - started, 3),
+            ),
             execution=Execution(workers=self.executor.workers, reused_attempts=self._reused),
-            error=error, environment=capture())
+            error=error,
+            environment=capture(),
+        )
         self.directory.write_result(kind, result.to_json())
         self.emit(RunFinished(kind, status, result))
         return result
@@ -417,8 +483,9 @@ class Engine:
         return [a0, *self._run([self._job(kind, 1, t, a0, cfg.budget) for t in others])], None
 
 
-def _ending(iteration: int, decision: Decision,
-            failure: Callable[[Attempt], str]) -> tuple[str, str | None]:
+def _ending(
+    iteration: int, decision: Decision, failure: Callable[[Attempt], str]
+) -> tuple[str, str | None]:
     """The run's status and error for a decision that ends it."""
     if decision.outcome is Outcome.COMPLETE:
         return "solved", None
@@ -426,5 +493,7 @@ def _ending(iteration: int, decision: Decision,
         assert decision.failure is not None
         return "failed", failure(decision.failure)
     labels = ", ".join(t.label for t in decision.difficult)
-    return "stuck", (f"iteration {iteration} solved no task within budget {decision.budget} "
-                     f"(difficult: {labels})")
+    return "stuck", (
+        f"iteration {iteration} solved no task within budget {decision.budget} "
+        f"(difficult: {labels})"
+    )

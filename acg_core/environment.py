@@ -21,10 +21,24 @@ from typing import Any
 __all__ = ["PACKAGES", "THREAD_VARIABLES", "Environment", "capture", "differences"]
 
 #: distributions whose versions change results
-PACKAGES = ("acg", "numpy", "torch", "stable-baselines3", "sbx-rl", "jax", "jaxlib", "gymnasium",
-            "mujoco", "pybullet")
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                    "OPENBLAS_CORETYPE")
+PACKAGES = (
+    "acg",
+    "numpy",
+    "torch",
+    "stable-baselines3",
+    "sbx-rl",
+    "jax",
+    "jaxlib",
+    "gymnasium",
+    "mujoco",
+    "pybullet",
+)
+THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "OPENBLAS_CORETYPE",
+)
 
 
 @dataclass(frozen=True)
@@ -39,20 +53,32 @@ class Environment:
     threads: Mapping[str, str | None] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        return {"python": self.python, "packages": dict(self.packages), "machine": self.machine,
-                "cpu": self.cpu, "torch_isa": self.torch_isa, "threads": dict(self.threads)}
+        return {
+            "python": self.python,
+            "packages": dict(self.packages),
+            "machine": self.machine,
+            "cpu": self.cpu,
+            "torch_isa": self.torch_isa,
+            "threads": dict(self.threads),
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Environment:
-        return cls(python=d["python"], packages=dict(d.get("packages", {})),
-                   machine=d.get("machine", ""), cpu=d.get("cpu"), torch_isa=d.get("torch_isa"),
-                   threads=dict(d.get("threads", {})))
+        return cls(
+            python=d["python"],
+            packages=dict(d.get("packages", {})),
+            machine=d.get("machine", ""),
+            cpu=d.get("cpu"),
+            torch_isa=d.get("torch_isa"),
+            threads=dict(d.get("threads", {})),
+        )
 
     def summary(self) -> str:
         """One line: what decides whether results reproduce exactly."""
         versions = ", ".join(f"{k} {v}" for k, v in self.packages.items() if v)
-        return (f"Python {self.python}, {versions}; {self.cpu or self.machine}"
-                + (f", torch ISA {self.torch_isa}" if self.torch_isa else ""))
+        return f"Python {self.python}, {versions}; {self.cpu or self.machine}" + (
+            f", torch ISA {self.torch_isa}" if self.torch_isa else ""
+        )
 
 
 def _version(name: str) -> str | None:
@@ -88,11 +114,14 @@ def _torch_isa() -> str | None:
 @cache
 def capture() -> Environment:
     """This process's environment (computed once)."""
-    return Environment(python=platform.python_version(),
-                       packages={name: _version(name) for name in PACKAGES},
-                       machine=f"{platform.system()} {platform.machine()}", cpu=_cpu(),
-                       torch_isa=_torch_isa(),
-                       threads={v: os.environ.get(v) for v in THREAD_VARIABLES})
+    return Environment(
+        python=platform.python_version(),
+        packages={name: _version(name) for name in PACKAGES},
+        machine=f"{platform.system()} {platform.machine()}",
+        cpu=_cpu(),
+        torch_isa=_torch_isa(),
+        threads={v: os.environ.get(v) for v in THREAD_VARIABLES},
+    )
 
 
 def differences(a: Environment, b: Environment) -> list[str]:
@@ -108,4 +137,3 @@ def differences(a: Environment, b: Environment) -> list[str]:
         if a.threads.get(var) != b.threads.get(var):
             out.append(f"{var}={a.threads.get(var)} vs {b.threads.get(var)}")
     return out
-

@@ -85,9 +85,7 @@ class StoreError(AcgError):
     """The run directory cannot be used (different config, unwritable, corrupt)."""
 
 
-def check_options(
-    given: dict[str, Any], accepted: Iterable[str], *, plugin: str = ""
-) -> None:
+def check_options(given: dict[str, Any], accepted: Iterable[str], *, plugin: str = "") -> None:
     """Raise :class:`OptionError` for the first key of ``given`` not in ``accepted``."""
     accepted = sorted(accepted)
     for key, value in given.items():

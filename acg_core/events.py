@@ -99,8 +99,9 @@ class RunStarted(Event):
     names_method: ClassVar[bool] = True
 
     def describe(self) -> str:
-        return (f"tasks={len(self.space)} seed={self.seed} budget={self.budget} "
-                f"workers={self.workers}")
+        return (
+            f"tasks={len(self.space)} seed={self.seed} budget={self.budget} workers={self.workers}"
+        )
 
     def data(self) -> dict[str, Any]:
         return {"seed": self.seed, "budget": self.budget, "workers": self.workers}
@@ -116,13 +117,18 @@ class IterationStarted(Event):
     kind: str = field(init=False, default="iteration started")
 
     def describe(self) -> str:
-        return (f"iteration={self.iteration} prior={_prior(self.prior)} budget={self.budget} "
-                f"candidates={len(self.candidates)}")
+        return (
+            f"iteration={self.iteration} prior={_prior(self.prior)} budget={self.budget} "
+            f"candidates={len(self.candidates)}"
+        )
 
     def data(self) -> dict[str, Any]:
-        return {"iteration": self.iteration, "budget": self.budget,
-                "prior": dict(self.prior.params) if self.prior else None,
-                "candidates": _params(self.candidates)}
+        return {
+            "iteration": self.iteration,
+            "budget": self.budget,
+            "prior": dict(self.prior.params) if self.prior else None,
+            "candidates": _params(self.candidates),
+        }
 
 
 @dataclass(frozen=True)
@@ -136,8 +142,10 @@ class AttemptStarted(Event):
     kind: str = field(init=False, default="attempt started")
 
     def describe(self) -> str:
-        return (f"iteration={self.iteration} task={self.task.label} prior={_prior(self.prior)} "
-                f"budget={self.budget} seed={self.seed}")
+        return (
+            f"iteration={self.iteration} task={self.task.label} prior={_prior(self.prior)} "
+            f"budget={self.budget} seed={self.seed}"
+        )
 
 
 @dataclass(frozen=True)
@@ -173,10 +181,19 @@ class AttemptFinished(Event):
 
     def describe(self) -> str:
         a = self.attempt
-        state = ("error" if a.error else "solved" if a.solved
-                 else "cancelled" if a.cancelled else "difficult")
-        return (f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
-                f"wall={a.wall_seconds:.2f}s" + (" reused" if self.reused else ""))
+        state = (
+            "error"
+            if a.error
+            else "solved"
+            if a.solved
+            else "cancelled"
+            if a.cancelled
+            else "difficult"
+        )
+        return (
+            f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
+            f"wall={a.wall_seconds:.2f}s" + (" reused" if self.reused else "")
+        )
 
     def persist(self, sink: EventSink) -> None:
         if self.copied or not self.reused:
@@ -246,12 +263,17 @@ class TasksPruned(Event):
     kind: str = field(init=False, default="tasks pruned")
 
     def describe(self) -> str:
-        return (f"iteration={self.iteration} removed_solved={_labels(self.solved)} "
-                f"pruned={_labels(self.not_between)}")
+        return (
+            f"iteration={self.iteration} removed_solved={_labels(self.solved)} "
+            f"pruned={_labels(self.not_between)}"
+        )
 
     def data(self) -> dict[str, Any]:
-        return {"iteration": self.iteration, "solved": _params(self.solved),
-                "not_between": _params(self.not_between)}
+        return {
+            "iteration": self.iteration,
+            "solved": _params(self.solved),
+            "not_between": _params(self.not_between),
+        }
 
 
 @dataclass(frozen=True)
@@ -263,12 +285,17 @@ class IterationFinished(Event):
     kind: str = field(init=False, default="iteration finished")
 
     def describe(self) -> str:
-        return (f"iteration={self.iteration} solved={len(self.solved)} "
-                f"difficult={_labels(self.difficult)}")
+        return (
+            f"iteration={self.iteration} solved={len(self.solved)} "
+            f"difficult={_labels(self.difficult)}"
+        )
 
     def data(self) -> dict[str, Any]:
-        return {"iteration": self.iteration, "solved": _params(self.solved),
-                "difficult": _params(self.difficult)}
+        return {
+            "iteration": self.iteration,
+            "solved": _params(self.solved),
+            "difficult": _params(self.difficult),
+        }
 
 
 @dataclass(frozen=True)
@@ -303,9 +330,11 @@ class StudyStarted(Event):
     kind: str = field(init=False, default="study started")
 
     def describe(self) -> str:
-        return (f"seeds={','.join(map(str, self.seeds))} methods={','.join(self.methods)} "
-                f"runs={len(self.seeds) * len(self.methods)} stored={len(self.finished)} "
-                f"workers={self.workers}")
+        return (
+            f"seeds={','.join(map(str, self.seeds))} methods={','.join(self.methods)} "
+            f"runs={len(self.seeds) * len(self.methods)} stored={len(self.finished)} "
+            f"workers={self.workers}"
+        )
 
 
 @dataclass(frozen=True)
@@ -334,8 +363,10 @@ class MethodFinished(Event):
     kind: str = field(init=False, default="method finished")
 
     def describe(self) -> str:
-        return (f"seed={self.seed} method={self.method} status={self.status} "
-                f"wall={self.seconds:.2f}s trained={self.trained} reused={self.reused}")
+        return (
+            f"seed={self.seed} method={self.method} status={self.status} "
+            f"wall={self.seconds:.2f}s trained={self.trained} reused={self.reused}"
+        )
 
 
 @dataclass(frozen=True)

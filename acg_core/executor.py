@@ -31,7 +31,14 @@ from typing import Any
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
 
-__all__ = ["AttemptJob", "Executor", "ProcessExecutor", "SerialExecutor", "make_executor", "run_job"]
+__all__ = [
+    "AttemptJob",
+    "Executor",
+    "ProcessExecutor",
+    "SerialExecutor",
+    "make_executor",
+    "run_job",
+]
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _PROGRESS_INTERVAL = 0.1
@@ -49,8 +56,14 @@ class AttemptJob:
     key: str
 
     def started_event(self) -> AttemptStarted:
-        return AttemptStarted(self.method, self.iteration, self.spec.task, self.spec.prior_task,
-                              self.spec.budget, self.spec.seed)
+        return AttemptStarted(
+            self.method,
+            self.iteration,
+            self.spec.task,
+            self.spec.prior_task,
+            self.spec.budget,
+            self.spec.seed,
+        )
 
 
 def limit_threads() -> None:
@@ -102,10 +115,18 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
 
 def _failed(job: AttemptJob, exc: BaseException) -> Attempt:
     spec = job.spec
-    return Attempt(method=job.method, iteration=job.iteration, task=spec.task, prior=spec.prior_task,
-                   budget=spec.budget, seed=spec.seed, solved=False, timesteps=0,
-                   prior_policy=spec.prior_policy,
-                   error=f"worker process failed: {type(exc).__name__}: {exc}")
+    return Attempt(
+        method=job.method,
+        iteration=job.iteration,
+        task=spec.task,
+        prior=spec.prior_task,
+        budget=spec.budget,
+        seed=spec.seed,
+        solved=False,
+        timesteps=0,
+        prior_policy=spec.prior_policy,
+        error=f"worker process failed: {type(exc).__name__}: {exc}",
+    )
 
 
 class Executor(ABC):
@@ -155,8 +176,11 @@ class _LocalContext:
             return
         self._last = now
         j = self.job
-        self.emit(AttemptProgressed(j.method, j.iteration, j.spec.task, int(timesteps),
-                                    j.spec.budget, mean_return))
+        self.emit(
+            AttemptProgressed(
+                j.method, j.iteration, j.spec.task, int(timesteps), j.spec.budget, mean_return
+            )
+        )
 
     def cancelled(self) -> bool:
         return False
@@ -167,9 +191,13 @@ class SerialExecutor(Executor):
 
     workers = 1
 
-    def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
-            stop_when: Callable[[Attempt], bool] | None = None,
-            skip: Skip | None = None) -> list[Attempt]:
+    def run(
+        self,
+        jobs: Sequence[AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: Callable[[Attempt], bool] | None = None,
+        skip: Skip | None = None,
+    ) -> list[Attempt]:
         results: list[Attempt] = []
         for job in jobs:
             if skip is not None and skip(job, results):
@@ -229,11 +257,17 @@ class ProcessExecutor(Executor):
         self._manager = ctx.Manager()
         self._progress = self._manager.Queue()
         self._cancel = self._manager.dict()
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=limit_threads)
+        self._pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=ctx, initializer=limit_threads
+        )
 
-    def run(self, jobs: Sequence[AttemptJob], emit: Callable[[Event], None],
-            stop_when: Callable[[Attempt], bool] | None = None,
-            skip: Skip | None = None) -> list[Attempt]:
+    def run(
+        self,
+        jobs: Sequence[AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: Callable[[Attempt], bool] | None = None,
+        skip: Skip | None = None,
+    ) -> list[Attempt]:
         jobs = list(jobs)
         by_key = {job.key: job for job in jobs}
         futures: dict[Future[Attempt], AttemptJob] = {}
@@ -258,10 +292,17 @@ class ProcessExecutor(Executor):
             self._cancel.pop(job.key, None)
         return [results[j.key] for j in jobs if j.key in results]
 
-    def _loop(self, jobs: list[AttemptJob], by_key: dict[str, AttemptJob],
-              futures: dict[Future[Attempt], AttemptJob], pending: list[AttemptJob],
-              results: dict[str, Attempt], emit: Callable[[Event], None],
-              stop_when: Callable[[Attempt], bool] | None, skip: Skip | None) -> None:
+    def _loop(
+        self,
+        jobs: list[AttemptJob],
+        by_key: dict[str, AttemptJob],
+        futures: dict[Future[Attempt], AttemptJob],
+        pending: list[AttemptJob],
+        results: dict[str, Attempt],
+        emit: Callable[[Event], None],
+        stop_when: Callable[[Attempt], bool] | None,
+        skip: Skip | None,
+    ) -> None:
         stopped = False
 
         def submit() -> None:
@@ -294,8 +335,9 @@ class ProcessExecutor(Executor):
                 self._stop_skipped(futures, results, skip)
             submit()
 
-    def _stop_skipped(self, futures: dict[Future[Attempt], AttemptJob],
-                      results: dict[str, Attempt], skip: Skip) -> None:
+    def _stop_skipped(
+        self, futures: dict[Future[Attempt], AttemptJob], results: dict[str, Attempt], skip: Skip
+    ) -> None:
         """Tell running attempts that are now skipped to stop."""
         finished = list(results.values())
         for job in futures.values():
@@ -312,8 +354,16 @@ class ProcessExecutor(Executor):
                 return
             job = by_key.get(key)
             if job is not None:
-                emit(AttemptProgressed(job.method, job.iteration, job.spec.task, timesteps,
-                                       job.spec.budget, mean_return))
+                emit(
+                    AttemptProgressed(
+                        job.method,
+                        job.iteration,
+                        job.spec.task,
+                        timesteps,
+                        job.spec.budget,
+                        mean_return,
+                    )
+                )
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)

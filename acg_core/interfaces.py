@@ -79,9 +79,17 @@ class ParameterSpec:
 
     def check(self, value: float) -> None:
         """Raise :class:`OptionError` when ``value`` is outside ``[low, high]``."""
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-            raise OptionError("not a finite number", key=self.name, value=value,
-                              accepted=f"a number in [{format_value(self.low)}, {format_value(self.high)}]")
+        if (
+            not isinstance(value, (int, float))
+            or isinstance(value, bool)
+            or not math.isfinite(value)
+        ):
+            raise OptionError(
+                "not a finite number",
+                key=self.name,
+                value=value,
+                accepted=f"a number in [{format_value(self.low)}, {format_value(self.high)}]",
+            )
         if not (self.low <= value <= self.high):
             unit = f" {self.unit}" if self.unit else ""
             raise OptionError(
@@ -113,8 +121,12 @@ class Parametriser(ABC):
         params = self.parameters()
         for name, value in task.items:
             if name not in params:
-                raise OptionError("not a parameter of this family", key=name, value=value,
-                                  accepted=", ".join(params))
+                raise OptionError(
+                    "not a parameter of this family",
+                    key=name,
+                    value=value,
+                    accepted=", ".join(params),
+                )
             params[name].check(value)
 
     @abstractmethod
@@ -308,8 +320,7 @@ class CostFunction(ABC):
     def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
         """The cost of choosing ``task`` (solved by ``attempt``) as the next prior."""
 
-    def lower_bound(self, task: Task, target: Task, space: TaskSpace,
-                    budget: int) -> float | None:
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace, budget: int) -> float | None:
         """The least cost any attempt solving ``task`` within ``budget`` could have, or
         ``None`` (unknown: the task is never skipped). Optional: a cost function that gives
         one lets the engine skip candidates that cannot be chosen (``docs/algorithm.md``,
@@ -366,7 +377,6 @@ class Decision:
         return self.costs.get(task)
 
 
-
 class Strategy(ABC):
     """Decides, from an iteration's attempts, what to attempt next and which task to transfer
     from.
@@ -388,9 +398,17 @@ class Strategy(ABC):
         solved the curriculum is complete and the other attempts are dropped."""
 
     @abstractmethod
-    def decide(self, attempts: Sequence[Attempt], remaining: Sequence[Task], space: TaskSpace,
-               cost: CostFunction, budget: int, *, growth: float = 1.0,
-               max_budget: int | None = None) -> Decision:
+    def decide(
+        self,
+        attempts: Sequence[Attempt],
+        remaining: Sequence[Task],
+        space: TaskSpace,
+        cost: CostFunction,
+        budget: int,
+        *,
+        growth: float = 1.0,
+        max_budget: int | None = None,
+    ) -> Decision:
         """What the iteration's ``attempts`` (in :meth:`select`'s order, the skipped ones left
         out) mean: complete, a chosen task with the candidates that remain, a larger budget,
         stuck or failed (:class:`Decision`)."""

@@ -34,8 +34,11 @@ class Method(StrEnum):
             raise ValueError(f"unknown method {name!r} (accepted: {accepted})") from None
 
 
-_LABELS = {Method.PLAN: "curriculum (Algorithm 1)", Method.SCRATCH: "scratch",
-           Method.DIRECT: "direct transfer"}
+_LABELS = {
+    Method.PLAN: "curriculum (Algorithm 1)",
+    Method.SCRATCH: "scratch",
+    Method.DIRECT: "direct transfer",
+}
 
 #: The method that ``M_0``'s attempt belongs to, so that the plan and the direct baseline of one
 #: run directory share π₀.

@@ -80,13 +80,23 @@ class AttemptRow:
 
     @classmethod
     def of(cls, attempt: Attempt, cost: float | None = None) -> AttemptRow:
-        return cls(params=dict(attempt.task.params), label=attempt.label, solved=attempt.solved,
-                   timesteps=attempt.timesteps, cost=cost, eval_timesteps=attempt.eval_timesteps)
+        return cls(
+            params=dict(attempt.task.params),
+            label=attempt.label,
+            solved=attempt.solved,
+            timesteps=attempt.timesteps,
+            cost=cost,
+            eval_timesteps=attempt.eval_timesteps,
+        )
 
     def _fields(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"params": dict(self.params), "label": self.label,
-                               "solved": self.solved, "timesteps": self.timesteps,
-                               "cost": self.cost}
+        out: dict[str, Any] = {
+            "params": dict(self.params),
+            "label": self.label,
+            "solved": self.solved,
+            "timesteps": self.timesteps,
+            "cost": self.cost,
+        }
         _put(out, "eval_timesteps", self.eval_timesteps)
         return out
 
@@ -95,9 +105,14 @@ class AttemptRow:
 
     @staticmethod
     def _read(d: Mapping[str, Any]) -> dict[str, Any]:
-        return {"params": dict(d["params"]), "label": d["label"], "solved": bool(d["solved"]),
-                "timesteps": int(d["timesteps"]), "cost": d.get("cost"),
-                "eval_timesteps": d.get("eval_timesteps")}
+        return {
+            "params": dict(d["params"]),
+            "label": d["label"],
+            "solved": bool(d["solved"]),
+            "timesteps": int(d["timesteps"]),
+            "cost": d.get("cost"),
+            "eval_timesteps": d.get("eval_timesteps"),
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> AttemptRow:
@@ -116,8 +131,9 @@ class BaselineRow(AttemptRow):
     @classmethod
     def of_attempt(cls, attempt: Attempt, policy: str | None) -> BaselineRow:
         row = AttemptRow.of(attempt)
-        return cls(**row._fields(), prior=_params(attempt.prior), budget=attempt.budget,
-                   policy=policy)
+        return cls(
+            **row._fields(), prior=_params(attempt.prior), budget=attempt.budget, policy=policy
+        )
 
     def to_json(self) -> dict[str, Any]:
         prior = dict(self.prior) if self.prior is not None else None
@@ -126,8 +142,12 @@ class BaselineRow(AttemptRow):
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> BaselineRow:
         prior = d.get("prior")
-        return cls(**AttemptRow._read(d), prior=dict(prior) if prior is not None else None,
-                   budget=int(d["budget"]), policy=d.get("policy"))
+        return cls(
+            **AttemptRow._read(d),
+            prior=dict(prior) if prior is not None else None,
+            budget=int(d["budget"]),
+            policy=d.get("policy"),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -148,13 +168,17 @@ class IterationRecord:
     skipped: tuple[Params, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        out = {"iteration": self.iteration, "prior": dict(self.prior),
-               "prior_label": self.prior_label, "budget": self.budget,
-               "attempts": [a.to_json() for a in self.attempts],
-               "chosen": dict(self.chosen) if self.chosen is not None else None,
-               "chosen_label": self.chosen_label,
-               "pruned": [dict(p) for p in self.pruned],
-               "difficult": [dict(p) for p in self.difficult]}
+        out = {
+            "iteration": self.iteration,
+            "prior": dict(self.prior),
+            "prior_label": self.prior_label,
+            "budget": self.budget,
+            "attempts": [a.to_json() for a in self.attempts],
+            "chosen": dict(self.chosen) if self.chosen is not None else None,
+            "chosen_label": self.chosen_label,
+            "pruned": [dict(p) for p in self.pruned],
+            "difficult": [dict(p) for p in self.difficult],
+        }
         if self.skipped:
             out["skipped"] = [dict(p) for p in self.skipped]
         return out
@@ -162,14 +186,18 @@ class IterationRecord:
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> IterationRecord:
         chosen = d.get("chosen")
-        return cls(iteration=int(d["iteration"]), prior=dict(d["prior"]),
-                   prior_label=d["prior_label"], budget=int(d["budget"]),
-                   attempts=tuple(AttemptRow.from_json(a) for a in d["attempts"]),
-                   chosen=dict(chosen) if chosen is not None else None,
-                   chosen_label=d.get("chosen_label"),
-                   pruned=tuple(dict(p) for p in d.get("pruned", [])),
-                   difficult=tuple(dict(p) for p in d.get("difficult", [])),
-                   skipped=tuple(dict(p) for p in d.get("skipped", [])))
+        return cls(
+            iteration=int(d["iteration"]),
+            prior=dict(d["prior"]),
+            prior_label=d["prior_label"],
+            budget=int(d["budget"]),
+            attempts=tuple(AttemptRow.from_json(a) for a in d["attempts"]),
+            chosen=dict(chosen) if chosen is not None else None,
+            chosen_label=d.get("chosen_label"),
+            pruned=tuple(dict(p) for p in d.get("pruned", [])),
+            difficult=tuple(dict(p) for p in d.get("difficult", [])),
+            skipped=tuple(dict(p) for p in d.get("skipped", [])),
+        )
 
     def solved_labels(self) -> list[str]:
         return [a.label for a in self.attempts if a.solved]
@@ -185,13 +213,21 @@ class PathStep:
     policy: str | None
 
     def to_json(self) -> dict[str, Any]:
-        return {"params": dict(self.params), "label": self.label, "timesteps": self.timesteps,
-                "policy": self.policy}
+        return {
+            "params": dict(self.params),
+            "label": self.label,
+            "timesteps": self.timesteps,
+            "policy": self.policy,
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> PathStep:
-        return cls(params=dict(d["params"]), label=d["label"], timesteps=int(d["timesteps"]),
-                   policy=d.get("policy"))
+        return cls(
+            params=dict(d["params"]),
+            label=d["label"],
+            timesteps=int(d["timesteps"]),
+            policy=d.get("policy"),
+        )
 
 
 # -- totals, execution, settings ------------------------------------------------------------------
@@ -216,9 +252,12 @@ class Totals:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Totals:
-        return cls(search_timesteps=int(d["search_timesteps"]),
-                   wall_seconds=float(d["wall_seconds"]),
-                   path_timesteps=d.get("path_timesteps"), eval_timesteps=d.get("eval_timesteps"))
+        return cls(
+            search_timesteps=int(d["search_timesteps"]),
+            wall_seconds=float(d["wall_seconds"]),
+            path_timesteps=d.get("path_timesteps"),
+            eval_timesteps=d.get("eval_timesteps"),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -244,10 +283,13 @@ class Execution:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Execution:
-        return cls(workers=int(d["workers"]), reused_attempts=int(d["reused_attempts"]),
-                   speculative_timesteps=d.get("speculative_timesteps"),
-                   skipped_attempts=d.get("skipped_attempts"),
-                   skipped_budget=d.get("skipped_budget"))
+        return cls(
+            workers=int(d["workers"]),
+            reused_attempts=int(d["reused_attempts"]),
+            speculative_timesteps=d.get("speculative_timesteps"),
+            skipped_attempts=d.get("skipped_attempts"),
+            skipped_budget=d.get("skipped_budget"),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -260,13 +302,21 @@ class RunSettings:
     threshold: float
 
     def to_json(self) -> dict[str, Any]:
-        return {"fingerprint": self.fingerprint, "seed": self.seed, "budget": self.budget,
-                "threshold": self.threshold}
+        return {
+            "fingerprint": self.fingerprint,
+            "seed": self.seed,
+            "budget": self.budget,
+            "threshold": self.threshold,
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> RunSettings:
-        return cls(fingerprint=d["fingerprint"], seed=int(d["seed"]), budget=int(d["budget"]),
-                   threshold=float(d["threshold"]))
+        return cls(
+            fingerprint=d["fingerprint"],
+            seed=int(d["seed"]),
+            budget=int(d["budget"]),
+            threshold=float(d["threshold"]),
+        )
 
 
 # -- the methods' results -------------------------------------------------------------------------
@@ -297,10 +347,13 @@ class MethodSummary:
         return replace(other, wall_seconds=self.wall_seconds)
 
     def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"status": self.status, "target_solved": self.target_solved,
-                               "target_timesteps": self.target_timesteps,
-                               "path_timesteps": self.path_timesteps,
-                               "search_timesteps": self.search_timesteps}
+        out: dict[str, Any] = {
+            "status": self.status,
+            "target_solved": self.target_solved,
+            "target_timesteps": self.target_timesteps,
+            "path_timesteps": self.path_timesteps,
+            "search_timesteps": self.search_timesteps,
+        }
         _put(out, "wall_seconds", self.wall_seconds)
         if self.curriculum is not None:
             out["curriculum"] = list(self.curriculum)
@@ -309,11 +362,15 @@ class MethodSummary:
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> MethodSummary:
         curriculum = d.get("curriculum")
-        return cls(status=d["status"], target_solved=bool(d.get("target_solved", False)),
-                   target_timesteps=d.get("target_timesteps"),
-                   path_timesteps=d.get("path_timesteps"),
-                   search_timesteps=d.get("search_timesteps"), wall_seconds=d.get("wall_seconds"),
-                   curriculum=tuple(curriculum) if curriculum is not None else None)
+        return cls(
+            status=d["status"],
+            target_solved=bool(d.get("target_solved", False)),
+            target_timesteps=d.get("target_timesteps"),
+            path_timesteps=d.get("path_timesteps"),
+            search_timesteps=d.get("search_timesteps"),
+            wall_seconds=d.get("wall_seconds"),
+            curriculum=tuple(curriculum) if curriculum is not None else None,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -345,17 +402,24 @@ class Curriculum:
     def summary(self) -> MethodSummary:
         last = self.curriculum[-1] if self.curriculum else None
         return MethodSummary(
-            status=self.status, search_timesteps=self.totals.search_timesteps,
+            status=self.status,
+            search_timesteps=self.totals.search_timesteps,
             target_solved=self.solved,
             target_timesteps=last.timesteps if self.solved and last else None,
             path_timesteps=self.totals.path_timesteps if self.solved else None,
-            curriculum=tuple(self.labels))
+            curriculum=tuple(self.labels),
+        )
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "schema": self.schema, "status": self.status, "initial": dict(self.initial),
-            "target": dict(self.target), "curriculum": [s.to_json() for s in self.curriculum],
-            "iterations": [i.to_json() for i in self.iterations], "totals": self.totals.to_json()}
+            "schema": self.schema,
+            "status": self.status,
+            "initial": dict(self.initial),
+            "target": dict(self.target),
+            "curriculum": [s.to_json() for s in self.curriculum],
+            "iterations": [i.to_json() for i in self.iterations],
+            "totals": self.totals.to_json(),
+        }
         _put(out, "execution", self.execution.to_json() if self.execution else None)
         _put(out, "config", self.config.to_json() if self.config else None)
         _put(out, "error", self.error)
@@ -365,14 +429,19 @@ class Curriculum:
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Curriculum:
         execution, config = d.get("execution"), d.get("config")
-        return cls(schema=d["schema"], status=d["status"], initial=dict(d["initial"]),
-                   target=dict(d["target"]),
-                   curriculum=tuple(PathStep.from_json(s) for s in d["curriculum"]),
-                   iterations=tuple(IterationRecord.from_json(i) for i in d["iterations"]),
-                   totals=Totals.from_json(d["totals"]),
-                   execution=Execution.from_json(execution) if execution else None,
-                   config=RunSettings.from_json(config) if config else None,
-                   error=d.get("error"), environment=_environment(d))
+        return cls(
+            schema=d["schema"],
+            status=d["status"],
+            initial=dict(d["initial"]),
+            target=dict(d["target"]),
+            curriculum=tuple(PathStep.from_json(s) for s in d["curriculum"]),
+            iterations=tuple(IterationRecord.from_json(i) for i in d["iterations"]),
+            totals=Totals.from_json(d["totals"]),
+            execution=Execution.from_json(execution) if execution else None,
+            config=RunSettings.from_json(config) if config else None,
+            error=d.get("error"),
+            environment=_environment(d),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -412,18 +481,27 @@ class BaselineResult:
         path = None
         if target is not None and solved:
             initial = self.initial_row
-            path = target.timesteps + (initial.timesteps
-                                       if self.method == "direct" and initial else 0)
-        return MethodSummary(status=self.status, search_timesteps=self.totals.search_timesteps,
-                             target_solved=solved,
-                             target_timesteps=target.timesteps if target and solved else None,
-                             path_timesteps=path)
+            path = target.timesteps + (
+                initial.timesteps if self.method == "direct" and initial else 0
+            )
+        return MethodSummary(
+            status=self.status,
+            search_timesteps=self.totals.search_timesteps,
+            target_solved=solved,
+            target_timesteps=target.timesteps if target and solved else None,
+            path_timesteps=path,
+        )
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "schema": self.schema, "method": self.method, "status": self.status,
-            "initial": dict(self.initial), "target": dict(self.target),
-            "tasks": [t.to_json() for t in self.tasks], "totals": self.totals.to_json()}
+            "schema": self.schema,
+            "method": self.method,
+            "status": self.status,
+            "initial": dict(self.initial),
+            "target": dict(self.target),
+            "tasks": [t.to_json() for t in self.tasks],
+            "totals": self.totals.to_json(),
+        }
         _put(out, "execution", self.execution.to_json() if self.execution else None)
         _put(out, "error", self.error)
         _put(out, "environment", self.environment.to_json() if self.environment else None)
@@ -432,12 +510,18 @@ class BaselineResult:
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> BaselineResult:
         execution = d.get("execution")
-        return cls(schema=d["schema"], method=d["method"], status=d["status"],
-                   initial=dict(d["initial"]), target=dict(d["target"]),
-                   tasks=tuple(BaselineRow.from_json(t) for t in d["tasks"]),
-                   totals=Totals.from_json(d["totals"]),
-                   execution=Execution.from_json(execution) if execution else None,
-                   error=d.get("error"), environment=_environment(d))
+        return cls(
+            schema=d["schema"],
+            method=d["method"],
+            status=d["status"],
+            initial=dict(d["initial"]),
+            target=dict(d["target"]),
+            tasks=tuple(BaselineRow.from_json(t) for t in d["tasks"]),
+            totals=Totals.from_json(d["totals"]),
+            execution=Execution.from_json(execution) if execution else None,
+            error=d.get("error"),
+            environment=_environment(d),
+        )
 
 
 #: What a method writes: Algorithm 1's curriculum or a baseline's result.
@@ -450,8 +534,10 @@ def result_from_json(d: Mapping[str, Any]) -> MethodResult:
         return Curriculum.from_json(d)
     if d.get("schema") == BASELINE_SCHEMA:
         return BaselineResult.from_json(d)
-    raise ValueError(f"not an acg result (schema {d.get('schema')!r}; accepted: "
-                     f"{CURRICULUM_SCHEMA}, {BASELINE_SCHEMA})")
+    raise ValueError(
+        f"not an acg result (schema {d.get('schema')!r}; accepted: "
+        f"{CURRICULUM_SCHEMA}, {BASELINE_SCHEMA})"
+    )
 
 
 # -- the study ------------------------------------------------------------------------------------
@@ -466,15 +552,23 @@ class SeedRecord:
     methods: Mapping[str, MethodSummary]
 
     def to_json(self) -> dict[str, Any]:
-        return {"seed": self.seed, "directory": self.directory, "fingerprint": self.fingerprint,
-                "wall_seconds": self.wall_seconds,
-                "methods": {m: s.to_json() for m, s in self.methods.items()}}
+        return {
+            "seed": self.seed,
+            "directory": self.directory,
+            "fingerprint": self.fingerprint,
+            "wall_seconds": self.wall_seconds,
+            "methods": {m: s.to_json() for m, s in self.methods.items()},
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> SeedRecord:
-        return cls(seed=int(d["seed"]), directory=d["directory"], fingerprint=d["fingerprint"],
-                   wall_seconds=float(d["wall_seconds"]),
-                   methods={m: MethodSummary.from_json(s) for m, s in d["methods"].items()})
+        return cls(
+            seed=int(d["seed"]),
+            directory=d["directory"],
+            fingerprint=d["fingerprint"],
+            wall_seconds=float(d["wall_seconds"]),
+            methods={m: MethodSummary.from_json(s) for m, s in d["methods"].items()},
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -491,18 +585,29 @@ class StudySettings:
     tasks: int
 
     def to_json(self) -> dict[str, Any]:
-        return {"path": self.path, "fingerprint": self.fingerprint,
-                "first_seed": self.first_seed, "budget": self.budget,
-                "initial_budget": self.initial_budget, "scratch_budget": self.scratch_budget,
-                "threshold": self.threshold, "tasks": self.tasks}
+        return {
+            "path": self.path,
+            "fingerprint": self.fingerprint,
+            "first_seed": self.first_seed,
+            "budget": self.budget,
+            "initial_budget": self.initial_budget,
+            "scratch_budget": self.scratch_budget,
+            "threshold": self.threshold,
+            "tasks": self.tasks,
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> StudySettings:
-        return cls(path=d.get("path"), fingerprint=d["fingerprint"],
-                   first_seed=int(d["first_seed"]), budget=int(d["budget"]),
-                   initial_budget=int(d["initial_budget"]),
-                   scratch_budget=int(d["scratch_budget"]), threshold=float(d["threshold"]),
-                   tasks=int(d["tasks"]))
+        return cls(
+            path=d.get("path"),
+            fingerprint=d["fingerprint"],
+            first_seed=int(d["first_seed"]),
+            budget=int(d["budget"]),
+            initial_budget=int(d["initial_budget"]),
+            scratch_budget=int(d["scratch_budget"]),
+            threshold=float(d["threshold"]),
+            tasks=int(d["tasks"]),
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -524,20 +629,29 @@ class StudyRecord:
         return next((r for r in self.runs if r.seed == seed), None)
 
     def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"schema": self.schema, "status": self.status,
-                               "config": self.config.to_json(), "seeds": list(self.seeds),
-                               "methods": list(self.methods),
-                               "runs": [r.to_json() for r in self.runs],
-                               "totals": {"wall_seconds": self.wall_seconds}}
+        out: dict[str, Any] = {
+            "schema": self.schema,
+            "status": self.status,
+            "config": self.config.to_json(),
+            "seeds": list(self.seeds),
+            "methods": list(self.methods),
+            "runs": [r.to_json() for r in self.runs],
+            "totals": {"wall_seconds": self.wall_seconds},
+        }
         _put(out, "updated", self.updated)
         _put(out, "environment", self.environment.to_json() if self.environment else None)
         return out
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> StudyRecord:
-        return cls(schema=d["schema"], status=d["status"],
-                   config=StudySettings.from_json(d["config"]),
-                   seeds=tuple(int(s) for s in d["seeds"]), methods=tuple(d["methods"]),
-                   runs=tuple(SeedRecord.from_json(r) for r in d["runs"]),
-                   wall_seconds=float(d.get("totals", {}).get("wall_seconds", 0.0)),
-                   updated=d.get("updated"), environment=_environment(d))
+        return cls(
+            schema=d["schema"],
+            status=d["status"],
+            config=StudySettings.from_json(d["config"]),
+            seeds=tuple(int(s) for s in d["seeds"]),
+            methods=tuple(d["methods"]),
+            runs=tuple(SeedRecord.from_json(r) for r in d["runs"]),
+            wall_seconds=float(d.get("totals", {}).get("wall_seconds", 0.0)),
+            updated=d.get("updated"),
+            environment=_environment(d),
+        )

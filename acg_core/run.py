@@ -34,25 +34,35 @@ def warn_if_environment_changed(store: RunStore) -> list[str]:
     stored = store.environment
     changed = differences(stored, capture()) if stored is not None else []
     if changed:
-        log.warning("%s was made under another environment (%s): stored attempts are reused, "
-                    "new ones may not match what that environment would give",
-                    store.directory, "; ".join(changed[:4]) + ("; …" if len(changed) > 4 else ""))
+        log.warning(
+            "%s was made under another environment (%s): stored attempts are reused, "
+            "new ones may not match what that environment would give",
+            store.directory,
+            "; ".join(changed[:4]) + ("; …" if len(changed) > 4 else ""),
+        )
     return changed
 
 
-def open_store(config: Config, directory: str | Path, *, resume: bool = False,
-               method: str | None = None) -> RunStore:
+def open_store(
+    config: Config, directory: str | Path, *, resume: bool = False, method: str | None = None
+) -> RunStore:
     """The run directory's store for ``config`` (created, or checked against the one there:
     another configuration, or a method already run without ``resume``, is refused)."""
-    return RunStore(directory, config.fingerprint(), config.to_dict(), resume=resume,
-                    method=method)
+    return RunStore(directory, config.fingerprint(), config.to_dict(), resume=resume, method=method)
 
 
-def run_method(config: Config, directory: str | Path, method: str, *,
-               workers: int | None = None, resume: bool = False,
-               listeners: Iterable[Callable[[Event], None]] = (),
-               executor: Executor | None = None, manager: PluginManager | None = None,
-               components: Components | None = None) -> MethodResult:
+def run_method(
+    config: Config,
+    directory: str | Path,
+    method: str,
+    *,
+    workers: int | None = None,
+    resume: bool = False,
+    listeners: Iterable[Callable[[Event], None]] = (),
+    executor: Executor | None = None,
+    manager: PluginManager | None = None,
+    components: Components | None = None,
+) -> MethodResult:
     """Run ``method`` (``plan``, ``scratch`` or ``direct``) of ``config`` in ``directory`` and
     return its result (also written to the directory's result file and store).
 

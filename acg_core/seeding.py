@@ -1,8 +1,9 @@
 """Seeds derived from the run seed.
 
 Each attempt's seed comes from (run seed, iteration, task label) through SHA-256, so results
-depend neither on the order nor on the parallelism in which attempts run (docs/algorithm.md, "Seeds and reproducibility"), and not on
-the method: the baselines and Algorithm 1 share their common attempts (docs/algorithm.md).
+depend neither on the order nor on the parallelism in which attempts run (docs/algorithm.md,
+"Seeds and reproducibility"), and not on the method: the baselines and Algorithm 1 share
+their common attempts.
 """
 
 from __future__ import annotations

@@ -76,8 +76,9 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
-def attempt_key(method: str, iteration: int, task: Task, prior: Task | None, budget: int,
-                seed: int) -> str:
+def attempt_key(
+    method: str, iteration: int, task: Task, prior: Task | None, budget: int, seed: int
+) -> str:
     """The identity of an attempt: the same key means the same work, so it can be reused."""
     text = json.dumps([method, iteration, task.key, prior.key if prior else None, budget, seed])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
@@ -94,8 +95,15 @@ class RunStore:
         already holds this method's attempts is refused unless ``resume``.
     """
 
-    def __init__(self, directory: str | Path, fingerprint: str, config: dict[str, Any], *,
-                 resume: bool = False, method: str | None = None) -> None:
+    def __init__(
+        self,
+        directory: str | Path,
+        fingerprint: str,
+        config: dict[str, Any],
+        *,
+        resume: bool = False,
+        method: str | None = None,
+    ) -> None:
         self.directory = Path(directory)
         self.path = self.directory / STORE_FILE
         existed = self.path.exists()
@@ -106,8 +114,10 @@ class RunStore:
             probe.write_text("")
             probe.unlink()
         except OSError as exc:
-            raise StoreError(f"{directory}: output directory is not writable ({exc.strerror or exc}); "
-                             "choose another --out") from None
+            raise StoreError(
+                f"{directory}: output directory is not writable ({exc.strerror or exc}); "
+                "choose another --out"
+            ) from None
         try:
             self._db = sqlite3.connect(self.path)
             self._db.executescript(_DDL)
@@ -118,8 +128,8 @@ class RunStore:
             if stored.get("fingerprint") != fingerprint:
                 raise StoreError(
                     f"{directory}: holds a run of a different configuration (fingerprint "
-                    f"{stored.get('fingerprint')}, this config {fingerprint}); nothing was changed: "
-                    "use another --out, or the configuration that made it"
+                    f"{stored.get('fingerprint')}, this config {fingerprint}); nothing was "
+                    "changed: use another --out, or the configuration that made it"
                 )
             if method and not resume and self.has_method(method):
                 raise StoreError(
@@ -130,10 +140,13 @@ class RunStore:
             with self._db:
                 self._db.executemany(
                     "INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                    [("schema", SCHEMA), ("fingerprint", fingerprint),
-                     ("config", json.dumps(config, sort_keys=True)),
-                     ("created", str(time.time())),
-                     ("environment", json.dumps(capture().to_json()))],
+                    [
+                        ("schema", SCHEMA),
+                        ("fingerprint", fingerprint),
+                        ("config", json.dumps(config, sort_keys=True)),
+                        ("created", str(time.time())),
+                        ("environment", json.dumps(capture().to_json())),
+                    ],
                 )
         self.fingerprint = fingerprint
 
@@ -156,8 +169,10 @@ class RunStore:
             raise StoreError(f"{self.path}: not a readable acg run store ({exc})") from None
         if "fingerprint" not in stored:
             self._db.close()
-            raise StoreError(f"{self.path}: not an acg run store (no fingerprint); accepted: the "
-                             "--out of acg plan, acg baseline or acg study")
+            raise StoreError(
+                f"{self.path}: not an acg run store (no fingerprint); accepted: the "
+                "--out of acg plan, acg baseline or acg study"
+            )
         self.fingerprint = stored["fingerprint"]
         return self
 
@@ -179,15 +194,21 @@ class RunStore:
         try:
             return Environment.from_json(json.loads(text))
         except (ValueError, KeyError, TypeError):
-            raise StoreError(f"{self.path}: its recorded environment is not readable; accepted: "
-                             "a store written by acg") from None
+            raise StoreError(
+                f"{self.path}: its recorded environment is not readable; accepted: "
+                "a store written by acg"
+            ) from None
 
     def has_method(self, method: str) -> bool:
         """True when this method has attempts or a result here (a run that failed at ``M_0``
         has only the latter)."""
-        row = self._db.execute("SELECT 1 FROM attempts WHERE method = ? LIMIT 1", (method,)).fetchone()
+        row = self._db.execute(
+            "SELECT 1 FROM attempts WHERE method = ? LIMIT 1", (method,)
+        ).fetchone()
         if row is None:
-            row = self._db.execute("SELECT 1 FROM runs WHERE method = ? LIMIT 1", (method,)).fetchone()
+            row = self._db.execute(
+                "SELECT 1 FROM runs WHERE method = ? LIMIT 1", (method,)
+            ).fetchone()
         return row is not None
 
     def lookup(self, key: str) -> Attempt | None:
@@ -198,20 +219,29 @@ class RunStore:
         ).fetchone()
         return _attempt(self._db, row) if row else None
 
-    def same_work(self, iteration: int, task: Task, prior: Task | None, budget: int, seed: int,
-                  prior_policy: str | None) -> Attempt | None:
+    def same_work(
+        self,
+        iteration: int,
+        task: Task,
+        prior: Task | None,
+        budget: int,
+        seed: int,
+        prior_policy: str | None,
+    ) -> Attempt | None:
         """A finished attempt of any method that did exactly this work: the same iteration,
         task, prior task and prior policy file, budget and seed (so the same training run), or
         ``None``. Cancelled or failed attempts are not offered."""
         row = self._db.execute(
-            "SELECT * FROM attempts WHERE iteration = ? AND params = ? AND prior IS ? AND budget = ?"
-            " AND seed = ? AND prior_policy IS ? AND error IS NULL AND cancelled = 0"
+            "SELECT * FROM attempts WHERE iteration = ? AND params = ? AND prior IS ?"
+            " AND budget = ? AND seed = ? AND prior_policy IS ? AND error IS NULL AND cancelled = 0"
             " ORDER BY finished_at, rowid LIMIT 1",
             (iteration, task.key, prior.key if prior else None, budget, seed, prior_policy),
         ).fetchone()
         return _attempt(self._db, row) if row else None
 
-    def attempts(self, method: str | None = None, *, include_speculative: bool = True) -> list[Attempt]:
+    def attempts(
+        self, method: str | None = None, *, include_speculative: bool = True
+    ) -> list[Attempt]:
         sql = "SELECT * FROM attempts"
         args: list[Any] = []
         clauses = []
@@ -228,7 +258,9 @@ class RunStore:
 
     def count(self, method: str | None = None) -> int:
         if method:
-            return self._db.execute("SELECT COUNT(*) FROM attempts WHERE method = ?", (method,)).fetchone()[0]
+            return self._db.execute(
+                "SELECT COUNT(*) FROM attempts WHERE method = ?", (method,)
+            ).fetchone()[0]
         return self._db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0]
 
     def events(self, method: str | None = None) -> Iterator[tuple[str, str, dict[str, Any]]]:
@@ -249,38 +281,63 @@ class RunStore:
         try:
             return result_from_json(json.loads(row[0]))
         except (ValueError, KeyError, TypeError) as exc:
-            raise StoreError(f"{self.path}: the stored '{method}' result is not readable "
-                             f"({type(exc).__name__}: {exc}); accepted: a store written by acg") from None
+            raise StoreError(
+                f"{self.path}: the stored '{method}' result is not readable "
+                f"({type(exc).__name__}: {exc}); accepted: a store written by acg"
+            ) from None
 
     # -- writing -----------------------------------------------------------------------------
     def record(self, attempt: Attempt, *, speculative: bool = False) -> None:
         """Commit a finished attempt (replacing an earlier try with the same key)."""
-        key = attempt_key(attempt.method, attempt.iteration, attempt.task, attempt.prior,
-                          attempt.budget, attempt.seed)
+        key = attempt_key(
+            attempt.method,
+            attempt.iteration,
+            attempt.task,
+            attempt.prior,
+            attempt.budget,
+            attempt.seed,
+        )
         with self._db:
             self._db.execute(
-                "INSERT OR REPLACE INTO attempts VALUES "
-                "(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                "INSERT OR REPLACE INTO attempts VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                 (
-                    key, attempt.method, attempt.iteration, attempt.label, attempt.task.key,
-                    attempt.prior.key if attempt.prior else None, attempt.budget, attempt.seed,
-                    int(attempt.solved), attempt.timesteps, attempt.eval_timesteps,
-                    json.dumps(attempt.curve), attempt.policy, attempt.prior_policy,
-                    attempt.wall_seconds, attempt.error, int(attempt.cancelled), int(speculative),
-                    json.dumps(dict(attempt.info), default=str), time.time(),
+                    key,
+                    attempt.method,
+                    attempt.iteration,
+                    attempt.label,
+                    attempt.task.key,
+                    attempt.prior.key if attempt.prior else None,
+                    attempt.budget,
+                    attempt.seed,
+                    int(attempt.solved),
+                    attempt.timesteps,
+                    attempt.eval_timesteps,
+                    json.dumps(attempt.curve),
+                    attempt.policy,
+                    attempt.prior_policy,
+                    attempt.wall_seconds,
+                    attempt.error,
+                    int(attempt.cancelled),
+                    int(speculative),
+                    json.dumps(dict(attempt.info), default=str),
+                    time.time(),
                 ),
             )
 
     def log(self, method: str, kind: str, data: dict[str, Any]) -> None:
         with self._db:
-            self._db.execute("INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)",
-                             (time.time(), method, kind, json.dumps(data, default=str)))
+            self._db.execute(
+                "INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)",
+                (time.time(), method, kind, json.dumps(data, default=str)),
+            )
 
     def finish(self, method: str, result: MethodResult) -> None:
         """Commit a method's result (replacing an earlier one)."""
         with self._db:
-            self._db.execute("INSERT OR REPLACE INTO runs VALUES (?,?,?,?)",
-                             (method, result.status, json.dumps(result.to_json()), time.time()))
+            self._db.execute(
+                "INSERT OR REPLACE INTO runs VALUES (?,?,?,?)",
+                (method, result.status, json.dumps(result.to_json()), time.time()),
+            )
 
     def listener(self, event: Event) -> None:
         """Consume the engine's events: attempts are committed as they finish, and each

@@ -22,8 +22,8 @@ from pathlib import Path
 
 from .config import Config
 from .directory import StudyDirectory, study_fingerprint, write_json
-from .errors import ConfigError, StoreError
 from .environment import capture
+from .errors import ConfigError, StoreError
 from .events import (
     AttemptFinished,
     Event,
@@ -54,13 +54,21 @@ class Study:
     :param config_path: recorded in ``study.json`` (default: ``config.path``).
     """
 
-    def __init__(self, config: Config, seeds: int, directory: str | Path, *, resume: bool = False,
-                 manager: PluginManager | None = None,
-                 listeners: Iterable[Callable[[Event], None]] = (),
-                 config_path: str | None = None) -> None:
+    def __init__(
+        self,
+        config: Config,
+        seeds: int,
+        directory: str | Path,
+        *,
+        resume: bool = False,
+        manager: PluginManager | None = None,
+        listeners: Iterable[Callable[[Event], None]] = (),
+        config_path: str | None = None,
+    ) -> None:
         if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-            raise ConfigError("must be >= 1", key="--seeds", value=seeds,
-                              accepted="an integer >= 1")
+            raise ConfigError(
+                "must be >= 1", key="--seeds", value=seeds, accepted="an integer >= 1"
+            )
         self.config = config
         self.seeds = tuple(config.seed + i for i in range(seeds))
         self.directory = StudyDirectory(directory)
@@ -87,14 +95,18 @@ class Study:
             except (OSError, ValueError, KeyError, TypeError) as exc:
                 raise StoreError(f"{self.path}: not a readable acg study file ({exc})") from None
             if not self.resume:
-                raise StoreError(f"{self.directory.path}: already holds a study; nothing was "
-                                 "changed: pass --resume to continue it, or use another --out")
+                raise StoreError(
+                    f"{self.directory.path}: already holds a study; nothing was "
+                    "changed: pass --resume to continue it, or use another --out"
+                )
             theirs = stored.config.fingerprint
             if theirs != self.fingerprint:
-                raise StoreError(f"{self.directory.path}: holds a study of a different "
-                                 f"configuration (fingerprint {theirs}, this config "
-                                 f"{self.fingerprint}); nothing was changed: use another --out, "
-                                 "or the configuration that made it")
+                raise StoreError(
+                    f"{self.directory.path}: holds a study of a different "
+                    f"configuration (fingerprint {theirs}, this config "
+                    f"{self.fingerprint}); nothing was changed: use another --out, "
+                    "or the configuration that made it"
+                )
         for seed in self.seeds:
             folder = self.directory.seed(seed)
             if folder.exists():
@@ -105,35 +117,52 @@ class Study:
 
     def _settings(self) -> StudySettings:
         cfg = self.config
-        return StudySettings(path=self.config_path, fingerprint=self.fingerprint,
-                             first_seed=cfg.seed, budget=cfg.budget,
-                             initial_budget=cfg.initial_budget,
-                             scratch_budget=cfg.scratch_budget, threshold=cfg.threshold,
-                             tasks=len(cfg.space.build().tasks))
+        return StudySettings(
+            path=self.config_path,
+            fingerprint=self.fingerprint,
+            first_seed=cfg.seed,
+            budget=cfg.budget,
+            initial_budget=cfg.initial_budget,
+            scratch_budget=cfg.scratch_budget,
+            threshold=cfg.threshold,
+            tasks=len(cfg.space.build().tasks),
+        )
 
     def _initial_runs(self, stored: StudyRecord | None) -> dict[int, SeedRecord]:
         runs = {r.seed: r for r in (stored.runs if stored else ())}
         for seed in self.seeds:
-            runs.setdefault(seed, SeedRecord(
-                seed=seed, directory=self.directory.seed(seed).path.name,
-                fingerprint=self.config.with_overrides(seed=seed).fingerprint(),
-                wall_seconds=0.0, methods={m: MethodSummary.pending() for m in STUDY_METHODS}))
+            runs.setdefault(
+                seed,
+                SeedRecord(
+                    seed=seed,
+                    directory=self.directory.seed(seed).path.name,
+                    fingerprint=self.config.with_overrides(seed=seed).fingerprint(),
+                    wall_seconds=0.0,
+                    methods={m: MethodSummary.pending() for m in STUDY_METHODS},
+                ),
+            )
         return dict(sorted(runs.items()))
 
     def record(self) -> StudyRecord:
         """``study.json`` as it stands."""
         runs = tuple(self._runs.values())
-        return StudyRecord(status=self._status, config=self._settings(),
-                           seeds=tuple(self._runs), methods=tuple(STUDY_METHODS), runs=runs,
-                           wall_seconds=round(sum(r.wall_seconds for r in runs), 3),
-                           updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                           environment=capture())
+        return StudyRecord(
+            status=self._status,
+            config=self._settings(),
+            seeds=tuple(self._runs),
+            methods=tuple(STUDY_METHODS),
+            runs=runs,
+            wall_seconds=round(sum(r.wall_seconds for r in runs), 3),
+            updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            environment=capture(),
+        )
 
     def _write(self) -> None:
         write_json(self.path, self.record().to_json())
 
-    def _update(self, seed: int, method: str, summary: MethodSummary | None = None,
-                seconds: float = 0.0) -> None:
+    def _update(
+        self, seed: int, method: str, summary: MethodSummary | None = None, seconds: float = 0.0
+    ) -> None:
         """Put a method's summary (and the wall time it took now) into its seed's row."""
         run = self._runs[seed]
         slot = run.methods[method]
@@ -141,8 +170,11 @@ class Study:
             slot = slot.updated(summary)
         if seconds:
             slot = replace(slot, wall_seconds=round((slot.wall_seconds or 0.0) + seconds, 3))
-        self._runs[seed] = replace(run, methods={**run.methods, method: slot},
-                                   wall_seconds=round(run.wall_seconds + seconds, 3))
+        self._runs[seed] = replace(
+            run,
+            methods={**run.methods, method: slot},
+            wall_seconds=round(run.wall_seconds + seconds, 3),
+        )
 
     # -- running -------------------------------------------------------------------------------
     def emit(self, event: Event) -> None:
@@ -161,17 +193,28 @@ class Study:
             self.directory.path.mkdir(parents=True, exist_ok=True)
             self._write()
         except OSError as exc:
-            raise StoreError(f"{self.directory.path}: study directory is not writable "
-                             f"({exc.strerror or exc}); choose another --out") from None
+            raise StoreError(
+                f"{self.directory.path}: study directory is not writable "
+                f"({exc.strerror or exc}); choose another --out"
+            ) from None
         started = time.perf_counter()
         owned = executor is None
         executor = executor or make_executor(self.config.workers)
         finished = self._finished_in_stores()
         total = len(self.seeds) * len(STUDY_METHODS)
         cfg = self.config
-        self.emit(StudyStarted(self.seeds, tuple(STUDY_METHODS), tuple(sorted(finished)),
-                               self._settings().tasks, cfg.budget, cfg.initial_budget,
-                               cfg.scratch_budget, executor.workers))
+        self.emit(
+            StudyStarted(
+                self.seeds,
+                tuple(STUDY_METHODS),
+                tuple(sorted(finished)),
+                self._settings().tasks,
+                cfg.budget,
+                cfg.initial_budget,
+                cfg.scratch_budget,
+                executor.workers,
+            )
+        )
         try:
             units = [(m, s) for m in RUN_ORDER for s in self.seeds]
             for index, (method, seed) in enumerate(units, start=1):
@@ -207,8 +250,7 @@ class Study:
                 store.close()
         return done
 
-    def _run_one(self, seed: int, method: str, index: int, total: int,
-                 executor: Executor) -> None:
+    def _run_one(self, seed: int, method: str, index: int, total: int, executor: Executor) -> None:
         counts = {"trained": 0, "reused": 0}
 
         def count(event: Event) -> None:
@@ -223,10 +265,15 @@ class Study:
         status = "interrupted"
         summary = None
         try:
-            result = run_method(self.config.with_overrides(seed=seed),
-                                self.directory.seed(seed).path, method, resume=True,
-                                listeners=[count, *self.listeners], executor=executor,
-                                manager=self.manager)
+            result = run_method(
+                self.config.with_overrides(seed=seed),
+                self.directory.seed(seed).path,
+                method,
+                resume=True,
+                listeners=[count, *self.listeners],
+                executor=executor,
+                manager=self.manager,
+            )
             status, summary = result.status, result.summary()
         finally:
             seconds = time.perf_counter() - t0
@@ -234,5 +281,6 @@ class Study:
                 summary = replace(self._runs[seed].methods[method], status="interrupted")
             self._update(seed, method, summary, seconds)
             self._write()
-        self.emit(MethodFinished(seed, method, status, seconds, counts["trained"],
-                                 counts["reused"]))
+        self.emit(
+            MethodFinished(seed, method, status, seconds, counts["trained"], counts["reused"])
+        )

@@ -209,7 +209,9 @@ class TaskSpace:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TaskSpace:
-        dims = [Dimension(d["name"], tuple(float(v) for v in d["values"])) for d in data["dimensions"]]
+        dims = [
+            Dimension(d["name"], tuple(float(v) for v in d["values"])) for d in data["dimensions"]
+        ]
         return cls(dims, distance=data.get("distance", "euclidean"))
 
     def __getstate__(self) -> dict[str, Any]:

@@ -26,12 +26,18 @@ def is_integer(value: object) -> TypeGuard[int]:
 def is_finite_number(value: object) -> TypeGuard[int | float]:
     """Whether ``value`` is an ``int`` or a ``float``, not a ``bool``, and neither infinite nor
     NaN."""
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def integer(key: str, value: Any, *, accepted: str, low: int | None = None,
-            high: int | None = None, message: str | None = None) -> int:
+def integer(
+    key: str,
+    value: Any,
+    *,
+    accepted: str,
+    low: int | None = None,
+    high: int | None = None,
+    message: str | None = None,
+) -> int:
     """``value`` when it is an integer in ``[low, high]`` (either end optional).
 
     :param message: what the error says, whatever is wrong; default: ``must be an integer``,
@@ -44,8 +50,15 @@ def integer(key: str, value: Any, *, accepted: str, low: int | None = None,
     return int(value)
 
 
-def number(key: str, value: Any, *, accepted: str, low: float | None = None,
-           high: float | None = None, message: str | None = None) -> float:
+def number(
+    key: str,
+    value: Any,
+    *,
+    accepted: str,
+    low: float | None = None,
+    high: float | None = None,
+    message: str | None = None,
+) -> float:
     """``value`` as a ``float`` when it is a finite number in ``[low, high]`` (either end
     optional).
 
@@ -53,15 +66,15 @@ def number(key: str, value: Any, *, accepted: str, low: float | None = None,
         number``, ``must be >= low`` or ``must be <= high`` (``low`` and ``high`` as ``:g``).
     :raises OptionError: naming ``key``, ``value`` and ``accepted``.
     """
-    problem = _problem(value, is_finite_number(value), "must be a finite number", low, high,
-                       "{:g}")
+    problem = _problem(value, is_finite_number(value), "must be a finite number", low, high, "{:g}")
     if problem:
         raise OptionError(message or problem, key=key, value=value, accepted=accepted)
     return float(value)
 
 
-def _problem(value: Any, well_typed: bool, wrong_type: str, low: float | None,
-             high: float | None, form: str) -> str | None:
+def _problem(
+    value: Any, well_typed: bool, wrong_type: str, low: float | None, high: float | None, form: str
+) -> str | None:
     if not well_typed:
         return wrong_type
     if low is not None and value < low:

@@ -61,8 +61,9 @@ def _batch(run: Callable[[int], None], seconds: float) -> int:
         n *= 4
 
 
-def _rates(runs: dict[str, Callable[[int], None]], seconds: float,
-           repeats: int) -> dict[str, float]:
+def _rates(
+    runs: dict[str, Callable[[int], None]], seconds: float, repeats: int
+) -> dict[str, float]:
     """Median calls/s of each run over ``repeats`` timed runs of about ``seconds``.
 
     The timed runs go round-robin over the rows, so a change of load on a shared machine
@@ -144,8 +145,10 @@ def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, f
     try:
         v5 = gym.make("InvertedDoublePendulum-v5")
     except ImportError as exc:  # gymnasium's MuJoCo envs need the extra gymnasium[mujoco]
-        print(f"InvertedDoublePendulum-v5 not measured: {exc} "
-              "(pip install 'gymnasium[mujoco]')", file=sys.stderr)
+        print(
+            f"InvertedDoublePendulum-v5 not measured: {exc} (pip install 'gymnasium[mujoco]')",
+            file=sys.stderr,
+        )
     else:
         loops["v5"] = _EnvLoop(v5)
         runs["env gymnasium InvertedDoublePendulum-v5"] = loops["v5"]
@@ -159,8 +162,10 @@ def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, f
     ours_pb.set_state(np.array([0.0, 0.05, 0.0]), np.zeros(3))
     runs["raw stepSimulation acg multibody (0.6-0.6)"] = _pb_raw(ours_pb.client, ours_pb.body, 1)
     client = pb.connect(pb.DIRECT)
-    bodies = pb.loadMJCF(os.path.join(pybullet_data.getDataPath(), "mjcf",
-                                      "inverted_double_pendulum.xml"), physicsClientId=client)
+    bodies = pb.loadMJCF(
+        os.path.join(pybullet_data.getDataPath(), "mjcf", "inverted_double_pendulum.xml"),
+        physicsClientId=client,
+    )
     pb.setGravity(0, 0, -9.8, physicsClientId=client)
     runs["raw stepSimulation pybullet_data MJCF"] = _pb_raw(client, bodies[-1], 2)
     try:
@@ -174,8 +179,9 @@ def measure(seconds: float, repeats: int) -> tuple[dict[str, float], dict[str, f
     return rates, {name: loop.mean_episode for name, loop in loops.items()}
 
 
-def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
-           repeats: int) -> str:
+def report(
+    rates: dict[str, float], episodes: dict[str, float], seconds: float, repeats: int
+) -> str:
     """The results as a markdown page."""
     raw_mj = rates["raw mj_step acg model (RK4, 0.6-0.6)"]
     raw_pb = rates["raw stepSimulation acg multibody (0.6-0.6)"]
@@ -183,10 +189,12 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
     lines = [
         "# Env-step benchmark: `acg/DoubleInvertedPendulum-v0`",
         "",
-        f"Written by `python benchmarks/bench_env_step.py` on {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC.",
+        "Written by `python benchmarks/bench_env_step.py` on "
+        f"{dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC.",
         f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs; "
         f"gymnasium {gym.__version__}, mujoco {mujoco.__version__}, pybullet "
-        f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, taken round-robin over "
+        f"{md.version('pybullet')}; median of {repeats} runs of ~{seconds:g} s each, taken "
+        "round-robin over "
         "the rows; one process, one core (other jobs share the machine: compare rows of one run, "
         "not numbers across runs).",
         "",
@@ -195,7 +203,8 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
         "",
         "## Env steps per second",
         "",
-        "| backend | preset | task | physics steps / env step | mean episode (steps) | env steps/s | env step time ÷ its physics time | ÷ gymnasium v5 rate |",
+        "| backend | preset | task | physics steps / env step | mean episode (steps) "
+        "| env steps/s | env step time ÷ its physics time | ÷ gymnasium v5 rate |",
         "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for name, rate in rates.items():
@@ -206,14 +215,19 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
         raw = raw_mj if backend == "mujoco" else raw_pb
         overhead = (raw / substeps) / rate
         episode = episodes[f"{backend} {preset} {label}"]
-        lines.append(f"| {backend} | {preset} | {label} | {substeps} | {episode:.0f} | {rate:,.0f} | "
-                     f"{overhead:.2f}× | {rate / v5:.2f} |")
-    lines.append(f"| gymnasium `InvertedDoublePendulum-v5` (MuJoCo) | — | 0.6-0.6 | 5 | "
-                 f"{episodes.get('v5', float('nan')):.0f} | {v5:,.0f} | "
-                 f"{(rates['raw mj_step gymnasium XML (RK4)'] / 5) / v5:.2f}× | 1.00 |")
+        lines.append(
+            f"| {backend} | {preset} | {label} | {substeps} | {episode:.0f} | {rate:,.0f} | "
+            f"{overhead:.2f}× | {rate / v5:.2f} |"
+        )
+    lines.append(
+        f"| gymnasium `InvertedDoublePendulum-v5` (MuJoCo) | — | 0.6-0.6 | 5 | "
+        f"{episodes.get('v5', float('nan')):.0f} | {v5:,.0f} | "
+        f"{(rates['raw mj_step gymnasium XML (RK4)'] / 5) / v5:.2f}× | 1.00 |"
+    )
     lines += [
         "",
-        "The ratio column is (time of one env step) ÷ (time of its physics steps alone): 1.00× would",
+        "The ratio column is (time of one env step) ÷ (time of its physics steps alone): 1.00× "
+        "would",
         "mean no overhead at all; the rest is observation, reward, tip kinematics, wrappers and",
         "resets. Random actions end short-pole episodes within a few steps, so those rows spend a",
         "larger share of their time in `reset` (the mean episode column). Only the `gymnasium`",
@@ -228,7 +242,8 @@ def report(rates: dict[str, float], episodes: dict[str, float], seconds: float,
         "| --- | --- | ---: | ---: |",
         f"| `mujoco.mj_step` | acg model (MjSpec, 0.6-0.6) | {raw_mj:,.0f} | "
         f"{raw_mj / rates['raw mj_step gymnasium XML (RK4)']:.2f} |",
-        f"| `mujoco.mj_step` | gymnasium's XML | {rates['raw mj_step gymnasium XML (RK4)']:,.0f} | 1.00 |",
+        "| `mujoco.mj_step` | gymnasium's XML | "
+        f"{rates['raw mj_step gymnasium XML (RK4)']:,.0f} | 1.00 |",
         f"| `pybullet.stepSimulation` | acg multibody (0.6-0.6) | {raw_pb:,.0f} | "
         f"{raw_pb / rates['raw stepSimulation pybullet_data MJCF']:.2f} |",
         f"| `pybullet.stepSimulation` | pybullet_data's MJCF | "

@@ -120,8 +120,13 @@ def _spec(workdir: Path, name: str, budget: int, seed: int = 0, threshold: float
     from acg_core.interfaces import AttemptSpec
     from acg_core.task import Task
 
-    return AttemptSpec(task=Task.of({"length1": 0.3, "length2": 0.3}), budget=budget, seed=seed,
-                       threshold=threshold, policy_path=str(workdir / name))
+    return AttemptSpec(
+        task=Task.of({"length1": 0.3, "length2": 0.3}),
+        budget=budget,
+        seed=seed,
+        threshold=threshold,
+        policy_path=str(workdir / name),
+    )
 
 
 def plain_rate(learner: Any, steps: int, workdir: Path) -> float:
@@ -160,22 +165,31 @@ def warm_up(learner: Any, workdir: Path) -> None:
     short.learn(_spec(workdir, "warm-up", 300), _factory(), NullContext())
 
 
-def bench_overhead(algorithms: list[str], backends: list[str], steps: int, repeats: int,
-                   workdir: Path) -> list[str]:
-    rows = ["| algorithm | backend | plain SB3 learn() steps/s | acg attempt steps/s | overhead |",
-            "| --- | --- | ---: | ---: | ---: |"]
+def bench_overhead(
+    algorithms: list[str], backends: list[str], steps: int, repeats: int, workdir: Path
+) -> list[str]:
+    rows = [
+        "| algorithm | backend | plain SB3 learn() steps/s | acg attempt steps/s | overhead |",
+        "| --- | --- | ---: | ---: | ---: |",
+    ]
     for backend in backends:
         for algorithm in algorithms:
             # eval_every beyond the run: the overhead measured is the framework's, not evaluation
-            learner = _learner(algorithm, backend=backend, eval_every=10 * steps,
-                               learning_starts=min(500, steps // 4))
+            learner = _learner(
+                algorithm,
+                backend=backend,
+                eval_every=10 * steps,
+                learning_starts=min(500, steps // 4),
+            )
             plain, ours = [], []
             warm_up(learner, workdir)
             for _ in range(repeats):
                 plain.append(plain_rate(learner, steps, workdir))
                 ours.append(acg_rate(learner, steps, workdir))
             p, a = max(plain), max(ours)
-            rows.append(f"| {algorithm} | {backend} | {p:.0f} | {a:.0f} | {100 * (p - a) / p:+.1f} % |")
+            rows.append(
+                f"| {algorithm} | {backend} | {p:.0f} | {a:.0f} | {100 * (p - a) / p:+.1f} % |"
+            )
             print(rows[-1], flush=True)
     return rows
 
@@ -189,8 +203,14 @@ def callback_microseconds(steps: int = 200_000) -> float:
 
     from acg_core.interfaces import NullContext
 
-    callback = make_callback(eval_env=None, budget=10 * steps, threshold=0.0,
-                             eval_every=10 * steps, eval_episodes=1, context=NullContext())
+    callback = make_callback(
+        eval_env=None,
+        budget=10 * steps,
+        threshold=0.0,
+        eval_every=10 * steps,
+        eval_episodes=1,
+        context=NullContext(),
+    )
     callback.model = SimpleNamespace(num_timesteps=0, gradient_steps=1)
     start = time.perf_counter()
     local_vars = {"rewards": 0.0, "dones": [False], "infos": [{}]}
@@ -202,47 +222,71 @@ def callback_microseconds(steps: int = 200_000) -> float:
     return (time.perf_counter() - start) / steps * 1e6
 
 
-def bench_speed(algorithms: list[str], backends: list[str], steps: int, gflops: float,
-                workdir: Path) -> list[str]:
-    rows = ["| algorithm | backend | net_arch | train_freq | steps/s | FLOP bound steps/s | of bound |",
-            "| --- | --- | --- | --- | ---: | ---: | ---: |"]
+def bench_speed(
+    algorithms: list[str], backends: list[str], steps: int, gflops: float, workdir: Path
+) -> list[str]:
+    rows = [
+        "| algorithm | backend | net_arch | train_freq | steps/s | FLOP bound steps/s | of bound |",
+        "| --- | --- | --- | --- | ---: | ---: | ---: |",
+    ]
     for algorithm in algorithms:
         for arch in ([64, 64], SB3_DEFAULT_ARCH[algorithm]):
             bound = gflops * 1e9 / flops_per_step(algorithm, arch)
             for backend in backends:
                 freqs = [1] if backend == "torch" else [1, 8]
                 for freq in freqs:
-                    learner = _learner(algorithm, backend=backend, eval_every=10 * steps,
-                                       learning_starts=min(500, steps // 4),
-                                       policy_kwargs={"net_arch": arch},
-                                       train_freq=freq, gradient_steps=freq)
+                    learner = _learner(
+                        algorithm,
+                        backend=backend,
+                        eval_every=10 * steps,
+                        learning_starts=min(500, steps // 4),
+                        policy_kwargs={"net_arch": arch},
+                        train_freq=freq,
+                        gradient_steps=freq,
+                    )
                     warm_up(learner, workdir)
                     rate = acg_rate(learner, steps, workdir)
-                    rows.append(f"| {algorithm} | {backend} | {arch} | {freq} | {rate:.0f} | "
-                                f"{bound:.0f} | {100 * rate / bound:.0f} % |")
+                    rows.append(
+                        f"| {algorithm} | {backend} | {arch} | {freq} | {rate:.0f} | "
+                        f"{bound:.0f} | {100 * rate / bound:.0f} % |"
+                    )
                     print(rows[-1], flush=True)
     return rows
 
 
-def bench_samples(algorithms: list[str], backends: list[str], seeds: int, budget: int,
-                  threshold: float, workdir: Path) -> list[str]:
+def bench_samples(
+    algorithms: list[str],
+    backends: list[str],
+    seeds: int,
+    budget: int,
+    threshold: float,
+    workdir: Path,
+) -> list[str]:
     from acg_core.interfaces import NullContext
 
-    rows = ["| algorithm | backend | timesteps to threshold, per seed | solved | median | wall s (total) |",
-            "| --- | --- | --- | ---: | ---: | ---: |"]
+    rows = [
+        "| algorithm | backend | timesteps to threshold, per seed | solved | median "
+        "| wall s (total) |",
+        "| --- | --- | --- | ---: | ---: | ---: |",
+    ]
     for backend in backends:
         for algorithm in algorithms:
             learner = _learner(algorithm, backend=backend)
             found, start = [], time.perf_counter()
             for seed in range(seeds):
-                out = learner.learn(_spec(workdir, f"se-{algorithm}-{seed}", budget, seed, threshold),
-                                    _factory(), NullContext())
+                out = learner.learn(
+                    _spec(workdir, f"se-{algorithm}-{seed}", budget, seed, threshold),
+                    _factory(),
+                    NullContext(),
+                )
                 found.append(out.timesteps if out.solved else None)
             solved = [t for t in found if t is not None]
             med = f"{statistics.median(solved):.0f}" if len(solved) == len(found) else f"> {budget}"
             cells = ", ".join(str(t) if t is not None else f"not in {budget}" for t in found)
-            rows.append(f"| {algorithm} | {backend} | {cells} | {len(solved)}/{len(found)} | {med} | "
-                        f"{time.perf_counter() - start:.0f} |")
+            rows.append(
+                f"| {algorithm} | {backend} | {cells} | {len(solved)}/{len(found)} | {med} | "
+                f"{time.perf_counter() - start:.0f} |"
+            )
             print(rows[-1], flush=True)
     return rows
 
@@ -276,31 +320,46 @@ def main(argv: list[str] | None = None) -> int:
     skip = set(filter(None, args.skip.split(",")))
     rates = matmul_gflops()
     gflops = max(rates.values())
-    lines = ["# Learner benchmark\n",
-             f"`python benchmarks/bench_learner.py {' '.join(argv if argv is not None else sys.argv[1:])}`"
-             f" on {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-             f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo, preset "
-             f"`{args.preset}`). Single-thread float32 1024^3 matmul, best of 3: "
-             + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items())
-             + f"; the FLOP bound uses {gflops:.0f}.\n"]
+    lines = [
+        "# Learner benchmark\n",
+        f"`python benchmarks/bench_learner.py "
+        f"{' '.join(argv if argv is not None else sys.argv[1:])}`"
+        f" on {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"one thread; task acg/DoubleInvertedPendulum-v0 0.3-0.3 (MuJoCo, preset "
+        f"`{args.preset}`). Single-thread float32 1024^3 matmul, best of 3: "
+        + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in rates.items())
+        + f"; the FLOP bound uses {gflops:.0f}.\n",
+    ]
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         if "overhead" not in skip:
-            lines += [f"## Overhead ({args.overhead_steps} steps, best of {args.repeats})\n",
-                      *bench_overhead(algorithms, backends, args.overhead_steps, args.repeats, workdir), "",
-                      f"The attempt callback itself (reports, cancel checks, budget; evaluation "
-                      f"excluded) costs {callback_microseconds():.2f} µs per training step, "
-                      f"against 1e6/steps-per-second ≈ 2,000-5,000 µs per step above.\n"]
+            lines += [
+                f"## Overhead ({args.overhead_steps} steps, best of {args.repeats})\n",
+                *bench_overhead(algorithms, backends, args.overhead_steps, args.repeats, workdir),
+                "",
+                f"The attempt callback itself (reports, cancel checks, budget; evaluation "
+                f"excluded) costs {callback_microseconds():.2f} µs per training step, "
+                f"against 1e6/steps-per-second ≈ 2,000-5,000 µs per step above.\n",
+            ]
         if "speed" not in skip:
-            lines += [f"## Speed against the FLOP bound ({args.speed_steps} steps, batch {BATCH})\n",
-                      *bench_speed(algorithms, backends, args.speed_steps, gflops, workdir), ""]
+            lines += [
+                f"## Speed against the FLOP bound ({args.speed_steps} steps, batch {BATCH})\n",
+                *bench_speed(algorithms, backends, args.speed_steps, gflops, workdir),
+                "",
+            ]
         if "samples" not in skip:
             sample_algos = (args.sample_algorithms or args.algorithms).split(",")
-            sample_backends = [b for b in args.sample_backends.split(",") if b != "jax" or jax_available()]
-            lines += [f"## Sample efficiency (from scratch, threshold {args.threshold:g}, budget "
-                      f"{args.budget}, eval every 1000 steps x 5 episodes)\n",
-                      *bench_samples(sample_algos, sample_backends, args.seeds, args.budget,
-                                     args.threshold, workdir), ""]
+            sample_backends = [
+                b for b in args.sample_backends.split(",") if b != "jax" or jax_available()
+            ]
+            lines += [
+                f"## Sample efficiency (from scratch, threshold {args.threshold:g}, budget "
+                f"{args.budget}, eval every 1000 steps x 5 episodes)\n",
+                *bench_samples(
+                    sample_algos, sample_backends, args.seeds, args.budget, args.threshold, workdir
+                ),
+                "",
+            ]
     report = "\n".join(lines)
     print(report)
     if args.out:

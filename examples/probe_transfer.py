@@ -50,8 +50,7 @@ def _task(label: str, names: list[str]) -> Task:
     try:
         return Task.of({name: float(v) for name, v in zip(names, values, strict=True)})
     except ValueError:
-        raise OptionError("not a task label", key="task", value=label,
-                          accepted=accepted) from None
+        raise OptionError("not a task label", key="task", value=label, accepted=accepted) from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,8 +60,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="probe seed (default 0)")
     parser.add_argument("--via", help="first transfer to this task, then from it to the tasks")
     parser.add_argument("--out", help="folder for the policies (default: a temporary one)")
-    parser.add_argument("--continue", dest="run_dir", metavar="RUN_DIR",
-                        help="re-run RUN_DIR's attempts from π₀ on the tasks, with --budget")
+    parser.add_argument(
+        "--continue",
+        dest="run_dir",
+        metavar="RUN_DIR",
+        help="re-run RUN_DIR's attempts from π₀ on the tasks, with --budget",
+    )
     parser.add_argument("--budget", type=int, help="the budget of the attempts (default: B)")
     args = parser.parse_args(argv)
     try:
@@ -73,8 +76,12 @@ def main(argv: list[str] | None = None) -> int:
         for task in [*probes, *([via] if via else [])]:
             components.parametriser.validate(task)
         if args.budget is not None and args.budget <= 0:
-            raise OptionError("must be a positive integer", key="--budget", value=args.budget,
-                              accepted="an integer > 0 (timesteps)")
+            raise OptionError(
+                "must be a positive integer",
+                key="--budget",
+                value=args.budget,
+                accepted="an integer > 0 (timesteps)",
+            )
         stored = _stored_attempts(args.run_dir, probes, components) if args.run_dir else None
     except AcgError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -86,41 +93,78 @@ def main(argv: list[str] | None = None) -> int:
 
     if stored is not None:
         for old in stored:
-            spec = AttemptSpec(task=old.task, budget=budget, seed=old.seed,
-                               threshold=config.threshold,
-                               policy_path=str(folder / f"continued-{old.label}"),
-                               prior_policy=old.prior_policy, prior_task=old.prior)
+            spec = AttemptSpec(
+                task=old.task,
+                budget=budget,
+                seed=old.seed,
+                threshold=config.threshold,
+                policy_path=str(folder / f"continued-{old.label}"),
+                prior_policy=old.prior_policy,
+                prior_task=old.prior,
+            )
             start = time.perf_counter()
-            outcome = components.learner.learn(spec, components.env_factory(old.task),
-                                               NullContext())
+            outcome = components.learner.learn(
+                spec, components.env_factory(old.task), NullContext()
+            )
             prefix = tuple((t, r) for t, r in outcome.curve if t <= old.budget)
             expected = tuple((t, r) for t, r in old.curve if t <= min(old.budget, budget))
-            print(json.dumps({
-                "run": args.run_dir, "task": old.label, "prior": old.prior.label,
-                "seed": old.seed, "stored": {"method": old.method, "budget": old.budget,
-                                             "solved": old.solved, "timesteps": old.timesteps},
-                "solved": outcome.solved, "timesteps": outcome.timesteps, "budget": budget,
-                "same_curve_to_budget": all(
-                    a[0] == b[0] and abs(a[1] - b[1]) <= 1e-6 * max(1.0, abs(b[1]))
-                    for a, b in zip(prefix, expected, strict=False)) and len(prefix) >= len(expected),
-                "wall_s": round(time.perf_counter() - start, 1)}), flush=True)
+            print(
+                json.dumps(
+                    {
+                        "run": args.run_dir,
+                        "task": old.label,
+                        "prior": old.prior.label,
+                        "seed": old.seed,
+                        "stored": {
+                            "method": old.method,
+                            "budget": old.budget,
+                            "solved": old.solved,
+                            "timesteps": old.timesteps,
+                        },
+                        "solved": outcome.solved,
+                        "timesteps": outcome.timesteps,
+                        "budget": budget,
+                        "same_curve_to_budget": all(
+                            a[0] == b[0] and abs(a[1] - b[1]) <= 1e-6 * max(1.0, abs(b[1]))
+                            for a, b in zip(prefix, expected, strict=False)
+                        )
+                        and len(prefix) >= len(expected),
+                        "wall_s": round(time.perf_counter() - start, 1),
+                    }
+                ),
+                flush=True,
+            )
         return 0
 
-    def attempt(task: Task, budget: int, prior: tuple[Task, AttemptOutcome] | None,
-                tag: str) -> AttemptOutcome:
+    def attempt(
+        task: Task, budget: int, prior: tuple[Task, AttemptOutcome] | None, tag: str
+    ) -> AttemptOutcome:
         spec = AttemptSpec(
-            task=task, budget=budget, seed=derive_seed(args.seed, "probe", tag, task.label),
-            threshold=config.threshold, policy_path=str(folder / f"{tag}-{task.label}"),
+            task=task,
+            budget=budget,
+            seed=derive_seed(args.seed, "probe", tag, task.label),
+            threshold=config.threshold,
+            policy_path=str(folder / f"{tag}-{task.label}"),
             prior_policy=None if prior is None else prior[1].policy,
-            prior_task=None if prior is None else prior[0])
+            prior_task=None if prior is None else prior[0],
+        )
         start = time.perf_counter()
         outcome = components.learner.learn(spec, components.env_factory(task), NullContext())
-        print(json.dumps({
-            "seed": args.seed, "task": task.label,
-            "prior": "scratch" if prior is None else prior[0].label,
-            "solved": outcome.solved, "timesteps": outcome.timesteps, "budget": budget,
-            "best_return": max((r for _, r in outcome.curve), default=None),
-            "wall_s": round(time.perf_counter() - start, 1)}), flush=True)
+        print(
+            json.dumps(
+                {
+                    "seed": args.seed,
+                    "task": task.label,
+                    "prior": "scratch" if prior is None else prior[0].label,
+                    "solved": outcome.solved,
+                    "timesteps": outcome.timesteps,
+                    "budget": budget,
+                    "best_return": max((r for _, r in outcome.curve), default=None),
+                    "wall_s": round(time.perf_counter() - start, 1),
+                }
+            ),
+            flush=True,
+        )
         return outcome
 
     initial = space.initial
@@ -140,20 +184,38 @@ def _stored_attempts(run_dir: str, tasks: list[Task], components) -> list:
     """The attempts ``run_dir`` made on ``tasks`` from π₀ (iteration 1), one per task."""
     store = RunStore.read_only(run_dir)
     try:
-        if store.fingerprint != components.config.with_overrides(
-                seed=json.loads(store.meta("config") or "{}").get("run", {}).get(
-                    "seed", components.config.seed)).fingerprint():
-            raise OptionError("was made with another configuration", key="--continue",
-                              value=run_dir, accepted=f"a run directory of {components.config.path}")
-        from_pi0 = [a for a in store.attempts() if a.iteration == 1 and not a.cancelled
-                    and not a.error and a.prior == components.space.initial]
+        if (
+            store.fingerprint
+            != components.config.with_overrides(
+                seed=json.loads(store.meta("config") or "{}")
+                .get("run", {})
+                .get("seed", components.config.seed)
+            ).fingerprint()
+        ):
+            raise OptionError(
+                "was made with another configuration",
+                key="--continue",
+                value=run_dir,
+                accepted=f"a run directory of {components.config.path}",
+            )
+        from_pi0 = [
+            a
+            for a in store.attempts()
+            if a.iteration == 1
+            and not a.cancelled
+            and not a.error
+            and a.prior == components.space.initial
+        ]
         found = []
         for task in tasks:
             rows = [a for a in from_pi0 if a.task == task]
             if not rows:
-                raise OptionError("has no attempt from π₀ on this task", key="--continue",
-                                  value=f"{run_dir} ({task.label})",
-                                  accepted="a run directory with a direct baseline or a plan")
+                raise OptionError(
+                    "has no attempt from π₀ on this task",
+                    key="--continue",
+                    value=f"{run_dir} ({task.label})",
+                    accepted="a run directory with a direct baseline or a plan",
+                )
             found.append(rows[0])
         return found
     finally:

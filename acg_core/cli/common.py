@@ -59,9 +59,12 @@ def user_errors(func: F) -> F:
             typer.echo(f"acg: error: {exc}", err=True)
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt as exc:
-            what, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
-            typer.echo(f"acg: {what}; finished attempts are stored, continue with --resume",
-                       err=True)
+            what, code = (
+                ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            )
+            typer.echo(
+                f"acg: {what}; finished attempts are stored, continue with --resume", err=True
+            )
             raise typer.Exit(code) from None
         finally:
             if previous is not None:

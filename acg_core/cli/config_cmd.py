@@ -24,13 +24,19 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     comps = build_components(cfg)
     environments = probe_environments(comps)
     space = comps.space
-    dims = ", ".join(f"{d.name} {len(d.values)} values {d.values[0]:g}…{d.values[-1]:g}"
-                     for d in space.dimensions)
+    dims = ", ".join(
+        f"{d.name} {len(d.values)} values {d.values[0]:g}…{d.values[-1]:g}"
+        for d in space.dimensions
+    )
     typer.echo(f"{config}: ok")
-    typer.echo(f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
-               f"target {space.target.label}")
-    typer.echo(f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
-               f"threshold {cfg.threshold:g}, seed {cfg.seed}")
+    typer.echo(
+        f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
+        f"target {space.target.label}"
+    )
+    typer.echo(
+        f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
+        f"threshold {cfg.threshold:g}, seed {cfg.seed}"
+    )
     for kind, c in cfg.components.items():  # one table per plugin kind, in the kinds' order
         opts = ", ".join(f"{k}={v!r}" for k, v in c.options.items())
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))

@@ -22,14 +22,19 @@ __all__ = ["app", "default_out", "run_from_cli"]
 app = typer.Typer()
 
 ConfigArg = Annotated[str, typer.Argument(help="the run's TOML configuration", show_default=False)]
-OutOpt = Annotated[str | None, typer.Option("--out", help="run directory (default: runs/<config name>)")]
+OutOpt = Annotated[
+    str | None, typer.Option("--out", help="run directory (default: runs/<config name>)")
+]
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="override run.seed")]
-WorkersOpt = Annotated[int | None, typer.Option(
-    "--workers", help="attempts run concurrently (override run.workers)")]
-ResumeOpt = Annotated[bool, typer.Option(
-    "--resume", help="continue the run in --out, reusing finished attempts")]
-PlainOpt = Annotated[bool, typer.Option(
-    "--plain", help="one plain line per event instead of the live view")]
+WorkersOpt = Annotated[
+    int | None, typer.Option("--workers", help="attempts run concurrently (override run.workers)")
+]
+ResumeOpt = Annotated[
+    bool, typer.Option("--resume", help="continue the run in --out, reusing finished attempts")
+]
+PlainOpt = Annotated[
+    bool, typer.Option("--plain", help="one plain line per event instead of the live view")
+]
 
 
 class Baseline(StrEnum):
@@ -41,8 +46,15 @@ def default_out(config_path: str) -> str:
     return str(Path("runs") / Path(config_path).stem)
 
 
-def run_from_cli(method: str, config: str, out: str | None, seed: int | None,
-                 workers: int | None, resume: bool, plain: bool) -> tuple[MethodResult, Path]:
+def run_from_cli(
+    method: str,
+    config: str,
+    out: str | None,
+    seed: int | None,
+    workers: int | None,
+    resume: bool,
+    plain: bool,
+) -> tuple[MethodResult, Path]:
     """Load and check the configuration, then :func:`~acg_core.run.run_method` with the live
     view or the plain log; return the result and where its file was written."""
     cfg = load_config(config).with_overrides(seed=seed, workers=workers)
@@ -51,15 +63,22 @@ def run_from_cli(method: str, config: str, out: str | None, seed: int | None,
     directory = RunDirectory(out or default_out(config))
     open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
     with LiveView() if live_output(plain) else PlainLog() as view:
-        result = run_method(cfg, directory.path, method, resume=resume, listeners=[view],
-                            components=components)
+        result = run_method(
+            cfg, directory.path, method, resume=resume, listeners=[view], components=components
+        )
     return result, directory.result_file(method)
 
 
 @app.command()
 @user_errors
-def plan(config: ConfigArg, out: OutOpt = None, seed: SeedOpt = None, workers: WorkersOpt = None,
-         resume: ResumeOpt = False, plain: PlainOpt = False) -> None:
+def plan(
+    config: ConfigArg,
+    out: OutOpt = None,
+    seed: SeedOpt = None,
+    workers: WorkersOpt = None,
+    resume: ResumeOpt = False,
+    plain: PlainOpt = False,
+) -> None:
     """Run Algorithm 1: learn the initial task, then iterate until the target is solved.
 
     Writes DIR/curriculum.json (schema acg.curriculum/1) and DIR/run.sqlite.
@@ -69,9 +88,11 @@ def plan(config: ConfigArg, out: OutOpt = None, seed: SeedOpt = None, workers: W
     totals = result.totals
     typer.echo(f"status: {result.status}")
     typer.echo(f"curriculum: {' → '.join(result.labels) or '-'}")
-    typer.echo(f"path timesteps: {totals.path_timesteps} ({format_steps(totals.path_timesteps)}); "
-               f"search timesteps: {totals.search_timesteps} "
-               f"({format_steps(totals.search_timesteps)}); wall: {totals.wall_seconds:.1f}s")
+    typer.echo(
+        f"path timesteps: {totals.path_timesteps} ({format_steps(totals.path_timesteps)}); "
+        f"search timesteps: {totals.search_timesteps} "
+        f"({format_steps(totals.search_timesteps)}); wall: {totals.wall_seconds:.1f}s"
+    )
     if result.error is not None:
         typer.echo(f"reason: {result.error}", err=True)
     typer.echo(f"wrote {written}")
@@ -80,19 +101,28 @@ def plan(config: ConfigArg, out: OutOpt = None, seed: SeedOpt = None, workers: W
 
 @app.command()
 @user_errors
-def baseline(kind: Annotated[Baseline, typer.Argument(help="scratch: every task from scratch; "
-                                                      "direct: every task from π_0")],
-             config: ConfigArg, out: OutOpt = None, seed: SeedOpt = None,
-             workers: WorkersOpt = None, resume: ResumeOpt = False,
-             plain: PlainOpt = False) -> None:
+def baseline(
+    kind: Annotated[
+        Baseline,
+        typer.Argument(help="scratch: every task from scratch; direct: every task from π_0"),
+    ],
+    config: ConfigArg,
+    out: OutOpt = None,
+    seed: SeedOpt = None,
+    workers: WorkersOpt = None,
+    resume: ResumeOpt = False,
+    plain: PlainOpt = False,
+) -> None:
     """Run a baseline on every task of the space; writes DIR/scratch.json or DIR/direct.json."""
     result, written = run_from_cli(kind.value, config, out, seed, workers, resume, plain)
     assert isinstance(result, BaselineResult)
     typer.echo(f"status: {result.status}; {result.solved_count}/{len(result.tasks)} tasks solved")
     target = result.target_row
     if target is not None:
-        typer.echo(f"target {target.label}: {'solved' if target.solved else 'not solved'} "
-                   f"in {target.timesteps} timesteps")
+        typer.echo(
+            f"target {target.label}: {'solved' if target.solved else 'not solved'} "
+            f"in {target.timesteps} timesteps"
+        )
     if result.error is not None:
         typer.echo(f"reason: {result.error}", err=True)
     typer.echo(f"wrote {written}")

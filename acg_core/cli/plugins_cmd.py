@@ -32,11 +32,18 @@ def list_plugins(
     pm = get_plugin_manager()
     comps = pm.components()
     if as_json:
-        typer.echo(json.dumps({
-            "components": [c.to_dict() for c in comps],
-            "failures": [{"plugin": f.plugin, "distribution": f.distribution, "error": f.error}
-                         for f in pm.failures],
-        }, indent=2))
+        typer.echo(
+            json.dumps(
+                {
+                    "components": [c.to_dict() for c in comps],
+                    "failures": [
+                        {"plugin": f.plugin, "distribution": f.distribution, "error": f.error}
+                        for f in pm.failures
+                    ],
+                },
+                indent=2,
+            )
+        )
         return
     table = Table("kind", "name", "plugin", "distribution", "version", "description")
     for c in comps:
@@ -80,8 +87,7 @@ def _parametriser_checks(comp: Any, name: str, config: str | None, budget: int) 
     return [(c.__name__, partial(c, comp)) for c in checks.PARAMETRISER_CHECKS]
 
 
-def _simulator_checks(comp: Any, name: str, config: str | None,
-                      budget: int) -> list[Check] | None:
+def _simulator_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check] | None:
     from ..testing import checks
 
     physics, source = _physics_for(comp, config, name)
@@ -98,8 +104,10 @@ def _learner_checks(comp: Any, name: str, config: str | None, budget: int) -> li
 
     factory = testing.point_mass_factory()
     workdir = Path(tempfile.mkdtemp(prefix="acg-check-"))
-    return [(c.__name__, partial(c, comp, factory, workdir, budget, 0.0))
-            for c in learner_checks.LEARNER_CHECKS]
+    return [
+        (c.__name__, partial(c, comp, factory, workdir, budget, 0.0))
+        for c in learner_checks.LEARNER_CHECKS
+    ]
 
 
 def _cost_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
@@ -145,14 +153,16 @@ def _run(checks: list[Check]) -> int:
 @app.command("check")
 @user_errors
 def check(
-    name: Annotated[str, typer.Argument(
-        help="component name (every kind that has it is checked)")],
-    kind: Annotated[str | None, typer.Option(
-        "--kind", help=f"only this kind: {', '.join(KINDS)}")] = None,
-    config: Annotated[str | None, typer.Option(
-        "--config", help="take options and physics from this config")] = None,
-    budget: Annotated[int, typer.Option(
-        "--budget", help="timesteps per learner check attempt")] = 300,
+    name: Annotated[str, typer.Argument(help="component name (every kind that has it is checked)")],
+    kind: Annotated[
+        str | None, typer.Option("--kind", help=f"only this kind: {', '.join(KINDS)}")
+    ] = None,
+    config: Annotated[
+        str | None, typer.Option("--config", help="take options and physics from this config")
+    ] = None,
+    budget: Annotated[
+        int, typer.Option("--budget", help="timesteps per learner check attempt")
+    ] = 300,
 ) -> None:
     """Run the contract checks of acg_core.testing on an installed component."""
     pm = get_plugin_manager()

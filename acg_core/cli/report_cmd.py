@@ -26,19 +26,26 @@ __all__ = ["app"]
 
 app = typer.Typer()
 
-FormatOpt = Annotated[str, typer.Option("--format",
-                                        help="figures as png or svg files, or one html page")]
+FormatOpt = Annotated[
+    str, typer.Option("--format", help="figures as png or svg files, or one html page")
+]
 OutOpt = Annotated[str | None, typer.Option("--out", help="report directory (default: DIR/report)")]
-PaperOpt = Annotated[bool, typer.Option("--paper-style-curves",
-                                        help="draw intermediate tasks at j/(k+1) of the "
-                                        "threshold, as the paper does (labelled)")]
+PaperOpt = Annotated[
+    bool,
+    typer.Option(
+        "--paper-style-curves",
+        help="draw intermediate tasks at j/(k+1) of the threshold, as the paper does (labelled)",
+    ),
+]
 
 
 @app.command()
 @user_errors
 def report(
     directory: Annotated[str, typer.Argument(help="a run directory or a study directory")],
-    fmt: FormatOpt = "png", out: OutOpt = None, paper_style: PaperOpt = False,
+    fmt: FormatOpt = "png",
+    out: OutOpt = None,
+    paper_style: PaperOpt = False,
 ) -> None:
     """Summarise a run or study directory and write its figures and tables (no retraining).
 
@@ -49,14 +56,17 @@ def report(
     from ..report import FORMATS, build_report, load, text_summary
 
     if fmt not in FORMATS:
-        raise ConfigError("unknown report format", key="--format", value=fmt,
-                          accepted=", ".join(FORMATS))
+        raise ConfigError(
+            "unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS)
+        )
     d = Path(directory)
     kind = directory_kind(d)
     if kind is None:
-        raise StoreError(f"{directory}: not a run directory (no {STORE_FILE}) nor a study "
-                         f"directory (no {STUDY_FILE}); accepted: the --out of acg plan, "
-                         "acg baseline or acg study")
+        raise StoreError(
+            f"{directory}: not a run directory (no {STORE_FILE}) nor a study "
+            f"directory (no {STUDY_FILE}); accepted: the --out of acg plan, "
+            "acg baseline or acg study"
+        )
     study = load(d)  # a bad store is refused before anything is printed
     lines = text_summary(study) if kind == "study" else run_summary(RunDirectory(d))
     if kind == "run" and study.runs[0].environment is not None:
@@ -66,20 +76,26 @@ def report(
     written = build_report(d, out, fmt, paper_style=paper_style, study=study)
     for note in written.notes:
         typer.echo(f"note: {note}")
-    typer.echo(f"wrote {len(written.files)} files to {written.directory}: "
-               + ", ".join(p.name for p in written.files))
+    typer.echo(
+        f"wrote {len(written.files)} files to {written.directory}: "
+        + ", ".join(p.name for p in written.files)
+    )
 
 
 def _plan_lines(r: Curriculum) -> list[str]:
     lines = [f"plan: {r.status}: " + " → ".join(r.labels)]
     for it in r.iterations:
-        lines.append(f"  iteration {it.iteration} (prior {it.prior_label}, budget {it.budget}): "
-                     f"{len(it.attempts)} attempts, solved {len(it.solved_labels())}, "
-                     f"chosen {it.chosen_label or '-'}, pruned {len(it.pruned)}, "
-                     f"difficult {len(it.difficult)}")
+        lines.append(
+            f"  iteration {it.iteration} (prior {it.prior_label}, budget {it.budget}): "
+            f"{len(it.attempts)} attempts, solved {len(it.solved_labels())}, "
+            f"chosen {it.chosen_label or '-'}, pruned {len(it.pruned)}, "
+            f"difficult {len(it.difficult)}"
+        )
     t = r.totals
-    lines.append(f"  path timesteps {format_steps(t.path_timesteps)}, search timesteps "
-                 f"{format_steps(t.search_timesteps)}, wall {t.wall_seconds:.1f}s")
+    lines.append(
+        f"  path timesteps {format_steps(t.path_timesteps)}, search timesteps "
+        f"{format_steps(t.search_timesteps)}, wall {t.wall_seconds:.1f}s"
+    )
     return lines
 
 
@@ -87,8 +103,9 @@ def _baseline_line(r: BaselineResult) -> str:
     line = f"{r.method}: {r.status}, {r.solved_count}/{len(r.tasks)} tasks solved"
     target = r.target_row
     if target:
-        line += ("; target " + (f"solved in {format_steps(target.timesteps)}"
-                                if target.solved else "not solved"))
+        line += "; target " + (
+            f"solved in {format_steps(target.timesteps)}" if target.solved else "not solved"
+        )
     return line
 
 

@@ -21,14 +21,18 @@ __all__ = ["app", "default_study_out"]
 app = typer.Typer()
 
 SeedsOpt = Annotated[int, typer.Option("--seeds", help="number of seeds K: run.seed + 0..K-1")]
-WorkersOpt = Annotated[int | None, typer.Option(
-    "--workers", help="attempts run concurrently (override run.workers)")]
-OutOpt = Annotated[str | None, typer.Option(
-    "--out", help="study directory (default: runs/<config name>-study)")]
-ResumeOpt = Annotated[bool, typer.Option(
-    "--resume", help="continue the study in --out, reusing finished attempts")]
-PlainOpt = Annotated[bool, typer.Option(
-    "--plain", help="one plain line per event instead of the live view")]
+WorkersOpt = Annotated[
+    int | None, typer.Option("--workers", help="attempts run concurrently (override run.workers)")
+]
+OutOpt = Annotated[
+    str | None, typer.Option("--out", help="study directory (default: runs/<config name>-study)")
+]
+ResumeOpt = Annotated[
+    bool, typer.Option("--resume", help="continue the study in --out, reusing finished attempts")
+]
+PlainOpt = Annotated[
+    bool, typer.Option("--plain", help="one plain line per event instead of the live view")
+]
 
 
 def default_study_out(config_path: str) -> str:
@@ -41,17 +45,23 @@ def _cell(m: MethodSummary) -> str:
         return m.status
     if not m.target_solved:
         return f"{m.status} (target not solved)"
-    return (f"{m.status}, target {format_steps(m.target_timesteps)}, "
-            f"path {format_steps(m.path_timesteps)}")
+    return (
+        f"{m.status}, target {format_steps(m.target_timesteps)}, "
+        f"path {format_steps(m.path_timesteps)}"
+    )
 
 
 @app.command()
 @user_errors
 def study(
-    config: Annotated[str, typer.Argument(help="the study's TOML configuration",
-                                          show_default=False)],
-    seeds: SeedsOpt = 3, workers: WorkersOpt = None, out: OutOpt = None,
-    resume: ResumeOpt = False, plain: PlainOpt = False,
+    config: Annotated[
+        str, typer.Argument(help="the study's TOML configuration", show_default=False)
+    ],
+    seeds: SeedsOpt = 3,
+    workers: WorkersOpt = None,
+    out: OutOpt = None,
+    resume: ResumeOpt = False,
+    plain: PlainOpt = False,
 ) -> None:
     """Run the paper's study: for each seed the scratch baseline, the direct baseline and
     Algorithm 1, each seed in DIR/seed-<s>/; writes DIR/study.json (schema acg.study/1).
@@ -62,8 +72,10 @@ def study(
     cfg = load_config(config).with_overrides(workers=workers)
     out_dir = out or default_study_out(config)
     runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config)
-    with make_executor(cfg.workers) as executor, \
-            StudyView() if live_output(plain) else StudyLog() as view:
+    with (
+        make_executor(cfg.workers) as executor,
+        StudyView() if live_output(plain) else StudyLog() as view,
+    ):
         runner.listeners.append(view)
         record = runner.run(executor)
     failed = 0
@@ -71,7 +83,9 @@ def study(
         cells = "; ".join(f"{m}: {_cell(run.methods[m])}" for m in STUDY_METHODS)
         failed += sum(run.methods[m].status == "failed" for m in STUDY_METHODS)
         typer.echo(f"seed {run.seed} ({format_seconds(run.wall_seconds)}): {cells}")
-    typer.echo(f"study {record.status}: {len(record.runs)} seeds, wall "
-               f"{format_seconds(record.wall_seconds)}")
+    typer.echo(
+        f"study {record.status}: {len(record.runs)} seeds, wall "
+        f"{format_seconds(record.wall_seconds)}"
+    )
     typer.echo(f"wrote {runner.path}; figures and tables: acg report {out_dir}")
     raise typer.Exit(1 if failed else 0)

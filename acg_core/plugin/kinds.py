@@ -48,17 +48,38 @@ class Kind:
 
 #: Every plugin kind, in the order the config, the manager and ``acg plugins list`` use.
 KINDS: tuple[Kind, ...] = (
-    Kind("parametriser", "acg_register_parametrisers", Parametriser,
-         "names a task family's parameters and turns a task into physics constants"),
-    Kind("simulator", "acg_register_simulators", Simulator,
-         "builds a gymnasium environment for a task's physics on one backend"),
-    Kind("learner", "acg_register_learners", Learner,
-         "trains a policy on a task within a budget, from scratch or from a prior"),
-    Kind("cost", "acg_register_costs", CostFunction,
-         "scores a solved attempt; the minimum is chosen", default="linear"),
-    Kind("strategy", "acg_register_strategies", Strategy,
-         "decides what to attempt in an iteration and which task to transfer from",
-         default="algorithm1"),
+    Kind(
+        "parametriser",
+        "acg_register_parametrisers",
+        Parametriser,
+        "names a task family's parameters and turns a task into physics constants",
+    ),
+    Kind(
+        "simulator",
+        "acg_register_simulators",
+        Simulator,
+        "builds a gymnasium environment for a task's physics on one backend",
+    ),
+    Kind(
+        "learner",
+        "acg_register_learners",
+        Learner,
+        "trains a policy on a task within a budget, from scratch or from a prior",
+    ),
+    Kind(
+        "cost",
+        "acg_register_costs",
+        CostFunction,
+        "scores a solved attempt; the minimum is chosen",
+        default="linear",
+    ),
+    Kind(
+        "strategy",
+        "acg_register_strategies",
+        Strategy,
+        "decides what to attempt in an iteration and which task to transfer from",
+        default="algorithm1",
+    ),
 )
 
 #: The kinds' names, in order.
@@ -72,6 +93,4 @@ def get_kind(name: str) -> Kind:
     try:
         return _BY_NAME[name]
     except KeyError:
-        raise PluginError(
-            f"unknown plugin kind {name!r} (accepted: {', '.join(NAMES)})"
-        ) from None
+        raise PluginError(f"unknown plugin kind {name!r} (accepted: {', '.join(NAMES)})") from None

@@ -159,8 +159,10 @@ class PluginManager:
             raise PluginError(f"unknown {kind} {name!r} (available: {available}{hint})")
         if len(found[name]) > 1:
             who = " and ".join(f"'{c.plugin}' ({c.distribution})" for c in found[name])
-            raise PluginError(f"{kind} {name!r} is registered by more than one plugin: {who}; "
-                              f"block one with {ENV_BLOCK}")
+            raise PluginError(
+                f"{kind} {name!r} is registered by more than one plugin: {who}; "
+                f"block one with {ENV_BLOCK}"
+            )
         return found[name][0]
 
     def create(self, kind: str, name: str, options: Mapping[str, Any] | None = None) -> Any:
@@ -178,18 +180,25 @@ class PluginManager:
         given = dict(options or {})
         unknown = _unknown_option(comp.factory, given)
         if unknown is not None:
-            raise OptionError(f"unknown option of {kind} '{name}'", key=unknown,
-                              value=given[unknown], accepted=_parameters(comp.factory))
+            raise OptionError(
+                f"unknown option of {kind} '{name}'",
+                key=unknown,
+                value=given[unknown],
+                accepted=_parameters(comp.factory),
+            )
         try:
             return comp.factory(**given)
         except AcgError:
             raise
         except TypeError as exc:
-            raise PluginError(f"{kind} '{name}' ({comp.plugin}) rejected its options "
-                              f"{given!r}: {_one_line(exc)}") from None
+            raise PluginError(
+                f"{kind} '{name}' ({comp.plugin}) rejected its options {given!r}: {_one_line(exc)}"
+            ) from None
         except Exception as exc:  # a plugin's own bug or check: one line, not a traceback
-            raise PluginError(f"{kind} '{name}' ({comp.plugin}) could not be created with "
-                              f"options {given!r}: {_one_line(exc)}") from None
+            raise PluginError(
+                f"{kind} '{name}' ({comp.plugin}) could not be created with "
+                f"options {given!r}: {_one_line(exc)}"
+            ) from None
 
 
 def _unknown_option(factory: Callable[..., Any], options: Mapping[str, Any]) -> str | None:

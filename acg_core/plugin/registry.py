@@ -70,8 +70,9 @@ class Registry:
     :param version: that distribution's version (``?`` when unknown).
     """
 
-    def __init__(self, kind: str, plugin: str = "?", distribution: str = "?",
-                 version: str = "?") -> None:
+    def __init__(
+        self, kind: str, plugin: str = "?", distribution: str = "?", version: str = "?"
+    ) -> None:
         self.kind = kind
         self.plugin = plugin
         self.distribution = distribution
@@ -104,8 +105,11 @@ class Registry:
         if not description:
             lines = (factory.__doc__ or "").strip().splitlines()
             description = lines[0] if lines else ""
-        self._entries.append(Component(self.kind, name, factory, description, self.plugin,
-                                       self.distribution, self.version))
+        self._entries.append(
+            Component(
+                self.kind, name, factory, description, self.plugin, self.distribution, self.version
+            )
+        )
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}, plugin={self.plugin!r})"

@@ -48,7 +48,9 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
     p = len(study.space.dimensions)
     for method in ("scratch", "direct"):
         if p > 2:
-            notes.append(f"{method} heatmap skipped: the space has {p} dimensions (drawn for 1 or 2)")
+            notes.append(
+                f"{method} heatmap skipped: the space has {p} dimensions (drawn for 1 or 2)"
+            )
             continue
         fig = baseline_heatmap(study, method)
         if fig is None:
@@ -87,8 +89,14 @@ def _environment_line(study: StudyData) -> str:
     return env.summary() if env else "not recorded (a store older than acg 0.2)"
 
 
-def build_report(directory: str | Path, out: str | Path | None = None, fmt: str = "png", *,
-                 paper_style: bool = False, study: StudyData | None = None) -> Report:
+def build_report(
+    directory: str | Path,
+    out: str | Path | None = None,
+    fmt: str = "png",
+    *,
+    paper_style: bool = False,
+    study: StudyData | None = None,
+) -> Report:
     """Write the report of ``directory`` into ``out`` (default ``DIR/report``).
 
     :param fmt: ``png`` or ``svg`` (one file per figure) or ``html`` (one self-contained page).
@@ -97,32 +105,42 @@ def build_report(directory: str | Path, out: str | Path | None = None, fmt: str 
     :param study: the directory already read by :func:`load` (read again when ``None``).
     """
     if fmt not in FORMATS:
-        raise ConfigError("unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS))
+        raise ConfigError(
+            "unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS)
+        )
     study = study if study is not None else load(directory)
     target = Path(out) if out is not None else Path(directory) / "report"
     try:
         target.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise StoreError(f"{target}: report directory is not writable ({exc.strerror or exc}); "
-                         "choose another --out") from None
+        raise StoreError(
+            f"{target}: report directory is not writable ({exc.strerror or exc}); "
+            "choose another --out"
+        ) from None
     report = Report(target, notes=list(study.notes), study=study)
     for run in study.runs:
         for m, s in run.summaries.items():
             if s.status == "pending":
-                report.notes.append(f"seed {run.seed}: {m} has no finished result (excluded from its "
-                                    "means)")
+                report.notes.append(
+                    f"seed {run.seed}: {m} has no finished result (excluded from its means)"
+                )
     drawn = _figures(study, paper_style, report.notes)
     methods, paired, seeds = method_rows(study), paired_rows(study), seed_rows(study)
     figure_files: dict[str, str] = {}
     if fmt == "html":
         page = target / "report.html"
         title = f"acg report: {Path(directory).resolve().name}"
-        summary = {"directory": str(directory), "kind": study.kind,
-                   "seeds": ", ".join(map(str, study.seeds)),
-                   "tasks": len(study.space.tasks), "initial": study.space.initial.label,
-                   "target": study.space.target.label,
-                   "budget B": study.runs[0].config["run"]["budget"], "threshold": study.threshold,
-                   "environment": _environment_line(study)}
+        summary = {
+            "directory": str(directory),
+            "kind": study.kind,
+            "seeds": ", ".join(map(str, study.seeds)),
+            "tasks": len(study.space.tasks),
+            "initial": study.space.initial.label,
+            "target": study.space.target.label,
+            "budget B": study.runs[0].config["run"]["budget"],
+            "threshold": study.threshold,
+            "environment": _environment_line(study),
+        }
         page.write_text(render_html(title, summary, methods, paired, seeds, drawn, report.notes))
         report.files.append(page)
         figure_files = {d.name: "report.html" for d in drawn}
@@ -142,13 +160,18 @@ def build_report(directory: str | Path, out: str | Path | None = None, fmt: str 
         "threshold": study.threshold,
         "confidence": CONFIDENCE,
         "interval": "mean ± t(0.975, n-1)·s/√n over the seeds whose target was solved",
-        "curves": "paper-style (intermediate tasks rescaled)" if paper_style else "real evaluation returns",
+        "curves": "paper-style (intermediate tasks rescaled)"
+        if paper_style
+        else "real evaluation returns",
         "methods": methods,
         "paired": paired,
         "per_seed": seeds,
-        "figures": [{"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn],
-        "environments": {str(r.seed): r.environment.to_json() if r.environment else None
-                         for r in study.runs},
+        "figures": [
+            {"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn
+        ],
+        "environments": {
+            str(r.seed): r.environment.to_json() if r.environment else None for r in study.runs
+        },
         "notes": report.notes,
     }
     json_path = target / "report.json"

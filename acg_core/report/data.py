@@ -75,7 +75,9 @@ class RunData:
         return rows
 
     def initial_attempt(self) -> Attempt | None:
-        return next((a for a in self.attempts.get("initial", []) if a.task == self.space.initial), None)
+        return next(
+            (a for a in self.attempts.get("initial", []) if a.task == self.space.initial), None
+        )
 
     def iterations(self) -> list[IterationView]:
         """Algorithm 1's iterations (1, 2, …) replayed from the stored curriculum: the
@@ -91,8 +93,17 @@ class RunData:
             attempts = {space.task(a.params): (a.solved, a.timesteps) for a in it.attempts}
             chosen = space.task(it.chosen) if it.chosen else None
             pruned = frozenset(space.task(p) for p in it.pruned)
-            views.append(IterationView(it.iteration, it.budget, space.task(it.prior), attempts,
-                                       chosen, pruned, frozenset(set(space.tasks) - candidates)))
+            views.append(
+                IterationView(
+                    it.iteration,
+                    it.budget,
+                    space.task(it.prior),
+                    attempts,
+                    chosen,
+                    pruned,
+                    frozenset(set(space.tasks) - candidates),
+                )
+            )
             if chosen is not None:
                 candidates -= {t for t, (ok, _) in attempts.items() if ok} | pruned
         return views
@@ -154,8 +165,9 @@ class StudyData:
         return [r.seed for r in self.runs]
 
 
-def curve_of(segments: list[Segment], threshold: float, *, paper_style: bool = False
-             ) -> tuple[list[float], list[float], list[tuple[float, str]]]:
+def curve_of(
+    segments: list[Segment], threshold: float, *, paper_style: bool = False
+) -> tuple[list[float], list[float], list[tuple[float, str]]]:
     """The points of a method's curve along cumulative timesteps, and its switches
     ``(timesteps, label of the next task)``.
 
@@ -199,10 +211,18 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         environment = store.environment
     finally:
         store.close()
-    run = RunData(seed if seed is not None else int(config["run"]["seed"]), directory, space,
-                  config, results, attempts, environment=environment)
-    run.summaries = {m: r.summary() if (r := results[m]) else MethodSummary.pending()
-                     for m in STUDY_METHODS}
+    run = RunData(
+        seed if seed is not None else int(config["run"]["seed"]),
+        directory,
+        space,
+        config,
+        results,
+        attempts,
+        environment=environment,
+    )
+    run.summaries = {
+        m: r.summary() if (r := results[m]) else MethodSummary.pending() for m in STUDY_METHODS
+    }
     return run
 
 
@@ -219,9 +239,11 @@ def environment_notes(runs: list[RunData]) -> list[str]:
         assert run.environment is not None
         changed = differences(first.environment, run.environment)
         if changed:
-            notes.append(f"seed {run.seed} ran under another environment than seed {first.seed} "
-                         f"({'; '.join(changed[:3])}): the seeds are comparable in "
-                         "distribution only")
+            notes.append(
+                f"seed {run.seed} ran under another environment than seed {first.seed} "
+                f"({'; '.join(changed[:3])}): the seeds are comparable in "
+                "distribution only"
+            )
     return notes
 
 
@@ -242,17 +264,26 @@ def load(directory: str | Path) -> StudyData:
     record = _study_record(study.record)
     if record is not None or seed_dirs:
         found = dict(seed_dirs)
-        notes = [f"seed {s} is listed in {STUDY_FILE} but has no run store yet (not reported)"
-                 for s in (record.seeds if record else ()) if s not in found]
+        notes = [
+            f"seed {s} is listed in {STUDY_FILE} but has no run store yet (not reported)"
+            for s in (record.seeds if record else ())
+            if s not in found
+        ]
         runs = [load_run(folder.path, s) for s, folder in seed_dirs]
         if not runs:
-            raise StoreError(f"{directory}: a study directory with no finished attempts yet "
-                             "(no seed-<s>/run.sqlite); continue it with acg study --resume")
+            raise StoreError(
+                f"{directory}: a study directory with no finished attempts yet "
+                "(no seed-<s>/run.sqlite); continue it with acg study --resume"
+            )
         if len({study_fingerprint(r.config) for r in runs}) > 1:
-            raise StoreError(f"{directory}: its seed directories hold different configurations; "
-                             "accepted: a directory made by one acg study")
+            raise StoreError(
+                f"{directory}: its seed directories hold different configurations; "
+                "accepted: a directory made by one acg study"
+            )
         return StudyData(d, "study", runs, record, notes + environment_notes(runs))
     if RunDirectory(d).exists():
         return StudyData(d, "run", [load_run(d)], None, [])
-    raise StoreError(f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "
-                     f"(no {STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study")
+    raise StoreError(
+        f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "
+        f"(no {STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study"
+    )

@@ -32,7 +32,14 @@ from ..task import Task, TaskSpace, format_value
 from .data import IterationView, RunData, StudyData, curve_of
 from .stats import band, on_grid
 
-__all__ = ["GRID_POINTS", "Drawn", "baseline_heatmap", "figure_bytes", "iteration_map", "target_curves"]
+__all__ = [
+    "GRID_POINTS",
+    "Drawn",
+    "baseline_heatmap",
+    "figure_bytes",
+    "iteration_map",
+    "target_curves",
+]
 
 GRID_POINTS = 300
 COLOURS = {"scratch": "tab:blue", "direct": "tab:orange", "plan": "tab:green"}
@@ -112,8 +119,11 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
             per_task[t].append(a.timesteps if a is not None and a.solved else None)
     k = len(runs)
     what = "from scratch" if method == "scratch" else f"from π₀ ({space.initial.label})"
-    fig, ax = _axes_for(space, f"{NAMES[method]}: timesteps to solve each task {what}"
-                        + (f", mean of {k} seeds" if k > 1 else f", seed {runs[0].seed}"))
+    fig, ax = _axes_for(
+        space,
+        f"{NAMES[method]}: timesteps to solve each task {what}"
+        + (f", mean of {k} seeds" if k > 1 else f", seed {runs[0].seed}"),
+    )
     xs, ys, _, _ = _layout(space)
     grid = np.full((len(ys) if ys else 1, len(xs)), np.nan)
     for t, values in per_task.items():
@@ -122,33 +132,69 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
             i, j = _position(space, t)
             grid[j, i] = float(np.mean(solved))
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad="white")
-    image = ax.imshow(np.ma.masked_invalid(grid), origin="lower", cmap=cmap, aspect="equal",
-                      extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5))
-    fig.colorbar(image, ax=ax, label="timesteps to solve (solved seeds)", shrink=0.8,
-                 location="right" if ys else "bottom", pad=0.25 if not ys else 0.05)
+    image = ax.imshow(
+        np.ma.masked_invalid(grid),
+        origin="lower",
+        cmap=cmap,
+        aspect="equal",
+        extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5),
+    )
+    fig.colorbar(
+        image,
+        ax=ax,
+        label="timesteps to solve (solved seeds)",
+        shrink=0.8,
+        location="right" if ys else "bottom",
+        pad=0.25 if not ys else 0.05,
+    )
     for t, values in per_task.items():
         i, j = _position(space, t)
         solved = [v for v in values if v is not None]
         if not solved:
-            ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor="white", edgecolor="0.3",
-                                   hatch="xx", linewidth=0.5))
-            ax.text(i, j, "✗\nnot solved", ha="center", va="center", fontsize=7,
-                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 1})
+            ax.add_patch(
+                Rectangle(
+                    (i - 0.5, j - 0.5),
+                    1,
+                    1,
+                    facecolor="white",
+                    edgecolor="0.3",
+                    hatch="xx",
+                    linewidth=0.5,
+                )
+            )
+            ax.text(
+                i,
+                j,
+                "✗\nnot solved",
+                ha="center",
+                va="center",
+                fontsize=7,
+                bbox={"facecolor": "white", "edgecolor": "none", "pad": 1},
+            )
             continue
-        label = format_steps(float(np.mean(solved))) + (f"\n{len(solved)}/{k}" if len(solved) < k else "")
+        label = format_steps(float(np.mean(solved))) + (
+            f"\n{len(solved)}/{k}" if len(solved) < k else ""
+        )
         bright = np.isfinite(grid[j, i]) and _fraction(grid, float(grid[j, i])) > 0.6
-        ax.text(i, j, label, ha="center", va="center", fontsize=7, color="black" if bright else "white")
-    caption = (f"{NAMES[method]} on every task (the paper's Fig. {3 if method == 'scratch' else 4}). "
-               "Colour: timesteps to reach the threshold, mean over the seeds that solved the task; "
-               "k/K: solved in only k of K seeds; hatched ✗: not solved within the budget in any seed.")
+        ax.text(
+            i, j, label, ha="center", va="center", fontsize=7, color="black" if bright else "white"
+        )
+    caption = (
+        f"{NAMES[method]} on every task (the paper's Fig. {3 if method == 'scratch' else 4}). "
+        "Colour: timesteps to reach the threshold, mean over the seeds that solved the task; "
+        "k/K: solved in only k of K seeds; hatched ✗: not solved within the budget in any seed."
+    )
     return Drawn(f"heatmap_{method}", f"{NAMES[method]}: timesteps to solve", caption, fig)
 
 
 def iteration_map(run: RunData, view: IterationView) -> Drawn:
     """Figs. 5-7: one Algorithm 1 iteration of one seed in grey scale."""
     space = run.space
-    fig, ax = _axes_for(space, f"seed {run.seed}, iteration {view.iteration}: prior {view.prior.label}, "
-                        f"budget {format_steps(view.budget)}")
+    fig, ax = _axes_for(
+        space,
+        f"seed {run.seed}, iteration {view.iteration}: prior {view.prior.label}, "
+        f"budget {format_steps(view.budget)}",
+    )
     for t in space.tasks:
         i, j = _position(space, t)
         if t in view.attempts:
@@ -156,18 +202,49 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
             if solved:
                 frac = min(1.0, steps / max(view.budget, 1))
                 grey = 0.95 - 0.65 * frac  # light: few timesteps; never black (black = difficult)
-                ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=str(grey), edgecolor="white"))
-                ax.text(i, j - 0.28, format_steps(steps), ha="center", va="center", fontsize=7,
-                        color="black" if grey > 0.55 else "white")
+                ax.add_patch(
+                    Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=str(grey), edgecolor="white")
+                )
+                ax.text(
+                    i,
+                    j - 0.28,
+                    format_steps(steps),
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="black" if grey > 0.55 else "white",
+                )
             else:
-                ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor="black", edgecolor="white"))
-                ax.text(i, j - 0.28, "difficult", ha="center", va="center", fontsize=7, color="white")
+                ax.add_patch(
+                    Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor="black", edgecolor="white")
+                )
+                ax.text(
+                    i, j - 0.28, "difficult", ha="center", va="center", fontsize=7, color="white"
+                )
             if t in view.pruned:
-                ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, fill=False, edgecolor="tab:red",
-                                       hatch="xx", linewidth=0))
+                ax.add_patch(
+                    Rectangle(
+                        (i - 0.5, j - 0.5),
+                        1,
+                        1,
+                        fill=False,
+                        edgecolor="tab:red",
+                        hatch="xx",
+                        linewidth=0,
+                    )
+                )
         elif t in view.removed:
-            ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor="white", edgecolor="0.6",
-                                   hatch="///", linewidth=0))
+            ax.add_patch(
+                Rectangle(
+                    (i - 0.5, j - 0.5),
+                    1,
+                    1,
+                    facecolor="white",
+                    edgecolor="0.6",
+                    hatch="///",
+                    linewidth=0,
+                )
+            )
         else:
             ax.text(i, j, "not run", ha="center", va="center", fontsize=6, color="0.4")
     markers = [(view.prior, "o", "tab:blue", "prior"), (space.target, "D", "none", "target")]
@@ -175,25 +252,52 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
         markers.append((view.chosen, "*", "tab:red", "chosen"))
     for task, marker, colour, _ in markers:
         i, j = _position(space, task)
-        ax.plot([i], [j + 0.15], marker=marker, markersize=12 if marker == "*" else 8,
-                color="tab:red" if colour == "none" else colour,
-                markerfacecolor=colour, markeredgecolor="tab:red" if colour == "none" else "black",
-                linestyle="none")
-    handles = [Patch(facecolor="0.6", label="solved (grey: timesteps / budget)"),
-               Patch(facecolor="black", label="difficult"),
-               Patch(facecolor="white", edgecolor="0.6", hatch="///", label="no longer a candidate"),
-               Patch(facecolor="white", edgecolor="tab:red", hatch="xx", label="pruned after this iteration"),
-               Line2D([], [], marker="o", color="tab:blue", linestyle="none", label="prior"),
-               Line2D([], [], marker="*", color="tab:red", markersize=10, linestyle="none", label="chosen"),
-               Line2D([], [], marker="D", color="tab:red", markerfacecolor="none", linestyle="none",
-                      label="target")]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
+        ax.plot(
+            [i],
+            [j + 0.15],
+            marker=marker,
+            markersize=12 if marker == "*" else 8,
+            color="tab:red" if colour == "none" else colour,
+            markerfacecolor=colour,
+            markeredgecolor="tab:red" if colour == "none" else "black",
+            linestyle="none",
+        )
+    handles = [
+        Patch(facecolor="0.6", label="solved (grey: timesteps / budget)"),
+        Patch(facecolor="black", label="difficult"),
+        Patch(facecolor="white", edgecolor="0.6", hatch="///", label="no longer a candidate"),
+        Patch(
+            facecolor="white", edgecolor="tab:red", hatch="xx", label="pruned after this iteration"
+        ),
+        Line2D([], [], marker="o", color="tab:blue", linestyle="none", label="prior"),
+        Line2D(
+            [], [], marker="*", color="tab:red", markersize=10, linestyle="none", label="chosen"
+        ),
+        Line2D(
+            [],
+            [],
+            marker="D",
+            color="tab:red",
+            markerfacecolor="none",
+            linestyle="none",
+            label="target",
+        ),
+    ]
+    ax.legend(
+        handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False
+    )
     chosen = view.chosen.label if view.chosen else "none (nothing solved)"
-    caption = (f"Seed {run.seed}, iteration {view.iteration} of Algorithm 1 (the paper's Figs. 5-7): "
-               f"{len(view.attempts)} attempts from {view.prior.label}; chosen {chosen}; "
-               f"{len(view.pruned)} pruned.")
-    return Drawn(f"iteration_seed{run.seed}_{view.iteration}", f"seed {run.seed}, iteration {view.iteration}",
-                 caption, fig)
+    caption = (
+        f"Seed {run.seed}, iteration {view.iteration} of Algorithm 1 (the paper's Figs. 5-7): "
+        f"{len(view.attempts)} attempts from {view.prior.label}; chosen {chosen}; "
+        f"{len(view.pruned)} pruned."
+    )
+    return Drawn(
+        f"iteration_seed{run.seed}_{view.iteration}",
+        f"seed {run.seed}, iteration {view.iteration}",
+        caption,
+        fig,
+    )
 
 
 _Curve = tuple[int, list[float], list[float], list[tuple[float, str]]]
@@ -208,8 +312,9 @@ def _series(study: StudyData, paper_style: bool) -> tuple[dict[str, list[_Curve]
         for run in study.runs:
             segments = run.path(m)
             if segments:
-                per_seed.append((run.seed, *curve_of(segments, study.threshold,
-                                                     paper_style=paper_style)))
+                per_seed.append(
+                    (run.seed, *curve_of(segments, study.threshold, paper_style=paper_style))
+                )
                 if per_seed[-1][1]:
                     end = max(end, per_seed[-1][1][-1])
         if per_seed:
@@ -241,33 +346,52 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
             for x, label in switches:
                 ax.axvline(x, color=colour, linestyle=":", linewidth=1, alpha=0.7)
                 if len(study.runs) == 1:
-                    ax.text(x, 1.02, f"→{label}", transform=ax.get_xaxis_transform(), rotation=90,
-                            fontsize=7, color=colour, ha="right", va="bottom")
-    ax.axhline(threshold, color="0.3", linestyle="--", linewidth=1, label=f"threshold {threshold:g}")
+                    ax.text(
+                        x,
+                        1.02,
+                        f"→{label}",
+                        transform=ax.get_xaxis_transform(),
+                        rotation=90,
+                        fontsize=7,
+                        color=colour,
+                        ha="right",
+                        va="bottom",
+                    )
+    ax.axhline(
+        threshold, color="0.3", linestyle="--", linewidth=1, label=f"threshold {threshold:g}"
+    )
     values = [y for per_seed in series.values() for _, _, ys, _ in per_seed for y in ys]
     if values:  # wide t-bands of few seeds would otherwise flatten the curves
         low_y, high_y = min(min(values), 0.0), max(max(values), threshold)
         margin = 0.1 * (high_y - low_y or 1.0)
         ax.set_ylim(low_y - margin, high_y + margin)
     ax.set_xlabel("timesteps trained on the way to the target (cumulative over the path's tasks)")
-    ax.set_ylabel("evaluation return" + (" (paper-style: intermediate tasks rescaled)" if paper_style else ""))
+    ax.set_ylabel(
+        "evaluation return" + (" (paper-style: intermediate tasks rescaled)" if paper_style else "")
+    )
     title = "Learning curves on the way to the target"
     if paper_style:
         title += " — paper-style: intermediate tasks drawn at j/(k+1) of the threshold"
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
-    how = ("A method with one seed is drawn through its own evaluations. "
-           f"Otherwise: mean over seeds of curves interpolated linearly onto {GRID_POINTS} points from 0 to "
-           f"{format_steps(end)} timesteps (a curve's last value is carried forward after it ends; "
-           "points before a curve's first evaluation are left out); band: 95 % t-interval of the "
-           "mean over the seeds with a value there (none with one seed; clipped to the plotted range). Dotted lines: a switch to "
-           "the next task of a seed's path.")
+    how = (
+        "A method with one seed is drawn through its own evaluations. Otherwise: mean over "
+        f"seeds of curves interpolated linearly onto {GRID_POINTS} points from 0 to "
+        f"{format_steps(end)} timesteps (a curve's last value is carried forward after it ends; "
+        "points before a curve's first evaluation are left out); band: 95 % t-interval of the "
+        "mean over the seeds with a value there (none with one seed; clipped to the plotted "
+        "range). Dotted lines: a switch to the next task of a seed's path."
+    )
     if paper_style:
-        how += (" Paper-style: the k attempts before the last are rescaled so attempt j ends at "
-                "j/(k+1) of the threshold; those returns are not the real ones.")
+        how += (
+            " Paper-style: the k attempts before the last are rescaled so attempt j ends at "
+            "j/(k+1) of the threshold; those returns are not the real ones."
+        )
     else:
         how += " Returns are the real evaluation returns of each attempt on its own task."
-    caption = ("The methods on the way to the target (the paper's Figs. 8-9): scratch learns the target; "
-               "direct learns π₀ then transfers to the target; the curriculum runs through its "
-               "intermediate tasks. " + how)
+    caption = (
+        "The methods on the way to the target (the paper's Figs. 8-9): scratch learns the target; "
+        "direct learns π₀ then transfers to the target; the curriculum runs through its "
+        "intermediate tasks. " + how
+    )
     return Drawn("curves_target" + ("_paper_style" if paper_style else ""), title, caption, fig)

@@ -35,12 +35,16 @@ def _steps(v: Any) -> str:
     return "-" if v is None else f"{_fmt(v)} <small>({round(v)})</small>"
 
 
-def _stat(s: dict[str, Any] | None, missing: str = "not solved", empty: str = "none solved") -> list[str]:
+def _stat(
+    s: dict[str, Any] | None, missing: str = "not solved", empty: str = "none solved"
+) -> list[str]:
     if s is None:
         return ["-", "-", "-"]
     ci = "-" if s["ci_low"] is None else f"{_fmt(s['ci_low'])} – {_fmt(s['ci_high'])}"
-    per = ", ".join(f"{seed}: {f'<i>{missing}</i>' if v is None else _fmt(v)}"
-                    for seed, v in s["per_seed"].items())
+    per = ", ".join(
+        f"{seed}: {f'<i>{missing}</i>' if v is None else _fmt(v)}"
+        for seed, v in s["per_seed"].items()
+    )
     mean = f"<i>{empty}</i>" if s["mean"] is None else _steps(s["mean"])
     if s["excluded"]:
         mean += f"<br><small>n={s['n']}, {len(s['excluded'])} excluded</small>"
@@ -48,63 +52,150 @@ def _stat(s: dict[str, Any] | None, missing: str = "not solved", empty: str = "n
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
-    out = ["<table><tr>" + "".join(f"<th class='l'>{h}</th>" if i == 0 else f"<th>{h}</th>"
-                                   for i, h in enumerate(head)) + "</tr>"]
+    out = [
+        "<table><tr>"
+        + "".join(
+            f"<th class='l'>{h}</th>" if i == 0 else f"<th>{h}</th>" for i, h in enumerate(head)
+        )
+        + "</tr>"
+    ]
     for row in rows:
-        out.append("<tr>" + "".join(f"<td class='l'>{c}</td>" if i == 0 else f"<td>{c}</td>"
-                                    for i, c in enumerate(row)) + "</tr>")
+        out.append(
+            "<tr>"
+            + "".join(
+                f"<td class='l'>{c}</td>" if i == 0 else f"<td>{c}</td>" for i, c in enumerate(row)
+            )
+            + "</tr>"
+        )
     out.append("</table>")
     return "\n".join(out)
 
 
-def render_html(title: str, summary: dict[str, Any], methods: list[dict[str, Any]],
-                paired: list[dict[str, Any]], seeds: list[dict[str, Any]], figures: list[Drawn],
-                notes: list[str]) -> str:
+def render_html(
+    title: str,
+    summary: dict[str, Any],
+    methods: list[dict[str, Any]],
+    paired: list[dict[str, Any]],
+    seeds: list[dict[str, Any]],
+    figures: list[Drawn],
+    notes: list[str],
+) -> str:
     """The whole page: what was run, the tables, every figure with its caption, the notes."""
-    parts = [f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>"
-             f"<style>{_CSS}</style></head><body>", f"<h1>{_e(title)}</h1>"]
-    parts.append("<p>" + "<br>".join(f"<b>{_e(k)}</b>: {_e(v)}" for k, v in summary.items()) + "</p>")
+    parts = [
+        f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>"
+        f"<style>{_CSS}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+    ]
+    parts.append(
+        "<p>" + "<br>".join(f"<b>{_e(k)}</b>: {_e(v)}" for k, v in summary.items()) + "</p>"
+    )
     for note in notes:
         parts.append(f"<p class='note'>{_e(note)}</p>")
-    parts.append("<h2>Timesteps to solve the target, per method</h2><p>Mean and 95 % confidence "
-                 "interval (Student t, n − 1 degrees of freedom) over the seeds whose target was "
-                 "solved within the budget; seeds that did not solve it are listed as <i>not "
-                 "solved</i> and excluded, never given the budget. Path timesteps: scratch — the "
-                 "target's own; direct — π₀ plus the target; curriculum — π₀, every chosen task and "
-                 "the target. Search timesteps: everything Algorithm 1 trained.</p>")
+    parts.append(
+        "<h2>Timesteps to solve the target, per method</h2><p>Mean and 95 % confidence "
+        "interval (Student t, n − 1 degrees of freedom) over the seeds whose target was "
+        "solved within the budget; seeds that did not solve it are listed as <i>not "
+        "solved</i> and excluded, never given the budget. Path timesteps: scratch — the "
+        "target's own; direct — π₀ plus the target; curriculum — π₀, every chosen task and "
+        "the target. Search timesteps: everything Algorithm 1 trained.</p>"
+    )
     rows = []
     for r in methods:
-        rows.append([_e(r["name"]), f"{r['target_solved']} / {r['finished']}"
-                     + (f"<br><small>not finished: {_e(r['not_finished'])}</small>" if r["not_finished"] else ""),
-                     *_stat(r["target_timesteps"]), *_stat(r["path_timesteps"])[:2],
-                     *_stat(r["search_timesteps"])[:2],
-                     "-" if r["wall_seconds"]["mean"] is None else f"{r['wall_seconds']['mean']:.1f}"])
-    parts.append(_table(["method", "target solved / seeds", "target timesteps", "95 % CI", "per seed",
-                         "path timesteps", "95 % CI", "search timesteps", "95 % CI", "wall s (mean)"], rows))
-    parts.append("<h2>Paired per-seed differences</h2><p>a − b on the same seed, over the seeds "
-                 "where both solved the target (negative: a needed fewer timesteps).</p>")
-    parts.append(_table(["comparison", "measure", "pairs", "excluded seeds", "mean", "95 % CI", "per seed"],
-                        [[_e(r["comparison"]), _e(r["measure"].replace("_", " ")), str(r["n"]),
-                          _e(", ".join(map(str, r["excluded"])) or "-"),
-                          *_stat(r, "excluded", "no seed where both solved")] for r in paired]))
-    parts.append("<h2>Per seed</h2><p>Search timesteps of a baseline are those of every task of "
-                 "the space (trained for the heatmaps), not what reaching the target cost it. Wall s: "
-                 "the method's elapsed time, summed over sessions; attempt s: the compute its attempts "
-                 "took (their wall seconds summed, one worker each; π₀ counted with the plan, "
-                 "attempts copied from another method with that one).</p>")
-    parts.append(_table(["seed", "method", "status", "target timesteps", "path timesteps",
-                         "search timesteps", "wall s", "attempt s", "curriculum"],
-                        [[str(s["seed"]), _e(s["method"]), _e(s["status"]),
-                          "<i>not solved</i>" if s["target_timesteps"] is None else str(s["target_timesteps"]),
-                          "-" if s["path_timesteps"] is None else str(s["path_timesteps"]),
-                          "-" if s["search_timesteps"] is None else str(s["search_timesteps"]),
-                          "-" if s["wall_seconds"] is None else f"{s['wall_seconds']:.2f}",
-                          "-" if s["attempt_seconds"] is None else f"{s['attempt_seconds']:.1f}",
-                          _e(s["curriculum"])] for s in seeds]))
+        rows.append(
+            [
+                _e(r["name"]),
+                f"{r['target_solved']} / {r['finished']}"
+                + (
+                    f"<br><small>not finished: {_e(r['not_finished'])}</small>"
+                    if r["not_finished"]
+                    else ""
+                ),
+                *_stat(r["target_timesteps"]),
+                *_stat(r["path_timesteps"])[:2],
+                *_stat(r["search_timesteps"])[:2],
+                "-" if r["wall_seconds"]["mean"] is None else f"{r['wall_seconds']['mean']:.1f}",
+            ]
+        )
+    parts.append(
+        _table(
+            [
+                "method",
+                "target solved / seeds",
+                "target timesteps",
+                "95 % CI",
+                "per seed",
+                "path timesteps",
+                "95 % CI",
+                "search timesteps",
+                "95 % CI",
+                "wall s (mean)",
+            ],
+            rows,
+        )
+    )
+    parts.append(
+        "<h2>Paired per-seed differences</h2><p>a − b on the same seed, over the seeds "
+        "where both solved the target (negative: a needed fewer timesteps).</p>"
+    )
+    parts.append(
+        _table(
+            ["comparison", "measure", "pairs", "excluded seeds", "mean", "95 % CI", "per seed"],
+            [
+                [
+                    _e(r["comparison"]),
+                    _e(r["measure"].replace("_", " ")),
+                    str(r["n"]),
+                    _e(", ".join(map(str, r["excluded"])) or "-"),
+                    *_stat(r, "excluded", "no seed where both solved"),
+                ]
+                for r in paired
+            ],
+        )
+    )
+    parts.append(
+        "<h2>Per seed</h2><p>Search timesteps of a baseline are those of every task of "
+        "the space (trained for the heatmaps), not what reaching the target cost it. Wall s: "
+        "the method's elapsed time, summed over sessions; attempt s: the compute its attempts "
+        "took (their wall seconds summed, one worker each; π₀ counted with the plan, "
+        "attempts copied from another method with that one).</p>"
+    )
+    parts.append(
+        _table(
+            [
+                "seed",
+                "method",
+                "status",
+                "target timesteps",
+                "path timesteps",
+                "search timesteps",
+                "wall s",
+                "attempt s",
+                "curriculum",
+            ],
+            [
+                [
+                    str(s["seed"]),
+                    _e(s["method"]),
+                    _e(s["status"]),
+                    "<i>not solved</i>"
+                    if s["target_timesteps"] is None
+                    else str(s["target_timesteps"]),
+                    "-" if s["path_timesteps"] is None else str(s["path_timesteps"]),
+                    "-" if s["search_timesteps"] is None else str(s["search_timesteps"]),
+                    "-" if s["wall_seconds"] is None else f"{s['wall_seconds']:.2f}",
+                    "-" if s["attempt_seconds"] is None else f"{s['attempt_seconds']:.1f}",
+                    _e(s["curriculum"]),
+                ]
+                for s in seeds
+            ],
+        )
+    )
     parts.append("<h2>Figures</h2>")
     for d in figures:
         data = base64.b64encode(figure_bytes(d.figure, "png")).decode("ascii")
-        parts.append(f"<figure><img alt='{_e(d.title)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{_e(d.caption)}</figcaption></figure>")
+        parts.append(
+            f"<figure><img alt='{_e(d.title)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{_e(d.caption)}</figcaption></figure>"
+        )
     parts.append("</body></html>\n")
     return "\n".join(parts)

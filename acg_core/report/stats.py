@@ -54,8 +54,9 @@ def t_quantile(confidence: float, df: int) -> float:
     return (lo + hi) / 2
 
 
-def mean_ci(values: Sequence[float], confidence: float = 0.95
-            ) -> tuple[float | None, float | None, float | None]:
+def mean_ci(
+    values: Sequence[float], confidence: float = 0.95
+) -> tuple[float | None, float | None, float | None]:
     """(mean, low, high): the mean and its ``confidence`` interval mean ± t·s/√n with the
     sample standard deviation s and n - 1 degrees of freedom. No values: all ``None``; one
     value: no interval (``None`` bounds)."""
@@ -83,7 +84,9 @@ def on_grid(xs: Sequence[float], ys: Sequence[float], grid: np.ndarray) -> np.nd
     return out
 
 
-def band(curves: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def band(
+    curves: np.ndarray, confidence: float = 0.95
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per grid point over the seeds (rows of ``curves``) that have a value there: the mean,
     the t-interval bounds (NaN where fewer than two seeds have a value) and the number of
     seeds."""
@@ -93,7 +96,7 @@ def band(curves: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.n
     safe = np.maximum(n, 1)
     mean = np.where(n > 0, filled.sum(axis=0) / safe, np.nan)
     dev = np.where(have, curves - mean, 0.0)
-    sd = np.sqrt((dev ** 2).sum(axis=0) / np.maximum(n - 1, 1))
+    sd = np.sqrt((dev**2).sum(axis=0) / np.maximum(n - 1, 1))
     quantiles = {int(k): t_quantile(confidence, int(k) - 1) for k in set(n.tolist()) if k >= 2}
     tq = np.array([quantiles.get(int(k), np.nan) for k in n])
     half = np.where(n >= 2, tq * sd / np.sqrt(safe), np.nan)

@@ -69,22 +69,34 @@ def seed_rows(study: StudyData) -> list[dict[str, Any]]:
     for run in study.runs:
         for m in STUDY_METHODS:
             s = run.summaries[m]
-            rows.append({
-                "seed": run.seed, "method": m, "status": s.status,
-                "target_solved": s.target_solved, "target_timesteps": s.target_timesteps,
-                "path_timesteps": s.path_timesteps, "search_timesteps": s.search_timesteps,
-                "wall_seconds": _wall(study, run.seed, m, run.results[m]),
-                "attempt_seconds": _attempt_seconds(run, m),
-                "curriculum": " → ".join(s.curriculum or ()) if m == "plan" else "",
-            })
+            rows.append(
+                {
+                    "seed": run.seed,
+                    "method": m,
+                    "status": s.status,
+                    "target_solved": s.target_solved,
+                    "target_timesteps": s.target_timesteps,
+                    "path_timesteps": s.path_timesteps,
+                    "search_timesteps": s.search_timesteps,
+                    "wall_seconds": _wall(study, run.seed, m, run.results[m]),
+                    "attempt_seconds": _attempt_seconds(run, m),
+                    "curriculum": " → ".join(s.curriculum or ()) if m == "plan" else "",
+                }
+            )
     return rows
 
 
 def _stat(values: dict[int, Any]) -> dict[str, Any]:
     usable = [float(v) for v in values.values() if v is not None]
     mean, low, high = mean_ci(usable, CONFIDENCE)
-    return {"mean": mean, "ci_low": low, "ci_high": high, "n": len(usable),
-            "excluded": [s for s, v in values.items() if v is None], "per_seed": values}
+    return {
+        "mean": mean,
+        "ci_low": low,
+        "ci_high": high,
+        "n": len(usable),
+        "excluded": [s for s, v in values.items() if v is None],
+        "per_seed": values,
+    }
 
 
 def method_rows(study: StudyData) -> list[dict[str, Any]]:
@@ -97,7 +109,10 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
         finished = [r for r in mine if r["status"] not in ("pending", "interrupted")]
         solved = {r["seed"] for r in finished if r["target_solved"]}
         row: dict[str, Any] = {
-            "method": m, "name": METHOD_NAMES[m], "seeds": len(mine), "finished": len(finished),
+            "method": m,
+            "name": METHOD_NAMES[m],
+            "seeds": len(mine),
+            "finished": len(finished),
             "not_finished": [r["seed"] for r in mine if r not in finished],
             "target_solved": len(solved),
             "target_not_solved": [r["seed"] for r in finished if not r["target_solved"]],
@@ -105,8 +120,9 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
         for measure in ("target_timesteps", "path_timesteps"):
             row[measure] = _stat({r["seed"]: r[measure] for r in mine})
         if m == "plan":
-            row["search_timesteps"] = _stat({r["seed"]: r["search_timesteps"] if r["seed"] in solved else None
-                                             for r in mine})
+            row["search_timesteps"] = _stat(
+                {r["seed"]: r["search_timesteps"] if r["seed"] in solved else None for r in mine}
+            )
         else:
             row["search_timesteps"] = None
         row["wall_seconds"] = _stat({r["seed"]: r["wall_seconds"] for r in finished})
@@ -149,19 +165,53 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
     methods = out / "methods.csv"
     with methods.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["method", "name", "seeds", "finished", "target_solved", "target_not_solved",
-                    *(f"{m}_{k}" for m in ("target", "path", "search") for k in ("mean", "ci_low", "ci_high", "n", "per_seed")),
-                    "wall_seconds_mean", "wall_seconds_per_seed",
-                    "attempt_seconds_mean", "attempt_seconds_per_seed"])
+        w.writerow(
+            [
+                "method",
+                "name",
+                "seeds",
+                "finished",
+                "target_solved",
+                "target_not_solved",
+                *(
+                    f"{m}_{k}"
+                    for m in ("target", "path", "search")
+                    for k in ("mean", "ci_low", "ci_high", "n", "per_seed")
+                ),
+                "wall_seconds_mean",
+                "wall_seconds_per_seed",
+                "attempt_seconds_mean",
+                "attempt_seconds_per_seed",
+            ]
+        )
         for r in method_rows(study):
-            cells = [r["method"], r["name"], r["seeds"], r["finished"], r["target_solved"],
-                     ";".join(map(str, r["target_not_solved"]))]
+            cells = [
+                r["method"],
+                r["name"],
+                r["seeds"],
+                r["finished"],
+                r["target_solved"],
+                ";".join(map(str, r["target_not_solved"])),
+            ]
             for key in ("target_timesteps", "path_timesteps", "search_timesteps"):
                 s = r[key]
-                cells += ([_num(s["mean"]), _num(s["ci_low"]), _num(s["ci_high"]), s["n"], _per_seed(s["per_seed"])]
-                          if s else ["", "", "", "", ""])
-            cells += [_num(r["wall_seconds"]["mean"]), _per_seed(r["wall_seconds"]["per_seed"], "-"),
-                      _num(r["attempt_seconds"]["mean"]), _per_seed(r["attempt_seconds"]["per_seed"], "-")]
+                cells += (
+                    [
+                        _num(s["mean"]),
+                        _num(s["ci_low"]),
+                        _num(s["ci_high"]),
+                        s["n"],
+                        _per_seed(s["per_seed"]),
+                    ]
+                    if s
+                    else ["", "", "", "", ""]
+                )
+            cells += [
+                _num(r["wall_seconds"]["mean"]),
+                _per_seed(r["wall_seconds"]["per_seed"], "-"),
+                _num(r["attempt_seconds"]["mean"]),
+                _per_seed(r["attempt_seconds"]["per_seed"], "-"),
+            ]
             w.writerow(cells)
     files.append(methods)
     seeds = out / "seeds.csv"
@@ -170,17 +220,41 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
         dw = csv.DictWriter(f, fieldnames=list(rows[0]))
         dw.writeheader()
         for row in rows:
-            dw.writerow({k: _num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
-                        for k, v in row.items()})
+            dw.writerow(
+                {
+                    k: _num(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+                    for k, v in row.items()
+                }
+            )
     files.append(seeds)
     paired = out / "paired.csv"
     with paired.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["comparison", "measure", "n_pairs", "excluded", "mean", "ci_low", "ci_high", "per_seed"])
+        w.writerow(
+            [
+                "comparison",
+                "measure",
+                "n_pairs",
+                "excluded",
+                "mean",
+                "ci_low",
+                "ci_high",
+                "per_seed",
+            ]
+        )
         for r in paired_rows(study):
-            w.writerow([r["comparison"], r["measure"], r["n"], ";".join(map(str, r["excluded"])),
-                        _num(r["mean"]), _num(r["ci_low"]), _num(r["ci_high"]),
-                        _per_seed(r["per_seed"], "excluded")])
+            w.writerow(
+                [
+                    r["comparison"],
+                    r["measure"],
+                    r["n"],
+                    ";".join(map(str, r["excluded"])),
+                    _num(r["mean"]),
+                    _num(r["ci_low"]),
+                    _num(r["ci_high"]),
+                    _per_seed(r["per_seed"], "excluded"),
+                ]
+            )
     files.append(paired)
     return files
 
@@ -189,7 +263,9 @@ def _signed(v: float) -> str:
     return ("−" if v < 0 else "+") + format_steps(abs(v))
 
 
-def _fmt_stat(s: dict[str, Any] | None, *, signed: bool = False, none: str = "no seed solved") -> str:
+def _fmt_stat(
+    s: dict[str, Any] | None, *, signed: bool = False, none: str = "no seed solved"
+) -> str:
     if s is None:
         return "-"
     if s["mean"] is None:
@@ -205,17 +281,24 @@ def _fmt_stat(s: dict[str, Any] | None, *, signed: bool = False, none: str = "no
 
 def text_summary(study: StudyData) -> list[str]:
     """The tables as lines for the terminal."""
-    lines = [f"study of {len(study.runs)} seed(s) ({', '.join(map(str, study.seeds))}); "
-             "mean [95% CI] over seeds whose target was solved"]
+    lines = [
+        f"study of {len(study.runs)} seed(s) ({', '.join(map(str, study.seeds))}); "
+        "mean [95% CI] over seeds whose target was solved"
+    ]
     for r in method_rows(study):
-        lines.append(f"  {r['name']}: target solved {r['target_solved']}/{r['finished']} finished; "
-                     f"target timesteps {_fmt_stat(r['target_timesteps'])}; path {_fmt_stat(r['path_timesteps'])}"
-                     + (f"; search {_fmt_stat(r['search_timesteps'])}" if r["search_timesteps"] else "")
-                     + (f"; not finished: seeds {r['not_finished']}" if r["not_finished"] else ""))
+        lines.append(
+            f"  {r['name']}: target solved {r['target_solved']}/{r['finished']} finished; "
+            f"target timesteps {_fmt_stat(r['target_timesteps'])}; "
+            f"path {_fmt_stat(r['path_timesteps'])}"
+            + (f"; search {_fmt_stat(r['search_timesteps'])}" if r["search_timesteps"] else "")
+            + (f"; not finished: seeds {r['not_finished']}" if r["not_finished"] else "")
+        )
     lines.append("paired per-seed differences (negative: the first needed fewer timesteps)")
     for r in paired_rows(study):
-        lines.append(f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
-                     + _fmt_stat(r, signed=True, none="no seed where both solved the target"))
+        lines.append(
+            f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
+            + _fmt_stat(r, signed=True, none="no seed where both solved the target")
+        )
     env = next((r.environment for r in study.runs if r.environment is not None), None)
     if env is not None:
         lines.append(f"environment (seed {study.runs[0].seed}): {env.summary()}")

@@ -7,7 +7,8 @@ Two ways to use them:
   ``check_strategy(strategy)`` —
   raise ``AssertionError`` saying what to fix;
 * pytest mixins — :class:`ParametriserContract`, :class:`SimulatorContract`,
-  :class:`LearnerContract`, :class:`CostContract`, :class:`StrategyContract` — whose fixtures are methods you override.
+  :class:`LearnerContract`, :class:`CostContract`, :class:`StrategyContract` — whose
+  fixtures are methods you override.
 
 ``acg plugins check NAME`` runs the plain checks on an installed plugin.
 """

@@ -62,8 +62,10 @@ def check_parameters_declared(p: Parametriser) -> None:
         if not all(math.isfinite(v) for v in (spec.low, spec.default, spec.high)):
             raise _fail(f"parameter {name!r}: low, default and high must be finite")
         if not spec.low <= spec.default <= spec.high or spec.low == spec.high:
-            raise _fail(f"parameter {name!r}: need low <= default <= high and low < high, got "
-                        f"{spec.low}, {spec.default}, {spec.high}")
+            raise _fail(
+                f"parameter {name!r}: need low <= default <= high and low < high, got "
+                f"{spec.low}, {spec.default}, {spec.high}"
+            )
     dims = p.default_dimensions()
     if not dims or any(d not in params for d in dims):
         raise _fail(f"default_dimensions() {dims} must be non-empty parameters of the family")
@@ -83,8 +85,10 @@ def check_physics_serialisable(p: Parametriser) -> None:
 def check_physics_depends_on_task(p: Parametriser) -> None:
     low, high = _corner_tasks(p)
     if p.physics(low) == p.physics(high):
-        raise _fail(f"physics() gives the same constants for {low.label} and {high.label}: a task "
-                    "dimension must change the physics")
+        raise _fail(
+            f"physics() gives the same constants for {low.label} and {high.label}: a task "
+            "dimension must change the physics"
+        )
 
 
 def check_rejects_out_of_range(p: Parametriser) -> None:
@@ -98,8 +102,10 @@ def check_rejects_out_of_range(p: Parametriser) -> None:
         if exc.key != name:
             raise _fail(f"validate() must name the parameter {name!r}, named {exc.key!r}") from None
     else:
-        raise _fail(f"validate() accepted {name} = {bad[name]} above its high {spec.high}; raise "
-                    "acg_core.errors.OptionError")
+        raise _fail(
+            f"validate() accepted {name} = {bad[name]} above its high {spec.high}; raise "
+            "acg_core.errors.OptionError"
+        )
     try:
         p.validate(Task.of({"no-such-parameter": 1.0}))
     except OptionError:
@@ -176,8 +182,10 @@ def check_env_deterministic(sim: Simulator, physics: Mapping[str, Any]) -> None:
         ys = y if isinstance(y, tuple) else (y,)
         for u, v in zip(xs, ys, strict=True):
             if not np.allclose(u, v):
-                raise _fail("two environments reset with the same seed and given the same actions "
-                            "diverged: seed every random source from reset(seed=...)")
+                raise _fail(
+                    "two environments reset with the same seed and given the same actions "
+                    "diverged: seed every random source from reset(seed=...)"
+                )
 
 
 def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
@@ -199,8 +207,10 @@ def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
         finally:
             c.close()
         if not np.allclose(ob2, oc):
-            raise _fail("stepping one environment changed another: make_env() must return "
-                        "independent environments (one physics client each)")
+            raise _fail(
+                "stepping one environment changed another: make_env() must return "
+                "independent environments (one physics client each)"
+            )
     finally:
         a.close()
         b.close()
@@ -231,8 +241,9 @@ def check_simulator(sim: Simulator, physics: Mapping[str, Any]) -> None:
 class PointMassSimulator(Simulator):
     """A simulator of :class:`~acg_core.testing.envs.PointMassEnv`, for learner checks."""
 
-    def make_env(self, physics: Mapping[str, Any], *,
-                 render_mode: str | None = None) -> PointMassEnv:
+    def make_env(
+        self, physics: Mapping[str, Any], *, render_mode: str | None = None
+    ) -> PointMassEnv:
         from .envs import PointMassEnv
 
         return PointMassEnv(mass=float(physics.get("mass", 1.0)), render_mode=render_mode)

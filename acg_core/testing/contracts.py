@@ -91,8 +91,9 @@ class LearnerContract:
         return True
 
     def _run(self, check: Any, tmp_path: Any) -> None:
-        check(self.make_learner(), self.make_env_factory(), tmp_path, self.budget(),
-              self.threshold())
+        check(
+            self.make_learner(), self.make_env_factory(), tmp_path, self.budget(), self.threshold()
+        )
 
     def test_learner_picklable(self, tmp_path: Any) -> None:
         self._run(learner_checks.check_learner_picklable, tmp_path)

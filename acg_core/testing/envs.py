@@ -27,8 +27,13 @@ class PointMassEnv(gym.Env):
     # gymnasium.Env declares metadata an instance attribute, so mypy refuses a ClassVar here
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}  # noqa: RUF012
 
-    def __init__(self, mass: float = 1.0, dt: float = 0.05, max_steps: int = 100,
-                 render_mode: str | None = None) -> None:
+    def __init__(
+        self,
+        mass: float = 1.0,
+        dt: float = 0.05,
+        max_steps: int = 100,
+        render_mode: str | None = None,
+    ) -> None:
         self.mass, self.dt, self.max_steps = float(mass), float(dt), int(max_steps)
         self.render_mode = render_mode
         self.observation_space = gym.spaces.Box(-5.0, 5.0, shape=(2,), dtype=np.float32)
@@ -52,8 +57,13 @@ class PointMassEnv(gym.Env):
         reward_position = 1.0 - float(x * x)
         reward_control = -0.01 * force * force
         info = {"reward_position": reward_position, "reward_control": reward_control}
-        return (self._state.astype(np.float32), reward_position + reward_control, False,
-                self._steps >= self.max_steps, info)
+        return (
+            self._state.astype(np.float32),
+            reward_position + reward_control,
+            False,
+            self._steps >= self.max_steps,
+            info,
+        )
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -26,11 +26,24 @@ __all__ = ["COST_CHECKS", "LEARNER_CHECKS", "check_cost", "check_learner"]
 _UNREACHABLE = 1e12
 
 
-def _spec(make_env: EnvFactory, workdir: Path, name: str, budget: int, threshold: float,
-          seed: int = 0, prior: str | None = None) -> AttemptSpec:
-    return AttemptSpec(task=make_env.task, budget=budget, seed=seed, threshold=threshold,
-                       policy_path=str(workdir / name), prior_policy=prior,
-                       prior_task=make_env.task if prior else None)
+def _spec(
+    make_env: EnvFactory,
+    workdir: Path,
+    name: str,
+    budget: int,
+    threshold: float,
+    seed: int = 0,
+    prior: str | None = None,
+) -> AttemptSpec:
+    return AttemptSpec(
+        task=make_env.task,
+        budget=budget,
+        seed=seed,
+        threshold=threshold,
+        policy_path=str(workdir / name),
+        prior_policy=prior,
+        prior_task=make_env.task if prior else None,
+    )
 
 
 def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutcome:
@@ -49,8 +62,9 @@ def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutc
         if out.curve[-1][0] != out.timesteps:
             raise _fail("a solved attempt's timesteps must equal the solving evaluation's")
     if out.policy is None or not Path(out.policy).exists():
-        raise _fail("learn() must save its policy to a file and return its path, "
-                    f"got {out.policy!r}")
+        raise _fail(
+            f"learn() must save its policy to a file and return its path, got {out.policy!r}"
+        )
     reported = [t for t, _ in ctx.reports]
     if not reported:
         raise _fail("learn() never called context.report(timesteps, ...)")
@@ -59,20 +73,23 @@ def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutc
     return out
 
 
-def check_learner_scratch(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
-                          threshold: float) -> None:
+def check_learner_scratch(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
     spec = _spec(make_env, workdir, "scratch", budget, _UNREACHABLE)
     ctx = NullContext()
     out = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
     if out.solved:
         raise _fail("solved an unreachable threshold")
     if out.timesteps != budget:
-        raise _fail(f"an unsolved attempt must train the whole budget ({budget}), trained "
-                    f"{out.timesteps}")
+        raise _fail(
+            f"an unsolved attempt must train the whole budget ({budget}), trained {out.timesteps}"
+        )
 
 
-def check_learner_transfer(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
-                           threshold: float) -> None:
+def check_learner_transfer(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
     first = _spec(make_env, workdir, "prior", budget, threshold)
     prior = learner.learn(first, make_env, NullContext())
     spec = _spec(make_env, workdir, "transfer", budget, threshold, seed=1, prior=prior.policy)
@@ -80,18 +97,23 @@ def check_learner_transfer(learner: Learner, make_env: EnvFactory, workdir: Path
     _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
 
 
-def check_learner_deterministic(learner: Learner, make_env: EnvFactory, workdir: Path,
-                                budget: int, threshold: float) -> None:
-    a = learner.learn(_spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env,
-                      NullContext())
-    b = learner.learn(_spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env,
-                      NullContext())
+def check_learner_deterministic(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    a = learner.learn(
+        _spec(make_env, workdir, "det-a", budget, threshold, seed=5), make_env, NullContext()
+    )
+    b = learner.learn(
+        _spec(make_env, workdir, "det-b", budget, threshold, seed=5), make_env, NullContext()
+    )
     if (a.solved, a.timesteps, len(a.curve)) != (b.solved, b.timesteps, len(b.curve)) or not all(
         ta == tb and math.isclose(ra, rb, rel_tol=1e-6, abs_tol=1e-6)
         for (ta, ra), (tb, rb) in zip(a.curve, b.curve, strict=True)  # lengths compared above
     ):
-        raise _fail("the same spec (same seed) gave different outcomes: seed every random source "
-                    "from spec.seed")
+        raise _fail(
+            "the same spec (same seed) gave different outcomes: seed every random source "
+            "from spec.seed"
+        )
 
 
 class _CancelAfterFirst(NullContext):
@@ -99,8 +121,9 @@ class _CancelAfterFirst(NullContext):
         return bool(self.reports)
 
 
-def check_learner_cancels(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
-                          threshold: float) -> None:
+def check_learner_cancels(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
     big = budget * 20
     spec = _spec(make_env, workdir, "cancel", big, _UNREACHABLE)
     out = learner.learn(spec, make_env, _CancelAfterFirst())
@@ -108,8 +131,9 @@ def check_learner_cancels(learner: Learner, make_env: EnvFactory, workdir: Path,
         raise _fail("learn() ignored context.cancelled() and trained the whole budget")
 
 
-def check_learner_picklable(learner: Learner, make_env: EnvFactory, workdir: Path, budget: int,
-                            threshold: float) -> None:
+def check_learner_picklable(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
     pickle.loads(pickle.dumps(learner))
     pickle.loads(pickle.dumps(make_env))
 
@@ -123,8 +147,15 @@ LEARNER_CHECKS: list[Callable[..., None]] = [
 ]
 
 
-def check_learner(learner: Learner, make_env: EnvFactory, workdir: str | Path, *, budget: int = 500,
-                  threshold: float = 0.0, deterministic: bool = True) -> None:
+def check_learner(
+    learner: Learner,
+    make_env: EnvFactory,
+    workdir: str | Path,
+    *,
+    budget: int = 500,
+    threshold: float = 0.0,
+    deterministic: bool = True,
+) -> None:
     """Run every learner check with attempts of ``budget`` timesteps in ``workdir``.
 
     :param threshold: a return the learner can reach within ``budget`` or not; only the
@@ -149,8 +180,17 @@ def _cost_space() -> TaskSpace:
 
 
 def _attempt(task: Task, timesteps: int, budget: int = 1000) -> Attempt:
-    return Attempt(method="plan", iteration=1, task=task, prior=None, budget=budget, seed=0,
-                   solved=True, timesteps=timesteps, curve=((timesteps, 1.0),))
+    return Attempt(
+        method="plan",
+        iteration=1,
+        task=task,
+        prior=None,
+        budget=budget,
+        seed=0,
+        solved=True,
+        timesteps=timesteps,
+        curve=((timesteps, 1.0),),
+    )
 
 
 def check_cost_finite(cost: CostFunction) -> None:
@@ -182,18 +222,24 @@ def check_cost_lower_bound(cost: CostFunction) -> None:
         if low is None:
             continue
         if not is_finite_number(low):
-            raise _fail(f"lower_bound() returned {low!r} for {task.label}; return a finite "
-                        "float or None")
+            raise _fail(
+                f"lower_bound() returned {low!r} for {task.label}; return a finite float or None"
+            )
         for t in (0, 1, 250, 500, 999, 1000):
             value = cost.cost(_attempt(task, t), task, space.target, space)
             if value < low:
-                raise _fail(f"lower_bound() = {low} for {task.label} exceeds cost() = {value} "
-                            f"of an attempt solving it in {t} of 1000 timesteps; the bound must "
-                            "hold for every T in [0, budget] (or return None)")
+                raise _fail(
+                    f"lower_bound() = {low} for {task.label} exceeds cost() = {value} "
+                    f"of an attempt solving it in {t} of 1000 timesteps; the bound must "
+                    "hold for every T in [0, budget] (or return None)"
+                )
 
 
-COST_CHECKS: list[Callable[[CostFunction], None]] = [check_cost_finite, check_cost_deterministic,
-                                                     check_cost_lower_bound]
+COST_CHECKS: list[Callable[[CostFunction], None]] = [
+    check_cost_finite,
+    check_cost_deterministic,
+    check_cost_lower_bound,
+]
 
 
 def check_cost(cost: CostFunction) -> None:

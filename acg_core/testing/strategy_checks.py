@@ -19,8 +19,7 @@ class _Cost:
         span = space.distance(space.initial, target) or 1.0
         return -attempt.timesteps / attempt.budget + space.distance(task, target) / span
 
-    def lower_bound(self, task: Task, target: Task, space: TaskSpace,
-                    budget: int) -> float | None:
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace, budget: int) -> float | None:
         return None
 
 
@@ -34,8 +33,16 @@ def _space() -> TaskSpace:
 
 def _attempt(space: TaskSpace, task: Task, timesteps: int | None, budget: int = 1000) -> Attempt:
     solved = timesteps is not None
-    return Attempt(method="plan", iteration=1, task=task, prior=space.initial, budget=budget,
-                   seed=0, solved=solved, timesteps=timesteps if solved else budget)
+    return Attempt(
+        method="plan",
+        iteration=1,
+        task=task,
+        prior=space.initial,
+        budget=budget,
+        seed=0,
+        solved=solved,
+        timesteps=budget if timesteps is None else timesteps,
+    )
 
 
 def _remaining(space: TaskSpace) -> list[Task]:
@@ -47,8 +54,10 @@ def check_strategy_selects(strategy: Strategy) -> None:
     remaining = _remaining(space)
     chosen = strategy.select(remaining, space.initial, space)
     if not chosen or chosen[0] != space.target:
-        raise _fail(f"select() must attempt the target first when it remains; got "
-                    f"{[t.label for t in chosen]}")
+        raise _fail(
+            f"select() must attempt the target first when it remains; got "
+            f"{[t.label for t in chosen]}"
+        )
     if len(set(chosen)) != len(chosen) or not set(chosen) <= set(remaining):
         raise _fail("select() must return distinct tasks from the remaining candidates")
 
@@ -72,11 +81,14 @@ def check_strategy_chooses(strategy: Strategy) -> None:
     if not solvable:
         return
     if got.outcome is not Outcome.CHOSEN or got.chosen not in solvable:
-        raise _fail(f"decide() must choose a solved task when one was solved; got {got.outcome} "
-                    f"{got.chosen}")
+        raise _fail(
+            f"decide() must choose a solved task when one was solved; got {got.outcome} "
+            f"{got.chosen}"
+        )
     if got.chosen in got.candidates or not set(got.candidates) <= set(remaining):
-        raise _fail("decide()'s next candidates must come from the remaining ones, without the "
-                    "chosen task")
+        raise _fail(
+            "decide()'s next candidates must come from the remaining ones, without the chosen task"
+        )
 
 
 def check_strategy_deterministic(strategy: Strategy) -> None:
@@ -89,8 +101,11 @@ def check_strategy_deterministic(strategy: Strategy) -> None:
 
 
 STRATEGY_CHECKS: list[Callable[[Strategy], None]] = [
-    check_strategy_selects, check_strategy_completes, check_strategy_chooses,
-    check_strategy_deterministic]
+    check_strategy_selects,
+    check_strategy_completes,
+    check_strategy_chooses,
+    check_strategy_deterministic,
+]
 
 
 def check_strategy(strategy: Strategy) -> None:

@@ -10,14 +10,14 @@ from .run_view import LiveState, LiveView, PlainLog, format_seconds, format_step
 from .study_view import StudyLog, StudyState, StudyView, render_study
 
 __all__ = [
-           "LiveState",
-           "LiveView",
-           "PlainLog",
-           "StudyLog",
-           "StudyState",
-           "StudyView",
-           "format_seconds",
-           "format_steps",
-           "render",
-           "render_study",
+    "LiveState",
+    "LiveView",
+    "PlainLog",
+    "StudyLog",
+    "StudyState",
+    "StudyView",
+    "format_seconds",
+    "format_steps",
+    "render",
+    "render_study",
 ]

@@ -101,8 +101,7 @@ class LiveState:
     def _(self, event: IterationStarted) -> None:
         self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
         for t in event.candidates:
-            self.cells[t] = Cell(budget=event.budget,
-                                 chosen_at=self.cells.get(t, Cell()).chosen_at)
+            self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
         self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
 
     @apply.register
@@ -121,13 +120,22 @@ class LiveState:
         self.running.pop(a.task, None)
         cell = self.cells.setdefault(a.task, Cell())
         cell.timesteps, cell.budget = a.timesteps, a.budget
-        cell.status = ("error" if a.error else "solved" if a.solved
-                       else "pending" if a.cancelled else "difficult")
+        cell.status = (
+            "error"
+            if a.error
+            else "solved"
+            if a.solved
+            else "pending"
+            if a.cancelled
+            else "difficult"
+        )
         self.attempts += 1
         self.reused += int(event.reused)
         self.search_timesteps += a.timesteps
-        self.last = (f"{a.label} {'solved' if a.solved else 'not solved'} in "
-                     f"{format_steps(a.timesteps)}" + (" (reused)" if event.reused else ""))
+        self.last = (
+            f"{a.label} {'solved' if a.solved else 'not solved'} in "
+            f"{format_steps(a.timesteps)}" + (" (reused)" if event.reused else "")
+        )
 
     @apply.register
     def _(self, event: AttemptsDiscarded) -> None:
@@ -257,7 +265,9 @@ def render(state: LiveState) -> RenderableType:
         (f"acg {state.method}", "bold"),
         f" · iteration {state.iteration} · prior {prior} · budget {format_steps(state.budget)}"
         f" · elapsed {format_seconds(elapsed)}",
-        f" · iteration ends in ≤ ~{format_seconds(left)}" if left is not None and state.running else "",
+        f" · iteration ends in ≤ ~{format_seconds(left)}"
+        if left is not None and state.running
+        else "",
         f" · {state.status}" if state.status != "running" else "",
     )
     parts: list[RenderableType] = [header, _grid(state)]
@@ -267,17 +277,28 @@ def render(state: LiveState) -> RenderableType:
         bars.add_column(width=30)
         bars.add_column()
         for task, (t, b) in sorted(state.running.items()):
-            bars.add_row(task.label, ProgressBar(total=max(b, 1), completed=t, width=30),
-                         f"{format_steps(t)}/{format_steps(b)}")
+            bars.add_row(
+                task.label,
+                ProgressBar(total=max(b, 1), completed=t, width=30),
+                f"{format_steps(t)}/{format_steps(b)}",
+            )
         parts.append(bars)
     path = " → ".join(t.label for t in state.path) or "-"
-    parts.append(Text(
-        f"path {path}\nsearch timesteps {format_steps(state.search_timesteps)} · attempts "
-        f"{state.attempts} ({state.reused} reused) · workers {state.workers}"))
+    parts.append(
+        Text(
+            f"path {path}\nsearch timesteps {format_steps(state.search_timesteps)} · attempts "
+            f"{state.attempts} ({state.reused} reused) · workers {state.workers}"
+        )
+    )
     if state.skipped:
         parts.append(Text(f"skipped {state.skipped} (could not be chosen)", style="dim"))
-    parts.append(Text("· pending  ▶ running  grey: solved (timesteps)  ■ difficult  ╱ pruned  "
-                      "skip: skipped  ★ chosen  ◎ target", style="dim"))
+    parts.append(
+        Text(
+            "· pending  ▶ running  grey: solved (timesteps)  ■ difficult  ╱ pruned  "
+            "skip: skipped  ★ chosen  ◎ target",
+            style="dim",
+        )
+    )
     if state.last:
         parts.append(Text(state.last, style="italic"))
     return Group(*parts)
@@ -296,8 +317,9 @@ class LiveScreen:
         self._draw = draw
         self.console = console or Console()
         self._lock = threading.Lock()
-        self._live = Live(console=self.console, refresh_per_second=8, transient=False,
-                          get_renderable=self._render)
+        self._live = Live(
+            console=self.console, refresh_per_second=8, transient=False, get_renderable=self._render
+        )
 
     def _render(self) -> RenderableType:
         with self._lock:

@@ -146,7 +146,13 @@ class StudyState:
         unit = (seed, method)
         if unit in self.done:
             status, seconds, _ = self.done[unit]
-            style = "green" if status == "solved" else "yellow" if status in ("unsolved", "stuck") else "red"
+            style = (
+                "green"
+                if status == "solved"
+                else "yellow"
+                if status in ("unsolved", "stuck")
+                else "red"
+            )
             return Text(f"{status} {format_seconds(seconds)}", style=style)
         if unit in self.stored:
             return Text("stored", style="dim")
@@ -171,9 +177,13 @@ def render_study(state: StudyState) -> RenderableType:
     where = ""
     if state.method is not None and state.seed is not None:
         k = state.seeds.index(state.seed) + 1 if state.seed in state.seeds else 0
-        where = (f" · seed {state.seed} ({k}/{len(state.seeds)}) · {_label(state.method)}"
-                 f" · iteration {state.run.iteration} · run {state.index}/{state.total}")
-    header = Text.assemble(("acg study", "bold"), where, f" · elapsed {format_seconds(elapsed)}", left)
+        where = (
+            f" · seed {state.seed} ({k}/{len(state.seeds)}) · {_label(state.method)}"
+            f" · iteration {state.run.iteration} · run {state.index}/{state.total}"
+        )
+    header = Text.assemble(
+        ("acg study", "bold"), where, f" · elapsed {format_seconds(elapsed)}", left
+    )
     seeds = Table(box=None, pad_edge=False)
     seeds.add_column("seed", justify="right")
     for m in state.methods:

@@ -34,8 +34,7 @@ class LinearCost(CostFunction):
         used = attempt.timesteps / attempt.budget if attempt.budget else 0.0
         return self.alpha * used + self.beta * space.distance(task, target) / span
 
-    def lower_bound(self, task: Task, target: Task, space: TaskSpace,
-                    budget: int) -> float | None:
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace, budget: int) -> float | None:
         """``beta * d / d0 + min(alpha, 0)``: the budget term is at least ``min(alpha, 0)``
         (``T = B`` when ``alpha < 0``, ``T = 0`` otherwise). Exact skipping's proof that a
         skipped task lies outside the box between the chosen task and the target needs
@@ -51,6 +50,8 @@ class LinearCost(CostFunction):
 
 @impl
 def acg_register_costs(register: Registry) -> None:
-    register.add("linear", LinearCost,
-                 description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) "
-                             "(paper's cost, alpha<0)")
+    register.add(
+        "linear",
+        LinearCost,
+        description="alpha*T/B + beta*dist(M,M_t)/dist(M_0,M_t) (paper's cost, alpha<0)",
+    )

@@ -63,15 +63,23 @@ register_env()
 
 @impl
 def acg_register_parametrisers(register: Registry) -> None:
-    register.add("pendulum", PendulumParametriser,
-                 description="double inverted pendulum on a cart; pole lengths (and any "
-                             "constant) as dimensions; presets roboschool, gymnasium")
+    register.add(
+        "pendulum",
+        PendulumParametriser,
+        description="double inverted pendulum on a cart; pole lengths (and any "
+        "constant) as dimensions; presets roboschool, gymnasium",
+    )
 
 
 @impl
 def acg_register_simulators(register: Registry) -> None:
-    register.add("mujoco", MujocoSimulator,
-                 description="acg/DoubleInvertedPendulum-v0 on MuJoCo (model built in memory)")
-    register.add("pybullet", PybulletSimulator,
-                 description="acg/DoubleInvertedPendulum-v0 on PyBullet (DIRECT, one client "
-                             "per env)")
+    register.add(
+        "mujoco",
+        MujocoSimulator,
+        description="acg/DoubleInvertedPendulum-v0 on MuJoCo (model built in memory)",
+    )
+    register.add(
+        "pybullet",
+        PybulletSimulator,
+        description="acg/DoubleInvertedPendulum-v0 on PyBullet (DIRECT, one client per env)",
+    )

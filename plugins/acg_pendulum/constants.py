@@ -65,30 +65,78 @@ PARAMETERS: dict[str, ParameterSpec] = {
     for p in (
         _spec("length1", 0.6, 0.05, 3.0, "m", "length of the lower pole (cart hinge to hinge2)"),
         _spec("length2", 0.6, 0.05, 3.0, "m", "length of the upper pole (hinge2 to the tip)"),
-        _spec("pole_mass", 2 * _POLE_MASS_06, 0.1, 100.0, "kg",
-              "total mass of both poles; constant across tasks unless made a dimension"),
-        _spec("mass_ratio", 0.5, 0.05, 0.95, "",
-              "fraction of pole_mass in the lower pole (0.5: equal masses)"),
+        _spec(
+            "pole_mass",
+            2 * _POLE_MASS_06,
+            0.1,
+            100.0,
+            "kg",
+            "total mass of both poles; constant across tasks unless made a dimension",
+        ),
+        _spec(
+            "mass_ratio",
+            0.5,
+            0.05,
+            0.95,
+            "",
+            "fraction of pole_mass in the lower pole (0.5: equal masses)",
+        ),
         _spec("cart_mass", _CART_MASS, 0.1, 100.0, "kg", "mass of the cart"),
-        _spec("pole_radius", 0.045, 0.001, 0.2, "m",
-              "radius of each pole (enters its inertia, see pole_shape)"),
+        _spec(
+            "pole_radius",
+            0.045,
+            0.001,
+            0.2,
+            "m",
+            "radius of each pole (enters its inertia, see pole_shape)",
+        ),
         _spec("motor_force", 200.0, 1.0, 5000.0, "N", "force on the cart at action ±1"),
-        _spec("damping", 0.0, 0.0, 10.0, "N·s/m, N·m·s/rad",
-              "viscous damping of each joint (slider and both hinges)"),
+        _spec(
+            "damping",
+            0.0,
+            0.0,
+            10.0,
+            "N·s/m, N·m·s/rad",
+            "viscous damping of each joint (slider and both hinges)",
+        ),
         _spec("gravity", 9.8, 0.0, 30.0, "m/s²", "gravitational acceleration"),
         _spec("rail_limit", 1.0, 0.1, 10.0, "m", "the cart moves in [-rail_limit, rail_limit]"),
         _spec("timestep", 0.0165, 1e-4, 0.05, "s", "physics timestep"),
         _spec("frame_skip", 1, 1, 100, "", "physics timesteps per environment step"),
         _spec("episode_steps", 1000, 1, 100_000, "", "environment steps before truncation"),
         _spec("healthy_reward", 10.0, 0.0, 1000.0, "", "reward per step while not terminated"),
-        _spec("velocity_weight1", 0.0, 0.0, 1.0, "s²/rad²",
-              "weight of the lower hinge's squared angular velocity in the penalty"),
-        _spec("velocity_weight2", 0.0, 0.0, 1.0, "s²/rad²",
-              "weight of the upper hinge's squared angular velocity in the penalty"),
-        _spec("reset_noise", 0.1, 0.0, 1.0, "m, rad",
-              "half-width of the uniform noise on cart position and both angles at reset"),
-        _spec("reset_velocity_noise", 0.0, 0.0, 1.0, "m/s, rad/s",
-              "standard deviation of the normal noise on the velocities at reset"),
+        _spec(
+            "velocity_weight1",
+            0.0,
+            0.0,
+            1.0,
+            "s²/rad²",
+            "weight of the lower hinge's squared angular velocity in the penalty",
+        ),
+        _spec(
+            "velocity_weight2",
+            0.0,
+            0.0,
+            1.0,
+            "s²/rad²",
+            "weight of the upper hinge's squared angular velocity in the penalty",
+        ),
+        _spec(
+            "reset_noise",
+            0.1,
+            0.0,
+            1.0,
+            "m, rad",
+            "half-width of the uniform noise on cart position and both angles at reset",
+        ),
+        _spec(
+            "reset_velocity_noise",
+            0.0,
+            0.0,
+            1.0,
+            "m/s, rad/s",
+            "standard deviation of the normal noise on the velocities at reset",
+        ),
     )
 }
 
@@ -134,18 +182,27 @@ def check_constant(name: str, value: Any) -> float | int | str:
     """``value`` as the constant ``name`` accepts it, or :class:`OptionError`."""
     if name in CHOICES:
         if value not in CHOICES[name]:
-            raise OptionError("not one of the choices", key=name, value=value,
-                              accepted=", ".join(CHOICES[name]))
+            raise OptionError(
+                "not one of the choices", key=name, value=value, accepted=", ".join(CHOICES[name])
+            )
         return str(value)
     if name not in PARAMETERS:
-        raise OptionError("not a constant of the pendulum", key=name, value=value,
-                          accepted=", ".join([*PARAMETERS, *CHOICES]))
+        raise OptionError(
+            "not a constant of the pendulum",
+            key=name,
+            value=value,
+            accepted=", ".join([*PARAMETERS, *CHOICES]),
+        )
     PARAMETERS[name].check(value)
     if name in INTEGER_PARAMETERS:
         if float(value) != int(value):
-            raise OptionError("must be a whole number", key=name, value=value,
-                              accepted=f"an integer in [{int(PARAMETERS[name].low)}, "
-                                       f"{int(PARAMETERS[name].high)}]")
+            raise OptionError(
+                "must be a whole number",
+                key=name,
+                value=value,
+                accepted=f"an integer in [{int(PARAMETERS[name].low)}, "
+                f"{int(PARAMETERS[name].high)}]",
+            )
         return int(value)
     return float(value)
 

@@ -56,8 +56,16 @@ __all__ = [
 ]
 
 ENV_ID = "acg/DoubleInvertedPendulum-v0"
-OBSERVATION_NAMES = ("x", "sin_theta1", "sin_theta2", "cos_theta1", "cos_theta2",
-                     "x_dot", "theta1_dot", "theta2_dot")
+OBSERVATION_NAMES = (
+    "x",
+    "sin_theta1",
+    "sin_theta2",
+    "cos_theta1",
+    "cos_theta2",
+    "x_dot",
+    "theta1_dot",
+    "theta2_dot",
+)
 _VELOCITY_CLIP = 10.0
 
 
@@ -98,8 +106,10 @@ def _pybullet(constants: dict[str, Any], **options: Any) -> Backend:
 #: backend name -> ``factory(constants, **backend_options)``
 BACKENDS: dict[str, Callable[..., Backend]] = {"mujoco": _mujoco, "pybullet": _pybullet}
 #: backend name -> the ``backend_options`` it accepts
-BACKEND_OPTIONS: dict[str, tuple[str, ...]] = {"mujoco": ("integrator",),
-                                               "pybullet": ("solver_iterations",)}
+BACKEND_OPTIONS: dict[str, tuple[str, ...]] = {
+    "mujoco": ("integrator",),
+    "pybullet": ("solver_iterations",),
+}
 
 
 class DoubleInvertedPendulumEnv(gym.Env):
@@ -132,11 +142,16 @@ class DoubleInvertedPendulumEnv(gym.Env):
         **constants: Any,
     ) -> None:
         if not isinstance(backend, str) or backend not in BACKENDS:
-            raise OptionError("unknown backend", key="backend", value=backend,
-                              accepted=", ".join(BACKENDS))
+            raise OptionError(
+                "unknown backend", key="backend", value=backend, accepted=", ".join(BACKENDS)
+            )
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise OptionError("unsupported render mode", key="render_mode", value=render_mode,
-                              accepted="None, " + ", ".join(self.metadata["render_modes"]))
+            raise OptionError(
+                "unsupported render mode",
+                key="render_mode",
+                value=render_mode,
+                accepted="None, " + ", ".join(self.metadata["render_modes"]),
+            )
         self.constants = resolve_constants(preset or DEFAULT_PRESET, **constants)
         self.backend_name = backend
         self.render_mode = render_mode
@@ -224,7 +239,11 @@ class DoubleInvertedPendulumEnv(gym.Env):
 
     def _observation(self) -> np.ndarray:
         qpos, qvel = self.sim.get_state()
-        return np.concatenate([
-            qpos[:1], np.sin(qpos[1:]), np.cos(qpos[1:]),
-            np.clip(qvel, -_VELOCITY_CLIP, _VELOCITY_CLIP),
-        ]).astype(np.float64)
+        return np.concatenate(
+            [
+                qpos[:1],
+                np.sin(qpos[1:]),
+                np.cos(qpos[1:]),
+                np.clip(qvel, -_VELOCITY_CLIP, _VELOCITY_CLIP),
+            ]
+        ).astype(np.float64)

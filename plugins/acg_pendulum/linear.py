@@ -98,11 +98,13 @@ def linearise(constants: Mapping[str, Any]) -> Linearisation:
     m1, m2 = lower.mass, upper.mass
     big_l1, l1, l2 = lower.length, lower.com, upper.com
     j1, j2 = lower.inertia_transverse, upper.inertia_transverse
-    mass_abs = np.array([
-        [cart + m1 + m2, m1 * l1 + m2 * big_l1, m2 * l2],
-        [m1 * l1 + m2 * big_l1, m1 * l1**2 + j1 + m2 * big_l1**2, m2 * big_l1 * l2],
-        [m2 * l2, m2 * big_l1 * l2, m2 * l2**2 + j2],
-    ])
+    mass_abs = np.array(
+        [
+            [cart + m1 + m2, m1 * l1 + m2 * big_l1, m2 * l2],
+            [m1 * l1 + m2 * big_l1, m1 * l1**2 + j1 + m2 * big_l1**2, m2 * big_l1 * l2],
+            [m2 * l2, m2 * big_l1 * l2, m2 * l2**2 + j2],
+        ]
+    )
     gravity_abs = np.diag([0.0, g * (m1 * l1 + m2 * big_l1), g * m2 * l2])
     p = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
     mass = p.T @ mass_abs @ p

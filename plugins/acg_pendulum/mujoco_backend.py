@@ -36,8 +36,12 @@ _Y_TO_X = [0.7071068, 0.0, 0.7071068, 0.0]  # rotates a capsule's z axis onto x
 def build_spec(constants: dict[str, Any], integrator: str = "RK4") -> mujoco.MjSpec:
     """The pendulum of ``constants`` as an :class:`mujoco.MjSpec` (compile it to a model)."""
     if integrator not in INTEGRATORS:
-        raise OptionError("unknown MuJoCo integrator", key="integrator", value=integrator,
-                          accepted=", ".join(INTEGRATORS))
+        raise OptionError(
+            "unknown MuJoCo integrator",
+            key="integrator",
+            value=integrator,
+            accepted=", ".join(INTEGRATORS),
+        )
     lower, upper = rods(constants)
     c = constants
     spec = mujoco.MjSpec()
@@ -50,34 +54,72 @@ def build_spec(constants: dict[str, Any], integrator: str = "RK4") -> mujoco.MjS
     height = lower.length + upper.length
     world = spec.worldbody
     world.add_light(pos=[0.0, -1.0, 2.0 + height], dir=[0.0, 0.3, -1.0])
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[0, 0, -0.5],
-                   size=[40, 40, 0.1], rgba=[0.8, 0.9, 0.8, 1], contype=0, conaffinity=0)
-    world.add_geom(name="rail", type=_CAPSULE, quat=_Y_TO_X, size=[0.02, c["rail_limit"], 0],
-                   rgba=[0.3, 0.3, 0.7, 1], contype=0, conaffinity=0)
+    world.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        pos=[0, 0, -0.5],
+        size=[40, 40, 0.1],
+        rgba=[0.8, 0.9, 0.8, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    world.add_geom(
+        name="rail",
+        type=_CAPSULE,
+        quat=_Y_TO_X,
+        size=[0.02, c["rail_limit"], 0],
+        rgba=[0.3, 0.3, 0.7, 1],
+        contype=0,
+        conaffinity=0,
+    )
 
-    cart = world.add_body(name="cart", mass=float(c["cart_mass"]), ipos=[0, 0, 0],
-                          inertia=[0.05, 0.05, 0.05])
-    cart.add_joint(name="slider", type=_SLIDE, axis=[1, 0, 0], range=[-c["rail_limit"],
-                   c["rail_limit"]], limited=mujoco.mjtLimited.mjLIMITED_TRUE, margin=0.01,
-                   damping=float(c["damping"]))
-    cart.add_geom(name="cart", type=_CAPSULE, quat=_Y_TO_X, size=[0.1, 0.1, 0],
-                  rgba=[0.7, 0.7, 0, 1], contype=0, conaffinity=0)
+    cart = world.add_body(
+        name="cart", mass=float(c["cart_mass"]), ipos=[0, 0, 0], inertia=[0.05, 0.05, 0.05]
+    )
+    cart.add_joint(
+        name="slider",
+        type=_SLIDE,
+        axis=[1, 0, 0],
+        range=[-c["rail_limit"], c["rail_limit"]],
+        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        margin=0.01,
+        damping=float(c["damping"]),
+    )
+    cart.add_geom(
+        name="cart",
+        type=_CAPSULE,
+        quat=_Y_TO_X,
+        size=[0.1, 0.1, 0],
+        rgba=[0.7, 0.7, 0, 1],
+        contype=0,
+        conaffinity=0,
+    )
 
     parent = cart
     for index, rod in enumerate((lower, upper), start=1):
-        body = parent.add_body(name=f"pole{index}",
-                               pos=[0, 0, 0 if index == 1 else lower.length],
-                               mass=rod.mass, ipos=[0, 0, rod.com],
-                               inertia=list(rod.inertia_diagonal))
-        body.add_joint(name=f"hinge{index}", type=_HINGE, axis=[0, 1, 0],
-                       damping=float(c["damping"]))
-        body.add_geom(name=f"cpole{index}", type=_CAPSULE, fromto=[0, 0, 0, 0, 0, rod.length],
-                      size=[rod.radius, 0, 0], rgba=[0, 0.7, 0.7, 1], contype=0, conaffinity=0)
+        body = parent.add_body(
+            name=f"pole{index}",
+            pos=[0, 0, 0 if index == 1 else lower.length],
+            mass=rod.mass,
+            ipos=[0, 0, rod.com],
+            inertia=list(rod.inertia_diagonal),
+        )
+        body.add_joint(
+            name=f"hinge{index}", type=_HINGE, axis=[0, 1, 0], damping=float(c["damping"])
+        )
+        body.add_geom(
+            name=f"cpole{index}",
+            type=_CAPSULE,
+            fromto=[0, 0, 0, 0, 0, rod.length],
+            size=[rod.radius, 0, 0],
+            rgba=[0, 0.7, 0.7, 1],
+            contype=0,
+            conaffinity=0,
+        )
         parent = body
     parent.add_site(name="tip", pos=[0, 0, upper.length], size=[0.01, 0.01, 0.01])
 
-    motor = spec.add_actuator(name="slide", target="slider",
-                              trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    motor = spec.add_actuator(name="slide", target="slider", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     motor.gear = [float(c["motor_force"]), 0, 0, 0, 0, 0]
     motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     motor.ctrlrange = [-1.0, 1.0]

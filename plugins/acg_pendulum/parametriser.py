@@ -58,16 +58,18 @@ class PendulumParametriser(Parametriser):
 
     def __init__(self, preset: str = DEFAULT_PRESET, **constants: Any) -> None:
         if not isinstance(preset, str) or preset not in PRESETS:
-            raise OptionError("unknown preset", key="preset", value=preset,
-                              accepted=", ".join(PRESETS))
+            raise OptionError(
+                "unknown preset", key="preset", value=preset, accepted=", ".join(PRESETS)
+            )
         check_options(constants, [*PARAMETERS, *CHOICES], plugin="pendulum")
         self.preset = preset
         self.constants = resolve_constants(preset, **constants)
 
     def parameters(self) -> Mapping[str, ParameterSpec]:
         """Every constant, with this parametriser's value as its default."""
-        return {name: replace(spec, default=self.constants[name])
-                for name, spec in PARAMETERS.items()}
+        return {
+            name: replace(spec, default=self.constants[name]) for name, spec in PARAMETERS.items()
+        }
 
     def default_dimensions(self) -> tuple[str, ...]:
         return DEFAULT_DIMENSIONS
@@ -75,8 +77,12 @@ class PendulumParametriser(Parametriser):
     def validate(self, task: Task) -> None:
         for name, value in task.items:
             if name not in PARAMETERS:  # choices (pole_shape) are options, not dimensions
-                raise OptionError("not a parameter of this family", key=name, value=value,
-                                  accepted=", ".join(PARAMETERS))
+                raise OptionError(
+                    "not a parameter of this family",
+                    key=name,
+                    value=value,
+                    accepted=", ".join(PARAMETERS),
+                )
             check_constant(name, value)
 
     def physics(self, task: Task) -> dict[str, Any]:
@@ -86,14 +92,18 @@ class PendulumParametriser(Parametriser):
         return resolve_constants(self.preset, **{**self.constants, **task.params})
 
     def __repr__(self) -> str:
-        changed = {k: v for k, v in self.constants.items()
-                   if v != resolve_constants(self.preset)[k]}
+        changed = {
+            k: v for k, v in self.constants.items() if v != resolve_constants(self.preset)[k]
+        }
         extra = "".join(f", {k}={v!r}" for k, v in changed.items())
         return f"PendulumParametriser(preset={self.preset!r}{extra})"
 
     def __eq__(self, other: object) -> bool:
-        return (isinstance(other, PendulumParametriser) and other.preset == self.preset
-                and other.constants == self.constants)
+        return (
+            isinstance(other, PendulumParametriser)
+            and other.preset == self.preset
+            and other.constants == self.constants
+        )
 
     def __hash__(self) -> int:
         return hash((self.preset, tuple(sorted(self.constants.items()))))

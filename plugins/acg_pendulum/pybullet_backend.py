@@ -40,8 +40,13 @@ class PybulletBackend:
     """
 
     def __init__(self, constants: dict[str, Any], solver_iterations: int = 50) -> None:
-        integer("solver_iterations", solver_iterations, low=1, accepted="an integer >= 1",
-                message="must be a positive integer")
+        integer(
+            "solver_iterations",
+            solver_iterations,
+            low=1,
+            accepted="an integer >= 1",
+            message="must be a positive integer",
+        )
         self.constants = constants
         self._damping = float(constants["damping"])
         self._state: tuple[np.ndarray, np.ndarray] | None = None  # joint state, until it changes
@@ -56,24 +61,38 @@ class PybulletBackend:
         c, cid = self.constants, self.client
         lower, upper = rods(c)
         pb.setGravity(0.0, 0.0, -float(c["gravity"]), physicsClientId=cid)
-        pb.setPhysicsEngineParameter(fixedTimeStep=float(c["timestep"]), numSubSteps=0,
-                                     numSolverIterations=solver_iterations,
-                                     physicsClientId=cid)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=float(c["timestep"]),
+            numSubSteps=0,
+            numSolverIterations=solver_iterations,
+            physicsClientId=cid,
+        )
 
-        def capsule(radius: float, length: float, rgba: list[float], along_x: bool = False,
-                    offset: float = 0.0) -> int:
+        def capsule(
+            radius: float,
+            length: float,
+            rgba: list[float],
+            along_x: bool = False,
+            offset: float = 0.0,
+        ) -> int:
             return pb.createVisualShape(
-                pb.GEOM_CAPSULE, radius=radius, length=length, rgbaColor=rgba,
+                pb.GEOM_CAPSULE,
+                radius=radius,
+                length=length,
+                rgbaColor=rgba,
                 visualFramePosition=[0.0, 0.0, offset],
                 visualFrameOrientation=_Y_TO_X if along_x else [0, 0, 0, 1],
-                physicsClientId=cid)
+                physicsClientId=cid,
+            )
 
         rail = capsule(0.02, 2.0 * float(c["rail_limit"]), [0.3, 0.3, 0.7, 1], along_x=True)
         cart = capsule(0.1, 0.2, [0.7, 0.7, 0.0, 1], along_x=True)
         pole1 = capsule(lower.radius, lower.length, [0, 0.7, 0.7, 1], offset=lower.com)
         pole2 = capsule(upper.radius, upper.length, [0, 0.7, 0.7, 1], offset=upper.com)
         self.body = pb.createMultiBody(
-            baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=rail,
+            baseMass=0.0,
+            baseCollisionShapeIndex=-1,
+            baseVisualShapeIndex=rail,
             basePosition=[0, 0, 0],
             linkMasses=[float(c["cart_mass"]), lower.mass, upper.mass],
             linkCollisionShapeIndices=[-1, -1, -1],
@@ -86,36 +105,50 @@ class PybulletBackend:
             linkParentIndices=[0, 1, 2],
             linkJointTypes=[pb.JOINT_PRISMATIC, pb.JOINT_REVOLUTE, pb.JOINT_REVOLUTE],
             linkJointAxis=[[1, 0, 0], [0, 1, 0], [0, 1, 0]],
-            physicsClientId=cid)
+            physicsClientId=cid,
+        )
         inertias = [(0.05, 0.05, 0.05), lower.inertia_diagonal, upper.inertia_diagonal]
         # One setting per call: PyBullet 3.2 drops localInertiaDiagonal when it is passed
         # together with linearDamping/angularDamping/maxJointVelocity.
         for link, inertia in zip((-1, *_JOINTS), [(0.0, 0.0, 0.0), *inertias], strict=True):
             if link >= 0:
-                pb.changeDynamics(self.body, link, localInertiaDiagonal=list(inertia),
-                                  physicsClientId=cid)
-                pb.changeDynamics(self.body, link, maxJointVelocity=1000.0,
-                                  physicsClientId=cid)
+                pb.changeDynamics(
+                    self.body, link, localInertiaDiagonal=list(inertia), physicsClientId=cid
+                )
+                pb.changeDynamics(self.body, link, maxJointVelocity=1000.0, physicsClientId=cid)
             pb.changeDynamics(self.body, link, linearDamping=0.0, physicsClientId=cid)
             pb.changeDynamics(self.body, link, angularDamping=0.0, physicsClientId=cid)
         limit = float(c["rail_limit"])
-        pb.changeDynamics(self.body, 0, jointLowerLimit=-limit, jointUpperLimit=limit,
-                          physicsClientId=cid)
-        pb.setJointMotorControlArray(self.body, list(_JOINTS), pb.VELOCITY_CONTROL,
-                                     forces=[0.0, 0.0, 0.0], physicsClientId=cid)
+        pb.changeDynamics(
+            self.body, 0, jointLowerLimit=-limit, jointUpperLimit=limit, physicsClientId=cid
+        )
+        pb.setJointMotorControlArray(
+            self.body,
+            list(_JOINTS),
+            pb.VELOCITY_CONTROL,
+            forces=[0.0, 0.0, 0.0],
+            physicsClientId=cid,
+        )
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         self._state = None
         for joint in _JOINTS:
-            pb.resetJointState(self.body, joint, float(qpos[joint]), float(qvel[joint]),
-                               physicsClientId=self.client)
+            pb.resetJointState(
+                self.body,
+                joint,
+                float(qpos[joint]),
+                float(qvel[joint]),
+                physicsClientId=self.client,
+            )
 
     def get_state(self) -> tuple[np.ndarray, np.ndarray]:
         # observation and reward both read the state after a step: ask the engine once
         if self._state is None:
             states = pb.getJointStates(self.body, list(_JOINTS), physicsClientId=self.client)
-            self._state = (np.array([s[0] for s in states], dtype=np.float64),
-                           np.array([s[1] for s in states], dtype=np.float64))
+            self._state = (
+                np.array([s[0] for s in states], dtype=np.float64),
+                np.array([s[1] for s in states], dtype=np.float64),
+            )
         return self._state[0].copy(), self._state[1].copy()
 
     def step(self, force: float, substeps: int) -> None:
@@ -123,18 +156,21 @@ class PybulletBackend:
         self._state = None
         for _ in range(substeps):
             if d:
-                qdot = [s[1] for s in pb.getJointStates(self.body, list(_JOINTS),
-                                                        physicsClientId=cid)]
+                qdot = [
+                    s[1] for s in pb.getJointStates(self.body, list(_JOINTS), physicsClientId=cid)
+                ]
                 forces = [force - d * qdot[0], -d * qdot[1], -d * qdot[2]]
             else:
                 forces = [force, 0.0, 0.0]
-            pb.setJointMotorControlArray(self.body, list(_JOINTS), pb.TORQUE_CONTROL,
-                                         forces=forces, physicsClientId=cid)
+            pb.setJointMotorControlArray(
+                self.body, list(_JOINTS), pb.TORQUE_CONTROL, forces=forces, physicsClientId=cid
+            )
             pb.stepSimulation(physicsClientId=cid)
 
     def tip(self) -> tuple[float, float]:
-        state = pb.getLinkState(self.body, 2, computeForwardKinematics=True,
-                                physicsClientId=self.client)
+        state = pb.getLinkState(
+            self.body, 2, computeForwardKinematics=True, physicsClientId=self.client
+        )
         frame_pos, frame_orn = state[4], state[5]
         rotation = np.array(pb.getMatrixFromQuaternion(frame_orn)).reshape(3, 3)
         along_pole = np.array([0.0, 0.0, float(self.constants["length2"])])
@@ -145,13 +181,24 @@ class PybulletBackend:
         pole_height = float(self.constants["length1"] + self.constants["length2"])
         distance = 1.5 + 1.6 * max(pole_height, float(self.constants["rail_limit"]))
         view = pb.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=[0.0, 0.0, pole_height / 2.0], distance=distance,
-            yaw=0.0, pitch=-5.0, roll=0.0, upAxisIndex=2)
-        projection = pb.computeProjectionMatrixFOV(fov=45.0, aspect=width / height,
-                                                   nearVal=0.05, farVal=50.0)
-        _, _, rgba, _, _ = pb.getCameraImage(width, height, view, projection,
-                                             renderer=pb.ER_TINY_RENDERER,
-                                             physicsClientId=self.client)
+            cameraTargetPosition=[0.0, 0.0, pole_height / 2.0],
+            distance=distance,
+            yaw=0.0,
+            pitch=-5.0,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        projection = pb.computeProjectionMatrixFOV(
+            fov=45.0, aspect=width / height, nearVal=0.05, farVal=50.0
+        )
+        _, _, rgba, _, _ = pb.getCameraImage(
+            width,
+            height,
+            view,
+            projection,
+            renderer=pb.ER_TINY_RENDERER,
+            physicsClientId=self.client,
+        )
         image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         return image[:, :, :3].copy()
 

@@ -25,14 +25,24 @@ __all__ = ["INTEGRATOR_NAMES", "MujocoSimulator", "PybulletSimulator", "make_env
 INTEGRATOR_NAMES = ("RK4", "Euler", "implicit", "implicitfast")
 
 
-def make_env(backend: str, physics: Mapping[str, Any], *, render_mode: str | None = None,
-             backend_options: Mapping[str, Any] | None = None) -> gym.Env:
+def make_env(
+    backend: str,
+    physics: Mapping[str, Any],
+    *,
+    render_mode: str | None = None,
+    backend_options: Mapping[str, Any] | None = None,
+) -> gym.Env:
     """``gymnasium.make("acg/DoubleInvertedPendulum-v0", backend=..., **physics)``."""
     from . import register_env
 
     register_env()
-    return gym.make(ENV_ID, backend=backend, render_mode=render_mode,
-                    backend_options=dict(backend_options or {}), **dict(physics))
+    return gym.make(
+        ENV_ID,
+        backend=backend,
+        render_mode=render_mode,
+        backend_options=dict(backend_options or {}),
+        **dict(physics),
+    )
 
 
 def _default_physics() -> dict[str, Any]:
@@ -54,16 +64,24 @@ class MujocoSimulator(Simulator):
 
     def __init__(self, integrator: str = "RK4") -> None:
         if integrator not in INTEGRATOR_NAMES:
-            raise OptionError("unknown MuJoCo integrator", key="integrator", value=integrator,
-                              accepted=", ".join(INTEGRATOR_NAMES))
+            raise OptionError(
+                "unknown MuJoCo integrator",
+                key="integrator",
+                value=integrator,
+                accepted=", ".join(INTEGRATOR_NAMES),
+            )
         self.integrator = integrator
 
     def default_physics(self) -> dict[str, Any]:
         return _default_physics()
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
-        return make_env("mujoco", physics, render_mode=render_mode,
-                        backend_options={"integrator": self.integrator})
+        return make_env(
+            "mujoco",
+            physics,
+            render_mode=render_mode,
+            backend_options={"integrator": self.integrator},
+        )
 
     def __repr__(self) -> str:
         return f"MujocoSimulator(integrator={self.integrator!r})"
@@ -77,16 +95,25 @@ class PybulletSimulator(Simulator):
     """
 
     def __init__(self, solver_iterations: int = 50) -> None:
-        self.solver_iterations = integer("solver_iterations", solver_iterations, low=1,
-                                         high=1000, accepted="an integer in [1, 1000]",
-                                         message="must be a whole number")
+        self.solver_iterations = integer(
+            "solver_iterations",
+            solver_iterations,
+            low=1,
+            high=1000,
+            accepted="an integer in [1, 1000]",
+            message="must be a whole number",
+        )
 
     def default_physics(self) -> dict[str, Any]:
         return _default_physics()
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
-        return make_env("pybullet", physics, render_mode=render_mode,
-                        backend_options={"solver_iterations": self.solver_iterations})
+        return make_env(
+            "pybullet",
+            physics,
+            render_mode=render_mode,
+            backend_options={"solver_iterations": self.solver_iterations},
+        )
 
     def __repr__(self) -> str:
         return f"PybulletSimulator(solver_iterations={self.solver_iterations})"

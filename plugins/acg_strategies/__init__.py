@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from acg_core.decision import Decision, attempt_order, decide
 from acg_core.interfaces import Attempt, CostFunction, Strategy
 from acg_core.plugin import Registry, impl
-
 from acg_core.task import Task, TaskSpace
 from acg_core.validate import integer
 
@@ -25,11 +24,20 @@ class _MinimumCost(Strategy):
 
     skippable = True
 
-    def decide(self, attempts: Sequence[Attempt], remaining: Sequence[Task], space: TaskSpace,
-               cost: CostFunction, budget: int, *, growth: float = 1.0,
-               max_budget: int | None = None) -> Decision:
-        return decide(attempts, remaining, space, cost, budget, growth=growth,
-                      max_budget=max_budget)
+    def decide(
+        self,
+        attempts: Sequence[Attempt],
+        remaining: Sequence[Task],
+        space: TaskSpace,
+        cost: CostFunction,
+        budget: int,
+        *,
+        growth: float = 1.0,
+        max_budget: int | None = None,
+    ) -> Decision:
+        return decide(
+            attempts, remaining, space, cost, budget, growth=growth, max_budget=max_budget
+        )
 
 
 class Algorithm1(_MinimumCost):
@@ -52,10 +60,12 @@ class Frontier(_MinimumCost):
     :param steps: how many grid values an iteration may move in each dimension (default 1).
     """
 
-    gives_up = ("a jump of more than `steps` grid values in one iteration: a task Algorithm 1 "
-                "would choose further away is never attempted (the target always is), so the "
-                "curriculum can differ and have more steps; an iteration attempts at most "
-                "(steps + 1)^p - 1 tasks instead of every candidate")
+    gives_up = (
+        "a jump of more than `steps` grid values in one iteration: a task Algorithm 1 "
+        "would choose further away is never attempted (the target always is), so the "
+        "curriculum can differ and have more steps; an iteration attempts at most "
+        "(steps + 1)^p - 1 tasks instead of every candidate"
+    )
 
     def __init__(self, steps: int = 1) -> None:
         self.steps = integer("steps", steps, low=1, accepted="an integer >= 1 (grid values)")
@@ -80,7 +90,13 @@ class Frontier(_MinimumCost):
 
 @impl
 def acg_register_strategies(register: Registry) -> None:
-    register.add("algorithm1", Algorithm1,
-                 description="the paper's Algorithm 1: every candidate, the target first (exact)")
-    register.add("frontier", Frontier,
-                 description="only tasks one grid step from the prior towards the target")
+    register.add(
+        "algorithm1",
+        Algorithm1,
+        description="the paper's Algorithm 1: every candidate, the target first (exact)",
+    )
+    register.add(
+        "frontier",
+        Frontier,
+        description="only tasks one grid step from the prior towards the target",
+    )

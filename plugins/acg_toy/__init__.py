@@ -28,8 +28,9 @@ __all__ = ["ToyLearner", "ToyParametriser", "ToySimulator"]
 
 @impl
 def acg_register_parametrisers(register: Registry) -> None:
-    register.add("toy", ToyParametriser,
-                 description="synthetic family: any dimensions in [low, high]")
+    register.add(
+        "toy", ToyParametriser, description="synthetic family: any dimensions in [low, high]"
+    )
 
 
 @impl

@@ -17,8 +17,15 @@ from acg_core.validate import integer, number
 __all__ = ["POLICY_SUFFIX", "ToyLearner"]
 
 POLICY_SUFFIX = ".toy.json"
-_NUMBERS = ("scratch_base", "scratch_per_unit", "transfer_base", "transfer_per_unit", "power",
-            "noise", "seconds_per_eval")
+_NUMBERS = (
+    "scratch_base",
+    "scratch_per_unit",
+    "transfer_base",
+    "transfer_per_unit",
+    "power",
+    "noise",
+    "seconds_per_eval",
+)
 
 
 class ToyLearner(Learner):
@@ -36,23 +43,51 @@ class ToyLearner(Learner):
         show (0).
     """
 
-    def __init__(self, scratch_base: float = 1000, scratch_per_unit: float = 1000,
-                 transfer_base: float = 200, transfer_per_unit: float = 1000, power: float = 2.0,
-                 eval_every: int = 100, noise: float = 0.0, unsolvable: Sequence[str] = (),
-                 seconds_per_eval: float = 0.0) -> None:
-        values = dict(scratch_base=scratch_base, scratch_per_unit=scratch_per_unit,
-                      transfer_base=transfer_base, transfer_per_unit=transfer_per_unit,
-                      power=power, noise=noise, seconds_per_eval=seconds_per_eval)
-        checked = {key: number(key, values[key], low=0, accepted="a number >= 0",
-                               message="must be a number >= 0") for key in _NUMBERS}
+    def __init__(
+        self,
+        scratch_base: float = 1000,
+        scratch_per_unit: float = 1000,
+        transfer_base: float = 200,
+        transfer_per_unit: float = 1000,
+        power: float = 2.0,
+        eval_every: int = 100,
+        noise: float = 0.0,
+        unsolvable: Sequence[str] = (),
+        seconds_per_eval: float = 0.0,
+    ) -> None:
+        values = dict(
+            scratch_base=scratch_base,
+            scratch_per_unit=scratch_per_unit,
+            transfer_base=transfer_base,
+            transfer_per_unit=transfer_per_unit,
+            power=power,
+            noise=noise,
+            seconds_per_eval=seconds_per_eval,
+        )
+        checked = {
+            key: number(
+                key, values[key], low=0, accepted="a number >= 0", message="must be a number >= 0"
+            )
+            for key in _NUMBERS
+        }
         if noise >= 1:
             raise OptionError("must be < 1", key="noise", value=noise, accepted="0 <= noise < 1")
-        self.eval_every = integer("eval_every", eval_every, low=1, accepted="an integer >= 1",
-                                  message="must be an integer >= 1")
-        if not isinstance(unsolvable, (list, tuple)) \
-                or not all(isinstance(u, str) for u in unsolvable):
-            raise OptionError("must be a list of task labels", key="unsolvable", value=unsolvable,
-                              accepted='a list of labels, e.g. ["2-2"]')
+        self.eval_every = integer(
+            "eval_every",
+            eval_every,
+            low=1,
+            accepted="an integer >= 1",
+            message="must be an integer >= 1",
+        )
+        if not isinstance(unsolvable, (list, tuple)) or not all(
+            isinstance(u, str) for u in unsolvable
+        ):
+            raise OptionError(
+                "must be a list of task labels",
+                key="unsolvable",
+                value=unsolvable,
+                accepted='a list of labels, e.g. ["2-2"]',
+            )
         self.scratch_base = checked["scratch_base"]
         self.scratch_per_unit = checked["scratch_per_unit"]
         self.transfer_base = checked["transfer_base"]
@@ -72,20 +107,23 @@ class ToyLearner(Learner):
             t = self.scratch_base + self.scratch_per_unit * sum(task.values)
         else:
             dist = math.sqrt(sum((task[n] - prior[n]) ** 2 for n in task.names))
-            t = self.transfer_base + self.transfer_per_unit * dist ** self.power
+            t = self.transfer_base + self.transfer_per_unit * dist**self.power
         if self.noise:
             t *= 1.0 + self.noise * random.Random(seed).uniform(-1.0, 1.0)
         return t
 
-    def learn(self, spec: AttemptSpec, make_env: EnvFactory,
-              context: AttemptContext) -> AttemptOutcome:
+    def learn(
+        self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
+    ) -> AttemptOutcome:
         prior = None
         if spec.prior_policy is not None:
             data = json.loads(Path(spec.prior_policy).read_text())
             prior = Task.of(data["task"])
             if spec.prior_task is not None and prior != spec.prior_task:
-                raise ValueError(f"prior policy {spec.prior_policy} was trained on {prior.label}, "
-                                 f"not {spec.prior_task.label}")
+                raise ValueError(
+                    f"prior policy {spec.prior_policy} was trained on {prior.label}, "
+                    f"not {spec.prior_task.label}"
+                )
         need = self.timesteps_to_solve(spec.task, prior, spec.seed)
         curve: list[tuple[int, float]] = []
         solved_at = None
@@ -104,9 +142,16 @@ class ToyLearner(Learner):
                 break
         path = spec.policy_path + POLICY_SUFFIX
         used = solved_at if solved_at is not None else t
-        Path(path).write_text(json.dumps({"learner": "toy", "task": spec.task.params,
-                                          "prior": prior.params if prior else None,
-                                          "trained_timesteps": used}))
+        Path(path).write_text(
+            json.dumps(
+                {
+                    "learner": "toy",
+                    "task": spec.task.params,
+                    "prior": prior.params if prior else None,
+                    "trained_timesteps": used,
+                }
+            )
+        )
         return AttemptOutcome(
             solved=solved_at is not None,
             timesteps=used,

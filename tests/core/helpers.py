@@ -13,9 +13,16 @@ from acg_core.results import MethodResult
 from acg_core.run import run_method
 
 
-def toy_config(initial: dict[str, float], target: dict[str, float], *, n: Any = 3,
-               budget: int = 1500, learner: dict[str, Any] | None = None,
-               run: dict[str, Any] | None = None, cost: dict[str, Any] | None = None) -> dict[str, Any]:
+def toy_config(
+    initial: dict[str, float],
+    target: dict[str, float],
+    *,
+    n: Any = 3,
+    budget: int = 1500,
+    learner: dict[str, Any] | None = None,
+    run: dict[str, Any] | None = None,
+    cost: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """A toy configuration: T_scratch = 1000 + 1000*sum(values), T_transfer = 200 + 1000*d^2,
     evaluations every 100 timesteps."""
     return {
@@ -28,14 +35,22 @@ def toy_config(initial: dict[str, float], target: dict[str, float], *, n: Any = 
     }
 
 
-def run_toy(data: dict[str, Any], directory: str | Path, manager: PluginManager, *,
-            method: str = "plan", workers: int = 1, resume: bool = False,
-            listeners: Iterable[Callable[[Event], None]] = ()) -> dict[str, Any]:
+def run_toy(
+    data: dict[str, Any],
+    directory: str | Path,
+    manager: PluginManager,
+    *,
+    method: str = "plan",
+    workers: int = 1,
+    resume: bool = False,
+    listeners: Iterable[Callable[[Event], None]] = (),
+) -> dict[str, Any]:
     """Run ``method`` of a toy configuration through the one run service; returns its result
     as the public JSON schema (what ``curriculum.json`` / ``KIND.json`` hold)."""
     cfg = parse_config(data, path="test.toml")
-    result: MethodResult = run_method(cfg, directory, method, workers=workers, resume=resume,
-                                      listeners=listeners, manager=manager)
+    result: MethodResult = run_method(
+        cfg, directory, method, workers=workers, resume=resume, listeners=listeners, manager=manager
+    )
     return result.to_json()
 
 

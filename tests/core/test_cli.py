@@ -47,11 +47,25 @@ def test_plan_writes_curriculum_and_prints_summary(tmp_path):
 
 
 def test_seed_and_workers_options(tmp_path):
-    cfg = fast_toy(tmp_path, **{"transfer_per_unit = 1000": "transfer_per_unit = 1000\nnoise = 0.2"})
+    cfg = fast_toy(
+        tmp_path, **{"transfer_per_unit = 1000": "transfer_per_unit = 1000\nnoise = 0.2"}
+    )
     out = {}
     for w in (1, 2):
-        res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / f"w{w}"), "--seed", "3",
-                                  "--workers", str(w), "--plain"])
+        res = runner.invoke(
+            app,
+            [
+                "plan",
+                str(cfg),
+                "--out",
+                str(tmp_path / f"w{w}"),
+                "--seed",
+                "3",
+                "--workers",
+                str(w),
+                "--plain",
+            ],
+        )
         assert res.exit_code == 0, res.output
         out[w] = json.loads((tmp_path / f"w{w}" / "curriculum.json").read_text())
     assert out[1]["config"]["seed"] == 3
@@ -62,7 +76,9 @@ def test_seed_and_workers_options(tmp_path):
 def test_baselines_and_config_check(tmp_path):
     cfg = fast_toy(tmp_path)
     for kind in ("scratch", "direct"):
-        res = runner.invoke(app, ["baseline", kind, str(cfg), "--out", str(tmp_path / "b"), "--plain"])
+        res = runner.invoke(
+            app, ["baseline", kind, str(cfg), "--out", str(tmp_path / "b"), "--plain"]
+        )
         assert res.exit_code == 0, res.output
         assert json.loads((tmp_path / "b" / f"{kind}.json").read_text())["method"] == kind
     res = runner.invoke(app, ["config", "check", str(cfg)])
@@ -75,7 +91,9 @@ def test_plugins_list_and_check():
     data = json.loads(res.output)
     names = {(c["kind"], c["name"]) for c in data["components"]}
     assert {("learner", "toy"), ("cost", "linear"), ("parametriser", "toy")} <= names
-    assert all(c["distribution"] == "acg" for c in data["components"] if c["name"] in ("toy", "linear"))
+    assert all(
+        c["distribution"] == "acg" for c in data["components"] if c["name"] in ("toy", "linear")
+    )
     res = runner.invoke(app, ["plugins", "check", "toy"])
     assert res.exit_code == 0, res.output
     for kind in ("parametriser", "simulator", "learner"):
@@ -91,40 +109,90 @@ BAD = [
     # (description, how to make the config, expected pieces of the one-line message)
     ("missing file", None, ["no-such.toml", "no such file"]),
     ("toml syntax", "[run\nbudget = 1", ["not valid TOML"]),
-    ("unknown plugin", ('[learner]\nname = "toy"', '[learner]\nname = "tooy"'),
-     ["learner.name = 'tooy'", "unknown learner", "(available: ", "toy)"]),
+    (
+        "unknown plugin",
+        ('[learner]\nname = "toy"', '[learner]\nname = "tooy"'),
+        ["learner.name = 'tooy'", "unknown learner", "(available: ", "toy)"],
+    ),
     ("unknown key", ("seed = 0", "seed = 0\nbugdet = 5"), ["run.bugdet", "unknown key", "budget"]),
-    ("wrong type", ("budget = 3000 ", 'budget = "3000" '), ["run.budget = '3000'", "must be an integer"]),
+    (
+        "wrong type",
+        ("budget = 3000 ", 'budget = "3000" '),
+        ["run.budget = '3000'", "must be an integer"],
+    ),
     ("n < 2", ("n = 5 ", "n = 1 "), ["space.n = 1", "must be >= 2"]),
-    ("initial equals target", ("target = { x = 4.0, y = 4.0 }", "target = { x = 0.0, y = 4.0 }"),
-     ["space.target.x = 0.0", "equals space.initial.x"]),
-    ("target outside range", ("target = { x = 4.0, y = 4.0 }", "target = { x = 40.0, y = 4.0 }"),
-     ["space.target.x = 40.0", "outside the parameter's valid range", "0 to 10"]),
+    (
+        "initial equals target",
+        ("target = { x = 4.0, y = 4.0 }", "target = { x = 0.0, y = 4.0 }"),
+        ["space.target.x = 0.0", "equals space.initial.x"],
+    ),
+    (
+        "target outside range",
+        ("target = { x = 4.0, y = 4.0 }", "target = { x = 40.0, y = 4.0 }"),
+        ["space.target.x = 40.0", "outside the parameter's valid range", "0 to 10"],
+    ),
     ("non-positive budget", ("budget = 3000 ", "budget = 0 "), ["run.budget = 0", "must be >= 1"]),
-    ("unknown plugin option", ("eval_every = 100", "eval_every = 100\nevil_every = 3"),
-     ["learner.evil_every = 3", "unknown option"]),
-    ("bad plugin option value", ("eval_every = 100", "eval_every = -100"),
-     ["learner.eval_every = -100", "integer >= 1"]),
-    ("unknown dimension", ("initial = { x = 0.0, y = 0.0 }\ntarget = { x = 4.0, y = 4.0 }",
-                           "initial = { x = 0.0, q = 0.0 }\ntarget = { x = 4.0, q = 4.0 }"),
-     ["space.initial.q", "not a parameter of parametriser 'toy'", "accepted: x, y, z, w"]),
-    ("dimension missing from target", ("target = { x = 4.0, y = 4.0 }", "target = { x = 4.0 }"),
-     ["space.target.y", "needs both ends"]),
+    (
+        "unknown plugin option",
+        ("eval_every = 100", "eval_every = 100\nevil_every = 3"),
+        ["learner.evil_every = 3", "unknown option"],
+    ),
+    (
+        "bad plugin option value",
+        ("eval_every = 100", "eval_every = -100"),
+        ["learner.eval_every = -100", "integer >= 1"],
+    ),
+    (
+        "unknown dimension",
+        (
+            "initial = { x = 0.0, y = 0.0 }\ntarget = { x = 4.0, y = 4.0 }",
+            "initial = { x = 0.0, q = 0.0 }\ntarget = { x = 4.0, q = 4.0 }",
+        ),
+        ["space.initial.q", "not a parameter of parametriser 'toy'", "accepted: x, y, z, w"],
+    ),
+    (
+        "dimension missing from target",
+        ("target = { x = 4.0, y = 4.0 }", "target = { x = 4.0 }"),
+        ["space.target.y", "needs both ends"],
+    ),
     ("unknown table", ("[space]", "[spaces]\n[space]"), ["spaces", "unknown table"]),
     ("threshold missing", ("threshold = 100.0 ", ""), ["run.threshold", "is required"]),
     ("max_budget below budget", ("seed = 0", "seed = 0\nmax_budget = 10"), ["run.max_budget = 10"]),
-    ("bad distance", ("n = 5 ", 'n = 5\ndistance = "manhattan" '), ["space.distance = 'manhattan'", "euclidean"]),
-    ("space too large", ("n = 5 ", "n = 1000 "), ["space.n = 1000", "1000000 tasks", "at most 10000"]),
-    ("n of a dimension given by values", ("n = 5 ", "n = { x = 3 }\nvalues = { x = [0.0, 2.0, 4.0] }"),
-     ["space.n.x = 3", "given by space.values"]),
-    ("values not monotone", ("n = 5 ", "values = { x = [0.0, 3.0, 1.0, 4.0] }"),
-     ["space.values.x", "monotonically"]),
-    ("values not starting at initial", ("n = 5 ", "values = { x = [1.0, 2.0, 4.0] }"),
-     ["space.values.x", "must start with space.initial.x"]),
-    ("unknown option lists accepted", ("[cost]\nname = \"linear\"", "[cost]\nname = \"linear\"\ngamma = 2"),
-     ["cost.gamma = 2", "unknown option", "accepted: alpha, beta"]),
-    ("plugin option of the wrong type", ("eval_every = 100", "eval_every = 100\nunsolvable = 3"),
-     ["learner.unsolvable = 3", "list of task labels"]),
+    (
+        "bad distance",
+        ("n = 5 ", 'n = 5\ndistance = "manhattan" '),
+        ["space.distance = 'manhattan'", "euclidean"],
+    ),
+    (
+        "space too large",
+        ("n = 5 ", "n = 1000 "),
+        ["space.n = 1000", "1000000 tasks", "at most 10000"],
+    ),
+    (
+        "n of a dimension given by values",
+        ("n = 5 ", "n = { x = 3 }\nvalues = { x = [0.0, 2.0, 4.0] }"),
+        ["space.n.x = 3", "given by space.values"],
+    ),
+    (
+        "values not monotone",
+        ("n = 5 ", "values = { x = [0.0, 3.0, 1.0, 4.0] }"),
+        ["space.values.x", "monotonically"],
+    ),
+    (
+        "values not starting at initial",
+        ("n = 5 ", "values = { x = [1.0, 2.0, 4.0] }"),
+        ["space.values.x", "must start with space.initial.x"],
+    ),
+    (
+        "unknown option lists accepted",
+        ('[cost]\nname = "linear"', '[cost]\nname = "linear"\ngamma = 2'),
+        ["cost.gamma = 2", "unknown option", "accepted: alpha, beta"],
+    ),
+    (
+        "plugin option of the wrong type",
+        ("eval_every = 100", "eval_every = 100\nunsolvable = 3"),
+        ["learner.unsolvable = 3", "list of task labels"],
+    ),
 ]
 
 
@@ -137,7 +205,10 @@ def test_bad_config_exits_2_with_one_line(tmp_path, what, edit, pieces):
         path.write_text(edit)
     else:
         path = fast_toy(tmp_path, **{edit[0]: edit[1]})
-    for argv in (["plan", str(path), "--out", str(tmp_path / "out"), "--plain"], ["config", "check", str(path)]):
+    for argv in (
+        ["plan", str(path), "--out", str(tmp_path / "out"), "--plain"],
+        ["config", "check", str(path)],
+    ):
         res = runner.invoke(app, argv)
         assert res.exit_code == 2, (what, res.output)
         lines = [line for line in res.output.splitlines() if line.strip()]
@@ -156,13 +227,20 @@ def test_bad_command_line_values_and_directories(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(blocker / "sub"), "--plain"])
-    assert res.exit_code == 2 and "not writable" in res.output and str(blocker / "sub") in res.output
-    assert runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "r"), "--plain"]).exit_code == 0
+    assert (
+        res.exit_code == 2 and "not writable" in res.output and str(blocker / "sub") in res.output
+    )
+    assert (
+        runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "r"), "--plain"]).exit_code
+        == 0
+    )
     stored = (tmp_path / "r" / "run.sqlite").read_bytes()
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "r"), "--plain"])
     assert res.exit_code == 2 and "--resume" in res.output
     other = fast_toy(tmp_path, **{"budget = 3000 ": "budget = 2900 "})
-    res = runner.invoke(app, ["plan", str(other), "--out", str(tmp_path / "r"), "--resume", "--plain"])
+    res = runner.invoke(
+        app, ["plan", str(other), "--out", str(tmp_path / "r"), "--resume", "--plain"]
+    )
     assert res.exit_code == 2 and "different configuration" in res.output
     assert (tmp_path / "r" / "run.sqlite").read_bytes() == stored
     res = runner.invoke(app, ["report", str(tmp_path / "nothing")])
@@ -187,7 +265,10 @@ def test_every_shipped_example_passes_config_check(example):
 
 def test_simulator_that_cannot_simulate_the_family_is_refused(tmp_path):
     cfg = fast_toy(tmp_path, **{'[simulator]\nname = "toy"': '[simulator]\nname = "mujoco"'})
-    for argv in (["config", "check", str(cfg)], ["plan", str(cfg), "--out", str(tmp_path / "o"), "--plain"]):
+    for argv in (
+        ["config", "check", str(cfg)],
+        ["plan", str(cfg), "--out", str(tmp_path / "o"), "--plain"],
+    ):
         res = runner.invoke(app, argv)
         assert res.exit_code == 2, res.output
         lines = [line for line in res.output.splitlines() if line.strip()]
@@ -203,8 +284,13 @@ def test_stuck_run_exits_1(tmp_path):
 
 
 def _acg(*args: str, **kw) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "acg_core.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "acg_core.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -237,7 +323,12 @@ def test_subprocess_interrupt_then_resume(tmp_path, signum, code):
 def test_console_script_runs_the_dry_run_example(tmp_path):
     """The README's dry run, through the installed `acg` script."""
     env = dict(os.environ)
-    proc = subprocess.run(["acg", "plan", str(TOY), "--out", str(tmp_path / "toy")], capture_output=True,
-                          text=True, timeout=120, env=env)
+    proc = subprocess.run(
+        ["acg", "plan", str(TOY), "--out", str(tmp_path / "toy")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "wrote" in proc.stdout and (tmp_path / "toy" / "curriculum.json").exists()

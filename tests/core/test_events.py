@@ -13,8 +13,16 @@ SPACE = TaskSpace([Dimension.linspace("x", 0.0, 1.0, 2)])
 
 
 def _attempt() -> Attempt:
-    return Attempt(method="plan", iteration=1, task=SPACE.target, prior=SPACE.initial,
-                   budget=100, seed=0, solved=True, timesteps=40)
+    return Attempt(
+        method="plan",
+        iteration=1,
+        task=SPACE.target,
+        prior=SPACE.initial,
+        budget=100,
+        seed=0,
+        solved=True,
+        timesteps=40,
+    )
 
 
 class Sink:
@@ -33,8 +41,11 @@ class Sink:
 
 
 def test_every_event_describes_itself() -> None:
-    classes = [c for c in vars(events).values()
-               if isinstance(c, type) and issubclass(c, Event) and c is not Event]
+    classes = [
+        c
+        for c in vars(events).values()
+        if isinstance(c, type) and issubclass(c, Event) and c is not Event
+    ]
     assert len(classes) == len(events.__all__) - 3  # less Event, EventSink and Listener
     for cls in classes:
         assert cls.describe is not Event.describe, f"{cls.__name__} has no describe()"
@@ -45,8 +56,9 @@ def test_target_chosen_has_no_cost_and_says_so() -> None:
     assert event.describe() == "iteration=2 chosen=1 cost=- (the target)"
     sink = Sink()
     event.persist(sink)
-    assert sink.logs == [("plan", "task chosen", {"iteration": 2, "task": {"x": 1.0},
-                                                  "cost": None})]
+    assert sink.logs == [
+        ("plan", "task chosen", {"iteration": 2, "task": {"x": 1.0}, "cost": None})
+    ]
 
 
 def test_attempts_are_committed_unless_taken_from_the_store() -> None:

@@ -10,8 +10,11 @@ from hypothesis import strategies as st
 
 from tests.core.helpers import labels, run_toy, toy_config
 
-GRIDS = [({"x": 0.0}, {"x": 4.0}, 5), ({"x": 0.0, "y": 0.0}, {"x": 3.0, "y": 2.0}, 4),
-         ({"x": 0.0, "y": 0.0, "z": 0.0}, {"x": 2.0, "y": 2.0, "z": 1.0}, 3)]
+GRIDS = [
+    ({"x": 0.0}, {"x": 4.0}, 5),
+    ({"x": 0.0, "y": 0.0}, {"x": 3.0, "y": 2.0}, 4),
+    ({"x": 0.0, "y": 0.0, "z": 0.0}, {"x": 2.0, "y": 2.0, "z": 1.0}, 3),
+]
 
 
 def _removed(iteration: dict[str, Any]) -> set[str]:
@@ -20,12 +23,16 @@ def _removed(iteration: dict[str, Any]) -> set[str]:
     return solved | {"-".join(f"{v:g}" for v in p.values()) for p in iteration["pruned"]}
 
 
-def _runs(tmp_path: Any, toy_manager: Any, data: dict[str, Any], name: str,
-          workers: int = 1) -> tuple[dict[str, Any], dict[str, Any]]:
-    on = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / f"{name}-on", toy_manager,
-                 workers=workers)
-    off = run_toy({**data, "search": {"exact_skip": False}}, tmp_path / f"{name}-off",
-                  toy_manager)
+def _runs(
+    tmp_path: Any, toy_manager: Any, data: dict[str, Any], name: str, workers: int = 1
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    on = run_toy(
+        {**data, "search": {"exact_skip": True}},
+        tmp_path / f"{name}-on",
+        toy_manager,
+        workers=workers,
+    )
+    off = run_toy({**data, "search": {"exact_skip": False}}, tmp_path / f"{name}-off", toy_manager)
     return on, off
 
 
@@ -38,24 +45,49 @@ def _assert_same_result(on: dict[str, Any], off: dict[str, Any]) -> None:
         assert _removed(a) == _removed(b)
         key = lambda p: tuple(p.values())  # noqa: E731
         assert sorted(map(key, a["difficult"])) == sorted(
-            key(d) for d in b["difficult"] if d not in a.get("skipped", []))
+            key(d) for d in b["difficult"] if d not in a.get("skipped", [])
+        )
     assert on["totals"]["path_timesteps"] == off["totals"]["path_timesteps"]
     assert on["totals"]["search_timesteps"] <= off["totals"]["search_timesteps"]
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(grid=st.sampled_from(GRIDS), budget=st.integers(600, 4000),
-       alpha=st.floats(-2.0, 2.0), beta=st.floats(-0.5, 2.0),
-       noise=st.floats(0.0, 0.9), transfer=st.floats(50, 3000), power=st.floats(0.5, 3.0),
-       seed=st.integers(0, 10_000), unsolvable=st.lists(st.integers(0, 30), max_size=4))
-def test_skipping_keeps_every_decision(tmp_path_factory: Any, toy_manager: Any, grid: Any,
-                                       budget: int, alpha: float, beta: float, noise: float,
-                                       transfer: float, power: float, seed: int,
-                                       unsolvable: list[int]) -> None:
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    grid=st.sampled_from(GRIDS),
+    budget=st.integers(600, 4000),
+    alpha=st.floats(-2.0, 2.0),
+    beta=st.floats(-0.5, 2.0),
+    noise=st.floats(0.0, 0.9),
+    transfer=st.floats(50, 3000),
+    power=st.floats(0.5, 3.0),
+    seed=st.integers(0, 10_000),
+    unsolvable=st.lists(st.integers(0, 30), max_size=4),
+)
+def test_skipping_keeps_every_decision(
+    tmp_path_factory: Any,
+    toy_manager: Any,
+    grid: Any,
+    budget: int,
+    alpha: float,
+    beta: float,
+    noise: float,
+    transfer: float,
+    power: float,
+    seed: int,
+    unsolvable: list[int],
+) -> None:
     initial, target, n = grid
-    data = toy_config(initial, target, n=n, budget=budget, cost={"alpha": alpha, "beta": beta},
-                      run={"seed": seed, "initial_budget": 100_000},
-                      learner={"noise": noise, "transfer_per_unit": transfer, "power": power})
+    data = toy_config(
+        initial,
+        target,
+        n=n,
+        budget=budget,
+        cost={"alpha": alpha, "beta": beta},
+        run={"seed": seed, "initial_budget": 100_000},
+        learner={"noise": noise, "transfer_per_unit": transfer, "power": power},
+    )
     from acg_core.config import parse_config
 
     space = parse_config(data).space.build()
@@ -68,8 +100,14 @@ def test_skipping_keeps_every_decision(tmp_path_factory: Any, toy_manager: Any, 
 def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) -> None:
     # with alpha = -1 the bound (d/d0 - 1) beats a solved task only when that task used almost
     # its whole budget, and on the toy nothing is skipped; alpha = -0.25 skips 10 candidates
-    data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
-                      run={"initial_budget": 20_000}, cost={"alpha": -0.25})
+    data = toy_config(
+        {"x": 0.0, "y": 0.0},
+        {"x": 4.0, "y": 4.0},
+        n=5,
+        budget=3000,
+        run={"initial_budget": 20_000},
+        cost={"alpha": -0.25},
+    )
     on, off = _runs(tmp_path, toy_manager, data, "toy")
     _assert_same_result(on, off)
     skipped = on["execution"]["skipped_attempts"]
@@ -81,11 +119,18 @@ def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) 
 
 
 def test_two_workers_skip_the_same_tasks(tmp_path: Any, toy_manager: Any) -> None:
-    data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
-                      run={"initial_budget": 20_000}, cost={"alpha": 0.0})
+    data = toy_config(
+        {"x": 0.0, "y": 0.0},
+        {"x": 4.0, "y": 4.0},
+        n=5,
+        budget=3000,
+        run={"initial_budget": 20_000},
+        cost={"alpha": 0.0},
+    )
     one = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "one", toy_manager)
-    two = run_toy({**data, "search": {"exact_skip": True}}, tmp_path / "two", toy_manager,
-                  workers=2)
+    two = run_toy(
+        {**data, "search": {"exact_skip": True}}, tmp_path / "two", toy_manager, workers=2
+    )
     assert sum(len(it.get("skipped", [])) for it in one["iterations"]) > 0
     assert one["iterations"] == two["iterations"]
     assert one["totals"]["search_timesteps"] == two["totals"]["search_timesteps"]

@@ -31,8 +31,13 @@ ROOT = pathlib.Path(__file__).parents[2]
 def _python(code: str) -> subprocess.CompletedProcess[str]:
     """Run ``code`` in a fresh interpreter that imports this checkout's acg_core and plugins."""
     path = os.pathsep.join([str(ROOT), str(ROOT / "plugins"), os.environ.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
-                          env={**os.environ, "PYTHONPATH": path})
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": path},
+    )
 
 
 def _plugin(**hooks) -> types.SimpleNamespace:
@@ -42,8 +47,12 @@ def _plugin(**hooks) -> types.SimpleNamespace:
 def test_default_plugins_load_through_entry_points():
     pm = PluginManager(autoload=True, block=())
     found = {(c.kind, c.name): c for c in pm.components()}
-    for key in [("parametriser", "toy"), ("simulator", "toy"), ("learner", "toy"),
-                ("cost", "linear")]:
+    for key in [
+        ("parametriser", "toy"),
+        ("simulator", "toy"),
+        ("learner", "toy"),
+        ("cost", "linear"),
+    ]:
         assert key in found, key
         assert found[key].distribution == "acg" and found[key].version
     assert found[("learner", "toy")].plugin == "toy"
@@ -67,8 +76,8 @@ def test_two_plugins_registering_one_name_is_reported(toy_manager):
     from acg_toy import ToyLearner
 
     toy_manager.register(
-        _plugin(acg_register_learners=lambda register: register.add("toy", ToyLearner)),
-        "impostor")
+        _plugin(acg_register_learners=lambda register: register.add("toy", ToyLearner)), "impostor"
+    )
     with pytest.raises(PluginError, match=r"registered by more than one plugin: 'toy'.*'impostor'"):
         toy_manager.get("learner", "toy")
     assert toy_manager.get("cost", "linear").name == "linear"  # the others still work
@@ -109,7 +118,8 @@ def test_registration_hook_that_raises_is_recorded(toy_manager):
 
 def test_invalid_component_name_is_rejected(toy_manager):
     toy_manager.register(
-        _plugin(acg_register_costs=lambda register: register.add("Bad Name", object)), "x")
+        _plugin(acg_register_costs=lambda register: register.add("Bad Name", object)), "x"
+    )
     toy_manager.components()
     assert any("invalid name" in f.error for f in toy_manager.failures)
 
@@ -127,19 +137,26 @@ def test_each_registration_hook_registers_its_kind():
     from acg_toy import ToyLearner, ToyParametriser, ToySimulator
 
     pm = PluginManager(autoload=False)
-    pm.register(_plugin(
-        acg_register_parametrisers=lambda register: register.add("p1", ToyParametriser),
-        acg_register_simulators=lambda register: register.add("s1", ToySimulator),
-        acg_register_learners=lambda register: register.add("l1", ToyLearner, description="mine"),
-        acg_register_costs=lambda register: register.add("c1", LinearCost),
-    ), "mine")
+    pm.register(
+        _plugin(
+            acg_register_parametrisers=lambda register: register.add("p1", ToyParametriser),
+            acg_register_simulators=lambda register: register.add("s1", ToySimulator),
+            acg_register_learners=lambda register: register.add(
+                "l1", ToyLearner, description="mine"
+            ),
+            acg_register_costs=lambda register: register.add("c1", LinearCost),
+        ),
+        "mine",
+    )
     assert [(c.kind, c.name) for c in pm.components()] == [
-        ("parametriser", "p1"), ("simulator", "s1"), ("learner", "l1"), ("cost", "c1")]
+        ("parametriser", "p1"),
+        ("simulator", "s1"),
+        ("learner", "l1"),
+        ("cost", "c1"),
+    ]
     assert pm.get("learner", "l1").description == "mine"
     assert pm.get("cost", "c1").description.startswith("``cost = alpha")  # first docstring line
     assert isinstance(pm.create("simulator", "s1", {"max_steps": 5}), ToySimulator)
-
-
 
 
 # -- the hook specifications, the kinds table and the docs agree (datasette's meta tests) --------
@@ -185,8 +202,11 @@ def test_every_kind_is_documented_with_its_interface_and_hook():
     assert [k.name for k in KINDS if k.optional] == ["cost", "strategy"]
     assert get_kind("cost").default == "linear"
     assert get_kind("strategy").default == "algorithm1"
-    with pytest.raises(PluginError, match=r"unknown plugin kind 'sampler' \(accepted: "
-                                          r"parametriser, simulator, learner, cost, strategy\)"):
+    with pytest.raises(
+        PluginError,
+        match=r"unknown plugin kind 'sampler' \(accepted: "
+        r"parametriser, simulator, learner, cost, strategy\)",
+    ):
         get_kind("sampler")
 
 
@@ -240,10 +260,22 @@ def test_registry_records_who_registered_each_component():
     register.add("c1", LinearCost)
     register.add("c2", LinearCost, description="second")
     assert [c.to_dict() for c in register.entries] == [
-        {"kind": "cost", "name": "c1", "description": LinearCost.__doc__.strip().splitlines()[0],
-         "plugin": "mine", "distribution": "my-dist", "version": "1.2"},
-        {"kind": "cost", "name": "c2", "description": "second",
-         "plugin": "mine", "distribution": "my-dist", "version": "1.2"},
+        {
+            "kind": "cost",
+            "name": "c1",
+            "description": LinearCost.__doc__.strip().splitlines()[0],
+            "plugin": "mine",
+            "distribution": "my-dist",
+            "version": "1.2",
+        },
+        {
+            "kind": "cost",
+            "name": "c2",
+            "description": "second",
+            "plugin": "mine",
+            "distribution": "my-dist",
+            "version": "1.2",
+        },
     ]
     with pytest.raises(PluginError, match="plugin 'mine' registers a cost with an invalid name"):
         register.add("C 3", LinearCost)
@@ -268,10 +300,14 @@ def _imports(path: pathlib.Path) -> set[str]:
             else:  # from . import x: a submodule, or a name of the package's __init__
                 found.update(a.name if a.name in here else "__init__" for a in node.names)
         elif isinstance(node, (ast.Import, ast.ImportFrom)):
-            names = [node.module] if isinstance(node, ast.ImportFrom) else [
-                a.name for a in node.names]
-            found.update(n.split(".")[2] if n.count(".") >= 2 else "__init__"
-                         for n in names if n and n.startswith("acg_core.plugin"))
+            names = (
+                [node.module] if isinstance(node, ast.ImportFrom) else [a.name for a in node.names]
+            )
+            found.update(
+                n.split(".")[2] if n.count(".") >= 2 else "__init__"
+                for n in names
+                if n and n.startswith("acg_core.plugin")
+            )
     return found - {path.stem}
 
 
@@ -288,15 +324,20 @@ def test_no_import_cycle_in_the_plugin_package():
     for module in graph:
         visit(module, ())
     interfaces = (ROOT / "acg_core" / "interfaces.py").read_text()
-    assert "plugin" not in {n for node in ast.walk(ast.parse(interfaces))
-                            if isinstance(node, ast.ImportFrom)
-                            for n in (node.module or "").split(".")}
+    assert "plugin" not in {
+        n
+        for node in ast.walk(ast.parse(interfaces))
+        if isinstance(node, ast.ImportFrom)
+        for n in (node.module or "").split(".")
+    }
 
 
 def test_reading_a_config_imports_no_heavy_library():
-    code = ("import sys, acg_core.config, acg_core.plugin.kinds; "
-            "print(sorted(m for m in ('numpy', 'gymnasium', 'torch', 'mujoco', 'pybullet', "
-            "'stable_baselines3', 'matplotlib', 'rich', 'typer') if m in sys.modules))")
+    code = (
+        "import sys, acg_core.config, acg_core.plugin.kinds; "
+        "print(sorted(m for m in ('numpy', 'gymnasium', 'torch', 'mujoco', 'pybullet', "
+        "'stable_baselines3', 'matplotlib', 'rich', 'typer') if m in sys.modules))"
+    )
     out = _python(code)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
 
@@ -327,8 +368,9 @@ def test_an_option_the_signature_does_not_take_is_an_option_error_before_the_cal
     assert calls == [], "the factory was called with an option it does not take"
     with pytest.raises(ConfigError) as located:  # what the CLI prints, exiting with 2
         create_component(pm, "cost", "c", {"gamma": 3}, "run.toml")
-    assert str(located.value) == ("run.toml: cost.gamma = 3: unknown option of cost 'c' "
-                                  "(accepted: alpha, beta)")
+    assert str(located.value) == (
+        "run.toml: cost.gamma = 3: unknown option of cost 'c' (accepted: alpha, beta)"
+    )
     assert located.value.exit_code == 2
     assert isinstance(pm.create("cost", "c", {"beta": 2.0}), LinearCost)
     assert calls == [(-1.0, 2.0)]
@@ -349,8 +391,11 @@ def test_a_factory_with_kwargs_gets_every_option_and_checks_them_itself():
     pm = _with_cost(loose)
     pm.create("cost", "c", {"gamma": 3, "delta": [1]})
     assert got == [{"gamma": 3, "delta": [1]}]
-    with pytest.raises(OptionError, match=r"unknown option of plugin 'loose' \(accepted: "
-                                          r"delta, gamma\)"):
+    with pytest.raises(
+        OptionError,
+        match=r"unknown option of plugin 'loose' \(accepted: "
+        r"delta, gamma\)",
+    ):
         pm.create("cost", "c", {"epsilon": 1})
 
 
@@ -376,12 +421,23 @@ def test_signature_edge_cases():
 
 
 # -- the shared number validators ----------------------------------------------------------
-@pytest.mark.parametrize("value,whole,finite", [
-    (1, True, True), (0, True, True), (1.5, False, True), (1.0, False, True),
-    (True, False, False), (False, False, False), (math.nan, False, False),
-    (math.inf, False, False), (-math.inf, False, False), ("1", False, False),
-    (None, False, False), ([1], False, False),
-])
+@pytest.mark.parametrize(
+    "value,whole,finite",
+    [
+        (1, True, True),
+        (0, True, True),
+        (1.5, False, True),
+        (1.0, False, True),
+        (True, False, False),
+        (False, False, False),
+        (math.nan, False, False),
+        (math.inf, False, False),
+        (-math.inf, False, False),
+        ("1", False, False),
+        (None, False, False),
+        ([1], False, False),
+    ],
+)
 def test_number_predicates(value, whole, finite):
     assert validate.is_integer(value) is whole
     assert validate.is_finite_number(value) is finite
@@ -404,7 +460,10 @@ def test_number_validators_raise_option_errors_naming_key_value_and_accepted():
         with pytest.raises(OptionError) as info:
             call()
         assert (info.value.key, info.value.detail, info.value.accepted) == (
-            "n", message, "an integer")
+            "n",
+            message,
+            "an integer",
+        )
 
 
 # -- a fifth kind needs a record, a hook specification and an interface ---------------------
@@ -490,11 +549,13 @@ def test_a_new_kind_needs_only_a_record_a_hookspec_and_an_interface():
     assert out["default"] == "uniform" and out["cost"] == "linear"
     assert out["recorded"] == {"name": "uniform"}
     assert ["sampler", "uniform"] in out["listed"] and out["built"] == "ToyLearner"
-    assert out["unknown_option"] == ("t.toml: sampler.bogus = 1: unknown option of sampler "
-                                     "'uniform' (accepted: patience)")
+    assert out["unknown_option"] == (
+        "t.toml: sampler.bogus = 1: unknown option of sampler 'uniform' (accepted: patience)"
+    )
     assert "returned object, which does not implement Sampler" in out["wrong_type"]
-    assert out["unknown_table"].endswith("(accepted: run, space, search, parametriser, "
-                                         "simulator, learner, cost, strategy, sampler)")
+    assert out["unknown_table"].endswith(
+        "(accepted: run, space, search, parametriser, simulator, learner, cost, strategy, sampler)"
+    )
     assert out["cli_list"] == out["listed"]
     code, text = out["cli_check"]
     assert code == 0 and "no contract checks for a sampler" in text, text

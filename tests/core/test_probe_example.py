@@ -15,16 +15,20 @@ TOY = ROOT / "examples" / "toy.toml"
 
 
 def _probe(*args: str) -> tuple[int, list[dict], str]:
-    proc = subprocess.run([sys.executable, str(SCRIPT), str(TOY), *args],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), str(TOY), *args], capture_output=True, text=True, timeout=120
+    )
     return proc.returncode, [json.loads(line) for line in proc.stdout.splitlines()], proc.stderr
 
 
 def test_probe_from_the_initial_task(tmp_path):
     rc, lines, _ = _probe("--seed", "3", "--out", str(tmp_path), "1-1", "2-2")
     assert rc == 0
-    assert [(row["task"], row["prior"]) for row in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
-                                                         ("2-2", "0-0")]
+    assert [(row["task"], row["prior"]) for row in lines] == [
+        ("0-0", "scratch"),
+        ("1-1", "0-0"),
+        ("2-2", "0-0"),
+    ]
     first, near, far = lines
     assert first["budget"] == 6000 and near["budget"] == far["budget"] == 3000
     assert near["solved"] and near["timesteps"] < far["timesteps"]
@@ -34,8 +38,11 @@ def test_probe_from_the_initial_task(tmp_path):
 def test_probe_via_an_intermediate_task():
     rc, lines, _ = _probe("--via", "1-1", "2-2")
     assert rc == 0
-    assert [(row["task"], row["prior"]) for row in lines] == [("0-0", "scratch"), ("1-1", "0-0"),
-                                                         ("2-2", "1-1")]
+    assert [(row["task"], row["prior"]) for row in lines] == [
+        ("0-0", "scratch"),
+        ("1-1", "0-0"),
+        ("2-2", "1-1"),
+    ]
     _, direct, _ = _probe("2-2")
     # one unit from 1-1 is cheaper than two units from 0-0 (T = 200 + 1000 d^2 in toy.toml)
     assert lines[2]["timesteps"] < direct[1]["timesteps"]
@@ -54,8 +61,12 @@ def test_continue_a_stored_direct_attempt_past_its_budget(tmp_path):
     where it would have been solved (4-4 from 0-0: d² = 32 -> 32,200, seen at the next
     evaluation, every 100 timesteps)."""
     run = tmp_path / "run"
-    done = subprocess.run([sys.executable, "-m", "acg_core.cli", "plan", str(TOY), "--out", str(run)],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "acg_core.cli", "plan", str(TOY), "--out", str(run)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     rc, lines, _ = _probe("4-4", "--continue", str(run), "--budget", "40000")
     assert rc == 0 and len(lines) == 1

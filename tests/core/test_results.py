@@ -16,8 +16,9 @@ from acg_core.results import (
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-COMMITTED = sorted(p for p in (ROOT / "docs" / "results").rglob("*.json")
-                   if p.name != "report.json")  # report.json is the report's own output
+COMMITTED = sorted(
+    p for p in (ROOT / "docs" / "results").rglob("*.json") if p.name != "report.json"
+)  # report.json is the report's own output
 
 
 def test_there_are_committed_results() -> None:
@@ -44,7 +45,8 @@ def test_toy_run_round_trips(tmp_path: Path, toy_manager) -> None:
     assert plan == json.loads(text)
     direct = run_toy(data, tmp_path, toy_manager, method="direct")
     assert BaselineResult.from_json(direct).to_json() == json.loads(
-        (tmp_path / "direct.json").read_text())
+        (tmp_path / "direct.json").read_text()
+    )
 
 
 def test_summary_of_a_stuck_plan_has_no_target_timesteps() -> None:

@@ -46,8 +46,15 @@ def test_resume_redoes_no_finished_attempt(tmp_path, toy_manager):
         assert db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0] == 7  # committed
 
     started = []
-    resumed = run_toy(_config(), tmp_path / "run", toy_manager, resume=True,
-                      listeners=[lambda e: isinstance(e, AttemptStarted) and started.append((e.iteration, e.task.label))])
+    resumed = run_toy(
+        _config(),
+        tmp_path / "run",
+        toy_manager,
+        resume=True,
+        listeners=[
+            lambda e: isinstance(e, AttemptStarted) and started.append((e.iteration, e.task.label))
+        ],
+    )
     assert resumed["execution"]["reused_attempts"] == 7
     assert len(started) == total - 7
     assert not set(started) & set(finished)  # no finished attempt redone
@@ -67,7 +74,9 @@ def test_store_refuses_rerun_and_other_config_and_keeps_what_it_has(tmp_path, to
     assert db.read_bytes() == before
     # resuming a finished run reproduces it from the store alone
     again = run_toy(_config(), tmp_path, toy_manager, resume=True)
-    assert again["execution"]["reused_attempts"] == 1 + sum(len(i["attempts"]) for i in again["iterations"])
+    assert again["execution"]["reused_attempts"] == 1 + sum(
+        len(i["attempts"]) for i in again["iterations"]
+    )
 
 
 def test_two_workers_give_the_same_curriculum(tmp_path, toy_manager):
@@ -82,8 +91,13 @@ def test_two_workers_give_the_same_curriculum(tmp_path, toy_manager):
 
 def test_parallel_attempts_are_cancelled_when_the_target_is_solved(tmp_path, toy_manager):
     # the target (d=1: 1200 timesteps) is solved while the others, unsolvable, still run
-    cfg = toy_config({"x": 0}, {"x": 1}, n=5, budget=3000,
-                     learner={"unsolvable": ["0.25", "0.5", "0.75"], "seconds_per_eval": 0.02})
+    cfg = toy_config(
+        {"x": 0},
+        {"x": 1},
+        n=5,
+        budget=3000,
+        learner={"unsolvable": ["0.25", "0.5", "0.75"], "seconds_per_eval": 0.02},
+    )
     serial = run_toy(cfg, tmp_path / "one", toy_manager, workers=1)
     parallel = run_toy(cfg, tmp_path / "two", toy_manager, workers=2)
     assert labels(parallel) == labels(serial) == ["0", "1"]
@@ -91,6 +105,7 @@ def test_parallel_attempts_are_cancelled_when_the_target_is_solved(tmp_path, toy
     assert serial["execution"]["speculative_timesteps"] == 0
     assert 0 < parallel["execution"]["speculative_timesteps"] < 3000
     with sqlite3.connect(tmp_path / "two" / "run.sqlite") as db:
-        rows = db.execute("SELECT label, cancelled, speculative, timesteps FROM attempts "
-                          "WHERE speculative = 1").fetchall()
+        rows = db.execute(
+            "SELECT label, cancelled, speculative, timesteps FROM attempts WHERE speculative = 1"
+        ).fetchall()
     assert rows and all(cancelled == 1 and t < 3000 for _, cancelled, _, t in rows)

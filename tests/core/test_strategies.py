@@ -7,12 +7,12 @@ import types
 from typing import Any
 
 import pytest
+from acg_strategies import Algorithm1, Frontier
 
 from acg_core.interfaces import Strategy
 from acg_core.plugin import Registry, impl
 from acg_core.task import Dimension, TaskSpace
 from acg_core.testing import StrategyContract, check_strategy
-from acg_strategies import Algorithm1, Frontier
 
 from .helpers import labels, run_toy, toy_config
 
@@ -38,7 +38,8 @@ def test_frontier_attempts_the_target_and_one_step_towards_it() -> None:
     assert [t.label for t in Frontier().select(remaining, prior, SPACE)] == ["4-4", "3-4"]
     two = [t.label for t in Frontier(steps=2).select(remaining, SPACE.initial, SPACE)]
     assert two[0] == "4-4" and sorted(two[1:]) == sorted(
-        f"{x}-{y}" for x in range(3) for y in range(3) if (x, y) != (0, 0))
+        f"{x}-{y}" for x in range(3) for y in range(3) if (x, y) != (0, 0)
+    )
 
 
 def test_frontier_refuses_a_bad_step() -> None:
@@ -63,10 +64,12 @@ def test_a_strategy_that_forgets_the_target_fails_its_contract() -> None:
         check_strategy(Forgetful())
 
 
-def test_frontier_is_not_algorithm1_and_says_what_it_gives_up(tmp_path: Any,
-                                                              toy_manager: Any) -> None:
-    data = toy_config({"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000,
-                      run={"initial_budget": 20_000})
+def test_frontier_is_not_algorithm1_and_says_what_it_gives_up(
+    tmp_path: Any, toy_manager: Any
+) -> None:
+    data = toy_config(
+        {"x": 0.0, "y": 0.0}, {"x": 4.0, "y": 4.0}, n=5, budget=3000, run={"initial_budget": 20_000}
+    )
     paper = run_toy(data, tmp_path / "a1", toy_manager)
     frontier = run_toy({**data, "strategy": {"name": "frontier"}}, tmp_path / "fr", toy_manager)
     assert paper["status"] == frontier["status"] == "solved"

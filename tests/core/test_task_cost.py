@@ -13,8 +13,9 @@ from acg_core.task import Dimension, Task, TaskSpace
 
 
 def paper_space() -> TaskSpace:
-    return TaskSpace([Dimension.linspace("length1", 0.3, 1.1, 5),
-                      Dimension.linspace("length2", 0.3, 1.1, 5)])
+    return TaskSpace(
+        [Dimension.linspace("length1", 0.3, 1.1, 5), Dimension.linspace("length2", 0.3, 1.1, 5)]
+    )
 
 
 def test_paper_grid_labels_and_order():
@@ -43,9 +44,9 @@ def test_between_and_distance():
     assert space.between(space.by_label("1.1-0.7"), c, t)
     assert space.between(c, c, t) and space.between(t, c, t)
     assert not space.between(space.by_label("0.7-1.1"), c, t)  # length1 < 0.9
-    assert space.distance(space.initial, t) == pytest.approx((2 * 0.8 ** 2) ** 0.5)
+    assert space.distance(space.initial, t) == pytest.approx((2 * 0.8**2) ** 0.5)
     norm = TaskSpace(space.dimensions, distance="normalised")
-    assert norm.distance(norm.initial, norm.target) == pytest.approx(2 ** 0.5)
+    assert norm.distance(norm.initial, norm.target) == pytest.approx(2**0.5)
 
 
 def test_space_round_trips_through_pickle():
@@ -62,14 +63,24 @@ def test_space_rejects_bad_input():
 
 
 def _attempt(space: TaskSpace, label: str, timesteps: int, budget: int = 20000) -> Attempt:
-    return Attempt(method="plan", iteration=1, task=space.by_label(label), prior=space.initial,
-                   budget=budget, seed=0, solved=True, timesteps=timesteps)
+    return Attempt(
+        method="plan",
+        iteration=1,
+        task=space.by_label(label),
+        prior=space.initial,
+        budget=budget,
+        seed=0,
+        solved=True,
+        timesteps=timesteps,
+    )
 
 
 def test_default_cost_prefers_more_budget_used_among_equally_distant():
     space, cost = paper_space(), LinearCost()
     a, b = _attempt(space, "0.9-0.3", 4000), _attempt(space, "0.3-0.9", 16000)
-    assert space.distance(a.task, space.target) == pytest.approx(space.distance(b.task, space.target))
+    assert space.distance(a.task, space.target) == pytest.approx(
+        space.distance(b.task, space.target)
+    )
     ca = cost.cost(a, a.task, space.target, space)
     cb = cost.cost(b, b.task, space.target, space)
     assert cb < ca  # the task that took more of the budget "teaches more"
@@ -78,7 +89,9 @@ def test_default_cost_prefers_more_budget_used_among_equally_distant():
 def test_default_cost_prefers_nearer_target_among_equal_timesteps():
     space, cost = paper_space(), LinearCost()
     near, far = _attempt(space, "0.9-0.9", 8000), _attempt(space, "0.5-0.5", 8000)
-    assert cost.cost(near, near.task, space.target, space) < cost.cost(far, far.task, space.target, space)
+    assert cost.cost(near, near.task, space.target, space) < cost.cost(
+        far, far.task, space.target, space
+    )
 
 
 def test_cost_formula_and_options():
@@ -86,6 +99,7 @@ def test_cost_formula_and_options():
     a = _attempt(space, "0.9-0.3", 5000)
     dist = space.distance(a.task, space.target) / space.distance(space.initial, space.target)
     assert LinearCost(alpha=2.0, beta=3.0).cost(a, a.task, space.target, space) == pytest.approx(
-        2.0 * 5000 / 20000 + 3.0 * dist)
+        2.0 * 5000 / 20000 + 3.0 * dist
+    )
     with pytest.raises(OptionError, match="alpha"):
         LinearCost(alpha="big")  # type: ignore[arg-type]

@@ -73,8 +73,9 @@ def test_stuck_names_the_difficult_tasks(tmp_path, toy_manager):
 
 def test_budget_growth_retries_a_stuck_iteration(tmp_path, toy_manager):
     # B = 1000 solves nothing; x1.5 -> 1500 solves the unit steps
-    cfg = toy_config({"x": 0}, {"x": 3}, n=4, budget=1000,
-                     run={"budget_growth": 1.5, "max_budget": 1500})
+    cfg = toy_config(
+        {"x": 0}, {"x": 3}, n=4, budget=1000, run={"budget_growth": 1.5, "max_budget": 1500}
+    )
     r = run_toy(cfg, tmp_path, toy_manager)
     assert r["status"] == "solved"
     assert labels(r) == ["0", "1", "2", "3"]
@@ -101,8 +102,9 @@ def test_pruning_of_tasks_not_between(tmp_path, toy_manager):
     r = run_toy(toy_config({"x": 0, "y": 0}, {"x": 2, "y": 1}), tmp_path, toy_manager)
     it1 = r["iterations"][0]
     costs = {a["label"]: a["cost"] for a in it1["attempts"] if a["solved"]}
-    assert costs == pytest.approx({"0-0.5": 0.5886, "1-0": -0.1675, "0-1": 0.0944,
-                                   "1-0.5": -0.5}, abs=1e-3)
+    assert costs == pytest.approx(
+        {"0-0.5": 0.5886, "1-0": -0.1675, "0-1": 0.0944, "1-0.5": -0.5}, abs=1e-3
+    )
     assert it1["chosen_label"] == "1-0.5"
     assert it1["pruned"] == [{"x": 2.0, "y": 0.0}]
     # iteration 2 from 1-0.5: the target at d=sqrt(1.25) needs 1450 -> solved at 1500 = B
@@ -113,8 +115,9 @@ def test_pruning_of_tasks_not_between(tmp_path, toy_manager):
 def test_three_dimensional_space_breaks_ties_by_space_order(tmp_path, toy_manager):
     # x, y, z in {0, 1}, B = 1500: unit steps 1200 (solved), diagonals 2200 (not).
     # Equal costs -> the first task in the space's order (x slowest) is chosen.
-    r = run_toy(toy_config({"x": 0, "y": 0, "z": 0}, {"x": 1, "y": 1, "z": 1}, n=2),
-                tmp_path, toy_manager)
+    r = run_toy(
+        toy_config({"x": 0, "y": 0, "z": 0}, {"x": 1, "y": 1, "z": 1}, n=2), tmp_path, toy_manager
+    )
     assert labels(r) == ["0-0-0", "0-0-1", "0-1-1", "1-1-1"]
     it1, it2, it3 = r["iterations"]
     assert {k for k, (s, _) in attempts(it1).items() if s} == {"0-0-1", "0-1-0", "1-0-0"}
@@ -140,12 +143,18 @@ def test_baselines(tmp_path, toy_manager):
     s = run_toy(cfg, tmp_path, toy_manager, method="scratch")
     # scratch: 1000 + 1000 * x within 2500 -> 0 and 1 solved, 2 (3000) not
     assert [(t["label"], t["solved"], t["timesteps"]) for t in s["tasks"]] == [
-        ("0", True, 1000), ("1", True, 2000), ("2", False, 2500)]
+        ("0", True, 1000),
+        ("1", True, 2000),
+        ("2", False, 2500),
+    ]
     assert s["status"] == "unsolved"
     d = run_toy(cfg, tmp_path, toy_manager, method="direct")
     # direct: pi_0 from scratch, then 1 (d=1: 1200) and 2 (d=2: 4200 > 1500) from pi_0
     assert [(t["label"], t["solved"], t["timesteps"]) for t in d["tasks"]] == [
-        ("0", True, 1000), ("1", True, 1200), ("2", False, 1500)]
+        ("0", True, 1000),
+        ("1", True, 1200),
+        ("2", False, 1500),
+    ]
     assert json.loads((tmp_path / "direct.json").read_text())["schema"] == "acg.baseline/1"
     # the plan in the same directory shares pi_0 with the direct baseline, and its first
     # iteration is the direct baseline's work (same tasks, prior, budget and seeds): reused

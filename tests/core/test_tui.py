@@ -29,8 +29,16 @@ def text_of(renderable, width=100) -> str:
 
 
 def _attempt(task, solved, timesteps, iteration=1, budget=1000, prior=None):
-    return Attempt(method="plan", iteration=iteration, task=task, prior=prior, budget=budget,
-                   seed=0, solved=solved, timesteps=timesteps)
+    return Attempt(
+        method="plan",
+        iteration=iteration,
+        task=task,
+        prior=prior,
+        budget=budget,
+        seed=0,
+        solved=solved,
+        timesteps=timesteps,
+    )
 
 
 def _events(space: TaskSpace):

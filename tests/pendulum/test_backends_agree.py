@@ -25,8 +25,9 @@ GRID = paper_grid()
 CORNERS = [t for t in GRID if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1")]
 
 
-def _open_loop(backend: str, constants: dict[str, Any], horizon: float,
-               **options: Any) -> np.ndarray:
+def _open_loop(
+    backend: str, constants: dict[str, Any], horizon: float, **options: Any
+) -> np.ndarray:
     """Pole angles after each physics timestep under a fixed sinusoidal cart force."""
     sim = BACKENDS[backend](constants, **options)
     dt = constants["timestep"]
@@ -105,7 +106,8 @@ def _assert_eigenvalues_close(actual: np.ndarray, expected: np.ndarray, rel: flo
 
 @pytest.mark.parametrize("preset", ["roboschool", "gymnasium"])
 def test_linearised_eigenvalues_agree_between_backends_and_with_the_analytic_model(
-        preset: str) -> None:
+    preset: str,
+) -> None:
     for task in GRID:
         c = resolve_constants(preset, **task.params)
         analytic = linearise(c).eigenvalues()
@@ -125,8 +127,9 @@ def test_eigenvalues_see_a_change_of_the_physics() -> None:
     base = resolve_constants("roboschool", length1=0.3, length2=1.1)
     heavier = {**base, "mass_ratio": 0.4}
     with pytest.raises(AssertionError):
-        _assert_eigenvalues_close(_fd_eigenvalues("pybullet", heavier),
-                                  linearise(base).eigenvalues(), rel=0.01)
+        _assert_eigenvalues_close(
+            _fd_eigenvalues("pybullet", heavier), linearise(base).eigenvalues(), rel=0.01
+        )
 
 
 @pytest.mark.parametrize("task", CORNERS[:2], ids=lambda t: t.label)

@@ -58,8 +58,12 @@ def test_lqr_balances_the_hard_variant_up_to_its_target(backend: str) -> None:
     regulator still earns the threshold on its target, its corners and its diagonal, so a
     failed attempt there is the learner's, not an impossible task's."""
     values = (0.3, 0.7, 1.1, 1.5)
-    tasks = [Task.of({"length1": a, "length2": b}) for a in values for b in values
-             if a == b or {a, b} <= {0.3, 1.5}]
+    tasks = [
+        Task.of({"length1": a, "length2": b})
+        for a in values
+        for b in values
+        if a == b or {a, b} <= {0.3, 1.5}
+    ]
     for task in tasks:
         physics = PendulumParametriser(preset="gymnasium").physics(task)
         env = DoubleInvertedPendulumEnv(backend=backend, **physics)

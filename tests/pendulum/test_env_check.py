@@ -44,20 +44,23 @@ def test_both_backends_have_the_same_spaces_and_observation_layout() -> None:
         assert action_space.shape == (1,)
         assert action_space.low[0] == -1 and action_space.high[0] == 1
         q, v = [0.2, 0.1, -0.3], [0.5, -20.0, 0.7]
-        expected = np.array([0.2, np.sin(0.1), np.sin(-0.3), np.cos(0.1), np.cos(-0.3),
-                             0.5, -10.0, 0.7])  # θ̇1 clipped to -10 like gymnasium's
+        expected = np.array(
+            [0.2, np.sin(0.1), np.sin(-0.3), np.cos(0.1), np.cos(-0.3), 0.5, -10.0, 0.7]
+        )  # θ̇1 clipped to -10 like gymnasium's
         for name, env in envs.items():
             env.reset(seed=0)
-            np.testing.assert_allclose(env.unwrapped.set_state(q, v), expected, atol=1e-6,
-                                       err_msg=name)
+            np.testing.assert_allclose(
+                env.unwrapped.set_state(q, v), expected, atol=1e-6, err_msg=name
+            )
     finally:
         for env in envs.values():
             env.close()
 
 
 def test_reward_terms_are_in_info_and_add_up(backend: str) -> None:
-    env = SIMULATORS[backend].make_env(PendulumParametriser(preset="gymnasium")
-                                       .physics(paper_grid()[0]))
+    env = SIMULATORS[backend].make_env(
+        PendulumParametriser(preset="gymnasium").physics(paper_grid()[0])
+    )
     env.reset(seed=4)
     _, reward, _, _, info = env.step(np.array([0.3], dtype=np.float32))
     env.close()

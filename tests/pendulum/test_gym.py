@@ -33,8 +33,14 @@ def test_gym_make_works_without_importing_the_plugin_first() -> None:
 
 @pytest.mark.parametrize("backend_name", ["mujoco", "pybullet"])
 def test_gym_make_takes_the_lengths_backend_and_constants(backend_name: str) -> None:
-    env = gym.make(ENV_ID, length1=0.9, length2=0.3, backend=backend_name, preset="gymnasium",
-                   motor_force=300.0)
+    env = gym.make(
+        ENV_ID,
+        length1=0.9,
+        length2=0.3,
+        backend=backend_name,
+        preset="gymnasium",
+        motor_force=300.0,
+    )
     inner = env.unwrapped
     assert isinstance(inner, acg_pendulum.DoubleInvertedPendulumEnv)
     assert inner.backend_name == backend_name
@@ -46,14 +52,20 @@ def test_gym_make_takes_the_lengths_backend_and_constants(backend_name: str) -> 
     env.close()
 
 
-@pytest.mark.parametrize("kwargs, key", [
-    ({"backend": "ode"}, "backend"),
-    ({"backend": "mujoco", "length1": 0.0}, "length1"),
-    ({"backend": "mujoco", "pole_lenght": 1.0}, "pole_lenght"),
-    ({"backend": "pybullet", "backend_options": {"solver_iterations": -2}}, "solver_iterations"),
-    ({"backend": "mujoco", "backend_options": {"integrator": "verlet"}}, "integrator"),
-    ({"backend": "mujoco", "backend_options": {"solver_iterations": 5}}, "solver_iterations"),
-])
+@pytest.mark.parametrize(
+    "kwargs, key",
+    [
+        ({"backend": "ode"}, "backend"),
+        ({"backend": "mujoco", "length1": 0.0}, "length1"),
+        ({"backend": "mujoco", "pole_lenght": 1.0}, "pole_lenght"),
+        (
+            {"backend": "pybullet", "backend_options": {"solver_iterations": -2}},
+            "solver_iterations",
+        ),
+        ({"backend": "mujoco", "backend_options": {"integrator": "verlet"}}, "integrator"),
+        ({"backend": "mujoco", "backend_options": {"solver_iterations": 5}}, "solver_iterations"),
+    ],
+)
 def test_bad_keyword_arguments_are_option_errors(kwargs: dict, key: str) -> None:
     with pytest.raises(OptionError) as raised:
         gym.make(ENV_ID, **kwargs)
@@ -105,17 +117,20 @@ def test_mujoco_model_is_built_without_files(tmp_path, monkeypatch) -> None:
 
 
 def _render_or_skip(backend: str, **kwargs) -> tuple[np.ndarray, np.ndarray]:
-    env = acg_pendulum.DoubleInvertedPendulumEnv(backend=backend, render_mode="rgb_array",
-                                                 render_width=96, render_height=64, **kwargs)
+    env = acg_pendulum.DoubleInvertedPendulumEnv(
+        backend=backend, render_mode="rgb_array", render_width=96, render_height=64, **kwargs
+    )
     env.reset(seed=0)
     try:
         first = env.render()
     except Exception as exc:  # MuJoCo needs an OpenGL context (EGL/OSMesa) offscreen
         env.close()
         if backend == "mujoco":
-            pytest.skip(f"no offscreen OpenGL for MuJoCo (MUJOCO_GL="
-                        f"{os.environ.get('MUJOCO_GL')!r}; it must be set before mujoco is "
-                        f"first imported): {exc}")
+            pytest.skip(
+                f"no offscreen OpenGL for MuJoCo (MUJOCO_GL="
+                f"{os.environ.get('MUJOCO_GL')!r}; it must be set before mujoco is "
+                f"first imported): {exc}"
+            )
         raise
     env.set_state([0.5, 1.0, -1.0], [0.0, 0.0, 0.0])
     second = env.render()

@@ -17,8 +17,9 @@ import pytest
 from acg_pendulum import resolve_constants
 from acg_pendulum.env import BACKENDS
 
-XML = (Path(gymnasium.__file__).parent / "envs" / "mujoco" / "assets"
-       / "inverted_double_pendulum.xml")
+XML = (
+    Path(gymnasium.__file__).parent / "envs" / "mujoco" / "assets" / "inverted_double_pendulum.xml"
+)
 
 
 @pytest.fixture()

@@ -17,14 +17,14 @@ TASKS = [t for t in paper_grid() if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3",
 def textbook_transverse_inertia(shape: str, mass: float, length: float, radius: float) -> float:
     """About the centre of mass, perpendicular to the pole's axis."""
     if shape == "cylinder":  # solid cylinder: m (L^2/12 + r^2/4)
-        return mass * (length ** 2 / 12 + radius ** 2 / 4)
+        return mass * (length**2 / 12 + radius**2 / 4)
     # capsule: a cylinder of length L and two hemispheres of radius r, mass split by volume;
     # hemisphere about its own centre of mass 83/320 m r^2, moved to the capsule's centre
-    v_cyl, v_sph = math.pi * radius ** 2 * length, 4 / 3 * math.pi * radius ** 3
+    v_cyl, v_sph = math.pi * radius**2 * length, 4 / 3 * math.pi * radius**3
     m_c, m_s = mass * v_cyl / (v_cyl + v_sph), mass * v_sph / (v_cyl + v_sph)
-    cyl = m_c * (length ** 2 / 12 + radius ** 2 / 4)
+    cyl = m_c * (length**2 / 12 + radius**2 / 4)
     d = length / 2 + 3 * radius / 8  # hemisphere's centre of mass from the capsule's centre
-    hemi = 83 / 320 * (m_s / 2) * radius ** 2 + (m_s / 2) * d ** 2
+    hemi = 83 / 320 * (m_s / 2) * radius**2 + (m_s / 2) * d**2
     return cyl + 2 * hemi
 
 
@@ -33,8 +33,9 @@ def _read_back(env: DoubleInvertedPendulumEnv) -> list[tuple[float, float]]:
     sim = env.sim
     if env.backend_name == "mujoco":
         m = sim.model
-        return [(float(m.body(n).mass[0]), float(max(m.body(n).inertia)))
-                for n in ("pole1", "pole2")]
+        return [
+            (float(m.body(n).mass[0]), float(max(m.body(n).inertia))) for n in ("pole1", "pole2")
+        ]
     body, cid = sim.body, sim.client
     out = []
     for link in (1, 2):

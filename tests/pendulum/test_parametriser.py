@@ -28,13 +28,36 @@ def test_default_preset_is_roboschool_and_dimensions_are_the_pole_lengths() -> N
     assert set(p.parameters()) == set(PARAMETERS)
 
 
-@pytest.mark.parametrize("preset, expected", [
-    ("roboschool", {"motor_force": 200.0, "timestep": 0.0165, "frame_skip": 1, "gravity": 9.8,
-                    "damping": 0.0, "velocity_weight1": 0.0, "pole_shape": "cylinder"}),
-    ("gymnasium", {"motor_force": 500.0, "timestep": 0.01, "frame_skip": 5, "gravity": 9.81,
-                   "damping": 0.05, "velocity_weight1": 1e-3, "velocity_weight2": 5e-3,
-                   "pole_shape": "capsule"}),
-])
+@pytest.mark.parametrize(
+    "preset, expected",
+    [
+        (
+            "roboschool",
+            {
+                "motor_force": 200.0,
+                "timestep": 0.0165,
+                "frame_skip": 1,
+                "gravity": 9.8,
+                "damping": 0.0,
+                "velocity_weight1": 0.0,
+                "pole_shape": "cylinder",
+            },
+        ),
+        (
+            "gymnasium",
+            {
+                "motor_force": 500.0,
+                "timestep": 0.01,
+                "frame_skip": 5,
+                "gravity": 9.81,
+                "damping": 0.05,
+                "velocity_weight1": 1e-3,
+                "velocity_weight2": 5e-3,
+                "pole_shape": "capsule",
+            },
+        ),
+    ],
+)
 def test_presets_hold_the_documented_constants(preset: str, expected: dict) -> None:
     constants = PendulumParametriser(preset=preset).constants
     assert {k: constants[k] for k in expected} == expected
@@ -66,16 +89,19 @@ def test_any_constant_can_be_a_task_dimension() -> None:
     assert (physics["pole_mass"], physics["frame_skip"]) == (4.0, 2)
 
 
-@pytest.mark.parametrize("options, key", [
-    ({"length1": 5.0}, "length1"),
-    ({"pole_mass": -1.0}, "pole_mass"),
-    ({"timestep": 0.5}, "timestep"),
-    ({"frame_skip": 2.5}, "frame_skip"),
-    ({"motor_force": "strong"}, "motor_force"),
-    ({"pole_length": 0.4}, "pole_length"),
-    ({"preset": "roboschool2"}, "preset"),
-    ({"pole_shape": "cube"}, "pole_shape"),
-])
+@pytest.mark.parametrize(
+    "options, key",
+    [
+        ({"length1": 5.0}, "length1"),
+        ({"pole_mass": -1.0}, "pole_mass"),
+        ({"timestep": 0.5}, "timestep"),
+        ({"frame_skip": 2.5}, "frame_skip"),
+        ({"motor_force": "strong"}, "motor_force"),
+        ({"pole_length": 0.4}, "pole_length"),
+        ({"preset": "roboschool2"}, "preset"),
+        ({"pole_shape": "cube"}, "pole_shape"),
+    ],
+)
 def test_bad_options_are_option_errors_naming_the_key(options: dict, key: str) -> None:
     with pytest.raises(OptionError) as raised:
         PendulumParametriser(**options)
@@ -83,11 +109,14 @@ def test_bad_options_are_option_errors_naming_the_key(options: dict, key: str) -
     assert raised.value.accepted  # says what would be accepted
 
 
-@pytest.mark.parametrize("params, key", [
-    ({"length1": 0.3, "length2": 3.5}, "length2"),
-    ({"length1": 0.3, "mass": 1.0}, "mass"),
-    ({"length1": 0.3, "episode_steps": 10.5}, "episode_steps"),
-])
+@pytest.mark.parametrize(
+    "params, key",
+    [
+        ({"length1": 0.3, "length2": 3.5}, "length2"),
+        ({"length1": 0.3, "mass": 1.0}, "mass"),
+        ({"length1": 0.3, "episode_steps": 10.5}, "episode_steps"),
+    ],
+)
 def test_out_of_range_task_values_are_option_errors(params: dict, key: str) -> None:
     p = PendulumParametriser()
     for call in (p.validate, p.physics):
@@ -98,14 +127,17 @@ def test_out_of_range_task_values_are_option_errors(params: dict, key: str) -> N
 
 def test_pole_shape_sets_the_inertia_not_the_mass() -> None:
     task = Task.of({"length1": 0.3, "length2": 0.3})
-    poles = {shape: rods(PendulumParametriser(pole_shape=shape).physics(task))
-             for shape in ("cylinder", "capsule")}
+    poles = {
+        shape: rods(PendulumParametriser(pole_shape=shape).physics(task))
+        for shape in ("cylinder", "capsule")
+    }
     assert poles["cylinder"][0].mass == poles["capsule"][0].mass
     # the caps put mass beyond both ends: more inertia
     assert poles["capsule"][0].inertia_transverse > poles["cylinder"][0].inertia_transverse
     cylinder = poles["cylinder"][0]
     assert cylinder.inertia_transverse == pytest.approx(
-        cylinder.mass * (0.3**2 / 12 + 0.045**2 / 4))
+        cylinder.mass * (0.3**2 / 12 + 0.045**2 / 4)
+    )
 
 
 def test_valid_ranges_are_declared_and_contain_both_presets() -> None:
@@ -127,11 +159,14 @@ def test_components_pickle_and_compare() -> None:
         assert vars(clone) == vars(sim)
 
 
-@pytest.mark.parametrize("factory, options, key", [
-    (MujocoSimulator, {"integrator": "leapfrog"}, "integrator"),
-    (PybulletSimulator, {"solver_iterations": 0}, "solver_iterations"),
-    (PybulletSimulator, {"solver_iterations": True}, "solver_iterations"),
-])
+@pytest.mark.parametrize(
+    "factory, options, key",
+    [
+        (MujocoSimulator, {"integrator": "leapfrog"}, "integrator"),
+        (PybulletSimulator, {"solver_iterations": 0}, "solver_iterations"),
+        (PybulletSimulator, {"solver_iterations": True}, "solver_iterations"),
+    ],
+)
 def test_bad_simulator_options_are_option_errors(factory, options: dict, key: str) -> None:
     with pytest.raises(OptionError) as raised:
         factory(**options)
@@ -140,11 +175,13 @@ def test_bad_simulator_options_are_option_errors(factory, options: dict, key: st
 
 def test_registered_through_the_acg_entry_point_group() -> None:
     pm = PluginManager(autoload=True, block=())
-    assert isinstance(pm.create("parametriser", "pendulum", {"preset": "gymnasium"}),
-                      PendulumParametriser)
+    assert isinstance(
+        pm.create("parametriser", "pendulum", {"preset": "gymnasium"}), PendulumParametriser
+    )
     assert isinstance(pm.create("simulator", "mujoco", {}), MujocoSimulator)
-    assert isinstance(pm.create("simulator", "pybullet", {"solver_iterations": 20}),
-                      PybulletSimulator)
+    assert isinstance(
+        pm.create("simulator", "pybullet", {"solver_iterations": 20}), PybulletSimulator
+    )
     assert pm.get("simulator", "pybullet").plugin == "pendulum"
     with pytest.raises(OptionError):
         pm.create("parametriser", "pendulum", {"pole_lenght": 1.0})

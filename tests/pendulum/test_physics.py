@@ -12,8 +12,9 @@ from acg_pendulum.constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION
 
 GRID = paper_grid()
 #: the corners and the centre of the grid, for the slower checks
-CORNERS = tuple(t for t in GRID
-                if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1", "0.7-0.7"))
+CORNERS = tuple(
+    t for t in GRID if t.label in ("0.3-0.3", "0.3-1.1", "1.1-0.3", "1.1-1.1", "0.7-0.7")
+)
 
 
 def _env(backend: str, task, preset: str = "roboschool", **extra) -> DoubleInvertedPendulumEnv:
@@ -62,8 +63,10 @@ def test_tip_follows_the_forward_kinematics(backend: str, task) -> None:
     for _ in range(5):
         x, t1, t2 = rng.uniform(-0.8, 0.8), rng.uniform(-2, 2), rng.uniform(-2, 2)
         env.set_state([x, t1, t2], [0.0, 0.0, 0.0])
-        expected = (x + l1 * np.sin(t1) + l2 * np.sin(t1 + t2),
-                    l1 * np.cos(t1) + l2 * np.cos(t1 + t2))
+        expected = (
+            x + l1 * np.sin(t1) + l2 * np.sin(t1 + t2),
+            l1 * np.cos(t1) + l2 * np.cos(t1 + t2),
+        )
         assert env.sim.tip() == pytest.approx(expected, abs=1e-6)
     env.close()
 
@@ -84,8 +87,9 @@ def test_at_rest_upright_reward_and_termination_are_the_same_on_every_task(backe
 
 
 @pytest.mark.parametrize("fraction, ends", [(0.84, False), (0.83, True)])
-def test_termination_is_at_the_same_fraction_of_the_height(backend: str, fraction: float,
-                                                           ends: bool) -> None:
+def test_termination_is_at_the_same_fraction_of_the_height(
+    backend: str, fraction: float, ends: bool
+) -> None:
     """Gymnasium ends at ``y ≤ 1`` for a 1.2 m pendulum: here at 5/6 of ``L1 + L2``."""
     assert pytest.approx(5 / 6) == TERMINATION_HEIGHT / REFERENCE_HEIGHT
     for task in CORNERS:

@@ -42,10 +42,20 @@ name = "linear"
 """
 
 
-def write_config(folder: Path, *, seed: int = 0, seconds: float = 0.0, initial: str = "{ x = 0.0, y = 0.0 }",
-                 target: str = "{ x = 2.0, y = 2.0 }", n: int = 3, name: str = "toy.toml") -> Path:
+def write_config(
+    folder: Path,
+    *,
+    seed: int = 0,
+    seconds: float = 0.0,
+    initial: str = "{ x = 0.0, y = 0.0 }",
+    target: str = "{ x = 2.0, y = 2.0 }",
+    n: int = 3,
+    name: str = "toy.toml",
+) -> Path:
     path = folder / name
-    path.write_text(TOY_STUDY.format(seed=seed, seconds=seconds, initial=initial, target=target, n=n))
+    path.write_text(
+        TOY_STUDY.format(seed=seed, seconds=seconds, initial=initial, target=target, n=n)
+    )
     return path
 
 

@@ -23,8 +23,12 @@ from .helpers import stored_keys, write_config
 
 def _outcomes(record):
     """study.json without wall times (they differ between sessions)."""
-    return {r["seed"]: {m: {k: v for k, v in s.items() if k != "wall_seconds"} for m, s in r["methods"].items()}
-            for r in record["runs"]}
+    return {
+        r["seed"]: {
+            m: {k: v for k, v in s.items() if k != "wall_seconds"} for m, s in r["methods"].items()
+        }
+        for r in record["runs"]
+    }
 
 
 def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
@@ -49,11 +53,13 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     # runs are made method by method (RUN_ORDER), every seed's plan first: the finished ones
     # form a prefix, then the interrupted one, then the pending ones
     order = [(method, run["seed"]) for method in RUN_ORDER for run in record["runs"]]
-    states = [next(r for r in record["runs"] if r["seed"] == seed)["methods"][method]["status"]
-              for method, seed in order]
+    states = [
+        next(r for r in record["runs"] if r["seed"] == seed)["methods"][method]["status"]
+        for method, seed in order
+    ]
     cut = states.index("interrupted")
     assert all(s in ("solved", "unsolved", "stuck") for s in states[:cut]), states
-    assert all(s == "pending" for s in states[cut + 1:]), states
+    assert all(s == "pending" for s in states[cut + 1 :]), states
     assert order[0] == ("plan", 0) and states[0] == "solved"
     before = stored_keys(out)
     assert copied  # the direct baselines are Algorithm 1's first iterations (same seeds)
@@ -62,9 +68,14 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     # an interrupted study can be reported: what is not finished is excluded and said so
     method, seed = order[cut]
     partial = build_report(out, tmp_path / "partial")
-    assert any(f"seed {seed}: {method} has no finished result" in n for n in partial.notes), partial.notes
-    row = next(r for r in json.loads((tmp_path / "partial" / "report.json").read_text())["methods"]
-               if r["method"] == method)
+    assert any(f"seed {seed}: {method} has no finished result" in n for n in partial.notes), (
+        partial.notes
+    )
+    row = next(
+        r
+        for r in json.loads((tmp_path / "partial" / "report.json").read_text())["methods"]
+        if r["method"] == method
+    )
     assert seed in row["not_finished"]
     assert stored_keys(out) == before  # reporting changed nothing
 
@@ -76,10 +87,17 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
 
     def keys_started(event):
         if isinstance(event, AttemptStarted):
-            started.append(attempt_key(event.method, event.iteration, event.task, event.prior, event.budget,
-                                       event.seed))
+            started.append(
+                attempt_key(
+                    event.method, event.iteration, event.task, event.prior, event.budget, event.seed
+                )
+            )
 
-    resumed = Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[keys_started]).run().to_json()
+    resumed = (
+        Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[keys_started])
+        .run()
+        .to_json()
+    )
     assert resumed["status"] == "complete"
     assert not set(started) & set(before)  # no finished attempt redone
     after = stored_keys(out)
@@ -89,7 +107,11 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
 
     # resuming a finished study runs nothing; more seeds extend it
     started.clear()
-    again = Study(cfg, 3, out, resume=True, manager=toy_manager, listeners=[keys_started]).run().to_json()
+    again = (
+        Study(cfg, 3, out, resume=True, manager=toy_manager, listeners=[keys_started])
+        .run()
+        .to_json()
+    )
     assert again["seeds"] == [0, 1, 2] and {k: stored_keys(out)[k] for k in after} == after
     assert started and not set(started) & set(after)
 
@@ -109,7 +131,18 @@ def test_subprocess_sigint_then_resume(tmp_path, signum, code):
     resumes with --resume."""
     cfg = write_config(tmp_path, seconds=0.003)
     out = tmp_path / "study"
-    cmd = [sys.executable, "-m", "acg_core.cli", "study", str(cfg), "--seeds", "1", "--out", str(out), "--plain"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "acg_core.cli",
+        "study",
+        str(cfg),
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        "--plain",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     seen = 0

@@ -28,7 +28,9 @@ def study_dir(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("study")
     cfg = write_config(folder)
     out = folder / "out"
-    res = runner.invoke(app, ["study", str(cfg), "--seeds", str(SEEDS), "--out", str(out), "--plain"])
+    res = runner.invoke(
+        app, ["study", str(cfg), "--seeds", str(SEEDS), "--out", str(out), "--plain"]
+    )
     assert res.exit_code == 0, res.output
     assert "method started" in res.output and "seed=1 method=direct" in res.output
     assert f"wrote {out / 'study.json'}" in res.output
@@ -37,9 +39,14 @@ def study_dir(tmp_path_factory) -> Path:
 
 def expected_from_store(run_dir: Path) -> dict[str, dict]:
     """Target, path and search timesteps of each method, from the SQLite file itself."""
+
     def one(method: str, params: str):
-        rows = store_rows(run_dir, "SELECT solved, timesteps FROM attempts WHERE method = ? AND params = ? "
-                          "AND speculative = 0", (method, params))
+        rows = store_rows(
+            run_dir,
+            "SELECT solved, timesteps FROM attempts WHERE method = ? AND params = ? "
+            "AND speculative = 0",
+            (method, params),
+        )
         assert len(rows) == 1
         return bool(rows[0][0]), rows[0][1]
 
@@ -50,16 +57,30 @@ def expected_from_store(run_dir: Path) -> dict[str, dict]:
     ok, t = one("direct", TARGET)
     out["direct"] = {"target": t if ok else None, "path": t0 + t if ok else None}
     plan = stored_result(run_dir, "plan")
-    chosen = [(it["iteration"], it["chosen_label"]) for it in plan["iterations"] if it["chosen_label"]]
-    steps = {(i, label): t for i, label, t in store_rows(
-        run_dir, "SELECT iteration, label, timesteps FROM attempts WHERE method = 'plan' AND speculative = 0")}
-    search = store_rows(run_dir, "SELECT SUM(timesteps) FROM attempts WHERE method IN ('initial', 'plan') "
-                        "AND speculative = 0")[0][0]
+    chosen = [
+        (it["iteration"], it["chosen_label"]) for it in plan["iterations"] if it["chosen_label"]
+    ]
+    steps = {
+        (i, label): t
+        for i, label, t in store_rows(
+            run_dir,
+            "SELECT iteration, label, timesteps FROM attempts "
+            "WHERE method = 'plan' AND speculative = 0",
+        )
+    }
+    search = store_rows(
+        run_dir,
+        "SELECT SUM(timesteps) FROM attempts WHERE method IN ('initial', 'plan') "
+        "AND speculative = 0",
+    )[0][0]
     solved = plan["status"] == "solved"
     path = t0 + sum(steps[c] for c in chosen)
     assert path == plan["totals"]["path_timesteps"] and search == plan["totals"]["search_timesteps"]
-    out["plan"] = {"target": steps[chosen[-1]] if solved else None, "path": path if solved else None,
-                   "search": search if solved else None}
+    out["plan"] = {
+        "target": steps[chosen[-1]] if solved else None,
+        "path": path if solved else None,
+        "search": search if solved else None,
+    }
     return out
 
 
@@ -80,7 +101,9 @@ def test_study_writes_one_run_directory_per_seed_and_study_json(study_dir):
             assert run["methods"][m]["target_timesteps"] == expected[m]["target"]
             assert run["methods"][m]["path_timesteps"] == expected[m]["path"]
         # π₀ is shared by direct and plan: one attempt of the method "initial"
-        assert store_rows(run_dir, "SELECT COUNT(*) FROM attempts WHERE method = 'initial'")[0][0] == 1
+        assert (
+            store_rows(run_dir, "SELECT COUNT(*) FROM attempts WHERE method = 'initial'")[0][0] == 1
+        )
 
 
 def test_report_writes_every_figure_and_table(study_dir):
@@ -88,8 +111,15 @@ def test_report_writes_every_figure_and_table(study_dir):
     assert res.exit_code == 0, res.output
     assert "curriculum (Algorithm 1): target solved" in res.output
     out = study_dir / "report"
-    names = {"heatmap_scratch.png", "heatmap_direct.png", "curves_target.png", "methods.csv", "seeds.csv",
-             "paired.csv", "report.json"}
+    names = {
+        "heatmap_scratch.png",
+        "heatmap_direct.png",
+        "curves_target.png",
+        "methods.csv",
+        "seeds.csv",
+        "paired.csv",
+        "report.json",
+    }
     for s in range(SEEDS):
         plan = stored_result(study_dir / f"seed-{s}", "plan")
         names |= {f"iteration_seed{s}_{it['iteration']}.png" for it in plan["iterations"]}
@@ -114,11 +144,16 @@ def test_table_numbers_equal_the_stores(study_dir):
         assert row["path_timesteps"] == ("" if want["path"] is None else str(want["path"]))
         # compute: the wall seconds of the attempts the method trained itself (pi_0 with the plan)
         methods = {"plan": ("initial", "plan")}.get(row["method"], (row["method"],))
-        trained = store_rows(study_dir / f"seed-{row['seed']}",
-                             f"SELECT SUM(wall_seconds) FROM attempts WHERE method IN "
-                             f"({','.join('?' * len(methods))}) AND speculative = 0 AND "
-                             "info NOT LIKE '%same_as%'",
-                             methods)[0][0] or 0.0
+        trained = (
+            store_rows(
+                study_dir / f"seed-{row['seed']}",
+                f"SELECT SUM(wall_seconds) FROM attempts WHERE method IN "
+                f"({','.join('?' * len(methods))}) AND speculative = 0 AND "
+                "info NOT LIKE '%same_as%'",
+                methods,
+            )[0][0]
+            or 0.0
+        )
         assert float(row["attempt_seconds"]) == pytest.approx(trained, abs=2e-3)
     report = json.loads((out / "report.json").read_text())
     methods_csv = {r["method"]: r for r in csv.DictReader((out / "methods.csv").open())}
@@ -137,34 +172,63 @@ def test_table_numbers_equal_the_stores(study_dir):
                 assert row[measure]["mean"] is None and methods_csv[m][f"{key}_mean"] == ""
                 continue
             assert row[measure]["mean"] == pytest.approx(statistics.mean(solved))
-            assert float(methods_csv[m][f"{key}_mean"]) == pytest.approx(statistics.mean(solved), rel=1e-5)
+            assert float(methods_csv[m][f"{key}_mean"]) == pytest.approx(
+                statistics.mean(solved), rel=1e-5
+            )
             if len(solved) >= 2:
-                half = stats.t.ppf(0.975, len(solved) - 1) * statistics.stdev(solved) / len(solved) ** 0.5
+                half = (
+                    stats.t.ppf(0.975, len(solved) - 1)
+                    * statistics.stdev(solved)
+                    / len(solved) ** 0.5
+                )
                 assert row[measure]["ci_low"] == pytest.approx(statistics.mean(solved) - half)
                 assert row[measure]["ci_high"] == pytest.approx(statistics.mean(solved) + half)
-        assert row["target_solved"] == sum(expected[s][m]["target"] is not None for s in range(SEEDS))
+        assert row["target_solved"] == sum(
+            expected[s][m]["target"] is not None for s in range(SEEDS)
+        )
     assert unsolved_seen  # the toy study has unsolved targets: the honest path is exercised
     plan = next(r for r in report["methods"] if r["method"] == "plan")
     assert {int(s): v for s, v in plan["search_timesteps"]["per_seed"].items()} == {
-        s: expected[s]["plan"]["search"] for s in range(SEEDS)}
+        s: expected[s]["plan"]["search"] for s in range(SEEDS)
+    }
     for pair in report["paired"]:
         a, b, key = pair["a"], pair["b"], pair["measure"].split("_")[0]
-        want = {s: (expected[s][a][key] - expected[s][b][key])
-                if expected[s][a][key] is not None and expected[s][b][key] is not None else None
-                for s in range(SEEDS)}
+        want = {
+            s: (expected[s][a][key] - expected[s][b][key])
+            if expected[s][a][key] is not None and expected[s][b][key] is not None
+            else None
+            for s in range(SEEDS)
+        }
         assert {int(s): v for s, v in pair["per_seed"].items()} == want
     paired_csv = list(csv.DictReader((out / "paired.csv").open()))
     assert {(r["comparison"], r["measure"]) for r in paired_csv} == {
-        (f"{a} - {b}", m) for a, b in (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
-        for m in ("target_timesteps", "path_timesteps")}
+        (f"{a} - {b}", m)
+        for a, b in (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
+        for m in ("target_timesteps", "path_timesteps")
+    }
 
 
 def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
-    res = runner.invoke(app, ["report", str(study_dir), "--format", "html", "--out", str(tmp_path / "h"),
-                              "--paper-style-curves"])
+    res = runner.invoke(
+        app,
+        [
+            "report",
+            str(study_dir),
+            "--format",
+            "html",
+            "--out",
+            str(tmp_path / "h"),
+            "--paper-style-curves",
+        ],
+    )
     assert res.exit_code == 0, res.output
-    assert {p.name for p in (tmp_path / "h").iterdir()} == {"report.html", "methods.csv", "seeds.csv",
-                                                           "paired.csv", "report.json"}
+    assert {p.name for p in (tmp_path / "h").iterdir()} == {
+        "report.html",
+        "methods.csv",
+        "seeds.csv",
+        "paired.csv",
+        "report.json",
+    }
     page = (tmp_path / "h" / "report.html").read_text()
     links = re.findall(r"""(?:src|href)\s*=\s*["']([^"']*)""", page, flags=re.I)
     assert links and all(link.startswith("data:") or link.startswith("#") for link in links)
@@ -176,7 +240,9 @@ def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
 
 
 def test_svg_format(study_dir, tmp_path):
-    res = runner.invoke(app, ["report", str(study_dir), "--format", "svg", "--out", str(tmp_path / "s")])
+    res = runner.invoke(
+        app, ["report", str(study_dir), "--format", "svg", "--out", str(tmp_path / "s")]
+    )
     assert res.exit_code == 0, res.output
     svgs = sorted((tmp_path / "s").glob("*.svg"))
     assert {p.stem for p in svgs} >= {"heatmap_scratch", "heatmap_direct", "curves_target"}
@@ -185,7 +251,10 @@ def test_svg_format(study_dir, tmp_path):
 
 def test_report_of_a_single_run_directory_keeps_its_summary(tmp_path):
     cfg = write_config(tmp_path)
-    assert runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "run"), "--plain"]).exit_code == 0
+    assert (
+        runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "run"), "--plain"]).exit_code
+        == 0
+    )
     res = runner.invoke(app, ["report", str(tmp_path / "run")])
     assert res.exit_code == 0, res.output
     assert "plan: solved: 0-0 → 1-1 → 2-2" in res.output and "iteration 1 (prior 0-0" in res.output
@@ -203,8 +272,10 @@ def test_report_reads_a_study_without_policies_and_changes_nothing(study_dir, tm
     shutil.copytree(study_dir, shipped, ignore=shutil.ignore_patterns("policies"))
 
     def tree():
-        return {str(p.relative_to(shipped)): p.read_bytes() if p.is_file() else None
-                for p in shipped.rglob("*")}
+        return {
+            str(p.relative_to(shipped)): p.read_bytes() if p.is_file() else None
+            for p in shipped.rglob("*")
+        }
 
     before = tree()
     res = runner.invoke(app, ["report", str(shipped), "--out", str(tmp_path / "r")])

@@ -35,15 +35,25 @@ def _space() -> TaskSpace:
 def _events():
     space = _space()
     t = space.by_label
-    done = Attempt(method="direct", iteration=1, task=t("1-0"), prior=t("0-0"), budget=1000, seed=0,
-                   solved=True, timesteps=400)
+    done = Attempt(
+        method="direct",
+        iteration=1,
+        task=t("1-0"),
+        prior=t("0-0"),
+        budget=1000,
+        seed=0,
+        solved=True,
+        timesteps=400,
+    )
     return [
         StudyStarted((0, 1), ("scratch", "direct", "plan"), (), 9, 1000, 2000, 2000, 1),
         MethodStarted(0, "scratch", 1, 6),
         MethodFinished(0, "scratch", "solved", 10.0, 18000, 0),
         MethodStarted(0, "direct", 2, 6),
         RunStarted("direct", space, 0, 1000, 1),
-        IterationStarted("direct", 1, t("0-0"), tuple(x for x in space.tasks if x != t("0-0")), 1000),
+        IterationStarted(
+            "direct", 1, t("0-0"), tuple(x for x in space.tasks if x != t("0-0")), 1000
+        ),
         AttemptStarted("direct", 1, t("1-0"), t("0-0"), 1000, 3),
         AttemptFinished(done),
         AttemptStarted("direct", 1, t("2-2"), t("0-0"), 1000, 4),
@@ -60,7 +70,9 @@ def test_study_header_shows_seed_method_iteration_and_time_left():
         state.apply(e)
     state.now = 112.0
     out = text_of(render_study(state))
-    assert "acg study · seed 0 (1/2) · direct transfer · iteration 1 · run 2/6 · elapsed 0:12" in out
+    assert (
+        "acg study · seed 0 (1/2) · direct transfer · iteration 1 · run 2/6 · elapsed 0:12" in out
+    )
     assert "study ends in ~" in out and "(budget bound)" in out  # direct not measured yet
     assert "solved 0:10" in out and "▶ iteration 1" in out  # seed 0's row
     assert "acg direct · iteration 1 · prior 0-0" in out  # the run's own screen below
@@ -90,8 +102,13 @@ def test_plain_study_log_names_method_and_seed():
     lines = stream.getvalue().splitlines()
     assert lines[0].split("] ", 1)[1].startswith("study started") and "seeds=0,1" in lines[0]
     finished = [line for line in lines if "attempt finished" in line]
-    assert finished and "seed=0 method=direct iteration=1 task=1-0 solved timesteps=400" in finished[0]
-    assert any("method finished" in line and "seed=0 method=scratch status=solved" in line for line in lines)
+    assert (
+        finished and "seed=0 method=direct iteration=1 task=1-0 solved timesteps=400" in finished[0]
+    )
+    assert any(
+        "method finished" in line and "seed=0 method=scratch status=solved" in line
+        for line in lines
+    )
     assert not any("attempt progressed" in line for line in lines)
 
 
@@ -101,13 +118,19 @@ def test_t_quantiles_and_intervals():
     assert t_quantile(0.95, 9) == pytest.approx(2.2622, abs=1e-4)
     assert t_quantile(0.95, 200) == pytest.approx(1.9719, abs=1e-4)
     mean, low, high = mean_ci([1.0, 2.0, 3.0])
-    assert mean == 2.0 and high - mean == pytest.approx(4.3027 / 3 ** 0.5, abs=1e-4) and mean - low == high - mean
+    assert (
+        mean == 2.0
+        and high - mean == pytest.approx(4.3027 / 3**0.5, abs=1e-4)
+        and mean - low == high - mean
+    )
     assert mean_ci([5.0]) == (5.0, None, None) and mean_ci([]) == (None, None, None)
 
 
 def test_curves_on_a_common_grid():
     grid = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
-    np.testing.assert_allclose(on_grid([1.0, 3.0], [0.0, 10.0], grid), [np.nan, 0.0, 5.0, 10.0, 10.0])
+    np.testing.assert_allclose(
+        on_grid([1.0, 3.0], [0.0, 10.0], grid), [np.nan, 0.0, 5.0, 10.0, 10.0]
+    )
     curves = np.array([[np.nan, 0.0, 2.0], [np.nan, 2.0, 4.0]])
     mean, _, high, n = band(curves)
     assert list(n) == [0, 2, 2] and np.isnan(mean[0]) and mean[1] == 1.0 and mean[2] == 3.0

@@ -20,17 +20,23 @@ class NearestCost(CostFunction):
     """
 
     def __init__(self, tie_break: float = 1e-3) -> None:
-        self.tie_break = number("tie_break", tie_break, low=0, high=0.1,
-                                accepted="0 <= tie_break <= 0.1",
-                                message="must be a number in [0, 0.1]")
+        self.tie_break = number(
+            "tie_break",
+            tie_break,
+            low=0,
+            high=0.1,
+            accepted="0 <= tie_break <= 0.1",
+            message="must be a number in [0, 0.1]",
+        )
 
     def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
         span = space.distance(space.initial, target) or 1.0
-        return (space.distance(task, target) / span
-                - self.tie_break * attempt.timesteps / attempt.budget)
+        return (
+            space.distance(task, target) / span
+            - self.tie_break * attempt.timesteps / attempt.budget
+        )
 
 
 @impl
 def acg_register_costs(register: Registry) -> None:
-    register.add("nearest", NearestCost,
-                 description="greedy: the solved task nearest the target")
+    register.add("nearest", NearestCost, description="greedy: the solved task nearest the target")
