@@ -24,7 +24,6 @@ The engine imports none of the libraries behind these interfaces (gymnasium, SB3
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -33,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from .errors import OptionError
 from .task import Task, TaskSpace, format_value
+from .validate import is_finite_number
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
@@ -79,11 +79,7 @@ class ParameterSpec:
 
     def check(self, value: float) -> None:
         """Raise :class:`OptionError` when ``value`` is outside ``[low, high]``."""
-        if (
-            not isinstance(value, (int, float))
-            or isinstance(value, bool)
-            or not math.isfinite(value)
-        ):
+        if not is_finite_number(value):
             raise OptionError(
                 "not a finite number",
                 key=self.name,

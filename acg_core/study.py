@@ -37,6 +37,7 @@ from .methods import RUN_ORDER, STUDY_METHODS
 from .plugin.manager import PluginManager
 from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
 from .run import open_store, run_method
+from .validate import is_integer
 
 __all__ = ["RUN_ORDER", "STUDY_METHODS", "Study"]
 
@@ -65,7 +66,7 @@ class Study:
         listeners: Iterable[Callable[[Event], None]] = (),
         config_path: str | None = None,
     ) -> None:
-        if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        if not is_integer(seeds) or seeds < 1:
             raise ConfigError(
                 "must be >= 1", key="--seeds", value=seeds, accepted="an integer >= 1"
             )
