@@ -16,7 +16,15 @@ from typing import Any
 
 from ..errors import ConfigError, StoreError
 from .data import StudyData, load
-from .figures import Drawn, baseline_heatmap, figure_bytes, iteration_map, target_curves
+from .figures import (
+    Drawn,
+    baseline_heatmap,
+    figure_bytes,
+    iteration_map,
+    solved_fraction,
+    target_curves,
+    transfer_heatmap,
+)
 from .html import render_html
 from .tables import (
     CONFIDENCE,
@@ -70,6 +78,19 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
         drawn.append(target_curves(study, paper_style=paper_style))
     else:
         notes.append("learning curves skipped: no finished method")
+    extra = [
+        (
+            transfer_heatmap(study),
+            "transfer map skipped: no direct baseline evaluated π₀ "
+            "at t = 0, or the space has more than 2 dimensions",
+        ),
+        (solved_fraction(study), "solved-fraction figure skipped: no finished method"),
+    ]
+    for figure, note in extra:
+        if figure is None:
+            notes.append(note)
+        else:
+            drawn.append(figure)
     return drawn
 
 

@@ -47,6 +47,7 @@ class IterationView:
     chosen: Task | None
     pruned: frozenset[Task]  # no longer between the chosen task and the target
     removed: frozenset[Task]  # not a candidate in this iteration (removed earlier, or M_0)
+    skipped: frozenset[Task] = frozenset()  # could not be chosen: not attempted (exact skipping)
 
 
 @dataclass
@@ -102,6 +103,7 @@ class RunData:
                     chosen,
                     pruned,
                     frozenset(set(space.tasks) - candidates),
+                    frozenset(space.task(p) for p in it.skipped),
                 )
             )
             if chosen is not None:

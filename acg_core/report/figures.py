@@ -245,6 +245,8 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
                     linewidth=0,
                 )
             )
+        elif t in view.skipped:
+            ax.text(i, j, "skipped", ha="center", va="center", fontsize=6, color="0.4")
         else:
             ax.text(i, j, "not run", ha="center", va="center", fontsize=6, color="0.4")
     markers = [(view.prior, "o", "tab:blue", "prior"), (space.target, "D", "none", "target")]
@@ -290,7 +292,8 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
     caption = (
         f"Seed {run.seed}, iteration {view.iteration} of Algorithm 1 (the paper's Figs. 5-7): "
         f"{len(view.attempts)} attempts from {view.prior.label}; chosen {chosen}; "
-        f"{len(view.pruned)} pruned."
+        f"{len(view.pruned)} pruned"
+        + (f"; {len(view.skipped)} skipped (could not be chosen)." if view.skipped else ".")
     )
     return Drawn(
         f"iteration_seed{run.seed}_{view.iteration}",
@@ -298,6 +301,120 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
         caption,
         fig,
     )
+
+
+def _zero_shot(run: RunData) -> dict[Task, float]:
+    """π₀'s evaluation return on each task before any training: the first evaluation
+    (``t = 0``) of the direct baseline's attempts."""
+    out = {}
+    for task, a in run.baseline("direct").items():
+        if a.prior is not None and a.curve and a.curve[0][0] == 0:
+            out[task] = a.curve[0][1]
+    return out
+
+
+def transfer_heatmap(study: StudyData) -> Drawn | None:
+    """The zero-shot transfer map: π₀'s return on every task before training, mean over the
+    seeds (``None`` when no direct baseline evaluated its prior)."""
+    if len(study.space.dimensions) > 2:
+        return None
+    per_seed = [z for run in study.runs if (z := _zero_shot(run))]
+    if not per_seed:
+        return None
+    space = study.space
+    xs, ys, _, _ = _layout(space)
+    grid = np.full((len(ys) if ys else 1, len(xs)), np.nan)
+    for t in space.tasks:
+        values = [z[t] for z in per_seed if t in z]
+        if values:
+            i, j = _position(space, t)
+            grid[j, i] = float(np.mean(values))
+    k = len(per_seed)
+    fig, ax = _axes_for(
+        space,
+        f"π₀ ({space.initial.label}) on every task before training, "
+        + (f"mean of {k} seeds" if k > 1 else "one seed"),
+    )
+    image = ax.imshow(
+        np.ma.masked_invalid(grid),
+        origin="lower",
+        aspect="equal",
+        cmap=matplotlib.colormaps["magma"].with_extremes(bad="white"),
+        extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5),
+        vmin=0.0,
+        vmax=max(study.threshold, float(np.nanmax(grid))),
+    )
+    fig.colorbar(
+        image,
+        ax=ax,
+        label="evaluation return at t = 0",
+        shrink=0.8,
+        location="right" if ys else "bottom",
+        pad=0.25 if not ys else 0.05,
+    )
+    for t in space.tasks:
+        i, j = _position(space, t)
+        if np.isfinite(grid[j, i]):
+            bright = grid[j, i] > 0.6 * study.threshold
+            ax.text(
+                i,
+                j,
+                f"{grid[j, i]:.0f}",
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="black" if bright else "white",
+            )
+    caption = (
+        "Zero-shot transfer: the evaluation return of π₀ on each task before any "
+        "training (the first evaluation of the direct baseline's attempts), against the "
+        f"threshold {study.threshold:g}. A task at or above it is solved at t = 0."
+    )
+    return Drawn("transfer_direct", "zero-shot transfer from π₀", caption, fig)
+
+
+def solved_fraction(study: StudyData) -> Drawn | None:
+    """The fraction of seeds whose target each method solved within x path timesteps (a seed
+    that did not solve it is censored: it never counts), so unsolved seeds are shown, not
+    dropped."""
+    series = {
+        m: [
+            s.path_timesteps
+            for run in study.runs
+            if (s := run.summaries.get(m)) and s.status not in ("pending", "interrupted")
+        ]
+        for m in STUDY_METHODS
+    }
+    series = {m: v for m, v in series.items() if v}
+    if not series:
+        return None
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.add_subplot()
+    end = max((x for v in series.values() for x in v if x is not None), default=1)
+    for m, values in series.items():
+        solved = sorted(x for x in values if x is not None)
+        xs = [0.0, *[float(x) for x in solved], float(end) * 1.05]
+        ys = [0.0, *[(k + 1) / len(values) for k in range(len(solved))], len(solved) / len(values)]
+        ax.step(
+            xs,
+            ys,
+            where="post",
+            color=COLOURS[m],
+            linewidth=2,
+            label=f"{NAMES[m]} ({len(solved)}/{len(values)} solved)",
+        )
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("path timesteps (scratch: the target's own)")
+    ax.set_ylabel("fraction of seeds with the target solved")
+    ax.set_title("Target solved within x path timesteps", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    caption = (
+        "The fraction of seeds whose target each method solved within x timesteps on its "
+        "path (scratch: the target from scratch; direct: π₀ and the target; the "
+        "curriculum: π₀, each chosen task and the target). A seed that did not solve the "
+        "target never counts (censored at its budget), so the curve ends below 1."
+    )
+    return Drawn("solved_fraction", "target solved within x path timesteps", caption, fig)
 
 
 _Curve = tuple[int, list[float], list[float], list[tuple[float, str]]]

@@ -115,6 +115,7 @@ def test_report_writes_every_figure_and_table(study_dir):
         "heatmap_scratch.png",
         "heatmap_direct.png",
         "curves_target.png",
+        "solved_fraction.png",  # the toy learner does not evaluate at t = 0: no transfer map
         "methods.csv",
         "seeds.csv",
         "paired.csv",
