@@ -134,3 +134,46 @@ def test_two_workers_skip_the_same_tasks(tmp_path: Any, toy_manager: Any) -> Non
     assert sum(len(it.get("skipped", [])) for it in one["iterations"]) > 0
     assert one["iterations"] == two["iterations"]
     assert one["totals"]["search_timesteps"] == two["totals"]["search_timesteps"]
+
+
+def test_a_skipped_task_inside_the_box_is_attempted_after_all(
+    tmp_path: Any, toy_manager: Any
+) -> None:
+    """A cost whose bound does not imply "outside the box": the skipped 1-1 and 2-0 lie between
+    the chosen 1-0 and the target, so they are attempted after the choice and the result is
+    exact."""
+    import types
+
+    from acg_core.interfaces import CostFunction
+    from acg_core.plugin import impl
+
+    table = {"2-1": 0.0, "1-0": -1.0}
+
+    class Table(CostFunction):
+        def cost(self, attempt: Any, task: Any, target: Any, space: Any) -> float:
+            return table.get(task.label, 5.0)
+
+        def lower_bound(self, task: Any, target: Any, space: Any, budget: int) -> float:
+            return table.get(task.label, 5.0)
+
+    def register(register: Any) -> None:
+        register.add("table", Table)
+
+    toy_manager.register(types.SimpleNamespace(acg_register_costs=impl(register)), "table")
+    data = toy_config(
+        {"x": 0.0, "y": 0.0},
+        {"x": 2.0, "y": 2.0},
+        n=3,
+        budget=6000,
+        learner={"unsolvable": ["2-2", "1-2"]},
+        run={"initial_budget": 20_000},
+    )
+    data["cost"] = {"name": "table"}
+    on, off = _runs(tmp_path, toy_manager, data, "late")
+    _assert_same_result(on, off)
+    first = on["iterations"][0]
+    assert first["chosen_label"] == "1-0"
+    attempted = [a["label"] for a in first["attempts"]]
+    assert attempted[-2:] == ["1-1", "2-0"]  # attempted last, after the choice
+    # 0-2 and 0-1 stay skipped: outside the box between 1-0 and the target
+    assert first["skipped"] == [{"x": 0.0, "y": 2.0}, {"x": 0.0, "y": 1.0}]
