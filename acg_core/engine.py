@@ -318,7 +318,7 @@ class Engine:
         """Attempt skipped tasks the decision needs after all (see :func:`must_attempt`)."""
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in late]
         ran = {a.task: a for a in self._run(jobs)}
-        order = [t for t in (a.task for a in done.kept)] + late
+        order = [*(a.task for a in done.kept), *late]
         kept = {a.task: a for a in done.kept} | ran
         return _Iteration(
             [kept[t] for t in order if t in kept],
