@@ -12,6 +12,8 @@ One attempt, from scratch or by transfer::
         copy all of its networks into the model       (actor, critic, targets, optimisers)
         learning_starts = 0                           (no random warm-up actions, ever)
         optionally load its replay buffer             (carry_replay_buffer = true)
+        optionally: critic-only first gradient steps  (transfer_critic_burn_in, torch)
+                    scaled learning rates             (transfer_lr_factor, torch)
     model.learn(budget, callback=AttemptCallback)    (evaluate, solve, budget, cancel)
     model.save(policy_path)                          (a zip that plain DDPG.load opens)
 """
@@ -89,8 +91,7 @@ class SB3Learner(Learner):
         """The algorithm object for ``spec``: configured, seeded and, on transfer, holding the
         prior's networks. Public so that benchmarks can time plain SB3 ``learn()`` on the
         exact same model."""
-        from .backends import (algorithm_class, check_spaces, load_prior_networks,
-                               make_action_noise)
+        from .backends import algorithm_class, check_spaces, make_action_noise
         from .options import constructor_kwargs
 
         cls = algorithm_class(self.algorithm, self.backend)
@@ -102,15 +103,32 @@ class SB3Learner(Learner):
             # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
             # that would throw the prior's behaviour away, so warm-up is for scratch only.
             kwargs["learning_starts"] = 0
+        burn_in = int(self.options["transfer_critic_burn_in"]) if transfer else 0
+        if burn_in:
+            from .transfer import with_critic_burn_in
+
+            cls = with_critic_burn_in(cls)
         noise = make_action_noise(float(self.options["noise_std"]), str(self.options["noise_type"]),
                                   int(train_env.action_space.shape[0]))
         model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)
         if transfer:
-            load_prior_networks(model, str(spec.prior_policy), self.backend)
-            replay = str(spec.prior_policy) + REPLAY_SUFFIX
-            if self.options["carry_replay_buffer"] and os.path.exists(replay):
-                model.load_replay_buffer(replay)
+            self._load_prior(model, str(spec.prior_policy), burn_in)
         return model
+
+    def _load_prior(self, model: Any, prior: str, burn_in: int) -> None:
+        """Copy the prior's networks (and buffer) into ``model`` and apply the transfer-only
+        training options."""
+        from .backends import load_prior_networks
+        from .transfer import scale_learning_rate
+
+        load_prior_networks(model, prior, self.backend)
+        replay = prior + REPLAY_SUFFIX
+        if self.options["carry_replay_buffer"] and os.path.exists(replay):
+            model.load_replay_buffer(replay)
+        if burn_in:
+            model.critic_burn_in = burn_in
+        if self.backend == "torch":
+            scale_learning_rate(model, float(self.options["transfer_lr_factor"]))
 
     def _learn(self, spec: AttemptSpec, train_env: Any, eval_env: Any,
                context: AttemptContext, start: float) -> AttemptOutcome:

@@ -36,6 +36,8 @@ ACG_OPTIONS: dict[str, Any] = {
     "noise_std": 0.1,  # Gaussian action noise, fraction of the half action range; 0 = none
     "noise_type": "normal",  # "normal" or "ornstein-uhlenbeck"
     "transfer_learning_starts": 0,  # on transfer: prior-policy steps before gradient updates
+    "transfer_critic_burn_in": 0,  # on transfer: first gradient steps update only the critic
+    "transfer_lr_factor": 1.0,  # on transfer: learning rates multiplied by this factor
     "carry_replay_buffer": False,  # on transfer: start from the prior's replay buffer
     "evaluate_prior": True,  # on transfer: evaluate the prior before training (solved at 0?)
     "threads": 1,  # torch intra-op, BLAS and XLA threads of the worker
@@ -126,7 +128,8 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
     merged.update(options)
 
     for key, low in (("eval_every", 1), ("eval_episodes", 1), ("threads", 1),
-                     ("transfer_learning_starts", 0), ("report_every", 1),
+                     ("transfer_learning_starts", 0), ("transfer_critic_burn_in", 0),
+                     ("report_every", 1),
                      ("learning_starts", 0), ("buffer_size", 1), ("batch_size", 1)):
         _integer(key, merged[key], low)
     std = merged["noise_std"]
@@ -140,6 +143,7 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
         if not isinstance(merged[flag], bool):
             raise OptionError("must be true or false", key=flag, value=merged[flag],
                               accepted="true, false")
+    _check_transfer_options(merged, backend)
     _check_train_freq(merged.get("train_freq"))
     _check_policy_kwargs(merged.get("policy_kwargs"))
     for key in options:
@@ -202,6 +206,25 @@ def _is_float_text(text: str) -> bool:
         return math.isfinite(float(text))
     except ValueError:
         return False
+
+
+def _check_transfer_options(merged: Mapping[str, Any], backend: str) -> None:
+    factor = merged["transfer_lr_factor"]
+    if not _is_number(factor) or factor <= 0:
+        raise OptionError("must be a number > 0", key="transfer_lr_factor", value=factor,
+                          accepted="a number > 0 (1 = the configured learning rates)")
+    if backend != "jax":
+        return
+    # Not implemented for SBX: its train step is one jit-compiled function (actor and critic
+    # updates together), and SBX was not installed where these options were built and tested.
+    if merged["transfer_critic_burn_in"] != 0:
+        raise OptionError("is not available with backend = 'jax' (SBX)",
+                          key="transfer_critic_burn_in", value=merged["transfer_critic_burn_in"],
+                          accepted="0 with backend = 'jax', or backend = 'torch'")
+    if factor != 1.0:
+        raise OptionError("is not available with backend = 'jax' (SBX)",
+                          key="transfer_lr_factor", value=factor,
+                          accepted="1.0 with backend = 'jax', or backend = 'torch'")
 
 
 def _check_train_freq(value: Any) -> None:
