@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["with_critic_burn_in", "scale_learning_rate"]
+__all__ = ["scale_learning_rate", "with_critic_burn_in"]
 
 _CLASSES: dict[type, type] = {}
 

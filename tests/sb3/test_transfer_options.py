@@ -15,16 +15,16 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import NullContext
-from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
 
 from . import sb3_helpers
 from .sb3_helpers import point_factory, spec
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
-FAST = dict(eval_every=1000, eval_episodes=1, learning_starts=50, batch_size=32)
+FAST = {"eval_every": 1000, "eval_episodes": 1, "learning_starts": 50, "batch_size": 32}
 BURN_IN = 30
 
 
