@@ -11,7 +11,8 @@ episodes) for several learner variants, 5 seeds each::
 
 **Runs.** One run is one transfer attempt (the learner's ``learn`` with an ``AttemptSpec``, as
 the engine makes it) from a source task's policy to a target task, with budget ``--budget``
-(4 B = 32,000 by default; B = 8,000 is the study's). It records the prior's return at t = 0 on
+(4 B = 32,000 by default; B = 8,000 is the study's; the table censors every run at the
+smallest budget any run had). It records the prior's return at t = 0 on
 the target (``evaluate_prior``), the timesteps to the threshold (or null), whether that is
 within B, the lowest evaluation return in the first 2,000 timesteps, the whole curve and the
 wall time. One JSON line per finished run is appended to ``--out``; a restart skips the runs
@@ -319,8 +320,20 @@ def _row(cell: str, s: dict[str, Any]) -> str:
             f"{s['median_wall_seconds']:.0f} |")
 
 
+def censored(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs with one common budget, the smallest any run had: a run solved later counts
+    as unsolved. Training is deterministic for a seed, so a run of a larger budget is, up to
+    the smaller budget, the run the smaller budget would have made."""
+    cap = min((r["budget"] for r in runs), default=0)
+    out = []
+    for r in runs:
+        late = "skipped" not in r and r["solved"] and r["timesteps"] > cap
+        out.append({**r, "budget": cap, **({"solved": False, "timesteps": None} if late else {})})
+    return out
+
+
 def table(args: argparse.Namespace) -> int:
-    runs = read_runs(Path(args.out))
+    runs = censored(read_runs(Path(args.out)))
     order = [c.id for c in cells(best_variant(runs))]
     by_cell: dict[str, list[dict[str, Any]]] = {}
     for r in sorted(runs, key=lambda r: (order.index(r["cell"]) if r["cell"] in order else 99)):
