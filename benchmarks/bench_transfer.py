@@ -241,7 +241,7 @@ def _past(deadline: str | None) -> bool:
     if not deadline:
         return False
     hour, minute = (int(x) for x in deadline.split(":"))
-    now = dt.datetime.now(dt.timezone.utc)
+    now = dt.datetime.now(dt.UTC)
     return (now.hour, now.minute) >= (hour, minute)
 
 
@@ -279,7 +279,7 @@ def benchmark(args: argparse.Namespace) -> int:
 
 # -- the table ------------------------------------------------------------------------------
 def _k(n: float) -> str:
-    return f"{n / 1000:g}k"
+    return f"{n / 1000:g}k" if n else "0"
 
 
 def summarise(rows: list[dict[str, Any]], budget: int) -> dict[str, Any]:
@@ -332,6 +332,43 @@ def censored(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def paired(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per DDPG variant and transfer, seed by seed against the default on the same prior
+    (common random numbers): seeds faster / equal / slower, and the median difference of
+    timesteps (an unsolved run counts as the budget)."""
+    def steps(r: dict[str, Any]) -> int:
+        return r["timesteps"] if r["solved"] else r["budget"]
+
+    ran = [r for r in runs if "skipped" not in r]
+    default = {(r["source"], r["target"], r["seed"]): r for r in ran if r["variant"] == "default"}
+    out: dict[str, dict[str, Any]] = {}
+    for r in ran:
+        base = default.get((r["source"], r["target"], r["seed"]))
+        if r["variant"] == "default" or r["algorithm"] != "ddpg" or base is None:
+            continue
+        entry = out.setdefault(r["cell"], {"diffs": []})
+        entry["diffs"].append(steps(r) - steps(base))
+    for entry in out.values():
+        d = entry["diffs"]
+        entry.update(faster=sum(x < 0 for x in d), equal=sum(x == 0 for x in d),
+                     slower=sum(x > 0 for x in d), median_difference=statistics.median(d))
+    return out
+
+
+def paired_lines(runs: list[dict[str, Any]]) -> list[str]:
+    rows = paired(runs)
+    if not rows:
+        return []
+    lines = ["", "Paired with the default (same seed, same prior, same attempt seed; DDPG "
+             "variants only; an unsolved run counts as the budget):", "",
+             "| cell | seeds faster / equal / slower | median difference (timesteps) |",
+             "| --- | --- | --- |"]
+    for cell, e in rows.items():
+        lines.append(f"| {cell} | {e['faster']} / {e['equal']} / {e['slower']} | "
+                     f"{e['median_difference']:+,.0f} |")
+    return lines
+
+
 def table(args: argparse.Namespace) -> int:
     runs = censored(read_runs(Path(args.out)))
     order = [c.id for c in cells(best_variant(runs))]
@@ -352,12 +389,14 @@ def table(args: argparse.Namespace) -> int:
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     lines += [_row(cell, s) for cell, s in summary.items() if s["runs"]]
+    lines += paired_lines(runs)
     skipped = {cell: s["skipped"] for cell, s in summary.items() if s["skipped"]}
     if skipped:
         lines += ["", f"Runs skipped because their prior was not solved: {skipped}"]
     md = Path(args.table_out or Path(args.out).with_suffix(".md"))
     md.write_text("\n".join(lines) + "\n")
-    md.with_suffix(".json").write_text(json.dumps(summary, indent=1) + "\n")
+    md.with_suffix(".json").write_text(json.dumps({"cells": summary, "paired": paired(runs)},
+                                                  indent=1) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -29,7 +29,7 @@ from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, Env
 
 from .options import validate_options
 
-__all__ = ["SB3Learner", "DDPGLearner", "TD3Learner", "SACLearner", "REPLAY_SUFFIX", "eval_seed"]
+__all__ = ["REPLAY_SUFFIX", "DDPGLearner", "SACLearner", "SB3Learner", "TD3Learner", "eval_seed"]
 
 #: A policy saved with ``carry_replay_buffer = true`` has its replay buffer beside it.
 REPLAY_SUFFIX = ".replay.pkl"
@@ -132,9 +132,7 @@ class SB3Learner(Learner):
 
     def _learn(self, spec: AttemptSpec, train_env: Any, eval_env: Any,
                context: AttemptContext, start: float) -> AttemptOutcome:
-        from .evaluation import make_callback
-
-        from .evaluation import evaluate
+        from .evaluation import evaluate, make_callback
 
         model = self.build_model(spec, train_env)
         transfer = spec.prior_policy is not None

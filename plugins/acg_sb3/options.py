@@ -24,8 +24,8 @@ __all__ = [
     "ALGORITHM_DEFAULTS",
     "MANAGED",
     "constructor_arguments",
-    "validate_options",
     "constructor_kwargs",
+    "validate_options",
 ]
 
 #: Options that belong to ``acg`` rather than to the SB3 constructor, with their defaults.

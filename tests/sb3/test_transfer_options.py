@@ -135,7 +135,8 @@ def test_budget_counts_every_environment_step_with_warm_up_and_burn_in(tmp_path:
 def test_lr_factor_scales_the_optimisers_on_transfer(algorithm: str, tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, algorithm)
     _, params, _ = transfer(tmp_path, algorithm, prior_path, budget=5, transfer_lr_factor=0.3)
-    names = ["actor.optimizer", "critic.optimizer"] + (["ent_coef_optimizer"] if algorithm == "sac" else [])
+    names = ["actor.optimizer", "critic.optimizer"]
+    names += ["ent_coef_optimizer"] if algorithm == "sac" else []
     for name in names:
         assert params[name]["param_groups"][0]["lr"] == pytest.approx(0.3e-3), name
     _, params, _ = transfer(tmp_path, algorithm, prior_path, budget=5, name="plain")
