@@ -31,10 +31,14 @@ __all__ = [
 @impl
 def acg_register_learners(register: Registry) -> None:
     """Register ``ddpg``, ``td3`` and ``sac``."""
-    register.add("ddpg", DDPGLearner,
-                 description="DDPG over Stable-Baselines3 (torch) or SBX (backend='jax'); "
-                             "the default")
-    register.add("td3", TD3Learner,
-                 description="TD3 over Stable-Baselines3 (torch) or SBX (backend='jax')")
-    register.add("sac", SACLearner,
-                 description="SAC over Stable-Baselines3 (torch) or SBX (backend='jax')")
+    register.add(
+        "ddpg",
+        DDPGLearner,
+        description="DDPG over Stable-Baselines3 (torch) or SBX (backend='jax'); the default",
+    )
+    register.add(
+        "td3", TD3Learner, description="TD3 over Stable-Baselines3 (torch) or SBX (backend='jax')"
+    )
+    register.add(
+        "sac", SACLearner, description="SAC over Stable-Baselines3 (torch) or SBX (backend='jax')"
+    )

@@ -13,13 +13,13 @@ import zipfile
 from typing import Any
 
 __all__ = [
-    "limit_threads",
     "algorithm_class",
+    "check_spaces",
+    "jax_available",
+    "limit_threads",
+    "load_prior_networks",
     "make_action_noise",
     "read_spaces",
-    "check_spaces",
-    "load_prior_networks",
-    "jax_available",
 ]
 
 _CLASS_NAMES = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
@@ -122,8 +122,10 @@ def _same_space(a: Any, b: Any) -> bool:
 def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:
     """Raise ``ValueError`` naming both spaces when the prior's spaces differ from the task's."""
     prior_obs, prior_act = read_spaces(path)
-    for what, prior, task in (("observation", prior_obs, observation_space),
-                              ("action", prior_act, action_space)):
+    for what, prior, task in (
+        ("observation", prior_obs, observation_space),
+        ("action", prior_act, action_space),
+    ):
         if not _same_space(prior, task):
             raise ValueError(
                 f"the prior policy {path!r} was trained with {what} space {prior}, but this "
@@ -177,7 +179,10 @@ def _load_jax(model: Any, path: str) -> None:
         ) from None
     for name in ("actor_state", "qf_state"):
         new, old = getattr(model.policy, name), getattr(prior.policy, name)
-        shapes = lambda s: jax.tree_util.tree_map(lambda x: getattr(x, "shape", None), s.params)
+
+        def shapes(s: Any) -> Any:
+            return jax.tree_util.tree_map(lambda x: getattr(x, "shape", None), s.params)
+
         if shapes(new) != shapes(old):
             raise ValueError(
                 f"the prior policy {path!r} does not fit this learner's networks ({name}: "

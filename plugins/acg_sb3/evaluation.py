@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["evaluate", "AttemptCallback", "make_callback"]
+__all__ = ["AttemptCallback", "evaluate", "make_callback"]
 
 
 def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:

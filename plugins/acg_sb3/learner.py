@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Mapping
 from typing import Any
 
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
@@ -61,7 +60,11 @@ class SB3Learner(Learner):
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
 
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and other.options == self.options  # type: ignore[attr-defined]
+        return (
+            isinstance(other, SB3Learner)
+            and type(other) is type(self)
+            and (other.options == self.options)
+        )
 
     def __hash__(self) -> int:
         return hash((type(self), repr(sorted(self.options.items()))))
@@ -98,8 +101,9 @@ class SB3Learner(Learner):
         kwargs = constructor_kwargs(self.algorithm, self.options)
         transfer = spec.prior_policy is not None
         if transfer:
-            check_spaces(str(spec.prior_policy), train_env.observation_space,
-                         train_env.action_space)
+            check_spaces(
+                str(spec.prior_policy), train_env.observation_space, train_env.action_space
+            )
             # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
             # that would throw the prior's behaviour away, so warm-up is for scratch only.
             kwargs["learning_starts"] = 0
@@ -108,8 +112,11 @@ class SB3Learner(Learner):
             from .transfer import with_critic_burn_in
 
             cls = with_critic_burn_in(cls)
-        noise = make_action_noise(float(self.options["noise_std"]), str(self.options["noise_type"]),
-                                  int(train_env.action_space.shape[0]))
+        noise = make_action_noise(
+            float(self.options["noise_std"]),
+            str(self.options["noise_type"]),
+            int(train_env.action_space.shape[0]),
+        )
         model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)
         if transfer:
             self._load_prior(model, str(spec.prior_policy), burn_in)
@@ -130,8 +137,14 @@ class SB3Learner(Learner):
         if self.backend == "torch":
             scale_learning_rate(model, float(self.options["transfer_lr_factor"]))
 
-    def _learn(self, spec: AttemptSpec, train_env: Any, eval_env: Any,
-               context: AttemptContext, start: float) -> AttemptOutcome:
+    def _learn(
+        self,
+        spec: AttemptSpec,
+        train_env: Any,
+        eval_env: Any,
+        context: AttemptContext,
+        start: float,
+    ) -> AttemptOutcome:
         from .evaluation import evaluate, make_callback
 
         model = self.build_model(spec, train_env)
@@ -148,11 +161,19 @@ class SB3Learner(Learner):
             context.report(0, mean)
             if mean >= spec.threshold:
                 return AttemptOutcome(
-                    solved=True, timesteps=0, curve=(first,),
-                    policy=self._save(model, spec.policy_path), eval_timesteps=first_steps,
-                    info={"algorithm": self.algorithm, "backend": self.backend, "transfer": True,
-                          "cancelled": False, "solved_by_prior": True,
-                          "wall_seconds": round(time.perf_counter() - start, 3)},
+                    solved=True,
+                    timesteps=0,
+                    curve=(first,),
+                    policy=self._save(model, spec.policy_path),
+                    eval_timesteps=first_steps,
+                    info={
+                        "algorithm": self.algorithm,
+                        "backend": self.backend,
+                        "transfer": True,
+                        "cancelled": False,
+                        "solved_by_prior": True,
+                        "wall_seconds": round(time.perf_counter() - start, 3),
+                    },
                 )
         callback = make_callback(
             eval_env=eval_env,
@@ -180,7 +201,9 @@ class SB3Learner(Learner):
                 "transfer": transfer,
                 "cancelled": callback.cancelled,
                 "wall_seconds": round(time.perf_counter() - start, 3),
-                "steps_per_second": round(callback.timesteps / max(time.perf_counter() - start, 1e-9), 1),
+                "steps_per_second": round(
+                    callback.timesteps / max(time.perf_counter() - start, 1e-9), 1
+                ),
             },
         )
 
@@ -212,9 +235,3 @@ class SACLearner(SB3Learner):
     default, the policy explores by itself. Transfer also carries the entropy coefficient."""
 
     algorithm = "sac"
-
-
-def learner_for(name: str, options: Mapping[str, Any]) -> SB3Learner:
-    """Build the learner registered as ``name`` (``ddpg``, ``td3``, ``sac``)."""
-    classes = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
-    return classes[name](**options)

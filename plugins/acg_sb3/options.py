@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from acg_core.errors import OptionError, check_options
+from acg_core.validate import integer, is_finite_number, is_integer
 
 __all__ = [
     "ACG_OPTIONS",
@@ -68,26 +69,72 @@ MANAGED: dict[str, str] = {
 }
 
 _BASE = (
-    "policy", "env", "learning_rate", "buffer_size", "learning_starts", "batch_size", "tau",
-    "gamma", "train_freq", "gradient_steps", "action_noise", "replay_buffer_class",
-    "replay_buffer_kwargs", "n_steps", "tensorboard_log", "policy_kwargs", "verbose", "seed",
-    "device", "_init_setup_model",
+    "policy",
+    "env",
+    "learning_rate",
+    "buffer_size",
+    "learning_starts",
+    "batch_size",
+    "tau",
+    "gamma",
+    "train_freq",
+    "gradient_steps",
+    "action_noise",
+    "replay_buffer_class",
+    "replay_buffer_kwargs",
+    "n_steps",
+    "tensorboard_log",
+    "policy_kwargs",
+    "verbose",
+    "seed",
+    "device",
+    "_init_setup_model",
 )
 _TORCH: dict[str, tuple[str, ...]] = {
     "ddpg": (*_BASE, "optimize_memory_usage"),
-    "td3": (*_BASE, "optimize_memory_usage", "policy_delay", "target_policy_noise",
-            "target_noise_clip", "stats_window_size"),
-    "sac": (*_BASE, "optimize_memory_usage", "ent_coef", "target_update_interval",
-            "target_entropy", "use_sde", "sde_sample_freq", "use_sde_at_warmup",
-            "stats_window_size"),
+    "td3": (
+        *_BASE,
+        "optimize_memory_usage",
+        "policy_delay",
+        "target_policy_noise",
+        "target_noise_clip",
+        "stats_window_size",
+    ),
+    "sac": (
+        *_BASE,
+        "optimize_memory_usage",
+        "ent_coef",
+        "target_update_interval",
+        "target_entropy",
+        "use_sde",
+        "sde_sample_freq",
+        "use_sde_at_warmup",
+        "stats_window_size",
+    ),
 }
 _JAX: dict[str, tuple[str, ...]] = {
     "ddpg": (*_BASE, "qf_learning_rate"),
-    "td3": (*_BASE, "qf_learning_rate", "policy_delay", "target_policy_noise",
-            "target_noise_clip", "stats_window_size", "param_resets"),
-    "sac": (*_BASE, "qf_learning_rate", "policy_delay", "ent_coef", "target_entropy",
-            "use_sde", "sde_sample_freq", "use_sde_at_warmup", "stats_window_size",
-            "param_resets"),
+    "td3": (
+        *_BASE,
+        "qf_learning_rate",
+        "policy_delay",
+        "target_policy_noise",
+        "target_noise_clip",
+        "stats_window_size",
+        "param_resets",
+    ),
+    "sac": (
+        *_BASE,
+        "qf_learning_rate",
+        "policy_delay",
+        "ent_coef",
+        "target_entropy",
+        "use_sde",
+        "sde_sample_freq",
+        "use_sde_at_warmup",
+        "stats_window_size",
+        "param_resets",
+    ),
 }
 _BACKENDS = ("torch", "jax")
 _NOISES = ("normal", "ornstein-uhlenbeck")
@@ -101,10 +148,9 @@ def constructor_arguments(algorithm: str, backend: str) -> tuple[str, ...]:
 
 
 def _integer(key: str, value: Any, low: int) -> int:
-    if not isinstance(value, int) or isinstance(value, bool) or value < low:
-        raise OptionError(f"must be an integer >= {low}", key=key, value=value,
-                          accepted=f"an integer >= {low}")
-    return value
+    return integer(
+        key, value, low=low, accepted=f"an integer >= {low}", message=f"must be an integer >= {low}"
+    )
 
 
 def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, Any]:
@@ -116,33 +162,61 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
     merged: dict[str, Any] = {**ACG_OPTIONS, **ALGORITHM_DEFAULTS[algorithm]}
     backend = options.get("backend", merged["backend"])
     if backend not in _BACKENDS:
-        raise OptionError("unknown backend", key="backend", value=backend,
-                          accepted=" or ".join(repr(b) for b in _BACKENDS))
+        raise OptionError(
+            "unknown backend",
+            key="backend",
+            value=backend,
+            accepted=" or ".join(repr(b) for b in _BACKENDS),
+        )
     for key, value in options.items():
         if key in MANAGED:
-            raise OptionError(f"is set by acg ({MANAGED[key]})", key=key, value=value,
-                              accepted="leave it out")
-    accepted = [*ACG_OPTIONS, *(k for k in constructor_arguments(algorithm, backend)
-                                if k not in MANAGED)]
+            raise OptionError(
+                f"is set by acg ({MANAGED[key]})", key=key, value=value, accepted="leave it out"
+            )
+    accepted = [
+        *ACG_OPTIONS,
+        *(k for k in constructor_arguments(algorithm, backend) if k not in MANAGED),
+    ]
     check_options(dict(options), accepted, plugin=algorithm)
     merged.update(options)
 
-    for key, low in (("eval_every", 1), ("eval_episodes", 1), ("threads", 1),
-                     ("transfer_learning_starts", 0), ("transfer_critic_burn_in", 0),
-                     ("report_every", 1),
-                     ("learning_starts", 0), ("buffer_size", 1), ("batch_size", 1)):
+    for key, low in (
+        ("eval_every", 1),
+        ("eval_episodes", 1),
+        ("threads", 1),
+        ("transfer_learning_starts", 0),
+        ("transfer_critic_burn_in", 0),
+        ("report_every", 1),
+        ("learning_starts", 0),
+        ("buffer_size", 1),
+        ("batch_size", 1),
+    ):
         _integer(key, merged[key], low)
     std = merged["noise_std"]
-    if not isinstance(std, (int, float)) or isinstance(std, bool) or not math.isfinite(std) or std < 0:
-        raise OptionError("must be a number >= 0", key="noise_std", value=std,
-                          accepted="a number >= 0 (0 = no action noise)")
+    if (
+        not isinstance(std, (int, float))
+        or isinstance(std, bool)
+        or not math.isfinite(std)
+        or std < 0
+    ):
+        raise OptionError(
+            "must be a number >= 0",
+            key="noise_std",
+            value=std,
+            accepted="a number >= 0 (0 = no action noise)",
+        )
     if merged["noise_type"] not in _NOISES:
-        raise OptionError("unknown noise type", key="noise_type", value=merged["noise_type"],
-                          accepted=", ".join(_NOISES))
+        raise OptionError(
+            "unknown noise type",
+            key="noise_type",
+            value=merged["noise_type"],
+            accepted=", ".join(_NOISES),
+        )
     for flag in ("carry_replay_buffer", "evaluate_prior"):
         if not isinstance(merged[flag], bool):
-            raise OptionError("must be true or false", key=flag, value=merged[flag],
-                              accepted="true, false")
+            raise OptionError(
+                "must be true or false", key=flag, value=merged[flag], accepted="true, false"
+            )
     _check_transfer_options(merged, backend)
     _check_train_freq(merged.get("train_freq"))
     _check_policy_kwargs(merged.get("policy_kwargs"))
@@ -150,55 +224,74 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
         if key in _PASS_THROUGH:
             check, accepted_text = _PASS_THROUGH[key]
             if not check(options[key]):
-                raise OptionError("invalid value", key=key, value=options[key], accepted=accepted_text)
+                raise OptionError(
+                    "invalid value", key=key, value=options[key], accepted=accepted_text
+                )
     if backend == "jax" and merged.get("device", "cpu") not in ("cpu", "auto"):
-        raise OptionError("the jax backend chooses its device itself", key="device",
-                          value=merged["device"], accepted="leave it out")
+        raise OptionError(
+            "the jax backend chooses its device itself",
+            key="device",
+            value=merged["device"],
+            accepted="leave it out",
+        )
     return merged
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
 
 
 #: Constructor arguments passed through to SB3/SBX, checked here so that a bad value is refused
 #: when the config is loaded (exit 2) instead of failing the first attempt.
 _PASS_THROUGH: dict[str, tuple[Any, str]] = {
     "policy": (lambda v: v == "MlpPolicy", '"MlpPolicy" (observations are vectors)'),
-    "learning_rate": (lambda v: _is_number(v) and v > 0, "a number > 0"),
-    "tau": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
-    "gamma": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
-    "gradient_steps": (lambda v: _is_int(v) and (v >= 1 or v == -1),
-                       "an integer >= 1, or -1 (as many as environment steps)"),
-    "verbose": (lambda v: _is_int(v) and 0 <= v <= 2, "0, 1 or 2"),
-    "device": (lambda v: isinstance(v, str) and v in ("cpu", "auto"),
-               '"cpu" or "auto" (this toolkit trains on the CPU)'),
+    "learning_rate": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "tau": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gamma": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gradient_steps": (
+        lambda v: is_integer(v) and (v >= 1 or v == -1),
+        "an integer >= 1, or -1 (as many as environment steps)",
+    ),
+    "verbose": (lambda v: is_integer(v) and 0 <= v <= 2, "0, 1 or 2"),
+    "device": (
+        lambda v: isinstance(v, str) and v in ("cpu", "auto"),
+        '"cpu" or "auto" (this toolkit trains on the CPU)',
+    ),
     "replay_buffer_class": (lambda v: False, "leave it out (a class cannot be given in TOML)"),
     "replay_buffer_kwargs": (lambda v: isinstance(v, Mapping), "a table"),
     "tensorboard_log": (lambda v: isinstance(v, str), "a directory path"),
     "optimize_memory_usage": (lambda v: isinstance(v, bool), "true or false"),
-    "n_steps": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-    "policy_delay": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-    "target_policy_noise": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
-    "target_noise_clip": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
-    "stats_window_size": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-    "ent_coef": (lambda v: (_is_number(v) and v >= 0) or (isinstance(v, str) and (
-        v == "auto" or (v.startswith("auto_") and _is_float_text(v[5:])))),
-        '"auto", "auto_<initial value>" or a number >= 0'),
-    "target_update_interval": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-    "target_entropy": (lambda v: _is_number(v) or v == "auto", '"auto" or a number'),
+    "n_steps": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
+    "policy_delay": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
+    "target_policy_noise": (lambda v: is_finite_number(v) and v >= 0, "a number >= 0"),
+    "target_noise_clip": (lambda v: is_finite_number(v) and v >= 0, "a number >= 0"),
+    "stats_window_size": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
+    "ent_coef": (
+        lambda v: (
+            (is_finite_number(v) and v >= 0)
+            or (
+                isinstance(v, str)
+                and (v == "auto" or (v.startswith("auto_") and _is_float_text(v[5:])))
+            )
+        ),
+        '"auto", "auto_<initial value>" or a number >= 0',
+    ),
+    "target_update_interval": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
+    "target_entropy": (lambda v: is_finite_number(v) or v == "auto", '"auto" or a number'),
     "use_sde": (lambda v: isinstance(v, bool), "true or false"),
-    "sde_sample_freq": (lambda v: _is_int(v) and v >= -1, "an integer >= -1"),
+    "sde_sample_freq": (lambda v: is_integer(v) and v >= -1, "an integer >= -1"),
     "use_sde_at_warmup": (lambda v: isinstance(v, bool), "true or false"),
 }
 
-_POLICY_KWARGS = ("net_arch", "activation_fn", "n_critics", "share_features_extractor",
-                  "normalize_images", "optimizer_kwargs", "log_std_init", "use_expln",
-                  "clip_mean", "layer_norm", "dropout_rate")
+_POLICY_KWARGS = (
+    "net_arch",
+    "activation_fn",
+    "n_critics",
+    "share_features_extractor",
+    "normalize_images",
+    "optimizer_kwargs",
+    "log_std_init",
+    "use_expln",
+    "clip_mean",
+    "layer_norm",
+    "dropout_rate",
+)
 
 
 def _is_float_text(text: str) -> bool:
@@ -210,60 +303,94 @@ def _is_float_text(text: str) -> bool:
 
 def _check_transfer_options(merged: Mapping[str, Any], backend: str) -> None:
     factor = merged["transfer_lr_factor"]
-    if not _is_number(factor) or factor <= 0:
-        raise OptionError("must be a number > 0", key="transfer_lr_factor", value=factor,
-                          accepted="a number > 0 (1 = the configured learning rates)")
+    if not is_finite_number(factor) or factor <= 0:
+        raise OptionError(
+            "must be a number > 0",
+            key="transfer_lr_factor",
+            value=factor,
+            accepted="a number > 0 (1 = the configured learning rates)",
+        )
     if backend != "jax":
         return
     # Not implemented for SBX: its train step is one jit-compiled function (actor and critic
     # updates together), and SBX was not installed where these options were built and tested.
     if merged["transfer_critic_burn_in"] != 0:
-        raise OptionError("is not available with backend = 'jax' (SBX)",
-                          key="transfer_critic_burn_in", value=merged["transfer_critic_burn_in"],
-                          accepted="0 with backend = 'jax', or backend = 'torch'")
+        raise OptionError(
+            "is not available with backend = 'jax' (SBX)",
+            key="transfer_critic_burn_in",
+            value=merged["transfer_critic_burn_in"],
+            accepted="0 with backend = 'jax', or backend = 'torch'",
+        )
     if factor != 1.0:
-        raise OptionError("is not available with backend = 'jax' (SBX)",
-                          key="transfer_lr_factor", value=factor,
-                          accepted="1.0 with backend = 'jax', or backend = 'torch'")
+        raise OptionError(
+            "is not available with backend = 'jax' (SBX)",
+            key="transfer_lr_factor",
+            value=factor,
+            accepted="1.0 with backend = 'jax', or backend = 'torch'",
+        )
 
 
 def _check_train_freq(value: Any) -> None:
     if value is None:
         return
     ok = (isinstance(value, int) and not isinstance(value, bool) and value >= 1) or (
-        isinstance(value, (list, tuple)) and len(value) == 2
-        and isinstance(value[0], int) and not isinstance(value[0], bool) and value[0] >= 1
+        isinstance(value, (list, tuple))
+        and len(value) == 2
+        and isinstance(value[0], int)
+        and not isinstance(value[0], bool)
+        and value[0] >= 1
         and value[1] in ("step", "episode")
     )
     if not ok:
-        raise OptionError("invalid train frequency", key="train_freq", value=value,
-                          accepted='an integer >= 1, or [n, "step"] / [n, "episode"]')
+        raise OptionError(
+            "invalid train frequency",
+            key="train_freq",
+            value=value,
+            accepted='an integer >= 1, or [n, "step"] / [n, "episode"]',
+        )
 
 
 def _check_policy_kwargs(value: Any) -> None:
     if value is None:
         return
     if not isinstance(value, Mapping):
-        raise OptionError("must be a table", key="policy_kwargs", value=value,
-                          accepted="a table such as { net_arch = [64, 64] }")
+        raise OptionError(
+            "must be a table",
+            key="policy_kwargs",
+            value=value,
+            accepted="a table such as { net_arch = [64, 64] }",
+        )
     for key in value:
         if key not in _POLICY_KWARGS:
-            raise OptionError("unknown policy argument", key=f"policy_kwargs.{key}", value=value[key],
-                              accepted=", ".join(_POLICY_KWARGS))
+            raise OptionError(
+                "unknown policy argument",
+                key=f"policy_kwargs.{key}",
+                value=value[key],
+                accepted=", ".join(_POLICY_KWARGS),
+            )
     arch = value.get("net_arch")
     if arch is not None:
         layers = arch if isinstance(arch, list) else None
         if isinstance(arch, Mapping):
             parts = [arch.get("pi", []), arch.get("qf", [])]
             layers = [*parts[0], *parts[1]] if all(isinstance(p, list) for p in parts) else None
-        if layers is None or not all(isinstance(n, int) and not isinstance(n, bool) and n > 0
-                                     for n in layers):
-            raise OptionError("invalid network architecture", key="policy_kwargs.net_arch",
-                              value=arch, accepted="a list of layer sizes, or { pi = [...], qf = [...] }")
+        if layers is None or not all(
+            isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in layers
+        ):
+            raise OptionError(
+                "invalid network architecture",
+                key="policy_kwargs.net_arch",
+                value=arch,
+                accepted="a list of layer sizes, or { pi = [...], qf = [...] }",
+            )
     act = value.get("activation_fn")
     if act is not None and act not in ACTIVATIONS:
-        raise OptionError("unknown activation", key="policy_kwargs.activation_fn", value=act,
-                          accepted=", ".join(ACTIVATIONS))
+        raise OptionError(
+            "unknown activation",
+            key="policy_kwargs.activation_fn",
+            value=act,
+            accepted=", ".join(ACTIVATIONS),
+        )
 
 
 def constructor_kwargs(algorithm: str, merged: Mapping[str, Any]) -> dict[str, Any]:
@@ -297,9 +424,19 @@ def _activation(name: str, backend: str) -> Any:
     if backend == "torch":
         import torch.nn as nn
 
-        return {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "gelu": nn.GELU,
-                "leaky_relu": nn.LeakyReLU}[name]
+        return {
+            "relu": nn.ReLU,
+            "tanh": nn.Tanh,
+            "elu": nn.ELU,
+            "gelu": nn.GELU,
+            "leaky_relu": nn.LeakyReLU,
+        }[name]
     import flax.linen as fnn
 
-    return {"relu": fnn.relu, "tanh": fnn.tanh, "elu": fnn.elu, "gelu": fnn.gelu,
-            "leaky_relu": fnn.leaky_relu}[name]
+    return {
+        "relu": fnn.relu,
+        "tanh": fnn.tanh,
+        "elu": fnn.elu,
+        "gelu": fnn.gelu,
+        "leaky_relu": fnn.leaky_relu,
+    }[name]

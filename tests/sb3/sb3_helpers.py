@@ -17,13 +17,13 @@ from acg_core.task import Task
 from acg_core.testing.envs import PointMassEnv
 
 __all__ = [
-    "PointMassSimulator",
-    "GymSimulator",
-    "RecordingSimulator",
-    "point_factory",
-    "idp_factory",
-    "spec",
     "ACTIONS",
+    "GymSimulator",
+    "PointMassSimulator",
+    "RecordingSimulator",
+    "idp_factory",
+    "point_factory",
+    "spec",
 ]
 
 #: (env id, observation, action) of every step of every RecordingSimulator env, in order.
@@ -34,8 +34,11 @@ class PointMassSimulator(Simulator):
     """The core's point mass, with the task's ``mass`` and ``max_steps``."""
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
-        return PointMassEnv(mass=float(physics.get("mass", 1.0)),
-                            max_steps=int(physics.get("max_steps", 50)), render_mode=render_mode)
+        return PointMassEnv(
+            mass=float(physics.get("mass", 1.0)),
+            max_steps=int(physics.get("max_steps", 50)),
+            render_mode=render_mode,
+        )
 
 
 class _Recorder(gym.Wrapper):
@@ -83,8 +86,22 @@ def idp_factory() -> EnvFactory:
     return EnvFactory(GymSimulator(), Task.of({"id": 0.0}), {"id": "InvertedDoublePendulum-v5"})
 
 
-def spec(tmp_path: Any, name: str = "policy", *, budget: int = 300, threshold: float = 1e9,
-         seed: int = 0, prior: str | None = None, mass: float = 1.0) -> AttemptSpec:
-    return AttemptSpec(task=Task.of({"mass": mass}), budget=budget, seed=seed,
-                       threshold=threshold, policy_path=str(tmp_path / name),
-                       prior_policy=prior, prior_task=None if prior is None else Task.of({"mass": mass}))
+def spec(
+    tmp_path: Any,
+    name: str = "policy",
+    *,
+    budget: int = 300,
+    threshold: float = 1e9,
+    seed: int = 0,
+    prior: str | None = None,
+    mass: float = 1.0,
+) -> AttemptSpec:
+    return AttemptSpec(
+        task=Task.of({"mass": mass}),
+        budget=budget,
+        seed=seed,
+        threshold=threshold,
+        policy_path=str(tmp_path / name),
+        prior_policy=prior,
+        prior_task=None if prior is None else Task.of({"mass": mass}),
+    )

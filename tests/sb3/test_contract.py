@@ -4,11 +4,11 @@ budget (the core's point mass, 200 timesteps per attempt)."""
 from __future__ import annotations
 
 import pytest
+from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
+from acg_sb3.backends import jax_available
 
 from acg_core.interfaces import EnvFactory, Learner
 from acg_core.testing import LearnerContract, point_mass_factory
-from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
-from acg_sb3.backends import jax_available
 
 TINY = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32)
 

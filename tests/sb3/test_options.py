@@ -9,12 +9,12 @@ import subprocess
 import sys
 
 import pytest
-
-from acg_core.errors import OptionError
-from acg_core.plugin.manager import PluginManager
 from acg_sb3 import ACG_OPTIONS, DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
 from acg_sb3.options import MANAGED, constructor_arguments, constructor_kwargs, validate_options
+
+from acg_core.errors import OptionError
+from acg_core.plugin.manager import PluginManager
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
 
@@ -38,12 +38,22 @@ def test_unknown_option_names_key_and_accepted() -> None:
     assert "eval_every" in str(err.value) and "learning_rate" in str(err.value)
 
 
-@pytest.mark.parametrize("key, value", [
-    ("eval_every", 0), ("eval_episodes", 1.5), ("backend", "tensorflow"), ("noise_std", -1),
-    ("noise_type", "pink"), ("carry_replay_buffer", "yes"), ("train_freq", [2, "week"]),
-    ("policy_kwargs", {"net_arch": [64, "x"]}), ("policy_kwargs", {"activation_fn": "swish"}),
-    ("threads", 0), ("learning_starts", -1),
-])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("eval_every", 0),
+        ("eval_episodes", 1.5),
+        ("backend", "tensorflow"),
+        ("noise_std", -1),
+        ("noise_type", "pink"),
+        ("carry_replay_buffer", "yes"),
+        ("train_freq", [2, "week"]),
+        ("policy_kwargs", {"net_arch": [64, "x"]}),
+        ("policy_kwargs", {"activation_fn": "swish"}),
+        ("threads", 0),
+        ("learning_starts", -1),
+    ],
+)
 def test_invalid_values_are_rejected(key: str, value: object) -> None:
     with pytest.raises(OptionError) as err:
         TD3Learner(**{key: value})
@@ -66,8 +76,11 @@ def test_algorithm_specific_arguments() -> None:
 
 
 def test_toml_values_become_constructor_values() -> None:
-    learner = TD3Learner(train_freq=[4, "step"], gradient_steps=4,
-                         policy_kwargs={"net_arch": [32], "activation_fn": "tanh"})
+    learner = TD3Learner(
+        train_freq=[4, "step"],
+        gradient_steps=4,
+        policy_kwargs={"net_arch": [32], "activation_fn": "tanh"},
+    )
     kwargs = constructor_kwargs("td3", learner.options)
     import torch.nn as nn
 
@@ -103,8 +116,10 @@ def test_learner_pickles_with_its_options() -> None:
 
 
 def test_import_does_not_import_torch_or_jax() -> None:
-    code = ("import sys, acg_sb3; acg_sb3.DDPGLearner(eval_every=5); "
-            "print(sorted(m for m in ('torch', 'jax', 'stable_baselines3', 'sbx') if m in sys.modules))")
+    code = (
+        "import sys, acg_sb3; acg_sb3.DDPGLearner(eval_every=5); "
+        "print(sorted(m for m in ('torch', 'jax', 'stable_baselines3', 'sbx') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
@@ -118,20 +133,26 @@ def test_registered_through_the_entry_point() -> None:
         pm.create("learner", "ddpg", {"no_such_option": 1})
 
 
-import pytest as _pytest
-
-from acg_core.errors import OptionError as _OptionError
-
-
-@_pytest.mark.parametrize("algorithm,key,value", [
-    ("ddpg", "learning_rate", "fast"), ("ddpg", "tau", 0.0), ("ddpg", "gamma", 5.0),
-    ("ddpg", "device", 3), ("ddpg", "verbose", "x"), ("ddpg", "policy", "CnnPolicy"),
-    ("ddpg", "gradient_steps", 0), ("ddpg", "replay_buffer_class", "x"),
-    ("ddpg", "policy_kwargs", {"foo": 1}), ("ddpg", "policy_kwargs", {"net_arch": {"pi": 3, "qf": [64]}}),
-    ("td3", "policy_delay", "x"), ("sac", "ent_coef", "x"), ("sac", "use_sde", 1),
-])
+@pytest.mark.parametrize(
+    "algorithm,key,value",
+    [
+        ("ddpg", "learning_rate", "fast"),
+        ("ddpg", "tau", 0.0),
+        ("ddpg", "gamma", 5.0),
+        ("ddpg", "device", 3),
+        ("ddpg", "verbose", "x"),
+        ("ddpg", "policy", "CnnPolicy"),
+        ("ddpg", "gradient_steps", 0),
+        ("ddpg", "replay_buffer_class", "x"),
+        ("ddpg", "policy_kwargs", {"foo": 1}),
+        ("ddpg", "policy_kwargs", {"net_arch": {"pi": 3, "qf": [64]}}),
+        ("td3", "policy_delay", "x"),
+        ("sac", "ent_coef", "x"),
+        ("sac", "use_sde", 1),
+    ],
+)
 def test_pass_through_arguments_are_checked_when_the_config_is_loaded(algorithm, key, value):
-    with _pytest.raises(_OptionError) as info:
+    with pytest.raises(OptionError) as info:
         validate_options(algorithm, {key: value})
     assert info.value.key.split(".")[0] == key and info.value.accepted
 

@@ -13,10 +13,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from acg_sb3 import DDPGLearner
 
 from acg_core.interfaces import AttemptSpec, EnvFactory, NullContext
 from acg_core.task import Task
-from acg_sb3 import DDPGLearner
 
 BUDGET = 15_000
 THRESHOLD = 9100.0
@@ -28,10 +28,12 @@ def test_ddpg_defaults_solve_the_initial_pendulum_task_from_scratch(tmp_path: Pa
     from acg_pendulum import MujocoSimulator, PendulumParametriser
 
     task = Task.of({"length1": 0.3, "length2": 0.3})
-    factory = EnvFactory(MujocoSimulator(), task,
-                         PendulumParametriser(preset="gymnasium").physics(task))
-    spec = AttemptSpec(task=task, budget=BUDGET, seed=0, threshold=THRESHOLD,
-                       policy_path=str(tmp_path / "scratch"))
+    factory = EnvFactory(
+        MujocoSimulator(), task, PendulumParametriser(preset="gymnasium").physics(task)
+    )
+    spec = AttemptSpec(
+        task=task, budget=BUDGET, seed=0, threshold=THRESHOLD, policy_path=str(tmp_path / "scratch")
+    )
     ctx = NullContext()
     out = DDPGLearner().learn(spec, factory, ctx)
     assert out.solved, f"not solved within {BUDGET} timesteps; curve {out.curve}"

@@ -7,10 +7,10 @@ import math
 from pathlib import Path
 
 import pytest
-
-from acg_core.interfaces import NullContext
 from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
+
+from acg_core.interfaces import NullContext
 
 from .sb3_helpers import point_factory, spec
 
@@ -45,8 +45,9 @@ def test_budget_is_never_exceeded(cls: type, tmp_path: Path) -> None:
 
 
 def test_solved_stops_at_the_first_evaluation_reaching_the_threshold(tmp_path: Path) -> None:
-    out = DDPGLearner(**FAST).learn(spec(tmp_path, budget=1000, threshold=-math.inf),
-                                    point_factory(), NullContext())
+    out = DDPGLearner(**FAST).learn(
+        spec(tmp_path, budget=1000, threshold=-math.inf), point_factory(), NullContext()
+    )
     assert out.solved
     assert out.timesteps == 100
     assert len(out.curve) == 1 and out.curve[0][0] == 100
@@ -54,12 +55,16 @@ def test_solved_stops_at_the_first_evaluation_reaching_the_threshold(tmp_path: P
 
 
 def test_threshold_is_inclusive_and_timesteps_are_those_of_the_solving_evaluation(
-        tmp_path: Path) -> None:
-    first = DDPGLearner(**FAST).learn(spec(tmp_path, "a", budget=400), point_factory(), NullContext())
+    tmp_path: Path,
+) -> None:
+    first = DDPGLearner(**FAST).learn(
+        spec(tmp_path, "a", budget=400), point_factory(), NullContext()
+    )
     best_t, best_r = max(first.curve, key=lambda p: p[1])
     # Same seed, same run: the threshold set to the best return is reached exactly there.
-    again = DDPGLearner(**FAST).learn(spec(tmp_path, "b", budget=400, threshold=best_r),
-                                      point_factory(), NullContext())
+    again = DDPGLearner(**FAST).learn(
+        spec(tmp_path, "b", budget=400, threshold=best_r), point_factory(), NullContext()
+    )
     assert again.solved
     expected = next(t for t, r in first.curve if r >= best_r)
     assert again.timesteps == expected <= best_t
@@ -76,7 +81,9 @@ def test_same_spec_gives_the_same_outcome(tmp_path: Path) -> None:
 
 def test_cancel_stops_training_soon(tmp_path: Path) -> None:
     ctx = CancelAfter(100)
-    out = DDPGLearner(**FAST, report_every=50).learn(spec(tmp_path, budget=5000), point_factory(), ctx)
+    out = DDPGLearner(**FAST, report_every=50).learn(
+        spec(tmp_path, budget=5000), point_factory(), ctx
+    )
     assert not out.solved
     assert out.timesteps <= 150
     assert out.info["cancelled"] is True
@@ -84,7 +91,9 @@ def test_cancel_stops_training_soon(tmp_path: Path) -> None:
 
 
 def test_policy_suffix_is_kept_when_given(tmp_path: Path) -> None:
-    out = DDPGLearner(**FAST).learn(spec(tmp_path, "p.zip", budget=100), point_factory(), NullContext())
+    out = DDPGLearner(**FAST).learn(
+        spec(tmp_path, "p.zip", budget=100), point_factory(), NullContext()
+    )
     assert out.policy == str(tmp_path / "p.zip")
 
 
@@ -103,8 +112,9 @@ def test_policy_opens_with_plain_sb3(algorithm: str, tmp_path: Path) -> None:
 def test_jax_backend_budget_and_plain_sbx_load(tmp_path: Path) -> None:
     import sbx
 
-    out = TD3Learner(**FAST, backend="jax").learn(spec(tmp_path, budget=150), point_factory(),
-                                                  NullContext())
+    out = TD3Learner(**FAST, backend="jax").learn(
+        spec(tmp_path, budget=150), point_factory(), NullContext()
+    )
     assert out.timesteps == 150 and [t for t, _ in out.curve] == [100, 150]
     assert out.info["backend"] == "jax"
     model = sbx.TD3.load(out.policy)

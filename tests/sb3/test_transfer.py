@@ -8,28 +8,36 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from acg_core.interfaces import EnvFactory, NullContext
-from acg_core.task import Task
 from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
 from acg_sb3.evaluation import evaluate
 from acg_sb3.learner import eval_seed
 
+from acg_core.interfaces import EnvFactory, NullContext
+from acg_core.task import Task
+
 from . import sb3_helpers
 from .sb3_helpers import GymSimulator, point_factory, spec
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
-BACKENDS = ["torch", pytest.param("jax", marks=pytest.mark.skipif(
-    not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])"))]
+BACKENDS = [
+    "torch",
+    pytest.param(
+        "jax",
+        marks=pytest.mark.skipif(
+            not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])"
+        ),
+    ),
+]
 FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
 
 
 def make_prior(tmp_path: Path, algorithm: str = "ddpg", backend: str = "torch", **options) -> str:
     """A prior trained for 150 steps (so it is neither the initialisation nor random)."""
     learner = CLASSES[algorithm](**{**FAST, **options}, backend=backend)
-    out = learner.learn(spec(tmp_path, f"prior-{algorithm}-{backend}", budget=150),
-                        point_factory(), NullContext())
+    out = learner.learn(
+        spec(tmp_path, f"prior-{algorithm}-{backend}", budget=150), point_factory(), NullContext()
+    )
     return str(out.policy)
 
 
@@ -51,16 +59,24 @@ def training_steps() -> list[tuple[np.ndarray, np.ndarray]]:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("algorithm", ["ddpg", "td3"])
-def test_transfer_acts_with_the_prior_from_step_0(algorithm: str, backend: str,
-                                                  tmp_path: Path) -> None:
+def test_transfer_acts_with_the_prior_from_step_0(
+    algorithm: str, backend: str, tmp_path: Path
+) -> None:
     prior_path = make_prior(tmp_path, algorithm, backend)
     prior = load(algorithm, backend, prior_path)
     sb3_helpers.ACTIONS.clear()
     # learning_starts = 1000 is the scratch warm-up: on transfer it must not make actions random.
-    learner = CLASSES[algorithm](eval_every=500, eval_episodes=1, learning_starts=1000,
-                                 noise_std=0.0, transfer_learning_starts=60, backend=backend)
-    learner.learn(spec(tmp_path, budget=60, prior=prior_path), point_factory(record=True),
-                  NullContext())
+    learner = CLASSES[algorithm](
+        eval_every=500,
+        eval_episodes=1,
+        learning_starts=1000,
+        noise_std=0.0,
+        transfer_learning_starts=60,
+        backend=backend,
+    )
+    learner.learn(
+        spec(tmp_path, budget=60, prior=prior_path), point_factory(record=True), NullContext()
+    )
     steps = training_steps()
     assert len(steps) == 60
     for obs, action in steps:  # no update before step 60: every action is the prior's
@@ -73,8 +89,9 @@ def test_transfer_with_noise_is_the_prior_action_plus_small_noise(tmp_path: Path
     prior = load("ddpg", "torch", prior_path)
     sb3_helpers.ACTIONS.clear()
     learner = DDPGLearner(eval_every=500, learning_starts=1000, noise_std=0.1)
-    learner.learn(spec(tmp_path, budget=40, prior=prior_path), point_factory(record=True),
-                  NullContext())
+    learner.learn(
+        spec(tmp_path, budget=40, prior=prior_path), point_factory(record=True), NullContext()
+    )
     steps = training_steps()
     first_obs, first_action = steps[0]
     expected, _ = prior.predict(first_obs, deterministic=True)
@@ -87,10 +104,12 @@ def test_scratch_attempt_does_use_random_warm_up(tmp_path: Path) -> None:
     """The contrast to the transfer tests: from scratch, learning_starts means random actions."""
     sb3_helpers.ACTIONS.clear()
     out = DDPGLearner(eval_every=500, learning_starts=1000, noise_std=0.0).learn(
-        spec(tmp_path, budget=40), point_factory(record=True), NullContext())
+        spec(tmp_path, budget=40), point_factory(record=True), NullContext()
+    )
     model = load("ddpg", "torch", str(out.policy))  # no update happened: this is the initial policy
-    diffs = [abs(float(a[0] - model.predict(o, deterministic=True)[0][0]))
-             for o, a in training_steps()]
+    diffs = [
+        abs(float(a[0] - model.predict(o, deterministic=True)[0][0])) for o, a in training_steps()
+    ]
     assert np.mean(diffs) > 0.2
 
 
@@ -124,7 +143,9 @@ def test_carry_replay_buffer(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
-def test_prior_that_already_solves_is_solved_before_any_training(algorithm: str, tmp_path: Path) -> None:
+def test_prior_that_already_solves_is_solved_before_any_training(
+    algorithm: str, tmp_path: Path
+) -> None:
     """With the default options a transfer attempt first evaluates the prior: a task it already
     solves is solved at timestep 0, before updates from a near-empty buffer can degrade it."""
     prior_path = make_prior(tmp_path, algorithm)
@@ -134,7 +155,9 @@ def test_prior_that_already_solves_is_solved_before_any_training(algorithm: str,
     sb3_helpers.ACTIONS.clear()
     out = CLASSES[algorithm](**FAST).learn(
         spec(tmp_path, budget=1000, threshold=prior_return, seed=3, prior=prior_path),
-        point_factory(record=True), NullContext())
+        point_factory(record=True),
+        NullContext(),
+    )
     assert out.solved and out.timesteps == 0
     assert out.curve == ((0, prior_return),) and out.eval_timesteps == steps
     assert out.info["solved_by_prior"]
@@ -142,7 +165,9 @@ def test_prior_that_already_solves_is_solved_before_any_training(algorithm: str,
     # and when the prior falls short, the t=0 point starts the curve and training goes on
     out = CLASSES[algorithm](**FAST).learn(
         spec(tmp_path, budget=200, threshold=prior_return + 1e6, seed=3, prior=prior_path),
-        point_factory(), NullContext())
+        point_factory(),
+        NullContext(),
+    )
     assert not out.solved and out.timesteps == 200
     assert out.curve[0] == (0, prior_return) and [t for t, _ in out.curve[1:]] == [100, 200]
 
@@ -155,8 +180,11 @@ def test_prior_that_already_solves_is_solved_at_the_first_evaluation(tmp_path: P
     env.reset(seed=eval_seed(3))
     prior_return, _ = evaluate(load("ddpg", "torch", prior_path), env, 2)
     learner = DDPGLearner(**FAST, transfer_learning_starts=100, evaluate_prior=False)
-    out = learner.learn(spec(tmp_path, budget=1000, threshold=prior_return, seed=3,
-                             prior=prior_path), point_factory(), NullContext())
+    out = learner.learn(
+        spec(tmp_path, budget=1000, threshold=prior_return, seed=3, prior=prior_path),
+        point_factory(),
+        NullContext(),
+    )
     assert out.solved and out.timesteps == 100
     assert out.curve == ((100, prior_return),)
 
@@ -165,8 +193,9 @@ def test_prior_with_other_spaces_is_refused_naming_both(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path)
     pendulum = EnvFactory(GymSimulator(), Task.of({"g": 10.0}), {"id": "Pendulum-v1"})
     with pytest.raises(ValueError) as err:
-        DDPGLearner(**FAST).learn(spec(tmp_path, budget=100, prior=prior_path), pendulum,
-                                  NullContext())
+        DDPGLearner(**FAST).learn(
+            spec(tmp_path, budget=100, prior=prior_path), pendulum, NullContext()
+        )
     message = str(err.value)
     assert "observation space" in message and "(2,)" in message and "(3,)" in message
 
@@ -185,7 +214,8 @@ def test_jax_transfer_copies_actor_critic_and_targets(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, "td3", "jax")
     prior = load("td3", "jax", prior_path)
     model = TD3Learner(**FAST, backend="jax").build_model(
-        spec(tmp_path, budget=100, prior=prior_path), point_factory()())
+        spec(tmp_path, budget=100, prior=prior_path), point_factory()()
+    )
     for name in ("actor_state", "qf_state"):
         for field in ("params", "target_params"):
             a = jax.tree_util.tree_leaves(getattr(getattr(model.policy, name), field))
@@ -196,13 +226,15 @@ def test_jax_transfer_copies_actor_critic_and_targets(tmp_path: Path) -> None:
 def test_prior_of_another_algorithm_is_refused(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, "sac")
     with pytest.raises(ValueError, match="same algorithm"):
-        DDPGLearner(**FAST).learn(spec(tmp_path, budget=100, prior=prior_path), point_factory(),
-                                  NullContext())
+        DDPGLearner(**FAST).learn(
+            spec(tmp_path, budget=100, prior=prior_path), point_factory(), NullContext()
+        )
 
 
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
 def test_prior_of_another_backend_is_refused(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, "ddpg", "torch")
     with pytest.raises(ValueError, match="same algorithm and backend"):
-        DDPGLearner(**FAST, backend="jax").learn(spec(tmp_path, budget=100, prior=prior_path),
-                                                 point_factory(), NullContext())
+        DDPGLearner(**FAST, backend="jax").learn(
+            spec(tmp_path, budget=100, prior=prior_path), point_factory(), NullContext()
+        )

@@ -30,8 +30,9 @@ BURN_IN = 30
 
 def make_prior(tmp_path: Path, algorithm: str = "ddpg") -> str:
     """A prior trained for 150 steps: its actor and critic differ from their targets."""
-    out = CLASSES[algorithm](**FAST).learn(spec(tmp_path, f"prior-{algorithm}", budget=150),
-                                           point_factory(), NullContext())
+    out = CLASSES[algorithm](**FAST).learn(
+        spec(tmp_path, f"prior-{algorithm}", budget=150), point_factory(), NullContext()
+    )
     return str(out.policy)
 
 
@@ -43,11 +44,13 @@ def saved(path: str) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     return data, params, variables or {}
 
 
-def transfer(tmp_path: Path, algorithm: str, prior: str, budget: int, name: str = "t",
-             **options: Any) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+def transfer(
+    tmp_path: Path, algorithm: str, prior: str, budget: int, name: str = "t", **options: Any
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     learner = CLASSES[algorithm](**{**FAST, **options})
-    out = learner.learn(spec(tmp_path, name, budget=budget, prior=prior), point_factory(),
-                        NullContext())
+    out = learner.learn(
+        spec(tmp_path, name, budget=budget, prior=prior), point_factory(), NullContext()
+    )
     assert not out.solved and out.timesteps == budget
     return saved(str(out.policy))
 
@@ -66,12 +69,14 @@ def first_actor_step(algorithm: str) -> int:
 
 @pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
 def test_burn_in_freezes_the_actor_bit_for_bit_while_the_critic_learns(
-        algorithm: str, tmp_path: Path) -> None:
+    algorithm: str, tmp_path: Path
+) -> None:
     prior_path = make_prior(tmp_path, algorithm)
     _, prior, prior_vars = saved(prior_path)
     steps = first_actor_step(algorithm) - 1  # the last gradient step with the actor still held
-    data, params, variables = transfer(tmp_path, algorithm, prior_path, budget=steps + 1,
-                                       transfer_critic_burn_in=BURN_IN)
+    data, params, variables = transfer(
+        tmp_path, algorithm, prior_path, budget=steps + 1, transfer_critic_burn_in=BURN_IN
+    )
     assert data["_n_updates"] == steps
     ours, theirs = params["policy"], prior["policy"]
     assert same(ours, theirs, "actor")
@@ -88,8 +93,9 @@ def test_actor_changes_at_the_first_step_after_the_burn_in(algorithm: str, tmp_p
     prior_path = make_prior(tmp_path, algorithm)
     _, prior, _ = saved(prior_path)
     steps = first_actor_step(algorithm)
-    data, params, _ = transfer(tmp_path, algorithm, prior_path, budget=steps + 1,
-                               transfer_critic_burn_in=BURN_IN)
+    data, params, _ = transfer(
+        tmp_path, algorithm, prior_path, budget=steps + 1, transfer_critic_burn_in=BURN_IN
+    )
     assert data["_n_updates"] == steps
     assert not same(params["policy"], prior["policy"], "actor")
     if algorithm != "sac":
@@ -105,14 +111,14 @@ def test_without_burn_in_the_actor_changes_at_once(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("budget, updates", [(40, 0), (41, 1), (45, 5)])
-def test_warm_up_holds_every_update_until_step_k(budget: int, updates: int,
-                                                 tmp_path: Path) -> None:
+def test_warm_up_holds_every_update_until_step_k(budget: int, updates: int, tmp_path: Path) -> None:
     """K = 40: no gradient update during steps 1..K, one after each step from K on (without
     the option a budget of 40 would do 39)."""
     prior_path = make_prior(tmp_path)
     _, prior, _ = saved(prior_path)
-    data, params, _ = transfer(tmp_path, "ddpg", prior_path, budget=budget,
-                               transfer_learning_starts=40)
+    data, params, _ = transfer(
+        tmp_path, "ddpg", prior_path, budget=budget, transfer_learning_starts=40
+    )
     assert data["_n_updates"] == updates
     assert same(params["policy"], prior["policy"], "critic") == (updates == 0)
 
@@ -121,8 +127,9 @@ def test_budget_counts_every_environment_step_with_warm_up_and_burn_in(tmp_path:
     prior_path = make_prior(tmp_path)
     sb3_helpers.ACTIONS.clear()
     learner = DDPGLearner(**FAST, transfer_learning_starts=30, transfer_critic_burn_in=20)
-    out = learner.learn(spec(tmp_path, budget=100, prior=prior_path), point_factory(record=True),
-                        NullContext())
+    out = learner.learn(
+        spec(tmp_path, budget=100, prior=prior_path), point_factory(record=True), NullContext()
+    )
     first = min(env_id for env_id, _, _ in sb3_helpers.ACTIONS)  # the training environment
     assert len([1 for env_id, _, _ in sb3_helpers.ACTIONS if env_id == first]) == 100
     assert out.timesteps == 100 and not out.solved
@@ -148,10 +155,14 @@ def test_transfer_only_options_have_no_effect_from_scratch(tmp_path: Path) -> No
     """From scratch the three transfer options change nothing: same networks bit for bit, same
     learning rate, same curve."""
     plain = DDPGLearner(**{**FAST, "eval_every": 50}).learn(
-        spec(tmp_path, "plain", budget=120), point_factory(), NullContext())
-    tuned = DDPGLearner(**{**FAST, "eval_every": 50}, transfer_critic_burn_in=1000,
-                        transfer_lr_factor=0.1, transfer_learning_starts=1000).learn(
-        spec(tmp_path, "tuned", budget=120), point_factory(), NullContext())
+        spec(tmp_path, "plain", budget=120), point_factory(), NullContext()
+    )
+    tuned = DDPGLearner(
+        **{**FAST, "eval_every": 50},
+        transfer_critic_burn_in=1000,
+        transfer_lr_factor=0.1,
+        transfer_learning_starts=1000,
+    ).learn(spec(tmp_path, "tuned", budget=120), point_factory(), NullContext())
     assert plain.curve == tuned.curve
     (d1, p1, _), (d2, p2, _) = saved(str(plain.policy)), saved(str(tuned.policy))
     assert d1["_n_updates"] == d2["_n_updates"] == 120 - 50 - 1
@@ -160,11 +171,18 @@ def test_transfer_only_options_have_no_effect_from_scratch(tmp_path: Path) -> No
     assert p2["actor.optimizer"]["param_groups"][0]["lr"] == pytest.approx(1e-3)
 
 
-@pytest.mark.parametrize("key, value", [
-    ("transfer_critic_burn_in", -1), ("transfer_critic_burn_in", 1.5),
-    ("transfer_critic_burn_in", True), ("transfer_lr_factor", 0), ("transfer_lr_factor", -0.5),
-    ("transfer_lr_factor", "0.3"), ("transfer_lr_factor", float("inf")),
-])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("transfer_critic_burn_in", -1),
+        ("transfer_critic_burn_in", 1.5),
+        ("transfer_critic_burn_in", True),
+        ("transfer_lr_factor", 0),
+        ("transfer_lr_factor", -0.5),
+        ("transfer_lr_factor", "0.3"),
+        ("transfer_lr_factor", float("inf")),
+    ],
+)
 def test_invalid_transfer_options_are_refused(key: str, value: object) -> None:
     with pytest.raises(OptionError) as err:
         DDPGLearner(**{key: value})
@@ -172,8 +190,9 @@ def test_invalid_transfer_options_are_refused(key: str, value: object) -> None:
     assert key in str(err.value) and str(value) in str(err.value)
 
 
-@pytest.mark.parametrize("key, value", [("transfer_critic_burn_in", 100),
-                                        ("transfer_lr_factor", 0.5)])
+@pytest.mark.parametrize(
+    "key, value", [("transfer_critic_burn_in", 100), ("transfer_lr_factor", 0.5)]
+)
 def test_options_not_implemented_on_jax_are_refused(key: str, value: object) -> None:
     with pytest.raises(OptionError, match="jax") as err:
         TD3Learner(backend="jax", **{key: value})
