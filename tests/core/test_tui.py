@@ -127,3 +127,19 @@ def test_plain_log_has_one_line_per_event_and_skips_progress():
     assert len(lines) == len(events) - 1  # the progress event is not logged
     assert "attempt finished" in lines[3] and "task=0-0 solved timesteps=800" in lines[3]
     assert "iteration=1 task=2-2 difficult timesteps=1000" in lines[7]
+
+
+def test_skipped_cells_and_the_plain_line():
+    from acg_core.events import TasksSkipped
+
+    space = space2()
+    state = LiveState()
+    for e in _events(space):
+        state.apply(e)
+    t = space.by_label
+    event = TasksSkipped("plan", 1, (t("0-2"), t("2-0")))
+    state.apply(event)
+    out = text_of(render(state))
+    assert out.count("skip ") >= 2 and "skipped 2 (could not be chosen)" in out
+    log = PlainLog(io.StringIO())
+    assert log.line(event).endswith("tasks skipped      iteration=1 skipped=0-2,2-0")
