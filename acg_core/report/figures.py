@@ -187,6 +187,15 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
     return Drawn(f"heatmap_{method}", f"{NAMES[method]}: timesteps to solve", caption, fig)
 
 
+def _pruned(ax: Axes, i: int, j: int) -> None:
+    """The red cross-hatch of a task pruned after the iteration."""
+    ax.add_patch(
+        Rectangle(
+            (i - 0.5, j - 0.5), 1, 1, fill=False, edgecolor="tab:red", hatch="xx", linewidth=0
+        )
+    )
+
+
 def iteration_map(run: RunData, view: IterationView) -> Drawn:
     """Figs. 5-7: one Algorithm 1 iteration of one seed in grey scale."""
     space = run.space
@@ -222,17 +231,7 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
                     i, j - 0.28, "difficult", ha="center", va="center", fontsize=7, color="white"
                 )
             if t in view.pruned:
-                ax.add_patch(
-                    Rectangle(
-                        (i - 0.5, j - 0.5),
-                        1,
-                        1,
-                        fill=False,
-                        edgecolor="tab:red",
-                        hatch="xx",
-                        linewidth=0,
-                    )
-                )
+                _pruned(ax, i, j)
         elif t in view.removed:
             ax.add_patch(
                 Rectangle(
@@ -247,6 +246,8 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
             )
         elif t in view.skipped:
             ax.text(i, j, "skipped", ha="center", va="center", fontsize=6, color="0.4")
+            if t in view.pruned:
+                _pruned(ax, i, j)
         else:
             ax.text(i, j, "not run", ha="center", va="center", fontsize=6, color="0.4")
     markers = [(view.prior, "o", "tab:blue", "prior"), (space.target, "D", "none", "target")]
