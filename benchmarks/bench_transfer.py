@@ -378,6 +378,9 @@ def table(args: argparse.Namespace) -> int:
     summary = {cell: summarise(rows, rows[0]["budget"]) for cell, rows in by_cell.items()}
     lines = [
         "# Transfer benchmark (`benchmarks/bench_transfer.py`)", "",
+        "Written by `python benchmarks/bench_transfer.py --table` from `bench_transfer.jsonl` "
+        f"(one line per run; {len(runs)} runs). Machine: {os.cpu_count()} cores, no GPU, one "
+        "torch thread, shared with other work while it ran.", "",
         f"`examples/hard.toml`'s family, threshold 9100, B = {B:,}; runs of budget "
         f"{_k(max(r['budget'] for r in runs)) if runs else '?'}; timesteps are multiples of "
         "1,000 (evaluation every 1,000). \"early low\" = median over runs of the lowest evaluation "
