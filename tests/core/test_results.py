@@ -16,9 +16,9 @@ from acg_core.results import (
 )
 
 ROOT = Path(__file__).resolve().parents[2]
-COMMITTED = sorted(
-    p for p in (ROOT / "docs" / "results").rglob("*.json") if p.name != "report.json"
-)  # report.json is the report's own output
+#: the engine's result files (report.json and the benchmarks' JSON have schemas of their own)
+RESULT_FILES = ("curriculum.json", "direct.json", "scratch.json", "study.json")
+COMMITTED = sorted(p for p in (ROOT / "docs" / "results").rglob("*.json") if p.name in RESULT_FILES)
 
 
 def test_there_are_committed_results() -> None:
