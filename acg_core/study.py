@@ -33,13 +33,26 @@ from .events import (
     StudyStarted,
 )
 from .executor import Executor, make_executor
-from .methods import RUN_ORDER, STUDY_METHODS
+from .methods import RUN_ORDER, STUDY_METHODS, Method
 from .plugin.manager import PluginManager
 from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
 from .run import open_store, run_method
 from .validate import is_integer
 
-__all__ = ["RUN_ORDER", "STUDY_METHODS", "Study"]
+__all__ = ["RUN_ORDER", "STUDY_METHODS", "Study", "parse_methods"]
+
+_ACCEPTED_METHODS = "a comma-separated list of " + ", ".join(m.value for m in STUDY_METHODS)
+
+
+def parse_methods(text: str) -> tuple[Method, ...]:
+    """``--methods plan,direct`` → the methods, in any order; an unknown name is refused."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    try:
+        return tuple(Method.parse(n) for n in names)
+    except ValueError:
+        raise ConfigError(
+            "unknown method", key="--methods", value=text, accepted=_ACCEPTED_METHODS
+        ) from None
 
 
 class Study:
@@ -53,6 +66,8 @@ class Study:
     :param manager: the plugin manager (default: the installed plugins).
     :param listeners: called with every engine and study event, after the store.
     :param config_path: recorded in ``study.json`` (default: ``config.path``).
+    :param methods: the methods to run now (default: all three); the others stay ``pending``
+        in ``study.json`` and the study ``incomplete``, to be run later with ``resume``.
     """
 
     def __init__(
@@ -65,6 +80,7 @@ class Study:
         manager: PluginManager | None = None,
         listeners: Iterable[Callable[[Event], None]] = (),
         config_path: str | None = None,
+        methods: Iterable[Method] | None = None,
     ) -> None:
         if not is_integer(seeds) or seeds < 1:
             raise ConfigError(
@@ -77,6 +93,12 @@ class Study:
         self.manager = manager
         self.listeners = list(listeners)
         self.config_path = config_path or config.path
+        chosen = set(STUDY_METHODS if methods is None else methods)
+        self.methods = tuple(m for m in RUN_ORDER if m in chosen)
+        if not self.methods:
+            raise ConfigError(
+                "no method chosen", key="--methods", value="", accepted=_ACCEPTED_METHODS
+            )
         self.fingerprint = study_fingerprint(config.to_dict())
         self._runs: dict[int, SeedRecord] = {}
         self._status = "running"
@@ -201,13 +223,13 @@ class Study:
         started = time.perf_counter()
         owned = executor is None
         executor = executor or make_executor(self.config.workers)
-        finished = self._finished_in_stores()
-        total = len(self.seeds) * len(STUDY_METHODS)
+        finished = {(s, m) for s, m in self._finished_in_stores() if m in self.methods}
+        total = len(self.seeds) * len(self.methods)
         cfg = self.config
         self.emit(
             StudyStarted(
                 self.seeds,
-                tuple(STUDY_METHODS),
+                tuple(m.value for m in STUDY_METHODS if m in self.methods),
                 tuple(sorted(finished)),
                 self._settings().tasks,
                 cfg.budget,
@@ -217,11 +239,17 @@ class Study:
             )
         )
         try:
-            units = [(m, s) for m in RUN_ORDER for s in self.seeds]
+            units = [(m, s) for m in self.methods for s in self.seeds]
             for index, (method, seed) in enumerate(units, start=1):
                 if (seed, method) not in finished:
                     self._run_one(seed, method, index, total, executor)
-            self._status = "complete"
+            left = {
+                m
+                for run in self._runs.values()
+                for m, v in run.methods.items()
+                if v.status == "pending"
+            }
+            self._status = "incomplete" if left else "complete"
         except BaseException:
             self._status = "incomplete"
             raise

@@ -12,7 +12,7 @@ from ..executor import make_executor
 from ..formatting import format_seconds, format_steps
 from ..methods import STUDY_METHODS
 from ..results import MethodSummary
-from ..study import Study
+from ..study import Study, parse_methods
 from ..tui import StudyLog, StudyView
 from .common import live_output, user_errors
 
@@ -29,6 +29,13 @@ OutOpt = Annotated[
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="continue the study in --out, reusing finished attempts")
+]
+MethodsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--methods",
+        help="run only these, comma-separated (plan, direct, scratch); the rest stay pending",
+    ),
 ]
 PlainOpt = Annotated[
     bool, typer.Option("--plain", help="one plain line per event instead of the live view")
@@ -61,6 +68,7 @@ def study(
     workers: WorkersOpt = None,
     out: OutOpt = None,
     resume: ResumeOpt = False,
+    methods: MethodsOpt = None,
     plain: PlainOpt = False,
 ) -> None:
     """Run the paper's study: for each seed the scratch baseline, the direct baseline and
@@ -71,7 +79,8 @@ def study(
     """
     cfg = load_config(config).with_overrides(workers=workers)
     out_dir = out or default_study_out(config)
-    runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config)
+    chosen = parse_methods(methods) if methods is not None else None
+    runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config, methods=chosen)
     with (
         make_executor(cfg.workers) as executor,
         StudyView() if live_output(plain) else StudyLog() as view,
@@ -87,5 +96,9 @@ def study(
         f"study {record.status}: {len(record.runs)} seeds, wall "
         f"{format_seconds(record.wall_seconds)}"
     )
+    if record.status == "incomplete":
+        typer.echo(
+            f"pending methods remain: continue with acg study {config} --out {out_dir} --resume"
+        )
     typer.echo(f"wrote {runner.path}; figures and tables: acg report {out_dir}")
     raise typer.Exit(1 if failed else 0)

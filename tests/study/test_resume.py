@@ -16,7 +16,7 @@ from acg_core.errors import StoreError
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.report import build_report
 from acg_core.store import attempt_key
-from acg_core.study import RUN_ORDER, Study
+from acg_core.study import RUN_ORDER, Study, parse_methods
 
 from .helpers import stored_keys, write_config
 
@@ -169,3 +169,35 @@ def test_subprocess_sigint_then_resume(tmp_path, signum, code):
     assert {k: after[k] for k in before} == before
     started = sum("attempt started" in line for line in done.stdout.splitlines())
     assert started == len(after) - len(before)  # only the attempts not finished before ran
+
+
+def test_methods_subset_then_the_rest_equals_a_full_study(tmp_path, toy_manager):
+    cfg = load_config(write_config(tmp_path))
+    full = Study(cfg, 2, tmp_path / "full", manager=toy_manager).run().to_json()
+
+    out = tmp_path / "parts"
+    first = Study(cfg, 2, out, manager=toy_manager, methods=parse_methods("plan, direct"))
+    record = first.run().to_json()
+    assert record["status"] == "incomplete"
+    assert {r["methods"]["scratch"]["status"] for r in record["runs"]} == {"pending"}
+    assert not any((out / f"seed-{s}" / "scratch.json").exists() for s in (0, 1))
+
+    rest = Study(cfg, 2, out, manager=toy_manager, resume=True, methods=parse_methods("scratch"))
+    record = rest.run().to_json()
+    assert record["status"] == "complete"
+    assert _outcomes(record) == _outcomes(full)
+
+
+def test_methods_option_refuses_an_unknown_name(tmp_path):
+    config = write_config(tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "acg_core.cli", "study", str(config), "--methods", "plan,bogus"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--methods" in lines[0] and "plan,bogus" in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "runs").exists()
