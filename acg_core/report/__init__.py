@@ -25,6 +25,7 @@ from .figures import (
     target_curves,
     transfer_heatmap,
 )
+from .headline import headline
 from .html import render_html
 from .tables import (
     CONFIDENCE,
@@ -161,6 +162,7 @@ def build_report(
             "budget B": study.runs[0].config["run"]["budget"],
             "threshold": study.threshold,
             "environment": _environment_line(study),
+            "headline": " · ".join(line.strip() for line in headline(study).lines()[1:]),
         }
         page.write_text(render_html(title, summary, methods, paired, seeds, drawn, report.notes))
         report.files.append(page)
@@ -187,6 +189,7 @@ def build_report(
         "methods": methods,
         "paired": paired,
         "per_seed": seeds,
+        "headline": headline(study).to_json(),
         "figures": [
             {"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn
         ],

@@ -16,6 +16,7 @@ from ..formatting import format_steps
 from ..methods import STUDY_METHODS
 from ..results import MethodResult
 from .data import StudyData
+from .headline import headline
 from .stats import mean_ci
 
 __all__ = [
@@ -160,7 +161,8 @@ def _num(v: Any) -> str:
 
 
 def write_csv(study: StudyData, out: Path) -> list[Path]:
-    """``methods.csv``, ``seeds.csv``, ``paired.csv`` in ``out``; returns their paths."""
+    """``methods.csv``, ``seeds.csv``, ``paired.csv``, ``headline.csv`` in ``out``; returns
+    their paths."""
     files = []
     methods = out / "methods.csv"
     with methods.open("w", newline="") as f:
@@ -256,6 +258,10 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
                 ]
             )
     files.append(paired)
+    top = out / "headline.csv"
+    with top.open("w", newline="") as f:
+        csv.writer(f).writerows(headline(study).csv_rows())
+    files.append(top)
     return files
 
 
@@ -299,6 +305,7 @@ def text_summary(study: StudyData) -> list[str]:
             f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
             + _fmt_stat(r, signed=True, none="no seed where both solved the target")
         )
+    lines += headline(study).lines()
     env = next((r.environment for r in study.runs if r.environment is not None), None)
     if env is not None:
         lines.append(f"environment (seed {study.runs[0].seed}): {env.summary()}")

@@ -119,6 +119,7 @@ def test_report_writes_every_figure_and_table(study_dir):
         "methods.csv",
         "seeds.csv",
         "paired.csv",
+        "headline.csv",
         "report.json",
     }
     for s in range(SEEDS):
@@ -228,6 +229,7 @@ def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
         "methods.csv",
         "seeds.csv",
         "paired.csv",
+        "headline.csv",
         "report.json",
     }
     page = (tmp_path / "h" / "report.html").read_text()
@@ -237,6 +239,7 @@ def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
     report = json.loads((tmp_path / "h" / "report.json").read_text())
     assert page.count("<img ") == len(report["figures"])
     assert "paper-style" in report["curves"] and "paper-style" in page
+    assert "path ÷ direct" in page  # the headline is in the page's summary
     assert "not solved" in page
 
 
@@ -283,3 +286,49 @@ def test_report_reads_a_study_without_policies_and_changes_nothing(study_dir, tm
     assert res.exit_code == 0, res.output
     assert tree() == before
     assert (tmp_path / "r" / "heatmap_scratch.png").exists()
+
+
+def test_headline_ratios_are_the_stores(study_dir, tmp_path):
+    """headline.csv and report.json's headline: path ÷ direct and search ÷ scratch per seed,
+    computed here from SQLite; a method unsolved within its budget gives a bound (<)."""
+    res = runner.invoke(app, ["report", str(study_dir), "--out", str(tmp_path / "r")])
+    assert res.exit_code == 0, res.output
+    assert "headline (does the curriculum pay for itself?)" in res.output
+    data = json.loads((tmp_path / "r" / "report.json").read_text())["headline"]
+    rows = {int(r["seed"]): r for r in csv.DictReader((tmp_path / "r" / "headline.csv").open())}
+    budget, scratch_budget = 3000, 5000  # tests/study/helpers.py
+    kinds = set()
+    for seed in range(SEEDS):
+        run_dir = study_dir / f"seed-{seed}"
+        want = expected_from_store(run_dir)
+        _, t0 = store_rows(
+            run_dir, "SELECT solved, timesteps FROM attempts WHERE method = 'initial'"
+        )[0]
+        plan = stored_result(run_dir, "plan")
+        search = plan["totals"]["search_timesteps"]
+        path = want["plan"]["path"]
+        if path is None:
+            expect_direct = expect_scratch = None
+        else:
+            d = want["direct"]["path"]
+            expect_direct = (path / d, "=") if d else (path / (t0 + budget), "<")
+            s = want["scratch"]["target"]
+            expect_scratch = (search / s, "=") if s else (search / scratch_budget, "<")
+        for key, expect in (
+            ("path_vs_direct", expect_direct),
+            ("search_vs_scratch", expect_scratch),
+        ):
+            got = data[key]["per_seed"][str(seed)]
+            if expect is None:
+                assert got is None and rows[seed][key] == ""
+            else:
+                kinds.add((key, expect[1]))
+                assert got["value"] == pytest.approx(expect[0], abs=1e-4)
+                assert got["bound"] == expect[1] == rows[seed][f"{key}_bound"]
+                assert float(rows[seed][key]) == pytest.approx(expect[0], abs=1e-4)
+        skipped = plan.get("execution", {}).get("skipped_attempts")
+        assert data["skipped_attempts"][str(seed)] == skipped
+    assert data["plan_solved"] == sum(
+        stored_result(study_dir / f"seed-{s}", "plan")["status"] == "solved" for s in range(SEEDS)
+    )
+    assert ("path_vs_direct", "<") in kinds  # the toy's direct transfer fails within B

@@ -1,0 +1,196 @@
+"""The figures that say whether the curriculum paid for itself, per seed and over the seeds.
+
+Three numbers answer it (docs/study.md, "The headline"):
+
+* **solved**: in how many seeds Algorithm 1 reached the target (and direct transfer within B);
+* **path ÷ direct**: Algorithm 1's path timesteps over direct transfer's (π₀ included in both);
+* **search ÷ scratch**: every timestep Algorithm 1 trained (π₀ and every attempt) over the
+  timesteps learning the target from scratch took.
+
+A method that did not solve the target within its budget has no timesteps, only a lower bound
+(more than π₀ + B for direct transfer, more than ``scratch_budget`` for scratch). The ratio of
+such a seed is then a bound, not a value: kept, marked ``<``, and left out of the median, which
+is taken over the exact ratios only. A seed where Algorithm 1 did not reach the target has no
+ratio (``None``).
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..results import Curriculum
+from .data import RunData, StudyData
+
+__all__ = ["Headline", "Ratio", "headline"]
+
+
+@dataclass(frozen=True)
+class Ratio:
+    """``a ÷ b`` on one seed: exact (``bound`` is ``=``) or, where ``b`` was censored at its
+    budget, an upper bound (``<``: the true ratio is smaller than ``value``)."""
+
+    value: float
+    bound: str = "="
+
+    @property
+    def exact(self) -> bool:
+        return self.bound == "="
+
+    def text(self) -> str:
+        return f"{'' if self.exact else '< '}{self.value:.2f}"
+
+    def to_json(self) -> dict[str, Any]:
+        return {"value": round(self.value, 4), "bound": self.bound}
+
+
+@dataclass(frozen=True)
+class Headline:
+    """The headline of a study (or a single run directory, as a study of one seed)."""
+
+    seeds: tuple[int, ...]
+    plan_finished: int
+    plan_solved: int
+    direct_finished: int
+    direct_solved: int
+    path_vs_direct: Mapping[int, Ratio | None]
+    search_vs_scratch: Mapping[int, Ratio | None]
+    skipped_attempts: Mapping[int, int | None]
+
+    @staticmethod
+    def median(ratios: Mapping[int, Ratio | None]) -> float | None:
+        """Median of the exact ratios (bounds and missing seeds left out)."""
+        exact = [r.value for r in ratios.values() if r is not None and r.exact]
+        return statistics.median(exact) if exact else None
+
+    def lines(self) -> list[str]:
+        """The headline as lines of ``report.txt``."""
+        out = [
+            "headline (does the curriculum pay for itself?)",
+            f"  Algorithm 1 reached the target: {self.plan_solved}/{self.plan_finished} "
+            f"finished; direct transfer within B: {self.direct_solved}/{self.direct_finished}",
+        ]
+        for name, ratios in (
+            ("path ÷ direct's path", self.path_vs_direct),
+            ("search ÷ scratch on the target", self.search_vs_scratch),
+        ):
+            out.append(f"  {name}: {_describe(ratios)}")
+        skipped = [v for v in self.skipped_attempts.values() if v is not None]
+        if skipped:
+            per_seed = ", ".join(
+                f"{s}: {v}" for s, v in self.skipped_attempts.items() if v is not None
+            )
+            out.append(f"  attempts skipped by exact skipping: {sum(skipped)} ({per_seed})")
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        def ratios(values: Mapping[int, Ratio | None]) -> dict[str, Any]:
+            return {
+                "median_of_exact": self.median(values),
+                "per_seed": {str(s): r.to_json() if r else None for s, r in values.items()},
+            }
+
+        return {
+            "plan_finished": self.plan_finished,
+            "plan_solved": self.plan_solved,
+            "direct_finished": self.direct_finished,
+            "direct_solved": self.direct_solved,
+            "path_vs_direct": ratios(self.path_vs_direct),
+            "search_vs_scratch": ratios(self.search_vs_scratch),
+            "skipped_attempts": {str(s): v for s, v in self.skipped_attempts.items()},
+        }
+
+    def csv_rows(self) -> list[list[Any]]:
+        """``headline.csv``: one row per seed."""
+        rows: list[list[Any]] = [
+            ["seed", "path_vs_direct", "path_vs_direct_bound", "search_vs_scratch",
+             "search_vs_scratch_bound", "skipped_attempts"]
+        ]  # fmt: skip
+        for seed in self.seeds:
+            row: list[Any] = [seed]
+            for values in (self.path_vs_direct, self.search_vs_scratch):
+                r = values.get(seed)
+                row += [f"{r.value:.4f}", r.bound] if r else ["", ""]
+            skipped = self.skipped_attempts.get(seed)
+            row.append("" if skipped is None else skipped)
+            rows.append(row)
+        return rows
+
+
+def _describe(ratios: Mapping[int, Ratio | None]) -> str:
+    exact = {s: r for s, r in ratios.items() if r is not None and r.exact}
+    bounds = {s: r for s, r in ratios.items() if r is not None and not r.exact}
+    missing = [s for s, r in ratios.items() if r is None]
+    parts = []
+    median = Headline.median(ratios)
+    if median is not None:
+        values = ", ".join(f"{s}: {r.text()}" for s, r in exact.items())
+        parts.append(f"median {median:.2f} over {len(exact)} seed(s) ({values})")
+    if bounds:
+        values = ", ".join(f"{s}: {r.text()}" for s, r in bounds.items())
+        parts.append(f"bounds where the other method did not solve within its budget ({values})")
+    if missing:
+        parts.append(f"no ratio for seed(s) {', '.join(map(str, missing))}")
+    return "; ".join(parts) or "no seed"
+
+
+def _initial_timesteps(run: RunData) -> int | None:
+    a0 = run.initial_attempt()
+    return a0.timesteps if a0 is not None and a0.solved else None
+
+
+def _path_vs_direct(run: RunData) -> Ratio | None:
+    plan, direct = run.summaries.get("plan"), run.summaries.get("direct")
+    if plan is None or plan.path_timesteps is None or direct is None:
+        return None
+    if direct.path_timesteps is not None:
+        return Ratio(plan.path_timesteps / direct.path_timesteps)
+    initial = _initial_timesteps(run)
+    if direct.status == "unsolved" and initial is not None:
+        # direct transfer needed more than π₀ + B: the ratio is below plan / (π₀ + B)
+        return Ratio(plan.path_timesteps / (initial + int(run.config["run"]["budget"])), "<")
+    return None
+
+
+def _search_vs_scratch(run: RunData) -> Ratio | None:
+    plan, scratch = run.summaries.get("plan"), run.summaries.get("scratch")
+    if plan is None or plan.path_timesteps is None or plan.search_timesteps is None:
+        return None
+    if scratch is None:
+        return None
+    if scratch.target_timesteps is not None:
+        return Ratio(plan.search_timesteps / scratch.target_timesteps)
+    if scratch.status == "unsolved":
+        return Ratio(plan.search_timesteps / int(run.config["run"]["scratch_budget"]), "<")
+    return None
+
+
+def _skipped(run: RunData) -> int | None:
+    result = run.results.get("plan")
+    if not isinstance(result, Curriculum):
+        return None
+    return result.execution.skipped_attempts if result.execution else None
+
+
+def headline(study: StudyData) -> Headline:
+    """The headline of ``study``, from its stored results."""
+
+    def count(method: str) -> tuple[int, int]:
+        rows = [r.summaries.get(method) for r in study.runs]
+        finished = [s for s in rows if s is not None and s.status not in ("pending", "interrupted")]
+        return len(finished), sum(bool(s.target_solved) for s in finished)
+
+    plan_finished, plan_solved = count("plan")
+    direct_finished, direct_solved = count("direct")
+    return Headline(
+        seeds=tuple(study.seeds),
+        plan_finished=plan_finished,
+        plan_solved=plan_solved,
+        direct_finished=direct_finished,
+        direct_solved=direct_solved,
+        path_vs_direct={r.seed: _path_vs_direct(r) for r in study.runs},
+        search_vs_scratch={r.seed: _search_vs_scratch(r) for r in study.runs},
+        skipped_attempts={r.seed: _skipped(r) for r in study.runs},
+    )
