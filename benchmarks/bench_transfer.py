@@ -127,14 +127,27 @@ class Bench:
         cls = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}[algorithm]
         return cls(**{**options, **extra})
 
-    def attempt(self, learner: Any, task: str, budget: int, seed: int, path: Path,
-                prior: str | None, prior_task: str | None) -> tuple[Any, float]:
+    def attempt(
+        self,
+        learner: Any,
+        task: str,
+        budget: int,
+        seed: int,
+        path: Path,
+        prior: str | None,
+        prior_task: str | None,
+    ) -> tuple[Any, float]:
         from acg_core.interfaces import AttemptSpec, NullContext
 
-        spec = AttemptSpec(task=self.task(task), budget=budget, seed=seed,
-                           threshold=self.components.config.threshold, policy_path=str(path),
-                           prior_policy=prior,
-                           prior_task=None if prior_task is None else self.task(prior_task))
+        spec = AttemptSpec(
+            task=self.task(task),
+            budget=budget,
+            seed=seed,
+            threshold=self.components.config.threshold,
+            policy_path=str(path),
+            prior_policy=prior,
+            prior_task=None if prior_task is None else self.task(prior_task),
+        )
         start = time.perf_counter()
         outcome = learner.learn(spec, self.components.env_factory(spec.task), NullContext())
         return outcome, time.perf_counter() - start
@@ -168,18 +181,37 @@ def prior(bench: Bench, algorithm: str, seed: int, task: str) -> dict[str, Any]:
     else:
         base = prior(bench, algorithm, seed, "0.3-0.3")
         if not base["solved"]:
-            return _write(meta_path, {"task": task, "solved": False, "policy": None,
-                                      "reason": "its 0.3-0.3 prior is unsolved"})
+            return _write(
+                meta_path,
+                {
+                    "task": task,
+                    "solved": False,
+                    "policy": None,
+                    "reason": "its 0.3-0.3 prior is unsolved",
+                },
+            )
         source = str(folder / "0.3-0.3.source.zip")
         shutil.copyfile(base["policy"], source)
         budget, source_task = PATH_BUDGET, "0.3-0.3"
     seed_ = derive_seed(seed, "bench_transfer", "prior", algorithm, task)
     out, wall = bench.attempt(learner, task, budget, seed_, folder / task, source, source_task)
-    meta = {"task": task, "algorithm": algorithm, "seed": seed, "attempt_seed": seed_,
-            "source": source_task, "budget": budget, "solved": out.solved,
-            "timesteps": out.timesteps, "policy": out.policy, "wall_seconds": round(wall, 1)}
-    print(f"prior {algorithm} seed {seed} {task}: solved={out.solved} at {out.timesteps} "
-          f"({wall:.0f} s)", flush=True)
+    meta = {
+        "task": task,
+        "algorithm": algorithm,
+        "seed": seed,
+        "attempt_seed": seed_,
+        "source": source_task,
+        "budget": budget,
+        "solved": out.solved,
+        "timesteps": out.timesteps,
+        "policy": out.policy,
+        "wall_seconds": round(wall, 1),
+    }
+    print(
+        f"prior {algorithm} seed {seed} {task}: solved={out.solved} at {out.timesteps} "
+        f"({wall:.0f} s)",
+        flush=True,
+    )
     return _write(meta_path, meta)
 
 
@@ -193,25 +225,51 @@ def run(bench: Bench, cell: Cell, seed: int) -> dict[str, Any]:
     """One transfer attempt of ``cell`` for ``seed``, as a JSON-ready record."""
     from acg_core.seeding import derive_seed
 
-    base = {"cell": cell.id, "group": cell.group, "source": cell.source, "target": cell.target,
-            "variant": cell.variant, "algorithm": cell.algorithm,
-            "options": VARIANTS[cell.variant][1], "seed": seed, "budget": bench.budget, "B": B}
+    base = {
+        "cell": cell.id,
+        "group": cell.group,
+        "source": cell.source,
+        "target": cell.target,
+        "variant": cell.variant,
+        "algorithm": cell.algorithm,
+        "options": VARIANTS[cell.variant][1],
+        "seed": seed,
+        "budget": bench.budget,
+        "B": B,
+    }
     source = prior(bench, cell.algorithm, seed, cell.source)
     if not source["solved"]:
-        return {**base, "skipped": f"prior {cell.source} not solved",
-                "prior_timesteps": source.get("timesteps")}
+        return {
+            **base,
+            "skipped": f"prior {cell.source} not solved",
+            "prior_timesteps": source.get("timesteps"),
+        }
     attempt_seed = derive_seed(seed, "bench_transfer", "run", cell.source, cell.target)
     path = bench.priors / "runs" / cell.algorithm / f"seed-{seed}" / cell.variant.replace(" ", "_")
-    outcome, wall = bench.attempt(bench.learner(cell.variant), cell.target, bench.budget,
-                                  attempt_seed, path, source["policy"], cell.source)
+    outcome, wall = bench.attempt(
+        bench.learner(cell.variant),
+        cell.target,
+        bench.budget,
+        attempt_seed,
+        path,
+        source["policy"],
+        cell.source,
+    )
     curve = [[int(t), round(float(r), 2)] for t, r in outcome.curve]
     early = [r for t, r in curve if 0 < t <= FIRST]
-    return {**base, "attempt_seed": attempt_seed, "prior_timesteps": source["timesteps"],
-            "prior_return": curve[0][1] if curve and curve[0][0] == 0 else None,
-            "timesteps": outcome.timesteps if outcome.solved else None,
-            "solved": outcome.solved, "solved_within_B": outcome.solved and outcome.timesteps <= B,
-            "min_return_first_2k": min(early) if early else None, "curve": curve,
-            "eval_timesteps": outcome.eval_timesteps, "wall_seconds": round(wall, 1)}
+    return {
+        **base,
+        "attempt_seed": attempt_seed,
+        "prior_timesteps": source["timesteps"],
+        "prior_return": curve[0][1] if curve and curve[0][0] == 0 else None,
+        "timesteps": outcome.timesteps if outcome.solved else None,
+        "solved": outcome.solved,
+        "solved_within_B": outcome.solved and outcome.timesteps <= B,
+        "min_return_first_2k": min(early) if early else None,
+        "curve": curve,
+        "eval_timesteps": outcome.eval_timesteps,
+        "wall_seconds": round(wall, 1),
+    }
 
 
 def read_runs(path: Path) -> list[dict[str, Any]]:
@@ -225,11 +283,16 @@ def best_variant(runs: list[dict[str, Any]]) -> str | None:
     then the lowest median one-step timesteps (None until (a) has one-step runs)."""
     scores = []
     for variant in A_VARIANTS[1:]:
-        rows = [r for r in runs if r["variant"] == variant and r["group"] == "a"
-                and (r["source"], r["target"]) == ONE_STEP and "skipped" not in r]
+        rows = [
+            r
+            for r in runs
+            if r["variant"] == variant
+            and r["group"] == "a"
+            and (r["source"], r["target"]) == ONE_STEP
+            and "skipped" not in r
+        ]
         if rows:
-            scores.append((-sum(r["solved_within_B"] for r in rows),
-                           _median_steps(rows), variant))
+            scores.append((-sum(r["solved_within_B"] for r in rows), _median_steps(rows), variant))
     return min(scores)[2] if scores else None
 
 
@@ -271,9 +334,12 @@ def benchmark(args: argparse.Namespace) -> int:
                 with out.open("a") as f:
                     f.write(json.dumps(record) + "\n")
                 done.add((cell.id, seed))
-                print(f"{cell.id} seed {seed}: timesteps={record.get('timesteps')} "
-                      f"prior_return={record.get('prior_return')} "
-                      f"wall={record.get('wall_seconds')} s", flush=True)
+                print(
+                    f"{cell.id} seed {seed}: timesteps={record.get('timesteps')} "
+                    f"prior_return={record.get('prior_return')} "
+                    f"wall={record.get('wall_seconds')} s",
+                    flush=True,
+                )
     return 0
 
 
@@ -291,7 +357,8 @@ def summarise(rows: list[dict[str, Any]], budget: int) -> dict[str, Any]:
     early = [r["min_return_first_2k"] for r in ran if r["min_return_first_2k"] is not None]
     prior = [r["prior_return"] for r in ran if r["prior_return"] is not None]
     return {
-        "runs": len(ran), "skipped": len(rows) - len(ran),
+        "runs": len(ran),
+        "skipped": len(rows) - len(ran),
         "median_timesteps": None if median is None or median == float("inf") else median,
         "median_unsolved": median == float("inf"),
         "min_timesteps": steps[0] if steps else None,
@@ -314,10 +381,12 @@ def _row(cell: str, s: dict[str, Any]) -> str:
     early = s["median_min_return_first_2k"]
     prior = s["median_prior_return"]
     per_seed = ", ".join(_k(t) if t is not None else "✗" for t in s["timesteps"])
-    return (f"| {cell} | {median} | {low}–{high} | {s['solved_within_B']}/{s['runs']} | "
-            f"{'–' if early is None else f'{early:,.0f}'} | "
-            f"{'–' if prior is None else f'{prior:,.0f}'} | {per_seed} | "
-            f"{s['median_wall_seconds']:.0f} |")
+    return (
+        f"| {cell} | {median} | {low}–{high} | {s['solved_within_B']}/{s['runs']} | "
+        f"{'–' if early is None else f'{early:,.0f}'} | "
+        f"{'–' if prior is None else f'{prior:,.0f}'} | {per_seed} | "
+        f"{s['median_wall_seconds']:.0f} |"
+    )
 
 
 def censored(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -336,6 +405,7 @@ def paired(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Per DDPG variant and transfer, seed by seed against the default on the same prior
     (common random numbers): seeds faster / equal / slower, and the median difference of
     timesteps (an unsolved run counts as the budget)."""
+
     def steps(r: dict[str, Any]) -> int:
         return r["timesteps"] if r["solved"] else r["budget"]
 
@@ -350,8 +420,12 @@ def paired(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         entry["diffs"].append(steps(r) - steps(base))
     for entry in out.values():
         d = entry["diffs"]
-        entry.update(faster=sum(x < 0 for x in d), equal=sum(x == 0 for x in d),
-                     slower=sum(x > 0 for x in d), median_difference=statistics.median(d))
+        entry.update(
+            faster=sum(x < 0 for x in d),
+            equal=sum(x == 0 for x in d),
+            slower=sum(x > 0 for x in d),
+            median_difference=statistics.median(d),
+        )
     return out
 
 
@@ -359,13 +433,19 @@ def paired_lines(runs: list[dict[str, Any]]) -> list[str]:
     rows = paired(runs)
     if not rows:
         return []
-    lines = ["", "Paired with the default (same seed, same prior, same attempt seed; DDPG "
-             "variants only; an unsolved run counts as the budget):", "",
-             "| cell | seeds faster / equal / slower | median difference (timesteps) |",
-             "| --- | --- | --- |"]
+    lines = [
+        "",
+        "Paired with the default (same seed, same prior, same attempt seed; DDPG "
+        "variants only; an unsolved run counts as the budget):",
+        "",
+        "| cell | seeds faster / equal / slower | median difference (timesteps) |",
+        "| --- | --- | --- |",
+    ]
     for cell, e in rows.items():
-        lines.append(f"| {cell} | {e['faster']} / {e['equal']} / {e['slower']} | "
-                     f"{e['median_difference']:+,.0f} |")
+        lines.append(
+            f"| {cell} | {e['faster']} / {e['equal']} / {e['slower']} | "
+            f"{e['median_difference']:+,.0f} |"
+        )
     return lines
 
 
@@ -373,20 +453,23 @@ def table(args: argparse.Namespace) -> int:
     runs = censored(read_runs(Path(args.out)))
     order = [c.id for c in cells(best_variant(runs))]
     by_cell: dict[str, list[dict[str, Any]]] = {}
-    for r in sorted(runs, key=lambda r: (order.index(r["cell"]) if r["cell"] in order else 99)):
+    for r in sorted(runs, key=lambda r: order.index(r["cell"]) if r["cell"] in order else 99):
         by_cell.setdefault(r["cell"], []).append(r)
     summary = {cell: summarise(rows, rows[0]["budget"]) for cell, rows in by_cell.items()}
     lines = [
-        "# Transfer benchmark (`benchmarks/bench_transfer.py`)", "",
+        "# Transfer benchmark (`benchmarks/bench_transfer.py`)",
+        "",
         "Written by `python benchmarks/bench_transfer.py --table` from `bench_transfer.jsonl` "
         f"(one line per run; {len(runs)} runs). Machine: {os.cpu_count()} cores, no GPU, one "
-        "torch thread, shared with other work while it ran.", "",
+        "torch thread, shared with other work while it ran.",
+        "",
         f"`examples/hard.toml`'s family, threshold 9100, B = {B:,}; runs of budget "
         f"{_k(max(r['budget'] for r in runs)) if runs else '?'}; timesteps are multiples of "
-        "1,000 (evaluation every 1,000). \"early low\" = median over runs of the lowest evaluation "
-        f"return in the first {FIRST:,} timesteps; \"prior\" = median return of the source policy "
+        '1,000 (evaluation every 1,000). "early low" = median over runs of the lowest evaluation '
+        f'return in the first {FIRST:,} timesteps; "prior" = median return of the source policy '
         "on the target at t = 0. Per-seed timesteps in seed order (✗ = not solved within the "
-        "run's budget).", "",
+        "run's budget).",
+        "",
         "| cell (group:variant:source>target) | median | min–max | ≤ B | early low | prior at 0 "
         "| per seed | median wall s |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -398,8 +481,9 @@ def table(args: argparse.Namespace) -> int:
         lines += ["", f"Runs skipped because their prior was not solved: {skipped}"]
     md = Path(args.table_out or Path(args.out).with_suffix(".md"))
     md.write_text("\n".join(lines) + "\n")
-    md.with_suffix(".json").write_text(json.dumps({"cells": summary, "paired": paired(runs)},
-                                                  indent=1) + "\n")
+    md.with_suffix(".json").write_text(
+        json.dumps({"cells": summary, "paired": paired(runs)}, indent=1) + "\n"
+    )
     print("\n".join(lines))
     return 0
 
