@@ -74,6 +74,7 @@ _SPACE_KEYS = {
 }
 _SEARCH_KEYS = {
     "exact_skip": "true or false (default true: skip candidates that cannot be chosen)",
+    "screen": "true or false (default false: evaluate the prior on every candidate first)",
 }
 _TOP_KEYS = ("run", "space", "search", *NAMES)
 #: The largest task space accepted: Algorithm 1 attempts every candidate, so a space far larger
@@ -128,6 +129,9 @@ class Config:
     #: ``[search] exact_skip``: how much is spent, never what is found, so (like ``workers``)
     #: it is not part of the fingerprint
     exact_skip: bool = True
+    #: ``[search] screen``: zero-shot screening is shown and recorded, it never changes a
+    #: decision, so it is not part of the fingerprint either
+    screen: bool = False
 
     def component(self, kind: str) -> ComponentConfig:
         """The table of plugin kind ``kind``."""
@@ -233,10 +237,13 @@ def _parse_search(search: Any, err: _ErrorAt) -> dict[str, Any]:
     for key in search:
         if key not in _SEARCH_KEYS:
             raise err(f"search.{key}", search[key], "unknown key", ", ".join(_SEARCH_KEYS))
-    skip = search.get("exact_skip", True)
-    if not isinstance(skip, bool):
-        raise err("search.exact_skip", skip, "must be true or false", _SEARCH_KEYS["exact_skip"])
-    return {"exact_skip": skip}
+    flags = {"exact_skip": True, "screen": False}
+    for key, default in flags.items():
+        value = search.get(key, default)
+        if not isinstance(value, bool):
+            raise err(f"search.{key}", value, "must be true or false", _SEARCH_KEYS[key])
+        flags[key] = value
+    return flags
 
 
 @dataclass(frozen=True)

@@ -43,9 +43,12 @@ from .events import (
     Event,
     IterationFinished,
     IterationStarted,
+    PriorScreened,
     RunFinished,
     RunStarted,
+    ScreeningUnavailable,
     TaskChosen,
+    TaskScreened,
     TasksPruned,
     TasksSkipped,
 )
@@ -64,8 +67,10 @@ from .results import (
     MethodResult,
     PathStep,
     RunSettings,
+    ScreenRow,
     Totals,
 )
+from .screening import Screening, ScreeningJob, screening_key
 from .seeding import derive_seed
 from .store import RunStore, attempt_key
 from .task import Task
@@ -86,6 +91,7 @@ class _Trace:
     iterations: list[IterationRecord] = field(default_factory=list)
     skipped: int = 0
     skipped_budget: int = 0
+    screenings: list[Screening] = field(default_factory=list)
 
 
 @dataclass
@@ -96,6 +102,7 @@ class _Iteration:
     kept: list[Attempt]
     skipped: tuple[Task, ...] = ()
     spent: list[Attempt] = field(default_factory=list)
+    screening: tuple[Screening, ...] = ()
 
 
 class Engine:
@@ -108,6 +115,8 @@ class Engine:
     :param listeners: called with every event, after the store.
     :param exact_skip: skip candidates that cannot be chosen (``docs/algorithm.md``, "Exact
         skipping"; default: the configuration's ``search.exact_skip``, on unless set off).
+    :param screen: evaluate the prior on every candidate before an iteration trains
+        (``docs/algorithm.md``, "Zero-shot screening"; default: ``search.screen``).
     """
 
     def __init__(
@@ -117,11 +126,15 @@ class Engine:
         executor: Executor | None = None,
         listeners: Iterable[Callable[[Event], None]] = (),
         exact_skip: bool | None = None,
+        screen: bool | None = None,
     ) -> None:
         self.c = components
         self.exact_skip = exact_skip if exact_skip is not None else components.config.exact_skip
         #: exact skipping is used: asked for, and sound for the strategy's decisions
         self.skipping = self.exact_skip and components.strategy.skippable
+        self.screen = screen if screen is not None else components.config.screen
+        #: screening is done: asked for, and the learner offers ``evaluate()``
+        self.screening = self.screen and components.learner.evaluates
         self.config = components.config
         self.space = components.space
         self.store = store
@@ -252,6 +265,8 @@ class Engine:
         method, space, cfg = Method.PLAN.value, self.space, self.config
         trace = _Trace()
         self.emit(RunStarted(method, space, cfg.seed, cfg.budget, self.executor.workers))
+        if self.screen and not self.screening:
+            self.emit(ScreeningUnavailable(method, cfg.learner.name))
         self.emit(IterationStarted(method, 0, None, (space.initial,), cfg.initial_budget))
         a0, error = self._initial(trace)
         if error:
@@ -300,17 +315,42 @@ class Engine:
         self.emit(
             IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered), budget)
         )
+        screened = self._screen(iteration, prior, candidates, budget) if self.screening else ()
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
         bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.skipping else None
         results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved, bounds=bounds)
         if bounds is None or (results and results[0].task == target and results[0].solved):
-            return _Iteration(results)
+            return _Iteration(results, screening=screened)
         skipped = bounds.skipped_set(self._costs(results))
         return _Iteration(
             [a for a in results if a.task not in skipped],
             skipped,
             [a for a in results if a.task in skipped],
+            screened,
         )
+
+    def _screen(
+        self, iteration: int, prior: Attempt, candidates: Sequence[Task], budget: int
+    ) -> tuple[Screening, ...]:
+        """Zero-shot screening: the prior evaluated on every remaining candidate with the
+        candidate's own attempt spec (same seed, so the same evaluation the attempt starts
+        with), through the executor; evaluations already in the store are reused."""
+        started, method = time.perf_counter(), Method.PLAN.value
+        jobs = []
+        for task in sorted(candidates, key=self.space.index):
+            job = self._job(method, iteration, task, prior, budget)
+            key = screening_key(iteration, task, prior.task, job.spec.seed)
+            jobs.append(ScreeningJob(method, iteration, job.spec, job.learner, job.make_env, key))
+        stored = {j.key: found for j in jobs if (found := self.store.screening(j.key)) is not None}
+        for found in stored.values():
+            self.emit(TaskScreened(found, reused=True))
+        todo = [j for j in jobs if j.key not in stored]
+        ran = self.executor.evaluate(todo, self.emit) if todo else []
+        by_key = stored | {j.key: s for j, s in zip(todo, ran, strict=True)}
+        screened = tuple(by_key[j.key] for j in jobs)
+        wall = time.perf_counter() - started
+        self.emit(PriorScreened(method, iteration, prior.task, screened, len(stored), wall))
+        return screened
 
     def _attempt_late(
         self, iteration: int, prior: Attempt, budget: int, done: _Iteration, late: list[Task]
@@ -324,6 +364,7 @@ class Engine:
             [kept[t] for t in order if t in kept],
             tuple(t for t in done.skipped if t not in ran),
             [a for a in done.spent if a.task not in ran],
+            done.screening,
         )
 
     def _record(
@@ -351,7 +392,9 @@ class Engine:
             pruned=tuple(dict(t.params) for t in decision.pruned),
             difficult=tuple(dict(t.params) for t in decision.difficult),
             skipped=tuple(dict(t.params) for t in done.skipped),
+            screening=tuple(ScreenRow.of(s) for s in done.screening if s.error is None),
         )
+        trace.screenings.extend(s for s in done.screening if s.error is None)
         trace.iterations.append(record)
         if decision.outcome is Outcome.FAILED:
             return
@@ -416,6 +459,10 @@ class Engine:
                 speculative_timesteps=sum(x.timesteps for x in trace.speculative),
                 skipped_attempts=trace.skipped if self.skipping else None,
                 skipped_budget=trace.skipped_budget if self.skipping else None,
+                screenings=len(trace.screenings) if self.screening else None,
+                screening_eval_timesteps=(
+                    sum(s.eval_timesteps for s in trace.screenings) if self.screening else None
+                ),
             ),
             config=RunSettings(
                 fingerprint=self.store.fingerprint,

@@ -14,7 +14,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
+from .formatting import format_steps
 from .interfaces import Attempt
+from .screening import Screening
 from .task import Task, TaskSpace
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -32,11 +34,14 @@ __all__ = [
     "Listener",
     "MethodFinished",
     "MethodStarted",
+    "PriorScreened",
     "RunFinished",
     "RunStarted",
+    "ScreeningUnavailable",
     "StudyFinished",
     "StudyStarted",
     "TaskChosen",
+    "TaskScreened",
     "TasksPruned",
     "TasksSkipped",
 ]
@@ -46,6 +51,7 @@ class EventSink(Protocol):
     """What :meth:`Event.persist` writes to (the run store)."""
 
     def record(self, attempt: Attempt, *, speculative: bool = False) -> None: ...
+    def record_screening(self, screening: Screening) -> None: ...
     def log(self, method: str, kind: str, data: dict[str, Any]) -> None: ...
     def finish(self, method: str, result: MethodResult) -> None: ...
 
@@ -216,6 +222,86 @@ class AttemptsDiscarded(Event):
     def persist(self, sink: EventSink) -> None:
         for attempt in self.attempts:
             sink.record(attempt, speculative=True)
+
+
+@dataclass(frozen=True)
+class TaskScreened(Event):
+    """The prior was evaluated on one candidate before the iteration trains (zero-shot
+    screening); ``reused``: taken from the store. The store commits it as it finishes, so a
+    resumed run does not evaluate it again."""
+
+    screening: Screening
+    reused: bool = False
+    kind: str = field(init=False, default="task screened")
+    quiet: ClassVar[bool] = True
+
+    @property
+    def method(self) -> str:
+        return self.screening.method
+
+    def describe(self) -> str:
+        s = self.screening
+        return f"iteration={s.iteration} task={s.label} return={s.mean_return:.6g}"
+
+    def persist(self, sink: EventSink) -> None:
+        if not self.reused and self.screening.error is None:
+            sink.record_screening(self.screening)
+
+
+@dataclass(frozen=True)
+class PriorScreened(Event):
+    """The prior's zero-shot returns on an iteration's candidates, all of them (the plain
+    log's one line about screening)."""
+
+    method: str
+    iteration: int
+    prior: Task
+    screenings: tuple[Screening, ...]
+    reused: int
+    wall_seconds: float
+    kind: str = field(init=False, default="prior screened")
+
+    def describe(self) -> str:
+        ok = [s for s in self.screenings if s.error is None]
+        failed = [s.label for s in self.screenings if s.error is not None]
+        best = max(ok, key=lambda s: s.mean_return, default=None)
+        steps = sum(s.eval_timesteps for s in ok)
+        return (
+            f"iteration={self.iteration} prior={self.prior.label} tasks={len(ok)} "
+            f"reused={self.reused} "
+            f"at_threshold={_labels(tuple(s.task for s in ok if s.reaches_threshold))} "
+            + (f"best={best.label}:{best.mean_return:.6g} " if best else "")
+            + f"eval_timesteps={format_steps(steps)} wall={self.wall_seconds:.2f}s"
+            + (f" failed={','.join(failed)}" if failed else "")
+        )
+
+    def data(self) -> dict[str, Any]:
+        return {
+            "iteration": self.iteration,
+            "tasks": len(self.screenings),
+            "reused": self.reused,
+            "wall_seconds": round(self.wall_seconds, 3),
+            "errors": {s.label: s.error for s in self.screenings if s.error is not None},
+        }
+
+
+@dataclass(frozen=True)
+class ScreeningUnavailable(Event):
+    """``[search] screen = true`` with a learner that does not offer ``evaluate()``: the run
+    goes on without screening."""
+
+    method: str
+    learner: str
+    kind: str = field(init=False, default="screening off")
+
+    def describe(self) -> str:
+        return (
+            f"learner {self.learner} does not offer evaluate(); iterations are not screened "
+            "(docs/plugins.md, learner capabilities)"
+        )
+
+    def data(self) -> dict[str, Any]:
+        return {"learner": self.learner}
 
 
 @dataclass(frozen=True)

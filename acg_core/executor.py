@@ -24,12 +24,13 @@ import time
 import traceback
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, as_completed, wait
 from dataclasses import dataclass
 from typing import Any
 
-from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
+from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event, TaskScreened
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
+from .screening import Screening, ScreeningJob, run_screening
 
 __all__ = [
     "AttemptJob",
@@ -151,6 +152,19 @@ class Executor(ABC):
             job not started yet and tells a running one to stop. Dropped jobs are left out of
             the result; stopped ones come back with ``cancelled`` set.
         """
+
+    def evaluate(
+        self, jobs: Sequence[ScreeningJob], emit: Callable[[Event], None]
+    ) -> list[Screening]:
+        """Run zero-shot screening evaluations; emit ``TaskScreened`` as each finishes (the
+        store commits it then); return them in job order. Default: one after another in this
+        process."""
+        out = []
+        for job in jobs:
+            screening = run_screening(job)
+            emit(TaskScreened(screening))
+            out.append(screening)
+        return out
 
     def close(self) -> None:  # noqa: B027 - optional: executors without workers keep it
         """Release workers."""
@@ -364,6 +378,27 @@ class ProcessExecutor(Executor):
                         mean_return,
                     )
                 )
+
+    def evaluate(
+        self, jobs: Sequence[ScreeningJob], emit: Callable[[Event], None]
+    ) -> list[Screening]:
+        """Screening evaluations spread over the workers, committed as each finishes."""
+        futures = {self._pool.submit(run_screening, job): job for job in jobs}
+        done: dict[str, Screening] = {}
+        try:
+            for fut in as_completed(futures):
+                job = futures[fut]
+                try:
+                    screening = fut.result()
+                except Exception as exc:  # the worker died or could not send its result back
+                    screening = job.failed(f"worker process failed: {type(exc).__name__}: {exc}")
+                done[job.key] = screening
+                emit(TaskScreened(screening))
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+        return [done[job.key] for job in jobs]
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)

@@ -45,6 +45,7 @@ __all__ = [
     "CostFunction",
     "Decision",
     "EnvFactory",
+    "Evaluation",
     "Learner",
     "NullContext",
     "Outcome",
@@ -281,6 +282,23 @@ class NullContext:
         return False
 
 
+@dataclass(frozen=True)
+class Evaluation:
+    """What :meth:`Learner.evaluate` reports: a policy's return on a task with no training.
+
+    :param mean_return: the mean evaluation return.
+    :param eval_timesteps: environment steps the evaluation took (> 0; reported apart from
+        training timesteps).
+    :param episodes: evaluation episodes run.
+    :param info: anything else worth keeping (JSON-serialisable).
+    """
+
+    mean_return: float
+    eval_timesteps: int
+    episodes: int = 1
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
 # --------------------------------------------------------------------------------------------
 # learner
 # --------------------------------------------------------------------------------------------
@@ -303,6 +321,23 @@ class Learner(ABC):
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
         """Run one attempt and return its outcome."""
+
+    @property
+    def evaluates(self) -> bool:
+        """Whether this learner offers :meth:`evaluate` (default: it overrides it). The engine
+        screens an iteration's candidates only with a learner that does."""
+        return type(self).evaluate is not Learner.evaluate
+
+    def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
+        """Optional: the return of ``spec.prior_policy`` (``None``: an untrained policy) on
+        ``spec.task`` with no training, for zero-shot screening (``docs/algorithm.md``).
+
+        Deterministic for ``spec.seed`` (the attempt's seed). If the learner's attempt on the
+        same spec evaluates its prior at timestep 0, this must be *that* evaluation (same seed,
+        same episodes), so that what screening shows is what the attempt starts from. Writes no
+        file and ignores ``spec.budget`` and ``spec.policy_path``. The default raises
+        :class:`NotImplementedError`: the capability is not offered."""
+        raise NotImplementedError(f"{type(self).__name__} does not offer evaluate()")
 
 
 # --------------------------------------------------------------------------------------------

@@ -18,6 +18,7 @@ from typing import Any
 
 from .environment import Environment
 from .interfaces import Attempt
+from .screening import Screening
 from .task import Task
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "Params",
     "PathStep",
     "RunSettings",
+    "ScreenRow",
     "SeedRecord",
     "StudyRecord",
     "StudySettings",
@@ -151,6 +153,31 @@ class BaselineRow(AttemptRow):
 
 
 @dataclass(frozen=True, kw_only=True)
+class ScreenRow:
+    """The prior's zero-shot return on one candidate, measured before the iteration trained
+    (``[search] screen``)."""
+
+    params: Params
+    label: str
+    mean_return: float
+
+    @classmethod
+    def of(cls, screening: Screening) -> ScreenRow:
+        return cls(
+            params=dict(screening.task.params),
+            label=screening.label,
+            mean_return=screening.mean_return,
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        return {"params": dict(self.params), "label": self.label, "return": self.mean_return}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> ScreenRow:
+        return cls(params=dict(d["params"]), label=d["label"], mean_return=float(d["return"]))
+
+
+@dataclass(frozen=True, kw_only=True)
 class IterationRecord:
     """One iteration of Algorithm 1: its prior and budget, its attempts, and the decision."""
 
@@ -166,6 +193,9 @@ class IterationRecord:
     #: candidates not attempted (or stopped) because they could not be chosen; written only
     #: when there are some
     skipped: tuple[Params, ...] = ()
+    #: the prior's zero-shot return on each candidate, in the space's order; written only with
+    #: screening on
+    screening: tuple[ScreenRow, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         out = {
@@ -181,6 +211,8 @@ class IterationRecord:
         }
         if self.skipped:
             out["skipped"] = [dict(p) for p in self.skipped]
+        if self.screening:
+            out["screening"] = [r.to_json() for r in self.screening]
         return out
 
     @classmethod
@@ -197,6 +229,7 @@ class IterationRecord:
             pruned=tuple(dict(p) for p in d.get("pruned", [])),
             difficult=tuple(dict(p) for p in d.get("difficult", [])),
             skipped=tuple(dict(p) for p in d.get("skipped", [])),
+            screening=tuple(ScreenRow.from_json(r) for r in d.get("screening", [])),
         )
 
     def solved_labels(self) -> list[str]:
@@ -265,13 +298,16 @@ class Execution:
     """How a method ran, which does not change its result: workers, attempts taken from the
     store, and (Algorithm 1) timesteps of attempts that ran in parallel and were discarded
     (beside a solved target, or skipped after they had started); with exact skipping on, the
-    candidates skipped and the budget they were not given (the most skipping saved)."""
+    candidates skipped and the budget they were not given (the most skipping saved); with
+    screening on, the evaluations it made and their environment steps (not in ``totals``)."""
 
     workers: int
     reused_attempts: int
     speculative_timesteps: int | None = None
     skipped_attempts: int | None = None
     skipped_budget: int | None = None
+    screenings: int | None = None
+    screening_eval_timesteps: int | None = None
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"workers": self.workers}
@@ -279,6 +315,8 @@ class Execution:
         out["reused_attempts"] = self.reused_attempts
         _put(out, "skipped_attempts", self.skipped_attempts)
         _put(out, "skipped_budget", self.skipped_budget)
+        _put(out, "screenings", self.screenings)
+        _put(out, "screening_eval_timesteps", self.screening_eval_timesteps)
         return out
 
     @classmethod
@@ -289,6 +327,8 @@ class Execution:
             speculative_timesteps=d.get("speculative_timesteps"),
             skipped_attempts=d.get("skipped_attempts"),
             skipped_budget=d.get("skipped_budget"),
+            screenings=d.get("screenings"),
+            screening_eval_timesteps=d.get("screening_eval_timesteps"),
         )
 
 

@@ -29,6 +29,7 @@ from .errors import StoreError
 from .events import Event
 from .interfaces import Attempt
 from .results import MethodResult, result_from_json
+from .screening import Screening, screening_key
 from .task import Task
 
 __all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key"]
@@ -66,6 +67,20 @@ CREATE TABLE IF NOT EXISTS events (
     method TEXT NOT NULL,
     kind TEXT NOT NULL,
     data TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS screenings (
+    key TEXT PRIMARY KEY,
+    method TEXT NOT NULL,
+    iteration INTEGER NOT NULL,
+    label TEXT NOT NULL,
+    params TEXT NOT NULL,
+    prior TEXT,
+    seed INTEGER NOT NULL,
+    mean_return REAL NOT NULL,
+    eval_timesteps INTEGER NOT NULL,
+    threshold REAL NOT NULL,
+    wall_seconds REAL NOT NULL,
+    finished_at REAL NOT NULL
 );
 CREATE TABLE IF NOT EXISTS runs (
     method TEXT PRIMARY KEY,
@@ -343,6 +358,65 @@ class RunStore:
         """Consume the engine's events: attempts are committed as they finish, and each
         event's own record (:meth:`Event.persist`) is kept."""
         event.persist(self)
+
+    # -- zero-shot screening -----------------------------------------------------------------
+    def record_screening(self, screening: Screening) -> None:
+        """Commit one screening evaluation (replacing an earlier one with the same key)."""
+        s = screening
+        key = screening_key(s.iteration, s.task, s.prior, s.seed)
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO screenings VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+                (
+                    key,
+                    s.method,
+                    s.iteration,
+                    s.label,
+                    s.task.key,
+                    s.prior.key if s.prior else None,
+                    s.seed,
+                    s.mean_return,
+                    s.eval_timesteps,
+                    s.threshold,
+                    s.wall_seconds,
+                    time.time(),
+                ),
+            )
+
+    def screening(self, key: str) -> Screening | None:
+        """The stored screening evaluation with this key (:func:`screening_key`), if any."""
+        rows = self._screenings("WHERE key = ?", (key,))
+        return rows[0] if rows else None
+
+    def screenings(self, method: str | None = None) -> list[Screening]:
+        """Every stored screening evaluation (of ``method``), in the order they finished; none
+        in a store older than screening."""
+        where, args = ("WHERE method = ?", (method,)) if method else ("", ())
+        return self._screenings(where, args)
+
+    def _screenings(self, where: str, args: tuple[Any, ...]) -> list[Screening]:
+        try:
+            cur = self._db.execute(
+                "SELECT method, iteration, params, prior, seed, mean_return, eval_timesteps,"
+                f" threshold, wall_seconds FROM screenings {where} ORDER BY finished_at, rowid",
+                args,
+            )
+        except sqlite3.OperationalError:  # a read-only store written before screening existed
+            return []
+        return [
+            Screening(
+                method=m,
+                iteration=it,
+                task=Task.of(json.loads(params)),
+                prior=Task.of(json.loads(prior)) if prior else None,
+                seed=seed,
+                mean_return=ret,
+                eval_timesteps=steps,
+                threshold=threshold,
+                wall_seconds=wall,
+            )
+            for m, it, params, prior, seed, ret, steps, threshold, wall in cur.fetchall()
+        ]
 
     def close(self) -> None:
         self._db.close()

@@ -21,6 +21,7 @@ from .figures import (
     baseline_heatmap,
     figure_bytes,
     iteration_map,
+    screening_map,
     solved_fraction,
     target_curves,
     transfer_heatmap,
@@ -72,6 +73,8 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
             for view in run.iterations():
                 if view.iteration >= 1:
                     drawn.append(iteration_map(run, view))
+                    if (screened := screening_map(run, view)) is not None:
+                        drawn.append(screened)
     if not any(run.results.get("plan") for run in study.runs):
         notes.append("iteration maps skipped: no seed has a finished Algorithm 1 run")
     if any(run.path(m) for run in study.runs for m in ("scratch", "direct", "plan")):

@@ -48,6 +48,7 @@ class IterationView:
     pruned: frozenset[Task]  # no longer between the chosen task and the target
     removed: frozenset[Task]  # not a candidate in this iteration (removed earlier, or M_0)
     skipped: frozenset[Task] = frozenset()  # could not be chosen: not attempted (exact skipping)
+    screening: dict[Task, float] = field(default_factory=dict)  # the prior's zero-shot returns
 
 
 @dataclass
@@ -104,6 +105,7 @@ class RunData:
                     pruned,
                     frozenset(set(space.tasks) - candidates),
                     frozenset(space.task(p) for p in it.skipped),
+                    {space.task(r.params): r.mean_return for r in it.screening},
                 )
             )
             if chosen is not None:

@@ -6,6 +6,9 @@
 * Figs. 5-7 style: one grey-scale map per Algorithm 1 iteration: the timesteps of each attempt
   (darker: more of the budget), difficult tasks black, tasks no longer candidates hatched,
   tasks pruned after the iteration cross-hatched in red, the prior ● and the chosen task ★.
+* Zero-shot maps: the prior's evaluation return on every candidate before training — π₀ from
+  the direct baseline's t = 0 evaluations (``transfer_direct``), and each Algorithm 1
+  iteration's prior from its screening (``screening_seed<s>_<i>``, ``[search] screen``).
 * Figs. 8/9 style: the three methods' learning curves on their way to the target along the
   timesteps they trained (switches between tasks as vertical lines), the mean over seeds and
   its 95 % t-band.
@@ -14,6 +17,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import matplotlib
@@ -38,6 +42,7 @@ __all__ = [
     "baseline_heatmap",
     "figure_bytes",
     "iteration_map",
+    "screening_map",
     "target_curves",
 ]
 
@@ -103,6 +108,81 @@ def _axes_for(space: TaskSpace, title: str) -> tuple[Figure, Axes]:
     return fig, ax
 
 
+def _heatmap(
+    space: TaskSpace,
+    title: str,
+    values: Mapping[Task, float],
+    *,
+    cmap: str,
+    label: str,
+    vmin: float | None = None,
+    vmax: float | None = None,
+) -> tuple[Figure, Axes, np.ndarray]:
+    """A figure of the space with one colour per task of ``values`` (white: no value) and its
+    colour bar; the grid of values (``[j, i]``, NaN where none) for the caller's labels."""
+    fig, ax = _axes_for(space, title)
+    xs, ys, _, _ = _layout(space)
+    grid = np.full((len(ys) if ys else 1, len(xs)), np.nan)
+    for t, v in values.items():
+        i, j = _position(space, t)
+        grid[j, i] = v
+    image = ax.imshow(
+        np.ma.masked_invalid(grid),
+        origin="lower",
+        cmap=matplotlib.colormaps[cmap].with_extremes(bad="white"),
+        aspect="equal",
+        extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5),
+        vmin=vmin,
+        vmax=vmax,
+    )
+    fig.colorbar(
+        image,
+        ax=ax,
+        label=label,
+        shrink=0.8,
+        location="right" if ys else "bottom",
+        pad=0.25 if not ys else 0.05,
+    )
+    return fig, ax, grid
+
+
+def _return_map(
+    space: TaskSpace, title: str, returns: Mapping[Task, float], threshold: float
+) -> tuple[Figure, Axes]:
+    """Zero-shot returns on a shared scale from ``min(0, lowest)`` to ``max(threshold,
+    highest)``, each cell labelled with its return; a cell at or above the threshold is
+    outlined (its attempt is solved at t = 0)."""
+    finite = [v for v in returns.values() if np.isfinite(v)]
+    fig, ax, _ = _heatmap(
+        space,
+        title,
+        returns,
+        cmap="magma",
+        label="evaluation return at t = 0",
+        vmin=min(0.0, *finite) if finite else 0.0,
+        vmax=max(threshold, *finite) if finite else threshold,
+    )
+    for t, v in returns.items():
+        i, j = _position(space, t)
+        bright = v > 0.6 * threshold
+        ax.text(
+            i,
+            j,
+            f"{v:.0f}",
+            ha="center",
+            va="center",
+            fontsize=7,
+            color="black" if bright else "white",
+        )
+        if v >= threshold:
+            ax.add_patch(
+                Rectangle(
+                    (i - 0.45, j - 0.45), 0.9, 0.9, fill=False, edgecolor="tab:green", linewidth=2
+                )
+            )
+    return fig, ax
+
+
 def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
     """Fig. 3 (scratch) / Fig. 4 (direct): timesteps to solve each task; ``None`` when no seed
     finished the baseline. Spaces of more than two dimensions are not drawn (the caller notes
@@ -119,33 +199,18 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
             per_task[t].append(a.timesteps if a is not None and a.solved else None)
     k = len(runs)
     what = "from scratch" if method == "scratch" else f"from π₀ ({space.initial.label})"
-    fig, ax = _axes_for(
+    means = {
+        t: float(np.mean(solved))
+        for t, values in per_task.items()
+        if (solved := [v for v in values if v is not None])
+    }
+    fig, ax, grid = _heatmap(
         space,
         f"{NAMES[method]}: timesteps to solve each task {what}"
         + (f", mean of {k} seeds" if k > 1 else f", seed {runs[0].seed}"),
-    )
-    xs, ys, _, _ = _layout(space)
-    grid = np.full((len(ys) if ys else 1, len(xs)), np.nan)
-    for t, values in per_task.items():
-        solved = [v for v in values if v is not None]
-        if solved:
-            i, j = _position(space, t)
-            grid[j, i] = float(np.mean(solved))
-    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="white")
-    image = ax.imshow(
-        np.ma.masked_invalid(grid),
-        origin="lower",
-        cmap=cmap,
-        aspect="equal",
-        extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5),
-    )
-    fig.colorbar(
-        image,
-        ax=ax,
+        means,
+        cmap="viridis",
         label="timesteps to solve (solved seeds)",
-        shrink=0.8,
-        location="right" if ys else "bottom",
-        pad=0.25 if not ys else 0.05,
     )
     for t, values in per_task.items():
         i, j = _position(space, t)
@@ -323,55 +388,69 @@ def transfer_heatmap(study: StudyData) -> Drawn | None:
     if not per_seed:
         return None
     space = study.space
-    xs, ys, _, _ = _layout(space)
-    grid = np.full((len(ys) if ys else 1, len(xs)), np.nan)
-    for t in space.tasks:
-        values = [z[t] for z in per_seed if t in z]
-        if values:
-            i, j = _position(space, t)
-            grid[j, i] = float(np.mean(values))
+    means = {
+        t: float(np.mean(values))
+        for t in space.tasks
+        if (values := [z[t] for z in per_seed if t in z])
+    }
     k = len(per_seed)
-    fig, ax = _axes_for(
+    fig, _ = _return_map(
         space,
         f"π₀ ({space.initial.label}) on every task before training, "
         + (f"mean of {k} seeds" if k > 1 else "one seed"),
+        means,
+        study.threshold,
     )
-    image = ax.imshow(
-        np.ma.masked_invalid(grid),
-        origin="lower",
-        aspect="equal",
-        cmap=matplotlib.colormaps["magma"].with_extremes(bad="white"),
-        extent=(-0.5, len(xs) - 0.5, -0.5, grid.shape[0] - 0.5),
-        vmin=0.0,
-        vmax=max(study.threshold, float(np.nanmax(grid))),
-    )
-    fig.colorbar(
-        image,
-        ax=ax,
-        label="evaluation return at t = 0",
-        shrink=0.8,
-        location="right" if ys else "bottom",
-        pad=0.25 if not ys else 0.05,
-    )
-    for t in space.tasks:
-        i, j = _position(space, t)
-        if np.isfinite(grid[j, i]):
-            bright = grid[j, i] > 0.6 * study.threshold
-            ax.text(
-                i,
-                j,
-                f"{grid[j, i]:.0f}",
-                ha="center",
-                va="center",
-                fontsize=7,
-                color="black" if bright else "white",
-            )
     caption = (
         "Zero-shot transfer: the evaluation return of π₀ on each task before any "
         "training (the first evaluation of the direct baseline's attempts), against the "
         f"threshold {study.threshold:g}. A task at or above it is solved at t = 0."
     )
     return Drawn("transfer_direct", "zero-shot transfer from π₀", caption, fig)
+
+
+def screening_map(run: RunData, view: IterationView) -> Drawn | None:
+    """One iteration's zero-shot screening: the prior's return on each candidate before the
+    iteration trained (``None``: the iteration was not screened)."""
+    if not view.screening:
+        return None
+    space = run.space
+    fig, ax = _return_map(
+        space,
+        f"seed {run.seed}, iteration {view.iteration}: prior {view.prior.label} on each "
+        "candidate before training",
+        view.screening,
+        run.threshold,
+    )
+    marks = [(view.prior, "o", "tab:blue")]
+    if view.chosen is not None:
+        marks.append((view.chosen, "*", "tab:red"))
+    for task, marker, colour in marks:
+        i, j = _position(space, task)
+        ax.plot(
+            [i],
+            [j + 0.3],
+            marker=marker,
+            markersize=10 if marker == "*" else 7,
+            color=colour,
+            markeredgecolor="black",
+            linestyle="none",
+        )
+    ready = sorted((t for t, v in view.screening.items() if v >= run.threshold), key=space.index)
+    caption = (
+        f"Seed {run.seed}, iteration {view.iteration}: zero-shot screening, the evaluation "
+        f"return of the prior {view.prior.label} (●) on each of the {len(view.screening)} "
+        "candidates before the iteration trained (the same evaluation each attempt starts "
+        f"with); threshold {run.threshold:g}. Outlined in green, solved at t = 0 by its attempt: "
+        + (", ".join(t.label for t in ready) or "none")
+        + (f"; ★ chosen {view.chosen.label}." if view.chosen else ".")
+    )
+    return Drawn(
+        f"screening_seed{run.seed}_{view.iteration}",
+        f"seed {run.seed}, iteration {view.iteration}: zero-shot screening",
+        caption,
+        fig,
+    )
 
 
 def solved_fraction(study: StudyData) -> Drawn | None:

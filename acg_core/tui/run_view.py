@@ -6,7 +6,9 @@ pure function of it (tested on its text); :class:`LiveView` drives ``rich.live.L
 
 Cells of the task grid: ``·`` pending, ``▶ 40%`` running, timesteps on a grey that darkens with
 the fraction of the budget used (solved), ``■■`` on black (difficult), ``╱╱╱`` (pruned or
-removed), ``★`` (chosen: on the curriculum's path), ``◎`` the target.
+removed), ``★`` (chosen: on the curriculum's path), ``◎`` the target. With zero-shot screening
+a second grid shows the prior's return on each candidate before the iteration trains (bold
+green: at or above the threshold, solved at timestep 0 by its attempt).
 
 ``acg study`` wraps the same screen in a study header (:class:`StudyState`,
 :func:`render_study`, :class:`StudyView`) and prefixes plain lines with the seed and method
@@ -16,6 +18,7 @@ removed), ``★`` (chosen: on the curriculum's path), ``◎`` the target.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import singledispatchmethod
 from typing import IO, Any
@@ -34,13 +37,16 @@ from ..events import (
     Event,
     IterationFinished,
     IterationStarted,
+    PriorScreened,
     RunFinished,
     RunStarted,
     TaskChosen,
+    TaskScreened,
     TasksPruned,
     TasksSkipped,
 )
 from ..formatting import format_seconds, format_steps
+from ..screening import Screening
 from ..task import Task, TaskSpace, format_value
 
 __all__ = [
@@ -77,6 +83,8 @@ class LiveState:
     cells: dict[Task, Cell] = field(default_factory=dict)
     running: dict[Task, tuple[int, int]] = field(default_factory=dict)
     path: list[Task] = field(default_factory=list)
+    #: the prior's zero-shot return on this iteration's candidates (screening on)
+    screening: dict[Task, Screening] = field(default_factory=dict)
     search_timesteps: int = 0
     skipped: int = 0
     attempts: int = 0
@@ -100,9 +108,22 @@ class LiveState:
     @apply.register
     def _(self, event: IterationStarted) -> None:
         self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
+        self.screening = {}
         for t in event.candidates:
             self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
         self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
+
+    @apply.register
+    def _(self, event: TaskScreened) -> None:
+        self.screening[event.screening.task] = event.screening
+
+    @apply.register
+    def _(self, event: PriorScreened) -> None:
+        ready = sum(s.reaches_threshold for s in event.screenings)
+        self.last = (
+            f"iteration {event.iteration}: prior {event.prior.label} screened on "
+            f"{len(event.screenings)} candidates, {ready} at the threshold"
+        )
 
     @apply.register
     def _(self, event: AttemptStarted) -> None:
@@ -221,7 +242,23 @@ def _cell_text(task: Task, cell: Cell, state: LiveState) -> Text:
     return Text(f"{text:^7}", style=style)
 
 
-def _grid(state: LiveState) -> RenderableType:
+def _screen_text(task: Task, cell: Cell, state: LiveState) -> Text:
+    """A cell of the screening grid: the prior's zero-shot return on the task."""
+    s = state.screening.get(task)
+    if s is None:
+        text, style = "", "dim"
+    elif s.error is not None:
+        text, style = "err!", _STYLE["error"]
+    else:
+        text = format_steps(s.mean_return)
+        style = "bold green" if s.reaches_threshold else "cyan"
+    return Text(f"{text:^7}", style=style)
+
+
+_CellText = Callable[[Task, Cell, LiveState], Text]
+
+
+def _grid(state: LiveState, cell_text: _CellText = _cell_text) -> RenderableType:
     space = state.space
     assert space is not None
     dims = space.dimensions
@@ -229,7 +266,7 @@ def _grid(state: LiveState) -> RenderableType:
         table = Table(show_header=True, box=None, pad_edge=False)
         for v in dims[0].values:
             table.add_column(format_value(v), justify="center")
-        table.add_row(*[_cell_text(t, state.cells[t], state) for t in space.tasks])
+        table.add_row(*[cell_text(t, state.cells[t], state) for t in space.tasks])
         table.title = dims[0].name
         return table
     if len(dims) == 2:
@@ -242,7 +279,7 @@ def _grid(state: LiveState) -> RenderableType:
             row = [Text(format_value(v2))]
             for v1 in d1.values:
                 task = space.task({d1.name: v1, d2.name: v2})
-                row.append(_cell_text(task, state.cells[task], state))
+                row.append(cell_text(task, state.cells[task], state))
             table.add_row(*row)
         return table
     table = Table(box=None, title="tasks")
@@ -250,7 +287,7 @@ def _grid(state: LiveState) -> RenderableType:
     table.add_column("state")
     for t in space.tasks:
         cell = state.cells[t]
-        table.add_row(t.label, _cell_text(t, cell, state))
+        table.add_row(t.label, cell_text(t, cell, state))
     return table
 
 
@@ -271,6 +308,9 @@ def render(state: LiveState) -> RenderableType:
         f" · {state.status}" if state.status != "running" else "",
     )
     parts: list[RenderableType] = [header, _grid(state)]
+    if state.screening:
+        parts.append(Text(f"zero-shot: the prior {prior}'s return before training", style="dim"))
+        parts.append(_grid(state, _screen_text))
     if state.running:
         bars = Table(box=None, show_header=False, pad_edge=False)
         bars.add_column(justify="right")

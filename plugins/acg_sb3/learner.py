@@ -16,6 +16,10 @@ One attempt, from scratch or by transfer::
                     scaled learning rates             (transfer_lr_factor, torch)
     model.learn(budget, callback=AttemptCallback)    (evaluate, solve, budget, cancel)
     model.save(policy_path)                          (a zip that plain DDPG.load opens)
+
+:meth:`SB3Learner.evaluate` (zero-shot screening) builds the same model from the same spec and
+runs the same first evaluation (:meth:`SB3Learner._first_evaluation`, the one place for it), so
+its return is the attempt's return at t = 0.
 """
 
 from __future__ import annotations
@@ -24,7 +28,14 @@ import os
 import time
 from typing import Any
 
-from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
+from acg_core.interfaces import (
+    AttemptContext,
+    AttemptOutcome,
+    AttemptSpec,
+    EnvFactory,
+    Evaluation,
+    Learner,
+)
 
 from .options import validate_options
 
@@ -72,6 +83,42 @@ class SB3Learner(Learner):
     @property
     def backend(self) -> str:
         return str(self.options["backend"])
+
+    # -- zero-shot screening -------------------------------------------------------------
+    def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
+        """The prior's return on ``spec.task`` before any training: the model the attempt would
+        build from ``spec`` and the evaluation it would run at t = 0 (with ``evaluate_prior``),
+        same seed, same ``eval_episodes``. Nothing is trained or saved."""
+        from .backends import limit_threads
+
+        limit_threads(int(self.options["threads"]), self.backend)
+        start = time.perf_counter()
+        train_env = make_env()
+        eval_env = make_env()
+        try:
+            model = self.build_model(spec, train_env)
+            mean, steps = self._first_evaluation(model, eval_env, spec)
+        finally:
+            train_env.close()
+            eval_env.close()
+        return Evaluation(
+            mean_return=mean,
+            eval_timesteps=steps,
+            episodes=int(self.options["eval_episodes"]),
+            info={"wall_seconds": round(time.perf_counter() - start, 3)},
+        )
+
+    def _seed_evaluation(self, eval_env: Any, spec: AttemptSpec) -> None:
+        eval_env.reset(seed=eval_seed(spec.seed))
+        eval_env.action_space.seed(eval_seed(spec.seed))
+
+    def _first_evaluation(self, model: Any, eval_env: Any, spec: AttemptSpec) -> tuple[float, int]:
+        """Seed the evaluation environment from ``spec.seed`` and evaluate ``model`` once: the
+        attempt's t = 0 evaluation and the screening's (mean return, environment steps)."""
+        from .evaluation import evaluate
+
+        self._seed_evaluation(eval_env, spec)
+        return evaluate(model, eval_env, int(self.options["eval_episodes"]))
 
     # -- the attempt ----------------------------------------------------------------------
     def learn(
@@ -145,18 +192,16 @@ class SB3Learner(Learner):
         context: AttemptContext,
         start: float,
     ) -> AttemptOutcome:
-        from .evaluation import evaluate, make_callback
+        from .evaluation import make_callback
 
         model = self.build_model(spec, train_env)
         transfer = spec.prior_policy is not None
-        eval_env.reset(seed=eval_seed(spec.seed))
-        eval_env.action_space.seed(eval_seed(spec.seed))
         first: tuple[int, float] | None = None
         first_steps = 0
         if transfer and self.options["evaluate_prior"]:
             # A prior that already reaches the threshold solves the task with no training
             # (and is not first degraded by updates from a near-empty replay buffer).
-            mean, first_steps = evaluate(model, eval_env, int(self.options["eval_episodes"]))
+            mean, first_steps = self._first_evaluation(model, eval_env, spec)
             first = (0, mean)
             context.report(0, mean)
             if mean >= spec.threshold:
@@ -175,6 +220,8 @@ class SB3Learner(Learner):
                         "wall_seconds": round(time.perf_counter() - start, 3),
                     },
                 )
+        else:
+            self._seed_evaluation(eval_env, spec)
         callback = make_callback(
             eval_env=eval_env,
             budget=spec.budget,

@@ -10,7 +10,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
+from acg_core.interfaces import (
+    AttemptContext,
+    AttemptOutcome,
+    AttemptSpec,
+    EnvFactory,
+    Evaluation,
+    Learner,
+)
 from acg_core.task import Task
 from acg_core.validate import integer, number
 
@@ -112,18 +119,44 @@ class ToyLearner(Learner):
             t *= 1.0 + self.noise * random.Random(seed).uniform(-1.0, 1.0)
         return t
 
+    def zero_shot_return(
+        self, task: Task, prior: Task | None, threshold: float, seed: int = 0
+    ) -> float:
+        """The prior's return on ``task`` before training: ``0.9 * threshold * transfer_base /
+        T`` (``T`` from :meth:`timesteps_to_solve`, so it falls with the distance and has the
+        attempt's noise), 0 from scratch or on an unsolvable task. Always below the threshold:
+        the toy's attempts do not evaluate at timestep 0, so their prior never solves at 0."""
+        need = self.timesteps_to_solve(task, prior, seed)
+        if prior is None or not math.isfinite(need):
+            return 0.0
+        return 0.9 * threshold * min(1.0, self.transfer_base / max(need, 1e-9))
+
+    def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
+        """:meth:`zero_shot_return` of the spec's prior, as one evaluation of ``eval_every``
+        environment steps (slept for ``seconds_per_eval``)."""
+        if self.seconds_per_eval:
+            time.sleep(self.seconds_per_eval)
+        ret = self.zero_shot_return(spec.task, self._prior(spec), spec.threshold, spec.seed)
+        return Evaluation(mean_return=ret, eval_timesteps=self.eval_every)
+
+    @staticmethod
+    def _prior(spec: AttemptSpec) -> Task | None:
+        """The task the prior policy file was trained on (``None``: from scratch)."""
+        if spec.prior_policy is None:
+            return None
+        data = json.loads(Path(spec.prior_policy).read_text())
+        prior = Task.of(data["task"])
+        if spec.prior_task is not None and prior != spec.prior_task:
+            raise ValueError(
+                f"prior policy {spec.prior_policy} was trained on {prior.label}, "
+                f"not {spec.prior_task.label}"
+            )
+        return prior
+
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
-        prior = None
-        if spec.prior_policy is not None:
-            data = json.loads(Path(spec.prior_policy).read_text())
-            prior = Task.of(data["task"])
-            if spec.prior_task is not None and prior != spec.prior_task:
-                raise ValueError(
-                    f"prior policy {spec.prior_policy} was trained on {prior.label}, "
-                    f"not {spec.prior_task.label}"
-                )
+        prior = self._prior(spec)
         need = self.timesteps_to_solve(spec.task, prior, spec.seed)
         curve: list[tuple[int, float]] = []
         solved_at = None
