@@ -114,6 +114,16 @@ class LearnerContract:
             pytest.skip("the learner declares itself non-deterministic")
         self._run(learner_checks.check_learner_deterministic, tmp_path)
 
+    def test_learner_evaluates(self, tmp_path: Any) -> None:
+        """The optional zero-shot evaluation (``Learner.evaluate``), when offered."""
+        import pytest
+
+        if not self.make_learner().evaluates:
+            pytest.skip("the learner does not offer evaluate() (zero-shot screening)")
+        if not self.deterministic():
+            pytest.skip("the learner declares itself non-deterministic")
+        self._run(learner_checks.check_learner_evaluates, tmp_path)
+
 
 class CostContract:
     """Override :meth:`make_cost`."""

@@ -14,6 +14,7 @@ from ..interfaces import (
     AttemptSpec,
     CostFunction,
     EnvFactory,
+    Evaluation,
     Learner,
     NullContext,
 )
@@ -21,7 +22,13 @@ from ..task import Dimension, Task, TaskSpace
 from ..validate import is_finite_number
 from .checks import _fail
 
-__all__ = ["COST_CHECKS", "LEARNER_CHECKS", "check_cost", "check_learner"]
+__all__ = [
+    "COST_CHECKS",
+    "LEARNER_CHECKS",
+    "check_cost",
+    "check_learner",
+    "check_learner_evaluates",
+]
 
 _UNREACHABLE = 1e12
 
@@ -138,12 +145,64 @@ def check_learner_picklable(
     pickle.loads(pickle.dumps(make_env))
 
 
+def _evaluation(learner: Learner, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
+    out = learner.evaluate(spec, make_env)
+    if not isinstance(out, Evaluation):
+        raise _fail(f"evaluate() returned {type(out).__name__}, not Evaluation")
+    if not is_finite_number(out.mean_return):
+        raise _fail(f"evaluate() returned a non-finite mean_return {out.mean_return!r}")
+    if not (isinstance(out.eval_timesteps, int) and out.eval_timesteps > 0):
+        raise _fail(f"evaluate() must report the steps it took (> 0), got {out.eval_timesteps!r}")
+    return out
+
+
+def check_learner_evaluates(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    """The optional ``evaluate()`` (zero-shot screening), when the learner offers it: a valid
+    :class:`Evaluation` for a prior and for none, the same for the same seed, no file written,
+    and, when an attempt on the same spec evaluates its prior at timestep 0, that return."""
+    if not learner.evaluates:
+        return
+    prior = learner.learn(
+        _spec(make_env, workdir, "eval-prior", budget, threshold), make_env, NullContext()
+    )
+    spec = _spec(
+        make_env, workdir / "eval", "attempt", budget, threshold, seed=7, prior=prior.policy
+    )
+    (workdir / "eval").mkdir(exist_ok=True)
+    a = _evaluation(learner, spec, make_env)
+    b = _evaluation(learner, spec, make_env)
+    if not math.isclose(a.mean_return, b.mean_return, rel_tol=1e-6, abs_tol=1e-6) or (
+        a.eval_timesteps != b.eval_timesteps
+    ):
+        raise _fail(
+            f"evaluate() of the same spec (seed 7) gave {a.mean_return} then {b.mean_return}: "
+            "seed the evaluation from spec.seed"
+        )
+    _evaluation(learner, _spec(make_env, workdir / "eval", "scratch", budget, threshold), make_env)
+    if any((workdir / "eval").iterdir()):
+        raise _fail("evaluate() wrote a file; it must not (it trains nothing and saves nothing)")
+    out = learner.learn(spec, make_env, NullContext())
+    if (
+        out.curve
+        and out.curve[0][0] == 0
+        and not math.isclose(out.curve[0][1], a.mean_return, rel_tol=1e-6, abs_tol=1e-6)
+    ):
+        raise _fail(
+            f"the attempt on the same spec evaluated its prior at timestep 0 to "
+            f"{out.curve[0][1]}, evaluate() to {a.mean_return}: evaluate() must be that "
+            "evaluation (same seed, same episodes)"
+        )
+
+
 LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_picklable,
     check_learner_scratch,
     check_learner_transfer,
     check_learner_cancels,
     check_learner_deterministic,
+    check_learner_evaluates,
 ]
 
 
@@ -160,14 +219,15 @@ def check_learner(
 
     :param threshold: a return the learner can reach within ``budget`` or not; only the
         unreachable threshold of the scratch check is asserted on.
-    :param deterministic: also check that the same seed gives the same outcome.
+    :param deterministic: also check that the same seed gives the same outcome (and, for a
+        learner that offers ``evaluate()``, the same evaluation).
     """
     if not isinstance(learner, Learner):
         raise _fail(f"{type(learner).__name__} does not subclass acg_core.interfaces.Learner")
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     for check in LEARNER_CHECKS:
-        if check is check_learner_deterministic and not deterministic:
+        if check in (check_learner_deterministic, check_learner_evaluates) and not deterministic:
             continue
         check(learner, make_env, workdir, budget, threshold)
 
