@@ -24,6 +24,7 @@ __all__ = [
     "BASELINE_SCHEMA",
     "CURRICULUM_SCHEMA",
     "STUDY_SCHEMA",
+    "TRAIN_SCHEMA",
     "AttemptRow",
     "BaselineResult",
     "BaselineRow",
@@ -39,6 +40,12 @@ __all__ = [
     "StudyRecord",
     "StudySettings",
     "Totals",
+    "TrainPath",
+    "TrainResult",
+    "TrainSeed",
+    "TrainSettings",
+    "TrainSource",
+    "TrainStep",
     "result_from_json",
 ]
 
@@ -653,5 +660,248 @@ class StudyRecord:
             runs=tuple(SeedRecord.from_json(r) for r in d["runs"]),
             wall_seconds=float(d.get("totals", {}).get("wall_seconds", 0.0)),
             updated=d.get("updated"),
+            environment=_environment(d),
+        )
+
+
+# -- acg train: a found curriculum replayed with new seeds ----------------------------------------
+TRAIN_SCHEMA = "acg.train/1"
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainStep:
+    """One attempt of a replay: a task learned from the previous step's policy (``prior``: its
+    label; ``None``: from scratch) within ``budget``, with the attempt's ``seed``."""
+
+    params: Params
+    label: str
+    prior: str | None
+    budget: int
+    seed: int
+    solved: bool
+    timesteps: int
+    policy: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "params": dict(self.params),
+            "label": self.label,
+            "prior": self.prior,
+            "budget": self.budget,
+            "seed": self.seed,
+            "solved": self.solved,
+            "timesteps": self.timesteps,
+            "policy": self.policy,
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainStep:
+        return cls(
+            params=dict(d["params"]),
+            label=d["label"],
+            prior=d.get("prior"),
+            budget=int(d["budget"]),
+            seed=int(d["seed"]),
+            solved=bool(d["solved"]),
+            timesteps=int(d["timesteps"]),
+            policy=d.get("policy"),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainPath:
+    """One method on one seed: the tasks it trains along (``tasks``: labels, in order) and the
+    attempts it made (``steps``; a path stops at its first task not solved within its budget).
+
+    ``status``: ``solved`` (every task, the target last), ``unsolved`` (a task was not solved
+    within its budget), ``failed`` (an attempt raised) or ``pending`` (not run yet).
+    """
+
+    method: str
+    tasks: tuple[str, ...]
+    steps: tuple[TrainStep, ...] = ()
+    status: str = "pending"
+
+    @property
+    def solved(self) -> bool:
+        return self.status == "solved"
+
+    @property
+    def finished(self) -> bool:
+        return self.status in ("solved", "unsolved")
+
+    @property
+    def path_timesteps(self) -> int | None:
+        """Training timesteps from the initial task to the solved target (``None``: not
+        solved)."""
+        return self.spent if self.solved else None
+
+    @property
+    def spent(self) -> int:
+        """Every training timestep of the path's attempts, solved or not."""
+        return sum(s.timesteps for s in self.steps)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "method": self.method,
+            "tasks": list(self.tasks),
+            "status": self.status,
+            "path_timesteps": self.path_timesteps,
+            "steps": [s.to_json() for s in self.steps],
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainPath:
+        return cls(
+            method=d["method"],
+            tasks=tuple(d["tasks"]),
+            steps=tuple(TrainStep.from_json(s) for s in d["steps"]),
+            status=d["status"],
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainSeed:
+    """One new seed of a replay: its run directory (relative to the replay's) and each
+    method's path (the curricula first, then ``direct`` and ``scratch``)."""
+
+    seed: int
+    directory: str
+    paths: tuple[TrainPath, ...]
+
+    def path(self, method: str) -> TrainPath | None:
+        return next((p for p in self.paths if p.method == method), None)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "directory": self.directory,
+            "paths": [p.to_json() for p in self.paths],
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainSeed:
+        return cls(
+            seed=int(d["seed"]),
+            directory=d["directory"],
+            paths=tuple(TrainPath.from_json(p) for p in d["paths"]),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainSource:
+    """A curriculum being replayed: the file it came from, its tasks (labels), the method name
+    its replays are stored under, and the run seed and fingerprint it was found with."""
+
+    path: str
+    method: str
+    labels: tuple[str, ...]
+    found_seed: int | None = None
+    found_fingerprint: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "method": self.method,
+            "labels": list(self.labels),
+            "found_seed": self.found_seed,
+            "found_fingerprint": self.found_fingerprint,
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainSource:
+        return cls(
+            path=d["path"],
+            method=d["method"],
+            labels=tuple(d["labels"]),
+            found_seed=d.get("found_seed"),
+            found_fingerprint=d.get("found_fingerprint"),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainSettings:
+    """The configuration the replay trained with: where it came from, its seed-independent
+    fingerprint (:func:`acg_core.directory.study_fingerprint`), the learner and the budget
+    rules (π₀: ``initial_budget``; every later task and direct transfer: ``budget``; scratch:
+    ``scratch_budget``)."""
+
+    path: str | None
+    fingerprint: str
+    learner: str
+    budget: int
+    initial_budget: int
+    scratch_budget: int
+    threshold: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "fingerprint": self.fingerprint,
+            "learner": self.learner,
+            "budget": self.budget,
+            "initial_budget": self.initial_budget,
+            "scratch_budget": self.scratch_budget,
+            "threshold": self.threshold,
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainSettings:
+        return cls(
+            path=d.get("path"),
+            fingerprint=d["fingerprint"],
+            learner=d["learner"],
+            budget=int(d["budget"]),
+            initial_budget=int(d["initial_budget"]),
+            scratch_budget=int(d["scratch_budget"]),
+            threshold=float(d["threshold"]),
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainResult:
+    """``DIR/train.json``: found curricula replayed with new seeds beside the direct and scratch
+    baselines on their target (``status``: running, complete or failed)."""
+
+    status: str
+    sources: tuple[TrainSource, ...]
+    config: TrainSettings
+    seeds: tuple[int, ...]
+    runs: tuple[TrainSeed, ...]
+    wall_seconds: float = 0.0
+    environment: Environment | None = None
+    schema: str = TRAIN_SCHEMA
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        return (*(s.method for s in self.sources), "direct", "scratch")
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "schema": self.schema,
+            "status": self.status,
+            "sources": [s.to_json() for s in self.sources],
+            "config": self.config.to_json(),
+            "seeds": list(self.seeds),
+            "runs": [r.to_json() for r in self.runs],
+            "totals": {"wall_seconds": self.wall_seconds},
+        }
+        _put(out, "environment", self.environment.to_json() if self.environment else None)
+        return out
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> TrainResult:
+        if d.get("schema") != TRAIN_SCHEMA:
+            raise ValueError(
+                f"not an acg train result (schema {d.get('schema')!r}; accepted: {TRAIN_SCHEMA})"
+            )
+        return cls(
+            schema=d["schema"],
+            status=d["status"],
+            sources=tuple(TrainSource.from_json(s) for s in d["sources"]),
+            config=TrainSettings.from_json(d["config"]),
+            seeds=tuple(int(s) for s in d["seeds"]),
+            runs=tuple(TrainSeed.from_json(r) for r in d["runs"]),
+            wall_seconds=float(d.get("totals", {}).get("wall_seconds", 0.0)),
             environment=_environment(d),
         )

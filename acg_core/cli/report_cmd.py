@@ -20,6 +20,7 @@ from ..errors import ConfigError, StoreError
 from ..formatting import format_steps
 from ..methods import Method
 from ..results import BaselineResult, Curriculum, result_from_json
+from ..train import TRAIN_FILE, is_train_directory, load_train
 from .common import user_errors
 
 __all__ = ["app"]
@@ -60,6 +61,9 @@ def report(
             "unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS)
         )
     d = Path(directory)
+    if is_train_directory(d):  # acg train's replay: its own table
+        _train_report(d, out)
+        return
     kind = directory_kind(d)
     if kind is None:
         raise StoreError(
@@ -80,6 +84,27 @@ def report(
         f"wrote {len(written.files)} files to {written.directory}: "
         + ", ".join(p.name for p in written.files)
     )
+
+
+def _train_report(directory: Path, out: str | None) -> None:
+    """The report of an ``acg train`` directory: its table and ratios, train.csv and
+    report.json."""
+    from ..report.train import train_lines, write_train_report
+
+    result = load_train(directory / TRAIN_FILE)
+    for line in train_lines(result):
+        typer.echo(line)
+    if result.environment is not None:
+        typer.echo(f"environment: {result.environment.summary()}")
+    target = Path(out) if out is not None else directory / "report"
+    try:
+        files = write_train_report(result, target)
+    except OSError as exc:
+        raise StoreError(
+            f"{target}: report directory is not writable ({exc.strerror or exc}); "
+            "choose another --out"
+        ) from None
+    typer.echo(f"wrote {len(files)} files to {target}: " + ", ".join(p.name for p in files))
 
 
 def _plan_lines(r: Curriculum) -> list[str]:

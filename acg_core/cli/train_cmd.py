@@ -1,0 +1,87 @@
+"""``acg train CURRICULUM_JSON...``: replay found curricula with new seeds, beside the direct
+and scratch baselines on their target (:mod:`acg_core.train`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..config import load_config
+from ..errors import ConfigError
+from ..executor import make_executor
+from ..report.train import train_lines
+from ..train import DEFAULT_FIRST_SEED, Trainer, prepare
+from ..tui import PlainLog
+from .common import user_errors
+
+__all__ = ["app"]
+
+app = typer.Typer()
+
+
+@app.command()
+@user_errors
+def train(
+    curricula: Annotated[
+        list[str],
+        typer.Argument(
+            help="curriculum.json files (acg plan); several share π₀, direct and scratch",
+            show_default=False,
+        ),
+    ],
+    seeds: Annotated[int, typer.Option("--seeds", help="number of new seeds K")] = 5,
+    first_seed: Annotated[
+        int, typer.Option("--first-seed", help="the new seeds are first-seed + 0..K-1")
+    ] = DEFAULT_FIRST_SEED,
+    learner_config: Annotated[
+        str | None,
+        typer.Option(
+            "--learner-config",
+            help="train with this TOML configuration (learner, budgets, threshold; its space "
+            "must hold the curriculum's tasks); default: the one the curriculum was found with",
+        ),
+    ] = None,
+    out: Annotated[
+        str | None, typer.Option("--out", help="replay directory (default: runs/train)")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="attempts run concurrently (run.workers)")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="continue the replay in --out, reusing attempts")
+    ] = False,
+) -> None:
+    """Train along saved curricula with new seeds, and direct transfer and scratch on the same
+    seeds; writes DIR/train.json (schema acg.train/1). Then: acg report DIR.
+
+    Exit 0 when every path finished (solved or not), 1 when an attempt failed, 2 for bad input.
+    """
+    if seeds < 1:
+        raise ConfigError("must be >= 1", key="--seeds", value=seeds, accepted="an integer >= 1")
+    if first_seed < 0:
+        raise ConfigError(
+            "must be >= 0", key="--first-seed", value=first_seed, accepted="an integer >= 0"
+        )
+    config = load_config(learner_config) if learner_config else None
+    replay, components = prepare(curricula, config)
+    cfg = replay.config.with_overrides(workers=workers)
+    out_dir = Path(out or Path("runs") / "train")
+    new_seeds = range(first_seed, first_seed + seeds)
+    with PlainLog() as log:
+        trainer = Trainer(
+            replay,
+            components,
+            out_dir,
+            new_seeds,
+            resume=resume,
+            config_path=learner_config,
+            listeners=[log],
+        )
+        with make_executor(cfg.workers) as executor:
+            result = trainer.run(executor)
+    for line in train_lines(result):
+        typer.echo(line)
+    typer.echo(f"wrote {trainer.path}; the report: acg report {out_dir}")
+    raise typer.Exit(1 if result.status == "failed" else 0)
