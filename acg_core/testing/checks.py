@@ -195,10 +195,11 @@ def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
     try:
         a.reset(seed=7)
         b.reset(seed=7)
-        # the checks drive continuous (Box) actions: push one environment to the limit
-        high = cast(Any, a.action_space).high
+        # push one environment to the limit (a Box's high; a discrete space's last action)
+        space = cast(Any, a.action_space)
+        push = space.high if hasattr(space, "high") else space.start + space.n - 1
         for _ in range(5):
-            a.step(high)
+            a.step(push)
         ob2, *_ = b.step(np.zeros(b.action_space.shape, dtype=b.action_space.dtype))
         c = sim.make_env(physics)
         try:

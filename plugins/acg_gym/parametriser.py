@@ -1,0 +1,234 @@
+"""The ``gymnasium`` parametriser: any registered gymnasium id as a task family, from the
+config alone.
+
+::
+
+    [parametriser]
+    name = "gymnasium"
+    env_id = "Pendulum-v1"            # a shipped family brings its parameters (families.py)
+    context_in_observation = false    # true: the task's parameters appended to observations
+    make_kwargs = { }                 # constant keywords of gymnasium.make
+    constants = { }                   # constant parameters (not dimensions), by name
+
+    [parametriser.parameters.damping] # declare (or redeclare) a parameter
+    set = "attribute"                 # kwarg | attribute | body_mass (then: body = "pole")
+    default = 1.0
+    low = 0.5
+    high = 2.0
+    unit = "N m s"
+    doc = "..."
+
+Every value is checked against its declared range; an unknown env id, a keyword ``make``
+refuses or an attribute the env does not have is an :class:`OptionError` naming it, found when
+the parametriser is built (it makes the env once).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from acg_core.errors import OptionError, check_options
+from acg_core.interfaces import ParameterSpec, Parametriser
+from acg_core.task import Task
+from acg_core.validate import is_finite_number
+
+from .families import FAMILIES, SETTERS, GymParameter
+
+__all__ = ["GymParametriser", "declare"]
+
+_DECLARATION = ("set", "default", "low", "high", "unit", "doc", "body")
+_OPTIONS = (
+    "env_id",
+    "parameters",
+    "dimensions",
+    "context_in_observation",
+    "make_kwargs",
+    "constants",
+)
+
+
+def declare(name: str, table: Any) -> GymParameter:
+    """A parameter from its config table (``parameters.NAME``)."""
+    key = f"parameters.{name}"
+    if not isinstance(table, Mapping):
+        raise OptionError(
+            "must be a table",
+            key=key,
+            value=table,
+            accepted=f"a table with {', '.join(_DECLARATION)}",
+        )
+    check_options(dict(table), _DECLARATION, plugin=f"gymnasium {key}")
+    setter = table.get("set", "attribute")
+    if setter not in SETTERS:
+        raise OptionError(
+            "unknown way to set a parameter",
+            key=f"{key}.set",
+            value=setter,
+            accepted=", ".join(SETTERS),
+        )
+    numbers = {}
+    for field in ("low", "high", "default"):
+        value = table.get(field, table.get("low") if field == "default" else None)
+        if not is_finite_number(value):
+            raise OptionError(
+                "must be a finite number", key=f"{key}.{field}", value=value, accepted="a number"
+            )
+        numbers[field] = float(value)
+    if not numbers["low"] < numbers["high"] or not (
+        numbers["low"] <= numbers["default"] <= numbers["high"]
+    ):
+        raise OptionError(
+            "needs low < high and low <= default <= high",
+            key=key,
+            value=numbers,
+            accepted="an ordered range",
+        )
+    body = table.get("body")
+    if setter == "body_mass" and not isinstance(body, str):
+        raise OptionError(
+            "a body_mass parameter names its MuJoCo body",
+            key=f"{key}.body",
+            value=body,
+            accepted="a body name of the env's model",
+        )
+    spec = ParameterSpec(
+        name,
+        numbers["default"],
+        numbers["low"],
+        numbers["high"],
+        str(table.get("unit", "")),
+        str(table.get("doc", "")),
+    )
+    return GymParameter(spec, setter, body)
+
+
+def _env_id(env_id: Any) -> str:
+    import gymnasium as gym
+
+    accepted = "a registered gymnasium id, e.g. " + ", ".join(FAMILIES)
+    if not isinstance(env_id, str) or not env_id:
+        raise OptionError("must be a gymnasium id", key="env_id", value=env_id, accepted=accepted)
+    try:
+        gym.spec(env_id)
+    except gym.error.Error:
+        raise OptionError(
+            "unknown gymnasium id", key="env_id", value=env_id, accepted=accepted
+        ) from None
+    return env_id
+
+
+class GymParametriser(Parametriser):
+    """A gymnasium env whose task parameters are make keywords, attributes of the unwrapped
+    env, or MuJoCo body masses (:mod:`acg_gym.families`).
+
+    :param env_id: a registered gymnasium id; a shipped family's id brings its parameters.
+    :param parameters: declarations by name (``set``, ``default``, ``low``, ``high``, ``unit``,
+        ``doc``, ``body``), added to (or replacing) the family's.
+    :param dimensions: the usual dimensions (default: the family's, else every parameter).
+    :param context_in_observation: append the task's parameters to every observation.
+    :param make_kwargs: constant keywords of ``gymnasium.make``.
+    :param constants: parameters held at a value on every task, by name (checked like a task).
+    """
+
+    def __init__(self, **options: Any) -> None:
+        check_options(options, _OPTIONS, plugin="gymnasium")
+        self.env_id = _env_id(options.get("env_id"))
+        family = FAMILIES.get(self.env_id)
+        declared = dict(family.parameters) if family else {}
+        tables = options.get("parameters", {})
+        if not isinstance(tables, Mapping):
+            raise OptionError(
+                "must be a table",
+                key="parameters",
+                value=tables,
+                accepted="a table of parameter declarations",
+            )
+        declared.update({name: declare(name, t) for name, t in tables.items()})
+        if not declared:
+            raise OptionError(
+                "no parameters: the env is not a shipped family",
+                key="parameters",
+                value=None,
+                accepted="declarations [parametriser.parameters.NAME]",
+            )
+        self.declared = declared
+        self.context = _flag(options.get("context_in_observation", False))
+        self.make_kwargs = _table(options.get("make_kwargs", {}), "make_kwargs")
+        self.constants = {
+            str(k): v for k, v in _table(options.get("constants", {}), "constants").items()
+        }
+        if self.constants:
+            self.validate(Task.of(self.constants))
+        self.dims = self._dimensions(options.get("dimensions"), family)
+        from .simulator import check_parameters
+
+        check_parameters(self.env_id, self.declared, self.make_kwargs)
+
+    def _dimensions(self, given: Any, family: Any) -> tuple[str, ...]:
+        if given is None:
+            dims = family.dimensions if family else tuple(self.declared)
+            return tuple(d for d in dims if d in self.declared) or tuple(self.declared)
+        if not isinstance(given, list) or any(d not in self.declared for d in given) or not given:
+            raise OptionError(
+                "must list declared parameters",
+                key="dimensions",
+                value=given,
+                accepted=", ".join(self.declared),
+            )
+        return tuple(given)
+
+    def parameters(self) -> Mapping[str, ParameterSpec]:
+        return {name: p.spec for name, p in self.declared.items()}
+
+    def default_dimensions(self) -> tuple[str, ...]:
+        return self.dims
+
+    def physics(self, task: Task) -> dict[str, Any]:
+        """The env id, the make keywords, the attributes and model masses to set, and (with
+        ``context_in_observation``) the context appended to observations."""
+        self.validate(task)
+        values = {**self.constants, **task.params}
+        out: dict[str, Any] = {
+            "env_id": self.env_id,
+            "kwargs": dict(self.make_kwargs),
+            "attributes": {},
+            "body_mass": {},
+        }
+        for name, value in values.items():
+            p = self.declared[name]
+            if p.set == "kwarg":
+                out["kwargs"][name] = float(value)
+            elif p.set == "attribute":
+                out["attributes"][name] = float(value)
+            else:
+                out["body_mass"][str(p.body)] = float(value)
+        if self.context:
+            names = list(task.names)
+            out["context"] = {
+                "names": names,
+                "values": [float(task[n]) for n in names],
+                "low": [self.declared[n].spec.low for n in names],
+                "high": [self.declared[n].spec.high for n in names],
+            }
+        return out
+
+    def __repr__(self) -> str:
+        return f"GymParametriser(env_id={self.env_id!r}, parameters={list(self.declared)})"
+
+
+def _flag(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise OptionError(
+            "must be true or false",
+            key="context_in_observation",
+            value=value,
+            accepted="true, false",
+        )
+    return value
+
+
+def _table(value: Any, key: str) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise OptionError("must be a table", key=key, value=value, accepted="a table")
+    return dict(value)

@@ -1,0 +1,161 @@
+"""The ``gymnasium`` simulator: ``gymnasium.make`` with the task's keywords, then its
+attributes and MuJoCo body masses set on the unwrapped env, the family's derivation applied and,
+optionally, the task's parameters appended to the observation.
+
+It holds no state, so it pickles into worker processes; every env it makes is new.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from acg_core.errors import OptionError
+from acg_core.interfaces import Simulator
+
+from .families import FAMILIES, GymParameter, derive
+
+__all__ = ["ContextObservation", "GymSimulator", "check_parameters", "make_task_env"]
+
+
+class ContextObservation(gym.ObservationWrapper):
+    """Appends the task's parameters to a ``Box`` observation (CARL's "visible context"); the
+    observation space is extended by the parameters' declared ranges."""
+
+    def __init__(self, env: gym.Env, context: Mapping[str, Any]) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise OptionError(
+                "needs a flat Box observation",
+                key="context_in_observation",
+                value=True,
+                accepted="false for this env",
+            )
+        self._context = np.asarray(context["values"], dtype=space.dtype)
+        low = np.concatenate([space.low, np.asarray(context["low"], dtype=space.dtype)])
+        high = np.concatenate([space.high, np.asarray(context["high"], dtype=space.dtype)])
+        self.observation_space = gym.spaces.Box(low, high, dtype=space.dtype)  # type: ignore[assignment]
+
+    def observation(self, observation: Any) -> Any:
+        return np.concatenate([np.asarray(observation, dtype=self._context.dtype), self._context])
+
+
+def _body_id(model: Any, body: str) -> int:
+    import mujoco
+
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if index < 0:
+        names = [model.body(i).name for i in range(model.nbody)]
+        raise OptionError(
+            "no such MuJoCo body", key="body", value=body, accepted=", ".join(n for n in names if n)
+        )
+    return int(index)
+
+
+def set_body_mass(env: Any, body: str, mass: float) -> None:
+    """Set a body's mass and scale its inertia by the same factor (a uniformly denser body)."""
+    model = env.model
+    i = _body_id(model, body)
+    factor = mass / float(model.body_mass[i])
+    model.body_mass[i] = mass
+    model.body_inertia[i] = model.body_inertia[i] * factor
+
+
+def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) -> gym.Env:
+    """The env of ``physics`` (:meth:`GymParametriser.physics`)."""
+    env_id = str(physics["env_id"])
+    env = gym.make(env_id, render_mode=render_mode, **dict(physics.get("kwargs", {})))
+    unwrapped = env.unwrapped
+    for name, value in physics.get("attributes", {}).items():
+        setattr(unwrapped, name, value)
+    for body, mass in physics.get("body_mass", {}).items():
+        set_body_mass(unwrapped, body, float(mass))
+    derive(env_id, unwrapped)
+    if physics.get("context"):
+        env = ContextObservation(env, physics["context"])
+    return env
+
+
+def check_parameters(
+    env_id: str, declared: Mapping[str, GymParameter], make_kwargs: Mapping[str, Any]
+) -> None:
+    """Make the env once and check that every keyword is accepted, every attribute exists and
+    holds a number, and every body exists; else an :class:`OptionError` naming it."""
+    kwargs = {n: p.spec.default for n, p in declared.items() if p.set == "kwarg"}
+    for name, value in {**make_kwargs, **kwargs}.items():
+        where = f"parameters.{name}" if name in kwargs else f"make_kwargs.{name}"
+        try:
+            gym.make(env_id, **{name: value}).close()
+        except TypeError as exc:
+            raise OptionError(
+                f"not a keyword of gymnasium.make({env_id!r}, ...) ({exc})",
+                key=where,
+                value=value,
+                accepted=_keywords(env_id),
+            ) from None
+    env = gym.make(env_id, **dict(make_kwargs))
+    try:
+        _check_attributes(env_id, env.unwrapped, declared)
+    finally:
+        env.close()
+
+
+def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter]) -> None:
+    numeric = sorted(k for k, v in vars(env).items() if isinstance(v, (int, float)))
+    for name, p in declared.items():
+        if p.set == "attribute":
+            value = getattr(env, name, None)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise OptionError(
+                    f"not a numeric attribute of {env_id}'s unwrapped env",
+                    key=f"parameters.{name}",
+                    value=name,
+                    accepted=", ".join(numeric),
+                )
+        elif p.set == "body_mass":
+            if not hasattr(env, "model"):
+                raise OptionError(
+                    f"{env_id} is not a MuJoCo env",
+                    key=f"parameters.{name}.set",
+                    value=p.set,
+                    accepted="kwarg, attribute",
+                )
+            try:
+                _body_id(env.model, str(p.body))
+            except OptionError as exc:
+                raise OptionError(
+                    exc.detail, key=f"parameters.{name}.body", value=p.body, accepted=exc.accepted
+                ) from None
+
+
+def _keywords(env_id: str) -> str:
+    import inspect
+
+    spec = gym.spec(env_id)
+    entry = spec.entry_point
+    cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    names = [n for n in inspect.signature(cls).parameters if n not in ("self", "kwargs")]
+    return ", ".join(names) or "none"
+
+
+class GymSimulator(Simulator):
+    """Gymnasium's own envs, their task parameters put in (see :mod:`acg_gym.parametriser`)."""
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
+        return make_task_env(physics, render_mode)
+
+    def default_physics(self) -> dict[str, Any]:
+        from acg_core.task import Task
+
+        from .parametriser import GymParametriser
+
+        family = FAMILIES["Pendulum-v1"]
+        p = GymParametriser(env_id=family.env_id)
+        return p.physics(Task.of({d: p.parameters()[d].default for d in family.dimensions}))
+
+    def __repr__(self) -> str:
+        return "GymSimulator()"
