@@ -105,11 +105,10 @@ def check_parameters(
 
 
 def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter]) -> None:
-    numeric = sorted(k for k, v in vars(env).items() if isinstance(v, (int, float)))
+    numeric = sorted(k for k, v in vars(env).items() if _is_number(v))
     for name, p in declared.items():
         if p.set == "attribute":
-            value = getattr(env, name, None)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if not _is_number(getattr(env, name, None)):
                 raise OptionError(
                     f"not a numeric attribute of {env_id}'s unwrapped env",
                     key=f"parameters.{name}",
@@ -130,6 +129,10 @@ def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter
                 raise OptionError(
                     exc.detail, key=f"parameters.{name}.body", value=p.body, accepted=exc.accepted
                 ) from None
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _keywords(env_id: str) -> str:
