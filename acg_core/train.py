@@ -199,7 +199,8 @@ def prepare(
     found = [load_curriculum(p) for p in curricula]
     config = config or stored_config(curricula[0])
     components = build_components(config, manager)
-    sources, paths = [], []
+    sources: list[TrainSource] = []
+    paths: list[tuple[Task, ...]] = []
     for path, method, c in zip(curricula, _method_names(len(found)), found, strict=True):
         tasks = tuple(Task.of(step.params) for step in c.curriculum)
         _check_tasks(path, tasks, components)

@@ -38,7 +38,7 @@ class ContextObservation(gym.ObservationWrapper):
         self._context = np.asarray(context["values"], dtype=space.dtype)
         low = np.concatenate([space.low, np.asarray(context["low"], dtype=space.dtype)])
         high = np.concatenate([space.high, np.asarray(context["high"], dtype=space.dtype)])
-        self.observation_space = gym.spaces.Box(low, high, dtype=space.dtype)  # type: ignore[assignment]
+        self.observation_space = gym.spaces.Box(low, high, dtype=space.dtype)
 
     def observation(self, observation: Any) -> Any:
         return np.concatenate([np.asarray(observation, dtype=self._context.dtype), self._context])
@@ -141,6 +141,8 @@ def _keywords(env_id: str) -> str:
     spec = gym.spec(env_id)
     entry = spec.entry_point
     cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    if cls is None:
+        return "none"
     names = [n for n in inspect.signature(cls).parameters if n not in ("self", "kwargs")]
     return ", ".join(names) or "none"
 

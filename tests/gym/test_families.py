@@ -9,11 +9,11 @@ import warnings
 
 import numpy as np
 import pytest
+from acg_gym import FAMILIES, GymParametriser, GymSimulator
 
 from acg_core.errors import OptionError
 from acg_core.task import Task
 from acg_core.testing import check_parametriser, check_simulator
-from acg_gym import FAMILIES, GymParametriser, GymSimulator
 
 FAMILY_IDS = sorted(FAMILIES)
 PARAMETERS = [(f, name) for f in FAMILY_IDS for name in FAMILIES[f].parameters]
@@ -125,8 +125,8 @@ def test_cartpole_matches_an_env_built_with_those_constants():
 def test_acrobot_centre_of_mass_follows_the_length():
     p = GymParametriser(env_id="Acrobot-v1")
     env = GymSimulator().make_env(p.physics(Task.of({"LINK_LENGTH_1": 0.6, "LINK_LENGTH_2": 1.4})))
-    assert env.unwrapped.LINK_COM_POS_1 == pytest.approx(0.3)
-    assert env.unwrapped.LINK_COM_POS_2 == pytest.approx(0.7)
+    u = env.unwrapped
+    assert pytest.approx([0.3, 0.7]) == [u.LINK_COM_POS_1, u.LINK_COM_POS_2]
 
 
 def test_body_mass_scales_the_inertia_with_it():
