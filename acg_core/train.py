@@ -359,6 +359,7 @@ class Trainer:
         )
         self._check_out(resume)
         self._started = time.perf_counter()
+        self._seeds: list[_Seed] = []
 
     @property
     def path(self) -> Path:
@@ -390,7 +391,7 @@ class Trainer:
     def run(self, executor: Executor) -> TrainResult:
         """Train every path of every seed; write ``train.json`` after each wave."""
         self.out.mkdir(parents=True, exist_ok=True)
-        seeds = [self._open(s) for s in self.seeds]
+        seeds = self._seeds = [self._open(s) for s in self.seeds]
         try:
             self._write(seeds, "running")
             while True:
@@ -398,7 +399,6 @@ class Trainer:
                 if not wave:
                     break
                 self._run_wave(wave, executor)
-                self._write(seeds, "running")
             failed = any(
                 _status(s.done[m], len(p)) == "failed" for s in seeds for m, p in self.plans.items()
             )
@@ -442,27 +442,37 @@ class Trainer:
     def _run_wave(
         self, wave: Mapping[str, tuple[_Seed, AttemptJob, list[str]]], executor: Executor
     ) -> None:
-        finished: dict[str, Attempt] = {}
+        """Reuse stored attempts, run the others; each lands on its paths (and ``train.json``
+        is rewritten) as it finishes, so an interrupted replay keeps what it trained."""
+        landed: set[str] = set()
+
+        def land(attempt: Attempt) -> None:
+            key = _key_of(attempt)
+            if key in landed:
+                return
+            landed.add(key)
+            seed, _, methods = wave[key]
+            for method in methods:
+                seed.done[method].append(attempt)
+            self._write(self._seeds, "running")
+
+        def emit(event: Event) -> None:
+            if isinstance(event, AttemptFinished):
+                wave[_key_of(event.attempt)][0].store.listener(event)
+            for listener in self.listeners:
+                listener(event)
+            if isinstance(event, AttemptFinished):
+                land(event.attempt)
+
         todo = []
-        for key, (seed, job, _) in wave.items():
+        for seed, job, _ in wave.values():
             found = seed.stored(job)
             if found is None:
                 todo.append(job)
-                continue
-            finished[key] = found[0]
-            self._emit(AttemptFinished(found[0], reused=True, copied=found[1]), wave)
-        if todo:
-            for attempt in executor.run(todo, lambda e: self._emit(e, wave)):
-                finished[_key_of(attempt)] = attempt
-        for key, (seed, _, methods) in wave.items():
-            for method in methods:
-                seed.done[method].append(finished[key])
-
-    def _emit(self, event: Event, wave: Mapping[str, tuple[_Seed, AttemptJob, list[str]]]) -> None:
-        if isinstance(event, AttemptFinished):
-            wave[_key_of(event.attempt)][0].store.listener(event)
-        for listener in self.listeners:
-            listener(event)
+            else:
+                emit(AttemptFinished(found[0], reused=True, copied=found[1]))
+        for attempt in executor.run(todo, emit) if todo else []:
+            land(attempt)
 
     def _write(self, seeds: Sequence[_Seed], status: str) -> TrainResult:
         runs = tuple(
