@@ -135,3 +135,9 @@ def test_bad_input_exits_2_with_one_line(found, tmp_path):
     lonely.write_text(json.dumps(stuck))
     assert "status = 'stuck'" in _one_line(_train(str(lonely)))
     assert "--seeds = 0" in _one_line(_train(str(curriculum), "--seeds", "0"))
+
+
+def test_the_committed_replay_round_trips():
+    path = ROOT / "docs" / "results" / "train-2026-12-14" / "train.json"
+    data = json.loads(path.read_text())
+    assert TrainResult.from_json(data).to_json() == data
