@@ -27,20 +27,3 @@ def toy_manager():
     pm.register(acg_strategies, "strategies")
     return pm
 
-
-@pytest.fixture(autouse=True)
-def _gym_plugin(monkeypatch):
-    """The ``gym`` plugin in the process-wide plugin manager while this checkout's plugins are
-    not installed yet (an editable install of another checkout); a no-op once its entry point
-    is installed."""
-    import importlib.metadata as md
-
-    if any(ep.name == "gym" for ep in md.entry_points(group="acg")):
-        return
-    import acg_gym
-
-    from acg_core.plugin import manager
-
-    pm = manager.PluginManager()
-    pm.register(acg_gym, "gym")
-    monkeypatch.setattr(manager, "_default", pm)
