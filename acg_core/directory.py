@@ -18,10 +18,12 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
+from .errors import StoreError
+from .files import FileDigest, relative_inside, resolve_inside, sha256_of
 from .methods import Method
 from .task import Task
 
@@ -81,19 +83,63 @@ class RunDirectory:
         return self.path / POLICIES / method
 
     def policy_path(self, method: str, iteration: int, task: Task, key: str) -> Path:
-        """Where an attempt's learner writes its policy (the folder is created)."""
+        """Where an attempt's learner writes its policy: an absolute path (the folder is
+        created), so that neither the worker's nor the user's current directory matters."""
         folder = self.policy_folder(method)
         folder.mkdir(parents=True, exist_ok=True)
-        return folder / f"{iteration:02d}-{task.label}-{key[:8]}"
+        return folder.resolve() / f"{iteration:02d}-{task.label}-{key[:8]}"
 
     def relative(self, policy: str | None) -> str | None:
-        """A policy path as the result files write it: relative to this directory."""
+        """A policy path as the result files write it: relative to this directory (stored
+        paths already are)."""
         if not policy:
             return None
+        if not Path(policy).is_absolute():
+            return policy
         try:
-            return str(Path(policy).resolve().relative_to(self.path.resolve()))
+            return relative_inside(self.path, policy)
         except ValueError:
             return policy
+
+    def verified(self, files: Sequence[FileDigest]) -> None:
+        """Check that each recorded file is inside this directory and still has its recorded
+        SHA-256.
+
+        :raises StoreError: naming the first file that is missing, outside, or different.
+        """
+        for f in files:
+            path = resolve_inside(self.path, f.path)
+            if not path.is_file():
+                raise StoreError(
+                    f"{path}: recorded in the store but missing; nothing was changed "
+                    "(restore the file, or start a new run with another --out)"
+                )
+            found = sha256_of(path)
+            if found != f.sha256:
+                raise StoreError(
+                    f"{path}: SHA-256 {found[:16]}… differs from the {f.sha256[:16]}… the store "
+                    "recorded; the file was changed or replaced, refused (accepted: the file "
+                    "the run wrote)"
+                )
+
+    def file(self, relative: str) -> Path:
+        """The absolute path of a stored relative path, which must stay inside this
+        directory (:func:`~acg_core.files.resolve_inside`); its checksum is not checked."""
+        return resolve_inside(self.path, relative).resolve()
+
+    def prior_policy(self, policy: str | None, files: Sequence[FileDigest]) -> str | None:
+        """The absolute path a learner opens for a stored (relative) policy, after
+        :meth:`verified`; ``None`` when there is no policy."""
+        if policy is None:
+            return None
+        path = self.file(policy)
+        if policy not in {f.path for f in files}:
+            raise StoreError(
+                f"{self.path / policy}: the store records no SHA-256 for this policy file; "
+                "refused (accepted: a policy file whose checksum the store holds)"
+            )
+        self.verified(files)
+        return str(path)
 
     def write_result(self, method: str, data: Mapping[str, Any]) -> Path:
         path = self.result_file(method)

@@ -52,6 +52,7 @@ from .events import (
 from .executor import AttemptJob, Executor, SerialExecutor, Skip
 from .interfaces import Attempt, AttemptSpec
 from .methods import INITIAL, Method
+from .outcomes import CheckedCost, CostError
 from .results import (
     BASELINE_SCHEMA,
     CURRICULUM_SCHEMA,
@@ -125,6 +126,8 @@ class Engine:
         self.config = components.config
         self.space = components.space
         self.store = store
+        #: the cost plugin, every answer checked (a non-finite one fails the run, named)
+        self.cost = CheckedCost(components.cost, components.config.cost.name)
         self.executor = executor or SerialExecutor()
         self.listeners = [store.listener, *listeners]
         self.directory = RunDirectory(store.directory)
@@ -157,10 +160,19 @@ class Engine:
             seed=seed,
             threshold=self.config.threshold,
             policy_path=str(self.directory.policy_path(method, iteration, task, key)),
-            prior_policy=prior.policy if prior else None,
+            prior_policy=self.directory.prior_policy(prior.policy, prior.files) if prior else None,
             prior_task=prior_task,
         )
-        return AttemptJob(method, iteration, spec, self.c.learner, self.c.env_factory(task), key)
+        return AttemptJob(
+            method,
+            iteration,
+            spec,
+            self.c.learner,
+            self.c.env_factory(task),
+            key,
+            str(self.directory.path.resolve()),
+            self.config.learner.name,
+        )
 
     def _stored(self, job: AttemptJob) -> tuple[Attempt, bool] | None:
         """The job's attempt from the store, and whether it is another method's identical
@@ -169,8 +181,9 @@ class Engine:
         if found is not None:
             return found, False
         spec = job.spec
+        prior = job.relative(spec.prior_policy) if spec.prior_policy else None
         other = self.store.same_work(
-            job.iteration, spec.task, spec.prior_task, spec.budget, spec.seed, spec.prior_policy
+            job.iteration, spec.task, spec.prior_task, spec.budget, spec.seed, prior
         )
         if other is None or other.method == job.method:
             return None
@@ -214,7 +227,7 @@ class Engine:
         """The cost of every solved, finished attempt."""
         space = self.space
         return {
-            a.task: float(self.c.cost.cost(a, a.task, space.target, space))
+            a.task: self.cost.cost(a, a.task, space.target, space)
             for a in attempts
             if a.solved and not a.cancelled and not a.error
         }
@@ -258,6 +271,14 @@ class Engine:
             return self._finish_plan(trace, "failed", error)
         self.emit(IterationFinished(method, 0, (a0.task,), ()))
         trace.path.append(a0)
+        try:
+            return self._iterations(trace, a0)
+        except CostError as exc:
+            return self._finish_plan(trace, "failed", str(exc))
+
+    def _iterations(self, trace: _Trace, a0: Attempt) -> Curriculum:
+        """Algorithm 1's iterations 1, 2, … from π₀, to the end of the run."""
+        space, cfg = self.space, self.config
         candidates = tuple(t for t in space.tasks if t != space.initial)
         prior, budget, iteration = a0, cfg.budget, 1
         while True:
@@ -282,7 +303,7 @@ class Engine:
             done.kept,
             candidates,
             self.space,
-            self.c.cost,
+            self.cost,
             budget,
             growth=cfg.budget_growth,
             max_budget=cfg.max_budget,
@@ -301,7 +322,7 @@ class Engine:
             IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered), budget)
         )
         jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
-        bounds = Bounds.of(ordered, space, self.c.cost, budget) if self.skipping else None
+        bounds = Bounds.of(ordered, space, self.cost, budget) if self.skipping else None
         results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved, bounds=bounds)
         if bounds is None or (results and results[0].task == target and results[0].solved):
             return _Iteration(results)

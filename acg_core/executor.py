@@ -20,16 +20,22 @@ import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_module
+import threading
 import time
 import traceback
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.managers import SyncManager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
+from .files import FileDigest, relative_inside, sha256_of
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
+from .outcomes import OutcomeError, check_outcome
 
 __all__ = [
     "AttemptJob",
@@ -42,11 +48,19 @@ __all__ = [
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _PROGRESS_INTERVAL = 0.1
+_WATCH_INTERVAL = 1.0
+#: seconds workers get to stop by themselves when the run ends or is interrupted, before they
+#: are terminated (a learner that hangs, or never looks at ``context.cancelled()``)
+GRACE_SECONDS = 5.0
+#: a worker that dies (killed, out of memory) takes its attempt with it: it is run again in a
+#: fresh process this many times before it counts as an error
+RETRIES = 1
 
 
 @dataclass(frozen=True)
 class AttemptJob:
-    """One attempt to run: where it belongs, what to learn, and with what."""
+    """One attempt to run: where it belongs, what to learn, with what, and the run directory
+    (absolute) its files must stay in."""
 
     method: str
     iteration: int
@@ -54,6 +68,8 @@ class AttemptJob:
     learner: Learner
     make_env: EnvFactory
     key: str
+    directory: str
+    learner_name: str
 
     def started_event(self) -> AttemptStarted:
         return AttemptStarted(
@@ -65,6 +81,23 @@ class AttemptJob:
             self.spec.seed,
         )
 
+    def relative(self, path: str) -> str:
+        """A path the learner wrote or read, relative to the run directory.
+
+        :raises OutcomeError: when it lies outside the run directory.
+        """
+        try:
+            return relative_inside(Path(self.directory), path)
+        except ValueError as exc:
+            raise OutcomeError(f"learner '{self.learner_name}': {exc}") from None
+
+    def digests(self, outcome: AttemptOutcome) -> tuple[FileDigest, ...]:
+        """The SHA-256 of the outcome's policy and other files, paths made relative."""
+        paths = [outcome.policy] if outcome.policy else []
+        return tuple(
+            FileDigest(self.relative(p), sha256_of(Path(p))) for p in [*paths, *outcome.files]
+        )
+
 
 def limit_threads() -> None:
     """One thread per worker for BLAS/OpenMP unless the user set these variables."""
@@ -72,26 +105,49 @@ def limit_threads() -> None:
         os.environ.setdefault(var, "1")
 
 
+def _watch_parent(parent: int) -> None:
+    """End this process soon after ``parent`` dies (``kill -9`` of ``acg`` included): a worker
+    or the manager is re-parented then, so its parent pid changes."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_WATCH_INTERVAL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="acg-watch-parent", daemon=True).start()
+
+
+def _worker_init(parent: int) -> None:
+    limit_threads()
+    _watch_parent(parent)
+
+
+def _learn(job: AttemptJob, context: Any) -> tuple[AttemptOutcome, tuple[FileDigest, ...]]:
+    outcome = job.learner.learn(job.spec, job.make_env, context)
+    checked = check_outcome(outcome, job.spec, job.learner_name)
+    return checked, job.digests(checked)
+
+
 def run_job(job: AttemptJob, context: Any) -> Attempt:
     """Run one attempt and turn whatever happens into an :class:`Attempt`.
 
-    A learner that raises, or breaks its contract (more timesteps than the budget), gives an
-    attempt with ``error`` set; the engine then fails the run, naming it.
+    A learner that raises, or breaks its contract (:func:`~acg_core.outcomes.check_outcome`:
+    a field of the wrong type, more timesteps than the budget, a non-finite curve, a file
+    outside the run directory), gives an attempt with ``error`` set; the engine then fails the
+    run, naming it.
     """
     spec = job.spec
     started = time.perf_counter()
     error = None
-    outcome = AttemptOutcome(solved=False, timesteps=0)
+    outcome, files = _NOTHING, ()
     try:
-        outcome = job.learner.learn(spec, job.make_env, context)
-        if not isinstance(outcome, AttemptOutcome):
-            raise TypeError(f"learner returned {type(outcome).__name__}, not AttemptOutcome")
-        if outcome.timesteps > spec.budget:
-            raise RuntimeError(
-                f"learner used {outcome.timesteps} timesteps, more than the budget {spec.budget}"
-            )
+        outcome, files = _learn(job, context)
+    except OutcomeError as exc:
+        error = str(exc)
     except Exception:
         error = traceback.format_exc(limit=-8)
+    if error is not None:
+        outcome, files = _NOTHING, ()
     cancelled = bool(context.cancelled()) if error is None else False
     return Attempt(
         method=job.method,
@@ -100,20 +156,24 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
         prior=spec.prior_task,
         budget=spec.budget,
         seed=spec.seed,
-        solved=bool(outcome.solved) and error is None and not cancelled,
-        timesteps=int(outcome.timesteps),
+        solved=outcome.solved and error is None and not cancelled,
+        timesteps=outcome.timesteps,
         curve=curve_from(outcome.curve),
-        policy=outcome.policy,
-        prior_policy=spec.prior_policy,
-        eval_timesteps=int(outcome.eval_timesteps),
+        policy=files[0].path if outcome.policy and files else None,
+        prior_policy=job.relative(spec.prior_policy) if spec.prior_policy else None,
+        eval_timesteps=outcome.eval_timesteps,
         wall_seconds=time.perf_counter() - started,
         error=error,
         cancelled=cancelled,
         info=dict(outcome.info),
+        files=files,
     )
 
 
-def _failed(job: AttemptJob, exc: BaseException) -> Attempt:
+_NOTHING = AttemptOutcome(solved=False, timesteps=0)
+
+
+def _failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:
     spec = job.spec
     return Attempt(
         method=job.method,
@@ -124,8 +184,9 @@ def _failed(job: AttemptJob, exc: BaseException) -> Attempt:
         seed=spec.seed,
         solved=False,
         timesteps=0,
-        prior_policy=spec.prior_policy,
-        error=f"worker process failed: {type(exc).__name__}: {exc}",
+        prior_policy=job.relative(spec.prior_policy) if spec.prior_policy else None,
+        error=f"the worker process of the attempt on {spec.task.label} {why} "
+        f"({type(exc).__name__}: {exc or 'no message'})",
     )
 
 
@@ -253,12 +314,20 @@ class ProcessExecutor(Executor):
             raise ValueError("workers must be >= 1")
         self.workers = workers
         limit_threads()
-        ctx = mp.get_context("spawn")
-        self._manager = ctx.Manager()
+        self._ctx = mp.get_context("spawn")
+        self._manager = SyncManager(ctx=self._ctx)
+        self._manager.start(_watch_parent, (os.getpid(),))
         self._progress = self._manager.Queue()
         self._cancel = self._manager.dict()
-        self._pool = ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=limit_threads
+        self._retries: dict[str, int] = {}
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=self._ctx,
+            initializer=_worker_init,
+            initargs=(os.getpid(),),
         )
 
     def run(
@@ -310,7 +379,8 @@ class ProcessExecutor(Executor):
                 job = pending.pop(0)
                 if skip is not None and skip(job, list(results.values())):
                     continue
-                emit(job.started_event())
+                if job.key not in self._retries:
+                    emit(job.started_event())
                 futures[self._pool.submit(_worker_run, job, self._progress, self._cancel)] = job
 
         submit()
@@ -318,12 +388,21 @@ class ProcessExecutor(Executor):
             running = [f for f, j in futures.items() if j.key not in results]
             done, _ = wait(running, timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED)
             self._drain(by_key, emit)
+            broken = False
             for fut in done:
                 job = futures[fut]
                 try:
                     attempt = fut.result()
-                except Exception as exc:  # the worker died (crash, out of memory) or could not
-                    attempt = _failed(job, exc)  # send its result back: the run fails, naming it
+                except BrokenProcessPool as exc:  # a worker died: every attempt in flight
+                    broken = True  # is lost with the pool; each is run again, once
+                    if self._retries.get(job.key, 0) < RETRIES:
+                        self._retries[job.key] = self._retries.get(job.key, 0) + 1
+                        del futures[fut]
+                        pending.insert(0, job)
+                        continue
+                    attempt = _failed(job, exc, "died, also when run again in a fresh process")
+                except Exception as exc:  # the result could not be sent back
+                    attempt = _failed(job, exc, "could not send its result back")
                 results[job.key] = attempt
                 emit(AttemptFinished(attempt))
                 if not stopped and stop_when is not None and stop_when(attempt):
@@ -331,6 +410,9 @@ class ProcessExecutor(Executor):
                     pending.clear()
                     for other in jobs:
                         self._cancel[other.key] = True
+            if broken:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = self._new_pool()
             if skip is not None and done:
                 self._stop_skipped(futures, results, skip)
             submit()
@@ -366,8 +448,21 @@ class ProcessExecutor(Executor):
                 )
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
-        self._manager.shutdown()
+        """Stop the workers: those still running an attempt get :data:`GRACE_SECONDS` to
+        stop by themselves, then are terminated, so that closing never waits on a learner."""
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        deadline = time.monotonic() + GRACE_SECONDS
+        for process in processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+                process.join(1.0)
+            if process.is_alive():  # pragma: no cover - ignores SIGTERM
+                process.kill()
+        with contextlib.suppress(Exception):
+            self._manager.shutdown()
 
 
 def make_executor(workers: int) -> Executor:

@@ -31,6 +31,7 @@ from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from .errors import OptionError
+from .files import FileDigest
 from .task import Task, TaskSpace, format_value
 from .validate import is_finite_number
 
@@ -207,6 +208,12 @@ class AttemptOutcome:
     :param policy: the policy file written, or ``None``.
     :param eval_timesteps: environment steps spent on evaluation (reported, not counted).
     :param info: anything else worth keeping (JSON-serialisable).
+    :param files: other files the policy needs later (a replay buffer), as written. Every file
+        named here or in ``policy`` must lie inside the run directory; the engine records each
+        one's SHA-256 and checks it before a later attempt starts from this policy.
+
+    The engine checks every field (``acg_core.outcomes.check_outcome``); a violation is the
+    attempt's error.
     """
 
     solved: bool
@@ -215,6 +222,7 @@ class AttemptOutcome:
     policy: str | None = None
     eval_timesteps: int = 0
     info: Mapping[str, Any] = field(default_factory=dict)
+    files: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -223,6 +231,8 @@ class Attempt:
 
     The fields of :class:`AttemptSpec` and :class:`AttemptOutcome`, plus where it belongs
     (``method``, ``iteration``), its wall time and, when the learner raised, the error.
+    ``policy`` and ``prior_policy`` are relative to the run directory; ``files`` holds the
+    SHA-256 of the policy file and of every other file the learner named.
     """
 
     method: str
@@ -241,6 +251,7 @@ class Attempt:
     error: str | None = None
     cancelled: bool = False
     info: Mapping[str, Any] = field(default_factory=dict)
+    files: tuple[FileDigest, ...] = ()
 
     @property
     def label(self) -> str:

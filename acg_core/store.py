@@ -17,64 +17,30 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
+import math
 import sqlite3
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from . import store_schema as schema
 from .directory import STORE_FILE
 from .environment import Environment, capture
 from .errors import StoreError
 from .events import Event
+from .files import FileDigest
 from .interfaces import Attempt
+from .lock import RunLock
 from .results import MethodResult, result_from_json
 from .task import Task
 
 __all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key"]
 
-SCHEMA = "acg.store/1"
+SCHEMA = schema.SCHEMA
 
-_DDL = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS attempts (
-    key TEXT PRIMARY KEY,
-    method TEXT NOT NULL,
-    iteration INTEGER NOT NULL,
-    label TEXT NOT NULL,
-    params TEXT NOT NULL,
-    prior TEXT,
-    budget INTEGER NOT NULL,
-    seed INTEGER NOT NULL,
-    solved INTEGER NOT NULL,
-    timesteps INTEGER NOT NULL,
-    eval_timesteps INTEGER NOT NULL,
-    curve TEXT NOT NULL,
-    policy TEXT,
-    prior_policy TEXT,
-    wall_seconds REAL NOT NULL,
-    error TEXT,
-    cancelled INTEGER NOT NULL,
-    speculative INTEGER NOT NULL,
-    info TEXT NOT NULL,
-    finished_at REAL NOT NULL
-);
-CREATE INDEX IF NOT EXISTS attempts_method ON attempts (method, iteration);
-CREATE TABLE IF NOT EXISTS events (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    time REAL NOT NULL,
-    method TEXT NOT NULL,
-    kind TEXT NOT NULL,
-    data TEXT NOT NULL
-);
-CREATE TABLE IF NOT EXISTS runs (
-    method TEXT PRIMARY KEY,
-    status TEXT NOT NULL,
-    result TEXT NOT NULL,
-    finished_at REAL NOT NULL
-);
-"""
-
+log = logging.getLogger("acg")
 
 def attempt_key(
     method: str, iteration: int, task: Task, prior: Task | None, budget: int, seed: int
@@ -82,6 +48,16 @@ def attempt_key(
     """The identity of an attempt: the same key means the same work, so it can be reused."""
     text = json.dumps([method, iteration, task.key, prior.key if prior else None, budget, seed])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _new_meta(fingerprint: str, config: dict[str, Any]) -> dict[str, str]:
+    return {
+        "schema": SCHEMA,
+        "fingerprint": fingerprint,
+        "config": json.dumps(config, sort_keys=True),
+        "created": str(time.time()),
+        "environment": json.dumps(capture().to_json()),
+    }
 
 
 class RunStore:
@@ -107,6 +83,21 @@ class RunStore:
         self.directory = Path(directory)
         self.path = self.directory / STORE_FILE
         existed = self.path.exists()
+        self._prepare_directory()
+        self._lock = RunLock(self.directory)
+        self._lock.acquire()
+        try:
+            self._db = sqlite3.connect(self.path)
+            if existed:
+                self._adopt(fingerprint, resume, method)
+            else:
+                schema.create(self._db, _new_meta(fingerprint, config))
+        except BaseException:
+            self.close()
+            raise
+        self.fingerprint = fingerprint
+
+    def _prepare_directory(self) -> None:
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
             (self.directory / "policies").mkdir(exist_ok=True)
@@ -115,40 +106,27 @@ class RunStore:
             probe.unlink()
         except OSError as exc:
             raise StoreError(
-                f"{directory}: output directory is not writable ({exc.strerror or exc}); "
+                f"{self.directory}: output directory is not writable ({exc.strerror or exc}); "
                 "choose another --out"
             ) from None
-        try:
-            self._db = sqlite3.connect(self.path)
-            self._db.executescript(_DDL)
-            stored = dict(self._db.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.DatabaseError as exc:
-            raise StoreError(f"{self.path}: not a readable acg run store ({exc})") from None
-        if existed and stored:
-            if stored.get("fingerprint") != fingerprint:
-                raise StoreError(
-                    f"{directory}: holds a run of a different configuration (fingerprint "
-                    f"{stored.get('fingerprint')}, this config {fingerprint}); nothing was "
-                    "changed: use another --out, or the configuration that made it"
-                )
-            if method and not resume and self.has_method(method):
-                raise StoreError(
-                    f"{directory}: already holds a '{method}' run of this configuration; nothing "
-                    "was changed: pass --resume to continue it, or use another --out"
-                )
-        else:
-            with self._db:
-                self._db.executemany(
-                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                    [
-                        ("schema", SCHEMA),
-                        ("fingerprint", fingerprint),
-                        ("config", json.dumps(config, sort_keys=True)),
-                        ("created", str(time.time())),
-                        ("environment", json.dumps(capture().to_json())),
-                    ],
-                )
-        self.fingerprint = fingerprint
+
+    def _adopt(self, fingerprint: str, resume: bool, method: str | None) -> None:
+        """Check the store already in the directory (complete, this configuration) and bring
+        a legacy one to the current version."""
+        stored = schema.check(self._db, self.path)
+        if stored["fingerprint"] != fingerprint:
+            raise StoreError(
+                f"{self.directory}: holds a run of a different configuration (fingerprint "
+                f"{stored['fingerprint']}, this config {fingerprint}); nothing was "
+                "changed: use another --out, or the configuration that made it"
+            )
+        if method and not resume and self.has_method(method):
+            raise StoreError(
+                f"{self.directory}: already holds a '{method}' run of this configuration; "
+                "nothing was changed: pass --resume to continue it, or use another --out"
+            )
+        if schema.is_legacy(self._db):
+            schema.migrate(self._db, self.directory)
 
     @classmethod
     def read_only(cls, directory: str | Path) -> RunStore:
@@ -160,19 +138,15 @@ class RunStore:
         self = cls.__new__(cls)
         self.directory = Path(directory)
         self.path = self.directory / STORE_FILE
+        self._lock = None
+        if not self.path.is_file():
+            raise StoreError(f"{self.path}: not a readable acg run store (no such file)")
         try:
-            if not self.path.is_file():
-                raise sqlite3.DatabaseError("no such file")
             self._db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
-            stored = dict(self._db.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.DatabaseError as exc:
-            raise StoreError(f"{self.path}: not a readable acg run store ({exc})") from None
-        if "fingerprint" not in stored:
-            self._db.close()
-            raise StoreError(
-                f"{self.path}: not an acg run store (no fingerprint); accepted: the "
-                "--out of acg plan, acg baseline or acg study"
-            )
+            stored = schema.check(self._db, self.path)
+        except BaseException:
+            self.close()
+            raise
         self.fingerprint = stored["fingerprint"]
         return self
 
@@ -299,7 +273,7 @@ class RunStore:
         )
         with self._db:
             self._db.execute(
-                "INSERT OR REPLACE INTO attempts VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                "INSERT OR REPLACE INTO attempts VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
                 (
                     key,
                     attempt.method,
@@ -321,6 +295,7 @@ class RunStore:
                     int(speculative),
                     json.dumps(dict(attempt.info), default=str),
                     time.time(),
+                    json.dumps([f.to_json() for f in attempt.files]),
                 ),
             )
 
@@ -345,12 +320,39 @@ class RunStore:
         event.persist(self)
 
     def close(self) -> None:
-        self._db.close()
+        db = getattr(self, "_db", None)
+        if db is not None:
+            db.close()
+        if self._lock is not None:
+            self._lock.release()
 
 
 def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:
     cols = [c[0] for c in (cur or db.execute("SELECT * FROM attempts LIMIT 0")).description]
     r = dict(zip(cols, row, strict=True))
+    try:
+        return _attempt_of(r)
+    except (ValueError, KeyError, TypeError) as exc:
+        path = db.execute("PRAGMA database_list").fetchone()[2]
+        raise StoreError(
+            f"{path}: attempt {r.get('key')!r} is not readable ({type(exc).__name__}: {exc}); "
+            "accepted: a store written by acg"
+        ) from None
+
+
+def _finite_curve(points: list[Any], key: str) -> tuple[tuple[int, float], ...]:
+    """A stored curve without its non-finite points (a store from before outcomes were
+    checked may hold NaN or inf); their number is logged, never drawn."""
+    curve = tuple((int(t), float(v)) for t, v in points)
+    finite = tuple(p for p in curve if math.isfinite(p[1]))
+    if len(finite) != len(curve):
+        log.warning(
+            "attempt %s: %d non-finite learning-curve points left out", key, len(curve) - len(finite)
+        )
+    return finite
+
+
+def _attempt_of(r: dict[str, Any]) -> Attempt:
     prior = r["prior"]
     return Attempt(
         method=r["method"],
@@ -361,7 +363,7 @@ def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = No
         seed=r["seed"],
         solved=bool(r["solved"]),
         timesteps=r["timesteps"],
-        curve=tuple((int(t), float(v)) for t, v in json.loads(r["curve"])),
+        curve=_finite_curve(json.loads(r["curve"]), r["key"]),
         policy=r["policy"],
         prior_policy=r["prior_policy"],
         eval_timesteps=r["eval_timesteps"],
@@ -369,4 +371,5 @@ def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = No
         error=r["error"],
         cancelled=bool(r["cancelled"]),
         info=json.loads(r["info"]),
+        files=tuple(FileDigest.from_json(f) for f in json.loads(r.get("files") or "[]")),
     )

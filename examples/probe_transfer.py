@@ -37,6 +37,7 @@ from acg_core.config import load_config
 from acg_core.errors import AcgError, OptionError
 from acg_core.interfaces import AttemptOutcome, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
+from acg_core.directory import RunDirectory
 from acg_core.store import RunStore
 from acg_core.task import Task
 
@@ -99,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
                 seed=old.seed,
                 threshold=config.threshold,
                 policy_path=str(folder / f"continued-{old.label}"),
-                prior_policy=old.prior_policy,
+                prior_policy=str(RunDirectory(args.run_dir).file(old.prior_policy))
+                if old.prior_policy
+                else None,
                 prior_task=old.prior,
             )
             start = time.perf_counter()

@@ -8,6 +8,7 @@ prior's networks are copied into a new model (:func:`load_prior_networks`).
 
 from __future__ import annotations
 
+import json
 import os
 import zipfile
 from typing import Any
@@ -20,6 +21,8 @@ __all__ = [
     "load_prior_networks",
     "make_action_noise",
     "read_spaces",
+    "read_tensors",
+    "space_record",
 ]
 
 _CLASS_NAMES = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
@@ -95,28 +98,46 @@ def make_action_noise(std: float, kind: str, action_dim: int) -> Any:
     return OrnsteinUhlenbeckActionNoise(mean, sigma)
 
 
-def read_spaces(path: str) -> tuple[Any, Any]:
-    """The observation and action spaces recorded in an SB3/SBX policy zip."""
-    from stable_baselines3.common.save_util import load_from_zip_file
-
+def read_spaces(path: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The observation and action space records of an SB3/SBX policy zip, read from its
+    ``data`` JSON without unpickling anything (SB3 also keeps each space's cloudpickle there,
+    base64-encoded under ``:serialized:``; that field is never decoded)."""
     if not os.path.exists(path):
         raise FileNotFoundError(f"prior policy {path!r} does not exist")
     if not zipfile.is_zipfile(path):
         raise ValueError(f"prior policy {path!r} is not an SB3 zip file")
-    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
-    if data is None:
-        raise ValueError(f"prior policy {path!r} has no data record")
-    return data.get("observation_space"), data.get("action_space")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data").decode())
+    except (KeyError, ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"prior policy {path!r} has no readable data record ({exc})") from None
+    spaces = [data.get(k) if isinstance(data, dict) else None for k in _SPACE_KEYS]
+    for key, record in zip(_SPACE_KEYS, spaces, strict=True):
+        if not isinstance(record, dict):
+            raise ValueError(f"prior policy {path!r} records no {key}")
+    return spaces[0], spaces[1]
 
 
-def _same_space(a: Any, b: Any) -> bool:
-    import numpy as np
+_SPACE_KEYS = ("observation_space", "action_space")
 
-    if type(a) is not type(b) or getattr(a, "shape", None) != getattr(b, "shape", None):
-        return False
-    if hasattr(a, "low"):
-        return bool(np.allclose(a.low, b.low) and np.allclose(a.high, b.high))
-    return a == b
+
+def space_record(space: Any) -> dict[str, Any]:
+    """The fields of SB3's JSON record of ``space`` that :func:`check_spaces` compares: the
+    class, shape, dtype and, for a ``Box``, the bounds as SB3 writes them (``str`` of the
+    array)."""
+    record: dict[str, Any] = {":type:": str(type(space)), "_shape": list(space.shape or ())}
+    if getattr(space, "dtype", None) is not None:
+        record["dtype"] = str(space.dtype)
+    for bound in ("low", "high"):
+        if hasattr(space, bound):
+            record[bound] = str(getattr(space, bound))
+    return record
+
+
+def _describe(record: dict[str, Any]) -> str:
+    kind = str(record.get(":type:", "?")).rsplit(".", 1)[-1].rstrip("'>")
+    fields = ", ".join(f"{k} {record[k]}" for k in ("_shape", "dtype", "low", "high") if k in record)
+    return f"{kind}({fields})"
 
 
 def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:
@@ -126,12 +147,32 @@ def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:
         ("observation", prior_obs, observation_space),
         ("action", prior_act, action_space),
     ):
-        if not _same_space(prior, task):
+        wanted = space_record(task)
+        found = {k: prior.get(k) for k in wanted}
+        if found != wanted:
             raise ValueError(
-                f"the prior policy {path!r} was trained with {what} space {prior}, but this "
-                f"task's {what} space is {task}; transfer needs the same spaces "
-                "(same simulator family and observation layout)"
+                f"the prior policy {path!r} was trained with {what} space {_describe(found)}, "
+                f"but this task's {what} space is {_describe(wanted)}; transfer needs the same "
+                "spaces (same simulator family and observation layout)"
             )
+
+
+def read_tensors(path: str) -> dict[str, Any]:
+    """Every ``.pth`` member of a policy zip (state dicts and SAC's ``log_ent_coef``), each
+    read by ``torch.load(weights_only=True)``: tensors and plain containers only, no code."""
+    import io
+
+    import torch
+
+    out: dict[str, Any] = {}
+    with zipfile.ZipFile(path) as archive:
+        for name in archive.namelist():
+            if name.endswith(".pth"):
+                buffer = io.BytesIO(archive.read(name))
+                out[name[: -len(".pth")]] = torch.load(
+                    buffer, map_location="cpu", weights_only=True
+                )
+    return out
 
 
 def load_prior_networks(model: Any, path: str, backend: str) -> None:
@@ -149,10 +190,11 @@ def load_prior_networks(model: Any, path: str, backend: str) -> None:
 
 def _load_torch(model: Any, path: str) -> None:
     import torch
-    from stable_baselines3.common.save_util import load_from_zip_file
 
+    tensors = read_tensors(path)
+    variables = tensors.pop("pytorch_variables", None)
     try:
-        model.set_parameters(path, exact_match=True, device="cpu")
+        model.set_parameters(tensors, exact_match=True, device="cpu")
     except (RuntimeError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(
             f"the prior policy {path!r} does not fit this learner's networks "
@@ -160,18 +202,28 @@ def _load_torch(model: Any, path: str) -> None:
             f"{(str(exc).splitlines() or [type(exc).__name__])[0]}"
         ) from None
     # set_parameters loads state dicts only; SAC's log entropy coefficient is a plain tensor.
-    _, _, variables = load_from_zip_file(path, device="cpu", load_data=False)
-    log_ent = (variables or {}).get("log_ent_coef")
+    log_ent = variables.get("log_ent_coef") if isinstance(variables, dict) else None
     if log_ent is not None and getattr(model, "log_ent_coef", None) is not None:
         with torch.no_grad():
             model.log_ent_coef.copy_(log_ent)
 
 
 def _load_jax(model: Any, path: str) -> None:
+    """SBX keeps its networks' train states pickled in the zip's ``data`` record, so they are
+    read only through SB3's restricted unpickler (``deserialization_mode="safe"``, SB3 >= 2.10,
+    an allowlist of SBX, JAX and optax types); with an older SB3 a prior is refused rather than
+    unpickled freely."""
+    import inspect
+
     import jax
 
+    if "deserialization_mode" not in inspect.signature(type(model).load).parameters:
+        raise ValueError(
+            f"the prior policy {path!r} cannot be opened safely: backend = 'jax' transfer needs "
+            "stable-baselines3 >= 2.10 (its deserialization_mode='safe'); upgrade it"
+        )
     try:
-        prior = type(model).load(path, device="cpu")
+        prior = type(model).load(path, device="cpu", deserialization_mode="safe")
     except Exception as exc:  # a torch zip, or another algorithm's, fails deep inside SBX
         raise ValueError(
             f"the prior policy {path!r} cannot be loaded by {type(model).__name__} of SBX "

@@ -27,11 +27,10 @@ from typing import Any
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory, Learner
 
 from .options import validate_options
+from .replay import REPLAY_SUFFIX
 
 __all__ = ["REPLAY_SUFFIX", "DDPGLearner", "SACLearner", "SB3Learner", "TD3Learner", "eval_seed"]
 
-#: A policy saved with ``carry_replay_buffer = true`` has its replay buffer beside it.
-REPLAY_SUFFIX = ".replay.pkl"
 
 
 def eval_seed(seed: int) -> int:
@@ -128,10 +127,12 @@ class SB3Learner(Learner):
         from .backends import load_prior_networks
         from .transfer import scale_learning_rate
 
+        from .replay import load_replay
+
         load_prior_networks(model, prior, self.backend)
         replay = prior + REPLAY_SUFFIX
         if self.options["carry_replay_buffer"] and os.path.exists(replay):
-            model.load_replay_buffer(replay)
+            load_replay(model, replay)
         if burn_in:
             model.critic_burn_in = burn_in
         if self.backend == "torch":
@@ -160,11 +161,13 @@ class SB3Learner(Learner):
             first = (0, mean)
             context.report(0, mean)
             if mean >= spec.threshold:
+                policy, files = self._save(model, spec.policy_path)
                 return AttemptOutcome(
                     solved=True,
                     timesteps=0,
                     curve=(first,),
-                    policy=self._save(model, spec.policy_path),
+                    policy=policy,
+                    files=files,
                     eval_timesteps=first_steps,
                     info={
                         "algorithm": self.algorithm,
@@ -188,12 +191,13 @@ class SB3Learner(Learner):
         model.learn(total_timesteps=spec.budget, callback=callback, reset_num_timesteps=True)
         timesteps = callback.solved_at if callback.solved else min(callback.timesteps, spec.budget)
         context.report(timesteps)
-        policy = self._save(model, spec.policy_path)
+        policy, files = self._save(model, spec.policy_path)
         return AttemptOutcome(
             solved=callback.solved,
             timesteps=int(timesteps),
             curve=((first,) if first else ()) + tuple(callback.curve),
             policy=policy,
+            files=files,
             eval_timesteps=int(callback.eval_timesteps) + first_steps,
             info={
                 "algorithm": self.algorithm,
@@ -207,13 +211,17 @@ class SB3Learner(Learner):
             },
         )
 
-    def _save(self, model: Any, policy_path: str) -> str:
+    def _save(self, model: Any, policy_path: str) -> tuple[str, tuple[str, ...]]:
+        """Save the policy (and, with ``carry_replay_buffer``, its replay buffer); the policy's
+        path and the other files, for :class:`AttemptOutcome`."""
+        from .replay import save_replay
+
         path = policy_path if policy_path.endswith(".zip") else policy_path + ".zip"
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         model.save(path)
         if self.options["carry_replay_buffer"]:
-            model.save_replay_buffer(path + REPLAY_SUFFIX)
-        return path
+            return path, (save_replay(model, path + REPLAY_SUFFIX),)
+        return path, ()
 
 
 class DDPGLearner(SB3Learner):

@@ -135,7 +135,7 @@ def test_transfer_copies_every_network(algorithm: str, tmp_path: Path) -> None:
 
 def test_carry_replay_buffer(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, carry_replay_buffer=True)
-    assert Path(prior_path + ".replay.pkl").is_file()
+    assert Path(prior_path + ".replay.npz").is_file()
     learner = DDPGLearner(**FAST, carry_replay_buffer=True)
     model = learner.build_model(spec(tmp_path, budget=100, prior=prior_path), point_factory()())
     # The budget's last step ends training inside SB3's loop, before its transition is stored.

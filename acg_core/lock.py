@@ -1,0 +1,62 @@
+"""One process per run directory: an exclusive lock held for the run's lifetime.
+
+Two processes writing one run directory would train the same attempts twice and interleave
+their events. :class:`RunLock` takes ``flock(LOCK_EX | LOCK_NB)`` on ``DIR/.acg-lock`` and
+writes its pid there; a second process is refused with the holder's pid. The kernel releases
+the lock when the holder exits, however it exits (``kill -9`` included), so a stale lock file
+never blocks a resume. Where ``fcntl`` is missing (Windows) no lock is taken.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import IO
+
+from .errors import StoreError
+
+__all__ = ["LOCK_FILE", "RunLock"]
+
+LOCK_FILE = ".acg-lock"
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows
+    fcntl = None  # type: ignore[assignment]
+
+
+class RunLock:
+    """The lock on one run directory (taken by :meth:`acquire`, dropped by :meth:`release`)."""
+
+    def __init__(self, directory: Path) -> None:
+        self.path = directory / LOCK_FILE
+        self._file: IO[str] | None = None
+
+    def acquire(self) -> None:
+        """Take the lock.
+
+        :raises StoreError: naming the pid of the process that holds it.
+        """
+        if fcntl is None or self._file is not None:  # pragma: no cover - Windows
+            return
+        f = self.path.open("a+")
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.seek(0)
+            holder = f.read().strip() or "unknown"
+            f.close()
+            raise StoreError(
+                f"{self.path.parent}: in use by another acg process (pid {holder}); nothing "
+                "was changed: wait for it to end, or use another --out"
+            ) from None
+        f.seek(0)
+        f.truncate()
+        f.write(f"{os.getpid()}\n")
+        f.flush()
+        self._file = f
+
+    def release(self) -> None:
+        if self._file is not None:
+            self._file.close()  # closing the descriptor drops the flock
+            self._file = None

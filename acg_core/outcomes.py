@@ -1,0 +1,139 @@
+"""What plugins return, checked: a learner's outcome field by field, a cost's every number.
+
+A plugin is code someone else wrote: what it returns is input like any file. :func:`check_outcome` is the
+one place an outcome is judged (``docs/plugins.md``, "What the engine checks"); a violation
+becomes the attempt's error, naming the learner plugin, the field and the value, and the run
+fails cleanly on it.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from .errors import AcgError
+from .interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
+from .task import Task, TaskSpace
+
+__all__ = ["CheckedCost", "CostError", "OutcomeError", "check_outcome", "checked_curve"]
+
+
+class OutcomeError(ValueError):
+    """An outcome that breaks the learner contract; the message names plugin, field, value."""
+
+
+def _integer(value: object) -> bool:
+    """An integer of any kind (numpy's too), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _finite(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _fail(learner: str, field: str, value: object, accepted: str) -> OutcomeError:
+    return OutcomeError(f"learner '{learner}' returned {field} = {value!r}; accepted: {accepted}")
+
+
+def check_outcome(outcome: object, spec: AttemptSpec, learner: str) -> AttemptOutcome:
+    """``outcome`` when every field keeps the contract.
+
+    :raises OutcomeError: naming ``learner``, the first bad field and its value.
+    """
+    if not isinstance(outcome, AttemptOutcome):
+        raise OutcomeError(
+            f"learner '{learner}' returned {type(outcome).__name__}, not AttemptOutcome"
+        )
+    if not isinstance(outcome.solved, bool):
+        raise _fail(learner, "solved", outcome.solved, "True or False")
+    t = outcome.timesteps
+    if not _integer(t) or not 0 <= t <= spec.budget:
+        raise _fail(learner, "timesteps", t, f"an integer from 0 to the budget {spec.budget}")
+    e = outcome.eval_timesteps
+    if not _integer(e) or e < 0:
+        raise _fail(learner, "eval_timesteps", e, "an integer >= 0")
+    checked_curve(outcome.curve, spec.budget, learner)
+    if not isinstance(outcome.info, Mapping):
+        raise _fail(learner, "info", outcome.info, "a mapping")
+    _check_files(outcome, learner)
+    return outcome
+
+
+def checked_curve(curve: Any, budget: int, learner: str) -> tuple[tuple[int, float], ...]:
+    """The curve as ``(int, float)`` pairs: timesteps integers, non-decreasing, within the
+    budget; returns finite.
+
+    :raises OutcomeError: naming the first bad point.
+    """
+    try:
+        points = list(curve)
+    except TypeError:
+        raise _fail(learner, "curve", curve, "a sequence of (timesteps, mean return)") from None
+    out: list[tuple[int, float]] = []
+    last = 0
+    for i, point in enumerate(points):
+        ok = isinstance(point, (tuple, list)) and len(point) == 2
+        t, r = point if ok else (None, None)
+        if not (ok and _integer(t) and last <= t <= budget):
+            accepted = f"integer timesteps, non-decreasing, from 0 to the budget {budget}"
+            raise _fail(learner, f"curve[{i}]", point, accepted)
+        if not _finite(r):
+            raise _fail(learner, f"curve[{i}]", point, "a finite mean return")
+        out.append((int(t), float(r)))
+        last = t
+    return tuple(out)
+
+
+def _check_files(outcome: AttemptOutcome, learner: str) -> None:
+    files = [("policy", outcome.policy)] if outcome.policy is not None else []
+    files += [(f"files[{i}]", f) for i, f in enumerate(outcome.files)]
+    for field, path in files:
+        if not isinstance(path, str) or not path or not Path(path).is_file():
+            raise _fail(learner, field, path, "the path of a file the learner wrote")
+
+
+class CostError(AcgError):
+    """A cost plugin raised or returned something other than a finite number; ends the run as
+    ``failed`` (its ``curriculum.json`` written), naming the plugin, the task and the value."""
+
+
+class CheckedCost(CostFunction):
+    """A cost function whose every answer is checked: :meth:`cost` must be a finite number,
+    :meth:`lower_bound` ``None`` or a finite number; anything else raises :class:`CostError`."""
+
+    def __init__(self, inner: CostFunction, name: str) -> None:
+        self.inner, self.name = inner, name
+
+    def cost(self, attempt: Attempt, task: Task, target: Task, space: TaskSpace) -> float:
+        value = self._call("cost", task, lambda: self.inner.cost(attempt, task, target, space))
+        if value is None:
+            raise CostError(self._bad("cost", task, value))
+        return value
+
+    def lower_bound(self, task: Task, target: Task, space: TaskSpace, budget: int) -> float | None:
+        return self._call(
+            "lower_bound", task, lambda: self.inner.lower_bound(task, target, space, budget)
+        )
+
+    def _call(self, what: str, task: Task, call: Callable[[], object]) -> float | None:
+        try:
+            value = call()
+        except Exception as exc:
+            raise CostError(
+                f"cost '{self.name}' raised in {what}() for task {task.label}: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
+        if value is None and what == "lower_bound":
+            return None
+        if not _finite(value):
+            raise CostError(self._bad(what, task, value))
+        return float(value)  # type: ignore[arg-type]
+
+    def _bad(self, what: str, task: Task, value: object) -> str:
+        return (
+            f"cost '{self.name}' returned {value!r} from {what}() for task {task.label}; "
+            "accepted: a finite number"
+        )
