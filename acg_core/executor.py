@@ -381,7 +381,7 @@ class ProcessExecutor(Executor):
                     continue
                 if job.key not in self._retries:
                     emit(job.started_event())
-                futures[self._pool.submit(_worker_run, job, self._progress, self._cancel)] = job
+                futures[self._submit(job)] = job
 
         submit()
         while len(results) < len(futures):
@@ -411,11 +411,23 @@ class ProcessExecutor(Executor):
                     for other in jobs:
                         self._cancel[other.key] = True
             if broken:
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = self._new_pool()
+                self._rebuild()
             if skip is not None and done:
                 self._stop_skipped(futures, results, skip)
             submit()
+
+    def _submit(self, job: AttemptJob) -> Future[Attempt]:
+        try:
+            return self._pool.submit(_worker_run, job, self._progress, self._cancel)
+        except BrokenProcessPool:  # a worker died since the last look: its attempts come
+            self._rebuild()  # back broken and are retried; this one goes to a fresh pool
+            return self._pool.submit(_worker_run, job, self._progress, self._cancel)
+
+    def _rebuild(self) -> None:
+        """Replace a broken pool (a worker died) with a fresh one, once per break."""
+        if getattr(self._pool, "_broken", True):
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = self._new_pool()
 
     def _stop_skipped(
         self, futures: dict[Future[Attempt], AttemptJob], results: dict[str, Attempt], skip: Skip

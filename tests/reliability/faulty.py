@@ -11,7 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import signal
+import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from acg_costs import LinearCost
@@ -31,10 +35,14 @@ class FaultyLearner(ToyLearner):
         value: Any = None,
         on: Sequence[str] = (),
         raise_on: str = "",
+        die_on: str = "",
+        die_marker: str = "",
+        hang_on: str = "",
         **toy: Any,
     ) -> None:
         super().__init__(**toy)
         self.field, self.on, self.raise_on = field, tuple(on), raise_on
+        self.die_on, self.die_marker, self.hang_on = die_on, die_marker, hang_on
         self.value = _SPECIAL.get(value, value) if isinstance(value, str) else value
 
     def learn(
@@ -42,6 +50,14 @@ class FaultyLearner(ToyLearner):
     ) -> AttemptOutcome:
         if spec.task.label == self.raise_on:
             raise RuntimeError(f"faulty learner raised on {spec.task.label}")
+        if spec.task.label == self.die_on and not Path(self.die_marker).exists():
+            if self.die_marker != "always":
+                Path(self.die_marker).write_text(str(os.getpid()))  # the next try lives
+            os.kill(os.getpid(), signal.SIGKILL)
+        if spec.task.label == self.hang_on:
+            Path(self.die_marker).write_text(str(os.getpid()))
+            while True:  # ignores context.cancelled()
+                time.sleep(1)
         outcome = super().learn(spec, make_env, context)
         if not self.field or (self.on and spec.task.label not in self.on):
             return outcome
