@@ -55,6 +55,11 @@ __all__ = ["ComponentConfig", "Config", "SpaceConfig", "load_config", "parse_con
 
 #: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
 KINDS = NAMES
+#: the largest integer a run setting may hold: SQLite's (and numpy's) 64-bit integers
+MAX_INTEGER = 2**63 - 1
+#: the most attempts run at once (``--workers``): each is a process with its own simulator
+MAX_WORKERS = 256
+
 _RUN_KEYS = {
     "seed": "an integer >= 0",
     "budget": "an integer > 0 (timesteps)",
@@ -63,7 +68,7 @@ _RUN_KEYS = {
     "threshold": "a finite number (evaluation return)",
     "budget_growth": "a number >= 1",
     "max_budget": "an integer >= budget",
-    "workers": "an integer >= 1",
+    "workers": f"an integer from 1 to {MAX_WORKERS}",
 }
 _SPACE_KEYS = {
     "initial": "a table of parameter = number",
@@ -186,9 +191,12 @@ class Config:
                 )
             changes["seed"] = seed
         if workers is not None:
-            if workers < 1:
+            if not 1 <= workers <= MAX_WORKERS:
                 raise ConfigError(
-                    "must be >= 1", key="--workers", value=workers, accepted=_RUN_KEYS["workers"]
+                    f"must be from 1 to {MAX_WORKERS}",
+                    key="--workers",
+                    value=workers,
+                    accepted=_RUN_KEYS["workers"],
                 )
             changes["workers"] = workers
         return replace(self, **changes)
@@ -265,9 +273,9 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
             raise err(f"run.{key}", None, "is required", _RUN_KEYS[key])
         return value
 
-    def whole(key: str, default: Any, low: int) -> int:
+    def whole(key: str, default: Any, low: int, high: int = MAX_INTEGER) -> int:
         try:
-            return integer(key, given(key, default), low=low, accepted=_RUN_KEYS[key])
+            return integer(key, given(key, default), low=low, high=high, accepted=_RUN_KEYS[key])
         except OptionError as exc:
             raise exc.located(err.path, prefix="run") from None
 
@@ -279,11 +287,11 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
 
     seed = whole("seed", 0, 0)
     budget = whole("budget", None, 1)
-    initial_budget = whole("initial_budget", 2 * budget, 1)
+    initial_budget = whole("initial_budget", min(2 * budget, MAX_INTEGER), 1)
     scratch_budget = whole("scratch_budget", initial_budget, 1)
     threshold = real("threshold", None)
     growth = real("budget_growth", 1.0, 1.0)
-    max_budget = whole("max_budget", 4 * budget, 1)
+    max_budget = whole("max_budget", min(4 * budget, MAX_INTEGER), 1)
     if max_budget < budget:
         raise err(
             "run.max_budget",
@@ -291,7 +299,7 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
             f"must be >= run.budget ({budget})",
             _RUN_KEYS["max_budget"],
         )
-    workers = whole("workers", 1, 1)
+    workers = whole("workers", 1, 1, MAX_WORKERS)
     return {
         "seed": seed,
         "budget": budget,

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from ..components import build_components, probe_environments
+from ..errors import ConfigError
 from ..config import load_config
 from ..directory import RunDirectory
 from ..formatting import format_steps
@@ -60,7 +61,9 @@ def run_from_cli(
     cfg = load_config(config).with_overrides(seed=seed, workers=workers)
     components = build_components(cfg)
     probe_environments(components)
-    directory = RunDirectory(out or default_out(config))
+    if out is not None and not out.strip():
+        raise ConfigError("must not be empty", key="--out", value=out, accepted="a directory path")
+    directory = RunDirectory(out if out is not None else default_out(config))
     open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
     with LiveView() if live_output(plain) else PlainLog() as view:
         result = run_method(

@@ -78,7 +78,10 @@ class PluginManager:
             try:
                 plugin = ep.load()
                 self._register(plugin, ep.name, dist)
-            except Exception as exc:  # a broken plugin must not break the others
+            except KeyboardInterrupt:
+                raise
+            except BaseException as exc:  # a broken plugin (sys.exit at import included)
+                # must not break the others
                 self.failures.append(LoadFailure(ep.name, dist[0], _one_line(exc)))
 
     def register(self, plugin: object, name: str | None = None) -> str:
