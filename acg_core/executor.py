@@ -27,8 +27,8 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from multiprocessing.managers import SyncManager
 from dataclasses import dataclass
+from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import Any
 
@@ -139,7 +139,7 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
     spec = job.spec
     started = time.perf_counter()
     error = None
-    outcome, files = _NOTHING, ()
+    outcome, files = _NOTHING, _NO_FILES
     try:
         outcome, files = _learn(job, context)
     except OutcomeError as exc:
@@ -147,7 +147,7 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
     except Exception:
         error = traceback.format_exc(limit=-8)
     if error is not None:
-        outcome, files = _NOTHING, ()
+        outcome, files = _NOTHING, _NO_FILES
     cancelled = bool(context.cancelled()) if error is None else False
     return Attempt(
         method=job.method,
@@ -171,6 +171,7 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
 
 
 _NOTHING = AttemptOutcome(solved=False, timesteps=0)
+_NO_FILES: tuple[FileDigest, ...] = ()
 
 
 def _failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:

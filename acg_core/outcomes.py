@@ -1,9 +1,9 @@
 """What plugins return, checked: a learner's outcome field by field, a cost's every number.
 
-A plugin is code someone else wrote: what it returns is input like any file. :func:`check_outcome` is the
-one place an outcome is judged (``docs/plugins.md``, "What the engine checks"); a violation
-becomes the attempt's error, naming the learner plugin, the field and the value, and the run
-fails cleanly on it.
+A plugin is code someone else wrote: what it returns is input like any file.
+:func:`check_outcome` is the one place an outcome is judged (``docs/plugins.md``, "What the
+engine checks"); a violation becomes the attempt's error, naming the learner plugin, the field
+and the value, and the run fails cleanly on it. :class:`CheckedCost` does the same for a cost.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 import numbers
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from .errors import AcgError
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
@@ -25,12 +25,12 @@ class OutcomeError(ValueError):
     """An outcome that breaks the learner contract; the message names plugin, field, value."""
 
 
-def _integer(value: object) -> bool:
+def _integer(value: object) -> TypeGuard[int]:
     """An integer of any kind (numpy's too), not a bool."""
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
-def _finite(value: object) -> bool:
+def _finite(value: object) -> TypeGuard[float]:
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
@@ -77,13 +77,13 @@ def checked_curve(curve: Any, budget: int, learner: str) -> tuple[tuple[int, flo
     for i, point in enumerate(points):
         ok = isinstance(point, (tuple, list)) and len(point) == 2
         t, r = point if ok else (None, None)
-        if not (ok and _integer(t) and last <= t <= budget):
+        if not (_integer(t) and last <= int(t) <= budget):
             accepted = f"integer timesteps, non-decreasing, from 0 to the budget {budget}"
             raise _fail(learner, f"curve[{i}]", point, accepted)
         if not _finite(r):
             raise _fail(learner, f"curve[{i}]", point, "a finite mean return")
-        out.append((int(t), float(r)))
-        last = t
+        last = int(t)
+        out.append((last, float(r)))
     return tuple(out)
 
 
@@ -130,7 +130,7 @@ class CheckedCost(CostFunction):
             return None
         if not _finite(value):
             raise CostError(self._bad(what, task, value))
-        return float(value)  # type: ignore[arg-type]
+        return float(value)
 
     def _bad(self, what: str, task: Task, value: object) -> str:
         return (

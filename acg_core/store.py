@@ -42,6 +42,7 @@ SCHEMA = schema.SCHEMA
 
 log = logging.getLogger("acg")
 
+
 def attempt_key(
     method: str, iteration: int, task: Task, prior: Task | None, budget: int, seed: int
 ) -> str:
@@ -70,6 +71,8 @@ class RunStore:
     :param method: the method about to run (``plan``, ``scratch``, ``direct``); a directory that
         already holds this method's attempts is refused unless ``resume``.
     """
+
+    _lock: RunLock | None
 
     def __init__(
         self,
@@ -273,7 +276,7 @@ class RunStore:
         )
         with self._db:
             self._db.execute(
-                "INSERT OR REPLACE INTO attempts VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                f"INSERT OR REPLACE INTO attempts VALUES ({', '.join('?' * 21)})",
                 (
                     key,
                     attempt.method,
@@ -347,7 +350,9 @@ def _finite_curve(points: list[Any], key: str) -> tuple[tuple[int, float], ...]:
     finite = tuple(p for p in curve if math.isfinite(p[1]))
     if len(finite) != len(curve):
         log.warning(
-            "attempt %s: %d non-finite learning-curve points left out", key, len(curve) - len(finite)
+            "attempt %s: %d non-finite learning-curve points left out",
+            key,
+            len(curve) - len(finite),
         )
     return finite
 

@@ -34,10 +34,10 @@ from pathlib import Path
 
 from acg_core.components import build_components
 from acg_core.config import load_config
+from acg_core.directory import RunDirectory
 from acg_core.errors import AcgError, OptionError
 from acg_core.interfaces import AttemptOutcome, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
-from acg_core.directory import RunDirectory
 from acg_core.store import RunStore
 from acg_core.task import Task
 

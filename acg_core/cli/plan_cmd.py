@@ -9,9 +9,9 @@ from typing import Annotated
 import typer
 
 from ..components import build_components, probe_environments
-from ..errors import ConfigError
 from ..config import load_config
 from ..directory import RunDirectory
+from ..errors import ConfigError
 from ..formatting import format_steps
 from ..results import BaselineResult, Curriculum, MethodResult
 from ..run import open_store, run_method

@@ -111,10 +111,12 @@ def read_spaces(path: str) -> tuple[dict[str, Any], dict[str, Any]]:
             data = json.loads(archive.read("data").decode())
     except (KeyError, ValueError, UnicodeDecodeError) as exc:
         raise ValueError(f"prior policy {path!r} has no readable data record ({exc})") from None
-    spaces = [data.get(k) if isinstance(data, dict) else None for k in _SPACE_KEYS]
-    for key, record in zip(_SPACE_KEYS, spaces, strict=True):
+    spaces: list[dict[str, Any]] = []
+    for key in _SPACE_KEYS:
+        record = data.get(key) if isinstance(data, dict) else None
         if not isinstance(record, dict):
             raise ValueError(f"prior policy {path!r} records no {key}")
+        spaces.append(record)
     return spaces[0], spaces[1]
 
 
@@ -136,7 +138,9 @@ def space_record(space: Any) -> dict[str, Any]:
 
 def _describe(record: dict[str, Any]) -> str:
     kind = str(record.get(":type:", "?")).rsplit(".", 1)[-1].rstrip("'>")
-    fields = ", ".join(f"{k} {record[k]}" for k in ("_shape", "dtype", "low", "high") if k in record)
+    fields = ", ".join(
+        f"{k} {record[k]}" for k in ("_shape", "dtype", "low", "high") if k in record
+    )
     return f"{kind}({fields})"
 
 

@@ -125,9 +125,8 @@ class SB3Learner(Learner):
         """Copy the prior's networks (and buffer) into ``model`` and apply the transfer-only
         training options."""
         from .backends import load_prior_networks
-        from .transfer import scale_learning_rate
-
         from .replay import load_replay
+        from .transfer import scale_learning_rate
 
         load_prior_networks(model, prior, self.backend)
         replay = prior + REPLAY_SUFFIX

@@ -48,7 +48,9 @@ def acg(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess
     """``python -m acg_core.cli ARGS`` in a subprocess (the installed entry points, this tree's
     code)."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(ROOT / "plugins"), env.get("PYTHONPATH", "")])
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(ROOT), str(ROOT / "plugins"), env.get("PYTHONPATH", "")]
+    )
     return subprocess.run(
         [sys.executable, "-m", "acg_core.cli", *args],
         capture_output=True,

@@ -13,15 +13,22 @@ from ..core.helpers import run_toy, toy_config
 
 @pytest.mark.parametrize(
     ("value", "named"),
-    [("nan", "returned nan"), ("inf", "returned inf"), ("text", "returned 'cheap'"),
-     ("raise", "raised in cost() for task")],
+    [
+        ("nan", "returned nan"),
+        ("inf", "returned inf"),
+        ("text", "returned 'cheap'"),
+        ("raise", "raised in cost() for task"),
+    ],
 )
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_bad_cost_fails_the_run_naming_plugin_task_value(
     tmp_path, faulty_manager, value, named, workers
 ):
     data = toy_config(
-        {"x": 0, "y": 0}, {"x": 2, "y": 2}, n=5, learner={"noise": 0.2},
+        {"x": 0, "y": 0},
+        {"x": 2, "y": 2},
+        n=5,
+        learner={"noise": 0.2},
         cost={"name": "faulty", "value": value},
     )
     data["cost"].pop("alpha", None)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .helpers import acg, curriculum, dump, one_error_line, sql, write_toy
 
+
 def _interrupted(tmp_path: Path, out: str, cwd: Path) -> Path:
     """A plan of the toy config stopped after its first iterations: run it fully, then delete
     the later attempts and the result, as a kill would have left it."""

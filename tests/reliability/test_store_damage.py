@@ -108,7 +108,9 @@ def test_report_of_a_damaged_store_is_one_line(finished, tmp_path, kind):
 
 def test_non_finite_values_in_a_stored_curve_do_not_crash_the_report(finished, tmp_path):
     folder = _copy(finished, tmp_path)
-    sql(folder / "run" / "run.sqlite", "UPDATE attempts SET curve = '[[100, NaN], [200, Infinity]]'")
+    sql(
+        folder / "run" / "run.sqlite", "UPDATE attempts SET curve = '[[100, NaN], [200, Infinity]]'"
+    )
     done = acg("report", str(folder / "run"), "--out", str(tmp_path / "rep"))
     assert done.returncode in (0, 2) and "Traceback" not in done.stderr, done.stderr
 
@@ -149,7 +151,9 @@ def test_a_legacy_store_without_checksums_is_read_and_migrated_on_resume(finishe
         db.execute("UPDATE attempts SET policy = ? || '/' || policy", (run,))
         db.execute("ALTER TABLE attempts DROP COLUMN files")
     RunStore.read_only(folder / "run").close()
-    done = acg("plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume", "--plain")
+    done = acg(
+        "plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume", "--plain"
+    )
     assert done.returncode == 0, done.stderr
     assert "before checksums" in done.stderr
     with sqlite3.connect(store) as db:

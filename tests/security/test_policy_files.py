@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from acg_sb3 import DDPGLearner
 
 from ..sb3.sb3_helpers import point_factory, spec
