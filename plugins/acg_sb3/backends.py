@@ -138,10 +138,10 @@ def space_record(space: Any) -> dict[str, Any]:
 
 def _describe(record: dict[str, Any]) -> str:
     kind = str(record.get(":type:", "?")).rsplit(".", 1)[-1].rstrip("'>")
-    fields = ", ".join(
-        f"{k} {record[k]}" for k in ("_shape", "dtype", "low", "high") if k in record
-    )
-    return f"{kind}({fields})"
+    shape = record.get("_shape")
+    fields = [f"shape {tuple(shape) if isinstance(shape, list) else shape}"]
+    fields += [f"{k} {record[k]}" for k in ("dtype", "low", "high") if k in record]
+    return f"{kind}({', '.join(fields)})"
 
 
 def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:

@@ -84,5 +84,5 @@ def test_prior_with_other_spaces_is_named(tmp_path: Path) -> None:
     with zipfile.ZipFile(prior, "w") as archive:
         for name, content in members.items():
             archive.writestr(name, content)
-    with pytest.raises(ValueError, match=r"observation space Box\(_shape \[7\]"):
+    with pytest.raises(ValueError, match=r"observation space Box\(shape \(7,\)"):
         DDPGLearner(**FAST).build_model(spec(tmp_path, budget=100, prior=prior), point_factory()())
