@@ -280,13 +280,23 @@ class _Seed:
             prior_task=prior_task,
         )
         env = self.components.env_factory(step.task)
-        return AttemptJob(step.method, step.iteration, spec, self.components.learner, env, key)
+        return AttemptJob(
+            step.method,
+            step.iteration,
+            spec,
+            self.components.learner,
+            env,
+            key,
+            str(self.directory.path.resolve()),
+            self.components.config.learner.name,
+        )
 
     def _policy(self, prior: Attempt | None) -> str | None:
-        if prior is None or prior.policy is None:
+        """The prior's policy as the learner opens it: inside the run directory, its SHA-256
+        checked against the store's (the engine's rule, :meth:`RunDirectory.prior_policy`)."""
+        if prior is None:
             return None
-        path = Path(prior.policy)
-        return str(path if path.is_absolute() else self.directory.path / path)
+        return self.directory.prior_policy(prior.policy, prior.files)
 
     def stored(self, job: AttemptJob) -> tuple[Attempt, bool] | None:
         """The job's attempt from the store, or another method's identical one (copied)."""
@@ -294,9 +304,8 @@ class _Seed:
         if found is not None:
             return found, False
         s = job.spec
-        other = self.store.same_work(
-            job.iteration, s.task, s.prior_task, s.budget, s.seed, s.prior_policy
-        )
+        prior = job.relative(s.prior_policy) if s.prior_policy else None
+        other = self.store.same_work(job.iteration, s.task, s.prior_task, s.budget, s.seed, prior)
         if other is None:
             return None
         same_as = {"method": other.method, "iteration": other.iteration}

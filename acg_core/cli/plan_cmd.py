@@ -11,6 +11,7 @@ import typer
 from ..components import build_components, probe_environments
 from ..config import load_config
 from ..directory import RunDirectory
+from ..errors import ConfigError
 from ..formatting import format_steps
 from ..results import BaselineResult, Curriculum, MethodResult
 from ..run import open_store, run_method
@@ -60,7 +61,9 @@ def run_from_cli(
     cfg = load_config(config).with_overrides(seed=seed, workers=workers)
     components = build_components(cfg)
     probe_environments(components)
-    directory = RunDirectory(out or default_out(config))
+    if out is not None and not out.strip():
+        raise ConfigError("must not be empty", key="--out", value=out, accepted="a directory path")
+    directory = RunDirectory(out if out is not None else default_out(config))
     open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
     with LiveView() if live_output(plain) else PlainLog() as view:
         result = run_method(

@@ -38,11 +38,10 @@ from acg_core.interfaces import (
 )
 
 from .options import validate_options
+from .replay import REPLAY_SUFFIX
 
 __all__ = ["REPLAY_SUFFIX", "DDPGLearner", "SACLearner", "SB3Learner", "TD3Learner", "eval_seed"]
 
-#: A policy saved with ``carry_replay_buffer = true`` has its replay buffer beside it.
-REPLAY_SUFFIX = ".replay.pkl"
 
 
 def eval_seed(seed: int) -> int:
@@ -173,12 +172,13 @@ class SB3Learner(Learner):
         """Copy the prior's networks (and buffer) into ``model`` and apply the transfer-only
         training options."""
         from .backends import load_prior_networks
+        from .replay import load_replay
         from .transfer import scale_learning_rate
 
         load_prior_networks(model, prior, self.backend)
         replay = prior + REPLAY_SUFFIX
         if self.options["carry_replay_buffer"] and os.path.exists(replay):
-            model.load_replay_buffer(replay)
+            load_replay(model, replay)
         if burn_in:
             model.critic_burn_in = burn_in
         if self.backend == "torch":
@@ -205,11 +205,13 @@ class SB3Learner(Learner):
             first = (0, mean)
             context.report(0, mean)
             if mean >= spec.threshold:
+                policy, files = self._save(model, spec.policy_path)
                 return AttemptOutcome(
                     solved=True,
                     timesteps=0,
                     curve=(first,),
-                    policy=self._save(model, spec.policy_path),
+                    policy=policy,
+                    files=files,
                     eval_timesteps=first_steps,
                     info={
                         "algorithm": self.algorithm,
@@ -235,12 +237,13 @@ class SB3Learner(Learner):
         model.learn(total_timesteps=spec.budget, callback=callback, reset_num_timesteps=True)
         timesteps = callback.solved_at if callback.solved else min(callback.timesteps, spec.budget)
         context.report(timesteps)
-        policy = self._save(model, spec.policy_path)
+        policy, files = self._save(model, spec.policy_path)
         return AttemptOutcome(
             solved=callback.solved,
             timesteps=int(timesteps),
             curve=((first,) if first else ()) + tuple(callback.curve),
             policy=policy,
+            files=files,
             eval_timesteps=int(callback.eval_timesteps) + first_steps,
             info={
                 "algorithm": self.algorithm,
@@ -254,13 +257,17 @@ class SB3Learner(Learner):
             },
         )
 
-    def _save(self, model: Any, policy_path: str) -> str:
+    def _save(self, model: Any, policy_path: str) -> tuple[str, tuple[str, ...]]:
+        """Save the policy (and, with ``carry_replay_buffer``, its replay buffer); the policy's
+        path and the other files, for :class:`AttemptOutcome`."""
+        from .replay import save_replay
+
         path = policy_path if policy_path.endswith(".zip") else policy_path + ".zip"
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         model.save(path)
         if self.options["carry_replay_buffer"]:
-            model.save_replay_buffer(path + REPLAY_SUFFIX)
-        return path
+            return path, (save_replay(model, path + REPLAY_SUFFIX),)
+        return path, ()
 
 
 class DDPGLearner(SB3Learner):
