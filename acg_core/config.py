@@ -69,7 +69,10 @@ _RUN_KEYS = {
     "budget_growth": "a number >= 1",
     "max_budget": "an integer >= budget",
     "workers": f"an integer from 1 to {MAX_WORKERS}",
+    "scratch_tasks": "'all' (every task, the paper's Fig. 3) or 'target' (the target only)",
 }
+#: ``[run] scratch_tasks``: which tasks the scratch baseline trains
+SCRATCH_TASKS = ("all", "target")
 _SPACE_KEYS = {
     "initial": "a table of parameter = number",
     "target": "a table of parameter = number",
@@ -137,6 +140,11 @@ class Config:
     #: ``[search] screen``: zero-shot screening is shown and recorded, it never changes a
     #: decision, so it is not part of the fingerprint either
     screen: bool = False
+    #: ``[run] scratch_tasks``: which tasks the scratch baseline trains; every attempt is the
+    #: same training run either way (its seed comes from the run seed, iteration and task), so
+    #: it is not part of the fingerprint: ``acg baseline scratch --resume`` with ``all`` adds
+    #: the other tasks to a run directory that holds the target's
+    scratch_tasks: str = "all"
 
     def component(self, kind: str) -> ComponentConfig:
         """The table of plugin kind ``kind``."""
@@ -185,9 +193,25 @@ class Config:
         text = json.dumps(self.to_dict(), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
-    def with_overrides(self, *, seed: int | None = None, workers: int | None = None) -> Config:
-        """A copy with the command line's ``--seed`` and ``--workers`` put in."""
+    def with_overrides(
+        self,
+        *,
+        seed: int | None = None,
+        workers: int | None = None,
+        scratch_tasks: str | None = None,
+    ) -> Config:
+        """A copy with the command line's ``--seed``, ``--workers`` and ``--scratch-tasks``
+        put in."""
         changes: dict[str, Any] = {}
+        if scratch_tasks is not None:
+            if scratch_tasks not in SCRATCH_TASKS:
+                raise ConfigError(
+                    "unknown value",
+                    key="--scratch-tasks",
+                    value=scratch_tasks,
+                    accepted=_RUN_KEYS["scratch_tasks"],
+                )
+            changes["scratch_tasks"] = scratch_tasks
         if seed is not None:
             if seed < 0:
                 raise ConfigError(
@@ -307,6 +331,9 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
             _RUN_KEYS["max_budget"],
         )
     workers = whole("workers", 1, 1, MAX_WORKERS)
+    scratch_tasks = run.get("scratch_tasks", "all")
+    if scratch_tasks not in SCRATCH_TASKS:
+        raise err("run.scratch_tasks", scratch_tasks, "unknown value", _RUN_KEYS["scratch_tasks"])
     return {
         "seed": seed,
         "budget": budget,
@@ -316,6 +343,7 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
         "budget_growth": growth,
         "max_budget": max_budget,
         "workers": workers,
+        "scratch_tasks": scratch_tasks,
     }
 
 

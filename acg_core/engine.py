@@ -537,8 +537,9 @@ class Engine:
 
     def _scratch(self) -> list[Attempt]:
         cfg, space, kind = self.config, self.space, Method.SCRATCH.value
-        self.emit(IterationStarted(kind, 0, None, space.tasks, cfg.scratch_budget))
-        return self._run([self._job(kind, 0, t, None, cfg.scratch_budget) for t in space.tasks])
+        tasks = space.tasks if cfg.scratch_tasks == "all" else (space.target,)
+        self.emit(IterationStarted(kind, 0, None, tasks, cfg.scratch_budget))
+        return self._run([self._job(kind, 0, t, None, cfg.scratch_budget) for t in tasks])
 
     def _direct(self) -> tuple[list[Attempt], str | None]:
         cfg, space, kind = self.config, self.space, Method.DIRECT.value

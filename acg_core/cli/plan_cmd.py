@@ -38,6 +38,15 @@ PlainOpt = Annotated[
 ]
 
 
+ScratchTasksOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scratch-tasks",
+        help="the scratch baseline's tasks: all (Fig. 3) or target (override run.scratch_tasks)",
+    ),
+]
+
+
 class Baseline(StrEnum):
     scratch = "scratch"
     direct = "direct"
@@ -55,10 +64,13 @@ def run_from_cli(
     workers: int | None,
     resume: bool,
     plain: bool,
+    scratch_tasks: str | None = None,
 ) -> tuple[MethodResult, Path]:
     """Load and check the configuration, then :func:`~acg_core.run.run_method` with the live
     view or the plain log; return the result and where its file was written."""
-    cfg = load_config(config).with_overrides(seed=seed, workers=workers)
+    cfg = load_config(config).with_overrides(
+        seed=seed, workers=workers, scratch_tasks=scratch_tasks
+    )
     components = build_components(cfg)
     probe_environments(components)
     if out is not None and not out.strip():
@@ -115,9 +127,12 @@ def baseline(
     workers: WorkersOpt = None,
     resume: ResumeOpt = False,
     plain: PlainOpt = False,
+    scratch_tasks: ScratchTasksOpt = None,
 ) -> None:
     """Run a baseline on every task of the space; writes DIR/scratch.json or DIR/direct.json."""
-    result, written = run_from_cli(kind.value, config, out, seed, workers, resume, plain)
+    result, written = run_from_cli(
+        kind.value, config, out, seed, workers, resume, plain, scratch_tasks
+    )
     assert isinstance(result, BaselineResult)
     typer.echo(f"status: {result.status}; {result.solved_count}/{len(result.tasks)} tasks solved")
     target = result.target_row

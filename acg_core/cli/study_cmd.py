@@ -15,6 +15,7 @@ from ..results import MethodSummary
 from ..study import Study, parse_methods
 from ..tui import StudyLog, StudyView
 from .common import live_output, user_errors
+from .plan_cmd import ScratchTasksOpt
 
 __all__ = ["app", "default_study_out"]
 
@@ -69,6 +70,7 @@ def study(
     out: OutOpt = None,
     resume: ResumeOpt = False,
     methods: MethodsOpt = None,
+    scratch_tasks: ScratchTasksOpt = None,
     plain: PlainOpt = False,
 ) -> None:
     """Run the paper's study: for each seed the scratch baseline, the direct baseline and
@@ -77,7 +79,7 @@ def study(
     Exit 0 when every run finished (whatever it found), 1 when a run failed, 2 for bad
     input, 130 when interrupted (continue with --resume). Then: acg report DIR.
     """
-    cfg = load_config(config).with_overrides(workers=workers)
+    cfg = load_config(config).with_overrides(workers=workers, scratch_tasks=scratch_tasks)
     out_dir = out or default_study_out(config)
     chosen = parse_methods(methods) if methods is not None else None
     runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config, methods=chosen)

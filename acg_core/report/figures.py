@@ -196,7 +196,8 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
         cells = run.baseline(method)
         for t in space.tasks:
             a = cells.get(t)
-            per_task[t].append(a.timesteps if a is not None and a.solved else None)
+            if a is not None:  # a task the baseline did not train ([run] scratch_tasks) is absent
+                per_task[t].append(a.timesteps if a.solved else None)
     k = len(runs)
     what = "from scratch" if method == "scratch" else f"from π₀ ({space.initial.label})"
     means = {
@@ -215,6 +216,9 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
     for t, values in per_task.items():
         i, j = _position(space, t)
         solved = [v for v in values if v is not None]
+        if not values:
+            ax.text(i, j, "not run", ha="center", va="center", fontsize=7, color="0.4")
+            continue
         if not solved:
             ax.add_patch(
                 Rectangle(
@@ -238,7 +242,7 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
             )
             continue
         label = format_steps(float(np.mean(solved))) + (
-            f"\n{len(solved)}/{k}" if len(solved) < k else ""
+            f"\n{len(solved)}/{len(values)}" if len(solved) < len(values) else ""
         )
         bright = np.isfinite(grid[j, i]) and _fraction(grid, float(grid[j, i])) > 0.6
         ax.text(
@@ -247,7 +251,8 @@ def baseline_heatmap(study: StudyData, method: str) -> Drawn | None:
     caption = (
         f"{NAMES[method]} on every task (the paper's Fig. {3 if method == 'scratch' else 4}). "
         "Colour: timesteps to reach the threshold, mean over the seeds that solved the task; "
-        "k/K: solved in only k of K seeds; hatched ✗: not solved within the budget in any seed."
+        "k/K: solved in only k of the K seeds that trained it; hatched ✗: not solved within the "
+        "budget in any seed; 'not run': no seed trained it ([run] scratch_tasks = 'target')."
     )
     return Drawn(f"heatmap_{method}", f"{NAMES[method]}: timesteps to solve", caption, fig)
 
