@@ -12,6 +12,10 @@ Layout::
     budget_growth = 1.0         # > 1: a stuck iteration is retried with budget * growth ...
     max_budget = 80000          # ... while the budget stays at most this (default 4 * budget)
     workers = 1                 # attempts run concurrently (--workers overrides)
+    executor = "local"          # or "ray" (--executor); docs/cluster.md
+    ray_address = "auto"        # join this Ray cluster (default: start a local one)
+    cpus_per_attempt = 1        # CPUs (and torch/BLAS threads) per attempt on Ray
+    attempt_timeout = 600       # seconds an attempt may run before it is stopped (default: off)
 
     [space]
     initial = { length1 = 0.3, length2 = 0.3 }   # M_0; key order = dimension order
@@ -64,7 +68,13 @@ _RUN_KEYS = {
     "budget_growth": "a number >= 1",
     "max_budget": "an integer >= budget",
     "workers": "an integer >= 1",
+    "executor": "'local' or 'ray'",
+    "ray_address": "'auto' or HOST:PORT of a Ray cluster",
+    "cpus_per_attempt": "a number > 0",
+    "attempt_timeout": "a number of seconds > 0",
 }
+#: Where attempts run: ``local`` (this machine: serially or a process pool) or ``ray``.
+EXECUTORS = ("local", "ray")
 _SPACE_KEYS = {
     "initial": "a table of parameter = number",
     "target": "a table of parameter = number",
@@ -128,6 +138,12 @@ class Config:
     #: ``[search] exact_skip``: how much is spent, never what is found, so (like ``workers``)
     #: it is not part of the fingerprint
     exact_skip: bool = True
+    #: where attempts run (``run.executor``, ``run.ray_address``, ``run.cpus_per_attempt``,
+    #: ``run.attempt_timeout``); like ``workers`` not part of the fingerprint
+    executor: str = "local"
+    ray_address: str | None = None
+    cpus_per_attempt: float = 1.0
+    attempt_timeout: float | None = None
 
     def component(self, kind: str) -> ComponentConfig:
         """The table of plugin kind ``kind``."""
@@ -176,9 +192,21 @@ class Config:
         text = json.dumps(self.to_dict(), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
-    def with_overrides(self, *, seed: int | None = None, workers: int | None = None) -> Config:
-        """A copy with the command line's ``--seed`` and ``--workers`` put in."""
+    def with_overrides(
+        self,
+        *,
+        seed: int | None = None,
+        workers: int | None = None,
+        executor: str | None = None,
+        ray_address: str | None = None,
+    ) -> Config:
+        """A copy with the command line's ``--seed``, ``--workers``, ``--executor`` and
+        ``--ray-address`` put in."""
         changes: dict[str, Any] = {}
+        if executor is not None:
+            changes["executor"] = _executor_name(executor, "--executor")
+        if ray_address is not None:
+            changes["ray_address"] = _ray_address(ray_address, "--ray-address")
         if seed is not None:
             if seed < 0:
                 raise ConfigError(
@@ -293,6 +321,7 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
         )
     workers = whole("workers", 1, 1)
     return {
+        **_parse_execution(run, err),
         "seed": seed,
         "budget": budget,
         "initial_budget": initial_budget,
@@ -302,6 +331,43 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
         "max_budget": max_budget,
         "workers": workers,
     }
+
+
+def _executor_name(value: Any, key: str, file: str | None = None) -> str:
+    if value not in EXECUTORS:
+        raise ConfigError(
+            "unknown executor", file=file, key=key, value=value, accepted=_RUN_KEYS["executor"]
+        )
+    return str(value)
+
+
+def _ray_address(value: Any, key: str, file: str | None = None) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ConfigError(
+            "must be a cluster address",
+            file=file,
+            key=key,
+            value=value,
+            accepted=_RUN_KEYS["ray_address"],
+        )
+    return value.strip()
+
+
+def _parse_execution(run: Mapping[str, Any], err: _ErrorAt) -> dict[str, Any]:
+    """``run.executor``, ``run.ray_address``, ``run.cpus_per_attempt``, ``run.attempt_timeout``."""
+    out: dict[str, Any] = {
+        "executor": _executor_name(run.get("executor", "local"), "run.executor", err.path)
+    }
+    if "ray_address" in run:
+        out["ray_address"] = _ray_address(run["ray_address"], "run.ray_address", err.path)
+    for key in ("cpus_per_attempt", "attempt_timeout"):
+        if key not in run:
+            continue
+        value = run[key]
+        if not is_finite_number(value) or value <= 0:
+            raise err(f"run.{key}", value, "must be a number > 0", _RUN_KEYS[key])
+        out[key] = float(value)
+    return out
 
 
 def _parse_component(kind: Kind, table: Any, err: _ErrorAt) -> ComponentConfig:

@@ -26,16 +26,21 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from .errors import ConfigError
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .config import Config
 
 __all__ = [
     "AttemptJob",
     "Executor",
     "ProcessExecutor",
     "SerialExecutor",
+    "executor_for",
     "make_executor",
     "run_job",
 ]
@@ -72,16 +77,44 @@ def limit_threads() -> None:
         os.environ.setdefault(var, "1")
 
 
-def run_job(job: AttemptJob, context: Any) -> Attempt:
+class _Deadline:
+    """Wraps an attempt's context: ``cancelled()`` also becomes true ``timeout`` seconds after
+    the attempt started (``run.attempt_timeout``), and :attr:`expired` says it did."""
+
+    def __init__(self, context: Any, timeout: float) -> None:
+        self.context, self.timeout = context, timeout
+        self.deadline = time.monotonic() + timeout
+
+    @property
+    def expired(self) -> bool:
+        return time.monotonic() >= self.deadline
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        self.context.report(timesteps, mean_return)
+
+    def cancelled(self) -> bool:
+        return self.expired or bool(self.context.cancelled())
+
+
+def timeout_error(timeout: float) -> str:
+    """The error of an attempt stopped by ``run.attempt_timeout``."""
+    return f"TimeoutError: the attempt exceeded run.attempt_timeout = {timeout:g} s and was stopped"
+
+
+def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Attempt:
     """Run one attempt and turn whatever happens into an :class:`Attempt`.
 
     A learner that raises, or breaks its contract (more timesteps than the budget), gives an
-    attempt with ``error`` set; the engine then fails the run, naming it.
+    attempt with ``error`` set; the engine then fails the run, naming it. So does an attempt
+    still running ``timeout`` seconds after it started (told to stop through
+    ``context.cancelled()``).
     """
     spec = job.spec
     started = time.perf_counter()
     error = None
     outcome = AttemptOutcome(solved=False, timesteps=0)
+    if timeout is not None:
+        context = _Deadline(context, timeout)
     try:
         outcome = job.learner.learn(spec, job.make_env, context)
         if not isinstance(outcome, AttemptOutcome):
@@ -92,6 +125,8 @@ def run_job(job: AttemptJob, context: Any) -> Attempt:
             )
     except Exception:
         error = traceback.format_exc(limit=-8)
+    if error is None and isinstance(context, _Deadline) and context.expired:
+        error = timeout_error(context.timeout)
     cancelled = bool(context.cancelled()) if error is None else False
     return Attempt(
         method=job.method,
@@ -133,6 +168,8 @@ class Executor(ABC):
     """Runs the attempts of one iteration."""
 
     workers: int = 1
+    #: seconds an attempt may run before it is stopped and recorded as an error (``None``: off)
+    attempt_timeout: float | None = None
 
     @abstractmethod
     def run(
@@ -191,6 +228,9 @@ class SerialExecutor(Executor):
 
     workers = 1
 
+    def __init__(self, attempt_timeout: float | None = None) -> None:
+        self.attempt_timeout = attempt_timeout
+
     def run(
         self,
         jobs: Sequence[AttemptJob],
@@ -203,7 +243,7 @@ class SerialExecutor(Executor):
             if skip is not None and skip(job, results):
                 continue
             emit(job.started_event())
-            attempt = run_job(job, _LocalContext(job, emit))
+            attempt = run_job(job, _LocalContext(job, emit), self.attempt_timeout)
             results.append(attempt)
             emit(AttemptFinished(attempt))
             if stop_when is not None and stop_when(attempt):
@@ -241,17 +281,18 @@ class _WorkerContext:
         return self._cancelled
 
 
-def _worker_run(job: AttemptJob, progress: Any, cancel: Any) -> Attempt:
-    return run_job(job, _WorkerContext(job.key, progress, cancel))
+def _worker_run(job: AttemptJob, progress: Any, cancel: Any, timeout: float | None) -> Attempt:
+    return run_job(job, _WorkerContext(job.key, progress, cancel), timeout)
 
 
 class ProcessExecutor(Executor):
     """Runs up to ``workers`` attempts concurrently in ``spawn``ed worker processes."""
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, attempt_timeout: float | None = None) -> None:
         if workers < 1:
             raise ValueError("workers must be >= 1")
         self.workers = workers
+        self.attempt_timeout = attempt_timeout
         limit_threads()
         ctx = mp.get_context("spawn")
         self._manager = ctx.Manager()
@@ -311,7 +352,11 @@ class ProcessExecutor(Executor):
                 if skip is not None and skip(job, list(results.values())):
                     continue
                 emit(job.started_event())
-                futures[self._pool.submit(_worker_run, job, self._progress, self._cancel)] = job
+                futures[
+                    self._pool.submit(
+                        _worker_run, job, self._progress, self._cancel, self.attempt_timeout
+                    )
+                ] = job
 
         submit()
         while len(results) < len(futures):
@@ -370,6 +415,36 @@ class ProcessExecutor(Executor):
         self._manager.shutdown()
 
 
-def make_executor(workers: int) -> Executor:
-    """:class:`SerialExecutor` for one worker, :class:`ProcessExecutor` for more."""
-    return SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
+def make_executor(
+    workers: int,
+    *,
+    kind: str = "local",
+    ray_address: str | None = None,
+    cpus_per_attempt: float = 1.0,
+    attempt_timeout: float | None = None,
+) -> Executor:
+    """``kind = "local"``: :class:`SerialExecutor` for one worker, :class:`ProcessExecutor` for
+    more. ``kind = "ray"``: :class:`~acg_core.ray_executor.RayExecutor` (Ray is imported only
+    then; a missing ``ray`` is a :class:`~acg_core.errors.ConfigError`)."""
+    if kind == "ray":
+        from .ray_executor import RayExecutor  # Ray only when asked for
+
+        return RayExecutor(
+            address=ray_address, cpus_per_attempt=cpus_per_attempt, attempt_timeout=attempt_timeout
+        )
+    if kind != "local":
+        raise ConfigError("unknown executor", key="executor", value=kind, accepted="local, ray")
+    if workers <= 1:
+        return SerialExecutor(attempt_timeout)
+    return ProcessExecutor(workers, attempt_timeout)
+
+
+def executor_for(config: Config) -> Executor:
+    """The executor ``config``'s ``[run]`` table asks for."""
+    return make_executor(
+        config.workers,
+        kind=config.executor,
+        ray_address=config.ray_address,
+        cpus_per_attempt=config.cpus_per_attempt,
+        attempt_timeout=config.attempt_timeout,
+    )

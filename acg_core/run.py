@@ -17,7 +17,7 @@ from .directory import RunDirectory, StudyDirectory, directory_kind
 from .engine import Engine
 from .environment import capture, differences
 from .events import Event
-from .executor import Executor, make_executor
+from .executor import Executor, executor_for
 from .methods import Method
 from .plugin.manager import PluginManager
 from .results import MethodResult
@@ -84,5 +84,5 @@ def run_method(
         if resume:
             warn_if_environment_changed(store)
         if executor is None:
-            executor = stack.enter_context(make_executor(config.workers))
+            executor = stack.enter_context(executor_for(config))
         return Engine(components, store, executor, listeners).run(name)

@@ -32,7 +32,7 @@ from .events import (
     StudyFinished,
     StudyStarted,
 )
-from .executor import Executor, make_executor
+from .executor import Executor, executor_for
 from .methods import RUN_ORDER, STUDY_METHODS, Method
 from .plugin.manager import PluginManager
 from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
@@ -222,7 +222,7 @@ class Study:
             ) from None
         started = time.perf_counter()
         owned = executor is None
-        executor = executor or make_executor(self.config.workers)
+        executor = executor or executor_for(self.config)
         finished = {(s, m) for s, m in self._finished_in_stores() if m in self.methods}
         total = len(self.seeds) * len(self.methods)
         cfg = self.config

@@ -10,13 +10,28 @@ import sys
 import threading
 from collections.abc import Callable
 from functools import wraps
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import typer
 
 from ..errors import AcgError
 
-__all__ = ["Terminated", "live_output", "user_errors"]
+__all__ = ["ExecutorOpt", "RayAddressOpt", "Terminated", "live_output", "user_errors"]
+
+ExecutorOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--executor",
+        help="where attempts run: local (this machine) or ray (override run.executor)",
+    ),
+]
+RayAddressOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--ray-address",
+        help="join this Ray cluster: auto or HOST:PORT (default: start a local Ray instance)",
+    ),
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -11,11 +12,12 @@ import typer
 from ..components import build_components, probe_environments
 from ..config import load_config
 from ..directory import RunDirectory
+from ..executor import executor_for
 from ..formatting import format_steps
 from ..results import BaselineResult, Curriculum, MethodResult
 from ..run import open_store, run_method
 from ..tui import LiveView, PlainLog
-from .common import live_output, user_errors
+from .common import ExecutorOpt, RayAddressOpt, live_output, user_errors
 
 __all__ = ["app", "default_out", "run_from_cli"]
 
@@ -46,26 +48,44 @@ def default_out(config_path: str) -> str:
     return str(Path("runs") / Path(config_path).stem)
 
 
+@dataclass(frozen=True)
+class Where:
+    """Where attempts run: the command line's ``--workers``, ``--executor``, ``--ray-address``."""
+
+    workers: int | None = None
+    executor: str | None = None
+    ray_address: str | None = None
+
+
 def run_from_cli(
     method: str,
     config: str,
     out: str | None,
     seed: int | None,
-    workers: int | None,
+    where: Where,
     resume: bool,
     plain: bool,
 ) -> tuple[MethodResult, Path]:
     """Load and check the configuration, then :func:`~acg_core.run.run_method` with the live
     view or the plain log; return the result and where its file was written."""
-    cfg = load_config(config).with_overrides(seed=seed, workers=workers)
+    cfg = load_config(config).with_overrides(
+        seed=seed, workers=where.workers, executor=where.executor, ray_address=where.ray_address
+    )
     components = build_components(cfg)
     probe_environments(components)
     directory = RunDirectory(out or default_out(config))
-    open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
-    with LiveView() if live_output(plain) else PlainLog() as view:
-        result = run_method(
-            cfg, directory.path, method, resume=resume, listeners=[view], components=components
-        )
+    with executor_for(cfg) as executor:  # a cluster that cannot be used: before anything is stored
+        open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
+        with LiveView() if live_output(plain) else PlainLog() as view:
+            result = run_method(
+                cfg,
+                directory.path,
+                method,
+                resume=resume,
+                listeners=[view],
+                components=components,
+                executor=executor,
+            )
     return result, directory.result_file(method)
 
 
@@ -78,12 +98,16 @@ def plan(
     workers: WorkersOpt = None,
     resume: ResumeOpt = False,
     plain: PlainOpt = False,
+    executor: ExecutorOpt = None,
+    ray_address: RayAddressOpt = None,
 ) -> None:
     """Run Algorithm 1: learn the initial task, then iterate until the target is solved.
 
     Writes DIR/curriculum.json (schema acg.curriculum/1) and DIR/run.sqlite.
     """
-    result, written = run_from_cli("plan", config, out, seed, workers, resume, plain)
+    result, written = run_from_cli(
+        "plan", config, out, seed, Where(workers, executor, ray_address), resume, plain
+    )
     assert isinstance(result, Curriculum)
     totals = result.totals
     typer.echo(f"status: {result.status}")
@@ -112,9 +136,13 @@ def baseline(
     workers: WorkersOpt = None,
     resume: ResumeOpt = False,
     plain: PlainOpt = False,
+    executor: ExecutorOpt = None,
+    ray_address: RayAddressOpt = None,
 ) -> None:
     """Run a baseline on every task of the space; writes DIR/scratch.json or DIR/direct.json."""
-    result, written = run_from_cli(kind.value, config, out, seed, workers, resume, plain)
+    result, written = run_from_cli(
+        kind.value, config, out, seed, Where(workers, executor, ray_address), resume, plain
+    )
     assert isinstance(result, BaselineResult)
     typer.echo(f"status: {result.status}; {result.solved_count}/{len(result.tasks)} tasks solved")
     target = result.target_row

@@ -8,13 +8,13 @@ from typing import Annotated
 import typer
 
 from ..config import load_config
-from ..executor import make_executor
+from ..executor import executor_for
 from ..formatting import format_seconds, format_steps
 from ..methods import STUDY_METHODS
 from ..results import MethodSummary
 from ..study import Study, parse_methods
 from ..tui import StudyLog, StudyView
-from .common import live_output, user_errors
+from .common import ExecutorOpt, RayAddressOpt, live_output, user_errors
 
 __all__ = ["app", "default_study_out"]
 
@@ -70,6 +70,8 @@ def study(
     resume: ResumeOpt = False,
     methods: MethodsOpt = None,
     plain: PlainOpt = False,
+    executor: ExecutorOpt = None,
+    ray_address: RayAddressOpt = None,
 ) -> None:
     """Run the paper's study: for each seed the scratch baseline, the direct baseline and
     Algorithm 1, each seed in DIR/seed-<s>/; writes DIR/study.json (schema acg.study/1).
@@ -77,16 +79,18 @@ def study(
     Exit 0 when every run finished (whatever it found), 1 when a run failed, 2 for bad
     input, 130 when interrupted (continue with --resume). Then: acg report DIR.
     """
-    cfg = load_config(config).with_overrides(workers=workers)
+    cfg = load_config(config).with_overrides(
+        workers=workers, executor=executor, ray_address=ray_address
+    )
     out_dir = out or default_study_out(config)
     chosen = parse_methods(methods) if methods is not None else None
     runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config, methods=chosen)
     with (
-        make_executor(cfg.workers) as executor,
+        executor_for(cfg) as pool,
         StudyView() if live_output(plain) else StudyLog() as view,
     ):
         runner.listeners.append(view)
-        record = runner.run(executor)
+        record = runner.run(pool)
     failed = 0
     for run in record.runs:
         cells = "; ".join(f"{m}: {_cell(run.methods[m])}" for m in STUDY_METHODS)

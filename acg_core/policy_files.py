@@ -1,0 +1,72 @@
+"""Policies as bytes: what travels between the driver and a worker that shares no filesystem
+with it (:mod:`acg_core.ray_executor`).
+
+A policy is the file a learner returned in :attr:`~acg_core.interfaces.AttemptOutcome.policy`
+plus the files beside it whose names start with that file's name (a replay buffer saved as
+``NAME.zip.replay.pkl``). :class:`PolicyFiles` holds them by name; it does not know the run
+directory's layout: the driver reads a prior wherever it is and writes a new policy at the
+job's ``policy_path``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath
+
+__all__ = ["PolicyFiles"]
+
+
+def _checked(name: str) -> PurePosixPath:
+    """A relative path that stays inside its folder (no ``..``, not absolute)."""
+    path = PurePosixPath(name)
+    if path.is_absolute() or not path.parts or ".." in path.parts:
+        raise ValueError(f"policy file name {name!r} would leave its folder")
+    return path
+
+
+@dataclass(frozen=True)
+class PolicyFiles:
+    """A policy file (``name``) and its companions, each ``(relative name, bytes)``."""
+
+    name: str
+    files: tuple[tuple[str, bytes], ...]
+
+    @property
+    def size(self) -> int:
+        return sum(len(data) for _, data in self.files)
+
+    @classmethod
+    def read(cls, policy: str | Path) -> PolicyFiles:
+        """The policy file at ``policy`` and the files beside it whose names extend its name."""
+        path = Path(policy)
+        if not path.is_file():
+            raise FileNotFoundError(f"policy file {path} does not exist")
+        names = sorted(
+            p.name for p in path.parent.iterdir() if p.is_file() and p.name.startswith(path.name)
+        )
+        return cls(path.name, tuple((n, (path.parent / n).read_bytes()) for n in names))
+
+    @classmethod
+    def collect(cls, folder: Path, policy: str | None) -> PolicyFiles | None:
+        """Every file a learner wrote in ``folder`` (its ``policy`` must be one of them)."""
+        if policy is None:
+            return None
+        root = folder.resolve()
+        try:
+            name = Path(policy).resolve().relative_to(root).as_posix()
+        except ValueError:
+            raise ValueError(
+                f"the learner wrote its policy at {policy}, outside the folder of "
+                "spec.policy_path; policies must be written at policy_path (plus a suffix)"
+            ) from None
+        files = sorted(p for p in root.rglob("*") if p.is_file())
+        return cls(name, tuple((p.relative_to(root).as_posix(), p.read_bytes()) for p in files))
+
+    def write(self, folder: Path) -> Path:
+        """Write the files into ``folder`` (created); return the policy file's path."""
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, data in self.files:
+            target = folder / _checked(name)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+        return folder / _checked(self.name)
