@@ -232,8 +232,10 @@ class RayExecutor(Executor):
         self._task = ray.remote(_attempt_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
         )
-        #: the worker process of each running attempt by job key (the fault tests kill one)
-        self.pids: dict[str, int] = {}
+        #: the worker process of each running attempt by (method, iteration, task label)
+        self.pids: dict[tuple[str, int, str], int] = {}
+        #: attempts started again (by Ray, after their worker or node was lost)
+        self.restarts = 0
 
     # -- set-up ------------------------------------------------------------------------------
     def _connect(self, address: str | None, num_cpus: int | None) -> bool:
@@ -365,8 +367,9 @@ class RayExecutor(Executor):
             if run is None:
                 continue
             if kind < 0:  # started (again, after a retry): from now on its clock runs
+                self.restarts += run.started is not None
                 run.started, run.pid, run.timesteps = time.monotonic(), value, 0
-                self.pids[key] = value
+                self.pids[_where(run.job)] = value
                 continue
             run.timesteps = value
             job = run.job
@@ -406,7 +409,7 @@ class RayExecutor(Executor):
     def _collect(self, ref: Any, run: _Running) -> Attempt:
         """The finished task's attempt, its policy written at the job's ``policy_path``."""
         job = run.job
-        self.pids.pop(job.key, None)
+        self.pids.pop(_where(job), None)
         try:
             attempt, files = self.ray.get(ref)
         except self.ray.exceptions.TaskCancelledError:
@@ -426,6 +429,10 @@ class RayExecutor(Executor):
         for ref in batch.running:
             with contextlib.suppress(Exception):
                 self.ray.cancel(ref, force=True)
+
+
+def _where(job: AttemptJob) -> tuple[str, int, str]:
+    return job.method, job.iteration, job.spec.task.label
 
 
 def _probe(address: str) -> None:

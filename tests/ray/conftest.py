@@ -1,0 +1,46 @@
+"""One Ray instance per test module (Ray's start-up takes seconds), started by the tests.
+
+Its workers get a temporary directory of their own (``TMPDIR``), different from the driver's,
+so every Ray test also runs without a shared temporary directory.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module")
+def ray_cluster(tmp_path_factory):
+    """A local two-CPU Ray instance; yields the workers' temporary directory."""
+    worker_tmp = tmp_path_factory.mktemp("worker-tmp")
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        runtime_env={"env_vars": {"TMPDIR": str(worker_tmp)}},
+    )
+    try:
+        yield worker_tmp
+    finally:
+        ray.shutdown()
+
+
+@pytest.fixture
+def ray_executor(ray_cluster):
+    from acg_core.ray_executor import RayExecutor
+
+    with RayExecutor(cancel_grace=2.0) as executor:  # joins the module's instance
+        yield executor
+
+
+def pythonpath() -> dict[str, str]:
+    """The environment for a subprocess ``acg``: this checkout first on the path."""
+    import acg_core
+
+    root = os.path.dirname(os.path.dirname(acg_core.__file__))
+    paths = [root, os.path.join(root, "plugins"), os.environ.get("PYTHONPATH", "")]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)}
