@@ -440,11 +440,15 @@ def make_executor(
 
 
 def executor_for(config: Config) -> Executor:
-    """The executor ``config``'s ``[run]`` table asks for."""
-    return make_executor(
-        config.workers,
-        kind=config.executor,
-        ray_address=config.ray_address,
-        cpus_per_attempt=config.cpus_per_attempt,
-        attempt_timeout=config.attempt_timeout,
-    )
+    """The executor ``config``'s ``[run]`` table asks for; what the cluster refuses is a
+    :class:`ConfigError` naming the file and the ``run.`` key."""
+    try:
+        return make_executor(
+            config.workers,
+            kind=config.executor,
+            ray_address=config.ray_address,
+            cpus_per_attempt=config.cpus_per_attempt,
+            attempt_timeout=config.attempt_timeout,
+        )
+    except ConfigError as exc:
+        raise exc.located(config.path, prefix="run") from None

@@ -65,16 +65,16 @@ class _Board:
     kept per batch ``token`` (one executor may serve several engines at once: a study)."""
 
     def __init__(self) -> None:
-        self.messages: dict[str, list[tuple[str, int, int, float | None]]] = {}
+        self.messages: dict[str, list[tuple[str, int, int, Any]]] = {}
         self.stops: set[tuple[str, str]] = set()
 
-    def started(self, token: str, key: str, pid: int) -> None:
-        self.messages.setdefault(token, []).append((key, -1, pid, None))
+    def started(self, token: str, key: str, pid: int, node: str) -> None:
+        self.messages.setdefault(token, []).append((key, -1, pid, node))
 
     def progress(self, token: str, key: str, timesteps: int, mean_return: float | None) -> None:
         self.messages.setdefault(token, []).append((key, 0, timesteps, mean_return))
 
-    def drain(self, token: str) -> list[tuple[str, int, int, float | None]]:
+    def drain(self, token: str) -> list[tuple[str, int, int, Any]]:
         return self.messages.pop(token, [])
 
     def stop(self, token: str, keys: list[str]) -> None:
@@ -148,7 +148,7 @@ def _attempt_task(
     import ray
 
     _limit_threads(cpus)
-    board.started.remote(token, job.key, os.getpid())
+    board.started.remote(token, job.key, os.getpid(), ray.get_runtime_context().get_node_id())
     with tempfile.TemporaryDirectory(prefix="acg-attempt-") as tmp, _inside(tmp):
         root = Path(tmp)
         spec = replace(
@@ -232,8 +232,9 @@ class RayExecutor(Executor):
         self._task = ray.remote(_attempt_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
         )
-        #: the worker process of each running attempt by (method, iteration, task label)
+        #: the worker process and node of each running attempt, by (method, iteration, label)
         self.pids: dict[tuple[str, int, str], int] = {}
+        self.nodes: dict[tuple[str, int, str], str] = {}
         #: attempts started again (by Ray, after their worker or node was lost)
         self.restarts = 0
 
@@ -362,20 +363,20 @@ class RayExecutor(Executor):
 
     def _drain(self, batch: _Batch, emit: Callable[[Event], None]) -> None:
         by_key = {run.job.key: run for run in batch.running.values()}
-        for key, kind, value, mean_return in self.ray.get(self._board.drain.remote(batch.token)):
+        for key, kind, value, extra in self.ray.get(self._board.drain.remote(batch.token)):
             run = by_key.get(key)
             if run is None:
                 continue
             if kind < 0:  # started (again, after a retry): from now on its clock runs
                 self.restarts += run.started is not None
                 run.started, run.pid, run.timesteps = time.monotonic(), value, 0
-                self.pids[_where(run.job)] = value
+                self.pids[_where(run.job)], self.nodes[_where(run.job)] = value, extra
                 continue
             run.timesteps = value
             job = run.job
             emit(
                 AttemptProgressed(
-                    job.method, job.iteration, job.spec.task, value, job.spec.budget, mean_return
+                    job.method, job.iteration, job.spec.task, value, job.spec.budget, extra
                 )
             )
 
@@ -410,6 +411,7 @@ class RayExecutor(Executor):
         """The finished task's attempt, its policy written at the job's ``policy_path``."""
         job = run.job
         self.pids.pop(_where(job), None)
+        self.nodes.pop(_where(job), None)
         try:
             attempt, files = self.ray.get(ref)
         except self.ray.exceptions.TaskCancelledError:
