@@ -170,6 +170,9 @@ class Executor(ABC):
     workers: int = 1
     #: seconds an attempt may run before it is stopped and recorded as an error (``None``: off)
     attempt_timeout: float | None = None
+    #: :meth:`run` may be called from several threads at once (one engine each: a study's
+    #: seeds on a cluster)
+    concurrent: bool = False
 
     @abstractmethod
     def run(
@@ -191,6 +194,10 @@ class Executor(ABC):
 
     def close(self) -> None:  # noqa: B027 - optional: executors without workers keep it
         """Release workers."""
+
+    def abort(self) -> None:  # noqa: B027 - optional: only concurrent executors need it
+        """Make every :meth:`run` in progress (in other threads) stop its attempts and raise
+        :class:`KeyboardInterrupt`."""
 
     def __enter__(self) -> Executor:
         return self

@@ -25,6 +25,7 @@ import os
 import socket
 import sys
 import tempfile
+import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
@@ -208,6 +209,8 @@ class RayExecutor(Executor):
     :param num_cpus: CPUs of a local instance (default: all of this machine's).
     """
 
+    concurrent = True
+
     def __init__(
         self,
         address: str | None = None,
@@ -229,6 +232,7 @@ class RayExecutor(Executor):
         except BaseException:
             self.close()
             raise
+        self._aborted = threading.Event()
         self._task = ray.remote(_attempt_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
         )
@@ -337,6 +341,9 @@ class RayExecutor(Executor):
             batch.priors[policy] = self.ray.put(PolicyFiles.read(policy))
         return batch.priors[policy]
 
+    def abort(self) -> None:
+        self._aborted.set()
+
     def _step(
         self,
         batch: _Batch,
@@ -344,8 +351,11 @@ class RayExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None,
         skip: Skip | None,
     ) -> None:
-        refs = list(batch.running)
-        done, _ = self.ray.wait(refs, num_returns=len(refs), timeout=_POLL)
+        if self._aborted.is_set():
+            raise KeyboardInterrupt("another run on this executor was interrupted")
+        done, rest = self.ray.wait(list(batch.running), num_returns=1, timeout=_POLL)
+        if done and rest:  # and whatever else is ready by now
+            done += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
         self._drain(batch, emit)
         for ref in done:
             run = batch.running.pop(ref)

@@ -15,8 +15,10 @@ seed and method are running and estimate the time left.
 from __future__ import annotations
 
 import json
+import threading
 import time
 from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
@@ -102,6 +104,7 @@ class Study:
         self.fingerprint = study_fingerprint(config.to_dict())
         self._runs: dict[int, SeedRecord] = {}
         self._status = "running"
+        self._lock = threading.RLock()
 
     # -- the study file --------------------------------------------------------------------------
     @property
@@ -181,12 +184,17 @@ class Study:
         )
 
     def _write(self) -> None:
-        write_json(self.path, self.record().to_json())
+        with self._lock:
+            write_json(self.path, self.record().to_json())
 
     def _update(
         self, seed: int, method: str, summary: MethodSummary | None = None, seconds: float = 0.0
     ) -> None:
         """Put a method's summary (and the wall time it took now) into its seed's row."""
+        with self._lock:
+            self._put(seed, method, summary, seconds)
+
+    def _put(self, seed: int, method: str, summary: MethodSummary | None, seconds: float) -> None:
         run = self._runs[seed]
         slot = run.methods[method]
         if summary is not None:
@@ -201,8 +209,9 @@ class Study:
 
     # -- running -------------------------------------------------------------------------------
     def emit(self, event: Event) -> None:
-        for listener in self.listeners:
-            listener(event)
+        with self._lock:  # seeds may run in threads of their own: one event at a time
+            for listener in self.listeners:
+                listener(event)
 
     def run(self, executor: Executor | None = None) -> StudyRecord:
         """Run (or continue) the study; return ``study.json``'s record.
@@ -240,8 +249,15 @@ class Study:
         )
         try:
             units = [(m, s) for m in self.methods for s in self.seeds]
-            for index, (method, seed) in enumerate(units, start=1):
-                if (seed, method) not in finished:
+            todo = [
+                (index, method, seed)
+                for index, (method, seed) in enumerate(units, start=1)
+                if (seed, method) not in finished
+            ]
+            if executor.concurrent and len(self.seeds) > 1:
+                self._run_seeds_at_once(todo, total, executor)
+            else:
+                for index, method, seed in todo:
                     self._run_one(seed, method, index, total, executor)
             left = {
                 m
@@ -259,6 +275,30 @@ class Study:
             self._write()
             self.emit(StudyFinished(self._status, time.perf_counter() - started))
         return self.record()
+
+    def _run_seeds_at_once(
+        self, todo: list[tuple[int, Method, int]], total: int, executor: Executor
+    ) -> None:
+        """Every seed's methods (in order) in a thread of its own, all submitting to the one
+        executor (a cluster): the results are the same as seed by seed, since every seed has its
+        own run directory and its attempts' seeds do not depend on what else runs."""
+        by_seed: dict[int, list[tuple[int, Method]]] = {}
+        for index, method, seed in todo:
+            by_seed.setdefault(seed, []).append((index, method))
+
+        def one_seed(seed: int) -> None:
+            for index, method in by_seed[seed]:
+                self._run_one(seed, method, index, total, executor)
+
+        with ThreadPoolExecutor(max_workers=len(by_seed), thread_name_prefix="acg-seed") as pool:
+            futures = [pool.submit(one_seed, seed) for seed in by_seed]
+            try:
+                for future in futures:
+                    future.result()
+            except BaseException:
+                executor.abort()  # the other seeds' engines stop too (their attempts ended)
+                wait(futures)
+                raise
 
     def _finished_in_stores(self) -> set[tuple[int, str]]:
         """(seed, method) whose result is stored and not ``failed``: not run again."""
@@ -299,7 +339,7 @@ class Study:
                 self.directory.seed(seed).path,
                 method,
                 resume=True,
-                listeners=[count, *self.listeners],
+                listeners=[count, self.emit],
                 executor=executor,
                 manager=self.manager,
             )

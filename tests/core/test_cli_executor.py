@@ -30,7 +30,9 @@ def _one_error_line(res) -> str:
 
 
 def test_unknown_executor_is_exit_2(tmp_path):
-    res = runner.invoke(app, ["plan", str(TOY), "--out", str(tmp_path / "run"), "--executor", "spark"])
+    res = runner.invoke(
+        app, ["plan", str(TOY), "--out", str(tmp_path / "run"), "--executor", "spark"]
+    )
     line = _one_error_line(res)
     assert "--executor = 'spark': unknown executor (accepted: 'local' or 'ray')" in line
     assert not (tmp_path / "run").exists()
@@ -89,8 +91,16 @@ def test_unreachable_cluster_is_exit_2_and_stores_nothing(tmp_path):
     pytest.importorskip("ray")
     res = runner.invoke(
         app,
-        ["plan", str(TOY), "--out", str(tmp_path / "run"), "--executor", "ray",
-         "--ray-address", "127.0.0.1:1"],
+        [
+            "plan",
+            str(TOY),
+            "--out",
+            str(tmp_path / "run"),
+            "--executor",
+            "ray",
+            "--ray-address",
+            "127.0.0.1:1",
+        ],
     )
     line = _one_error_line(res)
     assert "run.ray_address = '127.0.0.1:1': cannot connect to a Ray cluster" in line

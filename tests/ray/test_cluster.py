@@ -57,7 +57,9 @@ def test_a_node_lost_mid_attempt_gives_the_same_curriculum(tmp_path, toy_manager
                 c.remove_node(node, allow_graceful=False)
                 removed.append(node)
 
-        result = _run(data, tmp_path / "ray", toy_manager, executor, listeners=[remove_the_targets_node])
+        result = _run(
+            data, tmp_path / "ray", toy_manager, executor, listeners=[remove_the_targets_node]
+        )
         assert removed and executor.restarts >= 1
     assert result["status"] == "solved", result.get("error")
     assert _strip(result) == _strip(reference)
@@ -99,12 +101,21 @@ def test_cpus_per_attempt_larger_than_any_node_is_refused(tmp_path, cluster):
     _write_config(tmp_path / "toy.toml", data)
     c, _ = cluster
     done = _cli(
-        "plan", "toy.toml", "--out", "run", "--executor", "ray", "--ray-address", c.address,
+        "plan",
+        "toy.toml",
+        "--out",
+        "run",
+        "--executor",
+        "ray",
+        "--ray-address",
+        c.address,
         cwd=tmp_path,
     )
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("acg: error: toy.toml: run.cpus_per_attempt = 2.0: larger than any")
+    assert len(lines) == 1 and lines[0].startswith(
+        "acg: error: toy.toml: run.cpus_per_attempt = 2.0: larger than any"
+    )
     assert "Traceback" not in done.stderr
     assert not (tmp_path / "run").exists()  # nothing stored
 
@@ -124,8 +135,20 @@ def test_a_lost_driver_resumes_from_the_run_directory(tmp_path, toy_manager, clu
     _write_config(tmp_path / "toy.toml", data)
     c, _ = cluster
     driver = subprocess.Popen(
-        [sys.executable, "-m", "acg_core.cli", "plan", "toy.toml", "--out", "run", "--plain",
-         "--executor", "ray", "--ray-address", c.address],
+        [
+            sys.executable,
+            "-m",
+            "acg_core.cli",
+            "plan",
+            "toy.toml",
+            "--out",
+            "run",
+            "--plain",
+            "--executor",
+            "ray",
+            "--ray-address",
+            c.address,
+        ],
         cwd=tmp_path,
         env=pythonpath(),
         stdout=subprocess.DEVNULL,
