@@ -246,7 +246,7 @@ class RayExecutor(Executor):
     def _connect(self, address: str | None, num_cpus: int | None) -> bool:
         """Start or join Ray; whether this executor started it (and so shuts it down)."""
         ray = self.ray
-        if address is None and ray.is_initialized():
+        if ray.is_initialized():  # this process is already a Ray driver: use its cluster
             return False
         options: dict[str, Any] = {"logging_level": logging.WARNING, "log_to_driver": False}
         if address is None:

@@ -1,0 +1,74 @@
+"""A tiny real DDPG transfer on Ray: the prior and its replay buffer travel as bytes, the new
+policy and its replay buffer come back, and the outcome is the serial one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from acg_core.components import build_components
+from acg_core.config import parse_config
+from acg_core.executor import AttemptJob, SerialExecutor
+from acg_core.interfaces import AttemptSpec
+from acg_core.task import Task
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
+
+TINY = {
+    "name": "ddpg",
+    "eval_every": 100,
+    "eval_episodes": 1,
+    "learning_starts": 50,
+    "batch_size": 32,
+    "carry_replay_buffer": True,
+    "policy_kwargs": {"net_arch": [16, 16]},
+}
+
+
+def _jobs(folder: Path, prior: str | None):
+    cfg = parse_config(
+        {
+            "run": {"budget": 200, "threshold": 1e9},
+            "space": {"initial": {"length1": 0.3}, "target": {"length1": 0.5}, "n": 2},
+            "parametriser": {"name": "pendulum", "preset": "gymnasium"},
+            "simulator": {"name": "mujoco"},
+            "learner": TINY,
+        },
+        path="tiny.toml",
+    )
+    c = build_components(cfg)
+    task = Task.of({"length1": 0.5}) if prior else Task.of({"length1": 0.3})
+    spec = AttemptSpec(
+        task=task,
+        budget=200,
+        seed=7,
+        threshold=1e9,
+        policy_path=str(folder / f"attempt-{task.label}"),
+        prior_policy=prior,
+        prior_task=Task.of({"length1": 0.3}) if prior else None,
+    )
+    return [AttemptJob("plan", 1, spec, c.learner, c.env_factory(task), f"k-{task.label}")]
+
+
+def test_a_real_transfer_on_ray_matches_the_serial_one(tmp_path, ray_executor):
+    pytest.importorskip("stable_baselines3")
+    prior_dir = tmp_path / "prior"
+    prior_dir.mkdir()
+    (prior,) = SerialExecutor().run(_jobs(prior_dir, None), lambda e: None)
+    assert prior.error is None, prior.error
+    assert len(list(prior_dir.iterdir())) == 2  # the policy and its replay buffer
+    outcomes = {}
+    for name, executor in (("serial", SerialExecutor()), ("ray", ray_executor)):
+        folder = tmp_path / name
+        folder.mkdir()
+        (attempt,) = executor.run(_jobs(folder, prior.policy), lambda e: None)
+        assert attempt.error is None, attempt.error
+        assert attempt.policy is not None and Path(attempt.policy).parent == folder
+        assert attempt.prior_policy == prior.policy
+        outcomes[name] = (
+            attempt.timesteps,
+            attempt.curve,
+            sorted(p.name for p in folder.iterdir()),
+        )
+    assert outcomes["ray"] == outcomes["serial"]
