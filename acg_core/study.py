@@ -213,6 +213,21 @@ class Study:
             for listener in self.listeners:
                 listener(event)
 
+    def _engine_events(self, seed: int, method: str) -> Callable[[Event], None]:
+        """The listener for one method's engine: its events go to the study's listeners,
+        each listener with a ``focus(seed, method)`` told first whose they are (seeds may run
+        at once)."""
+
+        def forward(event: Event) -> None:
+            with self._lock:
+                for listener in self.listeners:
+                    focus = getattr(listener, "focus", None)
+                    if focus is not None:
+                        focus(seed, method)
+                    listener(event)
+
+        return forward
+
     def run(self, executor: Executor | None = None) -> StudyRecord:
         """Run (or continue) the study; return ``study.json``'s record.
 
@@ -339,7 +354,7 @@ class Study:
                 self.directory.seed(seed).path,
                 method,
                 resume=True,
-                listeners=[count, self.emit],
+                listeners=[count, self._engine_events(seed, method)],
                 executor=executor,
                 manager=self.manager,
             )

@@ -59,6 +59,15 @@ class StudyState:
     started: float = field(default_factory=time.monotonic)
     run_started: float = 0.0
     run: LiveState = field(default_factory=LiveState)
+    #: every running method's (state, index, start), by (seed, method): several at once when a
+    #: study's seeds run concurrently (on Ray); ``run`` is the one in focus
+    live: dict[tuple[int, str], tuple[LiveState, int, float]] = field(default_factory=dict)
+
+    def focus(self, seed: int, method: str) -> None:
+        """Engine events that follow are ``(seed, method)``'s."""
+        if (seed, method) in self.live and (seed, method) != (self.seed, self.method):
+            self.seed, self.method = seed, method
+            self.run, self.index, self.run_started = self.live[(seed, method)]
 
     def clock(self) -> float:
         return self.now if self.now is not None else time.monotonic()
@@ -85,12 +94,17 @@ class StudyState:
         self.index, self.total = event.index, event.total
         self.run_started = self.clock()
         self.run = LiveState(started=self.clock(), now=self.now)
+        self.live[(event.seed, event.method)] = (self.run, self.index, self.run_started)
 
     @apply.register
     def _(self, event: MethodFinished) -> None:
         measured = event.reused == 0 and event.trained > 0
         self.done[(event.seed, event.method)] = (event.status, event.seconds, measured)
-        self.method = None
+        self.live.pop((event.seed, event.method), None)
+        if self.live:  # another seed's method is still running: show it
+            self.focus(*next(iter(self.live)))
+        else:
+            self.method = None
 
     @apply.register
     def _(self, event: StudyFinished) -> None:
@@ -202,6 +216,9 @@ class StudyView(LiveScreen):
     def __init__(self, console: Console | None = None) -> None:
         super().__init__(StudyState(), render_study, console)
 
+    def focus(self, seed: int, method: str) -> None:
+        self.state.focus(seed, method)
+
 
 class StudyLog(PlainLog):
     """One plain line per event, each engine line prefixed with the seed and method."""
@@ -209,6 +226,9 @@ class StudyLog(PlainLog):
     def __init__(self, stream: IO[str] | None = None) -> None:
         super().__init__(stream)
         self.state = StudyState()
+
+    def focus(self, seed: int, method: str) -> None:
+        self.state.focus(seed, method)
 
     def line(self, event: Event) -> str | None:
         self.state.apply(event)

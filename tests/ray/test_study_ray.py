@@ -3,6 +3,7 @@ as seed by seed."""
 
 from __future__ import annotations
 
+import io
 import json
 import threading
 
@@ -12,6 +13,7 @@ from acg_core.config import load_config
 from acg_core.events import AttemptStarted
 from acg_core.executor import SerialExecutor
 from acg_core.study import Study
+from acg_core.tui import StudyLog
 
 from ..study.helpers import write_config
 from .test_ray_executor import _strip
@@ -54,8 +56,15 @@ def test_seeds_run_at_once_and_give_the_same_study(tmp_path, toy_manager, ray_ex
         if isinstance(event, AttemptStarted):
             threads.add(threading.current_thread().name)
 
-    runner = Study(cfg, 2, tmp_path / "ray", manager=toy_manager, listeners=[watch])
+    log = io.StringIO()
+    runner = Study(cfg, 2, tmp_path / "ray", manager=toy_manager, listeners=[watch, StudyLog(log)])
     record = runner.run(ray_executor)
+    # the log names each engine line's own seed: "run started seed=S method=M ... seed=S"
+    started = [line.split() for line in log.getvalue().splitlines() if " run started " in line]
+    assert len(started) == 2 * 3
+    for words in started:
+        seeds_named = [w for w in words if w.startswith("seed=")]
+        assert len(seeds_named) == 2 and seeds_named[0] == seeds_named[1], words
     assert record.status == "complete"
     assert len(threads) == 2  # one engine per seed, at once
     assert _results(tmp_path / "ray", seeds) == _results(tmp_path / "one", seeds)
