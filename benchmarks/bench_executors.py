@@ -139,8 +139,25 @@ def _write(out: Path, args, rows, same: bool, load) -> None:
             f"| {name} | {slots} | {startup:.1f} | {wall:.1f} | {serial_wall / wall:.2f}x | "
             f"{overhead:.2f} | {100 * overhead / serial_attempt:.1f} % |"
         )
+    speed = {name: serial_wall / wall for name, _, _, wall, _, _ in rows}
+    ray_overhead = 100 * rows[2][5] / serial_attempt
+    lines += [
+        "",
+        f"Ray ÷ process pool, same run: {speed['ray'] / speed['process pool']:.2f}.",
+        "",
+        "| goal | measured | met |",
+        "| --- | --- | --- |",
+        f"| Ray ≥ 1.7x over serial | {speed['ray']:.2f}x | {_yes(speed['ray'] >= 1.7)} |",
+        f"| process pool ≥ 1.8x | {speed['process pool']:.2f}x | "
+        f"{_yes(speed['process pool'] >= 1.8)} |",
+        f"| Ray overhead ≤ 2 % of an attempt | {ray_overhead:.1f} % | {_yes(ray_overhead <= 2)} |",
+    ]
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def _yes(ok: bool) -> str:
+    return "yes" if ok else "no"
 
 
 if __name__ == "__main__":
