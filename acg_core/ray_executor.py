@@ -198,9 +198,9 @@ class _Batch:
 class RayExecutor(Executor):
     """Runs attempts as Ray tasks on a local Ray instance or an existing cluster.
 
-    :param address: ``None``: start a local Ray instance (shut down by :meth:`close`), unless
-        Ray is already initialised in this process, which is then used as it is; ``"auto"`` or
-        ``HOST:PORT``: join that cluster.
+    :param address: ``None``: start a local Ray instance (shut down by :meth:`close`);
+        ``"auto"`` or ``HOST:PORT``: join that cluster. When this process is already connected
+        to Ray (``ray.init`` was called), that connection is used as it is and left open.
     :param cpus_per_attempt: CPUs each attempt asks for (and its torch/BLAS threads).
     :param attempt_timeout: seconds an attempt may run before it is stopped and recorded as an
         error (``None``: off).
