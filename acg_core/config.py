@@ -12,6 +12,10 @@ Layout::
     budget_growth = 1.0         # > 1: a stuck iteration is retried with budget * growth ...
     max_budget = 80000          # ... while the budget stays at most this (default 4 * budget)
     workers = 1                 # attempts run concurrently (--workers overrides)
+    executor = "local"          # or "ray" (--executor); docs/cluster.md
+    ray_address = "auto"        # join this Ray cluster (default: start a local one)
+    cpus_per_attempt = 1        # CPUs (and torch/BLAS threads) per attempt on Ray
+    attempt_timeout = 600       # seconds an attempt may run before it is stopped (default: off)
 
     [space]
     initial = { length1 = 0.3, length2 = 0.3 }   # M_0; key order = dimension order
@@ -70,9 +74,15 @@ _RUN_KEYS = {
     "max_budget": "an integer >= budget",
     "workers": f"an integer from 1 to {MAX_WORKERS}",
     "scratch_tasks": "'all' (every task, the paper's Fig. 3) or 'target' (the target only)",
+    "executor": "'local' or 'ray'",
+    "ray_address": "'auto' or HOST:PORT of a Ray cluster",
+    "cpus_per_attempt": "a number > 0",
+    "attempt_timeout": "a number of seconds > 0",
 }
 #: ``[run] scratch_tasks``: which tasks the scratch baseline trains
 SCRATCH_TASKS = ("all", "target")
+#: Where attempts run: ``local`` (this machine: serially or a process pool) or ``ray``.
+EXECUTORS = ("local", "ray")
 _SPACE_KEYS = {
     "initial": "a table of parameter = number",
     "target": "a table of parameter = number",
@@ -137,6 +147,12 @@ class Config:
     #: ``[search] exact_skip``: how much is spent, never what is found, so (like ``workers``)
     #: it is not part of the fingerprint
     exact_skip: bool = True
+    #: where attempts run (``run.executor``, ``run.ray_address``, ``run.cpus_per_attempt``,
+    #: ``run.attempt_timeout``); like ``workers`` not part of the fingerprint
+    executor: str = "local"
+    ray_address: str | None = None
+    cpus_per_attempt: float = 1.0
+    attempt_timeout: float | None = None
     #: ``[search] screen``: zero-shot screening is shown and recorded, it never changes a
     #: decision, so it is not part of the fingerprint either
     screen: bool = False
@@ -199,9 +215,11 @@ class Config:
         seed: int | None = None,
         workers: int | None = None,
         scratch_tasks: str | None = None,
+        executor: str | None = None,
+        ray_address: str | None = None,
     ) -> Config:
-        """A copy with the command line's ``--seed``, ``--workers`` and ``--scratch-tasks``
-        put in."""
+        """A copy with the command line's ``--seed``, ``--workers``, ``--scratch-tasks``,
+        ``--executor`` and ``--ray-address`` put in."""
         changes: dict[str, Any] = {}
         if scratch_tasks is not None:
             if scratch_tasks not in SCRATCH_TASKS:
@@ -212,6 +230,10 @@ class Config:
                     accepted=_RUN_KEYS["scratch_tasks"],
                 )
             changes["scratch_tasks"] = scratch_tasks
+        if executor is not None:
+            changes["executor"] = _executor_name(executor, "--executor")
+        if ray_address is not None:
+            changes["ray_address"] = _ray_address(ray_address, "--ray-address")
         if seed is not None:
             if seed < 0:
                 raise ConfigError(
@@ -335,6 +357,7 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
     if scratch_tasks not in SCRATCH_TASKS:
         raise err("run.scratch_tasks", scratch_tasks, "unknown value", _RUN_KEYS["scratch_tasks"])
     return {
+        **_parse_execution(run, err),
         "seed": seed,
         "budget": budget,
         "initial_budget": initial_budget,
@@ -345,6 +368,43 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
         "workers": workers,
         "scratch_tasks": scratch_tasks,
     }
+
+
+def _executor_name(value: Any, key: str, file: str | None = None) -> str:
+    if value not in EXECUTORS:
+        raise ConfigError(
+            "unknown executor", file=file, key=key, value=value, accepted=_RUN_KEYS["executor"]
+        )
+    return str(value)
+
+
+def _ray_address(value: Any, key: str, file: str | None = None) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ConfigError(
+            "must be a cluster address",
+            file=file,
+            key=key,
+            value=value,
+            accepted=_RUN_KEYS["ray_address"],
+        )
+    return value.strip()
+
+
+def _parse_execution(run: Mapping[str, Any], err: _ErrorAt) -> dict[str, Any]:
+    """``run.executor``, ``run.ray_address``, ``run.cpus_per_attempt``, ``run.attempt_timeout``."""
+    out: dict[str, Any] = {
+        "executor": _executor_name(run.get("executor", "local"), "run.executor", err.path)
+    }
+    if "ray_address" in run:
+        out["ray_address"] = _ray_address(run["ray_address"], "run.ray_address", err.path)
+    for key in ("cpus_per_attempt", "attempt_timeout"):
+        if key not in run:
+            continue
+        value = run[key]
+        if not is_finite_number(value) or value <= 0:
+            raise err(f"run.{key}", value, "must be a number > 0", _RUN_KEYS[key])
+        out[key] = float(value)
+    return out
 
 
 def _parse_component(kind: Kind, table: Any, err: _ErrorAt) -> ComponentConfig:

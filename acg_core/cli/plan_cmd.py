@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -12,11 +13,12 @@ from ..components import build_components, probe_environments
 from ..config import load_config
 from ..directory import RunDirectory
 from ..errors import ConfigError
+from ..executor import executor_for
 from ..formatting import format_steps
 from ..results import BaselineResult, Curriculum, MethodResult
 from ..run import open_store, run_method
 from ..tui import LiveView, PlainLog
-from .common import live_output, user_errors
+from .common import ExecutorOpt, RayAddressOpt, live_output, user_errors
 
 __all__ = ["app", "default_out", "run_from_cli"]
 
@@ -56,12 +58,21 @@ def default_out(config_path: str) -> str:
     return str(Path("runs") / Path(config_path).stem)
 
 
+@dataclass(frozen=True)
+class Where:
+    """Where attempts run: the command line's ``--workers``, ``--executor``, ``--ray-address``."""
+
+    workers: int | None = None
+    executor: str | None = None
+    ray_address: str | None = None
+
+
 def run_from_cli(
     method: str,
     config: str,
     out: str | None,
     seed: int | None,
-    workers: int | None,
+    where: Where,
     resume: bool,
     plain: bool,
     scratch_tasks: str | None = None,
@@ -69,18 +80,29 @@ def run_from_cli(
     """Load and check the configuration, then :func:`~acg_core.run.run_method` with the live
     view or the plain log; return the result and where its file was written."""
     cfg = load_config(config).with_overrides(
-        seed=seed, workers=workers, scratch_tasks=scratch_tasks
+        seed=seed,
+        workers=where.workers,
+        executor=where.executor,
+        ray_address=where.ray_address,
+        scratch_tasks=scratch_tasks,
     )
     components = build_components(cfg)
     probe_environments(components)
     if out is not None and not out.strip():
         raise ConfigError("must not be empty", key="--out", value=out, accepted="a directory path")
     directory = RunDirectory(out if out is not None else default_out(config))
-    open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
-    with LiveView() if live_output(plain) else PlainLog() as view:
-        result = run_method(
-            cfg, directory.path, method, resume=resume, listeners=[view], components=components
-        )
+    with executor_for(cfg) as executor:  # a cluster that cannot be used: before anything is stored
+        open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
+        with LiveView() if live_output(plain) else PlainLog() as view:
+            result = run_method(
+                cfg,
+                directory.path,
+                method,
+                resume=resume,
+                listeners=[view],
+                components=components,
+                executor=executor,
+            )
     return result, directory.result_file(method)
 
 
@@ -93,12 +115,16 @@ def plan(
     workers: WorkersOpt = None,
     resume: ResumeOpt = False,
     plain: PlainOpt = False,
+    executor: ExecutorOpt = None,
+    ray_address: RayAddressOpt = None,
 ) -> None:
     """Run Algorithm 1: learn the initial task, then iterate until the target is solved.
 
     Writes DIR/curriculum.json (schema acg.curriculum/1) and DIR/run.sqlite.
     """
-    result, written = run_from_cli("plan", config, out, seed, workers, resume, plain)
+    result, written = run_from_cli(
+        "plan", config, out, seed, Where(workers, executor, ray_address), resume, plain
+    )
     assert isinstance(result, Curriculum)
     totals = result.totals
     typer.echo(f"status: {result.status}")
@@ -128,10 +154,19 @@ def baseline(
     resume: ResumeOpt = False,
     plain: PlainOpt = False,
     scratch_tasks: ScratchTasksOpt = None,
+    executor: ExecutorOpt = None,
+    ray_address: RayAddressOpt = None,
 ) -> None:
     """Run a baseline on every task of the space; writes DIR/scratch.json or DIR/direct.json."""
     result, written = run_from_cli(
-        kind.value, config, out, seed, workers, resume, plain, scratch_tasks
+        kind.value,
+        config,
+        out,
+        seed,
+        Where(workers, executor, ray_address),
+        resume,
+        plain,
+        scratch_tasks,
     )
     assert isinstance(result, BaselineResult)
     typer.echo(f"status: {result.status}; {result.solved_count}/{len(result.tasks)} tasks solved")
