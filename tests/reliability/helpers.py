@@ -44,20 +44,25 @@ def write_toy(folder: Path, *, run: str = "", learner: str = "", name: str = "to
     return path
 
 
-def acg(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python -m acg_core.cli ARGS`` in a subprocess (the installed entry points, this tree's
-    code)."""
+def cli_env() -> dict[str, str]:
+    """The environment of a subprocess running this tree's code (the installed entry points)."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(
         [str(ROOT), str(ROOT / "plugins"), env.get("PYTHONPATH", "")]
     )
+    return env
+
+
+def acg(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m acg_core.cli ARGS`` in a subprocess (the installed entry points, this tree's
+    code)."""
     return subprocess.run(
         [sys.executable, "-m", "acg_core.cli", *args],
         capture_output=True,
         text=True,
         timeout=timeout,
         cwd=cwd,
-        env=env,
+        env=cli_env(),
     )
 
 
