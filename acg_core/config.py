@@ -48,7 +48,7 @@ from typing import Any
 from .errors import ConfigError, OptionError
 from .plugin.kinds import KINDS as _KINDS
 from .plugin.kinds import NAMES, Kind
-from .task import Dimension, TaskSpace
+from .task import Dimension, TaskSpace, format_value
 from .validate import integer, is_finite_number, is_integer, number
 
 __all__ = ["ComponentConfig", "Config", "SpaceConfig", "load_config", "parse_config"]
@@ -437,7 +437,7 @@ def _listed_dimension(
         if name in point and float(point[name]) != float(vals[idx]):
             verb = "start" if idx == 0 else "end"
             raise err(key, vals, f"must {verb} with space.{end}.{name} = {point[name]}")
-    return Dimension(name, tuple(round(float(v), 10) for v in vals))
+    return _distinct(key, Dimension(name, tuple(round(float(v), 10) for v in vals)), err, vals)
 
 
 def _spaced_dimension(
@@ -468,7 +468,22 @@ def _spaced_dimension(
             f"equals space.initial.{name}; a constant belongs in the parametriser's options",
             "a value different from the initial one",
         )
-    return Dimension.linspace(name, float(initial[name]), float(target[name]), n)
+    dim = Dimension.linspace(name, float(initial[name]), float(target[name]), n)
+    return _distinct(nkey, dim, err, n)
+
+
+def _distinct(key: str, dim: Dimension, err: _ErrorAt, given: Any) -> Dimension:
+    """Refuse values that become one task: equal once rounded to the 10 decimals tasks keep, or
+    with the same label (``format_value``: 6 significant digits)."""
+    for a, b in itertools.pairwise(dim.values):
+        if a == b or format_value(a) == format_value(b):
+            raise err(
+                key,
+                given,
+                f"values {a!r} and {b!r} of {dim.name} are one task (label {format_value(a)})",
+                "values whose labels differ (6 significant digits)",
+            )
+    return dim
 
 
 def _point(value: Any, key: str, err: _ErrorAt) -> dict[str, float]:

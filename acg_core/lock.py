@@ -15,7 +15,7 @@ from typing import IO
 
 from .errors import StoreError
 
-__all__ = ["LOCK_FILE", "RunLock"]
+__all__ = ["LOCK_FILE", "RunLock", "holder"]
 
 LOCK_FILE = ".acg-lock"
 
@@ -60,3 +60,21 @@ class RunLock:
         if self._file is not None:
             self._file.close()  # closing the descriptor drops the flock
             self._file = None
+
+
+def holder(directory: Path) -> str | None:
+    """The pid of the process holding ``directory``'s lock (as its lock file says), or ``None``
+    when no process holds it. Takes nothing: a shared lock is tried and dropped at once."""
+    path = directory / LOCK_FILE
+    if fcntl is None or not path.exists():  # pragma: no cover - Windows
+        return None
+    try:
+        with path.open() as f:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                return f.read().strip() or "unknown"
+            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+    except OSError:
+        return None
+    return None

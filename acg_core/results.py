@@ -660,7 +660,8 @@ class StudySettings:
 @dataclass(frozen=True, kw_only=True)
 class StudyRecord:
     """``DIR/study.json``: every seed's summary per method (``status``: running, complete or
-    incomplete)."""
+    incomplete; ``acg report`` reads a ``running`` file whose study holds no lock as
+    ``interrupted``: the study was killed)."""
 
     status: str
     config: StudySettings

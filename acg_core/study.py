@@ -33,6 +33,7 @@ from .events import (
     StudyStarted,
 )
 from .executor import Executor, make_executor
+from .lock import RunLock
 from .methods import RUN_ORDER, STUDY_METHODS, Method
 from .plugin.manager import PluginManager
 from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
@@ -212,14 +213,23 @@ class Study:
         """
         self._runs = self._initial_runs(self._check_directory())
         self._status = "running"
+        lock = RunLock(self.directory.path)
         try:
             self.directory.path.mkdir(parents=True, exist_ok=True)
+            lock.acquire()  # held for the study's lifetime: "running" means someone holds it
             self._write()
         except OSError as exc:
+            lock.release()
             raise StoreError(
                 f"{self.directory.path}: study directory is not writable "
                 f"({exc.strerror or exc}); choose another --out"
             ) from None
+        try:
+            return self._run_units(executor)
+        finally:
+            lock.release()
+
+    def _run_units(self, executor: Executor | None) -> StudyRecord:
         started = time.perf_counter()
         owned = executor is None
         executor = executor or make_executor(self.config.workers)

@@ -15,12 +15,13 @@ from __future__ import annotations
 import typer
 
 from . import config_cmd, plan_cmd, plugins_cmd, report_cmd, study_cmd, train_cmd
-from .common import Terminated, user_errors
+from .common import OneLineErrors, Terminated, user_errors
 
 __all__ = ["Terminated", "app", "main", "user_errors"]
 
 app = typer.Typer(
     name="acg",
+    cls=OneLineErrors,
     help="Autonomous curriculum generation: find a curriculum of intermediate tasks that makes "
     "learning a hard target task cheaper.",
     no_args_is_help=True,

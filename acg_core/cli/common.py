@@ -13,10 +13,20 @@ from functools import wraps
 from typing import Any, TypeVar
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.22 carries its own copy of click
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover - older typer on click itself
+    from click.exceptions import (  # type: ignore[assignment,no-redef]
+        ClickException,
+        NoArgsIsHelpError,
+        UsageError,
+    )
 
 from ..errors import AcgError
 
-__all__ = ["Terminated", "live_output", "user_errors"]
+__all__ = ["OneLineErrors", "Terminated", "live_output", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -71,6 +81,33 @@ def user_errors(func: F) -> F:
                 signal.signal(signal.SIGTERM, previous)
 
     return wrapper  # type: ignore[return-value]
+
+
+class OneLineErrors(TyperGroup):
+    """The ``acg`` group: click's usage errors (an unknown option, a missing argument, a value
+    of the wrong type) as the one documented line ``acg: error: ...`` with exit code 2, instead
+    of a usage block and a boxed panel."""
+
+    def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except NoArgsIsHelpError as exc:
+            exc.show()  # ``acg`` alone, or ``acg plugins``: the help, as before
+            sys.exit(exc.exit_code)
+        except UsageError as exc:
+            where = f"{exc.ctx.command_path}: " if exc.ctx is not None else ""
+            hint = f" (see {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+            typer.echo(f"acg: error: {where}{exc.format_message()}{hint}", err=True)
+            sys.exit(2)
+        except ClickException as exc:
+            typer.echo(f"acg: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except typer.Abort:
+            typer.echo("acg: aborted", err=True)
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 def live_output(plain: bool) -> bool:

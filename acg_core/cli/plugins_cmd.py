@@ -13,9 +13,10 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import load_config
+from ..config import MAX_INTEGER, load_config
 from ..errors import PluginError
 from ..plugin.manager import KINDS, get_plugin_manager
+from ..validate import integer
 from .common import user_errors
 
 __all__ = ["app"]
@@ -165,6 +166,7 @@ def check(
     ] = 300,
 ) -> None:
     """Run the contract checks of acg_core.testing on an installed component."""
+    integer("--budget", budget, low=1, high=MAX_INTEGER, accepted="an integer >= 1 (timesteps)")
     pm = get_plugin_manager()
     kinds = [kind] if kind else [k for k in KINDS if name in pm.names(k)]
     if kind and kind not in KINDS:

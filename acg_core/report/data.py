@@ -9,7 +9,7 @@ one with ``study.json`` or ``seed-<s>/run.sqlite`` folders; a run directory (``a
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +17,7 @@ from ..directory import STORE_FILE, STUDY_FILE, RunDirectory, StudyDirectory, st
 from ..environment import Environment, differences
 from ..errors import StoreError
 from ..interfaces import Attempt
+from ..lock import holder
 from ..methods import STUDY_METHODS
 from ..results import Curriculum, MethodResult, MethodSummary, StudyRecord
 from ..store import RunStore
@@ -260,6 +261,19 @@ def _study_record(path: Path) -> StudyRecord | None:
         raise StoreError(f"{path}: not a readable acg study file ({exc})") from None
 
 
+def _running(record: StudyRecord, directory: Path) -> tuple[StudyRecord, str]:
+    """A study whose file says ``running``: still running when a process holds its lock,
+    otherwise it was stopped without writing its file (``kill -9``, a power cut) and is read as
+    ``interrupted``."""
+    pid = holder(directory)
+    if pid is not None:
+        return record, f"the study is still running (pid {pid}): only what is finished is shown"
+    return replace(record, status="interrupted"), (
+        f"{STUDY_FILE} says running but no acg process holds {directory}: the study was "
+        f"killed; continue it with acg study --out {directory} --resume"
+    )
+
+
 def load(directory: str | Path) -> StudyData:
     """A study directory or a run directory; :class:`StoreError` (exit 2) for anything else."""
     d = Path(directory)
@@ -273,6 +287,9 @@ def load(directory: str | Path) -> StudyData:
             for s in (record.seeds if record else ())
             if s not in found
         ]
+        if record is not None and record.status == "running":
+            record, note = _running(record, d)
+            notes.insert(0, note)
         runs = [load_run(folder.path, s) for s, folder in seed_dirs]
         if not runs:
             raise StoreError(

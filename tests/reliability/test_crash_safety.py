@@ -137,9 +137,7 @@ def _children(pid: int) -> list[tuple[int, int]]:
     return sorted(found)
 
 
-def test_a_worker_killed_at_several_points_leaves_the_curriculum_unchanged(
-    tmp_path, uninterrupted
-):
+def test_a_worker_killed_at_several_points_leaves_the_curriculum_unchanged(tmp_path, uninterrupted):
     cfg, fresh, total = uninterrupted
     for point in (total // 2,):
         out = tmp_path / f"worker-killed-at-{point}"
@@ -181,6 +179,10 @@ def test_study_killed_at_several_points_resumes_to_the_same_outcomes(tmp_path):
         out = tmp_path / f"killed-at-{point}"
         before = _kill_at((*args, "--out", str(out)), out, point, tmp_path)
         assert json.loads((out / "study.json").read_text())["status"] == "running"
+        if point == total // 3:  # the file says running; nobody holds the study: killed
+            report = _finish(("report", str(out), "--out", str(tmp_path / "report")), tmp_path)
+            assert report.returncode == 0, report.stderr
+            assert "says running but no acg process holds" in report.stdout, report.stdout
         done = _finish((*args, "--out", str(out), "--resume"), tmp_path)
         assert done.returncode == 0, done.stderr
         _kept(before, _stored(out))

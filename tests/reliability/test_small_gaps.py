@@ -1,5 +1,6 @@
 """The smaller gaps of issue 12 (item 8): bounded integers, an empty --out, --workers capped,
-a plugin calling sys.exit at import."""
+a plugin calling sys.exit at import, usage errors as one line. (Close ``space.values`` and
+``plugins check --budget 0`` are rows of ``test_bad_input_table.py``.)"""
 
 from __future__ import annotations
 
@@ -44,3 +45,16 @@ def test_a_plugin_calling_sys_exit_at_import_is_isolated(monkeypatch):
     failure = next(f for f in pm.failures if f.plugin == "exits")
     assert "SystemExit" in failure.error
     assert pm.components()  # the other plugins still load
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (("plan", "--bogus"), "acg plan: No such option: --bogus"),
+        (("plan",), "acg plan: Missing argument 'config'"),
+        (("report", "a", "b"), "acg report: Got unexpected extra argument(s) (b)"),
+    ],
+)
+def test_usage_errors_are_the_documented_line(tmp_path, args, named):
+    line = one_error_line(acg(*args, cwd=tmp_path))
+    assert named in line and "--help" in line, line
