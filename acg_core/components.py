@@ -34,7 +34,8 @@ class Components:
 
     def env_factory(self, task: Task) -> EnvFactory:
         """The picklable environment recipe for ``task``."""
-        return EnvFactory(self.simulator, task, self.parametriser.physics(task))
+        physics = self.parametriser.physics(task)
+        return EnvFactory(self.simulator, task, physics, self.config.simulator.name)
 
 
 def create_component(

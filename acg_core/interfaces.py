@@ -164,9 +164,16 @@ class EnvFactory:
     simulator: Simulator
     task: Task
     physics: Mapping[str, Any]
+    simulator_name: str = ""
 
     def __call__(self, render_mode: str | None = None) -> gymnasium.Env:
-        return self.simulator.make_env(self.physics, render_mode=render_mode)
+        """A new environment, wrapped so that a non-finite observation or reward raises
+        :class:`~acg_core.outcomes.NonFiniteObservation` naming the simulator and the task."""
+        from .finite_env import FiniteEnv
+
+        env = self.simulator.make_env(self.physics, render_mode=render_mode)
+        name = self.simulator_name or type(self.simulator).__name__
+        return FiniteEnv(env, name, self.task.label)
 
 
 # --------------------------------------------------------------------------------------------

@@ -18,11 +18,24 @@ from .errors import AcgError
 from .interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
 from .task import Task, TaskSpace
 
-__all__ = ["CheckedCost", "CostError", "OutcomeError", "check_outcome", "checked_curve"]
+__all__ = [
+    "CheckedCost",
+    "CostError",
+    "NonFiniteObservation",
+    "OutcomeError",
+    "check_outcome",
+    "checked_curve",
+]
 
 
 class OutcomeError(ValueError):
     """An outcome that breaks the learner contract; the message names plugin, field, value."""
+
+
+class NonFiniteObservation(OutcomeError):
+    """An environment gave NaN or inf (:class:`~acg_core.finite_env.FiniteEnv`); the message
+    names the simulator, the task and the step. An attempt that meets one ends with it as its
+    error, like an outcome that breaks the contract."""
 
 
 def _integer(value: object) -> TypeGuard[int]:

@@ -8,7 +8,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import wraps
 from typing import Any, TypeVar
 
@@ -18,7 +18,7 @@ from typer.core import TyperGroup
 try:  # typer >= 0.22 carries its own copy of click
     from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 except ImportError:  # pragma: no cover - older typer on click itself
-    from click.exceptions import (  # type: ignore[assignment,no-redef]
+    from click.exceptions import (  # type: ignore[assignment]
         ClickException,
         NoArgsIsHelpError,
         UsageError,
@@ -88,11 +88,24 @@ class OneLineErrors(TyperGroup):
     of the wrong type) as the one documented line ``acg: error: ...`` with exit code 2, instead
     of a usage block and a boxed panel."""
 
-    def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+    def main(
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        windows_expand_args: bool = True,
+        **extra: Any,
+    ) -> Any:
+        def run(standalone: bool) -> Any:
+            return super(OneLineErrors, self).main(
+                args, prog_name, complete_var, standalone, windows_expand_args, **extra
+            )
+
         if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            return run(False)
         try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
+            code = run(False)
         except NoArgsIsHelpError as exc:
             exc.show()  # ``acg`` alone, or ``acg plugins``: the help, as before
             sys.exit(exc.exit_code)

@@ -155,6 +155,30 @@ def _rollout(env: Any, seed: int, steps: int) -> list[Any]:
     return trace
 
 
+def check_env_finite(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    """Observations and rewards are finite over 100 random steps (from ``reset(seed=0)``): a
+    NaN or inf would be trained on, or stop a run."""
+    from ..finite_env import is_finite_observation
+
+    env = sim.make_env(physics)
+    try:
+        obs, _ = env.reset(seed=0)
+        env.action_space.seed(0)
+        where = "reset()"
+        for step in range(1, 101):
+            if not is_finite_observation(obs):
+                raise _fail(f"non-finite observation at {where}: {obs!r}; return finite values")
+            obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            where = f"step {step}"
+            if not math.isfinite(float(reward)):
+                raise _fail(f"non-finite reward at {where}: {reward!r}; return finite values")
+            if terminated or truncated:
+                obs, _ = env.reset()
+                where = f"reset() after step {step}"
+    finally:
+        env.close()
+
+
 def check_env_api(sim: Simulator, physics: Mapping[str, Any]) -> None:
     import gymnasium
     from gymnasium.utils.env_checker import check_env
@@ -224,6 +248,7 @@ def check_simulator_picklable(sim: Simulator, physics: Mapping[str, Any]) -> Non
 
 
 SIMULATOR_CHECKS: list[Callable[[Simulator, Mapping[str, Any]], None]] = [
+    check_env_finite,
     check_env_api,
     check_env_deterministic,
     check_envs_independent,

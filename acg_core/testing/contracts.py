@@ -58,6 +58,9 @@ class SimulatorContract:
     def physics(self) -> Mapping[str, Any]:
         raise NotImplementedError("must be overridden")
 
+    def test_env_finite(self) -> None:
+        checks.check_env_finite(self.make_simulator(), self.physics())
+
     def test_env_api(self) -> None:
         checks.check_env_api(self.make_simulator(), self.physics())
 

@@ -3,8 +3,12 @@ through the plugin manager like any third-party plugin (``faulty_manager`` in co
 
 ``faulty`` learner: the toy learner, then one field of its outcome replaced (``field`` =
 ``value``) on the tasks listed in ``on`` (all tasks when empty), or ``raise_on`` a task.
+``step_env`` steps: the learner first resets the task's environment and steps it that many
+times (so that a simulator's observations reach it, as a real learner's would).
 ``faulty`` cost: the linear cost, except ``value`` (``"nan"``, ``"inf"``, ``"raise"``,
 ``"text"``) on the tasks in ``on``.
+``faulty`` simulator: the toy simulator, whose environments on the tasks in ``on`` (all when
+empty) observe ``value`` (``"nan"``, ``"inf"``) from step ``at_step`` on (0: at ``reset``).
 """
 
 from __future__ import annotations
@@ -18,8 +22,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium
+import numpy as np
 from acg_costs import LinearCost
-from acg_toy import ToyLearner
+from acg_toy import ToyLearner, ToySimulator
 
 from acg_core.interfaces import Attempt, AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
 from acg_core.plugin import Registry, impl
@@ -38,9 +44,11 @@ class FaultyLearner(ToyLearner):
         die_on: str = "",
         die_marker: str = "",
         hang_on: str = "",
+        step_env: int = 0,
         **toy: Any,
     ) -> None:
         super().__init__(**toy)
+        self.step_env = step_env
         self.field, self.on, self.raise_on = field, tuple(on), raise_on
         self.die_on, self.die_marker, self.hang_on = die_on, die_marker, hang_on
         self.value = _SPECIAL.get(value, value) if isinstance(value, str) else value
@@ -58,6 +66,8 @@ class FaultyLearner(ToyLearner):
             Path(self.die_marker).write_text(str(os.getpid()))
             while True:  # ignores context.cancelled()
                 time.sleep(1)
+        if self.step_env:
+            _steps(make_env, self.step_env, spec.seed)
         outcome = super().learn(spec, make_env, context)
         if not self.field or (self.on and spec.task.label not in self.on):
             return outcome
@@ -66,6 +76,54 @@ class FaultyLearner(ToyLearner):
         if self.field == "curve_value":
             return dataclasses.replace(outcome, curve=((100, self.value),))
         return dataclasses.replace(outcome, **{self.field: self.value})
+
+
+def _steps(make_env: EnvFactory, steps: int, seed: int) -> None:
+    env = make_env()
+    try:
+        env.reset(seed=seed)
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                env.reset()
+    finally:
+        env.close()
+
+
+class _Observes(gymnasium.Wrapper):
+    """An environment whose observations become ``value`` from step ``at_step`` on."""
+
+    def __init__(self, env: gymnasium.Env, value: float, at_step: int) -> None:
+        super().__init__(env)
+        self.value, self.at_step, self.steps = value, at_step, 0
+
+    def _spoil(self, obs: Any) -> Any:
+        return np.full_like(obs, self.value) if self.steps >= self.at_step else obs
+
+    def reset(self, **kwargs: Any) -> Any:
+        obs, info = self.env.reset(**kwargs)
+        self.steps = 0
+        return self._spoil(obs), info
+
+    def step(self, action: Any) -> Any:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.steps += 1
+        return self._spoil(obs), reward, terminated, truncated, info
+
+
+class FaultySimulator(ToySimulator):
+    def __init__(
+        self, value: str = "nan", on: Sequence[str] = (), at_step: int = 3, **toy: Any
+    ) -> None:
+        super().__init__(**toy)
+        self.value, self.on, self.at_step = _SPECIAL[value], tuple(on), at_step
+
+    def make_env(self, physics: Any, *, render_mode: str | None = None) -> Any:
+        env = super().make_env(physics, render_mode=render_mode)
+        label = Task.of(physics["params"]).label
+        if self.on and label not in self.on:
+            return env
+        return _Observes(env, self.value, self.at_step)
 
 
 class FaultyCost(LinearCost):
@@ -86,6 +144,11 @@ class FaultyCost(LinearCost):
 @impl
 def acg_register_learners(register: Registry) -> None:
     register.add("faulty", FaultyLearner, description="the toy learner with one field broken")
+
+
+@impl
+def acg_register_simulators(register: Registry) -> None:
+    register.add("faulty", FaultySimulator, description="the toy simulator observing nan or inf")
 
 
 @impl
