@@ -75,9 +75,9 @@ def _kill_at(args: tuple[str, ...], directory: Path, attempts: int, cwd: Path) -
     return _stored(directory)
 
 
-def _finish(args: tuple[str, ...], cwd: Path) -> subprocess.CompletedProcess:
+def _finish(args: tuple[str, ...], cwd: Path, plain: bool = True) -> subprocess.CompletedProcess:
     done = subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", *args, "--plain"],
+        [sys.executable, "-m", "acg_core.cli", *args, *(["--plain"] if plain else [])],
         capture_output=True,
         text=True,
         timeout=300,
@@ -180,7 +180,9 @@ def test_study_killed_at_several_points_resumes_to_the_same_outcomes(tmp_path):
         before = _kill_at((*args, "--out", str(out)), out, point, tmp_path)
         assert json.loads((out / "study.json").read_text())["status"] == "running"
         if point == total // 3:  # the file says running; nobody holds the study: killed
-            report = _finish(("report", str(out), "--out", str(tmp_path / "report")), tmp_path)
+            report = _finish(
+                ("report", str(out), "--out", str(tmp_path / "report")), tmp_path, plain=False
+            )
             assert report.returncode == 0, report.stderr
             assert "says running but no acg process holds" in report.stdout, report.stdout
         done = _finish((*args, "--out", str(out), "--resume"), tmp_path)
