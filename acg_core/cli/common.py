@@ -8,15 +8,32 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import wraps
 from typing import Annotated, Any, TypeVar
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.22 carries its own copy of click
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover - older typer on click itself
+    from click.exceptions import (  # type: ignore[assignment]
+        ClickException,
+        NoArgsIsHelpError,
+        UsageError,
+    )
 
 from ..errors import AcgError
 
-__all__ = ["ExecutorOpt", "RayAddressOpt", "Terminated", "live_output", "user_errors"]
+__all__ = [
+    "ExecutorOpt",
+    "OneLineErrors",
+    "RayAddressOpt",
+    "Terminated",
+    "live_output",
+    "user_errors",
+]
 
 ExecutorOpt = Annotated[
     str | None,
@@ -86,6 +103,46 @@ def user_errors(func: F) -> F:
                 signal.signal(signal.SIGTERM, previous)
 
     return wrapper  # type: ignore[return-value]
+
+
+class OneLineErrors(TyperGroup):
+    """The ``acg`` group: click's usage errors (an unknown option, a missing argument, a value
+    of the wrong type) as the one documented line ``acg: error: ...`` with exit code 2, instead
+    of a usage block and a boxed panel."""
+
+    def main(
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        windows_expand_args: bool = True,
+        **extra: Any,
+    ) -> Any:
+        def run(standalone: bool) -> Any:
+            return super(OneLineErrors, self).main(
+                args, prog_name, complete_var, standalone, windows_expand_args, **extra
+            )
+
+        if not standalone_mode:
+            return run(False)
+        try:
+            code = run(False)
+        except NoArgsIsHelpError as exc:
+            exc.show()  # ``acg`` alone, or ``acg plugins``: the help, as before
+            sys.exit(exc.exit_code)
+        except UsageError as exc:
+            where = f"{exc.ctx.command_path}: " if exc.ctx is not None else ""
+            hint = f" (see {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+            typer.echo(f"acg: error: {where}{exc.format_message()}{hint}", err=True)
+            sys.exit(2)
+        except ClickException as exc:
+            typer.echo(f"acg: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except typer.Abort:
+            typer.echo("acg: aborted", err=True)
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 def live_output(plain: bool) -> bool:
