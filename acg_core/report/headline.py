@@ -4,6 +4,8 @@ Three numbers answer it (docs/study.md, "The headline"):
 
 * **solved**: in how many seeds Algorithm 1 reached the target (and direct transfer within B);
 * **path ÷ direct**: Algorithm 1's path timesteps over direct transfer's (π₀ included in both);
+  where the direct baseline was not run, its attempt on the target is Algorithm 1's
+  first-iteration attempt on the target, the same training run;
 * **search ÷ scratch**: every timestep Algorithm 1 trained (π₀ and every attempt) over the
   timesteps learning the target from scratch took.
 
@@ -141,17 +143,37 @@ def _initial_timesteps(run: RunData) -> int | None:
     return a0.timesteps if a0 is not None and a0.solved else None
 
 
-def _path_vs_direct(run: RunData) -> Ratio | None:
-    plan, direct = run.summaries.get("plan"), run.summaries.get("direct")
-    if plan is None or plan.path_timesteps is None or direct is None:
+def _direct_target(run: RunData) -> tuple[bool, int] | None:
+    """Direct transfer's attempt on the target, (solved, timesteps): from the direct baseline,
+    or, where it was not run, Algorithm 1's first-iteration attempt on the target, which is the
+    same training run (same prior π₀, budget B and seed: common random numbers)."""
+    direct = run.summaries.get("direct")
+    if direct is not None and direct.status not in ("pending", "interrupted", "failed"):
+        return direct.target_solved, direct.target_timesteps or 0
+    result = run.results.get("plan")
+    if not isinstance(result, Curriculum) or not result.iterations:
         return None
-    if direct.path_timesteps is not None:
-        return Ratio(plan.path_timesteps / direct.path_timesteps)
+    first, target = result.iterations[0], run.space.target.label
+    budget = int(run.config["run"]["budget"])
+    if first.iteration != 1 or first.prior_label != run.space.initial.label:
+        return None
+    row = next((a for a in first.attempts if a.label == target), None)
+    if row is None or first.budget != budget:
+        return None
+    return row.solved, row.timesteps
+
+
+def _path_vs_direct(run: RunData) -> Ratio | None:
+    plan = run.summaries.get("plan")
     initial = _initial_timesteps(run)
-    if direct.status == "unsolved" and initial is not None:
-        # direct transfer needed more than π₀ + B: the ratio is below plan / (π₀ + B)
-        return Ratio(plan.path_timesteps / (initial + int(run.config["run"]["budget"])), "<")
-    return None
+    found = _direct_target(run)
+    if plan is None or plan.path_timesteps is None or initial is None or found is None:
+        return None
+    solved, timesteps = found
+    if solved:
+        return Ratio(plan.path_timesteps / (initial + timesteps))
+    # direct transfer needed more than π₀ + B: the ratio is below plan / (π₀ + B)
+    return Ratio(plan.path_timesteps / (initial + int(run.config["run"]["budget"])), "<")
 
 
 def _search_vs_scratch(run: RunData) -> Ratio | None:
@@ -183,7 +205,8 @@ def headline(study: StudyData) -> Headline:
         return len(finished), sum(bool(s.target_solved) for s in finished)
 
     plan_finished, plan_solved = count("plan")
-    direct_finished, direct_solved = count("direct")
+    direct = [found for run in study.runs if (found := _direct_target(run)) is not None]
+    direct_finished, direct_solved = len(direct), sum(solved for solved, _ in direct)
     return Headline(
         seeds=tuple(study.seeds),
         plan_finished=plan_finished,

@@ -7,6 +7,7 @@ import csv
 import json
 import re
 import shutil
+import sqlite3
 import statistics
 from pathlib import Path
 
@@ -332,3 +333,29 @@ def test_headline_ratios_are_the_stores(study_dir, tmp_path):
         stored_result(study_dir / f"seed-{s}", "plan")["status"] == "solved" for s in range(SEEDS)
     )
     assert ("path_vs_direct", "<") in kinds  # the toy's direct transfer fails within B
+
+
+def test_headline_without_the_direct_baseline_uses_algorithm_1s_first_target_attempt(
+    study_dir, tmp_path
+):
+    """Direct transfer's target attempt is Algorithm 1's first-iteration one (the same training
+    run), so a study that ran only the plan has the same path ÷ direct as the full study."""
+    full = runner.invoke(app, ["report", str(study_dir), "--out", str(tmp_path / "full")])
+    assert full.exit_code == 0, full.output
+    plan_only = tmp_path / "plan-only"
+    shutil.copytree(study_dir, plan_only)
+    for seed in range(SEEDS):
+        run_dir = plan_only / f"seed-{seed}"
+        (run_dir / "direct.json").unlink()
+        with sqlite3.connect(run_dir / "run.sqlite") as db:
+            db.execute("DELETE FROM runs WHERE method = 'direct'")
+            db.execute("DELETE FROM attempts WHERE method = 'direct'")
+    part = runner.invoke(app, ["report", str(plan_only), "--out", str(tmp_path / "part")])
+    assert part.exit_code == 0, part.output
+
+    def headline(folder):
+        return json.loads((tmp_path / folder / "report.json").read_text())["headline"]
+
+    a, b = headline("full"), headline("part")
+    assert b["path_vs_direct"] == a["path_vs_direct"]
+    assert (b["direct_finished"], b["direct_solved"]) == (a["direct_finished"], a["direct_solved"])
