@@ -209,19 +209,29 @@ _NOTHING = AttemptOutcome(solved=False, timesteps=0)
 _NO_FILES: tuple[FileDigest, ...] = ()
 
 
-def _failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:
+def unfinished(job: AttemptJob, **fields: Any) -> Attempt:
+    """The attempt of a job that gave no outcome (its worker died, it was stopped or lost):
+    where it belongs, what it was asked, not solved, and ``fields`` (its error, the timesteps
+    it reported, ``cancelled``)."""
     spec = job.spec
-    return Attempt(
-        method=job.method,
-        iteration=job.iteration,
-        task=spec.task,
-        prior=spec.prior_task,
-        budget=spec.budget,
-        seed=spec.seed,
-        solved=False,
-        timesteps=0,
-        prior_policy=job.relative(spec.prior_policy) if spec.prior_policy else None,
-        error=f"the worker process of the attempt on {spec.task.label} {why} "
+    base: dict[str, Any] = {
+        "method": job.method,
+        "iteration": job.iteration,
+        "task": spec.task,
+        "prior": spec.prior_task,
+        "budget": spec.budget,
+        "seed": spec.seed,
+        "solved": False,
+        "timesteps": 0,
+        "prior_policy": job.relative(spec.prior_policy) if spec.prior_policy else None,
+    }
+    return Attempt(**{**base, **fields})
+
+
+def _failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:
+    return unfinished(
+        job,
+        error=f"the worker process of the attempt on {job.spec.task.label} {why} "
         f"({type(exc).__name__}: {exc or 'no message'})",
     )
 

@@ -35,7 +35,15 @@ from typing import Any
 
 from .errors import ConfigError
 from .events import AttemptFinished, AttemptProgressed, Event
-from .executor import THREAD_VARS, AttemptJob, Executor, Skip, run_job, timeout_error
+from .executor import (
+    THREAD_VARS,
+    AttemptJob,
+    Executor,
+    Skip,
+    run_job,
+    timeout_error,
+    unfinished,
+)
 from .interfaces import Attempt, AttemptSpec
 from .policy_files import PolicyFiles
 
@@ -469,35 +477,10 @@ def _probe(address: str) -> None:
 def _stopped(run: _Running, timeout: float | None) -> Attempt:
     """An attempt killed after its grace: cancelled (its reported timesteps count as
     speculative) or, past ``attempt_timeout``, an error naming the timeout."""
-    spec = run.job.spec
     error = timeout_error(timeout) if run.timed_out and timeout is not None else None
-    return Attempt(
-        method=run.job.method,
-        iteration=run.job.iteration,
-        task=spec.task,
-        prior=spec.prior_task,
-        budget=spec.budget,
-        seed=spec.seed,
-        solved=False,
-        timesteps=run.timesteps,
-        prior_policy=run.job.relative(spec.prior_policy) if spec.prior_policy else None,
-        error=error,
-        cancelled=error is None,
-    )
+    return unfinished(run.job, timesteps=run.timesteps, error=error, cancelled=error is None)
 
 
 def _lost(job: AttemptJob, exc: BaseException) -> Attempt:
-    spec = job.spec
     last = (str(exc).strip().splitlines() or [""])[0]
-    return Attempt(
-        method=job.method,
-        iteration=job.iteration,
-        task=spec.task,
-        prior=spec.prior_task,
-        budget=spec.budget,
-        seed=spec.seed,
-        solved=False,
-        timesteps=0,
-        prior_policy=job.relative(spec.prior_policy) if spec.prior_policy else None,
-        error=f"Ray task failed after its retries: {type(exc).__name__}: {last}",
-    )
+    return unfinished(job, error=f"Ray task failed after its retries: {type(exc).__name__}: {last}")
