@@ -199,20 +199,15 @@ def _skipped(run: RunData) -> int | None:
 def headline(study: StudyData) -> Headline:
     """The headline of ``study``, from its stored results."""
 
-    def count(method: str) -> tuple[int, int]:
-        rows = [r.summaries.get(method) for r in study.runs]
-        finished = [s for s in rows if s is not None and s.status not in ("pending", "interrupted")]
-        return len(finished), sum(bool(s.target_solved) for s in finished)
-
-    plan_finished, plan_solved = count("plan")
-    direct = [found for run in study.runs if (found := _direct_target(run)) is not None]
-    direct_finished, direct_solved = len(direct), sum(solved for solved, _ in direct)
+    plans = [s for r in study.runs if (s := r.summaries.get("plan")) is not None]
+    plan = [s.target_solved for s in plans if s.status not in ("pending", "interrupted")]
+    direct = [found[0] for r in study.runs if (found := _direct_target(r)) is not None]
     return Headline(
         seeds=tuple(study.seeds),
-        plan_finished=plan_finished,
-        plan_solved=plan_solved,
-        direct_finished=direct_finished,
-        direct_solved=direct_solved,
+        plan_finished=len(plan),
+        plan_solved=sum(plan),
+        direct_finished=len(direct),
+        direct_solved=sum(direct),
         path_vs_direct={r.seed: _path_vs_direct(r) for r in study.runs},
         search_vs_scratch={r.seed: _search_vs_scratch(r) for r in study.runs},
         skipped_attempts={r.seed: _skipped(r) for r in study.runs},
