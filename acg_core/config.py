@@ -251,6 +251,26 @@ class Config:
             changes["workers"] = workers
         return replace(self, **changes)
 
+    def with_budgets(
+        self, *, budget: int | None = None, scratch_budget: int | None = None
+    ) -> Config:
+        """A copy with the command line's ``--budget`` and ``--scratch-budget`` put in (``acg
+        train``). These change results, so unlike :meth:`with_overrides` they change the
+        fingerprint; ``max_budget`` is raised to the new budget when it would fall below it."""
+        changes: dict[str, Any] = {}
+        for key, value in (("budget", budget), ("scratch_budget", scratch_budget)):
+            if value is None:
+                continue
+            if not 1 <= value <= MAX_INTEGER:
+                raise ConfigError(
+                    "must be > 0", key=f"--{key.replace('_', '-')}", value=value,
+                    accepted=_RUN_KEYS[key],
+                )
+            changes[key] = value
+        if "budget" in changes:
+            changes["max_budget"] = max(self.max_budget, changes["budget"])
+        return replace(self, **changes)
+
 
 def load_config(path: str | Path) -> Config:
     """Read and validate a TOML configuration file."""

@@ -12,7 +12,7 @@ from ..config import load_config
 from ..errors import ConfigError
 from ..executor import make_executor
 from ..report.train import train_lines
-from ..train import DEFAULT_FIRST_SEED, Trainer, prepare
+from ..train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
 from ..tui import PlainLog
 from .common import user_errors
 
@@ -46,6 +46,18 @@ def train(
     out: Annotated[
         str | None, typer.Option("--out", help="replay directory (default: runs/train)")
     ] = None,
+    budget: Annotated[
+        int | None,
+        typer.Option(
+            "--budget",
+            help="each curriculum step's and direct transfer's budget (run.budget); an attempt "
+            "stops when solved, so this is 'until solved, up to N'",
+        ),
+    ] = None,
+    scratch_budget: Annotated[
+        int | None,
+        typer.Option("--scratch-budget", help="the scratch baseline's budget (run.scratch_budget)"),
+    ] = None,
     workers: Annotated[
         int | None, typer.Option("--workers", help="attempts run concurrently (run.workers)")
     ] = None,
@@ -65,6 +77,10 @@ def train(
             "must be >= 0", key="--first-seed", value=first_seed, accepted="an integer >= 0"
         )
     config = load_config(learner_config) if learner_config else None
+    if budget is not None or scratch_budget is not None:
+        config = (config or stored_config(curricula[0])).with_budgets(
+            budget=budget, scratch_budget=scratch_budget
+        )
     replay, components = prepare(curricula, config)
     cfg = replay.config.with_overrides(workers=workers)
     out_dir = Path(out or Path("runs") / "train")

@@ -141,3 +141,28 @@ def test_the_committed_replay_round_trips():
     path = ROOT / "docs" / "results" / "train-2026-12-14" / "train.json"
     data = json.loads(path.read_text())
     assert TrainResult.from_json(data).to_json() == data
+
+
+def test_budget_overrides_give_every_step_until_solved_up_to_n(found, tmp_path):
+    """``--budget`` / ``--scratch-budget``: with B = 3,000 direct transfer 0-0 → 4-4 (32,200
+    timesteps) is cut off; with ``--budget 40000`` it is trained until it solves. The budgets
+    are recorded, change the fingerprint and are validated."""
+    curriculum, _ = found
+    out = tmp_path / "tr"
+    res = _train(
+        str(curriculum), "--seeds", "1", "--out", str(out),
+        "--budget", "40000", "--scratch-budget", "50000",
+    )
+    assert res.exit_code == 0, res.output
+    result = load_train(out / "train.json")
+    assert (result.config.budget, result.config.scratch_budget) == (40000, 50000)
+    run = result.runs[0]
+    direct = run.path("direct")
+    assert direct.solved and direct.steps[1].budget == 40000
+    assert direct.steps[1].timesteps > 3000  # beyond the found-with B
+    assert run.path("curriculum").path_timesteps == 10200  # every step solved within B anyway
+    assert run.path("scratch").steps[0].budget == 50000
+    plain = tmp_path / "plain"
+    assert _train(str(curriculum), "--seeds", "1", "--out", str(plain)).exit_code == 0
+    assert load_train(plain / "train.json").config.fingerprint != result.config.fingerprint
+    assert "--budget = 0" in _one_line(_train(str(curriculum), "--budget", "0"))
