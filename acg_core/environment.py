@@ -18,7 +18,15 @@ from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
 
-__all__ = ["PACKAGES", "THREAD_VARIABLES", "Environment", "capture", "differences"]
+__all__ = [
+    "PACKAGES",
+    "THREAD_LIMITS",
+    "THREAD_VARIABLES",
+    "Environment",
+    "capture",
+    "differences",
+    "limit_threads",
+]
 
 #: distributions whose versions change results
 PACKAGES = (
@@ -39,6 +47,28 @@ THREAD_VARIABLES = (
     "OPENBLAS_NUM_THREADS",
     "OPENBLAS_CORETYPE",
 )
+#: the thread counts every executor sets to 1 for its attempts unless the user set them
+THREAD_LIMITS = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+)
+
+
+def limit_threads() -> None:
+    """One thread per attempt for BLAS/OpenMP unless the user set these variables."""
+    for var in THREAD_LIMITS:
+        os.environ.setdefault(var, "1")
+
+
+def _attempt_threads() -> dict[str, str | None]:
+    """The thread variables as the attempts see them (after :func:`limit_threads`), whether or
+    not this process has applied it yet: a store made before an executor started and one
+    checked after must not differ."""
+    return {
+        v: os.environ.get(v, "1" if v in THREAD_LIMITS else None) for v in THREAD_VARIABLES
+    }
 
 
 @dataclass(frozen=True)
@@ -120,7 +150,7 @@ def capture() -> Environment:
         machine=f"{platform.system()} {platform.machine()}",
         cpu=_cpu(),
         torch_isa=_torch_isa(),
-        threads={v: os.environ.get(v) for v in THREAD_VARIABLES},
+        threads=_attempt_threads(),
     )
 
 

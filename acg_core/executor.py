@@ -32,6 +32,7 @@ from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .environment import limit_threads
 from .errors import ConfigError
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event, TaskScreened
 from .files import FileDigest, relative_inside, sha256_of
@@ -52,7 +53,6 @@ __all__ = [
     "run_job",
 ]
 
-THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _PROGRESS_INTERVAL = 0.1
 _WATCH_INTERVAL = 1.0
 #: seconds workers get to stop by themselves when the run ends or is interrupted, before they
@@ -103,12 +103,6 @@ class AttemptJob:
         return tuple(
             FileDigest(self.relative(p), sha256_of(Path(p))) for p in [*paths, *outcome.files]
         )
-
-
-def limit_threads() -> None:
-    """One thread per worker for BLAS/OpenMP unless the user set these variables."""
-    for var in THREAD_VARS:
-        os.environ.setdefault(var, "1")
 
 
 def _watch_parent(parent: int) -> None:
@@ -322,6 +316,7 @@ class SerialExecutor(Executor):
 
     def __init__(self, attempt_timeout: float | None = None) -> None:
         self.attempt_timeout = attempt_timeout
+        limit_threads()
 
     def run(
         self,

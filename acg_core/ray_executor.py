@@ -33,10 +33,10 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from .environment import THREAD_LIMITS
 from .errors import ConfigError
 from .events import AttemptFinished, AttemptProgressed, Event
 from .executor import (
-    THREAD_VARS,
     AttemptJob,
     Executor,
     Skip,
@@ -127,7 +127,7 @@ class _RayContext:
 def _limit_threads(cpus: float) -> None:
     """torch/BLAS threads = the CPUs the attempt was given."""
     n = str(max(1, int(cpus)))
-    for var in THREAD_VARS:
+    for var in THREAD_LIMITS:
         os.environ[var] = n
     torch = sys.modules.get("torch")
     if torch is not None:

@@ -98,3 +98,31 @@ def test_the_cli_prints_the_warning_on_stderr(tmp_path: Path) -> None:
     res = runner.invoke(app, ["baseline", "scratch", str(config), "--out", out, "--resume"])
     assert res.exit_code == 0, res.output
     assert "acg: warning:" in res.stderr and "python 3.99.0" in res.stderr
+
+
+def test_resume_without_thread_variables_set_is_quiet(tmp_path: Path) -> None:
+    """A user who sets no thread variable: the first run's store is written after the process
+    pool has set them to 1, the resume checks before it starts. Both must record the same
+    (a false "another environment (MKL_NUM_THREADS=1 vs None)" warning before the fix)."""
+    import os
+    import subprocess
+    import sys
+
+    limits = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+    root = Path(__file__).resolve().parents[2]
+    cfg = tmp_path / "toy.toml"
+    text = (root / "examples" / "toy.toml").read_text()
+    cfg.write_text(text.replace("seconds_per_eval = 0.004", "seconds_per_eval = 0"))
+    env = {k: v for k, v in os.environ.items() if k not in limits}
+
+    def plan(*extra: str) -> str:
+        cmd = [sys.executable, "-m", "acg_core.cli", "plan", str(cfg), "--out", "r", "--plain"]
+        res = subprocess.run(
+            [*cmd, *extra], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+        )
+        assert res.returncode == 0, res.stderr
+        return res.stdout + res.stderr
+
+    plan("--workers", "2")
+    assert "another environment" not in plan("--workers", "2", "--resume")
+    assert "another environment" not in plan("--workers", "1", "--resume")
