@@ -19,7 +19,7 @@ from ..errors import StoreError
 from ..interfaces import Attempt
 from ..lock import holder
 from ..methods import STUDY_METHODS
-from ..results import Curriculum, MethodResult, MethodSummary, StudyRecord
+from ..results import BaselineResult, Curriculum, MethodResult, MethodSummary, StudyRecord
 from ..store import RunStore
 from ..task import Task, TaskSpace
 
@@ -70,8 +70,14 @@ class RunData:
         return float(self.config["run"]["threshold"])
 
     def baseline(self, method: str) -> dict[Task, Attempt]:
-        """The baseline's attempt on each task (direct: π₀ on the initial task)."""
+        """The baseline's attempt on each task its result file lists (direct: π₀ on the
+        initial task). A store may hold more (an earlier ``scratch_tasks = "all"`` run cut
+        short): those are real attempts but not part of the result."""
         rows = {a.task: a for a in self.attempts.get(method, []) if a.error is None}
+        result = self.results.get(method)
+        if isinstance(result, BaselineResult):
+            listed = {Task.of(r.params) for r in result.tasks}
+            rows = {t: a for t, a in rows.items() if t in listed}
         if method == "direct" and self.results.get("direct") is not None:
             for a in self.attempts.get("initial", []):
                 rows.setdefault(a.task, a)

@@ -104,3 +104,18 @@ def _target_rows(study):
     for seed in (0, 1):
         result = json.loads((study / f"seed-{seed}" / "scratch.json").read_text())
         yield from (r for r in result["tasks"] if r["label"] == "2-2")
+
+
+def test_report_reads_only_the_tasks_in_the_result_file(tmp_path):
+    """A store that holds more scratch attempts than scratch.json lists (every task trained,
+    then the result rewritten for the target only): the report shows the result's tasks."""
+    config = write_config(tmp_path)
+    out = tmp_path / "run"
+    assert len(_rows(_scratch(out, config))) == 9
+    assert list(_rows(_scratch(out, config, "--resume", "--scratch-tasks", "target"))) == ["2-2"]
+    (run,) = load(out).runs
+    assert [t.label for t in run.baseline("scratch")] == ["2-2"]
+    drawn = baseline_heatmap(load(out), "scratch")
+    assert drawn is not None
+    texts = [t.get_text() for t in drawn.figure.axes[0].texts]
+    assert sum(t == "not run" for t in texts) == 8
