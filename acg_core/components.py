@@ -60,36 +60,48 @@ def create_component(
 
 def probe_environments(components: Components) -> list[str]:
     """Build (and close) the environments of the initial and the target task, so that a
-    simulator that cannot simulate the parametriser's physics is reported before any training.
+    simulator that cannot simulate the parametriser's physics, or a learner that cannot act in
+    the environment's action space (:meth:`Learner.check_spaces`), is reported before any
+    training.
 
     :returns: one line per task describing its observation and action spaces.
-    :raises ConfigError: naming ``simulator.name`` and the simulator's error.
+    :raises ConfigError: naming ``simulator.name`` and the simulator's error, or
+        ``learner.name`` and the space the learner refused.
     """
     cfg = components.config
     lines = []
     for task in (components.space.initial, components.space.target):
+        spaces = _spaces(components, task)
+        lines.append(f"{task.label}: observation {spaces[0]}, action {spaces[1]}")
         try:
-            env = components.env_factory(task)()
-            try:
-                lines.append(
-                    f"{task.label}: observation {env.observation_space}, action {env.action_space}"
-                )
-            finally:
-                env.close()
-        except Exception as exc:
-            if isinstance(exc, AcgError):
-                reason = str(exc)
-            else:
-                first = (str(exc).strip().splitlines() or [""])[0]
-                reason = f"{type(exc).__name__}: {first}"
-            raise ConfigError(
-                f"cannot build an environment for task {task.label} from "
-                f"parametriser '{cfg.parametriser.name}': {reason}",
-                file=cfg.path,
-                key="simulator.name",
-                value=cfg.simulator.name,
-            ) from None
+            components.learner.check_spaces(*spaces, task.label)
+        except OptionError as exc:
+            raise exc.located(cfg.path, prefix="learner") from None
     return lines
+
+
+def _spaces(components: Components, task: Task) -> tuple[Any, Any]:
+    """The observation and action space of ``task``'s environment (built and closed)."""
+    cfg = components.config
+    try:
+        env = components.env_factory(task)()
+        try:
+            return env.observation_space, env.action_space
+        finally:
+            env.close()
+    except Exception as exc:
+        if isinstance(exc, AcgError):
+            reason = str(exc)
+        else:
+            first = (str(exc).strip().splitlines() or [""])[0]
+            reason = f"{type(exc).__name__}: {first}"
+        raise ConfigError(
+            f"cannot build an environment for task {task.label} from "
+            f"parametriser '{cfg.parametriser.name}': {reason}",
+            file=cfg.path,
+            key="simulator.name",
+            value=cfg.simulator.name,
+        ) from None
 
 
 def build_components(config: Config, manager: PluginManager | None = None) -> Components:

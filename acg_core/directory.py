@@ -6,6 +6,7 @@ A **run directory** (``acg plan``, ``acg baseline``, one seed of a study)::
     curriculum.json             Algorithm 1's result (acg.curriculum/1)
     scratch.json, direct.json   the baselines' results (acg.baseline/1)
     policies/<method>/          the policy files the learners wrote
+    tensorboard/<attempt>_1/    training logs, when the learner writes them (``tensorboard``)
 
 A **study directory** (``acg study``)::
 
@@ -28,6 +29,7 @@ from .methods import Method
 from .task import Task
 
 __all__ = [
+    "LOGS",
     "POLICIES",
     "STORE_FILE",
     "STUDY_FILE",
@@ -41,6 +43,7 @@ __all__ = [
 STORE_FILE = "run.sqlite"
 STUDY_FILE = "study.json"
 POLICIES = "policies"
+LOGS = "tensorboard"
 _SEED_DIR = re.compile(r"^seed-(\d+)$")
 
 
@@ -88,6 +91,11 @@ class RunDirectory:
         folder = self.policy_folder(method)
         folder.mkdir(parents=True, exist_ok=True)
         return folder.resolve() / f"{iteration:02d}-{task.label}-{key[:8]}"
+
+    def log_dir(self, method: str, iteration: int, task: Task, seed: int) -> Path:
+        """The directory an attempt's learner may write its training logs to (not created):
+        one per attempt, named by method, iteration, task label and attempt seed."""
+        return self.path.resolve() / LOGS / f"{method}-{iteration:02d}-{task.label}-s{seed}"
 
     def relative(self, policy: str | None) -> str | None:
         """A policy path as the result files write it: relative to this directory (stored

@@ -175,6 +175,7 @@ class Engine:
             policy_path=str(self.directory.policy_path(method, iteration, task, key)),
             prior_policy=self.directory.prior_policy(prior.policy, prior.files) if prior else None,
             prior_task=prior_task,
+            log_dir=str(self.directory.log_dir(method, iteration, task, seed)),
         )
         return AttemptJob(
             method,

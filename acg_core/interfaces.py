@@ -193,6 +193,8 @@ class AttemptSpec:
     :param prior_policy: the policy file to start from (the prior π), or ``None`` to learn from
         scratch.
     :param prior_task: the task the prior policy was trained on, or ``None``.
+    :param log_dir: a directory of this attempt's own, inside the run directory and not yet
+        created, where the learner may write training logs (TensorBoard); ``None``: no logs.
     """
 
     task: Task
@@ -202,6 +204,7 @@ class AttemptSpec:
     policy_path: str
     prior_policy: str | None = None
     prior_task: Task | None = None
+    log_dir: str | None = None
 
 
 @dataclass(frozen=True)
@@ -339,6 +342,15 @@ class Learner(ABC):
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
         """Run one attempt and return its outcome."""
+
+    def check_spaces(self, observation_space: Any, action_space: Any, task: str) -> None:
+        """Optional: refuse a task whose environment the learner cannot train on (an action
+        space its algorithm cannot act in), before any training. Called by ``acg config check``
+        and before ``acg plan/baseline/study/train`` run, with the spaces of the initial and the
+        target task (``task`` is its label).
+
+        :raises OptionError: with ``key = "name"`` (the config adds ``learner.``), naming the
+            space and what is accepted. The default accepts every space."""
 
     @property
     def evaluates(self) -> bool:

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .components import Components, build_components
+from .components import Components, build_components, probe_environments
 from .config import Config, parse_config
 from .directory import RunDirectory, study_fingerprint, write_json
 from .environment import capture
@@ -199,6 +199,7 @@ def prepare(
     found = [load_curriculum(p) for p in curricula]
     config = config or stored_config(curricula[0])
     components = build_components(config, manager)
+    probe_environments(components)
     sources: list[TrainSource] = []
     paths: list[tuple[Task, ...]] = []
     for path, method, c in zip(curricula, _method_names(len(found)), found, strict=True):
@@ -278,6 +279,7 @@ class _Seed:
             ),
             prior_policy=self._policy(prior),
             prior_task=prior_task,
+            log_dir=str(self.directory.log_dir(step.method, step.iteration, step.task, seed)),
         )
         env = self.components.env_factory(step.task)
         return AttemptJob(

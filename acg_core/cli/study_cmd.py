@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from ..components import build_components, probe_environments
 from ..config import load_config
 from ..executor import executor_for
 from ..formatting import format_seconds, format_steps
@@ -84,6 +85,7 @@ def study(
     cfg = load_config(config).with_overrides(
         workers=workers, executor=executor, ray_address=ray_address, scratch_tasks=scratch_tasks
     )
+    probe_environments(build_components(cfg))  # a learner that cannot act here: exit 2 now
     out_dir = out or default_study_out(config)
     chosen = parse_methods(methods) if methods is not None else None
     runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config, methods=chosen)

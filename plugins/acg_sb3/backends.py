@@ -13,6 +13,8 @@ import os
 import zipfile
 from typing import Any
 
+from .algorithms import algorithm as algorithm_record
+
 __all__ = [
     "algorithm_class",
     "check_spaces",
@@ -25,7 +27,6 @@ __all__ = [
     "space_record",
 ]
 
-_CLASS_NAMES = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
 
 
 def jax_available() -> bool:
@@ -67,8 +68,13 @@ def limit_threads(threads: int, backend: str) -> None:
 
 
 def algorithm_class(algorithm: str, backend: str) -> type:
-    """The SB3 (``torch``) or SBX (``jax``) class of ``algorithm``."""
-    name = _CLASS_NAMES[algorithm]
+    """The SB3 (``torch``) or SBX (``jax``) class of ``algorithm`` (a name of the table in
+    :mod:`acg_sb3.algorithms`: ``ddpg``, ``td3``, ``sac``, ``ppo``, ``a2c``, ``dqn``).
+
+    :raises ValueError: for ``jax`` and an algorithm SBX does not offer (A2C).
+    """
+    record = algorithm_record(algorithm)
+    name = record.class_name
     if backend == "torch":
         import stable_baselines3
 
@@ -79,6 +85,8 @@ def algorithm_class(algorithm: str, backend: str) -> type:
         raise ImportError(
             "backend = 'jax' needs SBX: pip install 'acg[jax]' (sbx-rl and jax)"
         ) from exc
+    if record.sbx_states is None:
+        raise ValueError(f"SBX offers no {name}: use backend = 'torch' for {algorithm}")
     return getattr(sbx, name)
 
 
@@ -179,9 +187,11 @@ def read_tensors(path: str) -> dict[str, Any]:
     return out
 
 
-def load_prior_networks(model: Any, path: str, backend: str) -> None:
-    """Copy every network of the prior at ``path`` into ``model``: actor, critic and their
-    target networks, their optimiser states and, for SAC, the entropy coefficient.
+def load_prior_networks(model: Any, path: str, backend: str, algorithm: str) -> None:
+    """Copy every network of the prior at ``path`` into ``model`` (the ``networks`` of
+    ``algorithm``'s record): actor, critic and their target networks, their optimiser states
+    and, for SAC, the entropy coefficient; PPO/A2C's policy and value networks and optimiser;
+    DQN's Q-network and its target.
 
     The model keeps its own (configured) hyperparameters; only learned state is copied.
     :raises ValueError: when the networks' shapes differ (a different ``net_arch``).
@@ -189,7 +199,8 @@ def load_prior_networks(model: Any, path: str, backend: str) -> None:
     if backend == "torch":
         _load_torch(model, path)
     else:
-        _load_jax(model, path)
+        states = algorithm_record(algorithm).sbx_states
+        _load_jax(model, path, states or ())
 
 
 def _load_torch(model: Any, path: str) -> None:
@@ -212,7 +223,7 @@ def _load_torch(model: Any, path: str) -> None:
             model.log_ent_coef.copy_(log_ent)
 
 
-def _load_jax(model: Any, path: str) -> None:
+def _load_jax(model: Any, path: str, states: tuple[str, ...]) -> None:
     """SBX keeps its networks' train states pickled in the zip's ``data`` record, so they are
     read only through SB3's restricted unpickler (``deserialization_mode="safe"``, SB3 >= 2.10,
     an allowlist of SBX, JAX and optax types); with an older SB3 a prior is refused rather than
@@ -233,7 +244,7 @@ def _load_jax(model: Any, path: str) -> None:
             f"the prior policy {path!r} cannot be loaded by {type(model).__name__} of SBX "
             f"(a prior must come from the same algorithm and backend): {exc}"
         ) from None
-    for name in ("actor_state", "qf_state"):
+    for name in states:
         new, old = getattr(model.policy, name), getattr(prior.policy, name)
 
         def shapes(s: Any) -> Any:

@@ -1,5 +1,6 @@
-"""The learners: DDPG (the default), TD3 and SAC over Stable-Baselines3, or SBX with
-``backend = "jax"``.
+"""The learners: DDPG (the default), TD3, SAC, PPO, A2C and DQN over Stable-Baselines3, or SBX
+with ``backend = "jax"`` (all but A2C). What differs between them is read from one table,
+:mod:`acg_sb3.algorithms`.
 
 A learner instance holds only its validated options, so it pickles to a worker process
 cheaply; torch, JAX and SB3 are imported inside :meth:`SB3Learner.learn`.
@@ -11,6 +12,7 @@ One attempt, from scratch or by transfer::
         check the prior's spaces against the task's   (ValueError naming both)
         copy all of its networks into the model       (actor, critic, targets, optimisers)
         learning_starts = 0                           (no random warm-up actions, ever)
+        DQN: epsilon = exploration_final_eps          (no epsilon = 1 schedule either)
         optionally load its replay buffer             (carry_replay_buffer = true)
         optionally: critic-only first gradient steps  (transfer_critic_burn_in, torch)
                     scaled learning rates             (transfer_lr_factor, torch)
@@ -37,11 +39,21 @@ from acg_core.interfaces import (
     Learner,
 )
 
+from .algorithms import check_action_space
 from .options import validate_options
 from .replay import REPLAY_SUFFIX
 
-__all__ = ["REPLAY_SUFFIX", "DDPGLearner", "SACLearner", "SB3Learner", "TD3Learner", "eval_seed"]
-
+__all__ = [
+    "REPLAY_SUFFIX",
+    "A2CLearner",
+    "DDPGLearner",
+    "DQNLearner",
+    "PPOLearner",
+    "SACLearner",
+    "SB3Learner",
+    "TD3Learner",
+    "eval_seed",
+]
 
 
 def eval_seed(seed: int) -> int:
@@ -52,14 +64,14 @@ def eval_seed(seed: int) -> int:
 
 
 class SB3Learner(Learner):
-    """An off-policy SB3/SBX algorithm as an ``acg`` learner.
+    """An SB3/SBX algorithm as an ``acg`` learner.
 
     :param options: the ``[learner]`` table without ``name``; see ``docs/learners.md`` for
         every key and its default. Unknown or invalid keys raise
         :class:`~acg_core.errors.OptionError` here, in the main process.
     """
 
-    #: ``ddpg``, ``td3`` or ``sac``; set by the subclasses.
+    #: a name of :data:`acg_sb3.algorithms.ALGORITHMS`; set by the subclasses.
     algorithm: str = ""
 
     def __init__(self, **options: Any) -> None:
@@ -82,6 +94,11 @@ class SB3Learner(Learner):
     @property
     def backend(self) -> str:
         return str(self.options["backend"])
+
+    def check_spaces(self, observation_space: Any, action_space: Any, task: str) -> None:
+        """Refuse, before any training, a task whose action space the algorithm cannot act in
+        (DQN: Discrete only; DDPG, TD3, SAC: Box only; PPO, A2C: any of the four)."""
+        check_action_space(self.algorithm, action_space, task)
 
     # -- zero-shot screening -------------------------------------------------------------
     def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
@@ -140,30 +157,40 @@ class SB3Learner(Learner):
         """The algorithm object for ``spec``: configured, seeded and, on transfer, holding the
         prior's networks. Public so that benchmarks can time plain SB3 ``learn()`` on the
         exact same model."""
+        from .algorithms import algorithm
         from .backends import algorithm_class, check_spaces, make_action_noise
         from .options import constructor_kwargs
 
+        record = algorithm(self.algorithm)
         cls = algorithm_class(self.algorithm, self.backend)
         kwargs = constructor_kwargs(self.algorithm, self.options)
+        log = self._log_dir(spec)
+        if log is not None:
+            kwargs["tensorboard_log"] = os.path.dirname(log)
         transfer = spec.prior_policy is not None
         if transfer:
             check_spaces(
                 str(spec.prior_policy), train_env.observation_space, train_env.action_space
             )
-            # SB3 acts uniformly at random while num_timesteps < learning_starts; on transfer
-            # that would throw the prior's behaviour away, so warm-up is for scratch only.
-            kwargs["learning_starts"] = 0
+            if record.off_policy:
+                # SB3 acts uniformly at random while num_timesteps < learning_starts; on
+                # transfer that would throw the prior's behaviour away: warm-up is for scratch.
+                kwargs["learning_starts"] = 0
+            if record.epsilon_greedy:
+                # DQN's schedule starts at epsilon = 1 (random actions) for the same reason.
+                kwargs["exploration_initial_eps"] = _final_epsilon(cls, kwargs)
         burn_in = int(self.options["transfer_critic_burn_in"]) if transfer else 0
         if burn_in:
             from .transfer import with_critic_burn_in
 
             cls = with_critic_burn_in(cls)
-        noise = make_action_noise(
-            float(self.options["noise_std"]),
-            str(self.options["noise_type"]),
-            int(train_env.action_space.shape[0]),
-        )
-        model = cls(env=train_env, seed=spec.seed, action_noise=noise, **kwargs)
+        if record.action_noise:
+            kwargs["action_noise"] = make_action_noise(
+                float(self.options["noise_std"]),
+                str(self.options["noise_type"]),
+                int(train_env.action_space.shape[0]),
+            )
+        model = cls(env=train_env, seed=spec.seed, **kwargs)
         if transfer:
             self._load_prior(model, str(spec.prior_policy), burn_in)
         return model
@@ -175,7 +202,7 @@ class SB3Learner(Learner):
         from .replay import load_replay
         from .transfer import scale_learning_rate
 
-        load_prior_networks(model, prior, self.backend)
+        load_prior_networks(model, prior, self.backend, self.algorithm)
         replay = prior + REPLAY_SUFFIX
         if self.options["carry_replay_buffer"] and os.path.exists(replay):
             load_replay(model, replay)
@@ -234,7 +261,13 @@ class SB3Learner(Learner):
             report_every=int(self.options["report_every"]),
             hold_updates=int(self.options["transfer_learning_starts"]) if transfer else 0,
         )
-        model.learn(total_timesteps=spec.budget, callback=callback, reset_num_timesteps=True)
+        log = self._log_dir(spec)
+        model.learn(
+            total_timesteps=spec.budget,
+            callback=callback,
+            reset_num_timesteps=True,
+            **({"tb_log_name": os.path.basename(log)} if log is not None else {}),
+        )
         timesteps = callback.solved_at if callback.solved else min(callback.timesteps, spec.budget)
         context.report(timesteps)
         policy, files = self._save(model, spec.policy_path)
@@ -256,6 +289,12 @@ class SB3Learner(Learner):
                 ),
             },
         )
+
+    def _log_dir(self, spec: AttemptSpec) -> str | None:
+        """The attempt's TensorBoard run (``tensorboard = true`` and a ``spec.log_dir``)."""
+        if not self.options["tensorboard"] or not spec.log_dir:
+            return None
+        return os.path.normpath(spec.log_dir)
 
     def _save(self, model: Any, policy_path: str) -> tuple[str, tuple[str, ...]]:
         """Save the policy (and, with ``carry_replay_buffer``, its replay buffer); the policy's
@@ -289,3 +328,34 @@ class SACLearner(SB3Learner):
     default, the policy explores by itself. Transfer also carries the entropy coefficient."""
 
     algorithm = "sac"
+
+
+class PPOLearner(SB3Learner):
+    """PPO (Schulman et al.): on-policy, clipped policy updates over ``n_steps`` rollouts; Box,
+    Discrete, MultiDiscrete and MultiBinary actions. No replay buffer."""
+
+    algorithm = "ppo"
+
+
+class A2CLearner(SB3Learner):
+    """A2C (Mnih et al.): synchronous advantage actor-critic, on-policy, one update per
+    ``n_steps`` rollout; the same action spaces as PPO. Torch only (SBX has no A2C)."""
+
+    algorithm = "a2c"
+
+
+class DQNLearner(SB3Learner):
+    """DQN (Mnih et al.): a Q-network with a target network and a replay buffer, epsilon-greedy
+    exploration; Discrete actions only."""
+
+    algorithm = "dqn"
+
+
+def _final_epsilon(cls: type, kwargs: dict[str, Any]) -> float:
+    """The configured ``exploration_final_eps``, else the class's default."""
+    import inspect
+
+    if "exploration_final_eps" in kwargs:
+        return float(kwargs["exploration_final_eps"])
+    default = inspect.signature(cls.__init__).parameters["exploration_final_eps"].default
+    return float(default)

@@ -20,6 +20,8 @@ from typing import Any
 from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number, is_integer
 
+from .algorithms import ALGORITHMS, Algorithm
+
 __all__ = [
     "ACG_OPTIONS",
     "ALGORITHM_DEFAULTS",
@@ -43,6 +45,7 @@ ACG_OPTIONS: dict[str, Any] = {
     "evaluate_prior": True,  # on transfer: evaluate the prior before training (solved at 0?)
     "threads": 1,  # torch intra-op, BLAS and XLA threads of the worker
     "report_every": 100,  # training timesteps between progress reports / cancel checks
+    "tensorboard": False,  # SB3's TensorBoard log per attempt, under the run directory
 }
 
 #: Constructor defaults that differ from SB3's, per algorithm (measured on the pendulum family:
@@ -54,10 +57,17 @@ _COMMON: dict[str, Any] = {
     "batch_size": 256,
     "policy_kwargs": {"net_arch": [64, 64]},
 }
+#: PPO, A2C and DQN keep SB3's defaults but for the network (SB3's own [64, 64] for PPO/A2C,
+#: written out so that every learner names it) and DQN's buffer (SB3: 1e6); settings measured
+#: on CartPole are in examples/cartpole.toml.
+_SMALL = {"noise_std": 0.0, "policy_kwargs": {"net_arch": [64, 64]}}
 ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
     "ddpg": dict(_COMMON),
     "td3": dict(_COMMON),
     "sac": {**_COMMON, "noise_std": 0.0},
+    "ppo": dict(_SMALL),
+    "a2c": dict(_SMALL),
+    "dqn": {**_SMALL, "buffer_size": 100_000},
 }
 
 #: Constructor arguments ``acg`` sets itself; a config may not set them.
@@ -65,6 +75,7 @@ MANAGED: dict[str, str] = {
     "env": "the task's environment comes from the simulator",
     "seed": "every attempt is seeded from its spec (run seed, iteration, task)",
     "action_noise": "use noise_std and noise_type",
+    "tensorboard_log": "use tensorboard = true (one log per attempt under the run directory)",
     "_init_setup_model": "internal to SB3",
 }
 
@@ -90,6 +101,37 @@ _BASE = (
     "device",
     "_init_setup_model",
 )
+_ROLLOUT = (
+    "policy",
+    "env",
+    "learning_rate",
+    "n_steps",
+    "gamma",
+    "gae_lambda",
+    "ent_coef",
+    "vf_coef",
+    "max_grad_norm",
+    "use_sde",
+    "sde_sample_freq",
+    "rollout_buffer_class",
+    "rollout_buffer_kwargs",
+    "normalize_advantage",
+    "tensorboard_log",
+    "policy_kwargs",
+    "verbose",
+    "seed",
+    "device",
+    "_init_setup_model",
+)
+_PPO = ("batch_size", "n_epochs", "clip_range", "clip_range_vf", "target_kl")
+_DQN = (
+    *(k for k in _BASE if k != "action_noise"),
+    "optimize_memory_usage",
+    "target_update_interval",
+    "exploration_fraction",
+    "exploration_initial_eps",
+    "exploration_final_eps",
+)
 _TORCH: dict[str, tuple[str, ...]] = {
     "ddpg": (*_BASE, "optimize_memory_usage"),
     "td3": (
@@ -111,6 +153,9 @@ _TORCH: dict[str, tuple[str, ...]] = {
         "use_sde_at_warmup",
         "stats_window_size",
     ),
+    "ppo": (*_ROLLOUT, *_PPO, "stats_window_size"),
+    "a2c": (*_ROLLOUT, "rms_prop_eps", "use_rms_prop", "stats_window_size"),
+    "dqn": (*_DQN, "max_grad_norm", "stats_window_size"),
 }
 _JAX: dict[str, tuple[str, ...]] = {
     "ddpg": (*_BASE, "qf_learning_rate"),
@@ -135,6 +180,8 @@ _JAX: dict[str, tuple[str, ...]] = {
         "stats_window_size",
         "param_resets",
     ),
+    "ppo": (*_ROLLOUT, *_PPO),
+    "dqn": _DQN,
 }
 _BACKENDS = ("torch", "jax")
 _NOISES = ("normal", "ornstein-uhlenbeck")
@@ -159,6 +206,7 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
 
     :raises OptionError: naming the key, the value and what is accepted.
     """
+    record = ALGORITHMS[algorithm]
     merged: dict[str, Any] = {**ACG_OPTIONS, **ALGORITHM_DEFAULTS[algorithm]}
     backend = options.get("backend", merged["backend"])
     if backend not in _BACKENDS:
@@ -167,6 +215,13 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
             key="backend",
             value=backend,
             accepted=" or ".join(repr(b) for b in _BACKENDS),
+        )
+    if backend == "jax" and record.sbx_states is None:
+        raise OptionError(
+            f"SBX offers no {record.class_name}",
+            key="backend",
+            value=backend,
+            accepted=f"'torch' for {algorithm}",
         )
     for key, value in options.items():
         if key in MANAGED:
@@ -180,6 +235,31 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
     check_options(dict(options), accepted, plugin=algorithm)
     merged.update(options)
 
+    _check_integers(merged)
+    _check_flags_and_noise(merged)
+    _check_applicable(record, merged)
+    _check_transfer_options(merged, backend)
+    _check_train_freq(merged.get("train_freq"))
+    _check_policy_kwargs(merged.get("policy_kwargs"))
+    checks = {**_PASS_THROUGH, **(_ON_POLICY_CHECKS if record.on_policy else {})}
+    for key in options:
+        if key in checks:
+            check, accepted_text = checks[key]
+            if not check(options[key]):
+                raise OptionError(
+                    "invalid value", key=key, value=options[key], accepted=accepted_text
+                )
+    if backend == "jax" and merged.get("device", "cpu") not in ("cpu", "auto"):
+        raise OptionError(
+            "the jax backend chooses its device itself",
+            key="device",
+            value=merged["device"],
+            accepted="leave it out",
+        )
+    return merged
+
+
+def _check_integers(merged: Mapping[str, Any]) -> None:
     for key, low in (
         ("eval_every", 1),
         ("eval_episodes", 1),
@@ -191,7 +271,11 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
         ("buffer_size", 1),
         ("batch_size", 1),
     ):
-        _integer(key, merged[key], low)
+        if key in merged:  # learning_starts, buffer_size: off-policy; batch_size: not A2C
+            _integer(key, merged[key], low)
+
+
+def _check_flags_and_noise(merged: Mapping[str, Any]) -> None:
     std = merged["noise_std"]
     if (
         not isinstance(std, (int, float))
@@ -212,29 +296,59 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
             value=merged["noise_type"],
             accepted=", ".join(_NOISES),
         )
-    for flag in ("carry_replay_buffer", "evaluate_prior"):
+    for flag in ("carry_replay_buffer", "evaluate_prior", "tensorboard"):
         if not isinstance(merged[flag], bool):
             raise OptionError(
                 "must be true or false", key=flag, value=merged[flag], accepted="true, false"
             )
-    _check_transfer_options(merged, backend)
-    _check_train_freq(merged.get("train_freq"))
-    _check_policy_kwargs(merged.get("policy_kwargs"))
-    for key in options:
-        if key in _PASS_THROUGH:
-            check, accepted_text = _PASS_THROUGH[key]
-            if not check(options[key]):
-                raise OptionError(
-                    "invalid value", key=key, value=options[key], accepted=accepted_text
-                )
-    if backend == "jax" and merged.get("device", "cpu") not in ("cpu", "auto"):
+    if merged["tensorboard"] and not _tensorboard_installed():
         raise OptionError(
-            "the jax backend chooses its device itself",
-            key="device",
-            value=merged["device"],
-            accepted="leave it out",
+            "needs the tensorboard package, which is not installed",
+            key="tensorboard",
+            value=True,
+            accepted="false, or install it: pip install 'acg[tensorboard]'",
         )
-    return merged
+
+
+def _tensorboard_installed() -> bool:
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec("tensorboard") is not None
+    except (ImportError, ValueError):  # set to None in sys.modules, a broken install
+        return False
+
+
+#: ``acg`` options that only some algorithms have a use for: the key, the algorithm record's
+#: attribute that must be true for any value but the neutral one, that value, and why.
+_APPLICABLE: tuple[tuple[str, str, Any, str], ...] = (
+    ("noise_std", "action_noise", 0, "{name} takes no action noise ({how})"),
+    ("carry_replay_buffer", "off_policy", False, "{name} is on-policy: it has no replay buffer"),
+    (
+        "transfer_learning_starts",
+        "off_policy",
+        0,
+        "{name} is on-policy: it has no replay buffer to fill before updating",
+    ),
+    (
+        "transfer_critic_burn_in",
+        "critic_burn_in",
+        0,
+        "{name} has no actor and critic to tell apart",
+    ),
+)
+
+
+def _check_applicable(record: Algorithm, merged: Mapping[str, Any]) -> None:
+    how = "it explores epsilon-greedily" if record.epsilon_greedy else "its policy samples"
+    for key, needs, neutral, why in _APPLICABLE:
+        if not getattr(record, needs) and merged[key] != neutral:
+            raise OptionError(
+                why.format(name=record.name, how=how),
+                key=key,
+                value=merged[key],
+                accepted=f"{str(neutral).lower()} with {record.name}",
+            )
 
 
 #: Constructor arguments passed through to SB3/SBX, checked here so that a bad value is refused
@@ -277,6 +391,28 @@ _PASS_THROUGH: dict[str, tuple[Any, str]] = {
     "use_sde": (lambda v: isinstance(v, bool), "true or false"),
     "sde_sample_freq": (lambda v: is_integer(v) and v >= -1, "an integer >= -1"),
     "use_sde_at_warmup": (lambda v: isinstance(v, bool), "true or false"),
+    # PPO, A2C
+    "rollout_buffer_class": (lambda v: False, "leave it out (a class cannot be given in TOML)"),
+    "rollout_buffer_kwargs": (lambda v: isinstance(v, Mapping), "a table"),
+    "n_epochs": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
+    "gae_lambda": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    "clip_range": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "clip_range_vf": (lambda v: is_finite_number(v) and v > 0, "a number > 0 (omit: no clip)"),
+    "normalize_advantage": (lambda v: isinstance(v, bool), "true or false"),
+    "vf_coef": (lambda v: is_finite_number(v) and v >= 0, "a number >= 0"),
+    "max_grad_norm": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "target_kl": (lambda v: is_finite_number(v) and v > 0, "a number > 0 (omit: no limit)"),
+    "rms_prop_eps": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "use_rms_prop": (lambda v: isinstance(v, bool), "true or false"),
+    # DQN
+    "exploration_fraction": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "exploration_initial_eps": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    "exploration_final_eps": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+}
+
+#: Where PPO/A2C read a key differently from the off-policy algorithms.
+_ON_POLICY_CHECKS: dict[str, tuple[Any, str]] = {
+    "ent_coef": (lambda v: is_finite_number(v) and v >= 0, "a number >= 0"),
 }
 
 _POLICY_KWARGS = (
@@ -287,6 +423,8 @@ _POLICY_KWARGS = (
     "normalize_images",
     "optimizer_kwargs",
     "log_std_init",
+    "ortho_init",
+    "full_std",
     "use_expln",
     "clip_mean",
     "layer_norm",
@@ -372,8 +510,10 @@ def _check_policy_kwargs(value: Any) -> None:
     if arch is not None:
         layers = arch if isinstance(arch, list) else None
         if isinstance(arch, Mapping):
-            parts = [arch.get("pi", []), arch.get("qf", [])]
-            layers = [*parts[0], *parts[1]] if all(isinstance(p, list) for p in parts) else None
+            parts = [arch.get(k, []) for k in ("pi", "qf", "vf")]
+            known = set(arch) <= {"pi", "qf", "vf"}
+            lists = known and all(isinstance(p, list) for p in parts)
+            layers = [n for p in parts for n in p] if lists else None
         if layers is None or not all(
             isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in layers
         ):
@@ -381,7 +521,8 @@ def _check_policy_kwargs(value: Any) -> None:
                 "invalid network architecture",
                 key="policy_kwargs.net_arch",
                 value=arch,
-                accepted="a list of layer sizes, or { pi = [...], qf = [...] }",
+                accepted="a list of layer sizes, or { pi = [...], qf = [...] } "
+                "({ pi = [...], vf = [...] } for ppo, a2c)",
             )
     act = value.get("activation_fn")
     if act is not None and act not in ACTIVATIONS:

@@ -1,0 +1,151 @@
+"""The algorithm table: one record per learner name, the one place that says which SB3/SBX
+class a name is, which action spaces it takes, whether it keeps a replay buffer, and what its
+transfer copies.
+
+Everything else reads it: the options (which keys apply), the learner (how a model is built and
+a prior loaded), the backends (the class, SBX's train states) and the config-time action-space
+check (:func:`check_action_space`). Importing this module imports neither torch, JAX nor SB3.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from acg_core.errors import OptionError
+
+__all__ = ["ALGORITHMS", "Algorithm", "algorithm", "check_action_space", "names_accepting"]
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One learner's algorithm.
+
+    :param name: the ``[learner] name`` (``ppo``).
+    :param class_name: the class in ``stable_baselines3`` and ``sbx`` (``PPO``).
+    :param action_spaces: the ``gymnasium.spaces`` classes its policies act in.
+    :param off_policy: keeps a replay buffer (``learning_starts``, ``carry_replay_buffer``,
+        ``transfer_learning_starts``); on-policy algorithms collect rollouts instead.
+    :param action_noise: takes SB3's ``action_noise`` (``noise_std``, ``noise_type``).
+    :param critic_burn_in: has an actor and a critic that ``transfer_critic_burn_in`` can tell
+        apart (DDPG, TD3, SAC).
+    :param epsilon_greedy: explores with an epsilon schedule (DQN).
+    :param sbx_states: the SBX policy's train states a transfer copies; ``None`` when SBX does
+        not offer the algorithm (``backend = "jax"`` is refused).
+    :param networks: what a transfer copies, in words (``docs/learners.md``).
+    """
+
+    name: str
+    class_name: str
+    action_spaces: tuple[str, ...]
+    off_policy: bool
+    action_noise: bool
+    critic_burn_in: bool
+    epsilon_greedy: bool
+    sbx_states: tuple[str, ...] | None
+    networks: str
+
+    @property
+    def on_policy(self) -> bool:
+        return not self.off_policy
+
+    def accepts(self, action_space: Any) -> bool:
+        """Whether the algorithm's policies act in ``action_space`` (a ``gymnasium`` space)."""
+        import gymnasium.spaces
+
+        kinds = tuple(getattr(gymnasium.spaces, n) for n in self.action_spaces)
+        return isinstance(action_space, kinds)
+
+
+_BOX = ("Box",)
+_ANY = ("Box", "Discrete", "MultiDiscrete", "MultiBinary")
+
+
+def _off_policy_actor_critic(name: str, networks: str) -> Algorithm:
+    return Algorithm(
+        name=name,
+        class_name=name.upper(),
+        action_spaces=_BOX,
+        off_policy=True,
+        action_noise=True,
+        critic_burn_in=True,
+        epsilon_greedy=False,
+        sbx_states=("actor_state", "qf_state"),
+        networks=networks,
+    )
+
+
+def _on_policy(name: str, sbx_states: tuple[str, ...] | None, networks: str) -> Algorithm:
+    return Algorithm(
+        name=name,
+        class_name=name.upper(),
+        action_spaces=_ANY,
+        off_policy=False,
+        action_noise=False,
+        critic_burn_in=False,
+        epsilon_greedy=False,
+        sbx_states=sbx_states,
+        networks=networks,
+    )
+
+
+ALGORITHMS: dict[str, Algorithm] = {
+    a.name: a
+    for a in (
+        _off_policy_actor_critic("ddpg", "actor, critic, both target networks, both optimisers"),
+        _off_policy_actor_critic(
+            "td3", "actor, twin critics, the three target networks, both optimisers"
+        ),
+        _off_policy_actor_critic(
+            "sac", "actor, twin critics, critic targets, optimisers, entropy coefficient"
+        ),
+        _on_policy(
+            "ppo",
+            ("actor_state", "vf_state"),
+            "policy and value networks, log std (Box actions), optimiser",
+        ),
+        # SBX has no A2C
+        _on_policy("a2c", None, "policy and value networks, log std (Box actions), optimiser"),
+        Algorithm(
+            name="dqn",
+            class_name="DQN",
+            action_spaces=("Discrete",),
+            off_policy=True,
+            action_noise=False,
+            critic_burn_in=False,
+            epsilon_greedy=True,
+            sbx_states=("qf_state",),
+            networks="Q-network, its target network, optimiser",
+        ),
+    )
+}
+
+
+def algorithm(name: str) -> Algorithm:
+    """The record of ``name`` (``ddpg`` ... ``dqn``)."""
+    return ALGORITHMS[name]
+
+
+def names_accepting(action_space: Any) -> list[str]:
+    """The learner names whose algorithm acts in ``action_space``."""
+    return [a.name for a in ALGORITHMS.values() if a.accepts(action_space)]
+
+
+def check_action_space(name: str, action_space: Any, where: str) -> None:
+    """Refuse an action space the algorithm cannot act in.
+
+    :param where: the task whose environment has ``action_space`` (its label).
+    :raises OptionError: with key ``name``, naming the space, what the algorithm accepts and
+        the learners that would accept the space.
+    """
+    record = algorithm(name)
+    if record.accepts(action_space):
+        return
+    others = names_accepting(action_space)
+    raise OptionError(
+        f"acts only in {' / '.join(record.action_spaces)} action spaces, but task {where}'s "
+        f"action space is {action_space}",
+        key="name",
+        value=name,
+        accepted=f"a learner for it: {', '.join(others)}" if others else "no SB3 learner does",
+    )
