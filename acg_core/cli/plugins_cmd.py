@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..config import MAX_INTEGER, load_config
-from ..errors import PluginError
+from ..errors import OptionError, PluginError
 from ..plugin.manager import KINDS, get_plugin_manager
 from ..validate import integer
 from .common import user_errors
@@ -104,6 +104,13 @@ def _learner_checks(comp: Any, name: str, config: str | None, budget: int) -> li
     from ..testing import learner_checks
 
     factory = testing.point_mass_factory()
+    env = factory()
+    try:
+        comp.check_spaces(env.observation_space, env.action_space, "point mass")
+    except OptionError:  # a learner for discrete actions (dqn)
+        factory = testing.point_mass_factory(discrete=True)
+    finally:
+        env.close()
     workdir = Path(tempfile.mkdtemp(prefix="acg-check-"))
     return [
         (c.__name__, partial(c, comp, factory, workdir, budget, 0.0))

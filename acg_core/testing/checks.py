@@ -272,8 +272,14 @@ class PointMassSimulator(Simulator):
     ) -> PointMassEnv:
         from .envs import PointMassEnv
 
-        return PointMassEnv(mass=float(physics.get("mass", 1.0)), render_mode=render_mode)
+        return PointMassEnv(
+            mass=float(physics.get("mass", 1.0)),
+            render_mode=render_mode,
+            discrete=bool(physics.get("discrete", False)),
+        )
 
 
-def point_mass_factory(mass: float = 1.0) -> EnvFactory:
-    return EnvFactory(PointMassSimulator(), Task.of({"mass": mass}), {"mass": mass})
+def point_mass_factory(mass: float = 1.0, *, discrete: bool = False) -> EnvFactory:
+    """The point mass's environment recipe; ``discrete=True``: ``Discrete(3)`` actions."""
+    physics: dict[str, Any] = {"mass": mass, "discrete": True} if discrete else {"mass": mass}
+    return EnvFactory(PointMassSimulator(), Task.of({"mass": mass}), physics)

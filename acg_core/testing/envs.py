@@ -2,7 +2,8 @@
 
 :class:`PointMassEnv` is a 1-D point mass pushed by a bounded force towards the origin. It is a
 real continuous-control problem (a linear policy solves it), cheap enough to train an SB3 agent
-on for a few hundred steps in a contract test.
+on for a few hundred steps in a contract test. With ``discrete=True`` the force is one of
+-1, 0, +1 (``Discrete(3)``), for learners that act in discrete action spaces (DQN).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ class PointMassEnv(gym.Env):
     :param dt: integration step in seconds.
     :param max_steps: episode length (truncation).
     :param render_mode: ``"rgb_array"`` gives a 32x64 image of the mass's position.
+    :param discrete: actions ``0, 1, 2`` push with force -1, 0, +1 instead of a ``Box`` force.
     """
 
     # gymnasium.Env declares metadata an instance attribute, so mypy refuses a ClassVar here
@@ -33,11 +35,17 @@ class PointMassEnv(gym.Env):
         dt: float = 0.05,
         max_steps: int = 100,
         render_mode: str | None = None,
+        discrete: bool = False,
     ) -> None:
         self.mass, self.dt, self.max_steps = float(mass), float(dt), int(max_steps)
         self.render_mode = render_mode
+        self.discrete = bool(discrete)
         self.observation_space = gym.spaces.Box(-5.0, 5.0, shape=(2,), dtype=np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.action_space: gym.spaces.Space[Any] = (
+            gym.spaces.Discrete(3)
+            if self.discrete
+            else gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        )
         self._state = np.zeros(2)
         self._steps = 0
 
@@ -49,6 +57,8 @@ class PointMassEnv(gym.Env):
 
     def step(self, action):
         force = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
+        if self.discrete:
+            force = float(int(np.asarray(action).reshape(-1)[0]) - 1)
         x, v = self._state
         v = v + self.dt * force / self.mass
         x = x + self.dt * v

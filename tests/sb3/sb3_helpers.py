@@ -31,13 +31,14 @@ ACTIONS: list[tuple[int, np.ndarray, np.ndarray]] = []
 
 
 class PointMassSimulator(Simulator):
-    """The core's point mass, with the task's ``mass`` and ``max_steps``."""
+    """The core's point mass, with the task's ``mass``, ``max_steps`` and ``discrete``."""
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
         return PointMassEnv(
             mass=float(physics.get("mass", 1.0)),
             max_steps=int(physics.get("max_steps", 50)),
             render_mode=render_mode,
+            discrete=bool(physics.get("discrete", False)),
         )
 
 
@@ -77,9 +78,12 @@ class GymSimulator(Simulator):
         return gym.make(str(physics["id"]), render_mode=render_mode, **kwargs)
 
 
-def point_factory(mass: float = 1.0, max_steps: int = 50, *, record: bool = False) -> EnvFactory:
+def point_factory(
+    mass: float = 1.0, max_steps: int = 50, *, record: bool = False, discrete: bool = False
+) -> EnvFactory:
     sim = RecordingSimulator() if record else PointMassSimulator()
-    return EnvFactory(sim, Task.of({"mass": mass}), {"mass": mass, "max_steps": max_steps})
+    physics = {"mass": mass, "max_steps": max_steps, "discrete": discrete}
+    return EnvFactory(sim, Task.of({"mass": mass}), physics)
 
 
 def idp_factory() -> EnvFactory:

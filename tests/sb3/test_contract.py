@@ -1,42 +1,44 @@
-"""The SB3 learners pass the learner contract suite of :mod:`acg_core.testing` on a tiny
-budget (the core's point mass, 200 timesteps per attempt)."""
+"""Every SB3 learner passes the learner contract suite of :mod:`acg_core.testing` on a tiny
+budget (the core's point mass, 200 timesteps per attempt; Discrete(3) forces for DQN)."""
 
 from __future__ import annotations
 
 import pytest
-from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
+from acg_sb3 import LEARNERS
 from acg_sb3.backends import jax_available
 
 from acg_core.interfaces import EnvFactory, Learner
-from acg_core.testing import LearnerContract, point_mass_factory
+from acg_core.testing import LearnerContract
 
-TINY = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32)
+from .sb3_options import ALL, factory_for, fast
+
+_JAX = pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
 
 
-class _PointMass(LearnerContract):
+class _SB3Contract(LearnerContract):
+    name: str
+    backend = "torch"
+
+    def make_learner(self) -> Learner:
+        return LEARNERS[self.name](**fast(self.name, eval_episodes=1), backend=self.backend)
+
     def make_env_factory(self) -> EnvFactory:
-        return point_mass_factory()
+        return factory_for(self.name)
 
     def budget(self) -> int:
         return 200
 
 
-class TestDDPGContract(_PointMass):
-    def make_learner(self) -> Learner:
-        return DDPGLearner(**TINY)
+class TestSB3Contract(_SB3Contract):
+    @pytest.fixture(autouse=True, params=ALL)
+    def _algorithm(self, request: pytest.FixtureRequest) -> None:
+        self.name = request.param
 
 
-class TestTD3Contract(_PointMass):
-    def make_learner(self) -> Learner:
-        return TD3Learner(**TINY)
+@_JAX
+class TestSB3JaxContract(_SB3Contract):
+    backend = "jax"
 
-
-class TestSACContract(_PointMass):
-    def make_learner(self) -> Learner:
-        return SACLearner(**TINY)
-
-
-@pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
-class TestDDPGJaxContract(_PointMass):
-    def make_learner(self) -> Learner:
-        return DDPGLearner(**TINY, backend="jax")
+    @pytest.fixture(autouse=True, params=["ddpg", "ppo", "dqn"])
+    def _algorithm(self, request: pytest.FixtureRequest) -> None:
+        self.name = request.param

@@ -13,6 +13,7 @@ from acg_sb3.backends import jax_available
 from acg_core.interfaces import NullContext
 
 from .sb3_helpers import point_factory, spec
+from .sb3_options import ALL, discrete, learner
 
 FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
 
@@ -28,12 +29,21 @@ class CancelAfter(NullContext):
         return bool(self.reports) and self.reports[-1][0] >= self.after
 
 
-@pytest.mark.parametrize("cls", [DDPGLearner, TD3Learner, SACLearner])
-def test_budget_is_never_exceeded(cls: type, tmp_path: Path) -> None:
-    # train_freq 8 would make plain SB3 overshoot a budget of 250 to 256.
-    learner = cls(**FAST, train_freq=[8, "step"], gradient_steps=8)
+#: options with which plain SB3 would overshoot a budget of 250 to 256: whole train_freq
+#: rollouts (off-policy), whole n_steps rollouts (on-policy; the attempt stops mid-rollout)
+_OVERSHOOT = {
+    "ppo": {"n_steps": 64},
+    "a2c": {"n_steps": 8},
+}
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_budget_is_never_exceeded(name: str, tmp_path: Path) -> None:
+    options = _OVERSHOOT.get(name, {"train_freq": [8, "step"], "gradient_steps": 8})
     ctx = NullContext()
-    out = learner.learn(spec(tmp_path, budget=250), point_factory(), ctx)
+    out = learner(name, **options).learn(
+        spec(tmp_path, budget=250), point_factory(discrete=discrete(name)), ctx
+    )
     assert not out.solved
     assert out.timesteps == 250
     assert [t for t, _ in out.curve] == [100, 200, 250]  # every eval_every, and at the budget
@@ -97,15 +107,15 @@ def test_policy_suffix_is_kept_when_given(tmp_path: Path) -> None:
     assert out.policy == str(tmp_path / "p.zip")
 
 
-@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
+@pytest.mark.parametrize("algorithm", ALL)
 def test_policy_opens_with_plain_sb3(algorithm: str, tmp_path: Path) -> None:
     import stable_baselines3
 
-    cls = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}[algorithm]
-    out = cls(**FAST).learn(spec(tmp_path, budget=100), point_factory(), NullContext())
+    env = point_factory(discrete=discrete(algorithm))
+    out = learner(algorithm).learn(spec(tmp_path, budget=100), env, NullContext())
     model = getattr(stable_baselines3, algorithm.upper()).load(out.policy, device="cpu")
-    action, _ = model.predict(point_factory()().reset(seed=0)[0], deterministic=True)
-    assert action.shape == (1,)
+    action, _ = model.predict(env().reset(seed=0)[0], deterministic=True)
+    assert action.shape == (() if discrete(algorithm) else (1,))
 
 
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")

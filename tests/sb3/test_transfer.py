@@ -1,6 +1,7 @@
-"""Transfer semantics: an attempt with a prior starts from all of the prior's networks, acts
-with the prior's policy from step 0 (never random warm-up), starts with an empty replay buffer
-unless told otherwise, and refuses a prior whose spaces differ from the task's."""
+"""Transfer semantics: an attempt with a prior starts from all of the prior's networks and
+optimiser state, acts with the prior's policy from step 0 (never random warm-up), starts with an
+empty replay buffer unless told otherwise, and refuses a prior whose spaces differ from the
+task's. Parametrised over every SB3 learner where the rule is common to all."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
+from acg_sb3 import ALGORITHMS, DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
 from acg_sb3.evaluation import evaluate
 from acg_sb3.learner import eval_seed
@@ -18,6 +19,7 @@ from acg_core.task import Task
 
 from . import sb3_helpers
 from .sb3_helpers import GymSimulator, point_factory, spec
+from .sb3_options import ALL, discrete, learner
 
 CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
 BACKENDS = [
@@ -33,12 +35,27 @@ FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
 
 
 def make_prior(tmp_path: Path, algorithm: str = "ddpg", backend: str = "torch", **options) -> str:
-    """A prior trained for 150 steps (so it is neither the initialisation nor random)."""
-    learner = CLASSES[algorithm](**{**FAST, **options}, backend=backend)
-    out = learner.learn(
-        spec(tmp_path, f"prior-{algorithm}-{backend}", budget=150), point_factory(), NullContext()
+    """A prior trained for 150 steps (so it is neither the initialisation nor random, and its
+    optimisers hold state)."""
+    out = learner(algorithm, **options, backend=backend).learn(
+        spec(tmp_path, f"prior-{algorithm}-{backend}", budget=150),
+        point_factory(discrete=discrete(algorithm)),
+        NullContext(),
     )
     return str(out.policy)
+
+
+def same_state(a: object, b: object) -> bool:
+    """Equal nested state dicts (tensors compared exactly)."""
+    import torch
+
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same_state(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(same_state(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor):
+        return torch.equal(a, b)
+    return a == b
 
 
 def load(algorithm: str, backend: str, path: str):
@@ -113,22 +130,40 @@ def test_scratch_attempt_does_use_random_warm_up(tmp_path: Path) -> None:
     assert np.mean(diffs) > 0.2
 
 
-@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
+#: the networks each algorithm's policy holds (the prefixes of its state dict)
+NETWORKS = {
+    "ddpg": {"actor", "actor_target", "critic", "critic_target"},
+    "td3": {"actor", "actor_target", "critic", "critic_target"},
+    "sac": {"actor", "critic", "critic_target"},
+    "ppo": {"mlp_extractor", "action_net", "value_net", "log_std"},
+    "a2c": {"mlp_extractor", "action_net", "value_net", "log_std"},
+    "dqn": {"q_net", "q_net_target"},
+}
+
+
+@pytest.mark.parametrize("algorithm", ALL)
 def test_transfer_copies_every_network(algorithm: str, tmp_path: Path) -> None:
     import torch
 
     prior_path = make_prior(tmp_path, algorithm)
     prior = load(algorithm, "torch", prior_path)
-    learner = CLASSES[algorithm](**FAST)
-    model = learner.build_model(spec(tmp_path, budget=100, prior=prior_path), point_factory()())
+    env = point_factory(discrete=discrete(algorithm))()
+    model = learner(algorithm).build_model(spec(tmp_path, budget=100, prior=prior_path), env)
     ours, theirs = model.policy.state_dict(), prior.policy.state_dict()
     assert set(ours) == set(theirs)
-    prefixes = {k.split(".")[0] for k in ours}
-    assert {"actor", "critic", "critic_target"} <= prefixes
+    assert {k.split(".")[0] for k in ours} == NETWORKS[algorithm]
     for key in ours:
         assert torch.equal(ours[key], theirs[key]), key
-    assert model.learning_starts == 0
-    assert model.replay_buffer.size() == 0  # empty by default
+    # every state dict SB3 saves: the policy and each optimiser, whose state is not empty
+    params, prior_params = model.get_parameters(), prior.get_parameters()
+    assert set(params) == set(prior_params) and any("optimizer" in k for k in params)
+    for key in params:
+        assert same_state(params[key], prior_params[key]), key
+        if "optimizer" in key:
+            assert params[key]["state"], f"{key} holds no state: the prior never updated"
+    if ALGORITHMS[algorithm].off_policy:
+        assert model.learning_starts == 0
+        assert model.replay_buffer.size() == 0  # empty by default
     if algorithm == "sac":
         assert torch.equal(model.log_ent_coef, prior.log_ent_coef)
 
@@ -142,20 +177,20 @@ def test_carry_replay_buffer(tmp_path: Path) -> None:
     assert model.replay_buffer.size() == 149
 
 
-@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
+@pytest.mark.parametrize("algorithm", ALL)
 def test_prior_that_already_solves_is_solved_before_any_training(
     algorithm: str, tmp_path: Path
 ) -> None:
     """With the default options a transfer attempt first evaluates the prior: a task it already
     solves is solved at timestep 0, before updates from a near-empty buffer can degrade it."""
     prior_path = make_prior(tmp_path, algorithm)
-    env = point_factory()()
+    factory = point_factory(discrete=discrete(algorithm))
+    env = factory()
     env.reset(seed=eval_seed(3))
     prior_return, steps = evaluate(load(algorithm, "torch", prior_path), env, 2)
-    sb3_helpers.ACTIONS.clear()
-    out = CLASSES[algorithm](**FAST).learn(
+    out = learner(algorithm).learn(
         spec(tmp_path, budget=1000, threshold=prior_return, seed=3, prior=prior_path),
-        point_factory(record=True),
+        factory,
         NullContext(),
     )
     assert out.solved and out.timesteps == 0
@@ -163,9 +198,9 @@ def test_prior_that_already_solves_is_solved_before_any_training(
     assert out.info["solved_by_prior"]
     assert load(algorithm, "torch", str(out.policy))  # the saved policy opens with plain SB3
     # and when the prior falls short, the t=0 point starts the curve and training goes on
-    out = CLASSES[algorithm](**FAST).learn(
+    out = learner(algorithm).learn(
         spec(tmp_path, budget=200, threshold=prior_return + 1e6, seed=3, prior=prior_path),
-        point_factory(),
+        factory,
         NullContext(),
     )
     assert not out.solved and out.timesteps == 200
