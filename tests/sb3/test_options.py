@@ -9,14 +9,14 @@ import subprocess
 import sys
 
 import pytest
-from acg_sb3 import ACG_OPTIONS, DDPGLearner, SACLearner, TD3Learner
+from acg_sb3 import ACG_OPTIONS, ALGORITHMS, LEARNERS, DDPGLearner, SACLearner, TD3Learner
 from acg_sb3.backends import jax_available
 from acg_sb3.options import MANAGED, constructor_arguments, constructor_kwargs, validate_options
 
 from acg_core.errors import OptionError
 from acg_core.plugin.manager import PluginManager
 
-CLASSES = {"ddpg": DDPGLearner, "td3": TD3Learner, "sac": SACLearner}
+CLASSES = LEARNERS
 
 
 def test_defaults_are_documented_values() -> None:
@@ -100,7 +100,7 @@ def test_argument_lists_match_installed_sb3(algorithm: str) -> None:
 
 
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
-@pytest.mark.parametrize("algorithm", sorted(CLASSES))
+@pytest.mark.parametrize("algorithm", sorted(n for n, a in ALGORITHMS.items() if a.sbx_states))
 def test_argument_lists_match_installed_sbx(algorithm: str) -> None:
     import sbx
 
