@@ -351,6 +351,7 @@ class Learner(ABC):
 
         :raises OptionError: with ``key = "name"`` (the config adds ``learner.``), naming the
             space and what is accepted. The default accepts every space."""
+        return None
 
     @property
     def evaluates(self) -> bool:

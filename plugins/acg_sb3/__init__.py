@@ -4,7 +4,8 @@ actions), ``ppo``, ``a2c`` (any action space) and ``dqn`` (Discrete actions).
 Each trains on a task from scratch or from a prior policy file, within the attempt's budget,
 evaluating every ``eval_every`` timesteps, and stops as soon as the threshold is reached. All
 but ``a2c`` run on SBX (SB3's JAX implementation) with ``backend = "jax"`` when the optional
-extra ``acg[jax]`` is installed. The table of algorithms: :mod:`acg_sb3.algorithms`. Options, transfer and solve semantics: ``docs/learners.md``.
+extra ``acg[jax]`` is installed. The table of algorithms: :mod:`acg_sb3.algorithms`. Options,
+transfer and solve semantics: ``docs/learners.md``.
 
 Registered through the entry point ``sb3 = "acg_sb3"`` of the ``acg`` group. Importing this
 package imports neither torch nor JAX.

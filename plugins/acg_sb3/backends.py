@@ -28,7 +28,6 @@ __all__ = [
 ]
 
 
-
 def jax_available() -> bool:
     """True when SBX and JAX can be imported (the optional extra ``acg[jax]``)."""
     import importlib.util

@@ -357,5 +357,5 @@ def _final_epsilon(cls: type, kwargs: dict[str, Any]) -> float:
 
     if "exploration_final_eps" in kwargs:
         return float(kwargs["exploration_final_eps"])
-    default = inspect.signature(cls.__init__).parameters["exploration_final_eps"].default
+    default = inspect.signature(cls).parameters["exploration_final_eps"].default
     return float(default)

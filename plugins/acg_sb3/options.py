@@ -406,7 +406,10 @@ _PASS_THROUGH: dict[str, tuple[Any, str]] = {
     "use_rms_prop": (lambda v: isinstance(v, bool), "true or false"),
     # DQN
     "exploration_fraction": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
-    "exploration_initial_eps": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    "exploration_initial_eps": (
+        lambda v: is_finite_number(v) and 0 <= v <= 1,
+        "a number in [0, 1]",
+    ),
     "exploration_final_eps": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
 }
 

@@ -71,5 +71,7 @@ def test_ppo_plans_a_cartpole_curriculum_with_tensorboard_logs(tmp_path):
     logs = sorted((run / "tensorboard").iterdir())
     assert len(logs) == len(trained), [p.name for p in logs]
     for (iteration, method, label), log in zip(sorted(trained), logs, strict=True):
-        assert log.name.startswith(f"{method}-{iteration:02d}-{label}-s") and log.name.endswith("_1")
+        assert log.name.startswith(f"{method}-{iteration:02d}-{label}-s") and log.name.endswith(
+            "_1"
+        )
         assert any(log.glob("events.out.tfevents.*")), log

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 import pytest
-from acg_sb3 import DDPGLearner, SACLearner, TD3Learner
+from acg_sb3 import DDPGLearner, TD3Learner
 from acg_sb3.backends import jax_available
 
 from acg_core.interfaces import NullContext
