@@ -32,18 +32,18 @@ class Algorithm:
     :param epsilon_greedy: explores with an epsilon schedule (DQN).
     :param sbx_states: the SBX policy's train states a transfer copies; ``None`` when SBX does
         not offer the algorithm (``backend = "jax"`` is refused).
-    :param networks: what a transfer copies, in words (``docs/learners.md``).
+
+    What a transfer copies on torch is every state dict SB3 saves (``docs/learners.md``).
     """
 
     name: str
     class_name: str
     action_spaces: tuple[str, ...]
-    off_policy: bool
-    action_noise: bool
-    critic_burn_in: bool
-    epsilon_greedy: bool
-    sbx_states: tuple[str, ...] | None
-    networks: str
+    off_policy: bool = True
+    action_noise: bool = False
+    critic_burn_in: bool = False
+    epsilon_greedy: bool = False
+    sbx_states: tuple[str, ...] | None = None
 
     @property
     def on_policy(self) -> bool:
@@ -59,64 +59,18 @@ class Algorithm:
 
 _BOX = ("Box",)
 _ANY = ("Box", "Discrete", "MultiDiscrete", "MultiBinary")
-
-
-def _off_policy_actor_critic(name: str, networks: str) -> Algorithm:
-    return Algorithm(
-        name=name,
-        class_name=name.upper(),
-        action_spaces=_BOX,
-        off_policy=True,
-        action_noise=True,
-        critic_burn_in=True,
-        epsilon_greedy=False,
-        sbx_states=("actor_state", "qf_state"),
-        networks=networks,
-    )
-
-
-def _on_policy(name: str, sbx_states: tuple[str, ...] | None, networks: str) -> Algorithm:
-    return Algorithm(
-        name=name,
-        class_name=name.upper(),
-        action_spaces=_ANY,
-        off_policy=False,
-        action_noise=False,
-        critic_burn_in=False,
-        epsilon_greedy=False,
-        sbx_states=sbx_states,
-        networks=networks,
-    )
-
+_ACTOR_CRITIC = {"action_noise": True, "critic_burn_in": True}
+_SBX_ACTOR_CRITIC = ("actor_state", "qf_state")
 
 ALGORITHMS: dict[str, Algorithm] = {
     a.name: a
     for a in (
-        _off_policy_actor_critic("ddpg", "actor, critic, both target networks, both optimisers"),
-        _off_policy_actor_critic(
-            "td3", "actor, twin critics, the three target networks, both optimisers"
-        ),
-        _off_policy_actor_critic(
-            "sac", "actor, twin critics, critic targets, optimisers, entropy coefficient"
-        ),
-        _on_policy(
-            "ppo",
-            ("actor_state", "vf_state"),
-            "policy and value networks, log std (Box actions), optimiser",
-        ),
-        # SBX has no A2C
-        _on_policy("a2c", None, "policy and value networks, log std (Box actions), optimiser"),
-        Algorithm(
-            name="dqn",
-            class_name="DQN",
-            action_spaces=("Discrete",),
-            off_policy=True,
-            action_noise=False,
-            critic_burn_in=False,
-            epsilon_greedy=True,
-            sbx_states=("qf_state",),
-            networks="Q-network, its target network, optimiser",
-        ),
+        Algorithm("ddpg", "DDPG", _BOX, **_ACTOR_CRITIC, sbx_states=_SBX_ACTOR_CRITIC),
+        Algorithm("td3", "TD3", _BOX, **_ACTOR_CRITIC, sbx_states=_SBX_ACTOR_CRITIC),
+        Algorithm("sac", "SAC", _BOX, **_ACTOR_CRITIC, sbx_states=_SBX_ACTOR_CRITIC),
+        Algorithm("ppo", "PPO", _ANY, off_policy=False, sbx_states=("actor_state", "vf_state")),
+        Algorithm("a2c", "A2C", _ANY, off_policy=False),  # SBX has no A2C
+        Algorithm("dqn", "DQN", ("Discrete",), epsilon_greedy=True, sbx_states=("qf_state",)),
     )
 }
 

@@ -79,6 +79,8 @@ MANAGED: dict[str, str] = {
     "_init_setup_model": "internal to SB3",
 }
 
+#: the arguments every SB3/SBX algorithm takes, besides ``policy`` and ``env``
+_EVERY = ("tensorboard_log", "policy_kwargs", "verbose", "seed", "device", "_init_setup_model")
 _BASE = (
     "policy",
     "env",
@@ -94,12 +96,7 @@ _BASE = (
     "replay_buffer_class",
     "replay_buffer_kwargs",
     "n_steps",
-    "tensorboard_log",
-    "policy_kwargs",
-    "verbose",
-    "seed",
-    "device",
-    "_init_setup_model",
+    *_EVERY,
 )
 _ROLLOUT = (
     "policy",
@@ -116,12 +113,7 @@ _ROLLOUT = (
     "rollout_buffer_class",
     "rollout_buffer_kwargs",
     "normalize_advantage",
-    "tensorboard_log",
-    "policy_kwargs",
-    "verbose",
-    "seed",
-    "device",
-    "_init_setup_model",
+    *_EVERY,
 )
 _PPO = ("batch_size", "n_epochs", "clip_range", "clip_range_vf", "target_kl")
 _DQN = (
