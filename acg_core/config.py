@@ -49,13 +49,20 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, OptionError
+from .errors import ConfigError, OptionError, StoreError
 from .plugin.kinds import KINDS as _KINDS
 from .plugin.kinds import NAMES, Kind
 from .task import Dimension, TaskSpace, format_value
 from .validate import integer, is_finite_number, is_integer, number
 
-__all__ = ["ComponentConfig", "Config", "SpaceConfig", "load_config", "parse_config"]
+__all__ = [
+    "ComponentConfig",
+    "Config",
+    "SpaceConfig",
+    "load_config",
+    "parse_config",
+    "parse_recorded",
+]
 
 #: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
 KINDS = NAMES
@@ -282,6 +289,27 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
     components = {kind.name: _parse_component(kind, data.get(kind.name), err) for kind in _KINDS}
     search = _parse_search(data.get("search", {}), err)
     return Config(path=path, **run, space=space, components=components, **search)
+
+
+def parse_recorded(stored: Mapping[str, Any], path: str) -> Config:
+    """The configuration a run store records (``Config.to_dict()``), validated again as the
+    TOML tables :func:`parse_config` reads; ``path`` names the store in errors.
+
+    :raises StoreError: when the record is not a normalised configuration.
+    """
+    try:
+        data = {k: v for k, v in stored.items() if k not in ("run", "space")}
+        dims = stored["space"]["dimensions"]
+        data["run"] = dict(stored["run"])
+        data["space"] = {
+            "initial": {d["name"]: d["values"][0] for d in dims},
+            "target": {d["name"]: d["values"][-1] for d in dims},
+            "values": {d["name"]: list(d["values"]) for d in dims},
+            "distance": stored["space"].get("distance", "euclidean"),
+        }
+        return parse_config(data, path=path)
+    except (KeyError, TypeError, IndexError) as exc:
+        raise StoreError(f"{path}: its recorded configuration is not readable ({exc})") from None
 
 
 def _parse_search(search: Any, err: _ErrorAt) -> dict[str, Any]:

@@ -52,6 +52,7 @@ __all__ = [
     "Outcome",
     "ParameterSpec",
     "Parametriser",
+    "Policy",
     "Simulator",
     "Strategy",
 ]
@@ -137,7 +138,14 @@ class Parametriser(ABC):
 # simulator
 # --------------------------------------------------------------------------------------------
 class Simulator(ABC):
-    """Builds a ``gymnasium.Env`` on one physics backend."""
+    """Builds a ``gymnasium.Env`` on one physics backend.
+
+    ``renders``: the environments it builds with ``render_mode="rgb_array"`` return RGB frames
+    from ``render()`` (what ``acg render`` and the HTML report's GIFs need). Optional; a
+    simulator that does not declare it is refused by ``acg render`` with exit code 2.
+    """
+
+    renders: bool = False
 
     @abstractmethod
     def make_env(
@@ -300,6 +308,15 @@ class NullContext:
         return False
 
 
+@runtime_checkable
+class Policy(Protocol):
+    """A stored policy ready to act (what :meth:`Learner.policy` returns)."""
+
+    def act(self, observation: Any) -> Any:
+        """The policy's deterministic action for ``observation``, in the environment's action
+        space."""
+
+
 @dataclass(frozen=True)
 class Evaluation:
     """What :meth:`Learner.evaluate` reports: a policy's return on a task with no training.
@@ -356,6 +373,22 @@ class Learner(ABC):
         file and ignores ``spec.budget`` and ``spec.policy_path``. The default raises
         :class:`NotImplementedError`: the capability is not offered."""
         raise NotImplementedError(f"{type(self).__name__} does not offer evaluate()")
+
+    @property
+    def acts(self) -> bool:
+        """Whether this learner offers :meth:`policy` (default: it overrides it). ``acg render``
+        and the HTML report's GIFs need a learner that does."""
+        return type(self).policy is not Learner.policy
+
+    def policy(self, spec: AttemptSpec, make_env: EnvFactory) -> Policy:
+        """Optional: ``spec.prior_policy`` (a stored policy file, already checked against its
+        SHA-256) loaded to act on ``spec.task``, for watching it (``acg render``).
+
+        Loaded the way :meth:`evaluate` and a transfer load a prior (the same function), with
+        ``spec.seed`` for any random state; ``spec.budget`` and ``spec.policy_path`` are
+        ignored and nothing is written. The default raises :class:`NotImplementedError`: the
+        capability is not offered."""
+        raise NotImplementedError(f"{type(self).__name__} does not offer policy()")
 
 
 # --------------------------------------------------------------------------------------------

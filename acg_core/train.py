@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from .components import Components, build_components
-from .config import Config, parse_config
+from .config import Config, parse_recorded
 from .directory import RunDirectory, study_fingerprint, write_json
 from .environment import capture
 from .errors import ConfigError, StoreError
@@ -108,21 +108,6 @@ def load_curriculum(path: str | Path) -> Curriculum:
     return curriculum
 
 
-def _as_toml(stored: Mapping[str, Any]) -> dict[str, Any]:
-    """A normalised configuration (``Config.to_dict()``, what a store records) as the TOML
-    tables :func:`parse_config` reads."""
-    data = {k: v for k, v in stored.items() if k not in ("run", "space")}
-    dims = stored["space"]["dimensions"]
-    data["run"] = dict(stored["run"])
-    data["space"] = {
-        "initial": {d["name"]: d["values"][0] for d in dims},
-        "target": {d["name"]: d["values"][-1] for d in dims},
-        "values": {d["name"]: list(d["values"]) for d in dims},
-        "distance": stored["space"].get("distance", "euclidean"),
-    }
-    return data
-
-
 def stored_config(curriculum_path: str | Path) -> Config:
     """The configuration a curriculum was found with: the one recorded in the run store
     beside it."""
@@ -139,12 +124,7 @@ def stored_config(curriculum_path: str | Path) -> Config:
         stored = store.config
     finally:
         store.close()
-    try:
-        return parse_config(_as_toml(stored), path=str(store_path))
-    except (KeyError, TypeError, IndexError) as exc:
-        raise StoreError(
-            f"{store_path}: its recorded configuration is not readable ({exc})"
-        ) from None
+    return parse_recorded(stored, path=str(store_path))
 
 
 @dataclass(frozen=True)

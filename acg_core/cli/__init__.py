@@ -1,7 +1,7 @@
 """The ``acg`` command line.
 
 ``acg plan``, ``acg baseline``, ``acg study``, ``acg train``, ``acg plugins list|check``,
-``acg config check``, ``acg report``.
+``acg config check``, ``acg report``, ``acg render``.
 Every user error exits with code 2 and one line on stderr naming file, key, value and what is
 accepted; nothing already stored is lost.
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import typer
 
-from . import config_cmd, plan_cmd, plugins_cmd, report_cmd, study_cmd, train_cmd
+from . import config_cmd, plan_cmd, plugins_cmd, render_cmd, report_cmd, study_cmd, train_cmd
 from .common import OneLineErrors, Terminated, user_errors
 
 __all__ = ["Terminated", "app", "main", "user_errors"]
@@ -34,6 +34,7 @@ app.add_typer(plan_cmd.app)
 app.add_typer(report_cmd.app)
 app.add_typer(study_cmd.app)
 app.add_typer(train_cmd.app)
+app.add_typer(render_cmd.app)
 
 
 def main() -> None:

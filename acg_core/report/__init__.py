@@ -2,7 +2,8 @@
 
 :func:`build_report` reads the directory (:mod:`.data`), computes the tables (:mod:`.tables`),
 draws the figures (:mod:`.figures`) and writes them as PNG or SVG files, or as one
-self-contained HTML page (:mod:`.html`); the tables are always written as CSV and as
+self-contained HTML page (:mod:`.html`) with a GIF of each method's final policy on the target
+when the policies are stored (:mod:`.watch`); the tables are always written as CSV and as
 ``report.json`` too. Nothing is retrained.
 """
 
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, StoreError
+from ..plugin.manager import PluginManager
 from .data import StudyData, load
 from .figures import (
     Drawn,
@@ -28,6 +30,7 @@ from .figures import (
 )
 from .headline import headline
 from .html import render_html
+from .watch import Gifs, report_gifs
 from .tables import (
     CONFIDENCE,
     method_rows,
@@ -121,6 +124,7 @@ def build_report(
     *,
     paper_style: bool = False,
     study: StudyData | None = None,
+    manager: PluginManager | None = None,
 ) -> Report:
     """Write the report of ``directory`` into ``out`` (default ``DIR/report``).
 
@@ -128,6 +132,8 @@ def build_report(
     :param paper_style: draw the curves with the paper's 1/3-2/3 rescaling of intermediate
         tasks (labelled as such).
     :param study: the directory already read by :func:`load` (read again when ``None``).
+    :param manager: the plugin manager that builds the learner and simulator of the HTML
+        report's GIFs (default: the installed plugins).
     """
     if fmt not in FORMATS:
         raise ConfigError(
@@ -152,7 +158,10 @@ def build_report(
     drawn = _figures(study, paper_style, report.notes)
     methods, paired, seeds = method_rows(study), paired_rows(study), seed_rows(study)
     figure_files: dict[str, str] = {}
+    gifs = Gifs((), ())
     if fmt == "html":
+        gifs = report_gifs(study, manager)
+        report.notes += [f"GIFs: {line}" for line in gifs.missing]
         page = target / "report.html"
         title = f"acg report: {Path(directory).resolve().name}"
         summary = {
@@ -167,7 +176,19 @@ def build_report(
             "environment": _environment_line(study),
             "headline": " · ".join(line.strip() for line in headline(study).lines()[1:]),
         }
-        page.write_text(render_html(title, summary, methods, paired, seeds, drawn, report.notes))
+        page.write_text(
+            render_html(
+                title,
+                summary,
+                methods,
+                paired,
+                seeds,
+                drawn,
+                report.notes,
+                gifs.gifs,
+                gifs.why_none,
+            )
+        )
         report.files.append(page)
         figure_files = {d.name: "report.html" for d in drawn}
     else:
@@ -196,6 +217,7 @@ def build_report(
         "figures": [
             {"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn
         ],
+        "gifs": [g.to_json() for g in gifs.gifs],
         "environments": {
             str(r.seed): r.environment.to_json() if r.environment else None for r in study.runs
         },

@@ -113,7 +113,7 @@ class RunData:
                 candidates -= {t for t, (ok, _) in attempts.items() if ok} | pruned
         return views
 
-    def path(self, method: str) -> list[Segment]:
+    def chain(self, method: str) -> list[Attempt]:
         """The attempts the method trained on its way to the target, in order: scratch — the
         target from scratch; direct — π₀, then the target from π₀; plan — π₀, each chosen task,
         and (stuck) the last iteration's unsolved attempt on the target. Empty when the method
@@ -121,30 +121,44 @@ class RunData:
         if self.results.get(method) is None:
             return []
         target = self.space.target
-        chain: list[Attempt] = []
         if method == "scratch":
-            chain = [a for a in self.attempts.get("scratch", []) if a.task == target][:1]
-        else:
-            a0 = self.initial_attempt()
-            chain = [a0] if a0 else []
-            if method == "direct":
-                chain += [a for a in self.attempts.get("direct", []) if a.task == target][:1]
-            else:
-                plan = self.attempts.get("plan", [])
-                by_key = {(a.iteration, a.task): a for a in plan}
-                last_target = None
-                for view in self.iterations():
-                    if view.chosen is not None and (view.iteration, view.chosen) in by_key:
-                        chain.append(by_key[(view.iteration, view.chosen)])
-                    elif (view.iteration, target) in by_key:
-                        last_target = by_key[(view.iteration, target)]
-                if (not chain or chain[-1].task != target) and last_target is not None:
-                    chain.append(last_target)
+            return [a for a in self.attempts.get("scratch", []) if a.task == target][:1]
+        a0 = self.initial_attempt()
+        chain = [a0] if a0 else []
+        if method == "direct":
+            return chain + [a for a in self.attempts.get("direct", []) if a.task == target][:1]
+        by_key = {(a.iteration, a.task): a for a in self.attempts.get("plan", [])}
+        last_target = None
+        for view in self.iterations():
+            if view.chosen is not None and (view.iteration, view.chosen) in by_key:
+                chain.append(by_key[(view.iteration, view.chosen)])
+            elif (view.iteration, target) in by_key:
+                last_target = by_key[(view.iteration, target)]
+        if (not chain or chain[-1].task != target) and last_target is not None:
+            chain.append(last_target)
+        return chain
+
+    def path(self, method: str) -> list[Segment]:
+        """:meth:`chain` as segments placed one after the other."""
         segments, start = [], 0
-        for a in chain:
+        for a in self.chain(method):
             segments.append(Segment(a.label, start, a.timesteps, a.solved, a.curve))
             start += a.timesteps
         return segments
+
+    def attempt_on(self, method: str, task: Task) -> Attempt | None:
+        """The method's attempt on ``task`` whose policy shows what it learned there: the one
+        on its way to the target (:meth:`chain`; on the target, the final policy), else its
+        latest attempt on that task (Algorithm 1: the last iteration that attempted it)."""
+        on_path = [a for a in self.chain(method) if a.task == task]
+        if on_path:
+            return on_path[-1]
+        if self.results.get(method) is None:
+            return None
+        if method == "plan":
+            tried = [a for a in self.attempts.get("plan", []) if a.task == task and not a.error]
+            return max(tried, key=lambda a: a.iteration) if tried else None
+        return self.baseline(method).get(task)
 
 
 @dataclass

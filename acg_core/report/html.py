@@ -1,14 +1,19 @@
-"""The HTML report: one self-contained file (figures inlined as base64 PNG, styles inline, no
-script, nothing fetched), so it can be mailed or opened from disk in any browser."""
+"""The HTML report: one self-contained file (figures inlined as base64 PNG, the final policies
+as base64 GIFs, styles inline, no script, nothing fetched), so it can be mailed or opened from
+disk in any browser."""
 
 from __future__ import annotations
 
 import base64
 import html
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from ..formatting import format_steps
 from .figures import Drawn, figure_bytes
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .watch import Gif
 
 __all__ = ["render_html"]
 
@@ -79,8 +84,11 @@ def render_html(
     seeds: list[dict[str, Any]],
     figures: list[Drawn],
     notes: list[str],
+    gifs: Sequence[Gif] = (),
+    no_gifs: str = "no policies stored",
 ) -> str:
-    """The whole page: what was run, the tables, every figure with its caption, the notes."""
+    """The whole page: what was run, the tables, the final policies on the target (``gifs``;
+    ``no_gifs`` says why there are none), every figure with its caption, the notes."""
     parts = [
         f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>"
         f"<style>{_CSS}</style></head><body>",
@@ -190,6 +198,16 @@ def render_html(
             ],
         )
     )
+    parts.append("<h2>The final policies on the target</h2>")
+    if not gifs:
+        parts.append(f"<p class='note'>No GIF: {_e(no_gifs)}.</p>")
+    for g in gifs:
+        width, height = g.size
+        parts.append(
+            f"<figure><img alt='{_e(g.method)} on {_e(g.task)}' width='{width}' "
+            f"height='{height}' src='{g.data_uri()}'><figcaption>{_e(g.caption)}</figcaption>"
+            "</figure>"
+        )
     parts.append("<h2>Figures</h2>")
     for d in figures:
         data = base64.b64encode(figure_bytes(d.figure, "png")).decode("ascii")

@@ -148,7 +148,13 @@ def _keywords(env_id: str) -> str:
 
 
 class GymSimulator(Simulator):
-    """Gymnasium's own envs, their task parameters put in (see :mod:`acg_gym.parametriser`)."""
+    """Gymnasium's own envs, their task parameters put in (see :mod:`acg_gym.parametriser`).
+
+    Renders (``rgb_array``) as the env itself does: MuJoCo envs through ``mujoco.Renderer``,
+    classic-control envs through pygame (the optional extra ``acg[classic-control]``).
+    """
+
+    renders = True
 
     def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
         return make_task_env(physics, render_mode)

@@ -60,7 +60,11 @@ class MujocoSimulator(Simulator):
 
     :param integrator: ``"RK4"`` (default, as gymnasium's model), ``"Euler"``, ``"implicit"``
         or ``"implicitfast"``.
+
+    Renders offscreen with ``mujoco.Renderer`` (EGL without a display, see ``_gl.py``).
     """
+
+    renders = True
 
     def __init__(self, integrator: str = "RK4") -> None:
         if integrator not in INTEGRATOR_NAMES:
@@ -92,7 +96,11 @@ class PybulletSimulator(Simulator):
 
     :param solver_iterations: constraint-solver iterations per timestep (default 50; only the
         rail limit uses the solver).
+
+    Renders with PyBullet's TinyRenderer (software, no OpenGL needed).
     """
+
+    renders = True
 
     def __init__(self, solver_iterations: int = 50) -> None:
         self.solver_iterations = integer(

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["AttemptCallback", "evaluate", "make_callback"]
+__all__ = ["AttemptCallback", "DeterministicPolicy", "evaluate", "make_callback"]
 
 
 def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:
@@ -39,6 +39,18 @@ def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:
             done = terminated or truncated
         returns.append(total)
     return float(np.mean(returns)), steps
+
+
+class DeterministicPolicy:
+    """A loaded model as an :class:`~acg_core.interfaces.Policy`: the action evaluations
+    take (``predict(..., deterministic=True)``)."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    def act(self, observation: Any) -> Any:
+        action, _ = self.model.predict(observation, deterministic=True)
+        return action
 
 
 def make_callback(**kwargs: Any) -> Any:

@@ -35,6 +35,7 @@ from acg_core.interfaces import (
     EnvFactory,
     Evaluation,
     Learner,
+    Policy,
 )
 
 from .options import validate_options
@@ -106,6 +107,24 @@ class SB3Learner(Learner):
             episodes=int(self.options["eval_episodes"]),
             info={"wall_seconds": round(time.perf_counter() - start, 3)},
         )
+
+    # -- watching a stored policy --------------------------------------------------------
+    def policy(self, spec: AttemptSpec, make_env: EnvFactory) -> Policy:
+        """``spec.prior_policy`` loaded as a transfer and :meth:`evaluate` load it (the model
+        :meth:`build_model` makes for ``spec``, by the algorithm table of ``backends``), acting
+        as evaluations do: deterministically."""
+        from .backends import limit_threads
+        from .evaluation import DeterministicPolicy
+
+        if spec.prior_policy is None:
+            raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
+        limit_threads(int(self.options["threads"]), self.backend)
+        env = make_env()
+        try:
+            model = self.build_model(spec, env)
+        finally:
+            env.close()
+        return DeterministicPolicy(model)
 
     def _seed_evaluation(self, eval_env: Any, spec: AttemptSpec) -> None:
         eval_env.reset(seed=eval_seed(spec.seed))

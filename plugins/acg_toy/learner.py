@@ -8,6 +8,7 @@ import random
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import (
@@ -17,11 +18,12 @@ from acg_core.interfaces import (
     EnvFactory,
     Evaluation,
     Learner,
+    Policy,
 )
 from acg_core.task import Task
 from acg_core.validate import integer, number
 
-__all__ = ["POLICY_SUFFIX", "ToyLearner"]
+__all__ = ["POLICY_SUFFIX", "PushToOrigin", "ToyLearner"]
 
 POLICY_SUFFIX = ".toy.json"
 _NUMBERS = (
@@ -153,6 +155,15 @@ class ToyLearner(Learner):
             )
         return prior
 
+    def policy(self, spec: AttemptSpec, make_env: EnvFactory) -> Policy:
+        """A stored toy policy as something to watch: the policy file names its task (read
+        and checked as a transfer reads it); since nothing was learned, it acts as
+        :class:`PushToOrigin`, the same controller for every task."""
+        if spec.prior_policy is None:
+            raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
+        self._prior(spec)
+        return PushToOrigin()
+
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
@@ -193,3 +204,15 @@ class ToyLearner(Learner):
             eval_timesteps=0,
             info={"timesteps_needed": need if math.isfinite(need) else None},
         )
+
+
+class PushToOrigin:
+    """The toy's stand-in for a learned policy on the toy simulator's point mass
+    (observation ``(x, v)``): the force ``clip(-2x - 2v, -1, 1)`` brings it to rest at the
+    origin."""
+
+    def act(self, observation: Any) -> Any:
+        import numpy as np
+
+        x, v = (float(u) for u in np.asarray(observation, dtype=np.float64).reshape(-1)[:2])
+        return np.array([min(1.0, max(-1.0, -2.0 * x - 2.0 * v))], dtype=np.float32)

@@ -64,6 +64,8 @@ class ToySimulator(Simulator):
     :param max_steps: episode length (default 100).
     """
 
+    renders = True
+
     def __init__(self, max_steps: int = 100) -> None:
         self.max_steps = integer(
             "max_steps",

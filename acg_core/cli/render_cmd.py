@@ -1,0 +1,115 @@
+"""``acg render RUN_DIR``: watch a stored policy — roll it out with ``render_mode="rgb_array"``
+and write a GIF or an MP4 (:mod:`acg_core.render`, :mod:`acg_core.report.watch`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..directory import STORE_FILE, STUDY_FILE, directory_kind
+from ..errors import ConfigError, StoreError
+from ..train import TRAIN_FILE, is_train_directory
+from .common import user_errors
+
+__all__ = ["app"]
+
+app = typer.Typer()
+
+#: ``--max-frames`` by default: 40 s at 25 frames a second.
+MAX_FRAMES = 1000
+
+
+def _at_least(key: str, value: int, low: int) -> int:
+    if value < low:
+        raise ConfigError(f"must be >= {low}", key=key, value=value, accepted=f"an integer >= {low}")
+    return value
+
+
+@app.command()
+@user_errors
+def render(
+    directory: Annotated[str, typer.Argument(help="a run directory, or a study directory")],
+    task: Annotated[
+        str | None,
+        typer.Option("--task", help="the task's label (default: the target)", show_default=False),
+    ] = None,
+    method: Annotated[
+        str | None,
+        typer.Option(
+            "--method",
+            help="plan, direct or scratch (default: plan, else the baseline that finished)",
+            show_default=False,
+        ),
+    ] = None,
+    out: Annotated[
+        str | None,
+        typer.Option(
+            "--out",
+            help="FILE.gif or FILE.mp4 (MP4: the extra acg[video]); default "
+            "RUN_DIR/render/METHOD-TASK.gif",
+            show_default=False,
+        ),
+    ] = None,
+    episodes: Annotated[int, typer.Option("--episodes", help="episodes to roll out")] = 1,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", help="a study directory's seed (default: its first)"),
+    ] = None,
+    max_frames: Annotated[
+        int, typer.Option("--max-frames", help="stop after this many frames")
+    ] = MAX_FRAMES,
+    width: Annotated[
+        int | None,
+        typer.Option("--width", help="downscale to at most this many pixels wide"),
+    ] = None,
+) -> None:
+    """Roll out a stored policy (default: the method's final policy on the target) with
+    deterministic actions, episodes seeded from the run seed, and write it as a GIF or MP4.
+
+    Exit 0 when written, 2 for bad input (no such directory, no policies stored, an unknown
+    task or method, another suffix than .gif/.mp4, MP4 without imageio-ffmpeg).
+    """
+    from ..render import encode, rollout, video_format
+    from ..report.data import load
+    from ..report.watch import choose_method, choose_run, choose_task, watch_of
+
+    _at_least("--episodes", episodes, 1)
+    _at_least("--max-frames", max_frames, 1)
+    if width is not None:
+        _at_least("--width", width, 16)
+    fmt = video_format(out) if out is not None else "gif"
+    d = Path(directory)
+    if is_train_directory(d):
+        raise StoreError(
+            f"{directory}: an acg train directory ({TRAIN_FILE}); accepted: the --out of acg "
+            "plan, acg baseline or acg study"
+        )
+    if directory_kind(d) is None:
+        raise StoreError(
+            f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory (no "
+            f"{STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study"
+        )
+    run = choose_run(load(d), seed)
+    name = choose_method(run, method)
+    chosen, attempt = choose_task(run, name, task)
+    frames = rollout(watch_of(run, name, chosen, attempt), episodes=episodes, max_frames=max_frames)
+    path = Path(out) if out is not None else run.directory / "render" / f"{name}-{chosen.label}.gif"
+    data = encode(frames, fmt, width=width)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_bytes(data)
+        tmp.replace(path)
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot be written ({exc.strerror or exc})") from None
+    returns = ", ".join(f"{r:.1f}" for r in frames.returns)
+    typer.echo(
+        f"{name} on {chosen.label} (seed {run.seed}, policy {attempt.policy}): "
+        f"{len(frames.returns)} episode(s), {frames.steps} steps, return {returns}"
+        + (" (stopped at --max-frames)" if frames.capped else "")
+    )
+    typer.echo(
+        f"wrote {path}: {len(frames.frames)} frames at {frames.fps:.0f} fps, {len(data)} bytes"
+    )
