@@ -170,7 +170,8 @@ class _Frames:
             self.frames.append(_checked_frame(env.render(), self.watch))
 
 
-def _episode(env: Any, policy: Policy, frames: _Frames, seed: int) -> tuple[float, int]:
+def _episode(env: Any, policy: Policy, frames: _Frames, seed: int) -> tuple[float, int, bool]:
+    """One episode until it ends or the frames are full: (return, steps, ended)."""
     obs, _ = env.reset(seed=seed)
     frames.take(env, 0)
     total, steps, done = 0.0, 0, False
@@ -180,18 +181,25 @@ def _episode(env: Any, policy: Policy, frames: _Frames, seed: int) -> tuple[floa
         steps += 1
         done = bool(terminated or truncated)
         frames.take(env, steps)
-    return total, steps
+    return total, steps, done
 
 
-def _stride(env: Any) -> tuple[int, float]:
-    fps = float(env.metadata.get("render_fps") or MAX_FPS)
-    stride = max(1, math.ceil(fps / MAX_FPS))
+def _stride(env: Any, max_fps: float) -> tuple[int, float]:
+    fps = float(env.metadata.get("render_fps") or max_fps)
+    stride = max(1, math.ceil(fps / max_fps))
     return stride, fps / stride
 
 
-def rollout(watch: Watch, *, episodes: int = 1, max_frames: int | None = None) -> Rollout:
-    """Roll the policy out for ``episodes`` episodes (at most ``max_frames`` frames kept) on
-    the task's environment built with ``render_mode="rgb_array"``.
+def rollout(
+    watch: Watch,
+    *,
+    episodes: int = 1,
+    max_frames: int | None = None,
+    max_fps: float = MAX_FPS,
+) -> Rollout:
+    """Roll the policy out for ``episodes`` episodes (at most ``max_frames`` frames kept,
+    every ``stride``-th step so that real time is at most ``max_fps`` frames a second) on the
+    task's environment built with ``render_mode="rgb_array"``.
 
     :raises RenderError: the simulator or learner cannot, or the environment did not render.
     """
@@ -201,22 +209,22 @@ def rollout(watch: Watch, *, episodes: int = 1, max_frames: int | None = None) -
     except Exception as exc:
         raise RenderError(_cannot_render(watch, exc)) from None
     try:
-        stride, fps = _stride(env)
+        stride, fps = _stride(env, min(max_fps, MAX_FPS))
         frames = _Frames(watch, stride, max_frames)
-        returns, steps = [], 0
+        returns, steps, ended = [], 0, True
         for e in range(episodes):
             if frames.full:
+                ended = False
                 break
             try:
-                total, n = _episode(env, policy, frames, watch.reset_seed(e))
+                total, n, ended = _episode(env, policy, frames, watch.reset_seed(e))
             except (ImportError, RuntimeError, OSError) as exc:  # pygame missing, no GL
                 raise RenderError(_cannot_render(watch, exc)) from None
             returns.append(total)
             steps += n
     finally:
         env.close()
-    capped = frames.full and (len(returns) < episodes or max_frames is not None)
-    return Rollout(tuple(frames.frames), fps, tuple(returns), steps, capped)
+    return Rollout(tuple(frames.frames), fps, tuple(returns), steps, capped=not ended)
 
 
 def _cannot_render(watch: Watch, exc: BaseException) -> str:
@@ -273,30 +281,50 @@ def _scaled(frames: Rollout, width: int | None, even: bool) -> Iterator[np.ndarr
             yield np.asarray(Image.fromarray(frame).resize(size, Image.Resampling.LANCZOS))
 
 
-def encode(frames: Rollout, fmt: str, *, width: int | None = None) -> bytes:
-    """The rollout as ``gif`` or ``mp4`` bytes, looping, downscaled to at most ``width``
-    pixels wide (aspect kept)."""
+def _gif(images: Iterator[np.ndarray], fps: float, colors: int) -> bytes:
+    """A looping GIF, each frame quantised to ``colors`` colours without dithering (dithered
+    noise costs more bytes than it shows on rendered scenes)."""
+    from PIL import Image
+
+    frames = [
+        Image.fromarray(image).quantize(colors=colors, dither=Image.Dither.NONE)
+        for image in images
+    ]
+    delay = max(2, round(100.0 / fps)) * 10  # whole centiseconds, in milliseconds
+    buffer = io.BytesIO()
+    frames[0].save(
+        buffer,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=delay,
+        loop=0,
+        optimize=True,
+    )
+    return buffer.getvalue()
+
+
+def _mp4(images: Iterator[np.ndarray], fps: float) -> bytes:
+    import tempfile
+
     import imageio.v2 as imageio
 
-    if not frames.frames:
-        raise RenderError("the rollout kept no frame (max_frames = 0?)")
-    buffer = io.BytesIO()
-    if fmt == "gif":
-        images = list(_scaled(frames, width, even=False))
-        duration = round(1000.0 / frames.fps / 10) * 10 or 10  # whole centiseconds
-        imageio.mimwrite(buffer, images, format="GIF", duration=duration, loop=0)
-    elif fmt == "mp4":
-        import tempfile
+    with tempfile.TemporaryDirectory() as tmp:  # the FFMPEG writer needs a file name
+        path = Path(tmp) / "rollout.mp4"
+        writer = imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, macro_block_size=1)
+        with writer:
+            for image in images:
+                writer.append_data(image)
+        return path.read_bytes()
 
-        with tempfile.TemporaryDirectory() as tmp:  # the FFMPEG writer needs a file name
-            path = Path(tmp) / "rollout.mp4"
-            writer = imageio.get_writer(
-                path, format="FFMPEG", mode="I", fps=frames.fps, macro_block_size=1
-            )
-            with writer:
-                for image in _scaled(frames, width, even=True):
-                    writer.append_data(image)
-            return path.read_bytes()
-    else:
-        raise ValueError(f"unknown video format {fmt!r}")
-    return buffer.getvalue()
+
+def encode(frames: Rollout, fmt: str, *, width: int | None = None, colors: int = 256) -> bytes:
+    """The rollout as ``gif`` (looping, ``colors`` colours a frame) or ``mp4`` bytes,
+    downscaled to at most ``width`` pixels wide (aspect kept)."""
+    if not frames.frames:
+        raise RenderError("the rollout kept no frame")
+    if fmt == "gif":
+        return _gif(_scaled(frames, width, even=False), frames.fps, colors)
+    if fmt == "mp4":
+        return _mp4(_scaled(frames, width, even=True), frames.fps)
+    raise ValueError(f"unknown video format {fmt!r}")

@@ -26,6 +26,8 @@ from ..task import Task
 from .data import RunData, StudyData
 
 __all__ = [
+    "GIF_COLORS",
+    "GIF_FPS",
     "GIF_FRAMES",
     "GIF_WIDTH",
     "NO_POLICIES",
@@ -38,10 +40,12 @@ __all__ = [
     "watch_of",
 ]
 
-#: The HTML report's GIFs: at most this many frames (4 s at 25 frames a second) ...
-GIF_FRAMES = 100
-#: ... this many pixels wide.
-GIF_WIDTH = 200
+#: The HTML report's GIFs: at most this many frames (6 s at 10 frames a second) ...
+GIF_FRAMES = 60
+GIF_FPS = 10
+#: ... this many pixels wide, in this many colours (about 3 kB a frame for the pendulum).
+GIF_WIDTH = 160
+GIF_COLORS = 64
 NO_POLICIES = (
     "no policies stored (the run directory has no policies/ folder; the studies committed "
     "under docs/results keep none): nothing to watch"
@@ -174,8 +178,9 @@ class Gif:
         ret = ", ".join(f"{r:.1f}" for r in self.returns)
         return (
             f"{Method(self.method).label}: its final policy on the target {self.task} (seed "
-            f"{self.seed}, {self.policy}), deterministic actions, the first {self.frames} frames "
-            f"({width}×{height}) of one episode; return of the steps shown: {ret}"
+            f"{self.seed}, {self.policy}), deterministic actions, {self.frames} frames "
+            f"({width}×{height}, at most {GIF_FPS} a second) of one episode from its start; "
+            f"return of the steps shown: {ret}"
         )
 
     def data_uri(self) -> str:
@@ -199,13 +204,14 @@ def _gif(run: RunData, method: str, manager: PluginManager | None) -> Gif | None
     attempt = run.attempt_on(method, target)
     if attempt is None:
         return None
-    frames = rollout(watch_of(run, method, target, attempt, manager), max_frames=GIF_FRAMES)
+    watch = watch_of(run, method, target, attempt, manager)
+    frames = rollout(watch, max_frames=GIF_FRAMES, max_fps=GIF_FPS)
     return Gif(
         method,
         run.seed,
         target.label,
         str(attempt.policy),
-        encode(frames, "gif", width=GIF_WIDTH),
+        encode(frames, "gif", width=GIF_WIDTH, colors=GIF_COLORS),
         len(frames.frames),
         scaled_size(frames.size, GIF_WIDTH),
         frames.returns,
