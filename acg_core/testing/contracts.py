@@ -127,6 +127,14 @@ class LearnerContract:
             pytest.skip("the learner declares itself non-deterministic")
         self._run(learner_checks.check_learner_evaluates, tmp_path)
 
+    def test_learner_acts(self, tmp_path: Any) -> None:
+        """The optional loading of a stored policy to act (``Learner.policy``), when offered."""
+        import pytest
+
+        if not self.make_learner().acts:
+            pytest.skip("the learner does not offer policy() (acg render)")
+        self._run(learner_checks.check_learner_acts, tmp_path)
+
 
 class CostContract:
     """Override :meth:`make_cost`."""

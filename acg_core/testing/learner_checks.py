@@ -27,6 +27,7 @@ __all__ = [
     "LEARNER_CHECKS",
     "check_cost",
     "check_learner",
+    "check_learner_acts",
     "check_learner_evaluates",
 ]
 
@@ -196,6 +197,49 @@ def check_learner_evaluates(
         )
 
 
+def _actions(learner: Learner, spec: AttemptSpec, make_env: EnvFactory, steps: int) -> list[Any]:
+    import numpy as np
+
+    policy = learner.policy(spec, make_env)
+    env = make_env()
+    try:
+        obs, _ = env.reset(seed=11)
+        actions = []
+        for _ in range(steps):
+            action = policy.act(obs)
+            if not env.action_space.contains(np.asarray(action).astype(env.action_space.dtype)):
+                raise _fail(f"policy().act() gave {action!r}, outside {env.action_space}")
+            actions.append(np.asarray(action).tolist())
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                obs, _ = env.reset()
+        return actions
+    finally:
+        env.close()
+
+
+def check_learner_acts(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    """The optional ``policy()`` (``acg render``), when the learner offers it: a stored policy
+    loads and acts inside the action space, deterministically (loaded twice, the same
+    actions), writing no file."""
+    if not learner.acts:
+        return
+    trained = learner.learn(
+        _spec(make_env, workdir, "acts-policy", budget, threshold), make_env, NullContext()
+    )
+    if trained.policy is None:
+        raise _fail("learn() saved no policy file for policy() to load")
+    (workdir / "acts").mkdir(exist_ok=True)
+    spec = _spec(make_env, workdir / "acts", "unused", budget, threshold, prior=trained.policy)
+    first, again = _actions(learner, spec, make_env, 20), _actions(learner, spec, make_env, 20)
+    if first != again:
+        raise _fail("policy() loaded twice acted differently on the same observations")
+    if any((workdir / "acts").iterdir()):
+        raise _fail("policy() wrote a file; it must not (it only loads the policy)")
+
+
 LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_picklable,
     check_learner_scratch,
@@ -203,6 +247,7 @@ LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_cancels,
     check_learner_deterministic,
     check_learner_evaluates,
+    check_learner_acts,
 ]
 
 
