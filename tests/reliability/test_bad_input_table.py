@@ -142,6 +142,14 @@ CASES: list[tuple[str, str, tuple[tuple[str, str], ...], str]] = [
     ("config check", "config check {cfg}", (("budget = 1500", "budget = 0"),), "run.budget = 0"),
     ("train --seeds 0", "train {run}/curriculum.json --seeds 0 --out {new}", (), "--seeds = 0"),
     ("train not a curriculum", "train {good} --out {new}", (), "toy.toml"),
+    ("render missing", "render {tmp}/nope --out {new}/a.gif", (), "nope"),
+    ("render not a run", "render {tmp}/empty --out {new}/a.gif", (), "not a run directory"),
+    ("render --out suffix", "render {run} --out {new}/a.webm", (), "--out = "),
+    ("render --task", "render {run} --task 9-9 --out {new}/a.gif", (), "--task = '9-9'"),
+    ("render --method", "render {run} --method bogus --out {new}/a.gif", (), "'bogus'"),
+    ("render unrun method", "render {run} --method scratch --out {new}/a.gif", (), "scratch"),
+    ("render --episodes 0", "render {run} --episodes 0 --out {new}/a.gif", (), "--episodes"),
+    ("render --seed", "render {study} --seed 7 --out {new}/a.gif", (), "--seed = 7"),
 ]
 
 
