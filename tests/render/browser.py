@@ -66,10 +66,8 @@ class PageCheck:
 class _Session:
     """One CDP websocket: numbered commands, and every event kept."""
 
-    def __init__(self, url: str) -> None:
-        from websockets.sync.client import connect
-
-        self.ws = connect(url, max_size=None, open_timeout=10)
+    def __init__(self, ws: Any) -> None:
+        self.ws = ws
         self.next_id = 0
         self.events: list[dict[str, Any]] = []
 
@@ -94,9 +92,6 @@ class _Session:
             self.events.append(message)
             if message.get("method") == event:
                 return
-
-    def close(self) -> None:
-        self.ws.close()
 
 
 def _errors(events: list[dict[str, Any]]) -> list[str]:
@@ -146,8 +141,11 @@ def check_page(url: str, executable: str, timeout: float = 60.0) -> PageCheck:
             stderr=subprocess.DEVNULL,
         )
         try:
-            session = _Session(_page_target(_devtools_port(Path(profile), process, timeout)))
-            try:
+            from websockets.sync.client import connect
+
+            url_ws = _page_target(_devtools_port(Path(profile), process, timeout))
+            with connect(url_ws, max_size=None, open_timeout=10) as ws:
+                session = _Session(ws)
                 for domain in ("Runtime", "Log", "Page"):
                     session.send(f"{domain}.enable")
                 session.send("Page.navigate", url=url)
@@ -167,8 +165,6 @@ def check_page(url: str, executable: str, timeout: float = 60.0) -> PageCheck:
                     images=[tuple(i) for i in result["result"].get("value", [])],
                     errors=_errors(session.events),
                 )
-            finally:
-                session.close()
         finally:
             process.terminate()
             try:
