@@ -167,7 +167,11 @@ class _Frames:
 
     def take(self, env: Any, step: int) -> None:
         if step % self.stride == 0 and not self.full:
-            self.frames.append(_checked_frame(env.render(), self.watch))
+            try:
+                frame = env.render()
+            except Exception as exc:  # a missing renderer (pygame, OpenGL) is the plugin's
+                raise RenderError(_cannot_render(self.watch, exc)) from None
+            self.frames.append(_checked_frame(frame, self.watch))
 
 
 def _episode(env: Any, policy: Policy, frames: _Frames, seed: int) -> tuple[float, int, bool]:
@@ -216,10 +220,7 @@ def rollout(
             if frames.full:
                 ended = False
                 break
-            try:
-                total, n, ended = _episode(env, policy, frames, watch.reset_seed(e))
-            except (ImportError, RuntimeError, OSError) as exc:  # pygame missing, no GL
-                raise RenderError(_cannot_render(watch, exc)) from None
+            total, n, ended = _episode(env, policy, frames, watch.reset_seed(e))
             returns.append(total)
             steps += n
     finally:

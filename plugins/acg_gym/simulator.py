@@ -7,6 +7,7 @@ It holds no state, so it pickles into worker processes; every env it makes is ne
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -65,9 +66,19 @@ def set_body_mass(env: Any, body: str, mass: float) -> None:
     model.body_inertia[i] = model.body_inertia[i] * factor
 
 
+def _offscreen() -> None:
+    """Classic-control envs draw ``rgb_array`` frames with pygame: offscreen (SDL's dummy video
+    driver, so no display and no warning about one is needed) and without pygame's banner on
+    stdout. Only where the user set neither."""
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+
 def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) -> gym.Env:
     """The env of ``physics`` (:meth:`GymParametriser.physics`)."""
     env_id = str(physics["env_id"])
+    if render_mode is not None:
+        _offscreen()
     env = gym.make(env_id, render_mode=render_mode, **dict(physics.get("kwargs", {})))
     unwrapped = env.unwrapped
     for name, value in physics.get("attributes", {}).items():
