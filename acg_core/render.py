@@ -288,8 +288,7 @@ def _gif(images: Iterator[np.ndarray], fps: float, colors: int) -> bytes:
     from PIL import Image
 
     frames = [
-        Image.fromarray(image).quantize(colors=colors, dither=Image.Dither.NONE)
-        for image in images
+        Image.fromarray(image).quantize(colors=colors, dither=Image.Dither.NONE) for image in images
     ]
     delay = max(2, round(100.0 / fps)) * 10  # whole centiseconds, in milliseconds
     buffer = io.BytesIO()

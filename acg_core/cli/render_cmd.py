@@ -23,7 +23,9 @@ MAX_FRAMES = 1000
 
 def _at_least(key: str, value: int, low: int) -> int:
     if value < low:
-        raise ConfigError(f"must be >= {low}", key=key, value=value, accepted=f"an integer >= {low}")
+        raise ConfigError(
+            f"must be >= {low}", key=key, value=value, accepted=f"an integer >= {low}"
+        )
     return value
 
 

@@ -30,7 +30,6 @@ from .figures import (
 )
 from .headline import headline
 from .html import render_html
-from .watch import Gifs, report_gifs
 from .tables import (
     CONFIDENCE,
     method_rows,
@@ -39,6 +38,7 @@ from .tables import (
     text_summary,
     write_csv,
 )
+from .watch import Gifs, report_gifs
 
 __all__ = ["FORMATS", "REPORT_SCHEMA", "Report", "build_report", "load", "text_summary"]
 

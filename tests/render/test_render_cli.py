@@ -20,6 +20,9 @@ from .browser import check_page, chromium
 
 ROOT = Path(__file__).parents[2]
 runner = CliRunner()
+NEEDS_CHROMIUM = pytest.mark.skipif(
+    chromium() is None, reason="chromium is not installed (apt-get install chromium)"
+)
 
 
 def _toy(tmp_path: Path) -> Path:
@@ -133,7 +136,9 @@ def test_a_policy_that_is_not_the_tasks_is_refused_by_the_learner(toy_run, tmp_p
     db = sqlite3.connect(run / "run.sqlite")
     with db:
         for key, files in db.execute("SELECT key, files FROM attempts").fetchall():
-            rows = [[p, sha256_of(run / p) if p == final.policy else h] for p, h in json.loads(files)]
+            rows = [
+                [p, sha256_of(run / p) if p == final.policy else h] for p, h in json.loads(files)
+            ]
             db.execute("UPDATE attempts SET files = ? WHERE key = ?", (json.dumps(rows), key))
     db.close()
     line = _one_line(runner.invoke(app, ["render", str(run)]))
@@ -164,7 +169,7 @@ def test_html_report_without_policies_says_so(toy_run, tmp_path):
     assert "GIFs: no policies stored" in res.output
 
 
-@pytest.mark.skipif(chromium() is None, reason="chromium is not installed (apt-get install chromium)")
+@NEEDS_CHROMIUM
 def test_html_report_loads_in_chromium_with_every_image_decoded(toy_run, tmp_path):
     res = runner.invoke(app, ["report", str(toy_run), "--format", "html", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
@@ -176,7 +181,7 @@ def test_html_report_loads_in_chromium_with_every_image_decoded(toy_run, tmp_pat
     assert sum(alt.endswith("on 4-4") for alt, *_ in seen.images) == 3
 
 
-@pytest.mark.skipif(chromium() is None, reason="chromium is not installed (apt-get install chromium)")
+@NEEDS_CHROMIUM
 def test_the_page_check_sees_broken_images_and_console_errors(tmp_path):
     page = tmp_path / "bad.html"
     page.write_text(
