@@ -238,7 +238,8 @@ def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
     assert links and all(link.startswith("data:") or link.startswith("#") for link in links)
     assert "<script" not in page.lower() and "url(" not in page.lower() and "@import" not in page
     report = json.loads((tmp_path / "h" / "report.json").read_text())
-    assert page.count("<img ") == len(report["figures"])
+    assert page.count("<img ") == len(report["figures"]) + len(report["gifs"])
+    assert len(report["gifs"]) == 3  # the toy renders: one GIF per method
     assert "paper-style" in report["curves"] and "paper-style" in page
     assert "path ÷ direct" in page  # the headline is in the page's summary
     assert "not solved" in page
