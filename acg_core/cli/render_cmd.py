@@ -49,7 +49,7 @@ def render(
         str | None,
         typer.Option(
             "--out",
-            help="FILE.gif or FILE.mp4 (MP4: the extra acg[video]); default "
+            help="FILE.gif or FILE.mp4 (MP4 needs the extra 'video': imageio-ffmpeg); default "
             "RUN_DIR/render/METHOD-TASK.gif",
             show_default=False,
         ),
