@@ -7,12 +7,21 @@ the key.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from .config import Config
 from .errors import AcgError, ConfigError, OptionError, PluginError
-from .interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator, Strategy
+from .interfaces import (
+    CostFunction,
+    EnvFactory,
+    EpisodeCurriculum,
+    Learner,
+    Parametriser,
+    Simulator,
+    Strategy,
+)
 from .plugin.kinds import KINDS, get_kind
 from .plugin.manager import PluginManager, get_plugin_manager
 from .task import Task, TaskSpace
@@ -31,6 +40,8 @@ class Components:
     learner: Learner
     cost: CostFunction
     strategy: Strategy
+    #: the curriculum methods' curricula, by method name (``[curricula.<method>]``)
+    curricula: Mapping[str, EpisodeCurriculum] = field(default_factory=dict)
 
     def env_factory(self, task: Task) -> EnvFactory:
         """The picklable environment recipe for ``task``."""
@@ -39,16 +50,22 @@ class Components:
 
 
 def create_component(
-    manager: PluginManager, kind: str, name: str, options: dict[str, Any], file: str
+    manager: PluginManager,
+    kind: str,
+    name: str,
+    options: dict[str, Any],
+    file: str,
+    table: str | None = None,
 ) -> Any:
     """Construct one component and check that it implements its kind's interface; errors
-    name ``file`` and ``kind.key``."""
+    name ``file`` and ``table.key`` (``table``: the config table, default the kind's)."""
+    table = table or kind
     try:
         component = manager.create(kind, name, options)
     except OptionError as exc:
-        raise exc.located(file, prefix=kind) from None
+        raise exc.located(file, prefix=table) from None
     except PluginError as exc:
-        raise ConfigError(str(exc), file=file, key=f"{kind}.name", value=name) from None
+        raise ConfigError(str(exc), file=file, key=f"{table}.name", value=name) from None
     expected = get_kind(kind).interface
     if not isinstance(component, expected):
         raise PluginError(
@@ -105,6 +122,13 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
             config.path,
         )
         for kind in KINDS
+        if kind.per_run
+    }
+    curricula = {
+        c.method: create_component(
+            manager, "curriculum", c.name, c.options, config.path, f"curricula.{c.method}"
+        )
+        for c in config.curricula
     }
     parametriser: Parametriser = made["parametriser"]
     space = config.space.build()
@@ -139,6 +163,11 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
             raise exc.located(
                 config.path, prefix="space.target" if task == space.target else "space.initial"
             ) from None
+    for method, curriculum in curricula.items():
+        try:
+            curriculum.check(space)
+        except OptionError as exc:
+            raise exc.located(config.path, prefix=f"curricula.{method}") from None
     return Components(
         config,
         space,
@@ -147,4 +176,5 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
         made["learner"],
         made["cost"],
         made["strategy"],
+        curricula,
     )

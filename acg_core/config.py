@@ -33,8 +33,17 @@ Layout::
     [cost]                      # optional; default: linear with its defaults
     name = "linear"
 
+    [study]                     # optional: what `acg study` runs (docs/study.md)
+    methods = ["plan", "direct", "scratch", "uniform"]  # default: the 3 + every [curricula.*]
+    curriculum_budget = 40000   # training cap of every curriculum method (default scratch_budget)
+
+    [curricula.uniform]         # optional: a curriculum method's plugin and options
+    name = "uniform"            # default: the plugin named like the method
+
 The plugin tables, and which of them may be left out, are the records of
-:data:`acg_core.plugin.kinds.KINDS`.
+:data:`acg_core.plugin.kinds.KINDS`. ``[study]`` and ``[curricula]`` add methods beside the
+three and change none of their results, so they are not part of the fingerprint: a study made
+without them is resumed with them (``docs/curricula.md``).
 """
 
 from __future__ import annotations
@@ -50,12 +59,20 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError, OptionError
+from .methods import BUILT_IN, check_curriculum_name, is_curriculum
 from .plugin.kinds import KINDS as _KINDS
-from .plugin.kinds import NAMES, Kind
+from .plugin.kinds import NAMES, PER_RUN, Kind
 from .task import Dimension, TaskSpace, format_value
 from .validate import integer, is_finite_number, is_integer, number
 
-__all__ = ["ComponentConfig", "Config", "SpaceConfig", "load_config", "parse_config"]
+__all__ = [
+    "ComponentConfig",
+    "Config",
+    "CurriculumConfig",
+    "SpaceConfig",
+    "load_config",
+    "parse_config",
+]
 
 #: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
 KINDS = NAMES
@@ -94,7 +111,11 @@ _SEARCH_KEYS = {
     "exact_skip": "true or false (default true: skip candidates that cannot be chosen)",
     "screen": "true or false (default false: evaluate the prior on every candidate first)",
 }
-_TOP_KEYS = ("run", "space", "search", *NAMES)
+_STUDY_KEYS = {
+    "methods": "a list of method names: plan, direct, scratch and curriculum methods",
+    "curriculum_budget": "an integer > 0 (training timesteps of each curriculum method)",
+}
+_TOP_KEYS = ("run", "space", "search", "study", "curricula", *PER_RUN)
 #: The largest task space accepted: Algorithm 1 attempts every candidate, so a space far larger
 #: than this is a mistake (a typo in ``n``), not an experiment.
 MAX_TASKS = 10_000
@@ -105,6 +126,19 @@ class ComponentConfig:
     """The table of one plugin kind: the component's ``name`` and its ``options``."""
 
     kind: str
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, **self.options}
+
+
+@dataclass(frozen=True)
+class CurriculumConfig:
+    """A curriculum method: its ``method`` name, the ``curriculum`` plugin (``name``) and the
+    plugin's ``options`` (the table ``[curricula.<method>]``)."""
+
+    method: str
     name: str
     options: dict[str, Any] = field(default_factory=dict)
 
@@ -161,6 +195,27 @@ class Config:
     #: it is not part of the fingerprint: ``acg baseline scratch --resume`` with ``all`` adds
     #: the other tasks to a run directory that holds the target's
     scratch_tasks: str = "all"
+    #: ``[study] methods``: what ``acg study`` runs without ``--methods`` (built-ins first)
+    methods: tuple[str, ...] = BUILT_IN
+    #: the curriculum methods, in ``[study] methods`` order (``[curricula.<method>]``)
+    curricula: tuple[CurriculumConfig, ...] = ()
+    #: ``[study] curriculum_budget``: the training cap of every curriculum method
+    curriculum_budget: int = 0
+
+    def curriculum(self, method: str) -> CurriculumConfig:
+        """The curriculum method ``method``'s configuration (:class:`KeyError` if none)."""
+        for c in self.curricula:
+            if c.method == method:
+                return c
+        raise KeyError(method)
+
+    def curricula_dict(self) -> dict[str, Any]:
+        """``[study]`` and ``[curricula]`` as recorded beside the results (not fingerprinted)."""
+        return {
+            "methods": list(self.methods),
+            "curriculum_budget": self.curriculum_budget,
+            "curricula": {c.method: c.to_dict() for c in self.curricula},
+        }
 
     def component(self, kind: str) -> ComponentConfig:
         """The table of plugin kind ``kind``."""
@@ -200,7 +255,7 @@ class Config:
                 ],
                 "distance": self.space.distance,
             },
-            **{k: self.component(k).to_dict() for k in NAMES},
+            **{k: self.component(k).to_dict() for k in PER_RUN},
         }
 
     def fingerprint(self) -> str:
@@ -279,9 +334,67 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
             raise err(key, None, "unknown table", ", ".join(_TOP_KEYS))
     run = _parse_run(data.get("run", {}), err)
     space = _parse_space(data.get("space"), err)
-    components = {kind.name: _parse_component(kind, data.get(kind.name), err) for kind in _KINDS}
+    components = {
+        kind.name: _parse_component(kind, data.get(kind.name), err)
+        for kind in _KINDS
+        if kind.per_run
+    }
     search = _parse_search(data.get("search", {}), err)
-    return Config(path=path, **run, space=space, components=components, **search)
+    study = _parse_study(data.get("study", {}), data.get("curricula", {}), run, err)
+    return Config(path=path, **run, space=space, components=components, **search, **study)
+
+
+def _parse_study(
+    study: Any, curricula: Any, run: Mapping[str, Any], err: _ErrorAt
+) -> dict[str, Any]:
+    """``[study]`` and ``[curricula.<method>]``: the methods ``acg study`` runs and the
+    curriculum methods among them."""
+    if not isinstance(study, Mapping):
+        raise err("study", study, "must be a table", "[study]")
+    if not isinstance(curricula, Mapping):
+        raise err("curricula", curricula, "must be a table", "[curricula.<method>] tables")
+    for key in study:
+        if key not in _STUDY_KEYS:
+            raise err(f"study.{key}", study[key], "unknown key", ", ".join(_STUDY_KEYS))
+    listed = study.get("methods", [*BUILT_IN, *curricula])
+    if not isinstance(listed, list) or not listed or not all(isinstance(m, str) for m in listed):
+        raise err(
+            "study.methods", listed, "must be a non-empty list of names", _STUDY_KEYS["methods"]
+        )
+    if len(set(listed)) != len(listed):
+        raise err("study.methods", listed, "names repeat", _STUDY_KEYS["methods"])
+    for method in curricula:
+        if method not in listed:
+            raise err(
+                f"curricula.{method}", None, "not a method of study.methods", ", ".join(listed)
+            )
+    made = []
+    for method in (m for m in listed if is_curriculum(m)):
+        why = check_curriculum_name(method)
+        if why is not None:
+            raise err("study.methods", method, "not a valid curriculum method name", why)
+        made.append(_parse_curriculum(method, curricula.get(method, {}), err))
+    try:
+        cap = integer(
+            "curriculum_budget",
+            study.get("curriculum_budget", run["scratch_budget"]),
+            low=1,
+            high=MAX_INTEGER,
+            accepted=_STUDY_KEYS["curriculum_budget"],
+        )
+    except OptionError as exc:
+        raise exc.located(err.path, prefix="study") from None
+    return {"methods": tuple(listed), "curricula": tuple(made), "curriculum_budget": cap}
+
+
+def _parse_curriculum(method: str, table: Any, err: _ErrorAt) -> CurriculumConfig:
+    key = f"curricula.{method}"
+    if not isinstance(table, Mapping):
+        raise err(key, table, "must be a table", f'[{key}] with name = "..."')
+    name = table.get("name", method)
+    if not isinstance(name, str) or not name:
+        raise err(f"{key}.name", name, "must name a curriculum plugin", "see `acg plugins list`")
+    return CurriculumConfig(method, name, {k: v for k, v in table.items() if k != "name"})
 
 
 def _parse_search(search: Any, err: _ErrorAt) -> dict[str, Any]:

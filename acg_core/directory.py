@@ -24,7 +24,7 @@ from typing import Any, Literal
 
 from .errors import StoreError
 from .files import FileDigest, relative_inside, resolve_inside, sha256_of
-from .methods import Method
+from .methods import result_file
 from .task import Task
 
 __all__ = [
@@ -77,7 +77,7 @@ class RunDirectory:
         return self.store.exists()
 
     def result_file(self, method: str) -> Path:
-        return self.path / Method(method).result_file
+        return self.path / result_file(method)
 
     def policy_folder(self, method: str) -> Path:
         return self.path / POLICIES / method

@@ -34,9 +34,11 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 from .components import Components
+from .curriculum_env import CurriculumEnvFactory
 from .decision import Bounds, Decision, Outcome, must_attempt, skip_order
 from .directory import RunDirectory
 from .environment import capture
+from .errors import ConfigError
 from .events import (
     AttemptFinished,
     AttemptsDiscarded,
@@ -54,7 +56,7 @@ from .events import (
 )
 from .executor import AttemptJob, Executor, SerialExecutor, Skip
 from .interfaces import Attempt, AttemptSpec
-from .methods import INITIAL, Method
+from .methods import INITIAL, Method, is_curriculum
 from .outcomes import CheckedCost, CostError
 from .results import (
     BASELINE_SCHEMA,
@@ -147,7 +149,10 @@ class Engine:
         self._reused = 0
 
     def run(self, method: str) -> MethodResult:
-        """Run ``method`` (``plan``, ``scratch`` or ``direct``) and write its result file."""
+        """Run ``method`` (``plan``, ``scratch``, ``direct`` or a configured curriculum
+        method) and write its result file."""
+        if is_curriculum(method):
+            return self.curriculum(method)
         if Method.parse(method) is Method.PLAN:
             return self.plan()
         return self.baseline(method)
@@ -534,6 +539,100 @@ class Engine:
         self.directory.write_result(kind, result.to_json())
         self.emit(RunFinished(kind, status, result))
         return result
+
+    # -- curriculum methods --------------------------------------------------------------------
+    def curriculum(self, method: str) -> BaselineResult:
+        """Train one agent with the learner for at most ``study.curriculum_budget`` timesteps
+        while the curriculum of ``[curricula.<method>]`` chooses every episode's task; it is
+        evaluated on the target with the learner's own solve rule. One attempt (on the target,
+        from scratch), stored and reused like any other; writes ``DIR/<method>.json``
+        (``docs/curricula.md``)."""
+        started = time.perf_counter()
+        cfg, space = self.config, self.space
+        job = self._curriculum_job(method)
+        self.emit(RunStarted(method, space, cfg.seed, cfg.curriculum_budget, self.executor.workers))
+        self.emit(IterationStarted(method, 0, None, (space.target,), cfg.curriculum_budget))
+        found = self.store.lookup(job.key)
+        if found is not None:
+            self._reuse(found, False)
+            attempt = found
+        else:
+            attempt = self.executor.run([job], self.emit)[0]
+        error = self._failure(attempt) if attempt.error else None
+        status = "failed" if error else "solved" if attempt.solved else "unsolved"
+        result = BaselineResult(
+            method=method,
+            status=status,
+            initial=dict(space.initial.params),
+            target=dict(space.target.params),
+            tasks=(BaselineRow.of_attempt(attempt, self.directory.relative(attempt.policy)),),
+            totals=Totals(
+                search_timesteps=attempt.timesteps,
+                eval_timesteps=attempt.eval_timesteps,
+                wall_seconds=round(time.perf_counter() - started, 3),
+            ),
+            execution=Execution(workers=self.executor.workers, reused_attempts=self._reused),
+            error=error,
+            environment=capture(),
+        )
+        self.directory.write_result(method, result.to_json())
+        self.emit(RunFinished(method, status, result))
+        return result
+
+    def _curriculum_job(self, method: str) -> AttemptJob:
+        """The curriculum method's one attempt: the target, from scratch, budget
+        ``study.curriculum_budget``, with the scratch baseline's seed on the target (common
+        random numbers: the same initial networks and noise), a training environment that
+        switches tasks and the target's as the evaluation environment."""
+        cfg, space, target = self.config, self.space, self.space.target
+        curriculum = self.c.curricula.get(method)
+        if curriculum is None:
+            raise ConfigError(
+                "not a configured curriculum method",
+                file=cfg.path,
+                key="study.methods",
+                value=method,
+                accepted=", ".join(self.c.curricula) or "a [curricula.<method>] table",
+            )
+        if not self.c.learner.separate_evaluation:
+            raise ConfigError(
+                f"cannot train curriculum method '{method}': the learner does not evaluate on a "
+                "separate environment (Learner.separate_evaluation)",
+                file=cfg.path,
+                key="learner.name",
+                value=cfg.learner.name,
+                accepted="a learner that honours AttemptSpec.eval_env (ddpg, td3, sac, toy)",
+            )
+        budget = cfg.curriculum_budget
+        seed = derive_seed(cfg.seed, 0, target.label)
+        key = attempt_key(method, 0, target, None, budget, seed)
+        recipe = CurriculumEnvFactory.of(
+            method,
+            curriculum,
+            tuple(self.c.env_factory(t) for t in space.tasks),
+            space,
+            threshold=cfg.threshold,
+            seed=seed,
+            learner=cfg.learner.name,
+        )
+        spec = AttemptSpec(
+            task=target,
+            budget=budget,
+            seed=seed,
+            threshold=cfg.threshold,
+            policy_path=str(self.directory.policy_path(method, 0, target, key)),
+            eval_env=self.c.env_factory(target),
+        )
+        return AttemptJob(
+            method,
+            0,
+            spec,
+            self.c.learner,
+            recipe,
+            key,
+            str(self.directory.path.resolve()),
+            cfg.learner.name,
+        )
 
     def _scratch(self) -> list[Attempt]:
         cfg, space, kind = self.config, self.space, Method.SCRATCH.value

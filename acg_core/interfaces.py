@@ -1,4 +1,4 @@
-"""The five plugin interfaces and the data that crosses them.
+"""The six plugin interfaces and the data that crosses them.
 
 =================  ===========================================================================
 kind               what it does
@@ -12,6 +12,8 @@ learner            trains a policy on a task, from scratch or from a prior polic
 cost               scores a solved attempt; Algorithm 1 picks the minimum
 strategy           decides what an iteration attempts and what its attempts mean (a
                    :class:`Decision`); ``algorithm1`` (the paper's, exact) is the default
+curriculum         chooses the task of every training episode while one agent trains, and
+                   hears each episode's result (``docs/curricula.md``): a method of a study
 =================  ===========================================================================
 
 Components are constructed by the plugin manager from the config's options
@@ -25,7 +27,7 @@ The engine imports none of the libraries behind these interfaces (gymnasium, SB3
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -44,8 +46,11 @@ __all__ = [
     "AttemptOutcome",
     "AttemptSpec",
     "CostFunction",
+    "CurriculumSetup",
     "Decision",
     "EnvFactory",
+    "Episode",
+    "EpisodeCurriculum",
     "Evaluation",
     "Learner",
     "NullContext",
@@ -54,6 +59,8 @@ __all__ = [
     "Parametriser",
     "Simulator",
     "Strategy",
+    "ValueFunction",
+    "ValueReceiver",
 ]
 
 
@@ -193,6 +200,10 @@ class AttemptSpec:
     :param prior_policy: the policy file to start from (the prior π), or ``None`` to learn from
         scratch.
     :param prior_task: the task the prior policy was trained on, or ``None``.
+    :param eval_env: evaluate on environments from this factory instead of ``make_env`` (the
+        training environment's): an episode-level curriculum trains on an environment that
+        switches tasks and is evaluated on the target. Only given to a learner whose
+        :attr:`Learner.separate_evaluation` is true.
     """
 
     task: Task
@@ -202,6 +213,7 @@ class AttemptSpec:
     policy_path: str
     prior_policy: str | None = None
     prior_task: Task | None = None
+    eval_env: EnvFactory | None = None
 
 
 @dataclass(frozen=True)
@@ -332,7 +344,16 @@ class Learner(ABC):
     * seeds every random source from ``spec.seed``, so the same spec gives the same outcome;
     * calls ``context.report`` with its progress and returns early when
       ``context.cancelled()``.
+
+    Optional, for episode-level curricula (``docs/curricula.md``): a learner whose
+    :attr:`separate_evaluation` is true trains on ``make_env`` and evaluates on
+    ``spec.eval_env`` when it is given; and, after building its model, hands a value function to
+    a training environment that is a :class:`ValueReceiver` (``accepts_values``).
     """
+
+    #: Whether this learner honours :attr:`AttemptSpec.eval_env` (trains on ``make_env``,
+    #: evaluates on ``spec.eval_env``). Curriculum methods refuse a learner without it.
+    separate_evaluation: bool = False
 
     @abstractmethod
     def learn(
@@ -356,6 +377,113 @@ class Learner(ABC):
         file and ignores ``spec.budget`` and ``spec.policy_path``. The default raises
         :class:`NotImplementedError`: the capability is not offered."""
         raise NotImplementedError(f"{type(self).__name__} does not offer evaluate()")
+
+
+#: A learner's value estimates: a batch of observations (an array, first axis the batch) → one
+#: value per observation (what the agent expects to collect from there on).
+ValueFunction = Callable[[Any], Sequence[float]]
+
+
+@runtime_checkable
+class ValueReceiver(Protocol):
+    """A training environment that wants the learner's value estimates (a curriculum such as
+    prioritised level replay scores tasks with them). A learner that can estimate values calls
+    :meth:`accept_values` once, after building its model and before training."""
+
+    accepts_values: bool
+
+    def accept_values(self, values: ValueFunction) -> None:
+        """Use ``values`` from now on (it reads the learner's current networks)."""
+
+
+# --------------------------------------------------------------------------------------------
+# curriculum
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CurriculumSetup:
+    """What a curriculum is started with, in the process that trains.
+
+    :param space: the run's task space.
+    :param tasks: the tasks it may choose from: every task of the space, in the space's order.
+    :param threshold: the evaluation return at which a task counts as solved (the learner's
+        solve rule, as :attr:`AttemptSpec.threshold`).
+    :param seed: seeds every random choice the curriculum makes (from the run seed).
+    :param observation_space: the environments' observation space (all tasks share it).
+    :param action_space: their action space.
+    """
+
+    space: TaskSpace
+    tasks: tuple[Task, ...]
+    threshold: float
+    seed: int
+    observation_space: Any = None
+    action_space: Any = None
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One finished training episode, as a curriculum hears it.
+
+    :param task: the task it ran on (the curriculum's choice).
+    :param episode_return: the sum of its rewards.
+    :param length: its environment steps.
+    """
+
+    task: Task
+    episode_return: float
+    length: int
+
+
+class EpisodeCurriculum(ABC):
+    """Chooses the task of every training episode while one agent trains (domain
+    randomisation, a sequence, prioritised level replay, learning progress...).
+
+    A curriculum is constructed from its options in the main process (validate them there:
+    :class:`~acg_core.errors.OptionError` becomes exit 2) and pickled to the worker that trains,
+    where :meth:`start` is called once, then :meth:`sample` at every episode's start and
+    :meth:`update` at its end (and :meth:`step` after every step when :attr:`step_updates`).
+
+    ``step_updates``: wants :meth:`step`. ``needs_values``: needs the learner's value
+    estimates (:meth:`use_values` is called before the first episode, or the attempt fails
+    naming the learner). ``label``: how reports name it (default: the method's name).
+    """
+
+    step_updates: bool = False
+    needs_values: bool = False
+    label: str = ""
+
+    def check(self, space: TaskSpace) -> None:
+        """Optional: raise :class:`~acg_core.errors.OptionError` when the options do not fit
+        ``space`` (a task label that is not in it); called in the main process before any
+        training, so the mistake is exit 2."""
+        return None
+
+    @abstractmethod
+    def start(self, setup: CurriculumSetup) -> None:
+        """Prepare to choose among ``setup.tasks`` (seed every random source from
+        ``setup.seed``)."""
+
+    @abstractmethod
+    def sample(self) -> Task:
+        """The task of the next training episode (one of ``setup.tasks``)."""
+
+    @abstractmethod
+    def update(self, episode: Episode) -> None:
+        """Hear the result of a finished training episode."""
+
+    def step(self, task: Task, observation: Any, reward: float, done: bool) -> None:
+        """One training step's result (called only when :attr:`step_updates`)."""
+        return None
+
+    def use_values(self, values: ValueFunction) -> None:
+        """The learner's value estimates (called only when :attr:`needs_values`, which a
+        curriculum that sets it must implement)."""
+        raise NotImplementedError(f"{type(self).__name__} sets needs_values without use_values")
+
+    def summary(self) -> Mapping[str, Any]:
+        """What is worth keeping about where the curriculum got to (JSON-serialisable), e.g.
+        the stage a sequence reached; recorded with the attempt."""
+        return {}
 
 
 # --------------------------------------------------------------------------------------------

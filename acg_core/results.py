@@ -630,9 +630,11 @@ class StudySettings:
     scratch_budget: int
     threshold: float
     tasks: int
+    #: ``[study] curriculum_budget`` when the study has curriculum methods
+    curriculum_budget: int | None = None
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out: dict[str, Any] = {
             "path": self.path,
             "fingerprint": self.fingerprint,
             "first_seed": self.first_seed,
@@ -642,6 +644,8 @@ class StudySettings:
             "threshold": self.threshold,
             "tasks": self.tasks,
         }
+        _put(out, "curriculum_budget", self.curriculum_budget)
+        return out
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> StudySettings:
@@ -654,6 +658,7 @@ class StudySettings:
             scratch_budget=int(d["scratch_budget"]),
             threshold=float(d["threshold"]),
             tasks=int(d["tasks"]),
+            curriculum_budget=d.get("curriculum_budget"),
         )
 
 

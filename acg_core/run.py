@@ -18,7 +18,7 @@ from .engine import Engine
 from .environment import capture, differences
 from .events import Event
 from .executor import Executor, executor_for
-from .methods import Method
+from .methods import Method, is_curriculum
 from .plugin.manager import PluginManager
 from .results import MethodResult
 from .store import RunStore
@@ -63,8 +63,8 @@ def run_method(
     manager: PluginManager | None = None,
     components: Components | None = None,
 ) -> MethodResult:
-    """Run ``method`` (``plan``, ``scratch`` or ``direct``) of ``config`` in ``directory`` and
-    return its result (also written to the directory's result file and store).
+    """Run ``method`` (``plan``, ``scratch``, ``direct`` or a curriculum method) of ``config``
+    in ``directory`` and return its result (also written to the directory's result file and store).
 
     :param workers: attempts run concurrently (default: ``run.workers``); ignored when an
         ``executor`` is given.
@@ -74,7 +74,7 @@ def run_method(
     :param manager: the plugin manager (default: the installed plugins).
     :param components: already built components of ``config`` (default: built here).
     """
-    name = Method.parse(method).value
+    name = method if is_curriculum(method) else Method.parse(method).value
     if workers is not None:
         config = config.with_overrides(workers=workers)
     components = components or build_components(config, manager)

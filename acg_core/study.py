@@ -36,7 +36,7 @@ from .events import (
 )
 from .executor import Executor, executor_for
 from .lock import RunLock
-from .methods import RUN_ORDER, STUDY_METHODS, Method
+from .methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
 from .plugin.manager import PluginManager
 from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
 from .run import open_store, run_method
@@ -44,18 +44,22 @@ from .validate import is_integer
 
 __all__ = ["RUN_ORDER", "STUDY_METHODS", "Study", "parse_methods"]
 
-_ACCEPTED_METHODS = "a comma-separated list of " + ", ".join(m.value for m in STUDY_METHODS)
+def _accepted(config: Config | None) -> str:
+    names = study_methods(c.method for c in config.curricula) if config else BUILT_IN
+    return "a comma-separated list of " + ", ".join(names)
 
 
-def parse_methods(text: str) -> tuple[Method, ...]:
-    """``--methods plan,direct`` → the methods, in any order; an unknown name is refused."""
+def parse_methods(text: str, config: Config | None = None) -> tuple[str, ...]:
+    """``--methods plan,direct`` → the methods, in any order; a name that is neither built in
+    nor a curriculum method of ``config`` is refused."""
     names = [n.strip() for n in text.split(",") if n.strip()]
-    try:
-        return tuple(Method.parse(n) for n in names)
-    except ValueError:
-        raise ConfigError(
-            "unknown method", key="--methods", value=text, accepted=_ACCEPTED_METHODS
-        ) from None
+    known = set(BUILT_IN) | {c.method for c in (config.curricula if config else ())}
+    for name in names:
+        if name not in known:
+            raise ConfigError(
+                "unknown method", key="--methods", value=text, accepted=_accepted(config)
+            )
+    return tuple(names)
 
 
 class Study:
@@ -69,8 +73,9 @@ class Study:
     :param manager: the plugin manager (default: the installed plugins).
     :param listeners: called with every engine and study event, after the store.
     :param config_path: recorded in ``study.json`` (default: ``config.path``).
-    :param methods: the methods to run now (default: all three); the others stay ``pending``
-        in ``study.json`` and the study ``incomplete``, to be run later with ``resume``.
+    :param methods: the methods to run now (default: ``[study] methods``, which defaults to
+        the three and every curriculum method); the others stay ``pending`` in ``study.json``
+        and the study ``incomplete``, to be run later with ``resume``.
     """
 
     def __init__(
@@ -83,7 +88,7 @@ class Study:
         manager: PluginManager | None = None,
         listeners: Iterable[Callable[[Event], None]] = (),
         config_path: str | None = None,
-        methods: Iterable[Method] | None = None,
+        methods: Iterable[str] | None = None,
     ) -> None:
         if not is_integer(seeds) or seeds < 1:
             raise ConfigError(
@@ -96,11 +101,19 @@ class Study:
         self.manager = manager
         self.listeners = list(listeners)
         self.config_path = config_path or config.path
-        chosen = set(STUDY_METHODS if methods is None else methods)
-        self.methods = tuple(m for m in RUN_ORDER if m in chosen)
+        #: every method of this study, in ``study.json``'s order: the three, then the
+        #: configured curriculum methods
+        self.all_methods = study_methods(c.method for c in config.curricula)
+        chosen = config.methods if methods is None else tuple(methods)
+        unknown = [m for m in chosen if m not in self.all_methods]
+        if unknown:
+            raise ConfigError(
+                "unknown method", key="--methods", value=unknown[0], accepted=_accepted(config)
+            )
+        self.methods = run_order(chosen)
         if not self.methods:
             raise ConfigError(
-                "no method chosen", key="--methods", value="", accepted=_ACCEPTED_METHODS
+                "no method chosen", key="--methods", value="", accepted=_accepted(config)
             )
         self.fingerprint = study_fingerprint(config.to_dict())
         self._runs: dict[int, SeedRecord] = {}
@@ -138,7 +151,7 @@ class Study:
             folder = self.directory.seed(seed)
             if folder.exists():
                 cfg = self.config.with_overrides(seed=seed)
-                for method in STUDY_METHODS:  # the store's own refusals, with its messages
+                for method in self.all_methods:  # the store's own refusals, with its messages
                     open_store(cfg, folder.path, resume=self.resume, method=method).close()
         return stored
 
@@ -153,10 +166,11 @@ class Study:
             scratch_budget=cfg.scratch_budget,
             threshold=cfg.threshold,
             tasks=len(cfg.space.build().tasks),
+            curriculum_budget=cfg.curriculum_budget if cfg.curricula else None,
         )
 
     def _initial_runs(self, stored: StudyRecord | None) -> dict[int, SeedRecord]:
-        runs = {r.seed: r for r in (stored.runs if stored else ())}
+        runs = {r.seed: self._with_every_method(r) for r in (stored.runs if stored else ())}
         for seed in self.seeds:
             runs.setdefault(
                 seed,
@@ -165,10 +179,16 @@ class Study:
                     directory=self.directory.seed(seed).path.name,
                     fingerprint=self.config.with_overrides(seed=seed).fingerprint(),
                     wall_seconds=0.0,
-                    methods={m: MethodSummary.pending() for m in STUDY_METHODS},
+                    methods={m: MethodSummary.pending() for m in self.all_methods},
                 ),
             )
         return dict(sorted(runs.items()))
+
+    def _with_every_method(self, run: SeedRecord) -> SeedRecord:
+        """A stored seed's row with a ``pending`` slot for every method it lacks (a curriculum
+        method added to a study made without it)."""
+        missing = {m: MethodSummary.pending() for m in self.all_methods if m not in run.methods}
+        return replace(run, methods={**run.methods, **missing}) if missing else run
 
     def record(self) -> StudyRecord:
         """``study.json`` as it stands."""
@@ -177,7 +197,7 @@ class Study:
             status=self._status,
             config=self._settings(),
             seeds=tuple(self._runs),
-            methods=tuple(STUDY_METHODS),
+            methods=self.all_methods,
             runs=runs,
             wall_seconds=round(sum(r.wall_seconds for r in runs), 3),
             updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -263,7 +283,7 @@ class Study:
         self.emit(
             StudyStarted(
                 self.seeds,
-                tuple(m.value for m in STUDY_METHODS if m in self.methods),
+                tuple(m for m in self.all_methods if m in self.methods),
                 tuple(sorted(finished)),
                 self._settings().tasks,
                 cfg.budget,
@@ -302,12 +322,12 @@ class Study:
         return self.record()
 
     def _run_seeds_at_once(
-        self, todo: list[tuple[int, Method, int]], total: int, executor: Executor
+        self, todo: list[tuple[int, str, int]], total: int, executor: Executor
     ) -> None:
         """Every seed's methods (in order) in a thread of its own, all submitting to the one
         executor (a cluster): the results are the same as seed by seed, since every seed has its
         own run directory and its attempts' seeds do not depend on what else runs."""
-        by_seed: dict[int, list[tuple[int, Method]]] = {}
+        by_seed: dict[int, list[tuple[int, str]]] = {}
         for index, method, seed in todo:
             by_seed.setdefault(seed, []).append((index, method))
 
@@ -335,7 +355,7 @@ class Study:
             # the refusals were checked in _check_directory, before anything was written
             store = open_store(self.config.with_overrides(seed=seed), folder.path, resume=True)
             try:
-                for method in STUDY_METHODS:
+                for method in self.all_methods:
                     result = store.result(method)
                     if result is not None and result.status != "failed":
                         done.add((seed, method))

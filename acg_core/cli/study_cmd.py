@@ -10,7 +10,6 @@ import typer
 from ..config import load_config
 from ..executor import executor_for
 from ..formatting import format_seconds, format_steps
-from ..methods import STUDY_METHODS
 from ..results import MethodSummary
 from ..study import Study, parse_methods
 from ..tui import StudyLog, StudyView
@@ -35,7 +34,8 @@ MethodsOpt = Annotated[
     str | None,
     typer.Option(
         "--methods",
-        help="run only these, comma-separated (plan, direct, scratch); the rest stay pending",
+        help="run only these, comma-separated (plan, direct, scratch, curriculum methods); "
+        "the rest stay pending",
     ),
 ]
 PlainOpt = Annotated[
@@ -85,7 +85,7 @@ def study(
         workers=workers, executor=executor, ray_address=ray_address, scratch_tasks=scratch_tasks
     )
     out_dir = out or default_study_out(config)
-    chosen = parse_methods(methods) if methods is not None else None
+    chosen = parse_methods(methods, cfg) if methods is not None else None
     runner = Study(cfg, seeds, out_dir, resume=resume, config_path=config, methods=chosen)
     with (
         executor_for(cfg) as pool,
@@ -95,8 +95,8 @@ def study(
         record = runner.run(pool)
     failed = 0
     for run in record.runs:
-        cells = "; ".join(f"{m}: {_cell(run.methods[m])}" for m in STUDY_METHODS)
-        failed += sum(run.methods[m].status == "failed" for m in STUDY_METHODS)
+        cells = "; ".join(f"{m}: {_cell(run.methods[m])}" for m in record.methods)
+        failed += sum(run.methods[m].status == "failed" for m in record.methods)
         typer.echo(f"seed {run.seed} ({format_seconds(run.wall_seconds)}): {cells}")
     typer.echo(
         f"study {record.status}: {len(record.runs)} seeds, wall "

@@ -5,7 +5,8 @@ consumers, :mod:`acg_core.components` and the CLI -- reads :data:`KINDS`. Adding
 adding one :class:`Kind` record here, its hook specification in :mod:`acg_core.plugin.spec`
 and its interface (:mod:`acg_core.interfaces`, or :mod:`acg_core.strategy` for the search
 strategies); a meta test checks that the records and the hook specifications agree. A config
-without an optional kind's table uses the kind's default (``linear``, ``algorithm1``).
+without an optional kind's table uses the kind's default (``linear``, ``algorithm1``). The
+``curriculum`` kind is not configured per run but per study method (``[curricula.<method>]``).
 
 This module imports only the interfaces (which import no plugin code and no heavy library),
 so the config loader can read it cheaply.
@@ -17,9 +18,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..errors import PluginError
-from ..interfaces import CostFunction, Learner, Parametriser, Simulator, Strategy
+from ..interfaces import (
+    CostFunction,
+    EpisodeCurriculum,
+    Learner,
+    Parametriser,
+    Simulator,
+    Strategy,
+)
 
-__all__ = ["KINDS", "NAMES", "Kind", "get_kind"]
+__all__ = ["KINDS", "NAMES", "PER_RUN", "Kind", "get_kind"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,9 @@ class Kind:
     :param description: one line saying what a component of this kind does.
     :param default: the component used when the config has no table of this kind; ``None``
         when the table is required.
+    :param per_run: a run has exactly one component of this kind, configured by the table
+        ``[<name>]``; ``False`` for the kinds a config names per method instead (curricula:
+        ``[curricula.<method>]``, :mod:`acg_core.methods`).
     """
 
     name: str
@@ -39,11 +50,13 @@ class Kind:
     interface: type
     description: str
     default: str | None = None
+    per_run: bool = True
 
     @property
     def optional(self) -> bool:
-        """Whether a config may leave this kind's table out (``default`` is then used)."""
-        return self.default is not None
+        """Whether a config may leave this kind's table out (``default`` is then used, or, for
+        a kind that is not ``per_run``, no component is made)."""
+        return self.default is not None or not self.per_run
 
 
 #: Every plugin kind, in the order the config, the manager and ``acg plugins list`` use.
@@ -80,10 +93,19 @@ KINDS: tuple[Kind, ...] = (
         "decides what to attempt in an iteration and which task to transfer from",
         default="algorithm1",
     ),
+    Kind(
+        "curriculum",
+        "acg_register_curricula",
+        EpisodeCurriculum,
+        "chooses the task of every training episode while one agent trains (a study method)",
+        per_run=False,
+    ),
 )
 
 #: The kinds' names, in order.
 NAMES: tuple[str, ...] = tuple(k.name for k in KINDS)
+#: The kinds a run has one component of, each configured by its own table.
+PER_RUN: tuple[str, ...] = tuple(k.name for k in KINDS if k.per_run)
 
 _BY_NAME: Mapping[str, Kind] = {k.name: k for k in KINDS}
 

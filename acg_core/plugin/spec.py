@@ -15,6 +15,7 @@ from .registry import Registry
 __all__ = [
     "HOOKS",
     "acg_register_costs",
+    "acg_register_curricula",
     "acg_register_learners",
     "acg_register_parametrisers",
     "acg_register_simulators",
@@ -76,6 +77,18 @@ def acg_register_strategies(register: Registry) -> None:
         returns an :class:`acg_core.strategy.Strategy`.
 
     .. versionadded:: 0.2
+    """
+
+
+@hookspec
+def acg_register_curricula(register: Registry) -> None:
+    """Register episode-level curricula (the methods ``[study] methods`` may name besides
+    ``plan``, ``direct`` and ``scratch``; ``docs/curricula.md``).
+
+    :param register: ``register.add(name, factory, description=...)``; ``factory(**options)``
+        returns an :class:`acg_core.interfaces.EpisodeCurriculum`.
+
+    .. versionadded:: 0.3
     """
 
 

@@ -21,17 +21,14 @@ from ..events import (
     StudyStarted,
 )
 from ..formatting import format_seconds
-from ..methods import Method
+from ..methods import label
 from .run_view import LiveScreen, LiveState, PlainLog, render
 
 __all__ = ["StudyLog", "StudyState", "StudyView", "render_study"]
 
 
 def _label(method: str) -> str:
-    try:
-        return Method(method).label
-    except ValueError:
-        return method
+    return label(method)
 
 
 @dataclass

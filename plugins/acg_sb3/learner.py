@@ -61,6 +61,8 @@ class SB3Learner(Learner):
 
     #: ``ddpg``, ``td3`` or ``sac``; set by the subclasses.
     algorithm: str = ""
+    #: evaluates on ``spec.eval_env`` when given (curriculum methods, docs/curricula.md)
+    separate_evaluation = True
 
     def __init__(self, **options: Any) -> None:
         self.given = dict(options)
@@ -129,7 +131,7 @@ class SB3Learner(Learner):
         limit_threads(int(self.options["threads"]), self.backend)
         start = time.perf_counter()
         train_env = make_env()
-        eval_env = make_env()
+        eval_env = (spec.eval_env or make_env)()
         try:
             return self._learn(spec, train_env, eval_env, context, start)
         finally:
@@ -195,6 +197,10 @@ class SB3Learner(Learner):
         from .evaluation import make_callback
 
         model = self.build_model(spec, train_env)
+        if getattr(train_env, "accepts_values", False) and self.backend == "torch":
+            from .values import critic_values
+
+            train_env.accept_values(critic_values(model))
         transfer = spec.prior_policy is not None
         first: tuple[int, float] | None = None
         first_steps = 0

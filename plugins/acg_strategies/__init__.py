@@ -1,5 +1,6 @@
 """Search strategies shipped with acg: ``algorithm1`` (the paper's, exact; the default) and
-``frontier`` (one grid step at a time: fewer attempts, not Algorithm 1's result).
+``frontier`` (one grid step at a time: fewer attempts, not Algorithm 1's result); and two
+episode-level curricula, ``uniform`` and ``sequence`` (:mod:`acg_strategies.curricula`).
 
 Both decide the same way — the solved task of minimum cost is chosen, and what is no longer
 between it and the target is pruned (:func:`acg_core.decision.decide`) — and differ in what
@@ -16,7 +17,9 @@ from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
 from acg_core.validate import integer
 
-__all__ = ["Algorithm1", "Frontier"]
+from .curricula import FixedSequence, Uniform
+
+__all__ = ["Algorithm1", "FixedSequence", "Frontier", "Uniform"]
 
 
 class _MinimumCost(Strategy):
@@ -99,4 +102,18 @@ def acg_register_strategies(register: Registry) -> None:
         "frontier",
         Frontier,
         description="only tasks one grid step from the prior towards the target",
+    )
+
+
+@impl
+def acg_register_curricula(register: Registry) -> None:
+    register.add(
+        "uniform",
+        Uniform,
+        description="domain randomisation: each episode's task uniformly from the grid",
+    )
+    register.add(
+        "sequence",
+        FixedSequence,
+        description="the grid from the initial task outwards, a stage gated by the threshold",
     )

@@ -8,6 +8,7 @@ import random
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from acg_core.errors import OptionError
 from acg_core.interfaces import (
@@ -153,9 +154,63 @@ class ToyLearner(Learner):
             )
         return prior
 
+    #: trains under a curriculum method's task-switching environment (see :meth:`credit`)
+    separate_evaluation = True
+
+    def credit(self, task: Task, target: Task) -> float:
+        """What one training step on ``task`` counts towards the target under a curriculum
+        method: ``T_scratch(target) / T_scratch(task) / (1 + dist(task, target))`` (1 on the
+        target itself; easier tasks teach faster, far ones carry over less). The target is
+        solved at the first evaluation at which the credit reaches ``T_scratch(target)``."""
+        need = self.scratch_base + self.scratch_per_unit * sum(target.values)
+        own = self.scratch_base + self.scratch_per_unit * sum(task.values)
+        dist = math.sqrt(sum((task[n] - target[n]) ** 2 for n in task.names))
+        return need / max(own, 1e-9) / (1.0 + dist)
+
+    def _learn_under_curriculum(
+        self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
+    ) -> AttemptOutcome:
+        """Step the task-switching environment with random actions; the credit of each step's
+        task (:meth:`credit`) adds up to the target's scratch timesteps."""
+        env: Any = make_env()
+        try:
+            env.action_space.seed(spec.seed)
+            need = self.timesteps_to_solve(spec.task, None, spec.seed)
+            env.reset(seed=spec.seed)
+            credit, t, curve, solved_at = 0.0, 0, [], None
+            while t < spec.budget and solved_at is None:
+                for _ in range(min(self.eval_every, spec.budget - t)):
+                    task = env.current_task
+                    _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+                    credit += self.credit(task, spec.task)
+                    t += 1
+                    if terminated or truncated:
+                        env.reset()
+                ret = spec.threshold * min(1.0, credit / need) if math.isfinite(need) else 0.0
+                curve.append((t, ret))
+                context.report(t, ret)
+                if credit >= need:
+                    solved_at = t
+                if context.cancelled():
+                    break
+            trained = dict(env.trained)
+        finally:
+            env.close()
+        path = spec.policy_path + POLICY_SUFFIX
+        Path(path).write_text(json.dumps({"learner": "toy", "task": spec.task.params}))
+        return AttemptOutcome(
+            solved=solved_at is not None,
+            timesteps=solved_at if solved_at is not None else t,
+            curve=tuple(curve),
+            policy=path,
+            info={"trained": trained},
+        )
+
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
+        if spec.eval_env is not None:
+            return self._learn_under_curriculum(spec, make_env, context)
         prior = self._prior(spec)
         need = self.timesteps_to_solve(spec.task, prior, spec.seed)
         curve: list[tuple[int, float]] = []

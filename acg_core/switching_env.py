@@ -1,0 +1,128 @@
+"""The task-switching training environment of a curriculum method
+(:class:`~acg_core.curriculum_env.CurriculumEnvFactory` describes what it does). Imported when
+one is made: it needs gymnasium."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, SupportsFloat
+
+import gymnasium
+
+from .curriculum_env import CurriculumEnvFactory, CurriculumError
+from .interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
+from .seeding import derive_seed
+from .task import Task, TaskSpace
+
+__all__ = ["TaskSwitchingEnv"]
+
+
+class TaskSwitchingEnv(gymnasium.Env):
+    """One environment per task; the curriculum chooses the task of every episode."""
+
+    accepts_values = True
+
+    def __init__(
+        self, recipe: CurriculumEnvFactory, curriculum: EpisodeCurriculum, space: TaskSpace
+    ) -> None:
+        self.recipe = recipe
+        self.curriculum = curriculum
+        self._factories = {f.task: f for f in recipe.tasks}
+        self._envs: dict[Task, Any] = {}
+        first = recipe.tasks[0].task
+        env = self._env(first, check=False)
+        self.observation_space = env.observation_space
+        self.action_space = env.action_space
+        self.metadata = dict(getattr(env, "metadata", {}) or {})
+        self._values: ValueFunction | None = None
+        self._task: Task | None = None
+        self._return = 0.0
+        self._length = 0
+        #: training steps and finished episodes per task label
+        self.trained: dict[str, int] = {}
+        self.episodes: dict[str, int] = {}
+        curriculum.start(
+            CurriculumSetup(
+                space=space,
+                tasks=tuple(f.task for f in recipe.tasks),
+                threshold=recipe.threshold,
+                seed=derive_seed(recipe.seed, 0, f"curriculum:{recipe.method}"),
+                observation_space=self.observation_space,
+                action_space=self.action_space,
+            )
+        )
+
+    # -- the tasks' environments -------------------------------------------------------
+    def _env(self, task: Task, *, check: bool = True) -> Any:
+        if task in self._envs:
+            return self._envs[task]
+        factory = self._factories.get(task)
+        if factory is None:
+            raise CurriculumError(
+                f"curriculum method '{self.recipe.method}' chose task {task.label}, which is "
+                f"not a task of the space (accepted: "
+                f"{', '.join(f.task.label for f in self.recipe.tasks)})"
+            )
+        env = factory()
+        if check and (
+            env.observation_space != self.observation_space
+            or env.action_space != self.action_space
+        ):
+            env.close()
+            raise CurriculumError(
+                f"task {task.label}'s environment has other spaces than "
+                f"{self.recipe.tasks[0].task.label}'s ({env.observation_space}, "
+                f"{env.action_space}); a curriculum method needs tasks that share them"
+            )
+        env.reset(seed=derive_seed(self.recipe.seed, 0, f"env:{task.label}"))
+        self._envs[task] = env
+        return env
+
+    @property
+    def current_task(self) -> Task | None:
+        """The task of the episode under way (``None`` before the first reset)."""
+        return self._task
+
+    # -- gymnasium --------------------------------------------------------------------
+    def accept_values(self, values: ValueFunction) -> None:
+        self._values = values
+        if self.curriculum.needs_values:
+            self.curriculum.use_values(values)
+
+    def reset(
+        self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        # ``seed`` (the learner's) is not used: the curriculum and every task's environment
+        # are seeded from the attempt's seed when they are made.
+        if self.curriculum.needs_values and self._values is None:
+            raise CurriculumError(
+                f"curriculum method '{self.recipe.method}' needs value estimates and learner "
+                f"'{self.recipe.learner}' offers none (docs/curricula.md)"
+            )
+        task = self.curriculum.sample()
+        env = self._env(task)
+        self._task, self._return, self._length = task, 0.0, 0
+        obs, info = env.reset()
+        return obs, {**info, "acg_task": task.label}
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        task = self._task
+        if task is None:
+            raise CurriculumError("step() before reset()")
+        obs, reward, terminated, truncated, info = self._envs[task].step(action)
+        self._return += float(reward)
+        self._length += 1
+        label = task.label
+        self.trained[label] = self.trained.get(label, 0) + 1
+        done = bool(terminated or truncated)
+        if self.curriculum.step_updates:
+            self.curriculum.step(task, obs, float(reward), done)
+        if done:
+            self.episodes[label] = self.episodes.get(label, 0) + 1
+            self.curriculum.update(Episode(task, self._return, self._length))
+        return obs, reward, terminated, truncated, {**info, "acg_task": label}
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+        self._envs.clear()
