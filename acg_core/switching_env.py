@@ -78,6 +78,17 @@ class TaskSwitchingEnv(gymnasium.Env):
         self._envs[task] = env
         return env
 
+    def curriculum_info(self) -> dict[str, Any]:
+        """What a learner may keep in its outcome's ``info``: training steps and finished
+        episodes per task, and the curriculum's :meth:`~EpisodeCurriculum.summary`."""
+        return {
+            "curriculum": {
+                "trained": dict(self.trained),
+                "episodes": dict(self.episodes),
+                **self.curriculum.summary(),
+            }
+        }
+
     @property
     def current_task(self) -> Task | None:
         """The task of the episode under way (``None`` before the first reset)."""

@@ -260,6 +260,7 @@ class SB3Learner(Learner):
                 "steps_per_second": round(
                     callback.timesteps / max(time.perf_counter() - start, 1e-9), 1
                 ),
+                **getattr(train_env, "curriculum_info", dict)(),
             },
         )
 

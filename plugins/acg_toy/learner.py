@@ -193,7 +193,7 @@ class ToyLearner(Learner):
                     solved_at = t
                 if context.cancelled():
                     break
-            trained = dict(env.trained)
+            trained = env.curriculum_info()
         finally:
             env.close()
         path = spec.policy_path + POLICY_SUFFIX
@@ -203,7 +203,7 @@ class ToyLearner(Learner):
             timesteps=solved_at if solved_at is not None else t,
             curve=tuple(curve),
             policy=path,
-            info={"trained": trained},
+            info=trained,
         )
 
     def learn(
