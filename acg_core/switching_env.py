@@ -65,8 +65,7 @@ class TaskSwitchingEnv(gymnasium.Env):
             )
         env = factory()
         if check and (
-            env.observation_space != self.observation_space
-            or env.action_space != self.action_space
+            env.observation_space != self.observation_space or env.action_space != self.action_space
         ):
             env.close()
             raise CurriculumError(

@@ -189,6 +189,16 @@ class TaskSpace:
             total += diff * diff
         return math.sqrt(total)
 
+    def outward(self) -> tuple[Task, ...]:
+        """Every task from the initial task outwards: by distance from the initial task, ties
+        in the space's order, the target last (a fixed sequence's stages)."""
+        initial, target = self.initial, self.target
+        rest = sorted(
+            (t for t in self._tasks if t != target),
+            key=lambda t: (self.distance(initial, t), self.index(t)),
+        )
+        return (*rest, target)
+
     def between(self, task: Task, chosen: Task, target: Task | None = None) -> bool:
         """True when, on every dimension, ``task`` lies in the closed interval spanned by
         ``chosen`` and ``target`` (docs/algorithm.md, step 5)."""

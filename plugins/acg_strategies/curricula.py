@@ -11,12 +11,12 @@ from collections import deque
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from acg_core.errors import OptionError
+from acg_core.curricula import check_labels, stages
 from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum
 from acg_core.task import Task, TaskSpace
 from acg_core.validate import integer
 
-__all__ = ["FixedSequence", "Uniform", "sequence_order"]
+__all__ = ["FixedSequence", "Uniform"]
 
 
 class Uniform(EpisodeCurriculum):
@@ -43,24 +43,13 @@ class Uniform(EpisodeCurriculum):
         return "Uniform()"
 
 
-def sequence_order(space: TaskSpace) -> tuple[Task, ...]:
-    """Every task of ``space`` from the initial task outwards: by distance from the initial
-    task, ties in the space's order, the target moved last (it is the final stage)."""
-    initial, target = space.initial, space.target
-    rest = sorted(
-        (t for t in space.tasks if t != target),
-        key=lambda t: (space.distance(initial, t), space.index(t)),
-    )
-    return (*rest, target)
-
-
 class FixedSequence(EpisodeCurriculum):
     """A fixed sequence of tasks, one stage each: training stays on a stage's task until the
     mean return of its last ``episodes`` training episodes reaches the solve threshold, then
     moves to the next; the last stage (the target) lasts to the end.
 
     :param tasks: the stages' task labels, in order, ending with the target (default: every
-        task of the grid from the initial task outwards, :func:`sequence_order`).
+        task of the grid from the initial task outwards, :meth:`TaskSpace.outward`).
     :param episodes: how many of a stage's latest training episodes are averaged (default 5,
         the SB3 learners' ``eval_episodes``).
     """
@@ -68,19 +57,7 @@ class FixedSequence(EpisodeCurriculum):
     label = "fixed sequence (gated)"
 
     def __init__(self, tasks: Sequence[str] | None = None, episodes: int = 5) -> None:
-        if tasks is not None and (
-            not isinstance(tasks, (list, tuple))
-            or not tasks
-            or not all(isinstance(t, str) for t in tasks)
-        ):
-            raise OptionError(
-                "must be a list of task labels",
-                key="tasks",
-                value=tasks,
-                accepted='a non-empty list of labels ending with the target, e.g. ["0.3-0.3", '
-                '"1.5-1.5"]',
-            )
-        self.labels = tuple(tasks) if tasks is not None else None
+        self.labels = check_labels(tasks)
         self.episodes = integer("episodes", episodes, low=1, accepted="an integer >= 1")
         self._stages: tuple[Task, ...] = ()
         self._stage = 0
@@ -89,24 +66,10 @@ class FixedSequence(EpisodeCurriculum):
         self._heard = 0
 
     def check(self, space: TaskSpace) -> None:
-        self._order(space)
-
-    def _order(self, space: TaskSpace) -> tuple[Task, ...]:
-        if self.labels is None:
-            return sequence_order(space)
-        by_label = {t.label: t for t in space.tasks}
-        unknown = [label for label in self.labels if label not in by_label]
-        if unknown or self.labels[-1] != space.target.label:
-            raise OptionError(
-                "must name tasks of the space and end with the target",
-                key="tasks",
-                value=list(self.labels),
-                accepted=f"labels of {', '.join(by_label)}, the last {space.target.label}",
-            )
-        return tuple(by_label[label] for label in self.labels)
+        stages(space, self.labels)
 
     def start(self, setup: CurriculumSetup) -> None:
-        self._stages = self._order(setup.space)
+        self._stages = stages(setup.space, self.labels)
         self._threshold = setup.threshold
         self._stage = 0
         self._returns.clear()

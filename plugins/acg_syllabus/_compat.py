@@ -1,0 +1,89 @@
+"""Importing Syllabus 0.7, and the workarounds its curricula need on acg's stack (each is
+tested in ``tests/syllabus/test_workarounds.py``).
+
+* **Availability**: ``syllabus-rl`` is the optional extra ``acg[syllabus]``; without it every
+  adapter refuses to be built with one line naming the extra (exit 2), while ``acg plugins
+  list`` still lists them.
+* **Global numpy error state**: importing ``syllabus.curricula`` runs
+  ``np.seterr(all="raise")`` (in ``curricula/plr/task_sampler.py``), which would turn every
+  later floating-point warning of the process — the simulator's, the learner's — into an
+  exception. :func:`import_syllabus` restores the error state the process had.
+* **Debug output**: ``SequentialCurriculum.sample`` prints a line on every call; it is
+  swallowed (:func:`quietly`).
+* **Integer tasks**: prioritised level replay needs integer task labels; every adapter uses a
+  ``DiscreteTaskSpace`` over the indices of the space's tasks and translates.
+* **Learning progress under numpy 2**: ``Curriculum.sample`` tests ``task_dist != []``, which
+  raises for the numpy array ``LearningProgress`` returns (its first ``sample()`` fails; fixed
+  upstream, unreleased). The domain-randomisation and learning-progress adapters draw from the
+  curriculum's ``_sample_distribution()`` themselves (:func:`draw`), with a generator seeded
+  from the run seed rather than numpy's global one.
+* **PLR replay schedule**: with the default ``replay_schedule = "proportionate"`` PLR raises
+  once every task has been seen; the adapter's default is ``"fixed"``.
+
+``TaskWrapper.reset(seed=...)`` taking the seed for a task and ``SimulatedAnnealing``
+overshooting its box are not on this path: the adapters use neither Syllabus's environment
+wrappers (acg's :class:`~acg_core.switching_env.TaskSwitchingEnv` is the wrapper) nor that
+curriculum.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+from collections.abc import Iterator
+from types import ModuleType
+from typing import Any
+
+from acg_core.errors import PluginError
+
+__all__ = ["EXTRA", "available", "draw", "import_syllabus", "quietly", "require"]
+
+#: what to install for these adapters
+EXTRA = 'pip install "acg[syllabus]" (or pip install -e ".[syllabus]" in a checkout)'
+
+
+def available() -> bool:
+    """Whether ``syllabus`` can be imported (found, not imported)."""
+    return importlib.util.find_spec("syllabus") is not None
+
+
+def require(name: str) -> None:
+    """Refuse to build adapter ``name`` without Syllabus, naming the extra."""
+    if not available():
+        raise PluginError(f"curriculum '{name}' needs syllabus-rl, which is not installed: {EXTRA}")
+
+
+def import_syllabus() -> tuple[ModuleType, ModuleType]:
+    """``(syllabus.curricula, syllabus.task_space)``, imported with numpy's error state kept as
+    it was."""
+    import numpy as np
+
+    saved = np.geterr()
+    try:
+        import syllabus.curricula as curricula
+        import syllabus.task_space as task_space
+    finally:
+        np.seterr(**saved)
+    return curricula, task_space
+
+
+@contextlib.contextmanager
+def quietly() -> Iterator[None]:
+    """Swallow what Syllabus prints to stdout."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        yield
+
+
+def draw(distribution: Any, rng: Any) -> int:
+    """An index drawn from ``distribution`` (probabilities, any sequence) with ``rng`` (a
+    ``numpy.random.Generator``); uniform when the distribution is not a usable one."""
+    import numpy as np
+
+    p = np.asarray(distribution, dtype=float)
+    if p.ndim != 1 or not len(p):
+        raise ValueError(f"not a distribution over tasks: {distribution!r}")
+    total = p.sum()
+    if not np.all(np.isfinite(p)) or np.any(p < 0) or total <= 0:
+        return int(rng.integers(len(p)))
+    return int(rng.choice(len(p), p=p / total))
