@@ -177,6 +177,11 @@ class RunStore:
                 "a store written by acg"
             ) from None
 
+    def methods(self) -> list[str]:
+        """The methods with a stored result, in the order they finished."""
+        rows = self._db.execute("SELECT method FROM runs ORDER BY finished_at").fetchall()
+        return [r[0] for r in rows]
+
     def has_method(self, method: str) -> bool:
         """True when this method has attempts or a result here (a run that failed at ``M_0``
         has only the latter)."""

@@ -78,7 +78,7 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
                         drawn.append(screened)
     if not any(run.results.get("plan") for run in study.runs):
         notes.append("iteration maps skipped: no seed has a finished Algorithm 1 run")
-    if any(run.path(m) for run in study.runs for m in ("scratch", "direct", "plan")):
+    if any(run.path(m) for run in study.runs for m in study.methods):
         drawn.append(target_curves(study, paper_style=paper_style))
     else:
         notes.append("learning curves skipped: no finished method")

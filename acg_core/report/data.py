@@ -18,7 +18,7 @@ from ..environment import Environment, differences
 from ..errors import StoreError
 from ..interfaces import Attempt
 from ..lock import holder
-from ..methods import STUDY_METHODS
+from ..methods import is_curriculum, study_methods
 from ..results import Curriculum, MethodResult, MethodSummary, StudyRecord
 from ..store import RunStore
 from ..task import Task, TaskSpace
@@ -122,8 +122,8 @@ class RunData:
             return []
         target = self.space.target
         chain: list[Attempt] = []
-        if method == "scratch":
-            chain = [a for a in self.attempts.get("scratch", []) if a.task == target][:1]
+        if is_curriculum(method) or method == "scratch":  # one attempt: the target's
+            chain = [a for a in self.attempts.get(method, []) if a.task == target][:1]
         else:
             a0 = self.initial_attempt()
             chain = [a0] if a0 else []
@@ -169,6 +169,19 @@ class StudyData:
     def seeds(self) -> list[int]:
         return [r.seed for r in self.runs]
 
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The study's methods in the tables' order: scratch, direct, Algorithm 1, then the
+        curriculum methods (``study.json``'s order, then any other a store holds)."""
+        return study_methods(self.curricula)
+
+    @property
+    def curricula(self) -> tuple[str, ...]:
+        """The curriculum methods of the study (``docs/curricula.md``)."""
+        listed = [m for m in (self.record.methods if self.record else ()) if is_curriculum(m)]
+        stored = [m for r in self.runs for m in r.results if is_curriculum(m)]
+        return tuple(dict.fromkeys([*listed, *stored]))
+
 
 def curve_of(
     segments: list[Segment], threshold: float, *, paper_style: bool = False
@@ -209,7 +222,8 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
     try:
         config = store.config
         space = TaskSpace.from_dict(config["space"])
-        results: dict[str, MethodResult | None] = {m: store.result(m) for m in STUDY_METHODS}
+        names = study_methods(m for m in store.methods() if is_curriculum(m))
+        results: dict[str, MethodResult | None] = {m: store.result(m) for m in names}
         attempts: dict[str, list[Attempt]] = {}
         for a in store.attempts(include_speculative=False):
             attempts.setdefault(a.method, []).append(a)
@@ -226,9 +240,19 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         environment=environment,
     )
     run.summaries = {
-        m: r.summary() if (r := results[m]) else MethodSummary.pending() for m in STUDY_METHODS
+        m: r.summary() if (r := results[m]) else MethodSummary.pending() for m in results
     }
     return run
+
+
+def _every_method(study: StudyData) -> StudyData:
+    """Every seed with a result slot and a ``pending`` summary for each method of the study
+    (a curriculum method that has not run on that seed yet)."""
+    for run in study.runs:
+        for m in study.methods:
+            run.results.setdefault(m, None)
+            run.summaries.setdefault(m, MethodSummary.pending())
+    return study
 
 
 def environment_notes(runs: list[RunData]) -> list[str]:
@@ -301,9 +325,9 @@ def load(directory: str | Path) -> StudyData:
                 f"{directory}: its seed directories hold different configurations; "
                 "accepted: a directory made by one acg study"
             )
-        return StudyData(d, "study", runs, record, notes + environment_notes(runs))
+        return _every_method(StudyData(d, "study", runs, record, notes + environment_notes(runs)))
     if RunDirectory(d).exists():
-        return StudyData(d, "run", [load_run(d)], None, [])
+        return _every_method(StudyData(d, "run", [load_run(d)], None, []))
     raise StoreError(
         f"{directory}: not a run directory (no {STORE_FILE}) nor a study directory "
         f"(no {STUDY_FILE}); accepted: the --out of acg plan, acg baseline or acg study"

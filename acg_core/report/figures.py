@@ -32,6 +32,7 @@ from matplotlib.patches import Patch, Rectangle
 
 from ..formatting import format_steps
 from ..methods import STUDY_METHODS
+from ..methods import label as method_label
 from ..task import Task, TaskSpace, format_value
 from .data import IterationView, RunData, StudyData, curve_of
 from .stats import band, on_grid
@@ -48,7 +49,17 @@ __all__ = [
 
 GRID_POINTS = 300
 COLOURS = {"scratch": "tab:blue", "direct": "tab:orange", "plan": "tab:green"}
+#: the curriculum methods' colours, in the study's order
+CURRICULUM_COLOURS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 NAMES = {m.value: m.label for m in STUDY_METHODS}
+
+
+def _colours(study: StudyData) -> dict[str, str]:
+    """Every method's colour: the built-ins' fixed ones, then the curriculum methods'."""
+    extra = {
+        m: CURRICULUM_COLOURS[i % len(CURRICULUM_COLOURS)] for i, m in enumerate(study.curricula)
+    }
+    return {**COLOURS, **extra}
 
 
 @dataclass
@@ -468,8 +479,9 @@ def solved_fraction(study: StudyData) -> Drawn | None:
             for run in study.runs
             if (s := run.summaries.get(m)) and s.status not in ("pending", "interrupted")
         ]
-        for m in STUDY_METHODS
+        for m in study.methods
     }
+    colours = _colours(study)
     series = {m: v for m, v in series.items() if v}
     if not series:
         return None
@@ -484,9 +496,9 @@ def solved_fraction(study: StudyData) -> Drawn | None:
             xs,
             ys,
             where="post",
-            color=COLOURS[m],
+            color=colours[m],
             linewidth=2,
-            label=f"{NAMES[m]} ({len(solved)}/{len(values)} solved)",
+            label=f"{method_label(m)} ({len(solved)}/{len(values)} solved)",
         )
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("path timesteps (scratch: the target's own)")
@@ -496,7 +508,8 @@ def solved_fraction(study: StudyData) -> Drawn | None:
     caption = (
         "The fraction of seeds whose target each method solved within x timesteps on its "
         "path (scratch: the target from scratch; direct: π₀ and the target; the "
-        "curriculum: π₀, each chosen task and the target). A seed that did not solve the "
+        "curriculum: π₀, each chosen task and the target; an episode curriculum: every "
+        "timestep its one agent trained, on any task). A seed that did not solve the "
         "target never counts (censored at its budget), so the curve ends below 1."
     )
     return Drawn("solved_fraction", "target solved within x path timesteps", caption, fig)
@@ -509,7 +522,7 @@ def _series(study: StudyData, paper_style: bool) -> tuple[dict[str, list[_Curve]
     """Each method's curve per seed (seed, xs, ys, switches), and the last timestep drawn."""
     series: dict[str, list[_Curve]] = {}
     end = 0.0
-    for m in STUDY_METHODS:
+    for m in study.methods:
         per_seed: list[_Curve] = []
         for run in study.runs:
             segments = run.path(m)
@@ -531,15 +544,16 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
     fig = Figure(figsize=(9, 5))
     ax = fig.add_subplot()
     grid = np.linspace(0.0, end or 1.0, GRID_POINTS)
+    colours = _colours(study)
     for m, per_seed in series.items():
-        colour = COLOURS[m]
+        colour = colours[m]
         curves = np.array([on_grid(xs, ys, grid) for _, xs, ys, _ in per_seed])
         mean, low, high, _ = band(curves)
-        label = f"{NAMES[m]} (n={len(per_seed)})"
+        name = f"{method_label(m)} (n={len(per_seed)})"
         if len(per_seed) == 1:  # one seed: its own points, not their interpolation on the grid
-            ax.plot(per_seed[0][1], per_seed[0][2], color=colour, linewidth=2, label=label)
+            ax.plot(per_seed[0][1], per_seed[0][2], color=colour, linewidth=2, label=name)
         else:
-            ax.plot(grid, mean, color=colour, linewidth=2, label=label)
+            ax.plot(grid, mean, color=colour, linewidth=2, label=name)
         if np.any(np.isfinite(low)):
             ax.fill_between(grid, low, high, color=colour, alpha=0.2, linewidth=0)
         for _, xs, ys, switches in per_seed:
@@ -594,6 +608,7 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
     caption = (
         "The methods on the way to the target (the paper's Figs. 8-9): scratch learns the target; "
         "direct learns π₀ then transfers to the target; the curriculum runs through its "
-        "intermediate tasks. " + how
+        "intermediate tasks; an episode curriculum trains one agent on the tasks it chooses and "
+        "is evaluated on the target (its returns are the target's). " + how
     )
     return Drawn("curves_target" + ("_paper_style" if paper_style else ""), title, caption, fig)

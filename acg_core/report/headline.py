@@ -14,25 +14,31 @@ A method that did not solve the target within its budget has no timesteps, only 
 such a seed is then a bound, not a value: kept, marked ``<``, and left out of the median, which
 is taken over the exact ratios only. A seed where Algorithm 1 did not reach the target has no
 ratio (``None``).
+
+Each **episode curriculum** (a curriculum method, ``docs/curricula.md``) adds a line: in how many
+seeds it reached the target within ``study.curriculum_budget``, and its timesteps (all its one
+agent trained) over Algorithm 1's search timesteps; a seed where it did not reach the target is
+censored at the cap, so its ratio is a lower bound, marked ``>``.
 """
 
 from __future__ import annotations
 
 import statistics
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..results import Curriculum
 from .data import RunData, StudyData
 
-__all__ = ["Headline", "Ratio", "headline"]
+__all__ = ["CurriculumLine", "Headline", "Ratio", "headline"]
 
 
 @dataclass(frozen=True)
 class Ratio:
     """``a ÷ b`` on one seed: exact (``bound`` is ``=``) or, where ``b`` was censored at its
-    budget, an upper bound (``<``: the true ratio is smaller than ``value``)."""
+    budget, an upper bound (``<``: the true ratio is smaller than ``value``); where ``a`` was,
+    a lower bound (``>``)."""
 
     value: float
     bound: str = "="
@@ -42,10 +48,19 @@ class Ratio:
         return self.bound == "="
 
     def text(self) -> str:
-        return f"{'' if self.exact else '< '}{self.value:.2f}"
+        return f"{'' if self.exact else self.bound + ' '}{self.value:.2f}"
 
     def to_json(self) -> dict[str, Any]:
         return {"value": round(self.value, 4), "bound": self.bound}
+
+
+@dataclass(frozen=True)
+class CurriculumLine:
+    """One curriculum method in the headline."""
+
+    finished: int
+    solved: int
+    vs_search: Mapping[int, Ratio | None]
 
 
 @dataclass(frozen=True)
@@ -60,6 +75,8 @@ class Headline:
     path_vs_direct: Mapping[int, Ratio | None]
     search_vs_scratch: Mapping[int, Ratio | None]
     skipped_attempts: Mapping[int, int | None]
+    #: per curriculum method: (finished, solved, its timesteps ÷ Algorithm 1's search per seed)
+    curricula: Mapping[str, CurriculumLine] = field(default_factory=dict)
 
     @staticmethod
     def median(ratios: Mapping[int, Ratio | None]) -> float | None:
@@ -79,6 +96,11 @@ class Headline:
             ("search ÷ scratch on the target", self.search_vs_scratch),
         ):
             out.append(f"  {name}: {_describe(ratios)}")
+        for name, line in self.curricula.items():
+            out.append(
+                f"  {name} (episode curriculum) reached the target: {line.solved}/{line.finished} "
+                f"finished; its timesteps ÷ Algorithm 1's search: {_describe(line.vs_search)}"
+            )
         skipped = [v for v in self.skipped_attempts.values() if v is not None]
         if skipped:
             per_seed = ", ".join(
@@ -102,6 +124,14 @@ class Headline:
             "path_vs_direct": ratios(self.path_vs_direct),
             "search_vs_scratch": ratios(self.search_vs_scratch),
             "skipped_attempts": {str(s): v for s, v in self.skipped_attempts.items()},
+            "curricula": {
+                m: {
+                    "finished": line.finished,
+                    "solved": line.solved,
+                    "vs_plan_search": ratios(line.vs_search),
+                }
+                for m, line in self.curricula.items()
+            },
         }
 
     def csv_rows(self) -> list[list[Any]]:
@@ -123,16 +153,20 @@ class Headline:
 
 def _describe(ratios: Mapping[int, Ratio | None]) -> str:
     exact = {s: r for s, r in ratios.items() if r is not None and r.exact}
-    bounds = {s: r for s, r in ratios.items() if r is not None and not r.exact}
     missing = [s for s, r in ratios.items() if r is None]
     parts = []
     median = Headline.median(ratios)
     if median is not None:
         values = ", ".join(f"{s}: {r.text()}" for s, r in exact.items())
         parts.append(f"median {median:.2f} over {len(exact)} seed(s) ({values})")
-    if bounds:
-        values = ", ".join(f"{s}: {r.text()}" for s, r in bounds.items())
-        parts.append(f"bounds where the other method did not solve within its budget ({values})")
+    for bound, why in (
+        ("<", "bounds where the other method did not solve within its budget"),
+        (">", "bounds where it did not solve within its cap"),
+    ):
+        bounds = {s: r for s, r in ratios.items() if r is not None and r.bound == bound}
+        if bounds:
+            values = ", ".join(f"{s}: {r.text()}" for s, r in bounds.items())
+            parts.append(f"{why} ({values})")
     if missing:
         parts.append(f"no ratio for seed(s) {', '.join(map(str, missing))}")
     return "; ".join(parts) or "no seed"
@@ -189,6 +223,33 @@ def _search_vs_scratch(run: RunData) -> Ratio | None:
     return None
 
 
+def _curriculum_vs_search(run: RunData, method: str) -> Ratio | None:
+    """A curriculum method's timesteps over Algorithm 1's search timesteps; censored at the
+    cap (``study.curriculum_budget``) where it did not reach the target."""
+    plan, mine = run.summaries.get("plan"), run.summaries.get(method)
+    if plan is None or plan.path_timesteps is None or not plan.search_timesteps:
+        return None
+    if mine is None or mine.status in ("pending", "interrupted", "failed"):
+        return None
+    if mine.target_timesteps is not None:
+        return Ratio(mine.target_timesteps / plan.search_timesteps)
+    return Ratio((mine.search_timesteps or 0) / plan.search_timesteps, ">")
+
+
+def _curriculum_line(study: StudyData, method: str) -> CurriculumLine:
+    done = [
+        s
+        for r in study.runs
+        if (s := r.summaries.get(method)) is not None
+        and s.status not in ("pending", "interrupted")
+    ]
+    return CurriculumLine(
+        finished=len(done),
+        solved=sum(s.target_solved for s in done),
+        vs_search={r.seed: _curriculum_vs_search(r, method) for r in study.runs},
+    )
+
+
 def _skipped(run: RunData) -> int | None:
     result = run.results.get("plan")
     if not isinstance(result, Curriculum):
@@ -211,4 +272,5 @@ def headline(study: StudyData) -> Headline:
         path_vs_direct={r.seed: _path_vs_direct(r) for r in study.runs},
         search_vs_scratch={r.seed: _search_vs_scratch(r) for r in study.runs},
         skipped_attempts={r.seed: _skipped(r) for r in study.runs},
+        curricula={m: _curriculum_line(study, m) for m in study.curricula},
     )

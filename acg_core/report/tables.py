@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..formatting import format_steps
-from ..methods import STUDY_METHODS
+from ..methods import STUDY_METHODS, label
 from ..results import MethodResult
 from .data import StudyData
 from .headline import headline
@@ -32,6 +32,7 @@ __all__ = [
 ]
 
 CONFIDENCE = 0.95
+#: the built-in methods' names (a study's curriculum methods: :func:`acg_core.methods.label`)
 METHOD_NAMES = {m.value: m.label for m in STUDY_METHODS}
 #: paired differences, each "a − b" per seed
 COMPARISONS = (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
@@ -68,7 +69,7 @@ def seed_rows(study: StudyData) -> list[dict[str, Any]]:
     """One row per (seed, method): what the store says, unrounded."""
     rows = []
     for run in study.runs:
-        for m in STUDY_METHODS:
+        for m in study.methods:
             s = run.summaries[m]
             rows.append(
                 {
@@ -105,13 +106,13 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
     and 95 % t-intervals over the seeds whose target was solved) and wall time."""
     seeds = seed_rows(study)
     out = []
-    for m in STUDY_METHODS:
+    for m in study.methods:
         mine = [r for r in seeds if r["method"] == m]
         finished = [r for r in mine if r["status"] not in ("pending", "interrupted")]
         solved = {r["seed"] for r in finished if r["target_solved"]}
         row: dict[str, Any] = {
             "method": m,
-            "name": METHOD_NAMES[m],
+            "name": label(m),
             "seeds": len(mine),
             "finished": len(finished),
             "not_finished": [r["seed"] for r in mine if r not in finished],
@@ -120,7 +121,7 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
         }
         for measure in ("target_timesteps", "path_timesteps"):
             row[measure] = _stat({r["seed"]: r[measure] for r in mine})
-        if m == "plan":
+        if m == "plan" or m in study.curricula:
             row["search_timesteps"] = _stat(
                 {r["seed"]: r["search_timesteps"] if r["seed"] in solved else None for r in mine}
             )
