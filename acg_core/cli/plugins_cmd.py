@@ -15,6 +15,7 @@ from rich.table import Table
 
 from ..config import MAX_INTEGER, load_config
 from ..errors import PluginError
+from ..plugin.kinds import PER_RUN
 from ..plugin.manager import KINDS, get_plugin_manager
 from ..validate import integer
 from .common import user_errors
@@ -123,6 +124,12 @@ def _strategy_checks(comp: Any, name: str, config: str | None, budget: int) -> l
     return [(c.__name__, partial(c, comp)) for c in strategy_checks.STRATEGY_CHECKS]
 
 
+def _curriculum_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from ..testing import curriculum_checks
+
+    return [(c.__name__, partial(c, comp)) for c in curriculum_checks.CURRICULUM_CHECKS]
+
+
 #: plugin kind -> the contract checks of ``acg_core.testing`` for one of its components
 #: (``None``: skipped, and the reason said)
 _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = {
@@ -131,6 +138,7 @@ _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = 
     "learner": _learner_checks,
     "cost": _cost_checks,
     "strategy": _strategy_checks,
+    "curriculum": _curriculum_checks,
 }
 
 
@@ -177,7 +185,10 @@ def check(
     options: dict[str, dict[str, Any]] = {}
     if config:
         cfg = load_config(config)
-        options = {k: cfg.component(k).options for k in KINDS if cfg.component(k).name == name}
+        options = {k: cfg.component(k).options for k in PER_RUN if cfg.component(k).name == name}
+        configured = [c.options for c in cfg.curricula if c.name == name]
+        if configured:
+            options["curriculum"] = configured[0]
     failures = 0
     for k in kinds:
         comp = pm.create(k, name, options.get(k, {}))

@@ -21,10 +21,25 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..interfaces import CostFunction, EnvFactory, Learner, Parametriser, Simulator, Strategy
-from . import checks, learner_checks, strategy_checks
+from ..interfaces import (
+    CostFunction,
+    EnvFactory,
+    EpisodeCurriculum,
+    Learner,
+    Parametriser,
+    Simulator,
+    Strategy,
+)
+from . import checks, curriculum_checks, learner_checks, strategy_checks
 
-__all__ = ["CostContract", "LearnerContract", "ParametriserContract", "SimulatorContract"]
+__all__ = [
+    "CostContract",
+    "CurriculumContract",
+    "LearnerContract",
+    "ParametriserContract",
+    "SimulatorContract",
+    "StrategyContract",
+]
 
 
 class ParametriserContract:
@@ -161,3 +176,25 @@ class StrategyContract:
 
     def test_strategy_is_deterministic(self) -> None:
         strategy_checks.check_strategy_deterministic(self.make_strategy())
+
+
+class CurriculumContract:
+    """Override :meth:`make_curriculum` (an episode-level curriculum, not started)."""
+
+    def make_curriculum(self) -> EpisodeCurriculum:
+        raise NotImplementedError("must be overridden")
+
+    def test_curriculum_is_picklable(self) -> None:
+        curriculum_checks.check_curriculum_picklable(self.make_curriculum())
+
+    def test_curriculum_accepts_the_space(self) -> None:
+        curriculum_checks.check_curriculum_checks_the_space(self.make_curriculum())
+
+    def test_curriculum_samples_tasks_of_the_setup(self) -> None:
+        curriculum_checks.check_curriculum_samples_tasks(self.make_curriculum())
+
+    def test_curriculum_is_deterministic(self) -> None:
+        curriculum_checks.check_curriculum_deterministic(self.make_curriculum())
+
+    def test_curriculum_summary_is_json(self) -> None:
+        curriculum_checks.check_curriculum_summary_serialisable(self.make_curriculum())
