@@ -22,6 +22,7 @@ from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
+from .components import build_components
 from .config import Config
 from .directory import StudyDirectory, study_fingerprint, write_json
 from .environment import capture
@@ -126,8 +127,10 @@ class Study:
         return self.directory.record
 
     def _check_directory(self) -> StudyRecord | None:
-        """Refuse what cannot be continued before anything is written; return the stored
-        study record, if any."""
+        """Refuse what cannot be continued before anything is written (a configuration whose
+        components cannot be built, curricula included; another study in the directory);
+        return the stored study record, if any."""
+        build_components(self.config, self.manager)
         stored = None
         if self.path.exists():
             try:
