@@ -61,7 +61,7 @@ from typing import Any
 from .errors import ConfigError, OptionError
 from .methods import BUILT_IN, check_curriculum_name, is_curriculum
 from .plugin.kinds import KINDS as _KINDS
-from .plugin.kinds import NAMES, PER_RUN, Kind
+from .plugin.kinds import NAMES, Kind
 from .task import Dimension, TaskSpace, format_value
 from .validate import integer, is_finite_number, is_integer, number
 
@@ -76,6 +76,9 @@ __all__ = [
 
 #: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
 KINDS = NAMES
+#: The kinds a run has one component of, each configured by its own table (not the curricula,
+#: which are configured per study method).
+PER_RUN: tuple[str, ...] = tuple(k.name for k in _KINDS if k.per_run)
 #: the largest integer a run setting may hold: SQLite's (and numpy's) 64-bit integers
 MAX_INTEGER = 2**63 - 1
 #: the most attempts run at once (``--workers``): each is a process with its own simulator

@@ -13,9 +13,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import MAX_INTEGER, load_config
+from ..config import MAX_INTEGER, PER_RUN, load_config
 from ..errors import PluginError
-from ..plugin.kinds import PER_RUN
 from ..plugin.manager import KINDS, get_plugin_manager
 from ..validate import integer
 from .common import user_errors

@@ -27,7 +27,7 @@ from ..interfaces import (
     Strategy,
 )
 
-__all__ = ["KINDS", "NAMES", "PER_RUN", "Kind", "get_kind"]
+__all__ = ["KINDS", "NAMES", "Kind", "get_kind"]
 
 
 @dataclass(frozen=True)
@@ -104,8 +104,7 @@ KINDS: tuple[Kind, ...] = (
 
 #: The kinds' names, in order.
 NAMES: tuple[str, ...] = tuple(k.name for k in KINDS)
-#: The kinds a run has one component of, each configured by its own table.
-PER_RUN: tuple[str, ...] = tuple(k.name for k in KINDS if k.per_run)
+
 
 _BY_NAME: Mapping[str, Kind] = {k.name: k for k in KINDS}
 

@@ -196,16 +196,17 @@ def test_every_kind_is_documented_with_its_interface_and_hook():
     for k in KINDS:
         assert getattr(interfaces, k.interface.__name__) is k.interface, k.name
         assert k.description and "\n" not in k.description, k.name
-        assert k.optional == (k.default is not None)
+        assert k.optional == (k.default is not None or not k.per_run)
         row = f"| {k.name} | `{k.interface.__name__}` | `{k.hook}` |"
         assert row in docs, f"docs/plugins.md has no row {row!r}"
-    assert [k.name for k in KINDS if k.optional] == ["cost", "strategy"]
+    assert [k.name for k in KINDS if k.optional] == ["cost", "strategy", "curriculum"]
+    assert [k.name for k in KINDS if not k.per_run] == ["curriculum"]
     assert get_kind("cost").default == "linear"
     assert get_kind("strategy").default == "algorithm1"
     with pytest.raises(
         PluginError,
         match=r"unknown plugin kind 'sampler' \(accepted: "
-        r"parametriser, simulator, learner, cost, strategy\)",
+        r"parametriser, simulator, learner, cost, strategy, curriculum\)",
     ):
         get_kind("sampler")
 
@@ -554,7 +555,8 @@ def test_a_new_kind_needs_only_a_record_a_hookspec_and_an_interface():
     )
     assert "returned object, which does not implement Sampler" in out["wrong_type"]
     assert out["unknown_table"].endswith(
-        "(accepted: run, space, search, parametriser, simulator, learner, cost, strategy, sampler)"
+        "(accepted: run, space, search, study, curricula, parametriser, simulator, learner, "
+        "cost, strategy, sampler)"
     )
     assert out["cli_list"] == out["listed"]
     code, text = out["cli_check"]
