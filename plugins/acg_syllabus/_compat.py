@@ -18,7 +18,12 @@ tested in ``tests/syllabus/test_workarounds.py``).
   curriculum's ``_sample_distribution()`` themselves (:func:`draw`), with a generator seeded
   from the run seed rather than numpy's global one.
 * **PLR replay schedule**: with the default ``replay_schedule = "proportionate"`` PLR raises
-  once every task has been seen; the adapter's default is ``"fixed"``.
+  once every task has been seen (its sampler then sends tasks to an evaluator's
+  ``eval_curriculum``, an attribute it does not have); the adapter's default is ``"fixed"``.
+* **PLR's per-step update drops the task**: ``PrioritizedLevelReplay.update_on_step`` takes a
+  ``task`` argument and never stores it, so every rollout is scored as task 0 and no other task
+  is ever "seen" (nothing is replayed). :func:`plr_step` feeds each step through
+  ``update_on_step_batch`` (a batch of one), which records the task.
 
 ``TaskWrapper.reset(seed=...)`` taking the seed for a task and ``SimulatedAnnealing``
 overshooting its box are not on this path: the adapters use neither Syllabus's environment
@@ -37,7 +42,7 @@ from typing import Any
 
 from acg_core.errors import PluginError
 
-__all__ = ["EXTRA", "available", "draw", "import_syllabus", "quietly", "require"]
+__all__ = ["EXTRA", "available", "draw", "import_syllabus", "plr_step", "quietly", "require"]
 
 #: what to install for these adapters
 EXTRA = 'pip install "acg[syllabus]" (or pip install -e ".[syllabus]" in a checkout)'
@@ -87,3 +92,23 @@ def draw(distribution: Any, rng: Any) -> int:
     if not np.all(np.isfinite(p)) or np.any(p < 0) or total <= 0:
         return int(rng.integers(len(p)))
     return int(rng.choice(len(p), p=p / total))
+
+
+def plr_step(plr: Any, task: int, observation: Any, reward: float, done: bool) -> None:
+    """Tell Syllabus's ``PrioritizedLevelReplay`` ``plr`` one training step on task index
+    ``task`` (environment 0), with the task recorded: through ``update_on_step_batch``, since
+    ``update_on_step`` drops it."""
+    import numpy as np
+
+    plr.update_on_step_batch(
+        (
+            np.array([task]),
+            np.asarray(observation)[None],
+            np.array([reward], dtype=np.float32),
+            np.array([done]),
+            np.array([False]),
+            [{}],
+            [0.0],
+        ),
+        env_id=0,
+    )

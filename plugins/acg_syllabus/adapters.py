@@ -21,7 +21,7 @@ from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, Val
 from acg_core.task import Task, TaskSpace
 from acg_core.validate import integer, number
 
-from ._compat import draw, import_syllabus, quietly, require
+from ._compat import draw, import_syllabus, plr_step, quietly, require
 
 __all__ = [
     "SyllabusDomainRandomization",
@@ -236,9 +236,7 @@ class SyllabusPLR(_Adapter):
         )
 
     def step(self, task: Task, observation: Any, reward: float, done: bool) -> None:
-        self._c.update_on_step(
-            self._index[task], observation, reward, done, False, {}, 0.0, env_id=0
-        )
+        plr_step(self._c, self._index[task], observation, reward, done)
 
     def update(self, episode: Episode) -> None:
         """PLR learns from steps (:meth:`step`); an episode's end says nothing more."""
