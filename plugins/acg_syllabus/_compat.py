@@ -25,10 +25,15 @@ tested in ``tests/syllabus/test_workarounds.py``).
   is ever "seen" (nothing is replayed). :func:`plr_step` feeds each step through
   ``update_on_step_batch`` (a batch of one), which records the task.
 
-``TaskWrapper.reset(seed=...)`` taking the seed for a task and ``SimulatedAnnealing``
-overshooting its box are not on this path: the adapters use neither Syllabus's environment
-wrappers (acg's :class:`~acg_core.switching_env.TaskSwitchingEnv` is the wrapper) nor that
-curriculum.
+Two more of Syllabus 0.7's bugs are avoided rather than patched, and tested as such:
+
+* ``TaskWrapper.reset(seed=...)`` without ``new_task`` takes the seed for a task (SB3 resets
+  its environments with a seed, so every run would start on "task 7"): the adapters use no
+  Syllabus environment wrapper; acg's :class:`~acg_core.switching_env.TaskSwitchingEnv` is the
+  wrapper, and its ``reset`` takes the task from the curriculum whatever the seed.
+* ``SimulatedAnnealing`` overshoots its ``Box`` (``start + (end - start) * t / T`` on float32
+  bounds, computed in float64, lands above ``high``): no adapter uses a continuous task space;
+  every adapter chooses among the indices of the space's grid tasks.
 """
 
 from __future__ import annotations
