@@ -181,3 +181,69 @@ def test_unknown_method_on_the_command_line(tmp_path):
         )
     )
     assert "--methods" in line and "uniform, seq" in line
+
+
+def test_a_study_interrupted_during_a_curriculum_method_resumes_at_its_attempt(
+    tmp_path, toy_manager
+):
+    """Resume is at attempt granularity: the interrupted curriculum attempt is trained again
+    from its start, every finished attempt (another seed's curriculum method included) is
+    reused, and the study ends as an uninterrupted one does."""
+    from acg_core.config import load_config
+    from acg_core.events import AttemptProgressed, AttemptStarted
+    from acg_core.study import Study
+
+    from .helpers import stored_keys
+
+    cfg = load_config(_config(tmp_path))
+    fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run().to_json()
+    started: list[tuple[str, int]] = []
+
+    def note_starts(event):
+        if isinstance(event, AttemptStarted):
+            started.append((event.method, event.seed))
+
+    def interrupt_the_second_uniform(event):
+        note_starts(event)
+        second = sum(m == "uniform" for m, _ in started) == 2
+        if (
+            second
+            and isinstance(event, AttemptProgressed)
+            and event.method == "uniform"
+            and event.timesteps >= 1000
+        ):
+            raise KeyboardInterrupt
+
+    out = tmp_path / "study"
+    with pytest.raises(KeyboardInterrupt):
+        Study(cfg, 2, out, manager=toy_manager, listeners=[interrupt_the_second_uniform]).run()
+    record = json.loads((out / "study.json").read_text())
+    by_seed = {r["seed"]: r["methods"] for r in record["runs"]}
+    assert record["status"] == "incomplete"
+    assert by_seed[0]["uniform"]["status"] in ("solved", "unsolved")
+    assert by_seed[1]["uniform"]["status"] == "interrupted"
+    assert by_seed[0]["seq"]["status"] == by_seed[1]["seq"]["status"] == "pending"
+    assert not _rows(out / "seed-1", "SELECT 1 FROM attempts WHERE method = 'uniform'")
+    before = stored_keys(out)
+    cut = [s for m, s in started if m == "uniform"][1]
+
+    started.clear()
+    resumed = Study(cfg, 2, out, resume=True, manager=toy_manager, listeners=[note_starts])
+    record = resumed.run().to_json()
+    assert record["status"] == "complete"
+    # trained again: only the interrupted uniform attempt, and the two pending seq attempts
+    assert sorted(m for m, _ in started) == ["seq", "seq", "uniform"]
+    assert ("uniform", cut) in started
+    after = stored_keys(out)
+    assert {k: after[k] for k in before} == before  # nothing finished was rewritten
+
+    def outcomes(rec):
+        return {
+            r["seed"]: {
+                m: {k: v for k, v in s.items() if k != "wall_seconds"}
+                for m, s in r["methods"].items()
+            }
+            for r in rec["runs"]
+        }
+
+    assert outcomes(record) == outcomes(fresh)
