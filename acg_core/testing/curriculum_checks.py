@@ -26,7 +26,9 @@ EPISODE_STEPS = 10
 
 
 def _fail(message: str) -> AssertionError:
-    return AssertionError(f"{message} (see docs/curricula.md, 'Writing a curriculum')")
+    return AssertionError(
+        f"{message} (see docs/curricula.md, 'Writing your own curriculum plugin')"
+    )
 
 
 def curriculum_setup(seed: int = 0) -> CurriculumSetup:
