@@ -8,6 +8,11 @@ tested in ``tests/syllabus/test_workarounds.py``).
   ``np.seterr(all="raise")`` (in ``curricula/plr/task_sampler.py``), which would turn every
   later floating-point warning of the process — the simulator's, the learner's — into an
   exception. :func:`import_syllabus` restores the error state the process had.
+* **A shared-memory block per process**: importing Syllabus creates a class-level
+  ``ShareableList`` (``GymnasiumEvaluationWrapper.env_count`` in ``core/evaluator.py``) that is
+  never released, so every process that imports it ends with the resource tracker's "leaked
+  shared_memory objects" warning on stderr. acg uses no Syllabus evaluation wrapper;
+  :func:`import_syllabus` releases the block once.
 * **Debug output**: ``SequentialCurriculum.sample`` prints a line on every call; it is
   swallowed (:func:`quietly`).
 * **Integer tasks**: prioritised level replay needs integer task labels; every adapter uses a
@@ -75,7 +80,26 @@ def import_syllabus() -> tuple[ModuleType, ModuleType]:
         import syllabus.task_space as task_space
     finally:
         np.seterr(**saved)
+    _release_shared_counter()
     return curricula, task_space
+
+
+_released = False
+
+
+def _release_shared_counter() -> None:
+    """Release the shared-memory block Syllabus allocates at import (once per process)."""
+    global _released
+    if _released:
+        return
+    from syllabus.core import evaluator
+
+    counter = getattr(getattr(evaluator, "GymnasiumEvaluationWrapper", None), "env_count", None)
+    if counter is not None:
+        with contextlib.suppress(FileNotFoundError):
+            counter.shm.close()
+            counter.shm.unlink()
+    _released = True
 
 
 @contextlib.contextmanager

@@ -63,6 +63,7 @@ def test_every_workaround_is_in_the_docs_table():
         "SimulatedAnnealing",
         'np.seterr(all="raise")',
         "SequentialCurriculum.sample",
+        "ShareableList",
     ):
         assert upstream in DOC, upstream
 

@@ -186,3 +186,22 @@ def test_sequential_curriculum_prints_on_every_sample_and_the_adapter_is_quiet(c
     assert capsys.readouterr().out.strip()
     run_episodes(SyllabusSequential(episodes=2), episodes=30)
     assert capsys.readouterr().out == ""
+
+
+@pytest.mark.parametrize(
+    ("code", "leaks"),
+    [
+        ("import syllabus.curricula", True),
+        (
+            "from acg_syllabus import _compat; _compat.import_syllabus(); "
+            "_compat.import_syllabus()",
+            False,
+        ),
+    ],
+    ids=["upstream", "import_syllabus"],
+)
+def test_importing_syllabus_leaks_a_shared_memory_block_unless_released(code, leaks):
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert ("leaked shared_memory" in out.stderr) == leaks, out.stderr
