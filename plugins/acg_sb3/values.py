@@ -2,8 +2,12 @@
 (:class:`acg_core.interfaces.ValueReceiver`): a curriculum such as prioritised level replay
 scores tasks with them (docs/curricula.md).
 
-An off-policy actor-critic has no state-value network; its estimate of ``V(s)`` is the first
-critic at the actor's deterministic action, ``Q₁(s, μ(s))`` (torch backend only).
+What ``V(s)`` is depends on the policy's networks (torch backend only):
+
+* an off-policy actor-critic (DDPG, TD3, SAC) has no state-value network; its estimate is the
+  first critic at the actor's deterministic action, ``Q₁(s, μ(s))``;
+* an on-policy actor-critic (PPO, A2C) has one: ``V(s)`` itself;
+* a Q-network (DQN): ``max_a Q(s, a)``.
 """
 
 from __future__ import annotations
@@ -15,15 +19,24 @@ __all__ = ["critic_values"]
 
 
 def critic_values(model: Any) -> Callable[[Any], Sequence[float]]:
-    """``observations → Q₁(s, μ(s))`` for a batch of observations, read from ``model``'s
-    current networks (no gradient)."""
+    """``observations → V(s)`` for a batch of observations, read from ``model``'s current
+    networks (no gradient)."""
     import torch
+
+    policy = model.policy
+
+    def estimate(obs: Any) -> Any:
+        if hasattr(policy, "predict_values"):
+            return policy.predict_values(obs)
+        if hasattr(policy, "q_net"):
+            return policy.q_net(obs).max(dim=1).values
+        actions = policy._predict(obs, deterministic=True)
+        return policy.critic(obs, actions)[0]
 
     def values(observations: Any) -> Sequence[float]:
         with torch.no_grad():
-            obs, _ = model.policy.obs_to_tensor(observations)
-            actions = model.policy._predict(obs, deterministic=True)
-            q = model.policy.critic(obs, actions)[0]
-        return [float(v) for v in q.reshape(-1).cpu().numpy()]
+            obs, _ = policy.obs_to_tensor(observations)
+            v = estimate(obs)
+        return [float(x) for x in v.reshape(-1).cpu().numpy()]
 
     return values

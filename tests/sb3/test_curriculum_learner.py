@@ -10,6 +10,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from acg_sb3 import DDPGLearner
 
 from acg_core.interfaces import NullContext
@@ -68,3 +69,26 @@ def test_without_an_eval_env_the_learner_evaluates_on_make_env(tmp_path: Path) -
     out = DDPGLearner(**FAST).learn(spec(tmp_path, budget=200), _Make(counter), NullContext())
     assert counter["made"] == 2 and counter["steps"] == 200 + out.eval_timesteps
     assert "values" not in counter  # accepts_values is False
+
+
+def test_critic_values_read_each_kind_of_network() -> None:
+    """``Q₁(s, μ(s))`` for DDPG/TD3/SAC, ``V(s)`` for PPO/A2C, ``max_a Q(s, a)`` for DQN."""
+    import torch
+    from acg_sb3.values import critic_values
+    from stable_baselines3 import DDPG, DQN, PPO, SAC
+
+    box = PointMassEnv(max_steps=10)
+    batch = np.array([[0.1, -0.2], [0.5, 0.3], [-1.0, 0.0]], dtype=np.float32)
+    for cls in (DDPG, SAC):
+        model = cls("MlpPolicy", box, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+        obs = torch.as_tensor(batch)
+        expected = model.policy.critic(obs, model.policy._predict(obs, deterministic=True))[0]
+        assert critic_values(model)(batch) == pytest.approx(expected.reshape(-1).tolist())
+    ppo = PPO("MlpPolicy", box, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+    expected = ppo.policy.predict_values(torch.as_tensor(batch))
+    assert critic_values(ppo)(batch) == pytest.approx(expected.reshape(-1).tolist())
+    cart = gym.make("CartPole-v1")
+    dqn = DQN("MlpPolicy", cart, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+    states = np.zeros((2, 4), dtype=np.float32)
+    expected = dqn.policy.q_net(torch.as_tensor(states)).max(dim=1).values
+    assert critic_values(dqn)(states) == pytest.approx(expected.tolist())
