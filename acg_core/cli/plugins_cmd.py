@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import MAX_INTEGER, load_config
+from ..config import MAX_INTEGER, PER_RUN, load_config
 from ..errors import OptionError, PluginError
 from ..plugin.manager import KINDS, get_plugin_manager
 from ..validate import integer
@@ -130,6 +130,12 @@ def _strategy_checks(comp: Any, name: str, config: str | None, budget: int) -> l
     return [(c.__name__, partial(c, comp)) for c in strategy_checks.STRATEGY_CHECKS]
 
 
+def _curriculum_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
+    from ..testing import curriculum_checks
+
+    return [(c.__name__, partial(c, comp)) for c in curriculum_checks.CURRICULUM_CHECKS]
+
+
 #: plugin kind -> the contract checks of ``acg_core.testing`` for one of its components
 #: (``None``: skipped, and the reason said)
 _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = {
@@ -138,6 +144,7 @@ _CHECKS: dict[str, Callable[[Any, str, str | None, int], list[Check] | None]] = 
     "learner": _learner_checks,
     "cost": _cost_checks,
     "strategy": _strategy_checks,
+    "curriculum": _curriculum_checks,
 }
 
 
@@ -184,7 +191,10 @@ def check(
     options: dict[str, dict[str, Any]] = {}
     if config:
         cfg = load_config(config)
-        options = {k: cfg.component(k).options for k in KINDS if cfg.component(k).name == name}
+        options = {k: cfg.component(k).options for k in PER_RUN if cfg.component(k).name == name}
+        configured = [c.options for c in cfg.curricula if c.name == name]
+        if configured:
+            options["curriculum"] = configured[0]
     failures = 0
     for k in kinds:
         comp = pm.create(k, name, options.get(k, {}))
