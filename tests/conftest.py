@@ -8,6 +8,9 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+# before any test module imports MuJoCo (pytest.importorskip("mujoco") does): MuJoCo picks its
+# OpenGL platform at its first import, and the pendulum plugin chooses EGL on a headless machine
+import acg_pendulum  # noqa: E402, F401
 import pytest  # noqa: E402
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import acg_pendulum  # noqa: F401  -- before any test imports mujoco: sets MUJOCO_GL=egl headless
 import pytest
 
 BACKEND_NAMES = ("mujoco", "pybullet")
