@@ -49,6 +49,7 @@ __all__ = [
     "ProcessExecutor",
     "SerialExecutor",
     "executor_for",
+    "finish_attempt",
     "make_executor",
     "run_job",
 ]
@@ -123,7 +124,16 @@ def _worker_init(parent: int) -> None:
 
 
 def _learn(job: AttemptJob, context: Any) -> tuple[AttemptOutcome, tuple[FileDigest, ...]]:
-    outcome = job.learner.learn(job.spec, job.make_env, context)
+    return checked_outcome(job, job.learner.learn(job.spec, job.make_env, context))
+
+
+def checked_outcome(
+    job: AttemptJob, outcome: AttemptOutcome
+) -> tuple[AttemptOutcome, tuple[FileDigest, ...]]:
+    """``outcome`` checked against ``job``'s spec, and its files' digests.
+
+    :raises OutcomeError: naming the learner, the field and the value.
+    """
     checked = check_outcome(outcome, job.spec, job.learner_name)
     return checked, job.digests(checked)
 
@@ -161,22 +171,32 @@ def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Atte
     run, naming it. So does an attempt still running ``timeout`` seconds after it started (told
     to stop through ``context.cancelled()``).
     """
-    spec = job.spec
     started = time.perf_counter()
-    error = None
-    outcome, files = _NOTHING, _NO_FILES
     if timeout is not None:
         context = _Deadline(context, timeout)
+    result: tuple[AttemptOutcome, tuple[FileDigest, ...]] | str
     try:
-        outcome, files = _learn(job, context)
+        result = _learn(job, context)
     except OutcomeError as exc:
-        error = str(exc)
+        result = str(exc)
     except Exception:
-        error = traceback.format_exc(limit=-8)
+        result = traceback.format_exc(limit=-8)
+    return finish_attempt(job, context, result, started)
+
+
+def finish_attempt(
+    job: AttemptJob,
+    context: Any,
+    result: tuple[AttemptOutcome, tuple[FileDigest, ...]] | str,
+    started: float,
+) -> Attempt:
+    """The :class:`Attempt` of ``job`` from its checked outcome and files, or its error (a
+    string), ``started`` being the attempt's :func:`time.perf_counter` at its start."""
+    spec = job.spec
+    error = result if isinstance(result, str) else None
     if error is None and isinstance(context, _Deadline) and context.expired:
         error = timeout_error(context.timeout)
-    if error is not None:
-        outcome, files = _NOTHING, _NO_FILES
+    outcome, files = (_NOTHING, _NO_FILES) if error is not None else result
     cancelled = bool(context.cancelled()) if error is None else False
     return Attempt(
         method=job.method,
@@ -325,6 +345,8 @@ class SerialExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
+        if batchable(jobs):
+            return run_batches_serially(jobs, emit, stop_when, skip, self.attempt_timeout)
         results: list[Attempt] = []
         for job in jobs:
             if skip is not None and skip(job, results):
@@ -405,6 +427,8 @@ class ProcessExecutor(Executor):
         skip: Skip | None = None,
     ) -> list[Attempt]:
         jobs = list(jobs)
+        if batchable(jobs):
+            return BatchPool(self).run(jobs, emit, stop_when, skip)
         by_key = {job.key: job for job in jobs}
         futures: dict[Future[Attempt], AttemptJob] = {}
         pending = list(jobs)
@@ -606,3 +630,7 @@ def executor_for(config: Config) -> Executor:
         )
     except ConfigError as exc:
         raise exc.located(config.path, prefix="run") from None
+
+
+# the batch path lives in its own module, which builds on the helpers above
+from .batching import BatchPool, batchable, run_batches_serially  # noqa: E402

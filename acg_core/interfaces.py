@@ -25,7 +25,7 @@ The engine imports none of the libraries behind these interfaces (gymnasium, SB3
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -332,6 +332,8 @@ class Learner(ABC):
     * seeds every random source from ``spec.seed``, so the same spec gives the same outcome;
     * calls ``context.report`` with its progress and returns early when
       ``context.cancelled()``.
+
+    Optionally it also trains several attempts as one computation (:meth:`learn_batch`).
     """
 
     @abstractmethod
@@ -356,6 +358,41 @@ class Learner(ABC):
         file and ignores ``spec.budget`` and ``spec.policy_path``. The default raises
         :class:`NotImplementedError`: the capability is not offered."""
         raise NotImplementedError(f"{type(self).__name__} does not offer evaluate()")
+
+    # -- optional: several attempts as one computation ---------------------------------------
+    #: the most attempts one :meth:`learn_batch` call takes (``0``: any number); executors
+    #: split an iteration's jobs into batches of at most this many
+    batch_size: int = 0
+
+    @property
+    def batches(self) -> bool:
+        """Whether this learner offers :meth:`learn_batch` (default: it overrides it).
+        Executors group an iteration's attempts for a learner that does, and run one attempt at
+        a time otherwise."""
+        return type(self).learn_batch is not Learner.learn_batch
+
+    def learn_batch(
+        self,
+        specs: Sequence[AttemptSpec],
+        make_envs: Sequence[EnvFactory],
+        contexts: Sequence[AttemptContext],
+    ) -> Iterator[tuple[int, AttemptOutcome]]:
+        """Optional: run several attempts together (one vectorised program, say) and yield
+        ``(index, outcome)`` for each as soon as it finishes, in any order, each index once.
+
+        Member ``i`` is ``(specs[i], make_envs[i], contexts[i])``, and the contract of
+        :meth:`learn` holds for each member on its own (checked by
+        :func:`acg_core.testing.check_learner_batches`):
+
+        * its outcome depends only on its spec: alone or inside any batch, the same curve;
+        * its budget is its own, exact; a member that solves, or whose context is cancelled,
+          stops counting timesteps (masked) while the others go on;
+        * it reports progress through its own context.
+
+        Yielding as members finish lets the engine commit each one at once (a batch interrupted
+        mid-way keeps its finished members) and stop the others (``contexts[j].cancelled()``).
+        The default raises :class:`NotImplementedError`: the capability is not offered."""
+        raise NotImplementedError(f"{type(self).__name__} does not offer learn_batch()")
 
 
 # --------------------------------------------------------------------------------------------

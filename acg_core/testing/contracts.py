@@ -127,6 +127,18 @@ class LearnerContract:
             pytest.skip("the learner declares itself non-deterministic")
         self._run(learner_checks.check_learner_evaluates, tmp_path)
 
+    def test_learner_batches(self, tmp_path: Any) -> None:
+        """The optional batch interface (``Learner.learn_batch``), when offered: members
+        alone and inside a batch give the same outcome, budgets exact, cancellation masks."""
+        import pytest
+
+        if not self.make_learner().batches:
+            pytest.skip("the learner does not offer learn_batch()")
+        if not self.deterministic():
+            pytest.skip("the learner declares itself non-deterministic")
+        self._run(learner_checks.check_learner_batches, tmp_path)
+        self._run(learner_checks.check_learner_batch_cancels, tmp_path)
+
 
 class CostContract:
     """Override :meth:`make_cost`."""

@@ -27,6 +27,8 @@ __all__ = [
     "LEARNER_CHECKS",
     "check_cost",
     "check_learner",
+    "check_learner_batch_cancels",
+    "check_learner_batches",
     "check_learner_evaluates",
 ]
 
@@ -196,6 +198,101 @@ def check_learner_evaluates(
         )
 
 
+def _batch(
+    learner: Learner,
+    specs: list[AttemptSpec],
+    make_env: EnvFactory,
+    contexts: list[NullContext],
+) -> list[AttemptOutcome]:
+    """``learn_batch``'s outcomes in member order, each checked like ``learn()``'s."""
+    got: dict[int, AttemptOutcome] = {}
+    for index, out in learner.learn_batch(specs, [make_env] * len(specs), contexts):
+        if not isinstance(index, int) or not 0 <= index < len(specs) or index in got:
+            raise _fail(
+                f"learn_batch() yielded member {index!r}: yield each of 0..{len(specs) - 1} once"
+            )
+        got[index] = out
+    if len(got) != len(specs):
+        missing = sorted(set(range(len(specs))) - set(got))
+        raise _fail(f"learn_batch() ended without an outcome for members {missing}")
+    return [
+        _check_outcome(got[i], spec, ctx)
+        for i, (spec, ctx) in enumerate(zip(specs, contexts, strict=True))
+    ]
+
+
+def _same(a: AttemptOutcome, b: AttemptOutcome) -> bool:
+    return (a.solved, a.timesteps, tuple(a.curve)) == (b.solved, b.timesteps, tuple(b.curve))
+
+
+def _batch_specs(
+    make_env: EnvFactory, workdir: Path, budget: int, threshold: float, tag: str
+) -> list[AttemptSpec]:
+    # different seeds, budgets and thresholds: each member's own, inside one batch
+    return [
+        _spec(make_env, workdir, f"{tag}-0", budget, _UNREACHABLE, seed=11),
+        _spec(make_env, workdir, f"{tag}-1", max(budget // 2, 1), _UNREACHABLE, seed=12),
+        _spec(make_env, workdir, f"{tag}-2", budget, threshold, seed=13),
+    ]
+
+
+def check_learner_batches(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    """The optional ``learn_batch()``, when offered: each member yielded once with a valid
+    outcome, the same as the member's attempt alone (``learn()`` and a batch of one), and an
+    unsolved member trains exactly its own budget."""
+    if not learner.batches:
+        return
+    together = _batch_specs(make_env, workdir, budget, threshold, "batch")
+    alone = _batch_specs(make_env, workdir, budget, threshold, "alone")
+    outs = _batch(learner, together, make_env, [NullContext() for _ in together])
+    for i, (spec, out) in enumerate(zip(alone, outs, strict=True)):
+        ctx = NullContext()
+        single = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
+        if not _same(single, out):
+            raise _fail(
+                f"member {i} (seed {spec.seed}) inside a batch gave {out.timesteps} timesteps "
+                f"and curve {list(out.curve)[:3]}..., alone {single.timesteps} and "
+                f"{list(single.curve)[:3]}...: a member's outcome must depend only on its spec"
+            )
+        if spec.threshold == _UNREACHABLE and out.timesteps != spec.budget:
+            raise _fail(
+                f"member {i}: an unsolved member must train its whole budget ({spec.budget}), "
+                f"trained {out.timesteps}"
+            )
+    first = _batch(learner, alone[:1], make_env, [NullContext()])[0]
+    if not _same(first, outs[0]):
+        raise _fail("a batch of one gave another outcome than the same member inside a batch")
+
+
+def check_learner_batch_cancels(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    """A member whose context is cancelled stops (masked) and the others are unchanged."""
+    if not learner.batches:
+        return
+    big = budget * 20
+    specs = _batch_specs(make_env, workdir, budget, threshold, "cancel")
+    specs[0] = _spec(make_env, workdir, "cancel-0", big, _UNREACHABLE, seed=11)
+    contexts = [_CancelAfterFirst(), NullContext(), NullContext()]
+    outs = _batch(learner, specs, make_env, contexts)
+    if outs[0].timesteps >= big:
+        raise _fail("learn_batch() ignored a member's context.cancelled() and trained its budget")
+    ctx = NullContext()
+    alone = learner.learn(
+        _spec(make_env, workdir, "cancel-alone", *_budget_threshold(specs[1]), seed=12),
+        make_env,
+        ctx,
+    )
+    if not _same(alone, outs[1]):
+        raise _fail("cancelling one member changed another member's outcome")
+
+
+def _budget_threshold(spec: AttemptSpec) -> tuple[int, float]:
+    return spec.budget, spec.threshold
+
+
 LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_picklable,
     check_learner_scratch,
@@ -203,7 +300,17 @@ LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_cancels,
     check_learner_deterministic,
     check_learner_evaluates,
+    check_learner_batches,
+    check_learner_batch_cancels,
 ]
+
+
+_DETERMINISTIC = (
+    check_learner_deterministic,
+    check_learner_evaluates,
+    check_learner_batches,
+    check_learner_batch_cancels,
+)
 
 
 def check_learner(
@@ -227,7 +334,7 @@ def check_learner(
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     for check in LEARNER_CHECKS:
-        if check in (check_learner_deterministic, check_learner_evaluates) and not deterministic:
+        if check in _DETERMINISTIC and not deterministic:
             continue
         check(learner, make_env, workdir, budget, threshold)
 

@@ -1,0 +1,358 @@
+"""Attempts run as batches, for a learner that offers :meth:`Learner.learn_batch`.
+
+An executor hands an iteration's jobs here when their learner batches (:func:`batchable`); the
+jobs are cut into batches of at most ``learner.batch_size`` (``0``: all of them, one batch), in
+the engine's order, so the target is in the first batch. Inside a batch every member keeps what
+it has with one attempt at a time:
+
+* ``AttemptStarted`` when its batch starts, ``AttemptProgressed`` from its own context,
+  ``AttemptFinished`` as soon as the learner yields its outcome (the store commits it then, so
+  a batch interrupted mid-way keeps its finished members; ``--resume`` reruns the others);
+* its outcome checked and its files hashed like any attempt's (:func:`checked_outcome`);
+* ``stop_when`` (the target solved) and ``skip`` (exact skipping) stop members through their
+  own ``context.cancelled()``; batches not started yet are dropped, as jobs are;
+* ``run.attempt_timeout`` per member, counted from its batch's start.
+
+:func:`run_batches_serially` runs the batches one after another in this process
+(:class:`~acg_core.executor.SerialExecutor`); :class:`BatchPool` runs up to ``workers`` batches
+at once in the worker processes of a :class:`~acg_core.executor.ProcessExecutor`, finished
+members travelling back through the progress queue as they finish.
+"""
+
+from __future__ import annotations
+
+import queue as queue_module
+import time
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from .events import AttemptFinished, AttemptProgressed, Event
+from .executor import (
+    _PROGRESS_INTERVAL,
+    RETRIES,
+    AttemptJob,
+    Skip,
+    _Deadline,
+    _failed,
+    _LocalContext,
+    _WorkerContext,
+    checked_outcome,
+    finish_attempt,
+)
+from .interfaces import Attempt
+from .outcomes import OutcomeError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .executor import ProcessExecutor
+
+__all__ = ["BatchPool", "batchable", "batches_of", "run_batch", "run_batches_serially"]
+
+StopWhen = Callable[[Attempt], bool] | None
+
+
+def batchable(jobs: Sequence[AttemptJob]) -> bool:
+    """Whether ``jobs`` run as batches: their (one) learner offers ``learn_batch``."""
+    return (
+        bool(jobs) and jobs[0].learner.batches and all(j.learner is jobs[0].learner for j in jobs)
+    )
+
+
+def batches_of(jobs: Sequence[AttemptJob]) -> list[list[AttemptJob]]:
+    """``jobs`` cut, in order, into batches of at most ``learner.batch_size`` (0: one batch)."""
+    size = int(jobs[0].learner.batch_size) if jobs else 0
+    size = size if size > 0 else max(len(jobs), 1)
+    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+
+
+def run_batch(
+    jobs: Sequence[AttemptJob], contexts: Sequence[Any], timeout: float | None = None
+) -> Iterator[tuple[AttemptJob, Attempt]]:
+    """Run ``jobs`` through one ``learn_batch`` call and yield each member's :class:`Attempt`
+    as it finishes. A learner that raises gives every unfinished member that error; one whose
+    outcome breaks the contract gives that member the error; one that ends without yielding a
+    member gives it an error saying so."""
+    started = time.perf_counter()
+    ctxs = [_Deadline(c, timeout) if timeout is not None else c for c in contexts]
+    learner = jobs[0].learner
+    done: set[int] = set()
+    error: str | None = None
+    try:
+        stream = learner.learn_batch([j.spec for j in jobs], [j.make_env for j in jobs], ctxs)
+        for index, outcome in stream:
+            if not (isinstance(index, int) and 0 <= index < len(jobs)) or index in done:
+                raise OutcomeError(
+                    f"learner '{jobs[0].learner_name}': learn_batch() yielded member "
+                    f"{index!r}, accepted: each of 0..{len(jobs) - 1} once"
+                )
+            done.add(index)
+            job = jobs[index]
+            result: Any
+            try:
+                result = checked_outcome(job, outcome)
+            except OutcomeError as exc:
+                result = str(exc)
+            yield job, finish_attempt(job, ctxs[index], result, started)
+    except OutcomeError as exc:
+        error = str(exc)
+    except Exception:
+        error = traceback.format_exc(limit=-8)
+    for index, job in enumerate(jobs):
+        if index not in done:
+            why = error or (
+                f"learner '{job.learner_name}': learn_batch() ended without an outcome for "
+                f"the attempt on {job.spec.task.label}"
+            )
+            yield job, finish_attempt(job, ctxs[index], why, started)
+
+
+class _MemberContext:
+    """A member's context: its own reports, and cancelled when the executor stops it (its key
+    in ``stopped``) or its own context says so."""
+
+    def __init__(self, inner: Any, key: str, stopped: set[str]) -> None:
+        self.inner, self.key, self.stopped = inner, key, stopped
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        self.inner.report(timesteps, mean_return)
+
+    def cancelled(self) -> bool:
+        return self.key in self.stopped or bool(self.inner.cancelled())
+
+
+def _to_stop(
+    batch: Sequence[AttemptJob],
+    attempt: Attempt,
+    results: dict[str, Attempt],
+    stop_when: StopWhen,
+    skip: Skip | None,
+) -> tuple[bool, list[str]]:
+    """After ``attempt`` finished: whether everything stops (``stop_when``), and the keys of the
+    batch's running members to stop."""
+    running = [j for j in batch if j.key not in results]
+    if stop_when is not None and stop_when(attempt):
+        return True, [j.key for j in running]
+    if skip is None:
+        return False, []
+    finished = list(results.values())
+    return False, [j.key for j in running if skip(j, finished)]
+
+
+def run_batches_serially(
+    jobs: Sequence[AttemptJob],
+    emit: Callable[[Event], None],
+    stop_when: StopWhen = None,
+    skip: Skip | None = None,
+    timeout: float | None = None,
+) -> list[Attempt]:
+    """:meth:`Executor.run` for batches, one after another in this process."""
+    results: dict[str, Attempt] = {}
+    stopped = False
+    for batch in batches_of(jobs):
+        if stopped:
+            break
+        batch = [j for j in batch if skip is None or not skip(j, list(results.values()))]
+        if not batch:
+            continue
+        stop: set[str] = set()
+        for job in batch:
+            emit(job.started_event())
+        contexts = [_MemberContext(_LocalContext(j, emit), j.key, stop) for j in batch]
+        for job, attempt in run_batch(batch, contexts, timeout):
+            results[job.key] = attempt
+            emit(AttemptFinished(attempt))
+            everything, keys = _to_stop(
+                batch, attempt, results, None if stopped else stop_when, skip
+            )
+            stopped = stopped or everything
+            stop.update(keys)
+    return [results[j.key] for j in jobs if j.key in results]
+
+
+@dataclass(frozen=True)
+class _Finished:
+    """A member's attempt, sent from a worker through the progress queue as it finishes."""
+
+    key: str
+    attempt: Attempt
+
+
+def _worker_run_batch(
+    jobs: list[AttemptJob], progress: Any, cancel: Any, timeout: float | None
+) -> list[Attempt]:
+    out = []
+    contexts = [_WorkerContext(j.key, progress, cancel) for j in jobs]
+    for job, attempt in run_batch(jobs, contexts, timeout):
+        progress.put(_Finished(job.key, attempt))
+        out.append(attempt)
+    return out
+
+
+class BatchPool:
+    """:meth:`Executor.run` for batches on a :class:`ProcessExecutor`'s workers: up to
+    ``workers`` batches at once; a batch whose worker died is run again once with its
+    unfinished members only (the finished ones were committed as they came)."""
+
+    def __init__(self, executor: ProcessExecutor) -> None:
+        self.x = executor
+        self.results: dict[str, Attempt] = {}
+        self.futures: dict[Future[list[Attempt]], list[AttemptJob]] = {}
+        self.stopped = False
+
+    def run(
+        self,
+        jobs: Sequence[AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen = None,
+        skip: Skip | None = None,
+    ) -> list[Attempt]:
+        by_key = {j.key: j for j in jobs}
+        pending = batches_of(jobs)
+        try:
+            while pending or self.futures:
+                self._submit(pending, emit, skip)
+                if not self.futures:
+                    break
+                done, _ = wait(
+                    list(self.futures), timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED
+                )
+                self._drain(by_key, emit, stop_when, skip)
+                for fut in done:
+                    self._collect(fut, pending, emit, stop_when, skip)
+        except BaseException:
+            pending.clear()
+            for fut in self.futures:
+                fut.cancel()
+            try:
+                for job in jobs:
+                    self.x._cancel[job.key] = True
+            except Exception:  # the manager died with the same Ctrl-C
+                pass
+            raise
+        for job in jobs:
+            self.x._cancel.pop(job.key, None)
+        return [self.results[j.key] for j in jobs if j.key in self.results]
+
+    def _submit(
+        self, pending: list[list[AttemptJob]], emit: Callable[[Event], None], skip: Skip | None
+    ) -> None:
+        while pending and len(self.futures) < self.x.workers and not self.stopped:
+            batch, retried = pending.pop(0), False
+            if batch and batch[0].key in self.x._retries:
+                retried = True
+            batch = [j for j in batch if skip is None or not skip(j, list(self.results.values()))]
+            if not batch:
+                continue
+            if not retried:
+                for job in batch:
+                    emit(job.started_event())
+            args = (
+                _worker_run_batch,
+                batch,
+                self.x._progress,
+                self.x._cancel,
+                self.x.attempt_timeout,
+            )
+            try:
+                fut = self.x._pool.submit(*args)
+            except BrokenProcessPool:
+                self.x._rebuild()
+                fut = self.x._pool.submit(*args)
+            self.futures[fut] = batch
+
+    def _finish(
+        self,
+        job: AttemptJob,
+        attempt: Attempt,
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        if job.key in self.results:
+            return
+        self.results[job.key] = attempt
+        emit(AttemptFinished(attempt))
+        batch = next((b for b in self.futures.values() if job in b), [job])
+        everything, keys = _to_stop(
+            batch, attempt, self.results, None if self.stopped else stop_when, skip
+        )
+        if everything:
+            self.stopped = True
+            keys = [j.key for b in self.futures.values() for j in b if j.key not in self.results]
+        for key in keys:
+            self.x._cancel[key] = True
+
+    def _drain(
+        self,
+        by_key: dict[str, AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        while True:
+            try:
+                message = self.x._progress.get_nowait()
+            except queue_module.Empty:
+                return
+            except (EOFError, OSError):  # pragma: no cover - manager died
+                return
+            if isinstance(message, _Finished):
+                job = by_key.get(message.key)
+                if job is not None:
+                    self._finish(job, message.attempt, emit, stop_when, skip)
+                continue
+            key, timesteps, mean_return = message
+            job = by_key.get(key)
+            if job is not None and key not in self.results:
+                spec = job.spec
+                emit(
+                    AttemptProgressed(
+                        job.method, job.iteration, spec.task, timesteps, spec.budget, mean_return
+                    )
+                )
+
+    def _collect(
+        self,
+        fut: Future[list[Attempt]],
+        pending: list[list[AttemptJob]],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        """A batch's future is done: its members not yet seen come from its result, or, when
+        its worker died, are run again once (then count as errors)."""
+        batch = self.futures[fut]
+        try:
+            attempts: list[Attempt] | None = fut.result()
+        except BrokenProcessPool as exc:
+            attempts = None
+            left = [j for j in batch if j.key not in self.results]
+            again = [j for j in left if self.x._retries.get(j.key, 0) < RETRIES]
+            for job in again:
+                self.x._retries[job.key] = self.x._retries.get(job.key, 0) + 1
+            if again:
+                pending.insert(0, again)
+            failed = [
+                (j, _failed(j, exc, "died, also when run again in a fresh process"))
+                for j in left
+                if j not in again
+            ]
+            self.x._rebuild()
+        except Exception as exc:  # the result could not be sent back
+            attempts = None
+            failed = [
+                (j, _failed(j, exc, "could not send its result back"))
+                for j in batch
+                if j.key not in self.results
+            ]
+        else:
+            failed = []
+        if attempts is not None:
+            by_task = {a.task: a for a in attempts}
+            failed = [(j, by_task[j.spec.task]) for j in batch if j.spec.task in by_task]
+        for job, attempt in failed:
+            self._finish(job, attempt, emit, stop_when, skip)
+        del self.futures[fut]

@@ -1,0 +1,171 @@
+"""DDPG for one member, as pure JAX functions: networks, Adam, replay buffer, one training step.
+
+Everything here works on **one** member's arrays; :mod:`acg_batched.members` maps it over the K
+members of a batch. Keeping the per-member program the unit is what makes a member's result
+independent of the batch it runs in (``docs/learners.md``, "Batched DDPG").
+
+The numerics follow Stable-Baselines3's DDPG (TD3 with one critic, ``policy_delay = 1`` and no
+target smoothing): torch's default ``Linear`` initialisation, ReLU hidden layers, a ``tanh``
+actor, the critic on ``concat(obs, action)``, Adam with torch's defaults, the critic updated
+before the actor, Polyak-averaged targets after both. Actions are kept in ``[-1, 1]`` (SB3's
+"scaled" actions); the learner maps them to the action space's bounds.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+__all__ = [
+    "Adam",
+    "Hyper",
+    "Member",
+    "Minibatch",
+    "actor_forward",
+    "init_member",
+    "member_step",
+]
+
+Params = list[tuple[jax.Array, jax.Array]]
+
+
+class Hyper(NamedTuple):
+    """The training constants (static: part of the compiled program)."""
+
+    learning_rate: float
+    batch_size: int
+    tau: float
+    gamma: float
+    actor_arch: tuple[int, ...]
+    critic_arch: tuple[int, ...]
+
+
+class Adam(NamedTuple):
+    """Adam's state for one network (torch's ``Adam`` defaults)."""
+
+    m: Params
+    v: Params
+    count: jax.Array
+
+
+class Member(NamedTuple):
+    """All of one member's training state."""
+
+    actor: Params
+    critic: Params
+    actor_target: Params
+    critic_target: Params
+    actor_opt: Adam
+    critic_opt: Adam
+
+
+class Minibatch(NamedTuple):
+    """Transitions sampled from one member's replay buffer (``done``: terminated, not
+    truncated; SB3's ``handle_timeout_termination``)."""
+
+    obs: jax.Array
+    action: jax.Array
+    reward: jax.Array
+    next_obs: jax.Array
+    done: jax.Array
+
+
+_BETA1, _BETA2, _EPS = 0.9, 0.999, 1e-8
+
+
+def _linear(key: jax.Array, fan_in: int, fan_out: int) -> tuple[jax.Array, jax.Array]:
+    # torch.nn.Linear's default: weight and bias uniform in ±1/sqrt(fan_in)
+    bound = 1.0 / float(fan_in) ** 0.5
+    kw, kb = jax.random.split(key)
+    w = jax.random.uniform(kw, (fan_in, fan_out), jnp.float32, -bound, bound)
+    b = jax.random.uniform(kb, (fan_out,), jnp.float32, -bound, bound)
+    return w, b
+
+
+def init_network(key: jax.Array, sizes: tuple[int, ...]) -> Params:
+    keys = jax.random.split(key, len(sizes) - 1)
+    return [_linear(k, a, b) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
+
+
+def _mlp(params: Params, x: jax.Array) -> jax.Array:
+    for w, b in params[:-1]:
+        x = jax.nn.relu(x @ w + b)
+    w, b = params[-1]
+    return x @ w + b
+
+
+def actor_forward(params: Params, obs: jax.Array) -> jax.Array:
+    """The deterministic action in ``[-1, 1]``."""
+    return jnp.tanh(_mlp(params, obs))
+
+
+def critic_forward(params: Params, obs: jax.Array, action: jax.Array) -> jax.Array:
+    return _mlp(params, jnp.concatenate([obs, action], axis=-1))[..., 0]
+
+
+def _adam_init(params: Params) -> Adam:
+    zeros = jax.tree.map(jnp.zeros_like, params)
+    return Adam(zeros, jax.tree.map(jnp.zeros_like, params), jnp.zeros((), jnp.int32))
+
+
+def _adam_step(params: Params, grads: Params, opt: Adam, lr: float) -> tuple[Params, Adam]:
+    count = opt.count + 1
+    m = jax.tree.map(lambda m, g: _BETA1 * m + (1 - _BETA1) * g, opt.m, grads)
+    v = jax.tree.map(lambda v, g: _BETA2 * v + (1 - _BETA2) * g * g, opt.v, grads)
+    c1 = 1 - _BETA1 ** count.astype(jnp.float32)
+    c2 = 1 - _BETA2 ** count.astype(jnp.float32)
+    new = jax.tree.map(lambda p, m, v: p - lr * (m / c1) / (jnp.sqrt(v / c2) + _EPS), params, m, v)
+    return new, Adam(m, v, count)
+
+
+def _polyak(target: Params, source: Params, tau: float) -> Params:
+    return jax.tree.map(lambda t, s: (1 - tau) * t + tau * s, target, source)
+
+
+def init_member(key: jax.Array, obs_dim: int, act_dim: int, hyper: Hyper) -> Member:
+    """A member from scratch: networks from ``key``, targets equal to them."""
+    k_actor, k_critic = jax.random.split(key)
+    actor = init_network(k_actor, (obs_dim, *hyper.actor_arch, act_dim))
+    critic = init_network(k_critic, (obs_dim + act_dim, *hyper.critic_arch, 1))
+    return Member(actor, critic, actor, critic, _adam_init(actor), _adam_init(critic))
+
+
+def _update(m: Member, batch: Minibatch, hyper: Hyper) -> Member:
+    """One gradient step of SB3's DDPG on ``batch``."""
+    obs, action, next_obs = batch.obs, batch.action, batch.next_obs
+    next_q = critic_forward(m.critic_target, next_obs, actor_forward(m.actor_target, next_obs))
+    target = jax.lax.stop_gradient(batch.reward + (1.0 - batch.done) * hyper.gamma * next_q)
+
+    def critic_loss(params: Params) -> jax.Array:
+        return jnp.mean((critic_forward(params, obs, action) - target) ** 2)
+
+    critic, critic_opt = _adam_step(
+        m.critic, jax.grad(critic_loss)(m.critic), m.critic_opt, hyper.learning_rate
+    )
+
+    def actor_loss(params: Params) -> jax.Array:
+        return -jnp.mean(critic_forward(critic, obs, actor_forward(params, obs)))
+
+    actor, actor_opt = _adam_step(
+        m.actor, jax.grad(actor_loss)(m.actor), m.actor_opt, hyper.learning_rate
+    )
+    return Member(
+        actor,
+        critic,
+        _polyak(m.actor_target, actor, hyper.tau),
+        _polyak(m.critic_target, critic, hyper.tau),
+        actor_opt,
+        critic_opt,
+    )
+
+
+def member_step(
+    m: Member, batch: Minibatch, next_input: jax.Array, train: jax.Array, hyper: Hyper
+) -> tuple[Member, jax.Array]:
+    """One gradient step on ``batch`` when ``train`` (else ``m`` unchanged), and the actor's
+    action on ``next_input`` (the observation the next action is chosen on)."""
+    trained = _update(m, batch, hyper)
+    new = jax.tree.map(lambda x, y: jnp.where(train, x, y), trained, m)
+    return new, actor_forward(new.actor, next_input)
