@@ -1,0 +1,30 @@
+"""``batched-ddpg``: DDPG in JAX, an iteration's attempts trained as one vectorised program.
+
+The SB3 DDPG learner's defaults, evaluation and solve rule (``acg_sb3``), with K members --
+actors, critics, targets, Adam states, replay buffers, environments -- stepped together and one
+jitted update of all K per environment step. Executors hand it whole iterations through
+:meth:`~acg_core.interfaces.Learner.learn_batch`. Options and reproducibility:
+``docs/learners.md``, "Batched DDPG". Needs the optional extra ``acg[batched]`` (JAX).
+
+Registered through the entry point ``batched = "acg_batched"`` of the ``acg`` group. Importing
+this package does not import JAX.
+"""
+
+from __future__ import annotations
+
+from acg_core.plugin import Registry, impl
+
+from .learner import BatchedDDPGLearner
+from .options import DEFAULTS
+
+__all__ = ["DEFAULTS", "BatchedDDPGLearner", "acg_register_learners"]
+
+
+@impl
+def acg_register_learners(register: Registry) -> None:
+    """Register ``batched-ddpg``."""
+    register.add(
+        "batched-ddpg",
+        BatchedDDPGLearner,
+        description="DDPG in JAX, an iteration's attempts trained together (vmap); acg[batched]",
+    )

@@ -1,0 +1,96 @@
+"""``batched-ddpg``: the SB3 DDPG learner's attempts, trained many at once in JAX.
+
+A learner instance holds only its validated options (it pickles to a worker cheaply); JAX is
+imported inside :meth:`BatchedDDPGLearner.learn_batch`. ``learn`` is a batch of one, so an
+attempt gives the same outcome whichever way an executor runs it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from acg_core.interfaces import (
+    AttemptContext,
+    AttemptOutcome,
+    AttemptSpec,
+    EnvFactory,
+    Evaluation,
+    Learner,
+)
+
+from .options import validate_options
+
+__all__ = ["BatchedDDPGLearner", "limit_threads"]
+
+
+def limit_threads(threads: int) -> None:
+    """Limit BLAS and, before JAX is first imported, XLA to ``threads`` threads. The platform
+    is left to JAX: a CUDA install trains on the GPU with no change."""
+    n = str(threads)
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = n
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "intra_op_parallelism_threads" not in flags:
+        extra = "--xla_cpu_multi_thread_eigen=false" if threads == 1 else ""
+        os.environ["XLA_FLAGS"] = f"{flags} {extra} intra_op_parallelism_threads={n}".strip()
+
+
+class BatchedDDPGLearner(Learner):
+    """DDPG with the SB3 learner's defaults and rules, vectorised over the attempts of a batch.
+
+    :param options: the ``[learner]`` table without ``name``; see ``docs/learners.md``,
+        "Batched DDPG" for every key and its default. Invalid keys raise
+        :class:`~acg_core.errors.OptionError` here, in the main process.
+    """
+
+    def __init__(self, **options: Any) -> None:
+        self.given = dict(options)
+        self.options = validate_options(options)
+        self.batch_size = int(self.options["batch_attempts"])
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, BatchedDDPGLearner) and other.options == self.options
+
+    def __hash__(self) -> int:
+        return hash((type(self), repr(sorted(self.options.items()))))
+
+    def learn(
+        self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
+    ) -> AttemptOutcome:
+        """One attempt: a batch of one (the same numbers as inside any batch)."""
+        for _, outcome in self.learn_batch([spec], [make_env], [context]):
+            return outcome
+        raise RuntimeError("learn_batch() gave no outcome")  # pragma: no cover
+
+    def learn_batch(
+        self,
+        specs: Sequence[AttemptSpec],
+        make_envs: Sequence[EnvFactory],
+        contexts: Sequence[AttemptContext],
+    ) -> Iterator[tuple[int, AttemptOutcome]]:
+        """Train the attempts together; yield each as it finishes (``acg_batched.training``)."""
+        limit_threads(int(self.options["threads"]))
+        from .training import train_batch
+
+        yield from train_batch(self.options, specs, make_envs, contexts)
+
+    def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
+        """The prior's return on ``spec.task`` before training: the attempt's t = 0
+        evaluation (same seed, same episodes). Nothing is trained or saved."""
+        limit_threads(int(self.options["threads"]))
+        from .training import first_evaluation
+
+        start = time.perf_counter()
+        mean, steps = first_evaluation(self.options, spec, make_env)
+        return Evaluation(
+            mean_return=mean,
+            eval_timesteps=steps,
+            episodes=int(self.options["eval_episodes"]),
+            info={"wall_seconds": round(time.perf_counter() - start, 3)},
+        )

@@ -1,0 +1,104 @@
+"""The ``[learner]`` options of ``batched-ddpg``: names, defaults, validation.
+
+Validation runs in the main process when the config is loaded, so it imports no JAX. The
+training defaults are the SB3 DDPG learner's (``acg_sb3.options``: learning rate, buffer,
+warm-up, minibatch, network) and Stable-Baselines3's own (``tau``, ``gamma``, one gradient step
+per environment step), so that sample efficiency is comparable; the evaluation options and
+their defaults are the SB3 learner's too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
+
+from acg_core.errors import OptionError, check_options
+from acg_core.validate import integer, is_finite_number
+
+__all__ = ["DEFAULTS", "validate_options"]
+
+_SB3 = ALGORITHM_DEFAULTS["ddpg"]
+
+#: every option and its default
+DEFAULTS: dict[str, Any] = {
+    "learning_rate": _SB3["learning_rate"],
+    "buffer_size": _SB3["buffer_size"],
+    "learning_starts": _SB3["learning_starts"],
+    "batch_size": _SB3["batch_size"],  # minibatch size, as in SB3
+    "net_arch": list(_SB3["policy_kwargs"]["net_arch"]),
+    "tau": 0.005,  # SB3's DDPG defaults
+    "gamma": 0.99,
+    "noise_std": ACG_OPTIONS["noise_std"],
+    "eval_every": ACG_OPTIONS["eval_every"],
+    "eval_episodes": ACG_OPTIONS["eval_episodes"],
+    "evaluate_prior": ACG_OPTIONS["evaluate_prior"],
+    "report_every": ACG_OPTIONS["report_every"],
+    "threads": ACG_OPTIONS["threads"],
+    # the batch: attempts per learn_batch call (0: every attempt an executor groups), and the
+    # lanes of the compiled program (a member's numbers depend on this, not on the batch)
+    "batch_attempts": 0,
+    "lanes": 8,
+}
+
+_INTEGERS = {
+    "buffer_size": 1,
+    "learning_starts": 0,
+    "batch_size": 1,
+    "eval_every": 1,
+    "eval_episodes": 1,
+    "report_every": 1,
+    "threads": 1,
+    "batch_attempts": 0,
+    "lanes": 1,
+}
+_FRACTIONS = {"tau": "a number in (0, 1]", "gamma": "a number in (0, 1]"}
+
+
+def validate_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` (a ``[learner]`` table without ``name``) checked and merged over
+    :data:`DEFAULTS`.
+
+    :raises OptionError: naming the key, the value and what is accepted.
+    """
+    check_options(dict(options), list(DEFAULTS), plugin="batched-ddpg")
+    merged = {**DEFAULTS, **options}
+    for key, low in _INTEGERS.items():
+        integer(
+            key,
+            merged[key],
+            low=low,
+            accepted=f"an integer >= {low}",
+            message=f"must be an integer >= {low}",
+        )
+    for key, accepted in _FRACTIONS.items():
+        value = merged[key]
+        if not (is_finite_number(value) and 0 < value <= 1):
+            raise OptionError("invalid value", key=key, value=value, accepted=accepted)
+    for key in ("learning_rate", "noise_std"):
+        value = merged[key]
+        low_ok = value > 0 if key == "learning_rate" else value >= 0
+        if not (is_finite_number(value) and low_ok):
+            accepted = "a number > 0" if key == "learning_rate" else "a number >= 0"
+            raise OptionError("invalid value", key=key, value=value, accepted=accepted)
+    arch = merged["net_arch"]
+    if not (
+        isinstance(arch, list)
+        and arch
+        and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in arch)
+    ):
+        raise OptionError(
+            "invalid network architecture",
+            key="net_arch",
+            value=arch,
+            accepted="a list of layer sizes, e.g. [64, 64] (actor and critic alike)",
+        )
+    if not isinstance(merged["evaluate_prior"], bool):
+        raise OptionError(
+            "must be true or false",
+            key="evaluate_prior",
+            value=merged["evaluate_prior"],
+            accepted="true, false",
+        )
+    return merged

@@ -1,0 +1,401 @@
+"""A batch of attempts trained together: K environments stepped in a Python loop, one compiled
+update of all K members per environment step (:class:`~acg_batched.program.Program`).
+
+Each member is an attempt with everything of its own: its environments (training seeded with
+``spec.seed``, evaluation with the SB3 learner's ``eval_seed``), its numpy generator
+(exploration noise, warm-up actions, minibatch indices), its replay buffer, its networks and
+optimiser states (from ``spec.seed`` or the prior's file), and its
+:class:`acg_sb3.evaluation.AttemptCallback` -- the SB3 learner's rule for evaluation, solve
+detection, budget, progress and cancellation, applied unchanged. The loop follows SB3's
+``collect_rollouts``: act (uniform at random during warm-up, else the actor plus Gaussian
+noise), step, count the timestep, run the callback, store the transition, then one gradient
+step once past ``learning_starts``. A member whose callback stops it (solved, budget, cancelled)
+is saved and yielded at once; its lane stops training (masked) and its timesteps are its own.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from acg_sb3.evaluation import AttemptCallback, evaluate
+from acg_sb3.learner import eval_seed
+
+from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
+
+from .ddpg import Hyper, Member, Minibatch
+from .policy import PolicyHeader, read_policy, write_policy
+from .program import Program, stack, unstack
+from .replay import Replay
+
+__all__ = ["first_evaluation", "hyper_of", "train_batch"]
+
+
+def hyper_of(options: Mapping[str, Any]) -> Hyper:
+    arch = tuple(int(n) for n in options["net_arch"])
+    return Hyper(
+        learning_rate=float(options["learning_rate"]),
+        batch_size=int(options["batch_size"]),
+        tau=float(options["tau"]),
+        gamma=float(options["gamma"]),
+        actor_arch=arch,
+        critic_arch=arch,
+    )
+
+
+class _Actor:
+    """The member's deterministic policy in numpy, as the callback's ``model``: SB3's
+    ``predict`` and ``num_timesteps``, so :class:`AttemptCallback` and :func:`evaluate` run on
+    it unchanged."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray) -> None:
+        self.low, self.high = low, high
+        self.num_timesteps = 0
+        self.gradient_steps = 1
+        self.params: list[tuple[np.ndarray, np.ndarray]] | None = None
+        self.source: Any = None  # () -> the actor's current params
+
+    def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        if self.params is None:
+            self.params = self.source()
+        x = np.asarray(obs, dtype=np.float32)
+        for w, b in self.params[:-1]:
+            x = np.maximum(x @ w + b, 0.0)
+        w, b = self.params[-1]
+        return self.unscale(np.tanh(x @ w + b)), None
+
+    def unscale(self, scaled: np.ndarray) -> np.ndarray:
+        return self.low + (scaled + 1.0) * 0.5 * (self.high - self.low)
+
+
+@dataclass
+class _Member:
+    """One attempt inside the batch (host side)."""
+
+    index: int
+    spec: AttemptSpec
+    context: AttemptContext
+    train_env: Any
+    eval_env: Any
+    actor: _Actor
+    state: Member
+    learning_starts: int
+    rng: np.random.Generator
+    replay: Replay
+    callback: AttemptCallback
+    noise_std: float = 0.0
+    obs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    t: int = 0
+    first: tuple[int, float] | None = None
+    first_steps: int = 0
+    started: float = field(default_factory=time.perf_counter)
+
+    @property
+    def transfer(self) -> bool:
+        return self.spec.prior_policy is not None
+
+
+def _build_state(
+    program: Program, spec: AttemptSpec, obs_dim: int, act_dim: int, arch: tuple[int, ...]
+) -> Member:
+    """The member's networks and optimisers: the prior's (checked against the task's spaces
+    and the network) or new ones from ``spec.seed``."""
+    if spec.prior_policy is None:
+        return program.init(spec.seed, obs_dim, act_dim)
+    arrays, header = read_policy(spec.prior_policy)
+    if (header.obs_dim, header.act_dim, header.net_arch) != (obs_dim, act_dim, arch):
+        raise ValueError(
+            f"prior policy {spec.prior_policy}: observations {header.obs_dim}, actions "
+            f"{header.act_dim}, net_arch {list(header.net_arch)}; this task and learner: "
+            f"{obs_dim}, {act_dim}, {list(arch)}"
+        )
+    template = program.init(0, obs_dim, act_dim)
+    return _from_arrays(template, arrays, spec.prior_policy)
+
+
+def _names(state: Member) -> list[str]:
+    import jax
+
+    return [jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_flatten_with_path(state)[0]]
+
+
+def _to_arrays(state: Member) -> dict[str, np.ndarray]:
+    import jax
+
+    return dict(zip(_names(state), jax.tree.leaves(state), strict=True))
+
+
+def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) -> Member:
+    import jax
+
+    leaves = []
+    for name, leaf in zip(_names(template), jax.tree.leaves(template), strict=True):
+        if name not in arrays or arrays[name].shape != np.shape(leaf):
+            raise ValueError(f"prior policy {path}: array {name} missing or of another shape")
+        leaves.append(np.asarray(arrays[name], dtype=np.asarray(leaf).dtype))
+    return jax.tree.unflatten(jax.tree.structure(template), leaves)  # type: ignore[no-any-return]
+
+
+def _open(
+    index: int,
+    spec: AttemptSpec,
+    make_env: EnvFactory,
+    context: AttemptContext,
+    options: Mapping[str, Any],
+    program: Program,
+) -> _Member:
+    train_env, eval_env = make_env(), make_env()
+    try:
+        space = train_env.action_space
+        obs_dim = int(np.prod(train_env.observation_space.shape))
+        act_dim = int(np.prod(space.shape))
+        actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
+        state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
+    except BaseException:
+        train_env.close()
+        eval_env.close()
+        raise
+    callback = AttemptCallback(
+        eval_env=eval_env,
+        budget=spec.budget,
+        threshold=spec.threshold,
+        eval_every=int(options["eval_every"]),
+        eval_episodes=int(options["eval_episodes"]),
+        context=context,
+        report_every=int(options["report_every"]),
+    )
+    callback.model = actor
+    # SB3 acts at random while t < learning_starts; on transfer that would discard the prior
+    starts = 0 if spec.prior_policy is not None else int(options["learning_starts"])
+    member = _Member(
+        index=index,
+        spec=spec,
+        context=context,
+        train_env=train_env,
+        eval_env=eval_env,
+        actor=actor,
+        state=state,
+        learning_starts=starts,
+        rng=np.random.default_rng(spec.seed),
+        replay=Replay(int(options["buffer_size"]), obs_dim, act_dim),
+        callback=callback,
+        noise_std=float(options["noise_std"]),
+    )
+    actor.source = lambda: [(w, b) for w, b in state.actor]
+    _seed_evaluation(member)
+    obs, _ = train_env.reset(seed=spec.seed)
+    member.obs = np.asarray(obs, np.float32).reshape(obs_dim)
+    return member
+
+
+def _seed_evaluation(m: _Member) -> None:
+    seed = eval_seed(m.spec.seed)
+    m.eval_env.reset(seed=seed)
+    m.eval_env.action_space.seed(seed)
+
+
+def first_evaluation(
+    options: Mapping[str, Any], spec: AttemptSpec, make_env: EnvFactory
+) -> tuple[float, int]:
+    """The evaluation an attempt on ``spec`` runs at t = 0 (with ``evaluate_prior``), alone:
+    zero-shot screening's (mean return, environment steps)."""
+    hyper = hyper_of(options)
+    program = Program.of(hyper, int(options["lanes"]))
+    m = _open(0, spec, make_env, _Silent(), options, program)
+    try:
+        return evaluate(m.actor, m.eval_env, int(options["eval_episodes"]))
+    finally:
+        m.train_env.close()
+        m.eval_env.close()
+
+
+class _Silent:
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        pass
+
+    def cancelled(self) -> bool:
+        return False
+
+
+def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
+    cb = m.callback
+    by_prior = m.first is not None and m.first[1] >= m.spec.threshold
+    if by_prior or cb.solved_at is None:
+        timesteps = 0 if by_prior else min(cb.timesteps, m.spec.budget)
+    else:
+        timesteps = cb.solved_at
+    solved = by_prior or cb.solved
+    m.context.report(timesteps)
+    path = write_policy(m.spec.policy_path, _to_arrays(m.state), header)
+    wall = time.perf_counter() - m.started
+    return AttemptOutcome(
+        solved=solved,
+        timesteps=int(timesteps),
+        curve=((m.first,) if m.first else ()) + tuple(cb.curve),
+        policy=path,
+        eval_timesteps=int(cb.eval_timesteps) + m.first_steps,
+        info={
+            "algorithm": "ddpg",
+            "backend": "jax-batched",
+            "lanes": int(options["lanes"]),
+            "transfer": m.transfer,
+            "cancelled": cb.cancelled,
+            "wall_seconds": round(wall, 3),
+        },
+    )
+
+
+def _header(m: _Member, arch: tuple[int, ...]) -> PolicyHeader:
+    return PolicyHeader(
+        obs_dim=int(m.obs.shape[0]),
+        act_dim=int(m.actor.low.shape[0]),
+        net_arch=arch,
+        action_low=tuple(float(v) for v in m.actor.low),
+        action_high=tuple(float(v) for v in m.actor.high),
+        task=dict(m.spec.task.params),
+    )
+
+
+def _env_step(m: _Member, scaled_action: np.ndarray) -> None:
+    """Act (warm-up: uniform; else the actor's action plus noise), step, store the
+    transition (the terminal observation on truncation, ``done`` only on termination)."""
+    if m.t < m.learning_starts:
+        scaled_action = m.rng.uniform(-1.0, 1.0, size=m.actor.low.shape).astype(np.float32)
+    if m.noise_std:
+        scaled_action = scaled_action + m.rng.normal(0.0, m.noise_std, size=scaled_action.shape)
+    scaled_action = np.clip(scaled_action, -1.0, 1.0).astype(np.float32)
+    next_obs, reward, terminated, truncated, _ = m.train_env.step(m.actor.unscale(scaled_action))
+    next_obs = np.asarray(next_obs, np.float32).reshape(m.obs.shape)
+    m.replay.add(m.obs, scaled_action, float(reward), next_obs, bool(terminated))
+    if terminated or truncated:
+        obs, _ = m.train_env.reset()
+        next_obs = np.asarray(obs, np.float32).reshape(m.obs.shape)
+    m.obs = next_obs
+    m.t += 1
+
+
+def train_batch(
+    options: Mapping[str, Any],
+    specs: Sequence[AttemptSpec],
+    make_envs: Sequence[EnvFactory],
+    contexts: Sequence[AttemptContext],
+) -> Iterator[tuple[int, AttemptOutcome]]:
+    """Train ``specs`` together; yield ``(index, outcome)`` as each member finishes."""
+    hyper = hyper_of(options)
+    program = Program.of(hyper, int(options["lanes"]))
+    members: list[_Member] = []
+    try:
+        for i, (spec, make_env, ctx) in enumerate(zip(specs, make_envs, contexts, strict=True)):
+            members.append(_open(i, spec, make_env, ctx, options, program))
+        yield from _run(members, options, program)
+    finally:
+        for m in members:
+            m.train_env.close()
+            m.eval_env.close()
+
+
+def _prior_evaluations(members: list[_Member], options: Mapping[str, Any]) -> Iterator[_Member]:
+    """On transfer (``evaluate_prior``): evaluate the prior at t = 0; yield the members it
+    already solves."""
+    for m in members:
+        if m.transfer and options["evaluate_prior"]:
+            mean, steps = evaluate(m.actor, m.eval_env, int(options["eval_episodes"]))
+            m.actor.params = None
+            m.first, m.first_steps = (0, mean), steps
+            m.context.report(0, mean)
+            if mean >= m.spec.threshold:
+                yield m
+
+
+def _run(
+    members: list[_Member], options: Mapping[str, Any], program: Program
+) -> Iterator[tuple[int, AttemptOutcome]]:
+    arch = program.hyper.actor_arch
+    done = {m.index for m in _prior_evaluations(members, options)}
+    for m in members:
+        if m.index in done:
+            yield m.index, _outcome(m, options, _header(m, arch))
+    running = [m for m in members if m.index not in done]
+    if not running:
+        return
+    groups = _Groups(members, program, hyper_batch=program.hyper.batch_size)
+    actions = groups.actions()
+    while running:
+        for m in running:
+            _env_step(m, actions[m.index])
+        still = []
+        for m in running:
+            m.actor.num_timesteps = m.t
+            m.actor.params = None
+            if m.callback._on_step():
+                still.append(m)
+                continue
+            groups.pull(m)
+            yield m.index, _outcome(m, options, _header(m, arch))
+        running = still
+        if running:
+            actions = groups.step(running)
+
+
+class _Groups:
+    """The members' device state as groups of ``lanes`` lanes, and the host buffers of one
+    step's inputs."""
+
+    def __init__(self, members: list[_Member], program: Program, hyper_batch: int) -> None:
+        self.members, self.program, self.lanes = members, program, program.lanes
+        self.n = -(-len(members) // self.lanes)
+        filler = members[0].state
+        self.states = []
+        for g in range(self.n):
+            part = [m.state for m in members[g * self.lanes : (g + 1) * self.lanes]]
+            self.states.append(stack(part + [filler] * (self.lanes - len(part))))
+        obs_dim, act_dim = members[0].obs.shape[0], members[0].actor.low.shape[0]
+        shape = (self.lanes, hyper_batch)
+        self.batch = [
+            Minibatch(
+                np.zeros((*shape, obs_dim), np.float32),
+                np.zeros((*shape, act_dim), np.float32),
+                np.zeros(shape, np.float32),
+                np.zeros((*shape, obs_dim), np.float32),
+                np.zeros(shape, np.float32),
+            )
+            for _ in range(self.n)
+        ]
+        self.inputs = [np.zeros((self.lanes, obs_dim), np.float32) for _ in range(self.n)]
+        for m in members:
+            g, lane = divmod(m.index, self.lanes)
+            m.actor.source = self._actor_source(g, lane)
+
+    def _actor_source(self, g: int, lane: int) -> Any:
+        return lambda: unstack(self.states[g].actor, lane)
+
+    def actions(self) -> dict[int, np.ndarray]:
+        for m in self.members:
+            g, lane = divmod(m.index, self.lanes)
+            self.inputs[g][lane] = m.obs
+        out = [self.program.act(s, x) for s, x in zip(self.states, self.inputs, strict=True)]
+        return {m.index: out[m.index // self.lanes][m.index % self.lanes] for m in self.members}
+
+    def step(self, running: list[_Member]) -> dict[int, np.ndarray]:
+        train = [np.zeros(self.lanes, bool) for _ in range(self.n)]
+        for m in running:
+            g, lane = divmod(m.index, self.lanes)
+            self.inputs[g][lane] = m.obs
+            if m.t > m.learning_starts:
+                train[g][lane] = True
+                m.replay.sample_into(m.rng, self.batch[g], lane)
+        out = {}
+        for g in {m.index // self.lanes for m in running}:
+            self.states[g], acts = self.program.step(
+                self.states[g], self.batch[g], self.inputs[g], train[g]
+            )
+            out[g] = acts
+        return {m.index: out[m.index // self.lanes][m.index % self.lanes] for m in running}
+
+    def pull(self, m: _Member) -> None:
+        """The member's final state, from its lane, for its policy file."""
+        g, lane = divmod(m.index, self.lanes)
+        m.state = unstack(self.states[g], lane)

@@ -1,0 +1,26 @@
+"""``batched-ddpg`` passes the learner contract suite, the batch checks included (the core's
+point mass, 200 timesteps per attempt)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("jax")
+
+from acg_batched import BatchedDDPGLearner  # noqa: E402
+
+from acg_core.interfaces import EnvFactory, Learner  # noqa: E402
+from acg_core.testing import LearnerContract, point_mass_factory  # noqa: E402
+
+TINY = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
+
+
+class TestBatchedDDPGContract(LearnerContract):
+    def make_learner(self) -> Learner:
+        return BatchedDDPGLearner(**TINY)
+
+    def make_env_factory(self) -> EnvFactory:
+        return point_mass_factory()
+
+    def budget(self) -> int:
+        return 200
