@@ -13,7 +13,7 @@ before the actor, Polyak-averaged targets after both. Actions are kept in ``[-1,
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp

@@ -7,10 +7,10 @@ import pytest
 
 pytest.importorskip("jax")
 
-from acg_batched import BatchedDDPGLearner  # noqa: E402
+from acg_batched import BatchedDDPGLearner
 
-from acg_core.interfaces import EnvFactory, Learner  # noqa: E402
-from acg_core.testing import LearnerContract, point_mass_factory  # noqa: E402
+from acg_core.interfaces import EnvFactory, Learner
+from acg_core.testing import LearnerContract, point_mass_factory
 
 TINY = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
 
