@@ -249,19 +249,16 @@ class BatchPool:
             if not retried:
                 for job in batch:
                     emit(job.started_event())
-            args = (
-                _worker_run_batch,
-                batch,
-                self.x._progress,
-                self.x._cancel,
-                self.x.attempt_timeout,
-            )
             try:
-                fut = self.x._pool.submit(*args)
+                fut = self._send(batch)
             except BrokenProcessPool:
                 self.x._rebuild()
-                fut = self.x._pool.submit(*args)
+                fut = self._send(batch)
             self.futures[fut] = batch
+
+    def _send(self, batch: list[AttemptJob]) -> Future[list[Attempt]]:
+        x = self.x
+        return x._pool.submit(_worker_run_batch, batch, x._progress, x._cancel, x.attempt_timeout)
 
     def _finish(
         self,

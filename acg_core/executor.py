@@ -193,10 +193,13 @@ def finish_attempt(
     """The :class:`Attempt` of ``job`` from its checked outcome and files, or its error (a
     string), ``started`` being the attempt's :func:`time.perf_counter` at its start."""
     spec = job.spec
-    error = result if isinstance(result, str) else None
+    error: str | None = None
+    if isinstance(result, str):
+        error, (outcome, files) = result, (_NOTHING, _NO_FILES)
+    else:
+        outcome, files = result
     if error is None and isinstance(context, _Deadline) and context.expired:
-        error = timeout_error(context.timeout)
-    outcome, files = (_NOTHING, _NO_FILES) if error is not None else result
+        error, outcome, files = timeout_error(context.timeout), _NOTHING, _NO_FILES
     cancelled = bool(context.cancelled()) if error is None else False
     return Attempt(
         method=job.method,
@@ -345,6 +348,8 @@ class SerialExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
+        from .batching import batchable, run_batches_serially  # it builds on this module
+
         if batchable(jobs):
             return run_batches_serially(jobs, emit, stop_when, skip, self.attempt_timeout)
         results: list[Attempt] = []
@@ -427,6 +432,8 @@ class ProcessExecutor(Executor):
         skip: Skip | None = None,
     ) -> list[Attempt]:
         jobs = list(jobs)
+        from .batching import BatchPool, batchable  # it builds on this module
+
         if batchable(jobs):
             return BatchPool(self).run(jobs, emit, stop_when, skip)
         by_key = {job.key: job for job in jobs}
@@ -630,7 +637,3 @@ def executor_for(config: Config) -> Executor:
         )
     except ConfigError as exc:
         raise exc.located(config.path, prefix="run") from None
-
-
-# the batch path lives in its own module, which builds on the helpers above
-from .batching import BatchPool, batchable, run_batches_serially  # noqa: E402

@@ -52,6 +52,8 @@ __all__ = ["INSTALL", "RayExecutor"]
 INSTALL = 'pip install "acg[ray]"  (or: pip install "ray[default]>=2.9")'
 _POLL = 0.1  # seconds between the driver's looks at the cluster
 _CHECK = 0.2  # seconds between a worker's looks at its cancel flag
+#: a board message's kind: a batch's member finished (its extra: the attempt and its files)
+FINISHED = 1
 
 
 def import_ray() -> Any:
@@ -82,6 +84,9 @@ class _Board:
 
     def progress(self, token: str, key: str, timesteps: int, mean_return: float | None) -> None:
         self.messages.setdefault(token, []).append((key, 0, timesteps, mean_return))
+
+    def finished(self, token: str, key: str, member: Any) -> None:
+        self.messages.setdefault(token, []).append((key, FINISHED, 0, member))
 
     def drain(self, token: str) -> list[tuple[str, int, int, Any]]:
         return self.messages.pop(token, [])
@@ -254,6 +259,11 @@ class RayExecutor(Executor):
         self._task = ray.remote(_attempt_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
         )
+        from .ray_batching import batch_task
+
+        self._batch_task = ray.remote(batch_task).options(
+            num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
+        )
         #: the worker process and node of each running attempt, by (method, iteration, label)
         self.pids: dict[tuple[str, int, str], int] = {}
         self.nodes: dict[tuple[str, int, str], str] = {}
@@ -321,6 +331,11 @@ class RayExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
+        from .batching import batchable
+        from .ray_batching import RayBatches  # it builds on this module
+
+        if batchable(jobs):  # one Ray task per batch
+            return RayBatches(self).run(jobs, emit, stop_when, skip)
         batch = _Batch(uuid.uuid4().hex, list(jobs), list(jobs))
         try:
             while True:

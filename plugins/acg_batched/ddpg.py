@@ -13,7 +13,7 @@ before the actor, Polyak-averaged targets after both. Actions are kept in ``[-1,
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -47,7 +47,7 @@ class Adam(NamedTuple):
 
     m: Params
     v: Params
-    count: jax.Array
+    steps: jax.Array  # not ``count``: that is tuple.count
 
 
 class Member(NamedTuple):
@@ -63,13 +63,14 @@ class Member(NamedTuple):
 
 class Minibatch(NamedTuple):
     """Transitions sampled from one member's replay buffer (``done``: terminated, not
-    truncated; SB3's ``handle_timeout_termination``)."""
+    truncated; SB3's ``handle_timeout_termination``): host numpy buffers filled by the replay,
+    device arrays inside the compiled step."""
 
-    obs: jax.Array
-    action: jax.Array
-    reward: jax.Array
-    next_obs: jax.Array
-    done: jax.Array
+    obs: Any
+    action: Any
+    reward: Any
+    next_obs: Any
+    done: Any
 
 
 _BETA1, _BETA2, _EPS = 0.9, 0.999, 1e-8
@@ -111,7 +112,7 @@ def _adam_init(params: Params) -> Adam:
 
 
 def _adam_step(params: Params, grads: Params, opt: Adam, lr: float) -> tuple[Params, Adam]:
-    count = opt.count + 1
+    count = opt.steps + 1
     m = jax.tree.map(lambda m, g: _BETA1 * m + (1 - _BETA1) * g, opt.m, grads)
     v = jax.tree.map(lambda v, g: _BETA2 * v + (1 - _BETA2) * g * g, opt.v, grads)
     c1 = 1 - _BETA1 ** count.astype(jnp.float32)

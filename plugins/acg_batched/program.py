@@ -61,7 +61,7 @@ class Program:
 
 def stack(members: list[Member]) -> Member:
     """Members' host states as one group of device arrays (leading axis: the lane)."""
-    return jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs)), *members)  # type: ignore[no-any-return]
+    return jax.tree.map(lambda *xs: jnp.asarray(np.stack(xs)), *members)
 
 
 def unstack(state: Any, lane: int) -> Any:

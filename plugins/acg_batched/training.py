@@ -136,7 +136,7 @@ def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) 
         if name not in arrays or arrays[name].shape != np.shape(leaf):
             raise ValueError(f"prior policy {path}: array {name} missing or of another shape")
         leaves.append(np.asarray(arrays[name], dtype=np.asarray(leaf).dtype))
-    return jax.tree.unflatten(jax.tree.structure(template), leaves)  # type: ignore[no-any-return]
+    return jax.tree.unflatten(jax.tree.structure(template), leaves)
 
 
 def _open(
@@ -149,8 +149,9 @@ def _open(
 ) -> _Member:
     train_env, eval_env = make_env(), make_env()
     try:
-        space = train_env.action_space
-        obs_dim = int(np.prod(train_env.observation_space.shape))
+        space: Any = train_env.action_space  # a Box (checked by the spec's simulator)
+        obs_space: Any = train_env.observation_space
+        obs_dim = int(np.prod(obs_space.shape))
         act_dim = int(np.prod(space.shape))
         actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
         state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)

@@ -63,11 +63,13 @@ def _acg(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
     return subprocess.run([exe, *args], capture_output=True, text=True, timeout=timeout)
 
 
-def _plan(tmp_path: Path, workers: int, name: str) -> tuple[subprocess.CompletedProcess[str], Path]:
+def _plan(
+    tmp_path: Path, workers: int, name: str, *extra: str
+) -> tuple[subprocess.CompletedProcess[str], Path]:
     config = tmp_path / f"{name}.toml"
     config.write_text(CONFIG.format(workers=workers))
     out = tmp_path / name
-    return _acg("plan", str(config), "--out", str(out), "--plain"), out
+    return _acg("plan", str(config), "--out", str(out), "--plain", *extra), out
 
 
 def _iteration_one(out: Path) -> list[tuple[str, int]]:
@@ -99,6 +101,26 @@ def test_acg_plan_with_the_batched_learner_serial_and_on_two_workers(tmp_path):
     ]
     assert again["totals"]["path_timesteps"] == result["totals"]["path_timesteps"]
     assert _iteration_one(out2) == _iteration_one(out)
+
+
+def _same_run(a: Path, b: Path) -> None:
+    ra, rb = (json.loads((d / "curriculum.json").read_text()) for d in (a, b))
+    assert ra["status"] == rb["status"] == "solved"
+    assert [(s["label"], s["timesteps"]) for s in ra["curriculum"]] == [
+        (s["label"], s["timesteps"]) for s in rb["curriculum"]
+    ]
+    assert _iteration_one(a) == _iteration_one(b)
+    for step in ra["curriculum"]:  # the same weights, written by the driver
+        assert (a / step["policy"]).read_bytes() == (b / step["policy"]).read_bytes()
+
+
+def test_acg_plan_with_the_batched_learner_on_ray(tmp_path):
+    pytest.importorskip("ray")
+    proc, serial = _plan(tmp_path, 1, "serial")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    proc, on_ray = _plan(tmp_path, 2, "ray", "--executor", "ray")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    _same_run(on_ray, serial)
 
 
 def test_acg_plugins_check_batched_ddpg_passes():

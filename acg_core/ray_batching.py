@@ -1,0 +1,276 @@
+"""Batches on Ray: one Ray task per batch, for a learner that offers ``learn_batch``.
+
+:meth:`RayExecutor.run <acg_core.ray_executor.RayExecutor.run>` hands an iteration's jobs here
+when their learner batches (:func:`~acg_core.batching.batchable`). They are cut into batches as
+on the other executors (:func:`~acg_core.batching.batches_of`), and each batch runs as one Ray
+task asking for ``cpus_per_attempt`` CPUs: up to ``workers`` batches at once. Inside the task
+the batch runs through :func:`~acg_core.batching.run_batch` in a temporary directory of the
+worker, exactly as one attempt does (:func:`~acg_core.ray_executor._attempt_task`); nothing but
+Ray travels:
+
+* the members' priors go as :class:`~acg_core.policy_files.PolicyFiles` in the object store,
+  once per prior and call;
+* each member, as soon as it finishes, is sent to the board actor with its policy's bytes; the
+  driver writes them into the run directory and emits ``AttemptFinished`` then (so the store
+  commits it and a batch interrupted mid-way keeps its finished members);
+* the target solved, or a member skipped, stops members through their board flags
+  (``context.cancelled()``); a batch whose members were all told to stop and that is still
+  running ``cancel_grace`` seconds later is ended with ``ray.cancel(force=True)``.
+
+A batch whose worker died is rerun by Ray (``max_retries``) whole, with the same specs: its
+members already received are kept, the rerun's copies of them ignored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import time
+import uuid
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .batching import StopWhen, _to_stop, batches_of, run_batch
+from .events import AttemptFinished, AttemptProgressed, Event
+from .executor import AttemptJob, Skip, unfinished
+from .interfaces import Attempt
+from .policy_files import PolicyFiles
+from .ray_executor import _POLL, FINISHED, _inside, _limit_threads, _lost, _mirrored, _RayContext
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .ray_executor import RayExecutor
+
+__all__ = ["RayBatches", "batch_task"]
+
+
+
+def _member_files(root: Path, attempt: Attempt) -> tuple[Attempt, PolicyFiles | None]:
+    if attempt.policy is None:
+        return attempt, None
+    try:
+        return attempt, PolicyFiles.read(root / attempt.policy)
+    except (OSError, ValueError) as exc:
+        return attempt.with_(error=f"{type(exc).__name__}: {exc}", solved=False), None
+
+
+def batch_task(
+    jobs: list[AttemptJob],
+    priors: dict[str, Any],
+    board: Any,
+    token: str,
+    cpus: float,
+    timeout: float | None,
+) -> list[tuple[Attempt, PolicyFiles | None]]:
+    """A Ray task: one batch in a temporary directory of the worker; each member sent to the
+    board as it finishes, and all of them returned."""
+    import ray
+
+    _limit_threads(cpus)
+    node = ray.get_runtime_context().get_node_id()
+    for job in jobs:
+        board.started.remote(token, job.key, os.getpid(), node)
+    files = {path: ray.get(ref) for path, ref in priors.items()}
+    out = []
+    with tempfile.TemporaryDirectory(prefix="acg-batch-") as tmp, _inside(tmp):
+        root = Path(tmp) / "mirror"
+        here = [
+            replace(
+                j,
+                spec=_mirrored(j, files.get(j.spec.prior_policy or ""), root),
+                directory=str(root),
+            )
+            for j in jobs
+        ]
+        contexts = [_RayContext(ray, board, token, j.key) for j in jobs]
+        for job, attempt in run_batch(here, contexts, timeout):
+            member = _member_files(root, attempt)
+            with contextlib.suppress(Exception):  # the driver may be gone: finish the batch
+                board.finished.remote(token, job.key, member)
+            out.append(member)
+    return out
+
+
+@dataclass
+class _Group:
+    """One batch running as one Ray task."""
+
+    jobs: list[AttemptJob]
+    started: float | None = None
+    timesteps: dict[str, int] = field(default_factory=dict)
+    told: set[str] = field(default_factory=set)  # members told to stop
+    stop_at: float | None = None  # when the last of its running members was told
+    forced: bool = False
+
+
+class RayBatches:
+    """:meth:`Executor.run` for batches on a :class:`RayExecutor` (one call)."""
+
+    def __init__(self, executor: RayExecutor) -> None:
+        self.x = executor
+        self.token = uuid.uuid4().hex
+        self.results: dict[str, Attempt] = {}
+        self.running: dict[Any, _Group] = {}
+        self.priors: dict[str, Any] = {}
+        self.stopped = False
+
+    def run(
+        self,
+        jobs: Sequence[AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen = None,
+        skip: Skip | None = None,
+    ) -> list[Attempt]:
+        by_key = {j.key: j for j in jobs}
+        pending = batches_of(jobs)
+        try:
+            while pending or self.running:
+                self._submit(pending, emit, skip)
+                if not self.running:
+                    break
+                if self.x._aborted.is_set():
+                    raise KeyboardInterrupt("another run on this executor was interrupted")
+                done, rest = self.x.ray.wait(list(self.running), num_returns=1, timeout=_POLL)
+                if done and rest:
+                    done += self.x.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
+                self._drain(by_key, emit, stop_when, skip)
+                for ref in done:
+                    self._collect(ref, emit, stop_when, skip)
+                self._enforce()
+        except BaseException:
+            pending.clear()
+            for ref in self.running:
+                with contextlib.suppress(Exception):
+                    self.x.ray.cancel(ref, force=True)
+            raise
+        finally:
+            self.x._board.forget.remote(self.token)
+        return [self.results[j.key] for j in jobs if j.key in self.results]
+
+    def _submit(
+        self, pending: list[list[AttemptJob]], emit: Callable[[Event], None], skip: Skip | None
+    ) -> None:
+        while pending and len(self.running) < self.x.workers and not self.stopped:
+            batch = pending.pop(0)
+            batch = [j for j in batch if skip is None or not skip(j, list(self.results.values()))]
+            if not batch:
+                continue
+            for job in batch:
+                emit(job.started_event())
+            priors = {
+                p: self._prior(p) for p in {j.spec.prior_policy for j in batch} if p is not None
+            }
+            x = self.x
+            ref = x._batch_task.remote(
+                batch, priors, x._board, self.token, x.cpus_per_attempt, x.attempt_timeout
+            )
+            self.running[ref] = _Group(batch)
+
+    def _prior(self, policy: str) -> Any:
+        if policy not in self.priors:
+            self.priors[policy] = self.x.ray.put(PolicyFiles.read(policy))
+        return self.priors[policy]
+
+    def _group_of(self, key: str) -> tuple[Any, _Group] | None:
+        for ref, group in self.running.items():
+            if any(j.key == key for j in group.jobs):
+                return ref, group
+        return None
+
+    def _finish(
+        self,
+        job: AttemptJob,
+        member: tuple[Attempt, PolicyFiles | None],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        if job.key in self.results:
+            return
+        attempt, files = member
+        if files is not None and attempt.policy is not None:
+            # the worker's relative policy path and checksums are the run directory's
+            files.write((Path(job.directory) / attempt.policy).parent)
+        self.results[job.key] = attempt
+        emit(AttemptFinished(attempt))
+        found = self._group_of(job.key)
+        batch = found[1].jobs if found else [job]
+        everything, keys = _to_stop(
+            batch, attempt, self.results, None if self.stopped else stop_when, skip
+        )
+        if everything:
+            self.stopped = True
+            keys = [j.key for g in self.running.values() for j in g.jobs]
+        self._stop([k for k in keys if k not in self.results])
+
+    def _stop(self, keys: list[str]) -> None:
+        if not keys:
+            return
+        self.x._board.stop.remote(self.token, keys)
+        now = time.monotonic()
+        for group in self.running.values():
+            group.told.update(k for k in keys if any(j.key == k for j in group.jobs))
+            left = {j.key for j in group.jobs if j.key not in self.results}
+            if group.stop_at is None and left and left <= group.told:
+                group.stop_at = now
+
+    def _drain(
+        self,
+        by_key: dict[str, AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        for key, kind, value, extra in self.x.ray.get(self.x._board.drain.remote(self.token)):
+            job = by_key.get(key)
+            if job is None:
+                continue
+            found = self._group_of(key)
+            if kind < 0:  # started (again, after a retry)
+                if found is not None:
+                    found[1].started = found[1].started or time.monotonic()
+                continue
+            if kind == FINISHED:
+                self._finish(job, extra, emit, stop_when, skip)
+                continue
+            if key in self.results:
+                continue
+            if found is not None:
+                found[1].timesteps[key] = value
+            spec = job.spec
+            emit(AttemptProgressed(job.method, job.iteration, spec.task, value, spec.budget, extra))
+
+    def _collect(
+        self, ref: Any, emit: Callable[[Event], None], stop_when: StopWhen, skip: Skip | None
+    ) -> None:
+        """A batch's task ended: its members not received yet come from its result, or are
+        cancelled (it was ended after its grace) or lost (Ray's retries exhausted)."""
+        group = self.running[ref]
+        ray = self.x.ray
+        members: dict[str, tuple[Attempt, PolicyFiles | None]] = {}
+        try:
+            got = ray.get(ref)
+            by_task = {a.task: (a, f) for a, f in got}
+            members = {j.key: by_task[j.spec.task] for j in group.jobs if j.spec.task in by_task}
+        except ray.exceptions.TaskCancelledError:
+            for j in group.jobs:
+                steps = group.timesteps.get(j.key, 0)
+                members[j.key] = (unfinished(j, timesteps=steps, cancelled=True), None)
+        except ray.exceptions.RayError as exc:
+            members = {j.key: (_lost(j, exc), None) for j in group.jobs}
+        for job in group.jobs:
+            if job.key in members:
+                self._finish(job, members[job.key], emit, stop_when, skip)
+        del self.running[ref]
+
+    def _enforce(self) -> None:
+        """End batches whose members were all told to stop and that still run after the
+        grace (``attempt_timeout`` is each member's own, enforced inside the batch)."""
+        now = time.monotonic()
+        for ref, group in self.running.items():
+            late = group.stop_at is not None and now - group.stop_at > self.x.cancel_grace
+            if late and not group.forced:
+                group.forced = True
+                self.x.ray.cancel(ref, force=True)
