@@ -39,7 +39,7 @@ DEFAULTS: dict[str, Any] = {
     # the batch: attempts per learn_batch call (0: every attempt an executor groups), and the
     # lanes of the compiled program (a member's numbers depend on this, not on the batch)
     "batch_attempts": 0,
-    "lanes": 8,
+    "lanes": 4,  # fastest per member on this project's CPU (docs/results/bench_batched.md)
 }
 
 _INTEGERS = {

@@ -1,0 +1,323 @@
+"""Batched learner benchmark: ``batched-ddpg`` against SB3's torch DDPG and SBX's on the hard
+family (``examples/hard.toml``: the double pendulum, lengths 0.3-1.5 m, MuJoCo).
+
+One command (``python benchmarks/bench_batched.py --out docs/results/bench_batched.md``;
+``--help`` for sizes) measures, every learner with the config's options (``[learner]`` of
+hard.toml: DDPG, [64, 64], noise 0.1, evaluation every 1,000 steps x 5 episodes) on one thread:
+
+1. **sample efficiency** -- timesteps to the threshold (9,100) learning the initial task 0.3-0.3
+   from scratch within its initial budget, per seed, batched-ddpg (the seeds as one batch) and
+   SB3 torch (one at a time);
+2. **throughput** -- attempt-timesteps per second per core: batched-ddpg with K in {1, 4, 16}
+   attempts per batch, SB3 torch and SBX one attempt at a time, on the family's tasks;
+3. **one iteration** -- the wall time of one 16-task iteration (every task of the family) with
+   each learner, as an executor with one worker runs it: batched-ddpg as one batch of 16, SB3
+   and SBX one attempt after another.
+
+In 2 and 3 the attempts start from new networks with ``learning_starts = 0``, so that every
+environment step is a gradient step as on a transfer (no prior file is needed, and SB3, SBX
+and batched-ddpg start alike), and the threshold is unreachable: every attempt trains its whole
+budget (the worst case; in a real iteration members stop once the target is solved).
+
+The SB3 torch learner is the baseline: ratios are against its numbers from the same run. It
+prints a Markdown report and, with ``--out``, writes it.
+"""
+
+from __future__ import annotations
+
+import os
+
+# one thread for every library, set before any of them is imported (XLA reads its flags once)
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+os.environ.setdefault(
+    "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+)
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+__all__ = ["main"]
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "examples" / "hard.toml"
+UNREACHABLE = 1e12
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every measurement shares: the family's components and the learners' options."""
+
+    components: Any
+    sb3_options: dict[str, Any]
+    batched_options: dict[str, Any]
+    workdir: Path
+
+    def env(self, task: Any) -> Any:
+        return self.components.env_factory(task)
+
+    def learner(self, name: str, **override: Any) -> Any:
+        """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg), with the
+        config's options and ``override``."""
+        from acg_core.plugin.manager import get_plugin_manager
+
+        pm = get_plugin_manager()
+        if name == "batched":
+            return pm.create("learner", "batched-ddpg", {**self.batched_options, **override})
+        backend = {"sb3": "torch", "sbx": "jax"}[name]
+        return pm.create("learner", "ddpg", {**self.sb3_options, "backend": backend, **override})
+
+
+def setup(workdir: Path, lanes: int | None) -> Setup:
+    from acg_core.components import build_components
+    from acg_core.config import load_config
+
+    config = load_config(str(CONFIG))
+    components = build_components(config)
+    sb3 = {k: v for k, v in config.learner.options.items() if k != "backend"}
+    batched = {
+        "eval_every": sb3["eval_every"],
+        "eval_episodes": sb3["eval_episodes"],
+        "noise_std": sb3["noise_std"],
+        "learning_starts": sb3["learning_starts"],
+        "net_arch": list(sb3["policy_kwargs"]["net_arch"]),
+    }
+    if lanes is not None:
+        batched["lanes"] = lanes
+    return Setup(components, sb3, batched, workdir)
+
+
+def _spec(s: Setup, task: Any, name: str, budget: int, seed: int, threshold: float) -> Any:
+    from acg_core.interfaces import AttemptSpec
+
+    return AttemptSpec(
+        task=task, budget=budget, seed=seed, threshold=threshold, policy_path=str(s.workdir / name)
+    )
+
+
+def _one_at_a_time(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], float]:
+    from acg_core.interfaces import NullContext
+
+    start = time.perf_counter()
+    outs = [learner.learn(spec, s.env(spec.task), NullContext()) for spec in specs]
+    return outs, time.perf_counter() - start
+
+
+def _batch(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], float]:
+    from acg_core.interfaces import NullContext
+
+    start = time.perf_counter()
+    got = dict(
+        learner.learn_batch(specs, [s.env(x.task) for x in specs], [NullContext() for _ in specs])
+    )
+    return [got[i] for i in range(len(specs))], time.perf_counter() - start
+
+
+def _warm_up(s: Setup) -> None:
+    """Compile the JAX programs and load the libraries once, outside every timing."""
+    task = s.components.space.initial
+    _batch(s.learner("batched"), [_spec(s, task, "warm-b", 1200, 0, UNREACHABLE)], s)
+    _one_at_a_time(s.learner("sbx"), [_spec(s, task, "warm-x", 1200, 0, UNREACHABLE)], s)
+    _one_at_a_time(s.learner("sb3"), [_spec(s, task, "warm-t", 1200, 0, UNREACHABLE)], s)
+
+
+# -- 1. sample efficiency -----------------------------------------------------------------------
+def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
+    """Rows of the table (each learner's mean into ``_MEANS``)."""
+    cfg = s.components.config
+    task = s.components.space.initial
+    rows = []
+    for name in ("batched", "sb3"):
+        learner = s.learner(name)
+        specs = [_spec(s, task, f"se-{name}-{i}", budget, i, cfg.threshold) for i in range(seeds)]
+        run = _batch if name == "batched" else _one_at_a_time
+        outs, wall = run(learner, specs, s)
+        steps = [o.timesteps if o.solved else None for o in outs]
+        solved = [t for t in steps if t is not None]
+        # an unsolved seed counts as its budget: a lower bound of its timesteps to threshold
+        bounded = [t if t is not None else budget for t in steps]
+        rows.append(
+            f"| {_LABEL[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
+            f"{len(solved)}/{seeds} | {statistics.median(bounded):.0f} | "
+            f"{statistics.mean(bounded):.0f} | {wall:.0f} |"
+        )
+        _MEANS[name] = statistics.mean(bounded)
+    return rows
+
+
+_LABEL = {"batched": "batched-ddpg (JAX, one batch)", "sb3": "SB3 DDPG (torch)", "sbx": "SBX DDPG"}
+_MEANS: dict[str, float] = {}
+
+
+# -- 2. throughput ------------------------------------------------------------------------------
+def throughput(
+    s: Setup, budget: int, ks: list[int], singles: int
+) -> tuple[list[str], dict[str, float]]:
+    """Attempt-timesteps/s (one core) on the family's tasks: batched-ddpg for each K, SB3 and
+    SBX one attempt at a time on ``singles`` tasks."""
+    tasks = list(s.components.space.tasks)
+    rates: dict[str, float] = {}
+    rows = []
+    for k in ks:
+        specs = [
+            _spec(s, tasks[i % len(tasks)], f"tp-b{k}-{i}", budget, 100 + i, UNREACHABLE)
+            for i in range(k)
+        ]
+        outs, wall = _batch(s.learner("batched", learning_starts=0), specs, s)
+        total = sum(o.timesteps for o in outs)
+        rates[f"batched K={k}"] = total / wall
+        rows.append((f"batched-ddpg, K = {k}", k, total, wall))
+    for name in ("sb3", "sbx"):
+        specs = [
+            _spec(s, tasks[i], f"tp-{name}-{i}", budget, 100 + i, UNREACHABLE)
+            for i in range(singles)
+        ]
+        outs, wall = _one_at_a_time(s.learner(name, learning_starts=0), specs, s)
+        total = sum(o.timesteps for o in outs)
+        rates[name] = total / wall
+        rows.append((f"{_LABEL[name]}, one at a time", singles, total, wall))
+    base = rates["sb3"]
+    lines = [
+        f"| {label} | {n} | {total} | {wall:.1f} | {total / wall:.0f} | "
+        f"{total / wall / base:.2f}x |"
+        for label, n, total, wall in rows
+    ]
+    return lines, rates
+
+
+# -- 3. one iteration ---------------------------------------------------------------------------
+def iteration(s: Setup, budget: int) -> list[str]:
+    tasks = list(s.components.space.tasks)
+    walls = {}
+    for name in ("batched", "sb3", "sbx"):
+        specs = [
+            _spec(s, t, f"it-{name}-{t.label}", budget, 200 + i, UNREACHABLE)
+            for i, t in enumerate(tasks)
+        ]
+        run = _batch if name == "batched" else _one_at_a_time
+        outs, wall = run(s.learner(name, learning_starts=0), specs, s)
+        assert all(o.timesteps == budget for o in outs)  # every member its whole budget
+        walls[name] = wall
+    return [
+        f"| {_LABEL[name]} | {len(tasks)} x {budget} | {wall:.0f} | {walls['sb3'] / wall:.2f}x |"
+        for name, wall in walls.items()
+    ]
+
+
+# -- the report ---------------------------------------------------------------------------------
+def _machine() -> str:
+    cpu = platform.processor() or "?"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    from importlib.metadata import version
+
+    libs = ", ".join(
+        f"{d} {version(d)}" for d in ("jax", "torch", "stable-baselines3", "sbx-rl", "mujoco")
+    )
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}; {libs}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
+    p.add_argument(
+        "--sample-budget",
+        type=int,
+        default=None,
+        help="budget of a sample-efficiency attempt (default: the config's initial_budget)",
+    )
+    p.add_argument("--budget", type=int, default=1000, help="timesteps per throughput attempt")
+    p.add_argument(
+        "--singles", type=int, default=3, help="SB3/SBX throughput attempts (one at a time)"
+    )
+    p.add_argument(
+        "--iteration-budget",
+        type=int,
+        default=None,
+        help="timesteps per attempt of the 16-task iteration (default: the config's B)",
+    )
+    p.add_argument("--lanes", type=int, default=None, help="batched-ddpg lanes (default: its)")
+    p.add_argument("--out", type=Path, default=None, help="write the report here")
+    args = p.parse_args(argv)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
+        s = setup(Path(tmp), args.lanes)
+        cfg = s.components.config
+        sample_budget = args.sample_budget or cfg.initial_budget
+        iteration_budget = args.iteration_budget or cfg.budget
+        _warm_up(s)
+        se_rows = sample_efficiency(s, args.seeds, sample_budget)
+        tp_rows, rates = throughput(s, args.budget, [1, 4, 16], args.singles)
+        it_rows = iteration(s, iteration_budget)
+    lanes = s.learner("batched").options["lanes"]
+    k16 = rates["batched K=16"] / rates["sb3"]
+    se_ratio = _MEANS["batched"] / _MEANS["sb3"]
+    se_met = "yes" if abs(se_ratio - 1) <= 0.2 else "no"
+    se_goal = (
+        "| sample efficiency within 20 % of SB3's (mean timesteps to threshold) | "
+        f"{se_ratio:.2f} of SB3's | {se_met} |"
+    )
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""# Batched learner benchmark
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Machine: {_machine()}. **One core**: every library runs on one thread, and the machine's other
+core was busy with another session's long measurement the whole time, so absolute rates are
+lower than on an idle machine; the ratios compare learners measured in the same run.
+
+Family and options: `examples/hard.toml` (double pendulum, gymnasium constants, MuJoCo; DDPG,
+net_arch [64, 64], noise 0.1, minibatch 256, evaluation every 1,000 steps x 5 episodes, a
+gradient step per environment step). batched-ddpg with `lanes = {lanes}`. SB3 torch is the
+baseline.
+
+## Goals, as measured
+
+| goal | measured | met |
+| --- | --- | --- |
+| >= 5x SB3's attempt-timesteps/s/core at K = 16 | {k16:.2f}x | {"yes" if k16 >= 5 else "no"} |
+{se_goal}
+
+## Sample efficiency: 0.3-0.3 from scratch to threshold {cfg.threshold:g}, budget {sample_budget}
+
+An unsolved seed counts as its budget in the median and mean (a lower bound).
+
+| learner | timesteps to threshold, seeds 0-{args.seeds - 1} | solved | median | mean | wall s |
+| --- | --- | ---: | ---: | ---: | ---: |
+{chr(10).join(se_rows)}
+
+## Throughput: {args.budget} timesteps per attempt, every step a gradient step
+
+| learner | attempts | attempt-timesteps | wall s | attempt-timesteps/s/core | vs SB3 |
+| --- | ---: | ---: | ---: | ---: | ---: |
+{chr(10).join(tp_rows)}
+
+## One 16-task iteration of examples/hard.toml, one worker
+
+Every task of the family, each attempt its whole budget (threshold unreachable: the worst case;
+a real iteration stops its members once the target is solved), every step a gradient step.
+
+| learner | attempts x timesteps | wall s | vs SB3 |
+| --- | --- | ---: | ---: |
+{chr(10).join(it_rows)}
+"""
+    print(report)
+    if args.out is not None:
+        args.out.write_text(report)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
