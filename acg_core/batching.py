@@ -1,9 +1,9 @@
 """Attempts run as batches, for a learner that offers :meth:`Learner.learn_batch`.
 
 An executor hands an iteration's jobs here when their learner batches (:func:`batchable`); the
-jobs are cut into batches of at most ``learner.batch_size`` (``0``: all of them, one batch), in
-the engine's order, so the target is in the first batch. Inside a batch every member keeps what
-it has with one attempt at a time:
+jobs are cut into batches of at most ``learner.batch_size`` (``0``: an equal share per worker,
+so one batch on one worker), in the engine's order, so the target is in the first batch. Inside
+a batch every member keeps what it has with one attempt at a time:
 
 * ``AttemptStarted`` when its batch starts, ``AttemptProgressed`` from its own context,
   ``AttemptFinished`` as soon as the learner yields its outcome (the store commits it then, so
@@ -61,10 +61,11 @@ def batchable(jobs: Sequence[AttemptJob]) -> bool:
     )
 
 
-def batches_of(jobs: Sequence[AttemptJob]) -> list[list[AttemptJob]]:
-    """``jobs`` cut, in order, into batches of at most ``learner.batch_size`` (0: one batch)."""
+def batches_of(jobs: Sequence[AttemptJob], workers: int = 1) -> list[list[AttemptJob]]:
+    """``jobs`` cut, in order, into batches of at most ``learner.batch_size``; ``0``: an equal
+    share for each of ``workers`` (one batch on one worker), so every worker gets one."""
     size = int(jobs[0].learner.batch_size) if jobs else 0
-    size = size if size > 0 else max(len(jobs), 1)
+    size = size if size > 0 else max(-(-len(jobs) // max(workers, 1)), 1)
     return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
 
 
@@ -210,7 +211,7 @@ class BatchPool:
         skip: Skip | None = None,
     ) -> list[Attempt]:
         by_key = {j.key: j for j in jobs}
-        pending = batches_of(jobs)
+        pending = batches_of(jobs, self.x.workers)
         try:
             while pending or self.futures:
                 self._submit(pending, emit, skip)

@@ -361,7 +361,8 @@ class Learner(ABC):
 
     # -- optional: several attempts as one computation ---------------------------------------
     #: the most attempts one :meth:`learn_batch` call takes (``0``: any number); executors
-    #: split an iteration's jobs into batches of at most this many
+    #: split an iteration's jobs into batches of at most this many (``0``: an equal share for
+    #: each worker)
     batch_size: int = 0
 
     @property

@@ -124,7 +124,7 @@ class RayBatches:
         skip: Skip | None = None,
     ) -> list[Attempt]:
         by_key = {j.key: j for j in jobs}
-        pending = batches_of(jobs)
+        pending = batches_of(jobs, self.x.workers)
         try:
             while pending or self.running:
                 self._submit(pending, emit, skip)

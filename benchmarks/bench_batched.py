@@ -229,6 +229,10 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}; {libs}"
 
 
+def _load(load: tuple[float, float, float]) -> str:
+    return "/".join(f"{x:.1f}" for x in load)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
@@ -252,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="write the report here")
     args = p.parse_args(argv)
     started = time.perf_counter()
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
         s = setup(Path(tmp), args.lanes)
         cfg = s.components.config
@@ -276,7 +281,8 @@ def main(argv: list[str] | None = None) -> int:
 
 Machine: {_machine()}. **One core**: every library runs on one thread, and the machine's other
 core was busy with another session's long measurement the whole time, so absolute rates are
-lower than on an idle machine; the ratios compare learners measured in the same run.
+lower than on an idle machine; the ratios compare learners measured in the same run. Load
+average (1, 5, 15 min) at the start {_load(load_before)}, at the end {_load(os.getloadavg())}.
 
 Family and options: `examples/hard.toml` (double pendulum, gymnasium constants, MuJoCo; DDPG,
 net_arch [64, 64], noise 0.1, minibatch 256, evaluation every 1,000 steps x 5 episodes, a

@@ -100,7 +100,10 @@ def test_acg_plan_with_the_batched_learner_serial_and_on_two_workers(tmp_path):
         (s["label"], s["timesteps"]) for s in result["curriculum"]
     ]
     assert again["totals"]["path_timesteps"] == result["totals"]["path_timesteps"]
-    assert _iteration_one(out2) == _iteration_one(out)
+    # two workers: the iteration as two batches at once (batch_attempts = 0: a share each), the
+    # target's and the other; the other's members are stopped whenever the target is solved
+    rows = dict(_iteration_one(out2))
+    assert rows["0.5-0.5"] == 100 and set(rows) <= {"0.3-0.5", "0.5-0.3", "0.5-0.5"}
 
 
 def _same_run(a: Path, b: Path) -> None:
