@@ -14,17 +14,22 @@ from __future__ import annotations
 
 from acg_core.plugin import Registry, impl
 
-from .learner import BatchedDDPGLearner
+from .learner import BatchedDDPGLearner, BatchedTD3Learner
 from .options import DEFAULTS
 
-__all__ = ["DEFAULTS", "BatchedDDPGLearner", "acg_register_learners"]
+__all__ = ["DEFAULTS", "BatchedDDPGLearner", "BatchedTD3Learner", "acg_register_learners"]
 
 
 @impl
 def acg_register_learners(register: Registry) -> None:
-    """Register ``batched-ddpg``."""
+    """Register ``batched-ddpg`` and ``batched-td3``."""
     register.add(
         "batched-ddpg",
         BatchedDDPGLearner,
         description="DDPG in JAX, an iteration's attempts trained together (vmap); acg[batched]",
+    )
+    register.add(
+        "batched-td3",
+        BatchedTD3Learner,
+        description="TD3 in the batched-ddpg program (twin critics, delay, smoothing)",
     )

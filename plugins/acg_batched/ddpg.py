@@ -40,6 +40,11 @@ class Hyper(NamedTuple):
     gamma: float
     actor_arch: tuple[int, ...]
     critic_arch: tuple[int, ...]
+    # TD3 (SB3's names): twin critics, delayed actor and target updates, target smoothing
+    n_critics: int = 1
+    policy_delay: int = 1
+    target_policy_noise: float = 0.0
+    target_noise_clip: float = 0.5
 
 
 class Adam(NamedTuple):
@@ -59,6 +64,10 @@ class Member(NamedTuple):
     critic_target: Params
     actor_opt: Adam
     critic_opt: Adam
+    # TD3's second critic (``None`` for DDPG: no arrays, so DDPG's files are unchanged)
+    critic2: Params | None = None
+    critic2_target: Params | None = None
+    critic2_opt: Adam | None = None
 
 
 class Minibatch(NamedTuple):
@@ -71,6 +80,8 @@ class Minibatch(NamedTuple):
     reward: Any
     next_obs: Any
     done: Any
+    #: TD3's target smoothing noise, drawn on the host by the member's generator (else None)
+    noise: Any = None
 
 
 _BETA1, _BETA2, _EPS = 0.9, 0.999, 1e-8
@@ -130,21 +141,45 @@ def init_member(key: jax.Array, obs_dim: int, act_dim: int, hyper: Hyper) -> Mem
     k_actor, k_critic = jax.random.split(key)
     actor = init_network(k_actor, (obs_dim, *hyper.actor_arch, act_dim))
     critic = init_network(k_critic, (obs_dim + act_dim, *hyper.critic_arch, 1))
-    return Member(actor, critic, actor, critic, _adam_init(actor), _adam_init(critic))
+    member = Member(actor, critic, actor, critic, _adam_init(actor), _adam_init(critic))
+    if hyper.n_critics == 1:
+        return member
+    critic2 = init_network(jax.random.fold_in(key, 2), (obs_dim + act_dim, *hyper.critic_arch, 1))
+    return member._replace(critic2=critic2, critic2_target=critic2, critic2_opt=_adam_init(critic2))
+
+
+def _target(m: Member, batch: Minibatch, hyper: Hyper) -> jax.Array:
+    """The critics' regression target (TD3: smoothed target action, the lower twin)."""
+    next_obs = batch.next_obs
+    next_action = actor_forward(m.actor_target, next_obs)
+    if hyper.target_policy_noise > 0:
+        clip = hyper.target_noise_clip
+        next_action = jnp.clip(next_action + jnp.clip(batch.noise, -clip, clip), -1.0, 1.0)
+    next_q = critic_forward(m.critic_target, next_obs, next_action)
+    if m.critic2_target is not None:
+        next_q = jnp.minimum(next_q, critic_forward(m.critic2_target, next_obs, next_action))
+    return jax.lax.stop_gradient(batch.reward + (1.0 - batch.done) * hyper.gamma * next_q)
+
+
+def _critic_step(
+    params: Params, opt: Adam, batch: Minibatch, target: jax.Array, lr: float
+) -> tuple[Params, Adam]:
+    def loss(p: Params) -> jax.Array:
+        return jnp.mean((critic_forward(p, batch.obs, batch.action) - target) ** 2)
+
+    return _adam_step(params, jax.grad(loss)(params), opt, lr)
 
 
 def _update(m: Member, batch: Minibatch, hyper: Hyper) -> Member:
-    """One gradient step of SB3's DDPG on ``batch``."""
-    obs, action, next_obs = batch.obs, batch.action, batch.next_obs
-    next_q = critic_forward(m.critic_target, next_obs, actor_forward(m.actor_target, next_obs))
-    target = jax.lax.stop_gradient(batch.reward + (1.0 - batch.done) * hyper.gamma * next_q)
-
-    def critic_loss(params: Params) -> jax.Array:
-        return jnp.mean((critic_forward(params, obs, action) - target) ** 2)
-
-    critic, critic_opt = _adam_step(
-        m.critic, jax.grad(critic_loss)(m.critic), m.critic_opt, hyper.learning_rate
-    )
+    """One gradient step of SB3's DDPG (or TD3) on ``batch``."""
+    obs = batch.obs
+    target = _target(m, batch, hyper)
+    critic, critic_opt = _critic_step(m.critic, m.critic_opt, batch, target, hyper.learning_rate)
+    if m.critic2 is not None and m.critic2_opt is not None:
+        critic2, critic2_opt = _critic_step(
+            m.critic2, m.critic2_opt, batch, target, hyper.learning_rate
+        )
+        m = m._replace(critic2=critic2, critic2_opt=critic2_opt)
 
     def actor_loss(params: Params) -> jax.Array:
         return -jnp.mean(critic_forward(critic, obs, actor_forward(params, obs)))
@@ -152,14 +187,29 @@ def _update(m: Member, batch: Minibatch, hyper: Hyper) -> Member:
     actor, actor_opt = _adam_step(
         m.actor, jax.grad(actor_loss)(m.actor), m.actor_opt, hyper.learning_rate
     )
-    return Member(
-        actor,
-        critic,
-        _polyak(m.actor_target, actor, hyper.tau),
-        _polyak(m.critic_target, critic, hyper.tau),
-        actor_opt,
-        critic_opt,
+    new = m._replace(
+        actor=actor,
+        critic=critic,
+        actor_target=_polyak(m.actor_target, actor, hyper.tau),
+        critic_target=_polyak(m.critic_target, critic, hyper.tau),
+        actor_opt=actor_opt,
+        critic_opt=critic_opt,
     )
+    if m.critic2 is not None and m.critic2_target is not None:
+        new = new._replace(critic2_target=_polyak(m.critic2_target, m.critic2, hyper.tau))
+    if hyper.policy_delay == 1:
+        return new
+    # TD3: the actor and every target move only every policy_delay-th gradient step (SB3 counts
+    # its updates from 1); the critics always
+    delayed = (critic_opt.steps % hyper.policy_delay) == 0
+    kept = new._replace(
+        actor=m.actor,
+        actor_opt=m.actor_opt,
+        actor_target=m.actor_target,
+        critic_target=m.critic_target,
+        critic2_target=m.critic2_target,
+    )
+    return jax.tree.map(lambda x, y: jnp.where(delayed, x, y), new, kept)
 
 
 def member_step(

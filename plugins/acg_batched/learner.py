@@ -23,7 +23,7 @@ from acg_core.interfaces import (
 
 from .options import validate_options
 
-__all__ = ["BatchedDDPGLearner", "limit_threads"]
+__all__ = ["BatchedDDPGLearner", "BatchedTD3Learner", "limit_threads"]
 
 
 def limit_threads(threads: int) -> None:
@@ -46,9 +46,12 @@ class BatchedDDPGLearner(Learner):
         :class:`~acg_core.errors.OptionError` here, in the main process.
     """
 
+    #: the algorithm of the compiled program: ``ddpg`` or ``td3``
+    algorithm = "ddpg"
+
     def __init__(self, **options: Any) -> None:
         self.given = dict(options)
-        self.options = validate_options(options)
+        self.options = validate_options(options, self.algorithm)
         self.batch_size = int(self.options["batch_attempts"])
 
     def __repr__(self) -> str:
@@ -94,3 +97,12 @@ class BatchedDDPGLearner(Learner):
             episodes=int(self.options["eval_episodes"]),
             info={"wall_seconds": round(time.perf_counter() - start, 3)},
         )
+
+
+class BatchedTD3Learner(BatchedDDPGLearner):
+    """TD3 in the same program: twin critics (the lower one's target), the actor and the
+    targets updated every ``policy_delay``-th gradient step, target policy smoothing; SB3's
+    TD3 defaults (``policy_delay`` 2, ``target_policy_noise`` 0.2, ``target_noise_clip`` 0.5)
+    over the ``td3`` learner's. Options: ``docs/learners.md``, "Batched DDPG"."""
+
+    algorithm = "td3"

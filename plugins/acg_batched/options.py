@@ -17,7 +17,7 @@ from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
 from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number
 
-__all__ = ["DEFAULTS", "validate_options"]
+__all__ = ["DEFAULTS", "TD3_DEFAULTS", "validate_options"]
 
 _SB3 = ALGORITHM_DEFAULTS["ddpg"]
 
@@ -42,6 +42,13 @@ DEFAULTS: dict[str, Any] = {
     "lanes": 4,  # fastest per member on this project's CPU (docs/results/bench_batched.md)
 }
 
+#: the options ``batched-td3`` adds, with SB3's TD3 defaults
+TD3_DEFAULTS: dict[str, Any] = {
+    "policy_delay": 2,
+    "target_policy_noise": 0.2,
+    "target_noise_clip": 0.5,
+}
+
 _INTEGERS = {
     "buffer_size": 1,
     "learning_starts": 0,
@@ -56,14 +63,18 @@ _INTEGERS = {
 _FRACTIONS = {"tau": "a number in (0, 1]", "gamma": "a number in (0, 1]"}
 
 
-def validate_options(options: Mapping[str, Any]) -> dict[str, Any]:
+def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dict[str, Any]:
     """``options`` (a ``[learner]`` table without ``name``) checked and merged over
-    :data:`DEFAULTS`.
+    :data:`DEFAULTS` (and, for ``td3``, :data:`TD3_DEFAULTS`); the result also names the
+    ``algorithm``.
 
     :raises OptionError: naming the key, the value and what is accepted.
     """
-    check_options(dict(options), list(DEFAULTS), plugin="batched-ddpg")
-    merged = {**DEFAULTS, **options}
+    defaults = {**DEFAULTS, **(TD3_DEFAULTS if algorithm == "td3" else {})}
+    check_options(dict(options), list(defaults), plugin=f"batched-{algorithm}")
+    merged = {**defaults, **options}
+    if algorithm == "td3":
+        _check_td3(merged)
     for key, low in _INTEGERS.items():
         integer(
             key,
@@ -94,6 +105,7 @@ def validate_options(options: Mapping[str, Any]) -> dict[str, Any]:
             value=arch,
             accepted="a list of layer sizes, e.g. [64, 64] (actor and critic alike)",
         )
+    merged["algorithm"] = algorithm
     if not isinstance(merged["evaluate_prior"], bool):
         raise OptionError(
             "must be true or false",
@@ -102,3 +114,17 @@ def validate_options(options: Mapping[str, Any]) -> dict[str, Any]:
             accepted="true, false",
         )
     return merged
+
+
+def _check_td3(merged: Mapping[str, Any]) -> None:
+    integer(
+        "policy_delay",
+        merged["policy_delay"],
+        low=1,
+        accepted="an integer >= 1",
+        message="must be an integer >= 1",
+    )
+    for key in ("target_policy_noise", "target_noise_clip"):
+        value = merged[key]
+        if not (is_finite_number(value) and value >= 0):
+            raise OptionError("invalid value", key=key, value=value, accepted="a number >= 0")

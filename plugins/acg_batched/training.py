@@ -36,13 +36,21 @@ __all__ = ["first_evaluation", "hyper_of", "train_batch"]
 
 def hyper_of(options: Mapping[str, Any]) -> Hyper:
     arch = tuple(int(n) for n in options["net_arch"])
-    return Hyper(
+    hyper = Hyper(
         learning_rate=float(options["learning_rate"]),
         batch_size=int(options["batch_size"]),
         tau=float(options["tau"]),
         gamma=float(options["gamma"]),
         actor_arch=arch,
         critic_arch=arch,
+    )
+    if options.get("algorithm") != "td3":
+        return hyper
+    return hyper._replace(
+        n_critics=2,
+        policy_delay=int(options["policy_delay"]),
+        target_policy_noise=float(options["target_policy_noise"]),
+        target_noise_clip=float(options["target_noise_clip"]),
     )
 
 
@@ -239,7 +247,7 @@ def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> At
         policy=path,
         eval_timesteps=int(cb.eval_timesteps) + m.first_steps,
         info={
-            "algorithm": "ddpg",
+            "algorithm": str(options.get("algorithm", "ddpg")),
             "backend": "jax-batched",
             "lanes": int(options["lanes"]),
             "transfer": m.transfer,
@@ -355,6 +363,7 @@ class _Groups:
             self.states.append(stack(part + [filler] * (self.lanes - len(part))))
         obs_dim, act_dim = members[0].obs.shape[0], members[0].actor.low.shape[0]
         shape = (self.lanes, hyper_batch)
+        self.smoothing = float(program.hyper.target_policy_noise)
         self.batch = [
             Minibatch(
                 np.zeros((*shape, obs_dim), np.float32),
@@ -362,6 +371,7 @@ class _Groups:
                 np.zeros(shape, np.float32),
                 np.zeros((*shape, obs_dim), np.float32),
                 np.zeros(shape, np.float32),
+                np.zeros((*shape, act_dim), np.float32) if self.smoothing > 0 else None,
             )
             for _ in range(self.n)
         ]
@@ -387,7 +397,10 @@ class _Groups:
             self.inputs[g][lane] = m.obs
             if m.t > m.learning_starts:
                 train[g][lane] = True
-                m.replay.sample_into(m.rng, self.batch[g], lane)
+                batch = self.batch[g]
+                m.replay.sample_into(m.rng, batch, lane)
+                if batch.noise is not None:  # TD3's target smoothing, after the sample (SB3)
+                    batch.noise[lane] = m.rng.normal(0.0, self.smoothing, batch.noise[lane].shape)
         out = {}
         for g in {m.index // self.lanes for m in running}:
             self.states[g], acts = self.program.step(

@@ -112,7 +112,9 @@ def _same_run(a: Path, b: Path) -> None:
     assert [(s["label"], s["timesteps"]) for s in ra["curriculum"]] == [
         (s["label"], s["timesteps"]) for s in rb["curriculum"]
     ]
-    assert _iteration_one(a) == _iteration_one(b)
+    # with two workers the iteration is two batches at once; the one without the target is
+    # stopped whenever the target is solved, so only the target's attempt is compared
+    assert dict(_iteration_one(a))["0.5-0.5"] == dict(_iteration_one(b))["0.5-0.5"] == 100
     for step in ra["curriculum"]:  # the same weights, written by the driver
         assert (a / step["policy"]).read_bytes() == (b / step["policy"]).read_bytes()
 
