@@ -102,22 +102,40 @@ def _spec(s: Setup, task: Any, name: str, budget: int, seed: int, threshold: flo
     )
 
 
-def _one_at_a_time(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], float]:
+@dataclass(frozen=True)
+class Took:
+    """A measurement's wall seconds and this process's CPU seconds (all its threads): on a
+    shared machine the CPU seconds are what "per core" means."""
+
+    wall: float
+    cpu: float
+
+
+def _clock() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
+def _took(start: tuple[float, float]) -> Took:
+    wall, cpu = _clock()
+    return Took(wall - start[0], cpu - start[1])
+
+
+def _one_at_a_time(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], Took]:
     from acg_core.interfaces import NullContext
 
-    start = time.perf_counter()
+    start = _clock()
     outs = [learner.learn(spec, s.env(spec.task), NullContext()) for spec in specs]
-    return outs, time.perf_counter() - start
+    return outs, _took(start)
 
 
-def _batch(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], float]:
+def _batch(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], Took]:
     from acg_core.interfaces import NullContext
 
-    start = time.perf_counter()
+    start = _clock()
     got = dict(
         learner.learn_batch(specs, [s.env(x.task) for x in specs], [NullContext() for _ in specs])
     )
-    return [got[i] for i in range(len(specs))], time.perf_counter() - start
+    return [got[i] for i in range(len(specs))], _took(start)
 
 
 def _warm_up(s: Setup) -> None:
@@ -146,7 +164,7 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
         rows.append(
             f"| {_LABEL[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
             f"{len(solved)}/{seeds} | {statistics.median(bounded):.0f} | "
-            f"{statistics.mean(bounded):.0f} | {wall:.0f} |"
+            f"{statistics.mean(bounded):.0f} | {wall.wall:.0f} |"
         )
         _MEANS[name] = statistics.mean(bounded)
     return rows
@@ -172,7 +190,7 @@ def throughput(
         ]
         outs, wall = _batch(s.learner("batched", learning_starts=0), specs, s)
         total = sum(o.timesteps for o in outs)
-        rates[f"batched K={k}"] = total / wall
+        rates[f"batched K={k}"] = total / wall.cpu
         rows.append((f"batched-ddpg, K = {k}", k, total, wall))
     for name in ("sb3", "sbx"):
         specs = [
@@ -181,13 +199,13 @@ def throughput(
         ]
         outs, wall = _one_at_a_time(s.learner(name, learning_starts=0), specs, s)
         total = sum(o.timesteps for o in outs)
-        rates[name] = total / wall
+        rates[name] = total / wall.cpu
         rows.append((f"{_LABEL[name]}, one at a time", singles, total, wall))
     base = rates["sb3"]
     lines = [
-        f"| {label} | {n} | {total} | {wall:.1f} | {total / wall:.0f} | "
-        f"{total / wall / base:.2f}x |"
-        for label, n, total, wall in rows
+        f"| {label} | {n} | {total} | {took.wall:.1f} | {took.cpu:.1f} | "
+        f"{total / took.wall:.0f} | {total / took.cpu:.0f} | {total / took.cpu / base:.2f}x |"
+        for label, n, total, took in rows
     ]
     return lines, rates
 
@@ -195,7 +213,7 @@ def throughput(
 # -- 3. one iteration ---------------------------------------------------------------------------
 def iteration(s: Setup, budget: int) -> list[str]:
     tasks = list(s.components.space.tasks)
-    walls = {}
+    walls: dict[str, Took] = {}
     for name in ("batched", "sb3", "sbx"):
         specs = [
             _spec(s, t, f"it-{name}-{t.label}", budget, 200 + i, UNREACHABLE)
@@ -206,8 +224,9 @@ def iteration(s: Setup, budget: int) -> list[str]:
         assert all(o.timesteps == budget for o in outs)  # every member its whole budget
         walls[name] = wall
     return [
-        f"| {_LABEL[name]} | {len(tasks)} x {budget} | {wall:.0f} | {walls['sb3'] / wall:.2f}x |"
-        for name, wall in walls.items()
+        f"| {_LABEL[name]} | {len(tasks)} x {budget} | {took.wall:.0f} | {took.cpu:.0f} | "
+        f"{walls['sb3'].wall / took.wall:.2f}x | {walls['sb3'].cpu / took.cpu:.2f}x |"
+        for name, took in walls.items()
     ]
 
 
@@ -268,6 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         it_rows = iteration(s, iteration_budget)
     lanes = s.learner("batched").options["lanes"]
     k16 = rates["batched K=16"] / rates["sb3"]
+    k16_met = "yes" if k16 >= 5 else "no"
     se_ratio = _MEANS["batched"] / _MEANS["sb3"]
     se_met = "yes" if abs(se_ratio - 1) <= 0.2 else "no"
     se_goal = (
@@ -293,7 +313,7 @@ baseline.
 
 | goal | measured | met |
 | --- | --- | --- |
-| >= 5x SB3's attempt-timesteps/s/core at K = 16 | {k16:.2f}x | {"yes" if k16 >= 5 else "no"} |
+| >= 5x SB3's attempt-timesteps/s/core (per CPU second) at K = 16 | {k16:.2f}x | {k16_met} |
 {se_goal}
 
 ## Sample efficiency: 0.3-0.3 from scratch to threshold {cfg.threshold:g}, budget {sample_budget}
@@ -306,8 +326,11 @@ An unsolved seed counts as its budget in the median and mean (a lower bound).
 
 ## Throughput: {args.budget} timesteps per attempt, every step a gradient step
 
-| learner | attempts | attempt-timesteps | wall s | attempt-timesteps/s/core | vs SB3 |
-| --- | ---: | ---: | ---: | ---: | ---: |
+"per CPU s" is attempt-timesteps per second of this process's CPU time (all its threads), the
+per-core rate on a shared machine; "vs SB3" compares those.
+
+| learner | attempts | attempt-timesteps | wall s | CPU s | per wall s | per CPU s | vs SB3 |
+| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |
 {chr(10).join(tp_rows)}
 
 ## One 16-task iteration of examples/hard.toml, one worker
@@ -315,8 +338,8 @@ An unsolved seed counts as its budget in the median and mean (a lower bound).
 Every task of the family, each attempt its whole budget (threshold unreachable: the worst case;
 a real iteration stops its members once the target is solved), every step a gradient step.
 
-| learner | attempts x timesteps | wall s | vs SB3 |
-| --- | --- | ---: | ---: |
+| learner | attempts x timesteps | wall s | CPU s | vs SB3, wall | vs SB3, CPU |
+| --- | --- | ---: | ---: | ---: | ---: |
 {chr(10).join(it_rows)}
 """
     print(report)
