@@ -27,7 +27,7 @@ The engine imports none of the libraries behind these interfaces (gymnasium, SB3
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -369,6 +369,8 @@ class Learner(ABC):
     :attr:`separate_evaluation` is true trains on ``make_env`` and evaluates on
     ``spec.eval_env`` when it is given; and, after building its model, hands a value function to
     a training environment that is a :class:`ValueReceiver` (``accepts_values``).
+
+    Optionally it also trains several attempts as one computation (:meth:`learn_batch`).
     """
 
     #: Whether this learner honours :attr:`AttemptSpec.eval_env` (trains on ``make_env``,
@@ -423,6 +425,42 @@ class Learner(ABC):
         ignored and nothing is written. The default raises :class:`NotImplementedError`: the
         capability is not offered."""
         raise NotImplementedError(f"{type(self).__name__} does not offer policy()")
+
+    # -- optional: several attempts as one computation ---------------------------------------
+    #: the most attempts one :meth:`learn_batch` call takes (``0``: any number); executors
+    #: split an iteration's jobs into batches of at most this many (``0``: an equal share for
+    #: each worker)
+    batch_size: int = 0
+
+    @property
+    def batches(self) -> bool:
+        """Whether this learner offers :meth:`learn_batch` (default: it overrides it).
+        Executors group an iteration's attempts for a learner that does, and run one attempt at
+        a time otherwise."""
+        return type(self).learn_batch is not Learner.learn_batch
+
+    def learn_batch(
+        self,
+        specs: Sequence[AttemptSpec],
+        make_envs: Sequence[EnvFactory],
+        contexts: Sequence[AttemptContext],
+    ) -> Iterator[tuple[int, AttemptOutcome]]:
+        """Optional: run several attempts together (one vectorised program, say) and yield
+        ``(index, outcome)`` for each as soon as it finishes, in any order, each index once.
+
+        Member ``i`` is ``(specs[i], make_envs[i], contexts[i])``, and the contract of
+        :meth:`learn` holds for each member on its own (checked by
+        :func:`acg_core.testing.check_learner_batches`):
+
+        * its outcome depends only on its spec: alone or inside any batch, the same curve;
+        * its budget is its own, exact; a member that solves, or whose context is cancelled,
+          stops counting timesteps (masked) while the others go on;
+        * it reports progress through its own context.
+
+        Yielding as members finish lets the engine commit each one at once (a batch interrupted
+        mid-way keeps its finished members) and stop the others (``contexts[j].cancelled()``).
+        The default raises :class:`NotImplementedError`: the capability is not offered."""
+        raise NotImplementedError(f"{type(self).__name__} does not offer learn_batch()")
 
 
 #: A learner's value estimates: a batch of observations (an array, first axis the batch) → one

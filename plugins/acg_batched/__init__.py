@@ -1,0 +1,35 @@
+"""``batched-ddpg``: DDPG in JAX, an iteration's attempts trained as one vectorised program.
+
+The SB3 DDPG learner's defaults, evaluation and solve rule (``acg_sb3``), with K members --
+actors, critics, targets, Adam states, replay buffers, environments -- stepped together and one
+jitted update of all K per environment step. Executors hand it whole iterations through
+:meth:`~acg_core.interfaces.Learner.learn_batch`. Options and reproducibility:
+``docs/learners.md``, "Batched DDPG". Needs the optional extra ``acg[batched]`` (JAX).
+
+Registered through the entry point ``batched = "acg_batched"`` of the ``acg`` group. Importing
+this package does not import JAX.
+"""
+
+from __future__ import annotations
+
+from acg_core.plugin import Registry, impl
+
+from .learner import BatchedDDPGLearner, BatchedTD3Learner
+from .options import DEFAULTS
+
+__all__ = ["DEFAULTS", "BatchedDDPGLearner", "BatchedTD3Learner", "acg_register_learners"]
+
+
+@impl
+def acg_register_learners(register: Registry) -> None:
+    """Register ``batched-ddpg`` and ``batched-td3``."""
+    register.add(
+        "batched-ddpg",
+        BatchedDDPGLearner,
+        description="DDPG in JAX, an iteration's attempts trained together (vmap); acg[batched]",
+    )
+    register.add(
+        "batched-td3",
+        BatchedTD3Learner,
+        description="TD3 in the batched-ddpg program (twin critics, delay, smoothing)",
+    )
