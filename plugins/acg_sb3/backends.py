@@ -19,6 +19,7 @@ __all__ = [
     "algorithm_class",
     "check_spaces",
     "jax_available",
+    "jax_loads_safely",
     "limit_threads",
     "load_prior_networks",
     "make_action_noise",
@@ -36,6 +37,17 @@ def jax_available() -> bool:
         return all(importlib.util.find_spec(m) is not None for m in ("sbx", "jax", "flax"))
     except (ImportError, ValueError):  # a module set to None in sys.modules, a broken install
         return False
+
+
+def jax_loads_safely() -> bool:
+    """True when this stable-baselines3 can open an SBX zip through its restricted unpickler
+    (``deserialization_mode="safe"``, SB3 >= 2.10): what ``backend = "jax"`` needs to load a
+    prior (transfer, ``evaluate``, ``policy``)."""
+    import inspect
+
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    return "deserialization_mode" in inspect.signature(BaseAlgorithm.load).parameters
 
 
 def limit_threads(threads: int, backend: str) -> None:
@@ -227,11 +239,9 @@ def _load_jax(model: Any, path: str, states: tuple[str, ...]) -> None:
     read only through SB3's restricted unpickler (``deserialization_mode="safe"``, SB3 >= 2.10,
     an allowlist of SBX, JAX and optax types); with an older SB3 a prior is refused rather than
     unpickled freely."""
-    import inspect
-
     import jax
 
-    if "deserialization_mode" not in inspect.signature(type(model).load).parameters:
+    if not jax_loads_safely():
         raise ValueError(
             f"the prior policy {path!r} cannot be opened safely: backend = 'jax' transfer needs "
             "stable-baselines3 >= 2.10 (its deserialization_mode='safe'); upgrade it"

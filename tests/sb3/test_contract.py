@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import pytest
 from acg_sb3 import LEARNERS
-from acg_sb3.backends import jax_available
+from acg_sb3.backends import jax_available, jax_loads_safely
 
 from acg_core.interfaces import EnvFactory, Learner
 from acg_core.testing import LearnerContract
 
 from .sb3_options import ALL, factory_for, fast
 
+#: the contract checks that open a saved SBX policy (transfer, evaluate, policy)
+LOADS_A_PRIOR = ("test_learner_transfer", "test_learner_evaluates", "test_learner_acts")
 _JAX = pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
 
 
@@ -38,6 +40,11 @@ class TestSB3Contract(_SB3Contract):
 @_JAX
 class TestSB3JaxContract(_SB3Contract):
     backend = "jax"
+
+    @pytest.fixture(autouse=True)
+    def _loads_priors_safely(self, request: pytest.FixtureRequest) -> None:
+        if request.function.__name__ in LOADS_A_PRIOR and not jax_loads_safely():
+            pytest.skip("backend = 'jax' opens a prior only with stable-baselines3 >= 2.10")
 
     @pytest.fixture(autouse=True, params=["ddpg", "ppo", "dqn"])
     def _algorithm(self, request: pytest.FixtureRequest) -> None:

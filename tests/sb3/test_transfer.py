@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from acg_sb3 import ALGORITHMS, DDPGLearner, SACLearner, TD3Learner
-from acg_sb3.backends import jax_available
+from acg_sb3.backends import jax_available, jax_loads_safely
 from acg_sb3.evaluation import evaluate
 from acg_sb3.learner import eval_seed
 
@@ -31,6 +31,9 @@ BACKENDS = [
         ),
     ),
 ]
+#: backend = "jax" opens a prior only through SB3's safe unpickler (SB3 >= 2.10)
+NEEDS_SAFE_LOAD = "backend = 'jax' opens a prior only with stable-baselines3 >= 2.10"
+SAFE_LOAD = pytest.mark.skipif(not jax_loads_safely(), reason=NEEDS_SAFE_LOAD)
 FAST = dict(eval_every=100, eval_episodes=2, learning_starts=50, batch_size=32)
 
 
@@ -79,6 +82,8 @@ def training_steps() -> list[tuple[np.ndarray, np.ndarray]]:
 def test_transfer_acts_with_the_prior_from_step_0(
     algorithm: str, backend: str, tmp_path: Path
 ) -> None:
+    if backend == "jax" and not jax_loads_safely():
+        pytest.skip(NEEDS_SAFE_LOAD)
     prior_path = make_prior(tmp_path, algorithm, backend)
     prior = load(algorithm, backend, prior_path)
     sb3_helpers.ACTIONS.clear()
@@ -243,6 +248,7 @@ def test_prior_with_other_networks_is_refused(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
+@SAFE_LOAD
 def test_jax_transfer_copies_actor_critic_and_targets(tmp_path: Path) -> None:
     import jax
 
@@ -267,6 +273,7 @@ def test_prior_of_another_algorithm_is_refused(tmp_path: Path) -> None:
 
 
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
+@SAFE_LOAD
 def test_prior_of_another_backend_is_refused(tmp_path: Path) -> None:
     prior_path = make_prior(tmp_path, "ddpg", "torch")
     with pytest.raises(ValueError, match="same algorithm and backend"):
