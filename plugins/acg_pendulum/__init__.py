@@ -1,10 +1,10 @@
-"""The parametric double inverted pendulum: the paper's task family, on MuJoCo and PyBullet.
+"""The parametric double inverted pendulum: the paper's task family, on MuJoCo, PyBullet and MJX.
 
 Registers, through the ``acg`` entry-point group,
 
 * the parametriser ``pendulum`` (:class:`PendulumParametriser`), and
-* the simulators ``mujoco`` (:class:`MujocoSimulator`) and ``pybullet``
-  (:class:`PybulletSimulator`),
+* the simulators ``mujoco`` (:class:`MujocoSimulator`), ``pybullet``
+  (:class:`PybulletSimulator`) and ``mjx`` (:class:`MjxSimulator`, the ``mjx`` extra),
 
 and, when imported, the gymnasium environment ``acg/DoubleInvertedPendulum-v0``::
 
@@ -27,7 +27,7 @@ from . import _gl  # noqa: F401
 from .constants import DEFAULT_PRESET, PARAMETERS, PRESETS, resolve_constants
 from .env import ENV_ID, OBSERVATION_NAMES, DoubleInvertedPendulumEnv
 from .parametriser import PAPER_VALUES, PendulumParametriser, paper_grid
-from .simulators import MujocoSimulator, PybulletSimulator
+from .simulators import MjxSimulator, MujocoSimulator, PybulletSimulator
 
 __all__ = [
     "DEFAULT_PRESET",
@@ -37,6 +37,7 @@ __all__ = [
     "PARAMETERS",
     "PRESETS",
     "DoubleInvertedPendulumEnv",
+    "MjxSimulator",
     "MujocoSimulator",
     "PendulumParametriser",
     "PybulletSimulator",
@@ -82,4 +83,10 @@ def acg_register_simulators(register: Registry) -> None:
         "pybullet",
         PybulletSimulator,
         description="acg/DoubleInvertedPendulum-v0 on PyBullet (DIRECT, one client per env)",
+    )
+    register.add(
+        "mjx",
+        MjxSimulator,
+        description="acg/DoubleInvertedPendulum-v0 on MJX (MuJoCo in JAX; functional form "
+        "for on-device learners; extra 'mjx')",
     )

@@ -103,19 +103,31 @@ def _pybullet(constants: dict[str, Any], **options: Any) -> Backend:
     return PybulletBackend(constants, **options)
 
 
+def _mjx(constants: dict[str, Any], **options: Any) -> Backend:
+    from .mjx_backend import MjxBackend
+
+    return MjxBackend(constants, **options)
+
+
 #: backend name -> ``factory(constants, **backend_options)``
-BACKENDS: dict[str, Callable[..., Backend]] = {"mujoco": _mujoco, "pybullet": _pybullet}
+BACKENDS: dict[str, Callable[..., Backend]] = {
+    "mujoco": _mujoco,
+    "pybullet": _pybullet,
+    "mjx": _mjx,
+}
 #: backend name -> the ``backend_options`` it accepts
 BACKEND_OPTIONS: dict[str, tuple[str, ...]] = {
     "mujoco": ("integrator",),
     "pybullet": ("solver_iterations",),
+    "mjx": ("integrator",),
 }
 
 
 class DoubleInvertedPendulumEnv(gym.Env):
-    """A cart on a rail with two poles, for any pole lengths, on MuJoCo or PyBullet.
+    """A cart on a rail with two poles, for any pole lengths, on MuJoCo, PyBullet or MJX.
 
-    :param backend: ``"mujoco"`` or ``"pybullet"``.
+    :param backend: ``"mujoco"``, ``"pybullet"`` or ``"mjx"`` (MuJoCo's model on
+        ``mujoco.mjx``; its functional form through :meth:`functional`).
     :param render_mode: ``None`` or ``"rgb_array"``.
     :param preset: ``"roboschool"`` (default) or ``"gymnasium"``: where the constants not given
         come from (see :mod:`acg_pendulum.constants`).
@@ -208,6 +220,14 @@ class DoubleInvertedPendulumEnv(gym.Env):
         if self._sim is None:
             raise RuntimeError("the environment is closed")
         return self._sim
+
+    def functional(self) -> Any:
+        """The task's dynamics as pure JAX functions
+        (:class:`acg_core.functional.FunctionalEnv`) when the backend has them (``mjx``),
+        else ``None``. The same observation, reward, termination and reset noise as this
+        env; truncation after ``episode_steps`` is the caller's."""
+        offer = getattr(self.sim, "functional", None)
+        return offer() if callable(offer) else None
 
     def set_state(self, qpos: Any, qvel: Any) -> np.ndarray:
         """Put the pendulum in joint state ``(x, θ1, θ2)``, ``(ẋ, θ̇1, θ̇2)``; returns the

@@ -1,5 +1,6 @@
-"""The ``mujoco`` and ``pybullet`` simulators: both build ``acg/DoubleInvertedPendulum-v0``
-through ``gymnasium.make``, differing only in the backend (and its engine options).
+"""The ``mujoco``, ``pybullet`` and ``mjx`` simulators: all build
+``acg/DoubleInvertedPendulum-v0`` through ``gymnasium.make``, differing only in the backend (and
+its engine options).
 
 They hold only their options, so they pickle into worker processes; every environment they
 make is independent and owns its engine (a MuJoCo model, or a PyBullet DIRECT client).
@@ -18,11 +19,20 @@ from acg_core.validate import integer
 
 from .env import ENV_ID
 
-__all__ = ["INTEGRATOR_NAMES", "MujocoSimulator", "PybulletSimulator", "make_env"]
+__all__ = [
+    "INTEGRATOR_NAMES",
+    "MJX_INTEGRATOR_NAMES",
+    "MjxSimulator",
+    "MujocoSimulator",
+    "PybulletSimulator",
+    "make_env",
+]
 
 #: MuJoCo integrators (:data:`acg_pendulum.mujoco_backend.INTEGRATORS`, named without
 #: importing mujoco).
 INTEGRATOR_NAMES = ("RK4", "Euler", "implicit", "implicitfast")
+#: the ones MJX implements (:data:`acg_pendulum.mjx_backend.MJX_INTEGRATORS`)
+MJX_INTEGRATOR_NAMES = ("RK4", "Euler", "implicitfast")
 
 
 def make_env(
@@ -125,3 +135,43 @@ class PybulletSimulator(Simulator):
 
     def __repr__(self) -> str:
         return f"PybulletSimulator(solver_iterations={self.solver_iterations})"
+
+
+class MjxSimulator(Simulator):
+    """The pendulum on MJX (``mujoco.mjx``, MuJoCo in JAX): the MuJoCo simulator's model,
+    stepped on the JAX device. Needs the ``mjx`` extra (``pip install 'acg[mjx]'``).
+
+    :param integrator: ``"RK4"`` (default, as the ``mujoco`` simulator), ``"Euler"`` or
+        ``"implicitfast"``.
+
+    Its gym env works with every learner (one jitted step per ``env.step``: slower than CPU
+    MuJoCo) and offers its functional form, ``env.unwrapped.functional()``
+    (:class:`acg_core.functional.FunctionalEnv`), which ``batched-ddpg`` steps inside its
+    compiled program. Renders with CPU MuJoCo's renderer at the MJX state.
+    """
+
+    renders = True
+
+    def __init__(self, integrator: str = "RK4") -> None:
+        if integrator not in MJX_INTEGRATOR_NAMES:
+            raise OptionError(
+                "integrator not available in MJX",
+                key="integrator",
+                value=integrator,
+                accepted=", ".join(MJX_INTEGRATOR_NAMES),
+            )
+        self.integrator = integrator
+
+    def default_physics(self) -> dict[str, Any]:
+        return _default_physics()
+
+    def make_env(self, physics: Mapping[str, Any], *, render_mode: str | None = None) -> gym.Env:
+        return make_env(
+            "mjx",
+            physics,
+            render_mode=render_mode,
+            backend_options={"integrator": self.integrator},
+        )
+
+    def __repr__(self) -> str:
+        return f"MjxSimulator(integrator={self.integrator!r})"
