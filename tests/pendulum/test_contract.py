@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from acg_pendulum import MujocoSimulator, PendulumParametriser, PybulletSimulator
+import pytest
+from acg_pendulum import MjxSimulator, MujocoSimulator, PendulumParametriser, PybulletSimulator
 
 from acg_core.task import Task
 from acg_core.testing import ParametriserContract, SimulatorContract
@@ -39,6 +40,22 @@ class TestPybulletSimulator(SimulatorContract):
 
     def physics(self) -> Mapping[str, Any]:
         return _physics()
+
+
+class TestMjxSimulator(SimulatorContract):
+    def make_simulator(self) -> MjxSimulator:
+        pytest.importorskip("mujoco.mjx")
+        return MjxSimulator()
+
+    def physics(self) -> Mapping[str, Any]:
+        return _physics()
+
+
+def test_mjx_refuses_an_integrator_mjx_lacks():
+    from acg_core.errors import OptionError
+
+    with pytest.raises(OptionError, match="implicit"):
+        MjxSimulator(integrator="implicit")
 
 
 def test_plugins_check_runs_without_a_config():
