@@ -27,14 +27,14 @@ import pytest
 
 pytest.importorskip("mujoco.mjx")
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-from acg_pendulum import DoubleInvertedPendulumEnv, PendulumParametriser  # noqa: E402
-from acg_pendulum.linear import linearise, lqr_gain  # noqa: E402
-from acg_pendulum.mjx_backend import MjxPendulum  # noqa: E402
+import jax
+import jax.numpy as jnp
+from acg_pendulum import DoubleInvertedPendulumEnv, PendulumParametriser
+from acg_pendulum.linear import linearise, lqr_gain
+from acg_pendulum.mjx_backend import MjxPendulum
 
-from acg_core.functional import functional_form  # noqa: E402
-from acg_core.task import Task  # noqa: E402
+from acg_core.functional import functional_form
+from acg_core.task import Task
 
 TASKS = [
     Task.of({"length1": a, "length2": b})
