@@ -79,18 +79,28 @@ class BatchedDDPGLearner(Learner):
     ) -> Iterator[tuple[int, AttemptOutcome]]:
         """Train the attempts together; yield each as it finishes (``acg_batched.training``)."""
         limit_threads(int(self.options["threads"]))
+        from .ondevice import on_device, train_on_device
         from .training import train_batch
 
+        forms = on_device(self.options, make_envs)
+        if forms is not None:
+            yield from train_on_device(self.options, specs, forms, contexts)
+            return
         yield from train_batch(self.options, specs, make_envs, contexts)
 
     def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
         """The prior's return on ``spec.task`` before training: the attempt's t = 0
         evaluation (same seed, same episodes). Nothing is trained or saved."""
         limit_threads(int(self.options["threads"]))
+        from .ondevice import first_evaluation_on_device, on_device
         from .training import first_evaluation
 
         start = time.perf_counter()
-        mean, steps = first_evaluation(self.options, spec, make_env)
+        forms = on_device(self.options, [make_env])
+        if forms is not None:
+            mean, steps = first_evaluation_on_device(self.options, spec, forms[0])
+        else:
+            mean, steps = first_evaluation(self.options, spec, make_env)
         return Evaluation(
             mean_return=mean,
             eval_timesteps=steps,

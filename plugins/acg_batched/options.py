@@ -40,6 +40,9 @@ DEFAULTS: dict[str, Any] = {
     # lanes of the compiled program (a member's numbers depend on this, not on the batch)
     "batch_attempts": 0,
     "lanes": 4,  # fastest per member on this project's CPU (docs/results/bench_batched.md)
+    # environments inside the compiled program (acg_batched.ondevice): "auto" when every
+    # environment of a batch offers a functional form (simulator "mjx"), true: required
+    "on_device": "auto",
 }
 
 #: the options ``batched-td3`` adds, with SB3's TD3 defaults
@@ -106,6 +109,11 @@ def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dic
             accepted="a list of layer sizes, e.g. [64, 64] (actor and critic alike)",
         )
     merged["algorithm"] = algorithm
+    choice = merged["on_device"]
+    if not (isinstance(choice, bool) or choice == "auto"):
+        raise OptionError(
+            "invalid value", key="on_device", value=choice, accepted='"auto", true, false'
+        )
     if not isinstance(merged["evaluate_prior"], bool):
         raise OptionError(
             "must be true or false",

@@ -133,11 +133,13 @@ class MjxPendulum:
         k_pos, k_vel = jax.random.split(key)
         qpos = jax.random.uniform(k_pos, (3,), jnp.float32, -1.0, 1.0) * params.reset_noise
         qvel = jax.random.normal(k_vel, (3,), jnp.float32) * params.reset_velocity_noise
-        state = self.set_state(params, qpos, qvel)
-        return state, observation(state.data)
+        # no kinematics: the next step's forward pass computes everything from qpos, qvel
+        data = self._blank.replace(qpos=qpos, qvel=qvel)
+        return MjxState(data), observation(data)
 
     def set_state(self, params: MjxParams, qpos: jax.Array, qvel: jax.Array) -> MjxState:
-        """A fresh state (``mj_resetData``'s zeros) with the joints at ``qpos``, ``qvel``."""
+        """A fresh state (``mj_resetData``'s zeros) with the joints at ``qpos``, ``qvel``, its
+        kinematics computed (as the CPU backend's ``mj_forward``)."""
         data = self._blank.replace(qpos=jnp.asarray(qpos, jnp.float32))
         data = data.replace(qvel=jnp.asarray(qvel, jnp.float32))
         return MjxState(mjx.kinematics(params.model, data))

@@ -17,6 +17,7 @@ SB3 calls ``_on_step`` right after each environment step, once ``num_timesteps``
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -77,6 +78,9 @@ class AttemptCallback:
     :param context: the engine's :class:`~acg_core.interfaces.AttemptContext`.
     :param report_every: timesteps between progress reports and cancel checks.
     :param hold_updates: timesteps during which gradient updates are held back (transfer).
+    :param evaluator: ``() -> (mean return, environment steps)`` replacing
+        ``evaluate(model, eval_env, eval_episodes)`` (a learner that evaluates elsewhere, e.g.
+        on the JAX device); the rule around it is unchanged.
     """
 
     model: Any
@@ -92,6 +96,7 @@ class AttemptCallback:
         context: Any,
         report_every: int = 100,
         hold_updates: int = 0,
+        evaluator: Callable[[], tuple[float, int]] | None = None,
     ) -> None:
         self.eval_env = eval_env
         self.budget = budget
@@ -101,6 +106,7 @@ class AttemptCallback:
         self.context = context
         self.report_every = report_every
         self.hold_updates = hold_updates
+        self.evaluator = evaluator
         self.curve: list[tuple[int, float]] = []
         self.eval_timesteps = 0
         self.solved_at: int | None = None
@@ -120,7 +126,10 @@ class AttemptCallback:
         if self._gradient_steps is not None and t >= self.hold_updates:
             self.model.gradient_steps, self._gradient_steps = self._gradient_steps, None
         if t % self.eval_every == 0 or t >= self.budget:
-            mean, steps = evaluate(self.model, self.eval_env, self.eval_episodes)
+            if self.evaluator is not None:
+                mean, steps = self.evaluator()
+            else:
+                mean, steps = evaluate(self.model, self.eval_env, self.eval_episodes)
             self.eval_timesteps += steps
             self.curve.append((t, mean))
             self.context.report(t, mean)
