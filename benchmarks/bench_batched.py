@@ -19,6 +19,11 @@ environment step is a gradient step as on a transfer (no prior file is needed, a
 and batched-ddpg start alike), and the threshold is unreachable: every attempt trains its whole
 budget (the worst case; in a real iteration members stop once the target is solved).
 
+With ``--mjx``, batched-ddpg also runs **on device** (``on_device = true``) on the ``mjx``
+simulator (the same tasks on MuJoCo's model in JAX: every environment step inside the compiled
+program) in 1, 2 and 3; its compilation is timed apart (the warm-up). ``--no-sbx`` leaves SBX
+out.
+
 The SB3 torch learner is the baseline: ratios are against its numbers from the same run. It
 prints a Markdown report and, with ``--out``, writes it.
 """
@@ -60,8 +65,16 @@ class Setup:
     batched_options: dict[str, Any]
     workdir: Path
 
-    def env(self, task: Any) -> Any:
-        return self.components.env_factory(task)
+    def env(self, task: Any, name: str = "") -> Any:
+        """The task's environment recipe; the ``mjx`` simulator's for ``ondevice``."""
+        factory = self.components.env_factory(task)
+        if name != "ondevice":
+            return factory
+        from acg_pendulum.simulators import MjxSimulator
+
+        from acg_core.interfaces import EnvFactory
+
+        return EnvFactory(MjxSimulator(), task, factory.physics, "mjx")
 
     def learner(self, name: str, **override: Any) -> Any:
         """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg), with the
@@ -69,8 +82,9 @@ class Setup:
         from acg_core.plugin.manager import get_plugin_manager
 
         pm = get_plugin_manager()
-        if name == "batched":
-            return pm.create("learner", "batched-ddpg", {**self.batched_options, **override})
+        if name in ("batched", "ondevice"):
+            on = {"on_device": name == "ondevice"}
+            return pm.create("learner", "batched-ddpg", {**self.batched_options, **on, **override})
         backend = {"sb3": "torch", "sbx": "jax"}[name]
         return pm.create("learner", "ddpg", {**self.sb3_options, "backend": backend, **override})
 
@@ -128,22 +142,30 @@ def _one_at_a_time(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any],
     return outs, _took(start)
 
 
-def _batch(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], Took]:
+def _batch(learner: Any, specs: list[Any], s: Setup, name: str = "") -> tuple[list[Any], Took]:
     from acg_core.interfaces import NullContext
 
+    envs = [s.env(x.task, name) for x in specs]
     start = _clock()
-    got = dict(
-        learner.learn_batch(specs, [s.env(x.task) for x in specs], [NullContext() for _ in specs])
-    )
+    got = dict(learner.learn_batch(specs, envs, [NullContext() for _ in specs]))
     return [got[i] for i in range(len(specs))], _took(start)
+
+
+_BATCHED = ("batched", "ondevice")
+#: the learners of this run (``--mjx`` adds ``ondevice``, ``--no-sbx`` drops ``sbx``)
+LEARNERS: list[str] = ["batched", "sb3", "sbx"]
+_COMPILE: dict[str, Took] = {}
 
 
 def _warm_up(s: Setup) -> None:
     """Compile the JAX programs and load the libraries once, outside every timing."""
     task = s.components.space.initial
-    _batch(s.learner("batched"), [_spec(s, task, "warm-b", 1200, 0, UNREACHABLE)], s)
-    _one_at_a_time(s.learner("sbx"), [_spec(s, task, "warm-x", 1200, 0, UNREACHABLE)], s)
-    _one_at_a_time(s.learner("sb3"), [_spec(s, task, "warm-t", 1200, 0, UNREACHABLE)], s)
+    for name in LEARNERS:
+        spec = _spec(s, task, f"warm-{name}", 1200, 0, UNREACHABLE)
+        if name in _BATCHED:
+            _COMPILE[name] = _batch(s.learner(name), [spec], s, name)[1]
+        else:
+            _one_at_a_time(s.learner(name), [spec], s)
 
 
 # -- 1. sample efficiency -----------------------------------------------------------------------
@@ -152,11 +174,13 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
     cfg = s.components.config
     task = s.components.space.initial
     rows = []
-    for name in ("batched", "sb3"):
+    for name in [n for n in LEARNERS if n != "sbx"]:
         learner = s.learner(name)
         specs = [_spec(s, task, f"se-{name}-{i}", budget, i, cfg.threshold) for i in range(seeds)]
-        run = _batch if name == "batched" else _one_at_a_time
-        outs, wall = run(learner, specs, s)
+        if name in _BATCHED:
+            outs, wall = _batch(learner, specs, s, name)
+        else:
+            outs, wall = _one_at_a_time(learner, specs, s)
         steps = [o.timesteps if o.solved else None for o in outs]
         solved = [t for t in steps if t is not None]
         # an unsolved seed counts as its budget: a lower bound of its timesteps to threshold
@@ -170,7 +194,12 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
     return rows
 
 
-_LABEL = {"batched": "batched-ddpg (JAX, one batch)", "sb3": "SB3 DDPG (torch)", "sbx": "SBX DDPG"}
+_LABEL = {
+    "batched": "batched-ddpg (JAX, one batch)",
+    "ondevice": "batched-ddpg on device (MJX, one batch)",
+    "sb3": "SB3 DDPG (torch)",
+    "sbx": "SBX DDPG",
+}
 _MEANS: dict[str, float] = {}
 
 
@@ -183,16 +212,17 @@ def throughput(
     tasks = list(s.components.space.tasks)
     rates: dict[str, float] = {}
     rows = []
-    for k in ks:
+    for name, k in [(n, k) for n in LEARNERS if n in _BATCHED for k in ks]:
         specs = [
-            _spec(s, tasks[i % len(tasks)], f"tp-b{k}-{i}", budget, 100 + i, UNREACHABLE)
+            _spec(s, tasks[i % len(tasks)], f"tp-{name}{k}-{i}", budget, 100 + i, UNREACHABLE)
             for i in range(k)
         ]
-        outs, wall = _batch(s.learner("batched", learning_starts=0), specs, s)
+        outs, wall = _batch(s.learner(name, learning_starts=0), specs, s, name)
         total = sum(o.timesteps for o in outs)
-        rates[f"batched K={k}"] = total / wall.cpu
-        rows.append((f"batched-ddpg, K = {k}", k, total, wall))
-    for name in ("sb3", "sbx"):
+        rates[f"{name} K={k}"] = total / wall.cpu
+        label = "batched-ddpg" if name == "batched" else "batched-ddpg on device (MJX)"
+        rows.append((f"{label}, K = {k}", k, total, wall))
+    for name in [n for n in LEARNERS if n not in _BATCHED]:
         specs = [
             _spec(s, tasks[i], f"tp-{name}-{i}", budget, 100 + i, UNREACHABLE)
             for i in range(singles)
@@ -214,13 +244,16 @@ def throughput(
 def iteration(s: Setup, budget: int) -> list[str]:
     tasks = list(s.components.space.tasks)
     walls: dict[str, Took] = {}
-    for name in ("batched", "sb3", "sbx"):
+    for name in LEARNERS:
         specs = [
             _spec(s, t, f"it-{name}-{t.label}", budget, 200 + i, UNREACHABLE)
             for i, t in enumerate(tasks)
         ]
-        run = _batch if name == "batched" else _one_at_a_time
-        outs, wall = run(s.learner(name, learning_starts=0), specs, s)
+        learner = s.learner(name, learning_starts=0)
+        if name in _BATCHED:
+            outs, wall = _batch(learner, specs, s, name)
+        else:
+            outs, wall = _one_at_a_time(learner, specs, s)
         assert all(o.timesteps == budget for o in outs)  # every member its whole budget
         walls[name] = wall
     return [
@@ -272,8 +305,12 @@ def main(argv: list[str] | None = None) -> int:
         help="timesteps per attempt of the 16-task iteration (default: the config's B)",
     )
     p.add_argument("--lanes", type=int, default=None, help="batched-ddpg lanes (default: its)")
+    p.add_argument("--mjx", action="store_true", help="add batched-ddpg on device (MJX)")
+    p.add_argument("--no-sbx", action="store_true", help="leave SBX out")
     p.add_argument("--out", type=Path, default=None, help="write the report here")
     args = p.parse_args(argv)
+    LEARNERS[:] = ["batched", "sb3"] + ([] if args.no_sbx else ["sbx"])
+    LEARNERS.extend(["ondevice"] if args.mjx else [])
     started = time.perf_counter()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
@@ -287,6 +324,16 @@ def main(argv: list[str] | None = None) -> int:
         it_rows = iteration(s, iteration_budget)
     lanes = s.learner("batched").options["lanes"]
     k16 = rates["batched K=16"] / rates["sb3"]
+    on_device = ""
+    if "ondevice" in LEARNERS:
+        ratio = rates["ondevice K=16"] / rates["sb3"]
+        c = _COMPILE["ondevice"]
+        on_device = (
+            f"| on device (MJX): >= 5x SB3's at K = 16 | {ratio:.2f}x | "
+            f"{'yes' if ratio >= 5 else 'no'} |\n"
+            f"| (on device: the warm-up batch, 1 x 1200 steps with compilation) | "
+            f"{c.wall:.0f} s wall, {c.cpu:.0f} s CPU | |\n"
+        )
     k16_met = "yes" if k16 >= 5 else "no"
     se_ratio = _MEANS["batched"] / _MEANS["sb3"]
     se_met = "yes" if abs(se_ratio - 1) <= 0.2 else "no"
@@ -314,7 +361,7 @@ baseline.
 | goal | measured | met |
 | --- | --- | --- |
 | >= 5x SB3's attempt-timesteps/s/core (per CPU second) at K = 16 | {k16:.2f}x | {k16_met} |
-{se_goal}
+{on_device}{se_goal}
 
 ## Sample efficiency: 0.3-0.3 from scratch to threshold {cfg.threshold:g}, budget {sample_budget}
 
