@@ -339,7 +339,7 @@ class _Group:
                 )
             )
         self.lanes = stack_tree(lane_list)
-        self.eval_keys = jnp.stack([m.eval_key for m in filled])
+        self.eval_keys = stack_tree([m.eval_key for m in filled])
 
     def run(self, n: int) -> None:
         self.lanes = self.chunk(self.lanes, self.tasks, jnp.asarray(n, jnp.int32))
@@ -366,7 +366,14 @@ def _task(m: _Member) -> Task:
 
 
 def stack_tree(items: list[Any]) -> Any:
-    return jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *items)
+    """Items stacked along a new leading axis, as strongly typed arrays: a weakly typed input
+    would come back strongly typed from the loop and compile the program a second time."""
+    return jax.tree.map(
+        lambda *xs: jnp.array(
+            jnp.stack([jnp.asarray(x) for x in xs]), dtype=jnp.result_type(xs[0])
+        ),
+        *items,
+    )
 
 
 def _open(
@@ -450,7 +457,7 @@ def train_on_device(
     lanes = int(options["lanes"])
     members = _members(options, specs, forms, contexts)
     static = _static(options, members)
-    capacity = min(int(options["buffer_size"]), max(s.budget for s in specs))
+    capacity = _capacity(int(options["buffer_size"]), max(s.budget for s in specs))
     starts = [0 if m.transfer else int(options["learning_starts"]) for m in members]
     groups = [
         _Group(members[g : g + lanes], lanes, static, capacity, starts[g : g + lanes])
@@ -476,6 +483,12 @@ class _Silent:
 
     def cancelled(self) -> bool:
         return False
+
+
+def _capacity(buffer_size: int, budget: int) -> int:
+    """The ring's length: ``buffer_size``, or less when no member can fill it -- the budget
+    rounded up to a power of two, so that budgets of one order share a compiled program."""
+    return min(buffer_size, 1 << max(0, budget - 1).bit_length())
 
 
 def _finished(m: _Member, options: Mapping[str, Any]) -> tuple[int, AttemptOutcome]:
