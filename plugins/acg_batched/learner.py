@@ -1,5 +1,9 @@
 """``batched-ddpg``: the SB3 DDPG learner's attempts, trained many at once in JAX.
 
+Environments that offer a functional form (the ``mjx`` simulator's) are stepped inside the
+compiled program (:mod:`acg_batched.ondevice`, option ``on_device``); others in a Python loop
+(:mod:`acg_batched.training`).
+
 A learner instance holds only its validated options (it pickles to a worker cheaply); JAX is
 imported inside :meth:`BatchedDDPGLearner.learn_batch`. ``learn`` is a batch of one, so an
 attempt gives the same outcome whichever way an executor runs it.
