@@ -49,7 +49,14 @@ from .outcomes import OutcomeError
 if TYPE_CHECKING:  # pragma: no cover
     from .executor import ProcessExecutor
 
-__all__ = ["BatchPool", "batchable", "batches_of", "run_batch", "run_batches_serially"]
+__all__ = [
+    "BatchPool",
+    "BatchRunner",
+    "batchable",
+    "batches_of",
+    "run_batch",
+    "run_batches_serially",
+]
 
 StopWhen = Callable[[Attempt], bool] | None
 
@@ -192,15 +199,16 @@ def _worker_run_batch(
     return out
 
 
-class BatchPool:
-    """:meth:`Executor.run` for batches on a :class:`ProcessExecutor`'s workers: up to
-    ``workers`` batches at once; a batch whose worker died is run again once with its
-    unfinished members only (the finished ones were committed as they came)."""
+class BatchRunner:
+    """The loop both pooled executors share: submit up to ``workers`` batches, wait for one to
+    end, take the members that finished meanwhile, collect the ended batches, stop members the
+    results make useless. Subclasses say how a batch is sent, waited for, heard from and
+    stopped (:class:`BatchPool` on worker processes, :class:`~acg_core.ray_batching.RayBatches`
+    on Ray)."""
 
-    def __init__(self, executor: ProcessExecutor) -> None:
-        self.x = executor
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
         self.results: dict[str, Attempt] = {}
-        self.futures: dict[Future[list[Attempt]], list[AttemptJob]] = {}
         self.stopped = False
 
     def run(
@@ -210,58 +218,41 @@ class BatchPool:
         stop_when: StopWhen = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
+        """:meth:`Executor.run` for batches."""
         by_key = {j.key: j for j in jobs}
-        pending = batches_of(jobs, self.x.workers)
+        pending = batches_of(jobs, self.workers)
         try:
-            while pending or self.futures:
+            while pending or self.batches():
                 self._submit(pending, emit, skip)
-                if not self.futures:
+                if not self.batches():
                     break
-                done, _ = wait(
-                    list(self.futures), timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED
-                )
-                self._drain(by_key, emit, stop_when, skip)
-                for fut in done:
-                    self._collect(fut, pending, emit, stop_when, skip)
+                done = self.wait()
+                self.drain(by_key, emit, stop_when, skip)
+                for handle in done:
+                    self.collect(handle, pending, emit, stop_when, skip)
+                self.enforce()
         except BaseException:
             pending.clear()
-            for fut in self.futures:
-                fut.cancel()
-            try:
-                for job in jobs:
-                    self.x._cancel[job.key] = True
-            except Exception:  # the manager died with the same Ctrl-C
-                pass
+            self.abort(jobs)
             raise
-        for job in jobs:
-            self.x._cancel.pop(job.key, None)
+        self.close(jobs)
         return [self.results[j.key] for j in jobs if j.key in self.results]
 
     def _submit(
         self, pending: list[list[AttemptJob]], emit: Callable[[Event], None], skip: Skip | None
     ) -> None:
-        while pending and len(self.futures) < self.x.workers and not self.stopped:
-            batch, retried = pending.pop(0), False
-            if batch and batch[0].key in self.x._retries:
-                retried = True
+        while pending and len(self.batches()) < self.workers and not self.stopped:
+            batch = pending.pop(0)
+            retried = self.retried(batch)
             batch = [j for j in batch if skip is None or not skip(j, list(self.results.values()))]
             if not batch:
                 continue
             if not retried:
                 for job in batch:
                     emit(job.started_event())
-            try:
-                fut = self._send(batch)
-            except BrokenProcessPool:
-                self.x._rebuild()
-                fut = self._send(batch)
-            self.futures[fut] = batch
+            self.send(batch)
 
-    def _send(self, batch: list[AttemptJob]) -> Future[list[Attempt]]:
-        x = self.x
-        return x._pool.submit(_worker_run_batch, batch, x._progress, x._cancel, x.attempt_timeout)
-
-    def _finish(
+    def finish(
         self,
         job: AttemptJob,
         attempt: Attempt,
@@ -269,21 +260,126 @@ class BatchPool:
         stop_when: StopWhen,
         skip: Skip | None,
     ) -> None:
+        """``job``'s member finished (the first report of it counts): store and announce it,
+        then stop what it makes useless (everything once ``stop_when`` holds)."""
         if job.key in self.results:
             return
         self.results[job.key] = attempt
         emit(AttemptFinished(attempt))
-        batch = next((b for b in self.futures.values() if job in b), [job])
+        batch = next((b for b in self.batches().values() if job in b), [job])
         everything, keys = _to_stop(
             batch, attempt, self.results, None if self.stopped else stop_when, skip
         )
         if everything:
             self.stopped = True
-            keys = [j.key for b in self.futures.values() for j in b if j.key not in self.results]
+            keys = [j.key for b in self.batches().values() for j in b]
+        self.stop([k for k in keys if k not in self.results])
+
+    # what a subclass provides
+
+    def batches(self) -> dict[Any, list[AttemptJob]]:
+        """The batches running now, by their handle."""
+        raise NotImplementedError
+
+    def retried(self, batch: list[AttemptJob]) -> bool:
+        """Whether ``batch`` is a rerun (its members' start was announced already)."""
+        return False
+
+    def send(self, batch: list[AttemptJob]) -> None:
+        """Start ``batch``; it is in :meth:`batches` from now on."""
+        raise NotImplementedError
+
+    def wait(self) -> list[Any]:
+        """Wait a moment for batches to end; the handles of those that did."""
+        raise NotImplementedError
+
+    def drain(
+        self,
+        by_key: dict[str, AttemptJob],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        """Take the members' progress and finished members reported since the last call."""
+        raise NotImplementedError
+
+    def collect(
+        self,
+        handle: Any,
+        pending: list[list[AttemptJob]],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
+    ) -> None:
+        """The batch of ``handle`` ended: finish its members not heard of yet and forget it."""
+        raise NotImplementedError
+
+    def stop(self, keys: list[str]) -> None:
+        """Tell the running members of ``keys`` to stop."""
+        raise NotImplementedError
+
+    def enforce(self) -> None:
+        """After each wait: anything the executor enforces on running batches."""
+
+    def abort(self, jobs: Sequence[AttemptJob]) -> None:
+        """The run is interrupted: end the running batches (and forget the run's bookkeeping
+        that :meth:`close` would)."""
+        raise NotImplementedError
+
+    def close(self, jobs: Sequence[AttemptJob]) -> None:
+        """The run ended: forget its bookkeeping."""
+
+
+class BatchPool(BatchRunner):
+    """Batches on a :class:`ProcessExecutor`'s workers: up to ``workers`` batches at once; a
+    batch whose worker died is run again once with its unfinished members only (the finished
+    ones were committed as they came)."""
+
+    def __init__(self, executor: ProcessExecutor) -> None:
+        super().__init__(executor.workers)
+        self.x = executor
+        self.futures: dict[Any, list[AttemptJob]] = {}  # Future[list[Attempt]] -> its batch
+
+    def batches(self) -> dict[Any, list[AttemptJob]]:
+        return self.futures
+
+    def retried(self, batch: list[AttemptJob]) -> bool:
+        return bool(batch) and batch[0].key in self.x._retries
+
+    def send(self, batch: list[AttemptJob]) -> None:
+        try:
+            fut = self._send(batch)
+        except BrokenProcessPool:
+            self.x._rebuild()
+            fut = self._send(batch)
+        self.futures[fut] = batch
+
+    def wait(self) -> list[Any]:
+        done, _ = wait(list(self.futures), timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED)
+        return list(done)
+
+    def stop(self, keys: list[str]) -> None:
         for key in keys:
             self.x._cancel[key] = True
 
-    def _drain(
+    def abort(self, jobs: Sequence[AttemptJob]) -> None:
+        for fut in self.futures:
+            fut.cancel()
+        try:
+            for job in jobs:
+                self.x._cancel[job.key] = True
+        except Exception:  # the manager died with the same Ctrl-C
+            pass
+
+    def close(self, jobs: Sequence[AttemptJob]) -> None:
+        for job in jobs:
+            self.x._cancel.pop(job.key, None)
+
+    def _send(self, batch: list[AttemptJob]) -> Future[list[Attempt]]:
+        x = self.x
+        return x._pool.submit(_worker_run_batch, batch, x._progress, x._cancel, x.attempt_timeout)
+
+    def drain(
         self,
         by_key: dict[str, AttemptJob],
         emit: Callable[[Event], None],
@@ -300,7 +396,7 @@ class BatchPool:
             if isinstance(message, _Finished):
                 job = by_key.get(message.key)
                 if job is not None:
-                    self._finish(job, message.attempt, emit, stop_when, skip)
+                    self.finish(job, message.attempt, emit, stop_when, skip)
                 continue
             key, timesteps, mean_return = message
             job = by_key.get(key)
@@ -312,9 +408,9 @@ class BatchPool:
                     )
                 )
 
-    def _collect(
+    def collect(
         self,
-        fut: Future[list[Attempt]],
+        fut: Any,
         pending: list[list[AttemptJob]],
         emit: Callable[[Event], None],
         stop_when: StopWhen,
@@ -352,5 +448,5 @@ class BatchPool:
             by_task = {a.task: a for a in attempts}
             failed = [(j, by_task[j.spec.task]) for j in batch if j.spec.task in by_task]
         for job, attempt in failed:
-            self._finish(job, attempt, emit, stop_when, skip)
+            self.finish(job, attempt, emit, stop_when, skip)
         del self.futures[fut]

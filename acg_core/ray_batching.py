@@ -33,8 +33,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .batching import StopWhen, _to_stop, batches_of, run_batch
-from .events import AttemptFinished, AttemptProgressed, Event
+from .batching import BatchRunner, StopWhen, run_batch
+from .events import AttemptProgressed, Event
 from .executor import AttemptJob, Skip, unfinished
 from .interfaces import Attempt
 from .policy_files import PolicyFiles
@@ -44,7 +44,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from .ray_executor import RayExecutor
 
 __all__ = ["RayBatches", "batch_task"]
-
 
 
 def _member_files(root: Path, attempt: Attempt) -> tuple[Attempt, PolicyFiles | None]:
@@ -105,68 +104,43 @@ class _Group:
     forced: bool = False
 
 
-class RayBatches:
-    """:meth:`Executor.run` for batches on a :class:`RayExecutor` (one call)."""
+class RayBatches(BatchRunner):
+    """Batches on a :class:`RayExecutor`: one Ray task each, up to ``workers`` at once."""
 
     def __init__(self, executor: RayExecutor) -> None:
+        super().__init__(executor.workers)
         self.x = executor
         self.token = uuid.uuid4().hex
-        self.results: dict[str, Attempt] = {}
         self.running: dict[Any, _Group] = {}
         self.priors: dict[str, Any] = {}
-        self.stopped = False
 
-    def run(
-        self,
-        jobs: Sequence[AttemptJob],
-        emit: Callable[[Event], None],
-        stop_when: StopWhen = None,
-        skip: Skip | None = None,
-    ) -> list[Attempt]:
-        by_key = {j.key: j for j in jobs}
-        pending = batches_of(jobs, self.x.workers)
-        try:
-            while pending or self.running:
-                self._submit(pending, emit, skip)
-                if not self.running:
-                    break
-                if self.x._aborted.is_set():
-                    raise KeyboardInterrupt("another run on this executor was interrupted")
-                done, rest = self.x.ray.wait(list(self.running), num_returns=1, timeout=_POLL)
-                if done and rest:
-                    done += self.x.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
-                self._drain(by_key, emit, stop_when, skip)
-                for ref in done:
-                    self._collect(ref, emit, stop_when, skip)
-                self._enforce()
-        except BaseException:
-            pending.clear()
-            for ref in self.running:
-                with contextlib.suppress(Exception):
-                    self.x.ray.cancel(ref, force=True)
-            raise
-        finally:
-            self.x._board.forget.remote(self.token)
-        return [self.results[j.key] for j in jobs if j.key in self.results]
+    def batches(self) -> dict[Any, list[AttemptJob]]:
+        return {ref: group.jobs for ref, group in self.running.items()}
 
-    def _submit(
-        self, pending: list[list[AttemptJob]], emit: Callable[[Event], None], skip: Skip | None
-    ) -> None:
-        while pending and len(self.running) < self.x.workers and not self.stopped:
-            batch = pending.pop(0)
-            batch = [j for j in batch if skip is None or not skip(j, list(self.results.values()))]
-            if not batch:
-                continue
-            for job in batch:
-                emit(job.started_event())
-            priors = {
-                p: self._prior(p) for p in {j.spec.prior_policy for j in batch} if p is not None
-            }
-            x = self.x
-            ref = x._batch_task.remote(
-                batch, priors, x._board, self.token, x.cpus_per_attempt, x.attempt_timeout
-            )
-            self.running[ref] = _Group(batch)
+    def send(self, batch: list[AttemptJob]) -> None:
+        priors = {p: self._prior(p) for p in {j.spec.prior_policy for j in batch} if p is not None}
+        x = self.x
+        ref = x._batch_task.remote(
+            batch, priors, x._board, self.token, x.cpus_per_attempt, x.attempt_timeout
+        )
+        self.running[ref] = _Group(batch)
+
+    def wait(self) -> list[Any]:
+        if self.x._aborted.is_set():
+            raise KeyboardInterrupt("another run on this executor was interrupted")
+        done, rest = self.x.ray.wait(list(self.running), num_returns=1, timeout=_POLL)
+        if done and rest:
+            done += self.x.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
+        return list(done)
+
+    def abort(self, jobs: Sequence[AttemptJob]) -> None:
+        for ref in self.running:
+            with contextlib.suppress(Exception):
+                self.x.ray.cancel(ref, force=True)
+        self.close(jobs)
+
+    def close(self, jobs: Sequence[AttemptJob]) -> None:
+        self.x._board.forget.remote(self.token)
 
     def _prior(self, policy: str) -> Any:
         if policy not in self.priors:
@@ -179,7 +153,7 @@ class RayBatches:
                 return ref, group
         return None
 
-    def _finish(
+    def _received(
         self,
         job: AttemptJob,
         member: tuple[Attempt, PolicyFiles | None],
@@ -187,25 +161,16 @@ class RayBatches:
         stop_when: StopWhen,
         skip: Skip | None,
     ) -> None:
+        """A member and its policy's bytes: the files go into the run directory first."""
         if job.key in self.results:
             return
         attempt, files = member
         if files is not None and attempt.policy is not None:
             # the worker's relative policy path and checksums are the run directory's
             files.write((Path(job.directory) / attempt.policy).parent)
-        self.results[job.key] = attempt
-        emit(AttemptFinished(attempt))
-        found = self._group_of(job.key)
-        batch = found[1].jobs if found else [job]
-        everything, keys = _to_stop(
-            batch, attempt, self.results, None if self.stopped else stop_when, skip
-        )
-        if everything:
-            self.stopped = True
-            keys = [j.key for g in self.running.values() for j in g.jobs]
-        self._stop([k for k in keys if k not in self.results])
+        self.finish(job, attempt, emit, stop_when, skip)
 
-    def _stop(self, keys: list[str]) -> None:
+    def stop(self, keys: list[str]) -> None:
         if not keys:
             return
         self.x._board.stop.remote(self.token, keys)
@@ -216,7 +181,7 @@ class RayBatches:
             if group.stop_at is None and left and left <= group.told:
                 group.stop_at = now
 
-    def _drain(
+    def drain(
         self,
         by_key: dict[str, AttemptJob],
         emit: Callable[[Event], None],
@@ -233,7 +198,7 @@ class RayBatches:
                     found[1].started = found[1].started or time.monotonic()
                 continue
             if kind == FINISHED:
-                self._finish(job, extra, emit, stop_when, skip)
+                self._received(job, extra, emit, stop_when, skip)
                 continue
             if key in self.results:
                 continue
@@ -242,8 +207,13 @@ class RayBatches:
             spec = job.spec
             emit(AttemptProgressed(job.method, job.iteration, spec.task, value, spec.budget, extra))
 
-    def _collect(
-        self, ref: Any, emit: Callable[[Event], None], stop_when: StopWhen, skip: Skip | None
+    def collect(
+        self,
+        ref: Any,
+        pending: list[list[AttemptJob]],
+        emit: Callable[[Event], None],
+        stop_when: StopWhen,
+        skip: Skip | None,
     ) -> None:
         """A batch's task ended: its members not received yet come from its result, or are
         cancelled (it was ended after its grace) or lost (Ray's retries exhausted)."""
@@ -262,10 +232,10 @@ class RayBatches:
             members = {j.key: (_lost(j, exc), None) for j in group.jobs}
         for job in group.jobs:
             if job.key in members:
-                self._finish(job, members[job.key], emit, stop_when, skip)
+                self._received(job, members[job.key], emit, stop_when, skip)
         del self.running[ref]
 
-    def _enforce(self) -> None:
+    def enforce(self) -> None:
         """End batches whose members were all told to stop and that still run after the
         grace (``attempt_timeout`` is each member's own, enforced inside the batch)."""
         now = time.monotonic()

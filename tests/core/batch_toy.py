@@ -32,9 +32,14 @@ class _Member:
 class BatchToyLearner(ToyLearner):
     """:class:`ToyLearner` whose attempts also run as batches of at most ``batch_size``."""
 
-    def __init__(self, batch_size: int = 0, **options: object) -> None:
+    def __init__(
+        self, batch_size: int = 0, die_after: int = 0, die_marker: str = "", **options: object
+    ) -> None:
         super().__init__(**options)  # type: ignore[arg-type]
         self.batch_size = batch_size
+        # the worker process dies (os._exit) once, after yielding ``die_after`` members of a
+        # batch, unless ``die_marker`` exists (it is written first: the rerun lives)
+        self.die_after, self.die_marker = die_after, die_marker
 
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
@@ -52,6 +57,7 @@ class BatchToyLearner(ToyLearner):
             i: _Member(s, c, self.timesteps_to_solve(s.task, self._prior(s), s.seed))
             for i, (s, c) in enumerate(zip(specs, contexts, strict=True))
         }
+        given = 0
         while members:
             if self.seconds_per_eval:
                 import time
@@ -66,6 +72,17 @@ class BatchToyLearner(ToyLearner):
                 if solved or m.t >= m.spec.budget or m.context.cancelled():
                     del members[i]
                     yield i, self._outcome(m, solved)
+                    given += 1
+                    self._maybe_die(given, len(specs))
+
+    def _maybe_die(self, given: int, size: int) -> None:
+        import os
+        from pathlib import Path
+
+        marked = not self.die_marker or Path(self.die_marker).exists()
+        if self.die_after and given == self.die_after < size and not marked:
+            Path(self.die_marker).write_text(str(os.getpid()))
+            os._exit(1)
 
     def _outcome(self, m: _Member, solved: bool) -> AttemptOutcome:
         import json

@@ -167,3 +167,29 @@ def test_a_batch_interrupted_mid_way_keeps_its_finished_members(tmp_path, batch_
     assert not {(1, label) for label in finished} & set(started)  # finished members not redone
     assert len(started) == len(every) - 4
     assert _strip(resumed) == _strip(fresh)
+
+
+def test_a_batch_whose_worker_dies_reruns_its_unfinished_members_once(tmp_path, batch_manager):
+    fresh = run_toy(_config(batch_size=4), tmp_path / "fresh", batch_manager, workers=2)
+    marker = tmp_path / "worker-died"
+    started: list[tuple[int, str]] = []
+    finished: list[tuple[int, str]] = []
+
+    def record(event):
+        if isinstance(event, AttemptStarted):
+            started.append((event.iteration, event.task.label))
+        elif isinstance(event, AttemptFinished):
+            finished.append((event.attempt.iteration, event.attempt.label))
+
+    died = run_toy(
+        _config(batch_size=4, die_after=2, die_marker=str(marker)),
+        tmp_path / "died",
+        batch_manager,
+        workers=2,
+        listeners=[record],
+    )
+    assert marker.exists()  # a worker died in the middle of a batch
+    assert _strip(died)["curriculum"] == _strip(fresh)["curriculum"]
+    assert len(finished) == len(set(finished))  # no member finished twice
+    assert len(started) == len(set(started))  # the rerun is not announced again
+    assert not any(a.get("error") for i in died["iterations"] for a in i["attempts"])
