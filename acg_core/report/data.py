@@ -126,26 +126,32 @@ class RunData:
         has no stored result."""
         if self.results.get(method) is None:
             return []
+        if is_curriculum(method) or method == "scratch":  # one attempt: the target's
+            return self._on_target(method)
+        a0 = self.initial_attempt()
+        start = [a0] if a0 else []
+        if method == "direct":
+            return start + self._on_target("direct")
+        return start + self._plan_chain()
+
+    def _on_target(self, method: str) -> list[Attempt]:
+        """The method's first attempt on the target, if any."""
+        return [a for a in self.attempts.get(method, []) if a.task == self.space.target][:1]
+
+    def _plan_chain(self) -> list[Attempt]:
+        """Algorithm 1's chosen attempts after π₀, in order; when the target was not chosen,
+        ended by the last iteration's attempt on it."""
+        by_key = {(a.iteration, a.task): a for a in self.attempts.get("plan", [])}
         target = self.space.target
         chain: list[Attempt] = []
-        if is_curriculum(method) or method == "scratch":  # one attempt: the target's
-            chain = [a for a in self.attempts.get(method, []) if a.task == target][:1]
-        else:
-            a0 = self.initial_attempt()
-            chain = [a0] if a0 else []
-            if method == "direct":
-                chain += [a for a in self.attempts.get("direct", []) if a.task == target][:1]
-            else:
-                plan = self.attempts.get("plan", [])
-                by_key = {(a.iteration, a.task): a for a in plan}
-                last_target = None
-                for view in self.iterations():
-                    if view.chosen is not None and (view.iteration, view.chosen) in by_key:
-                        chain.append(by_key[(view.iteration, view.chosen)])
-                    elif (view.iteration, target) in by_key:
-                        last_target = by_key[(view.iteration, target)]
-                if (not chain or chain[-1].task != target) and last_target is not None:
-                    chain.append(last_target)
+        last_target = None
+        for view in self.iterations():
+            if view.chosen is not None and (view.iteration, view.chosen) in by_key:
+                chain.append(by_key[(view.iteration, view.chosen)])
+            elif (view.iteration, target) in by_key:
+                last_target = by_key[(view.iteration, target)]
+        if (not chain or chain[-1].task != target) and last_target is not None:
+            chain.append(last_target)
         return chain
 
     def path(self, method: str) -> list[Segment]:
