@@ -36,7 +36,8 @@ from .environment import limit_threads
 from .errors import ConfigError
 from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event, TaskScreened
 from .files import FileDigest, relative_inside, sha256_of
-from .interfaces import Attempt, AttemptOutcome, AttemptSpec, EnvFactory, Learner, curve_from
+from .interfaces import Attempt, AttemptOutcome, curve_from
+from .job import Job
 from .outcomes import OutcomeError, check_outcome
 from .screening import Screening, ScreeningJob, run_screening
 
@@ -65,16 +66,10 @@ RETRIES = 1
 
 
 @dataclass(frozen=True)
-class AttemptJob:
-    """One attempt to run: where it belongs, what to learn, with what, and the run directory
-    (absolute) its files must stay in."""
+class AttemptJob(Job):
+    """One attempt to run: where it belongs, what to learn, with what (:class:`Job`), and the
+    run directory (absolute) its files must stay in."""
 
-    method: str
-    iteration: int
-    spec: AttemptSpec
-    learner: Learner
-    make_env: EnvFactory
-    key: str
     directory: str
     learner_name: str
 

@@ -19,7 +19,8 @@ import time
 import traceback
 from dataclasses import dataclass
 
-from .interfaces import AttemptSpec, EnvFactory, Evaluation, Learner
+from .interfaces import Evaluation
+from .job import Job
 from .task import Task
 
 __all__ = ["Screening", "ScreeningJob", "run_screening", "screening_key"]
@@ -62,15 +63,8 @@ class Screening:
 
 
 @dataclass(frozen=True)
-class ScreeningJob:
+class ScreeningJob(Job):
     """One evaluation to run: the attempt's spec, the learner and the task's environment."""
-
-    method: str
-    iteration: int
-    spec: AttemptSpec
-    learner: Learner
-    make_env: EnvFactory
-    key: str
 
     def failed(self, error: str) -> Screening:
         s = self.spec
