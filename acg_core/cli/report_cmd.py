@@ -54,7 +54,7 @@ def report(
     (Figs. 5-7), learning curves on the target (Figs. 8-9). Tables: methods.csv, seeds.csv,
     paired.csv and report.json.
     """
-    from ..report import FORMATS, build_report, load, text_summary
+    from ..report import FORMATS, Tables, build_report, load, text_summary
 
     if fmt not in FORMATS:
         raise ConfigError(
@@ -72,12 +72,13 @@ def report(
             "acg baseline or acg study"
         )
     study = load(d)  # a bad store is refused before anything is printed
-    lines = text_summary(study) if kind == "study" else run_summary(RunDirectory(d))
+    tables = Tables.of(study)
+    lines = text_summary(study, tables) if kind == "study" else run_summary(RunDirectory(d))
     if kind == "run" and study.runs[0].environment is not None:
         lines.append(f"environment: {study.runs[0].environment.summary()}")
     for line in lines:
         typer.echo(line)
-    written = build_report(d, out, fmt, paper_style=paper_style, study=study)
+    written = build_report(d, out, fmt, paper_style=paper_style, study=study, tables=tables)
     for note in written.notes:
         typer.echo(f"note: {note}")
     typer.echo(

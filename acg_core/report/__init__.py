@@ -28,19 +28,19 @@ from .figures import (
     target_curves,
     transfer_heatmap,
 )
-from .headline import headline
 from .html import render_html
-from .tables import (
-    CONFIDENCE,
-    method_rows,
-    paired_rows,
-    seed_rows,
-    text_summary,
-    write_csv,
-)
+from .tables import CONFIDENCE, Tables, text_summary, write_csv
 from .watch import Gifs, report_gifs
 
-__all__ = ["FORMATS", "REPORT_SCHEMA", "Report", "build_report", "load", "text_summary"]
+__all__ = [
+    "FORMATS",
+    "REPORT_SCHEMA",
+    "Report",
+    "Tables",
+    "build_report",
+    "load",
+    "text_summary",
+]
 
 FORMATS = ("png", "svg", "html")
 REPORT_SCHEMA = "acg.report/1"
@@ -125,6 +125,7 @@ def build_report(
     paper_style: bool = False,
     study: StudyData | None = None,
     manager: PluginManager | None = None,
+    tables: Tables | None = None,
 ) -> Report:
     """Write the report of ``directory`` into ``out`` (default ``DIR/report``).
 
@@ -132,6 +133,7 @@ def build_report(
     :param paper_style: draw the curves with the paper's 1/3-2/3 rescaling of intermediate
         tasks (labelled as such).
     :param study: the directory already read by :func:`load` (read again when ``None``).
+    :param tables: ``Tables.of(study)``, if computed already.
     :param manager: the plugin manager that builds the learner and simulator of the HTML
         report's GIFs (default: the installed plugins).
     """
@@ -156,7 +158,8 @@ def build_report(
                     f"seed {run.seed}: {m} has no finished result (excluded from its means)"
                 )
     drawn = _figures(study, paper_style, report.notes)
-    methods, paired, seeds = method_rows(study), paired_rows(study), seed_rows(study)
+    tables = Tables.of(study) if tables is None else tables
+    methods, paired, seeds = tables.methods, tables.paired, tables.seeds
     figure_files: dict[str, str] = {}
     gifs = Gifs((), ())
     if fmt == "html":
@@ -174,7 +177,7 @@ def build_report(
             "budget B": study.runs[0].config["run"]["budget"],
             "threshold": study.threshold,
             "environment": _environment_line(study),
-            "headline": " · ".join(line.strip() for line in headline(study).lines()[1:]),
+            "headline": " · ".join(line.strip() for line in tables.headline.lines()[1:]),
         }
         page.write_text(
             render_html(
@@ -197,7 +200,7 @@ def build_report(
             path.write_bytes(figure_bytes(d.figure, fmt))
             report.files.append(path)
             figure_files[d.name] = path.name
-    report.files += write_csv(study, target)
+    report.files += write_csv(tables, target)
     data = {
         "schema": REPORT_SCHEMA,
         "directory": str(directory),
@@ -213,7 +216,7 @@ def build_report(
         "methods": methods,
         "paired": paired,
         "per_seed": seeds,
-        "headline": headline(study).to_json(),
+        "headline": tables.headline.to_json(),
         "figures": [
             {"name": d.name, "file": figure_files[d.name], "caption": d.caption} for d in drawn
         ],

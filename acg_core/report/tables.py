@@ -9,6 +9,7 @@ budget. Methods not finished yet (an interrupted study) are left out the same wa
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ from ..formatting import format_steps
 from ..methods import STUDY_METHODS, label
 from ..results import MethodResult
 from .data import StudyData
-from .headline import headline
+from .headline import Headline, headline
 from .stats import mean_ci
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "CONFIDENCE",
     "MEASURES",
     "METHOD_NAMES",
+    "Tables",
     "method_rows",
     "paired_rows",
     "seed_rows",
@@ -101,10 +103,14 @@ def _stat(values: dict[int, Any]) -> dict[str, Any]:
     }
 
 
-def method_rows(study: StudyData) -> list[dict[str, Any]]:
+Rows = list[dict[str, Any]]
+
+
+def method_rows(study: StudyData, seeds: Rows | None = None) -> Rows:
     """One row per method: timesteps to solve the target, path and search timesteps (means
-    and 95 % t-intervals over the seeds whose target was solved) and wall time."""
-    seeds = seed_rows(study)
+    and 95 % t-intervals over the seeds whose target was solved) and wall time. ``seeds``:
+    :func:`seed_rows` of ``study``, if computed already."""
+    seeds = seed_rows(study) if seeds is None else seeds
     out = []
     for m in study.methods:
         mine = [r for r in seeds if r["method"] == m]
@@ -133,10 +139,11 @@ def method_rows(study: StudyData) -> list[dict[str, Any]]:
     return out
 
 
-def paired_rows(study: StudyData) -> list[dict[str, Any]]:
+def paired_rows(study: StudyData, rows: Rows | None = None) -> Rows:
     """Per-seed differences a − b for every comparison and measure, over the seeds where both
-    methods solved the target; the others are listed as excluded."""
-    seeds = {(r["seed"], r["method"]): r for r in seed_rows(study)}
+    methods solved the target; the others are listed as excluded. ``rows``: :func:`seed_rows`
+    of ``study``, if computed already."""
+    seeds = {(r["seed"], r["method"]): r for r in (seed_rows(study) if rows is None else rows)}
     out = []
     for a, b in COMPARISONS:
         for measure in MEASURES:
@@ -161,7 +168,22 @@ def _num(v: Any) -> str:
     return str(int(v)) if isinstance(v, (int, float)) else str(v)
 
 
-def write_csv(study: StudyData, out: Path) -> list[Path]:
+@dataclass(frozen=True)
+class Tables:
+    """A study's tables, computed once for the terminal, the CSV files and the report."""
+
+    seeds: Rows
+    methods: Rows
+    paired: Rows
+    headline: Headline
+
+    @classmethod
+    def of(cls, study: StudyData) -> Tables:
+        seeds = seed_rows(study)
+        return cls(seeds, method_rows(study, seeds), paired_rows(study, seeds), headline(study))
+
+
+def write_csv(tables: Tables, out: Path) -> list[Path]:
     """``methods.csv``, ``seeds.csv``, ``paired.csv``, ``headline.csv`` in ``out``; returns
     their paths."""
     files = []
@@ -187,7 +209,7 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
                 "attempt_seconds_per_seed",
             ]
         )
-        for r in method_rows(study):
+        for r in tables.methods:
             cells = [
                 r["method"],
                 r["name"],
@@ -219,7 +241,7 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
     files.append(methods)
     seeds = out / "seeds.csv"
     with seeds.open("w", newline="") as f:
-        rows = seed_rows(study)
+        rows = tables.seeds
         dw = csv.DictWriter(f, fieldnames=list(rows[0]))
         dw.writeheader()
         for row in rows:
@@ -245,7 +267,7 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
                 "per_seed",
             ]
         )
-        for r in paired_rows(study):
+        for r in tables.paired:
             w.writerow(
                 [
                     r["comparison"],
@@ -261,7 +283,7 @@ def write_csv(study: StudyData, out: Path) -> list[Path]:
     files.append(paired)
     top = out / "headline.csv"
     with top.open("w", newline="") as f:
-        csv.writer(f).writerows(headline(study).csv_rows())
+        csv.writer(f).writerows(tables.headline.csv_rows())
     files.append(top)
     return files
 
@@ -286,13 +308,14 @@ def _fmt_stat(
     return text
 
 
-def text_summary(study: StudyData) -> list[str]:
+def text_summary(study: StudyData, tables: Tables | None = None) -> list[str]:
     """The tables as lines for the terminal."""
+    tables = Tables.of(study) if tables is None else tables
     lines = [
         f"study of {len(study.runs)} seed(s) ({', '.join(map(str, study.seeds))}); "
         "mean [95% CI] over seeds whose target was solved"
     ]
-    for r in method_rows(study):
+    for r in tables.methods:
         lines.append(
             f"  {r['name']}: target solved {r['target_solved']}/{r['finished']} finished; "
             f"target timesteps {_fmt_stat(r['target_timesteps'])}; "
@@ -301,12 +324,12 @@ def text_summary(study: StudyData) -> list[str]:
             + (f"; not finished: seeds {r['not_finished']}" if r["not_finished"] else "")
         )
     lines.append("paired per-seed differences (negative: the first needed fewer timesteps)")
-    for r in paired_rows(study):
+    for r in tables.paired:
         lines.append(
             f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
             + _fmt_stat(r, signed=True, none="no seed where both solved the target")
         )
-    lines += headline(study).lines()
+    lines += tables.headline.lines()
     env = next((r.environment for r in study.runs if r.environment is not None), None)
     if env is not None:
         lines.append(f"environment (seed {study.runs[0].seed}): {env.summary()}")
