@@ -1,4 +1,5 @@
-"""``batched-ddpg``: DDPG in JAX, an iteration's attempts trained as one vectorised program.
+"""``batched-ddpg``, ``-td3``, ``-sac``: an iteration's attempts trained as one vectorised JAX
+program.
 
 The SB3 DDPG learner's defaults, evaluation and solve rule (``acg_sb3``), with K members --
 actors, critics, targets, Adam states, replay buffers, environments -- stepped together and one
@@ -14,15 +15,21 @@ from __future__ import annotations
 
 from acg_core.plugin import Registry, impl
 
-from .learner import BatchedDDPGLearner, BatchedTD3Learner
+from .learner import BatchedDDPGLearner, BatchedSACLearner, BatchedTD3Learner
 from .options import DEFAULTS
 
-__all__ = ["DEFAULTS", "BatchedDDPGLearner", "BatchedTD3Learner", "acg_register_learners"]
+__all__ = [
+    "DEFAULTS",
+    "BatchedDDPGLearner",
+    "BatchedSACLearner",
+    "BatchedTD3Learner",
+    "acg_register_learners",
+]
 
 
 @impl
 def acg_register_learners(register: Registry) -> None:
-    """Register ``batched-ddpg`` and ``batched-td3``."""
+    """Register ``batched-ddpg``, ``batched-td3`` and ``batched-sac``."""
     register.add(
         "batched-ddpg",
         BatchedDDPGLearner,
@@ -32,4 +39,9 @@ def acg_register_learners(register: Registry) -> None:
         "batched-td3",
         BatchedTD3Learner,
         description="TD3 in the batched-ddpg program (twin critics, delay, smoothing)",
+    )
+    register.add(
+        "batched-sac",
+        BatchedSACLearner,
+        description="SAC in the batched-ddpg program (squashed Gaussian, twin critics, entropy)",
     )

@@ -45,6 +45,13 @@ class Hyper(NamedTuple):
     policy_delay: int = 1
     target_policy_noise: float = 0.0
     target_noise_clip: float = 0.5
+    # SAC (acg_batched.sac): the program's algorithm, and the entropy coefficient -- learned
+    # (``ent_coef_auto``) from ``ent_coef_init`` towards ``target_entropy`` (None: -act_dim),
+    # or fixed at ``ent_coef_init``
+    algorithm: str = "ddpg"
+    ent_coef_auto: bool = True
+    ent_coef_init: float = 1.0
+    target_entropy: float | None = None
 
 
 class Adam(NamedTuple):

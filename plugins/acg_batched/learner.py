@@ -19,11 +19,12 @@ from acg_core.interfaces import (
     EnvFactory,
     Evaluation,
     Learner,
+    Policy,
 )
 
 from .options import validate_options
 
-__all__ = ["BatchedDDPGLearner", "BatchedTD3Learner", "limit_threads"]
+__all__ = ["BatchedDDPGLearner", "BatchedSACLearner", "BatchedTD3Learner", "limit_threads"]
 
 
 def limit_threads(threads: int) -> None:
@@ -46,8 +47,10 @@ class BatchedDDPGLearner(Learner):
         :class:`~acg_core.errors.OptionError` here, in the main process.
     """
 
-    #: the algorithm of the compiled program: ``ddpg`` or ``td3``
+    #: the algorithm of the compiled program: ``ddpg``, ``td3`` or ``sac``
     algorithm = "ddpg"
+    #: evaluates on ``spec.eval_env`` when given (curriculum methods, docs/curricula.md)
+    separate_evaluation = True
 
     def __init__(self, **options: Any) -> None:
         self.given = dict(options)
@@ -58,7 +61,11 @@ class BatchedDDPGLearner(Learner):
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, BatchedDDPGLearner) and other.options == self.options
+        return (
+            isinstance(other, BatchedDDPGLearner)
+            and type(other) is type(self)
+            and other.options == self.options
+        )
 
     def __hash__(self) -> int:
         return hash((type(self), repr(sorted(self.options.items()))))
@@ -98,6 +105,14 @@ class BatchedDDPGLearner(Learner):
             info={"wall_seconds": round(time.perf_counter() - start, 3)},
         )
 
+    def policy(self, spec: AttemptSpec, make_env: EnvFactory) -> Policy:
+        """``spec.prior_policy`` loaded as a transfer loads it, acting as evaluations do:
+        the deterministic action (SAC: the squashed mean)."""
+        limit_threads(int(self.options["threads"]))
+        from .training import load_policy
+
+        return load_policy(self.options, spec, make_env)
+
 
 class BatchedTD3Learner(BatchedDDPGLearner):
     """TD3 in the same program: twin critics (the lower one's target), the actor and the
@@ -106,3 +121,13 @@ class BatchedTD3Learner(BatchedDDPGLearner):
     over the ``td3`` learner's. Options: ``docs/learners.md``, "Batched DDPG"."""
 
     algorithm = "td3"
+
+
+class BatchedSACLearner(BatchedDDPGLearner):
+    """SAC in the same program: a squashed Gaussian actor with a state-dependent log std, twin
+    critics, the entropy coefficient learned towards ``target_entropy`` (SB3's ``"auto"``) or
+    fixed; SB3's SAC numerics over the ``sac`` learner's defaults (no action noise: it explores
+    by sampling, with a JAX key per member from the attempt's seed). Evaluations act with the
+    squashed mean. Options: ``docs/learners.md``, "Batched DDPG"."""
+
+    algorithm = "sac"

@@ -9,6 +9,7 @@ their defaults are the SB3 learner's too.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,7 +18,15 @@ from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
 from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number
 
-__all__ = ["DEFAULTS", "TD3_DEFAULTS", "validate_options"]
+__all__ = [
+    "ALGORITHMS",
+    "DEFAULTS",
+    "SAC_DEFAULTS",
+    "TD3_DEFAULTS",
+    "defaults_of",
+    "ent_coef_of",
+    "validate_options",
+]
 
 _SB3 = ALGORITHM_DEFAULTS["ddpg"]
 
@@ -49,6 +58,17 @@ TD3_DEFAULTS: dict[str, Any] = {
     "target_noise_clip": 0.5,
 }
 
+#: the options ``batched-sac`` adds, with SB3's SAC defaults; and the ``sac`` learner's
+#: ``noise_std`` (none: SAC explores by sampling its actor)
+SAC_DEFAULTS: dict[str, Any] = {
+    "ent_coef": "auto",  # "auto", "auto_<initial value>", or a fixed number
+    "target_entropy": "auto",  # "auto" (-act_dim) or a number
+    "noise_std": ALGORITHM_DEFAULTS["sac"]["noise_std"],
+}
+
+#: the algorithms of the program, and what each adds to (or changes in) :data:`DEFAULTS`
+ALGORITHMS: dict[str, dict[str, Any]] = {"ddpg": {}, "td3": TD3_DEFAULTS, "sac": SAC_DEFAULTS}
+
 _INTEGERS = {
     "buffer_size": 1,
     "learning_starts": 0,
@@ -65,16 +85,17 @@ _FRACTIONS = {"tau": "a number in (0, 1]", "gamma": "a number in (0, 1]"}
 
 def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dict[str, Any]:
     """``options`` (a ``[learner]`` table without ``name``) checked and merged over
-    :data:`DEFAULTS` (and, for ``td3``, :data:`TD3_DEFAULTS`); the result also names the
-    ``algorithm``.
+    :func:`defaults_of` the ``algorithm``; the result also names the ``algorithm``.
 
     :raises OptionError: naming the key, the value and what is accepted.
     """
-    defaults = {**DEFAULTS, **(TD3_DEFAULTS if algorithm == "td3" else {})}
+    defaults = defaults_of(algorithm)
     check_options(dict(options), list(defaults), plugin=f"batched-{algorithm}")
     merged = {**defaults, **options}
     if algorithm == "td3":
         _check_td3(merged)
+    if algorithm == "sac":
+        _check_sac(merged)
     for key, low in _INTEGERS.items():
         integer(
             key,
@@ -114,6 +135,42 @@ def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dic
             accepted="true, false",
         )
     return merged
+
+
+def defaults_of(algorithm: str) -> dict[str, Any]:
+    """Every option of ``batched-<algorithm>`` and its default."""
+    return {**DEFAULTS, **ALGORITHMS[algorithm]}
+
+
+def ent_coef_of(value: Any) -> tuple[bool, float] | None:
+    """SB3's ``ent_coef`` as (learned?, initial or fixed value); ``None`` when not accepted."""
+    if isinstance(value, str) and (value == "auto" or value.startswith("auto_")):
+        try:
+            init = float(value[5:]) if value != "auto" else 1.0
+        except ValueError:
+            return None
+        return (True, init) if math.isfinite(init) and init > 0 else None
+    if is_finite_number(value) and value >= 0:
+        return False, float(value)
+    return None
+
+
+def _check_sac(merged: Mapping[str, Any]) -> None:
+    if ent_coef_of(merged["ent_coef"]) is None:
+        raise OptionError(
+            "invalid entropy coefficient",
+            key="ent_coef",
+            value=merged["ent_coef"],
+            accepted='"auto", "auto_<initial value > 0>" (learned), or a number >= 0 (fixed)',
+        )
+    entropy = merged["target_entropy"]
+    if not (entropy == "auto" or is_finite_number(entropy)):
+        raise OptionError(
+            "invalid target entropy",
+            key="target_entropy",
+            value=entropy,
+            accepted='"auto" (minus the action dimension) or a number',
+        )
 
 
 def _check_td3(merged: Mapping[str, Any]) -> None:

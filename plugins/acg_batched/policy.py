@@ -1,8 +1,11 @@
-"""``batched-ddpg`` policy files: one ``.npz`` of arrays and a JSON header, no pickle.
+"""``batched-ddpg``/``-td3``/``-sac`` policy files: one ``.npz`` of arrays and a JSON header,
+no pickle.
 
-A policy file holds a member's whole training state (actor, critic, their targets and both
-Adam states) so that transfer continues exactly where the prior stopped, and a header
-(:class:`PolicyHeader`) saying what the arrays are. Opened with ``allow_pickle=False``: a file
+A policy file holds a member's whole training state (actor, critics, their targets, the Adam
+states and SAC's entropy coefficient) so that transfer continues exactly where the prior
+stopped, and a header (:class:`PolicyHeader`) saying what the arrays are: which algorithm
+(``ddpg``, ``td3``, ``sac``; a header without one is DDPG's, or TD3's when the file holds a
+second critic, as files written before SAC were). Opened with ``allow_pickle=False``: a file
 from someone else cannot run code (``docs/security.md``).
 """
 
@@ -34,6 +37,8 @@ class PolicyHeader:
     action_high: tuple[float, ...]
     task: Mapping[str, float]
     format: str = FORMAT
+    #: the learner that wrote it: ``ddpg``, ``td3`` or ``sac``
+    algorithm: str = "ddpg"
 
     def to_json(self) -> dict[str, Any]:
         data = asdict(self)
@@ -56,6 +61,7 @@ class PolicyHeader:
             action_low=tuple(float(v) for v in data["action_low"]),
             action_high=tuple(float(v) for v in data["action_high"]),
             task={str(k): float(v) for k, v in dict(data["task"]).items()},
+            algorithm=str(data.get("algorithm", "ddpg")),
         )
 
 
@@ -83,4 +89,7 @@ def read_policy(path: str) -> tuple[dict[str, np.ndarray], PolicyHeader]:
     raw = arrays.pop(_HEADER, None)
     if raw is None:
         raise ValueError(f"{path}: no header; not a batched-ddpg policy")
-    return arrays, PolicyHeader.from_json(json.loads(raw.tobytes().decode()), path)
+    data = json.loads(raw.tobytes().decode())
+    if "algorithm" not in data and any(k.startswith(".critic2[") for k in arrays):
+        data["algorithm"] = "td3"  # written before headers named their algorithm
+    return arrays, PolicyHeader.from_json(data, path)

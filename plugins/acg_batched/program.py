@@ -1,4 +1,5 @@
-"""The compiled program: one DDPG step of ``lanes`` members at once (``jax.vmap``), jitted.
+"""The compiled program: one DDPG, TD3 or SAC step of ``lanes`` members at once
+(``jax.vmap``), jitted.
 
 A batch of K members runs as ``ceil(K / lanes)`` groups of exactly ``lanes`` lanes, the unused
 lanes filled with a copy of a real member that never trains. The compiled program is therefore
@@ -19,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .ddpg import Hyper, Member, Minibatch, actor_forward, init_member, member_step
+from .sac import init_sac_member, sac_first_action, sac_step, sampling_key
 
 __all__ = ["Program", "stack", "unstack"]
 
@@ -34,29 +36,51 @@ class Program:
 
     def __init__(self, hyper: Hyper, lanes: int) -> None:
         self.hyper, self.lanes = hyper, lanes
-        step = functools.partial(member_step, hyper=hyper)
+        self.sac = hyper.algorithm == "sac"
+        if self.sac:
+            step: Any = functools.partial(sac_step, hyper=hyper)
+            first: Any = sac_first_action
+            init: Any = functools.partial(init_sac_member, hyper=hyper)
+            axes: tuple[Any, ...] = (0, None, None, 0)
+        else:
+            step = functools.partial(member_step, hyper=hyper)
+            first = _deterministic
+            init = functools.partial(init_member, hyper=hyper)
+            axes = (0, None, None)
         self._step = jax.jit(jax.vmap(step), donate_argnums=0)
-        self._act = jax.jit(jax.vmap(actor_forward))
-        self._init = jax.jit(
-            jax.vmap(functools.partial(init_member, hyper=hyper), in_axes=(0, None, None)),
-            static_argnums=(1, 2),
-        )
+        self._act = jax.jit(jax.vmap(first))
+        self._init = jax.jit(jax.vmap(init, in_axes=axes), static_argnums=(1, 2))
 
-    def init(self, seed: int, obs_dim: int, act_dim: int) -> Member:
+    def init(self, seed: int, obs_dim: int, act_dim: int) -> Any:
         """A new member's state (host arrays) from ``seed``: computed in a full group of lanes
         so that its numbers are the program's whatever the batch."""
         keys = jnp.stack([jax.random.PRNGKey(seed)] * self.lanes)
-        return unstack(self._init(keys, obs_dim, act_dim), 0)
+        if not self.sac:
+            return unstack(self._init(keys, obs_dim, act_dim), 0)
+        sampling = jnp.stack([sampling_key(seed)] * self.lanes)
+        return unstack(self._init(keys, obs_dim, act_dim, sampling), 0)
+
+    def reseed(self, state: Any, seed: int) -> Any:
+        """A prior's state for an attempt with ``seed``: SAC's sampling key is the attempt's,
+        not the prior's (every random source seeded from the attempt)."""
+        if not self.sac:
+            return state
+        return state._replace(key=np.asarray(sampling_key(seed)))
 
     def step(
-        self, state: Member, batch: Minibatch, next_input: np.ndarray, train: np.ndarray
-    ) -> tuple[Member, np.ndarray]:
+        self, state: Any, batch: Minibatch, next_input: np.ndarray, train: np.ndarray
+    ) -> tuple[Any, np.ndarray]:
         """One gradient step of every lane whose ``train`` is set; the next actions."""
         new, actions = self._step(state, batch, next_input, train)
         return new, np.asarray(actions)
 
-    def act(self, state: Member, obs: np.ndarray) -> np.ndarray:
-        return np.asarray(self._act(state.actor, obs))
+    def act(self, state: Any, obs: np.ndarray) -> np.ndarray:
+        """The lanes' first actions: the actor's (DDPG, TD3), a sample (SAC)."""
+        return np.asarray(self._act(state, obs))
+
+
+def _deterministic(m: Member, obs: jax.Array) -> jax.Array:
+    return actor_forward(m.actor, obs)
 
 
 def stack(members: list[Member]) -> Member:

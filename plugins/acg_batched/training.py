@@ -27,11 +27,12 @@ from acg_sb3.learner import eval_seed
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
 
 from .ddpg import Hyper, Member, Minibatch
+from .options import ent_coef_of
 from .policy import PolicyHeader, read_policy, write_policy
 from .program import Program, stack, unstack
 from .replay import Replay
 
-__all__ = ["first_evaluation", "hyper_of", "train_batch"]
+__all__ = ["first_evaluation", "hyper_of", "load_policy", "train_batch"]
 
 
 def hyper_of(options: Mapping[str, Any]) -> Hyper:
@@ -44,9 +45,21 @@ def hyper_of(options: Mapping[str, Any]) -> Hyper:
         actor_arch=arch,
         critic_arch=arch,
     )
-    if options.get("algorithm") != "td3":
+    algorithm = str(options.get("algorithm", "ddpg"))
+    if algorithm == "sac":
+        learned, value = ent_coef_of(options["ent_coef"]) or (True, 1.0)
+        entropy = options["target_entropy"]
+        return hyper._replace(
+            algorithm="sac",
+            n_critics=2,
+            ent_coef_auto=learned,
+            ent_coef_init=value,
+            target_entropy=None if entropy == "auto" else float(entropy),
+        )
+    if algorithm != "td3":
         return hyper
     return hyper._replace(
+        algorithm="td3",
         n_critics=2,
         policy_delay=int(options["policy_delay"]),
         target_policy_noise=float(options["target_policy_noise"]),
@@ -114,6 +127,12 @@ def _build_state(
     if spec.prior_policy is None:
         return program.init(spec.seed, obs_dim, act_dim)
     arrays, header = read_policy(spec.prior_policy)
+    algorithm = program.hyper.algorithm
+    if header.algorithm != algorithm:
+        raise ValueError(
+            f"prior policy {spec.prior_policy}: a batched-{header.algorithm} policy; accepted: "
+            f"a batched-{algorithm} policy (python -m acg_batched.convert converts SB3 zips)"
+        )
     if (header.obs_dim, header.act_dim, header.net_arch) != (obs_dim, act_dim, arch):
         raise ValueError(
             f"prior policy {spec.prior_policy}: observations {header.obs_dim}, actions "
@@ -121,7 +140,7 @@ def _build_state(
             f"{obs_dim}, {act_dim}, {list(arch)}"
         )
     template = program.init(0, obs_dim, act_dim)
-    return _from_arrays(template, arrays, spec.prior_policy)
+    return program.reseed(_from_arrays(template, arrays, spec.prior_policy), spec.seed)
 
 
 def _names(state: Member) -> list[str]:
@@ -130,10 +149,15 @@ def _names(state: Member) -> list[str]:
     return [jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_flatten_with_path(state)[0]]
 
 
+#: state that is the attempt's, not the policy's: not saved, set from the attempt's seed
+_NOT_SAVED = (".key",)
+
+
 def _to_arrays(state: Member) -> dict[str, np.ndarray]:
     import jax
 
-    return dict(zip(_names(state), jax.tree.leaves(state), strict=True))
+    named = zip(_names(state), jax.tree.leaves(state), strict=True)
+    return {name: leaf for name, leaf in named if name not in _NOT_SAVED}
 
 
 def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) -> Member:
@@ -141,6 +165,9 @@ def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) 
 
     leaves = []
     for name, leaf in zip(_names(template), jax.tree.leaves(template), strict=True):
+        if name in _NOT_SAVED:
+            leaves.append(np.asarray(leaf))
+            continue
         if name not in arrays or arrays[name].shape != np.shape(leaf):
             raise ValueError(f"prior policy {path}: array {name} missing or of another shape")
         leaves.append(np.asarray(arrays[name], dtype=np.asarray(leaf).dtype))
@@ -155,7 +182,8 @@ def _open(
     options: Mapping[str, Any],
     program: Program,
 ) -> _Member:
-    train_env, eval_env = make_env(), make_env()
+    # a curriculum method's spec evaluates on its own factory (Learner.separate_evaluation)
+    train_env, eval_env = make_env(), (spec.eval_env or make_env)()
     try:
         space: Any = train_env.action_space  # a Box (checked by the spec's simulator)
         obs_space: Any = train_env.observation_space
@@ -221,6 +249,37 @@ def first_evaluation(
         m.eval_env.close()
 
 
+class _Acting:
+    """A stored policy acting deterministically (what ``policy()`` returns): the evaluations'
+    actor, in the action space's bounds."""
+
+    def __init__(self, actor: _Actor) -> None:
+        self.actor = actor
+
+    def act(self, observation: Any) -> Any:
+        return self.actor.predict(observation, deterministic=True)[0]
+
+
+def load_policy(options: Mapping[str, Any], spec: AttemptSpec, make_env: EnvFactory) -> _Acting:
+    """``spec.prior_policy`` loaded as a transfer loads it (:func:`_build_state`), to act on
+    ``spec.task``; nothing is written."""
+    if spec.prior_policy is None:
+        raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
+    program = Program.of(hyper_of(options), int(options["lanes"]))
+    env = make_env()
+    try:
+        space: Any = env.action_space
+        obs_dim = int(np.prod(env.observation_space.shape or ()))
+        act_dim = int(np.prod(space.shape))
+        state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
+    finally:
+        env.close()
+    actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
+    actor.params = [(np.asarray(w), np.asarray(b)) for w, b in state.actor]
+    actor.source = lambda: actor.params
+    return _Acting(actor)
+
+
 class _Silent:
     def report(self, timesteps: int, mean_return: float | None = None) -> None:
         pass
@@ -257,11 +316,12 @@ def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> At
     )
 
 
-def _header(m: _Member, arch: tuple[int, ...]) -> PolicyHeader:
+def _header(m: _Member, hyper: Hyper) -> PolicyHeader:
     return PolicyHeader(
+        algorithm=hyper.algorithm,
         obs_dim=int(m.obs.shape[0]),
         act_dim=int(m.actor.low.shape[0]),
-        net_arch=arch,
+        net_arch=hyper.actor_arch,
         action_low=tuple(float(v) for v in m.actor.low),
         action_high=tuple(float(v) for v in m.actor.high),
         task=dict(m.spec.task.params),
@@ -322,11 +382,11 @@ def _prior_evaluations(members: list[_Member], options: Mapping[str, Any]) -> It
 def _run(
     members: list[_Member], options: Mapping[str, Any], program: Program
 ) -> Iterator[tuple[int, AttemptOutcome]]:
-    arch = program.hyper.actor_arch
+    hyper = program.hyper
     done = {m.index for m in _prior_evaluations(members, options)}
     for m in members:
         if m.index in done:
-            yield m.index, _outcome(m, options, _header(m, arch))
+            yield m.index, _outcome(m, options, _header(m, hyper))
     running = [m for m in members if m.index not in done]
     if not running:
         return
@@ -343,7 +403,7 @@ def _run(
                 still.append(m)
                 continue
             groups.pull(m)
-            yield m.index, _outcome(m, options, _header(m, arch))
+            yield m.index, _outcome(m, options, _header(m, hyper))
         running = still
         if running:
             actions = groups.step(running)
