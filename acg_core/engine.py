@@ -602,7 +602,10 @@ class Engine:
                 file=cfg.path,
                 key="learner.name",
                 value=cfg.learner.name,
-                accepted="a learner that honours AttemptSpec.eval_env (ddpg, td3, sac, toy)",
+                accepted=(
+                    "a learner that honours AttemptSpec.eval_env "
+                    "(ddpg, td3, sac, batched-ddpg, batched-td3, batched-sac, toy)"
+                ),
             )
         budget = cfg.curriculum_budget
         seed = derive_seed(cfg.seed, 0, target.label)
