@@ -14,6 +14,10 @@ hard.toml: DDPG, [64, 64], noise 0.1, evaluation every 1,000 steps x 5 episodes)
    each learner, as an executor with one worker runs it: batched-ddpg as one batch of 16, SB3
    and SBX one attempt after another.
 
+``--algorithm sac --throughput-only --append`` measures 2 alone for ``batched-sac`` against SB3's
+torch SAC (the ``sac`` learner's options: no action noise, the config's network, evaluation and
+warm-up) and appends its table to ``--out`` as a section of its own.
+
 In 2 and 3 the attempts start from new networks with ``learning_starts = 0``, so that every
 environment step is a gradient step as on a transfer (no prior file is needed, and SB3, SBX
 and batched-ddpg start alike), and the threshold is unreachable: every attempt trains its whole
@@ -59,23 +63,25 @@ class Setup:
     sb3_options: dict[str, Any]
     batched_options: dict[str, Any]
     workdir: Path
+    algorithm: str = "ddpg"
 
     def env(self, task: Any) -> Any:
         return self.components.env_factory(task)
 
     def learner(self, name: str, **override: Any) -> Any:
-        """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg), with the
-        config's options and ``override``."""
+        """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg, or
+        batched-sac), with the config's options and ``override``."""
         from acg_core.plugin.manager import get_plugin_manager
 
         pm = get_plugin_manager()
+        alg = self.algorithm
         if name == "batched":
-            return pm.create("learner", "batched-ddpg", {**self.batched_options, **override})
+            return pm.create("learner", f"batched-{alg}", {**self.batched_options, **override})
         backend = {"sb3": "torch", "sbx": "jax"}[name]
-        return pm.create("learner", "ddpg", {**self.sb3_options, "backend": backend, **override})
+        return pm.create("learner", alg, {**self.sb3_options, "backend": backend, **override})
 
 
-def setup(workdir: Path, lanes: int | None) -> Setup:
+def setup(workdir: Path, lanes: int | None, algorithm: str = "ddpg") -> Setup:
     from acg_core.components import build_components
     from acg_core.config import load_config
 
@@ -91,7 +97,9 @@ def setup(workdir: Path, lanes: int | None) -> Setup:
     }
     if lanes is not None:
         batched["lanes"] = lanes
-    return Setup(components, sb3, batched, workdir)
+    if algorithm == "sac":  # the sac learner's own: SAC explores by sampling, not noise
+        sb3["noise_std"] = batched["noise_std"] = 0.0
+    return Setup(components, sb3, batched, workdir, algorithm)
 
 
 def _spec(s: Setup, task: Any, name: str, budget: int, seed: int, threshold: float) -> Any:
@@ -138,12 +146,12 @@ def _batch(learner: Any, specs: list[Any], s: Setup) -> tuple[list[Any], Took]:
     return [got[i] for i in range(len(specs))], _took(start)
 
 
-def _warm_up(s: Setup) -> None:
+def _warm_up(s: Setup, singles: tuple[str, ...] = ("sbx", "sb3")) -> None:
     """Compile the JAX programs and load the libraries once, outside every timing."""
     task = s.components.space.initial
     _batch(s.learner("batched"), [_spec(s, task, "warm-b", 1200, 0, UNREACHABLE)], s)
-    _one_at_a_time(s.learner("sbx"), [_spec(s, task, "warm-x", 1200, 0, UNREACHABLE)], s)
-    _one_at_a_time(s.learner("sb3"), [_spec(s, task, "warm-t", 1200, 0, UNREACHABLE)], s)
+    for name in singles:
+        _one_at_a_time(s.learner(name), [_spec(s, task, f"warm-{name}", 1200, 0, UNREACHABLE)], s)
 
 
 # -- 1. sample efficiency -----------------------------------------------------------------------
@@ -171,15 +179,17 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
 
 
 _LABEL = {"batched": "batched-ddpg (JAX, one batch)", "sb3": "SB3 DDPG (torch)", "sbx": "SBX DDPG"}
+_SAC_LABEL = {"batched": "batched-sac (JAX, one batch)", "sb3": "SB3 SAC (torch)", "sbx": "SBX SAC"}
 _MEANS: dict[str, float] = {}
 
 
 # -- 2. throughput ------------------------------------------------------------------------------
 def throughput(
-    s: Setup, budget: int, ks: list[int], singles: int
+    s: Setup, budget: int, ks: list[int], singles: int, others: tuple[str, ...] = ("sb3", "sbx")
 ) -> tuple[list[str], dict[str, float]]:
-    """Attempt-timesteps/s (one core) on the family's tasks: batched-ddpg for each K, SB3 and
-    SBX one attempt at a time on ``singles`` tasks."""
+    """Attempt-timesteps/s (one core) on the family's tasks: the batched learner for each K,
+    ``others`` (SB3 first: the baseline) one attempt at a time on ``singles`` tasks."""
+    label = _SAC_LABEL if s.algorithm == "sac" else _LABEL
     tasks = list(s.components.space.tasks)
     rates: dict[str, float] = {}
     rows = []
@@ -191,8 +201,8 @@ def throughput(
         outs, wall = _batch(s.learner("batched", learning_starts=0), specs, s)
         total = sum(o.timesteps for o in outs)
         rates[f"batched K={k}"] = total / wall.cpu
-        rows.append((f"batched-ddpg, K = {k}", k, total, wall))
-    for name in ("sb3", "sbx"):
+        rows.append((f"batched-{s.algorithm}, K = {k}", k, total, wall))
+    for name in others:
         specs = [
             _spec(s, tasks[i], f"tp-{name}-{i}", budget, 100 + i, UNREACHABLE)
             for i in range(singles)
@@ -200,7 +210,7 @@ def throughput(
         outs, wall = _one_at_a_time(s.learner(name, learning_starts=0), specs, s)
         total = sum(o.timesteps for o in outs)
         rates[name] = total / wall.cpu
-        rows.append((f"{_LABEL[name]}, one at a time", singles, total, wall))
+        rows.append((f"{label[name]}, one at a time", singles, total, wall))
     base = rates["sb3"]
     lines = [
         f"| {label} | {n} | {total} | {took.wall:.1f} | {took.cpu:.1f} | "
@@ -252,6 +262,47 @@ def _load(load: tuple[float, float, float]) -> str:
     return "/".join(f"{x:.1f}" for x in load)
 
 
+def _throughput_only(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    started: float,
+    load_before: tuple[float, float, float],
+) -> int:
+    """The throughput table alone (``--throughput-only``), as a report section; the batched
+    learner against SB3 torch (and, for DDPG, SBX)."""
+    others = ("sb3",) if args.algorithm == "sac" else ("sb3", "sbx")
+    with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
+        s = setup(Path(tmp), args.lanes, args.algorithm)
+        _warm_up(s, others)
+        tp_rows, rates = throughput(s, args.budget, [1, 4, 16], args.singles, others)
+        lanes = s.learner("batched").options["lanes"]
+    name = f"batched-{args.algorithm}"
+    sb3 = _SAC_LABEL["sb3"] if args.algorithm == "sac" else _LABEL["sb3"]
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""
+## Throughput of {name} against {sb3}: {args.budget} timesteps per attempt
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Machine: {_machine()}. One thread per library; load average (1, 5, 15 min) at the start
+{_load(load_before)}, at the end {_load(os.getloadavg())}. `examples/hard.toml`'s tasks and
+options with the {args.algorithm} learners' defaults (net_arch [64, 64], minibatch 256,
+evaluation every 1,000 steps x 5 episodes{", no action noise" if args.algorithm == "sac" else ""}),
+`learning_starts = 0` (every step a gradient step), threshold unreachable; {name} with
+`lanes = {lanes}`; {sb3} one attempt at a time is the baseline ("vs SB3": per CPU second).
+At K = 16: {rates["batched K=16"] / rates["sb3"]:.2f}x.
+
+| learner | attempts | attempt-timesteps | wall s | CPU s | per wall s | per CPU s | vs SB3 |
+| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |
+{chr(10).join(tp_rows)}
+"""
+    print(report)
+    if args.out is not None:
+        with args.out.open("a" if args.append else "w") as f:
+            f.write(report)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
@@ -273,9 +324,21 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--lanes", type=int, default=None, help="batched-ddpg lanes (default: its)")
     p.add_argument("--out", type=Path, default=None, help="write the report here")
+    p.add_argument(
+        "--algorithm",
+        choices=("ddpg", "sac"),
+        default="ddpg",
+        help="batched-ddpg against SB3 DDPG (default) or batched-sac against SB3 SAC",
+    )
+    p.add_argument(
+        "--throughput-only", action="store_true", help="measure the throughput table only"
+    )
+    p.add_argument("--append", action="store_true", help="append the report to --out")
     args = p.parse_args(argv)
     started = time.perf_counter()
     load_before = os.getloadavg()
+    if args.throughput_only:
+        return _throughput_only(args, argv, started, load_before)
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
         s = setup(Path(tmp), args.lanes)
         cfg = s.components.config
