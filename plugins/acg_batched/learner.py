@@ -1,4 +1,5 @@
-"""``batched-ddpg``: the SB3 DDPG learner's attempts, trained many at once in JAX.
+"""``batched-ddpg``, ``batched-td3``, ``batched-sac``: the SB3 learners' attempts, trained many
+at once in JAX.
 
 A learner instance holds only its validated options (it pickles to a worker cheaply); JAX is
 imported inside :meth:`BatchedDDPGLearner.learn_batch`. ``learn`` is a batch of one, so an

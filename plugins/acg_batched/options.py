@@ -1,10 +1,12 @@
-"""The ``[learner]`` options of ``batched-ddpg``: names, defaults, validation.
+"""The ``[learner]`` options of ``batched-ddpg``, ``-td3`` and ``-sac``: names, defaults,
+validation (one table: :data:`DEFAULTS` and what each algorithm adds, :data:`ALGORITHMS`).
 
 Validation runs in the main process when the config is loaded, so it imports no JAX. The
 training defaults are the SB3 DDPG learner's (``acg_sb3.options``: learning rate, buffer,
 warm-up, minibatch, network) and Stable-Baselines3's own (``tau``, ``gamma``, one gradient step
 per environment step), so that sample efficiency is comparable; the evaluation options and
-their defaults are the SB3 learner's too.
+their defaults are the SB3 learner's too. TD3 and SAC add SB3's own options of theirs with
+SB3's defaults, and SAC takes the ``sac`` learner's ``noise_std`` (0).
 """
 
 from __future__ import annotations
