@@ -24,7 +24,13 @@ import numpy as np
 from acg_sb3.evaluation import AttemptCallback, evaluate
 from acg_sb3.learner import eval_seed
 
-from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
+from acg_core.interfaces import (
+    AttemptContext,
+    AttemptOutcome,
+    AttemptSpec,
+    EnvFactory,
+    ValueReceiver,
+)
 
 from .ddpg import Hyper, Member, Minibatch
 from .options import ent_coef_of
@@ -113,6 +119,8 @@ class _Member:
     first: tuple[int, float] | None = None
     first_steps: int = 0
     started: float = field(default_factory=time.perf_counter)
+    #: () -> the member's current state as host arrays (its lane's, once the batch runs)
+    source: Any = None
 
     @property
     def transfer(self) -> bool:
@@ -222,10 +230,38 @@ def _open(
         noise_std=float(options["noise_std"]),
     )
     actor.source = lambda: [(w, b) for w, b in state.actor]
+    member.source = lambda: member.state
+    if isinstance(train_env, ValueReceiver) and train_env.accepts_values:
+        train_env.accept_values(_Values(member))  # a curriculum that scores with values
     _seed_evaluation(member)
     obs, _ = train_env.reset(seed=spec.seed)
     member.obs = np.asarray(obs, np.float32).reshape(obs_dim)
     return member
+
+
+class _Values:
+    """The member's value estimates for a training environment that asks for them
+    (:class:`~acg_core.interfaces.ValueReceiver`): as the SB3 learners estimate them for an
+    off-policy actor-critic, the first critic at the deterministic action, ``Q₁(s, μ(s))``,
+    read from the member's current networks."""
+
+    def __init__(self, member: _Member) -> None:
+        self.member = member
+
+    def __call__(self, observations: Any) -> list[float]:
+        state = self.member.source()
+        obs_dim = np.shape(state.actor[0][0])[0]
+        obs = np.asarray(observations, np.float32).reshape(-1, obs_dim)
+        action = np.tanh(_numpy_mlp(state.actor, obs))
+        q = _numpy_mlp(state.critic, np.concatenate([obs, action], axis=1))
+        return [float(v) for v in q.reshape(-1)]
+
+
+def _numpy_mlp(params: Any, x: np.ndarray) -> np.ndarray:
+    for w, b in params[:-1]:
+        x = np.maximum(x @ np.asarray(w) + np.asarray(b), 0.0)
+    w, b = params[-1]
+    return np.asarray(x @ np.asarray(w) + np.asarray(b))
 
 
 def _seed_evaluation(m: _Member) -> None:
@@ -312,6 +348,8 @@ def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> At
             "transfer": m.transfer,
             "cancelled": cb.cancelled,
             "wall_seconds": round(wall, 3),
+            # a curriculum's training environment: steps and episodes per task (switching_env)
+            **getattr(m.train_env, "curriculum_info", dict)(),
         },
     )
 
@@ -439,9 +477,13 @@ class _Groups:
         for m in members:
             g, lane = divmod(m.index, self.lanes)
             m.actor.source = self._actor_source(g, lane)
+            m.source = self._source(g, lane)
 
     def _actor_source(self, g: int, lane: int) -> Any:
         return lambda: unstack(self.states[g].actor, lane)
+
+    def _source(self, g: int, lane: int) -> Any:
+        return lambda: unstack(self.states[g], lane)
 
     def actions(self) -> dict[int, np.ndarray]:
         for m in self.members:
