@@ -159,6 +159,7 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
     """Rows of the table (each learner's mean into ``_MEANS``)."""
     cfg = s.components.config
     task = s.components.space.initial
+    label = _SAC_LABEL if s.algorithm == "sac" else _LABEL
     rows = []
     for name in ("batched", "sb3"):
         learner = s.learner(name)
@@ -170,7 +171,7 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
         # an unsolved seed counts as its budget: a lower bound of its timesteps to threshold
         bounded = [t if t is not None else budget for t in steps]
         rows.append(
-            f"| {_LABEL[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
+            f"| {label[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
             f"{len(solved)}/{seeds} | {statistics.median(bounded):.0f} | "
             f"{statistics.mean(bounded):.0f} | {wall.wall:.0f} |"
         )
@@ -303,6 +304,43 @@ At K = 16: {rates["batched K=16"] / rates["sb3"]:.2f}x.
     return 0
 
 
+def _sample_only(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    started: float,
+    load_before: tuple[float, float, float],
+) -> int:
+    """The sample-efficiency table alone (``--sample-only``), as a report section."""
+    with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
+        s = setup(Path(tmp), args.lanes, args.algorithm)
+        cfg = s.components.config
+        budget = args.sample_budget or cfg.initial_budget
+        rows = sample_efficiency(s, args.seeds, budget)
+    name = f"batched-{args.algorithm}"
+    sb3 = _SAC_LABEL["sb3"] if args.algorithm == "sac" else _LABEL["sb3"]
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""
+## Sample efficiency of {name} against {sb3}: 0.3-0.3 from scratch to {cfg.threshold:g}
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Load average (1, 5, 15 min) at the start {_load(load_before)}, at the end {_load(os.getloadavg())}.
+`examples/hard.toml`'s initial task, budget {budget}, with the {args.algorithm} learners' defaults
+(`learning_starts` 1,000, evaluation every 1,000 steps x 5 episodes). An unsolved seed counts
+as its budget in the median and mean (a lower bound). Mean: {_MEANS["batched"] / _MEANS["sb3"]:.2f}
+of SB3's.
+
+| learner | timesteps to threshold, seeds 0-{args.seeds - 1} | solved | median | mean | wall s |
+| --- | --- | ---: | ---: | ---: | ---: |
+{chr(10).join(rows)}
+"""
+    print(report)
+    if args.out is not None:
+        with args.out.open("a" if args.append else "w") as f:
+            f.write(report)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
@@ -333,12 +371,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--throughput-only", action="store_true", help="measure the throughput table only"
     )
+    p.add_argument(
+        "--sample-only", action="store_true", help="measure the sample-efficiency table only"
+    )
     p.add_argument("--append", action="store_true", help="append the report to --out")
     args = p.parse_args(argv)
     started = time.perf_counter()
     load_before = os.getloadavg()
     if args.throughput_only:
         return _throughput_only(args, argv, started, load_before)
+    if args.sample_only:
+        return _sample_only(args, argv, started, load_before)
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
         s = setup(Path(tmp), args.lanes)
         cfg = s.components.config
