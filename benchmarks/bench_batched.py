@@ -14,6 +14,10 @@ hard.toml: DDPG, [64, 64], noise 0.1, evaluation every 1,000 steps x 5 episodes)
    each learner, as an executor with one worker runs it: batched-ddpg as one batch of 16, SB3
    and SBX one attempt after another.
 
+``--algorithm sac --throughput-only --append`` measures 2 alone for ``batched-sac`` against SB3's
+torch SAC (the ``sac`` learner's options: no action noise, the config's network, evaluation and
+warm-up) and appends its table to ``--out`` as a section of its own.
+
 In 2 and 3 the attempts start from new networks with ``learning_starts = 0``, so that every
 environment step is a gradient step as on a transfer (no prior file is needed, and SB3, SBX
 and batched-ddpg start alike), and the threshold is unreachable: every attempt trains its whole
@@ -45,6 +49,7 @@ import statistics  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
@@ -64,6 +69,7 @@ class Setup:
     sb3_options: dict[str, Any]
     batched_options: dict[str, Any]
     workdir: Path
+    algorithm: str = "ddpg"
 
     def env(self, task: Any, name: str = "") -> Any:
         """The task's environment recipe; the ``mjx`` simulator's for ``ondevice``."""
@@ -77,19 +83,22 @@ class Setup:
         return EnvFactory(MjxSimulator(), task, factory.physics, "mjx")
 
     def learner(self, name: str, **override: Any) -> Any:
-        """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg), with the
-        config's options and ``override``."""
+        """``sb3`` (SB3 torch), ``sbx`` (SBX, JAX) or ``batched`` (batched-ddpg, or
+        batched-sac), with the config's options and ``override``."""
         from acg_core.plugin.manager import get_plugin_manager
 
         pm = get_plugin_manager()
-        if name in ("batched", "ondevice"):
+        alg = self.algorithm
+        if name in _BATCHED:
             on = {"on_device": name == "ondevice"}
-            return pm.create("learner", "batched-ddpg", {**self.batched_options, **on, **override})
+            return pm.create(
+                "learner", f"batched-{alg}", {**self.batched_options, **on, **override}
+            )
         backend = {"sb3": "torch", "sbx": "jax"}[name]
-        return pm.create("learner", "ddpg", {**self.sb3_options, "backend": backend, **override})
+        return pm.create("learner", alg, {**self.sb3_options, "backend": backend, **override})
 
 
-def setup(workdir: Path, lanes: int | None) -> Setup:
+def setup(workdir: Path, lanes: int | None, algorithm: str = "ddpg") -> Setup:
     from acg_core.components import build_components
     from acg_core.config import load_config
 
@@ -105,7 +114,9 @@ def setup(workdir: Path, lanes: int | None) -> Setup:
     }
     if lanes is not None:
         batched["lanes"] = lanes
-    return Setup(components, sb3, batched, workdir)
+    if algorithm == "sac":  # the sac learner's own: SAC explores by sampling, not noise
+        sb3["noise_std"] = batched["noise_std"] = 0.0
+    return Setup(components, sb3, batched, workdir, algorithm)
 
 
 def _spec(s: Setup, task: Any, name: str, budget: int, seed: int, threshold: float) -> Any:
@@ -157,10 +168,10 @@ LEARNERS: list[str] = ["batched", "sb3", "sbx"]
 _COMPILE: dict[str, Took] = {}
 
 
-def _warm_up(s: Setup) -> None:
+def _warm_up(s: Setup, names: Sequence[str] | None = None) -> None:
     """Compile the JAX programs and load the libraries once, outside every timing."""
     task = s.components.space.initial
-    for name in LEARNERS:
+    for name in LEARNERS if names is None else names:
         spec = _spec(s, task, f"warm-{name}", 1200, 0, UNREACHABLE)
         if name in _BATCHED:
             _COMPILE[name] = _batch(s.learner(name), [spec], s, name)[1]
@@ -173,6 +184,7 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
     """Rows of the table (each learner's mean into ``_MEANS``)."""
     cfg = s.components.config
     task = s.components.space.initial
+    label = _SAC_LABEL if s.algorithm == "sac" else _LABEL
     rows = []
     for name in [n for n in LEARNERS if n != "sbx"]:
         learner = s.learner(name)
@@ -186,7 +198,7 @@ def sample_efficiency(s: Setup, seeds: int, budget: int) -> list[str]:
         # an unsolved seed counts as its budget: a lower bound of its timesteps to threshold
         bounded = [t if t is not None else budget for t in steps]
         rows.append(
-            f"| {_LABEL[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
+            f"| {label[name]} | {', '.join(str(t) if t else f'>{budget}' for t in steps)} | "
             f"{len(solved)}/{seeds} | {statistics.median(bounded):.0f} | "
             f"{statistics.mean(bounded):.0f} | {wall.wall:.0f} |"
         )
@@ -200,15 +212,18 @@ _LABEL = {
     "sb3": "SB3 DDPG (torch)",
     "sbx": "SBX DDPG",
 }
+_SAC_LABEL = {"batched": "batched-sac (JAX, one batch)", "sb3": "SB3 SAC (torch)", "sbx": "SBX SAC"}
 _MEANS: dict[str, float] = {}
 
 
 # -- 2. throughput ------------------------------------------------------------------------------
 def throughput(
-    s: Setup, budget: int, ks: list[int], singles: int
+    s: Setup, budget: int, ks: list[int], singles: int, others: Sequence[str] | None = None
 ) -> tuple[list[str], dict[str, float]]:
-    """Attempt-timesteps/s (one core) on the family's tasks: batched-ddpg for each K, SB3 and
-    SBX one attempt at a time on ``singles`` tasks."""
+    """Attempt-timesteps/s (one core) on the family's tasks: the batched learners for each K,
+    ``others`` (default: the run's other learners; SB3 first, the baseline) one attempt at a
+    time on ``singles`` tasks."""
+    label = _SAC_LABEL if s.algorithm == "sac" else _LABEL
     tasks = list(s.components.space.tasks)
     rates: dict[str, float] = {}
     rows = []
@@ -220,9 +235,10 @@ def throughput(
         outs, wall = _batch(s.learner(name, learning_starts=0), specs, s, name)
         total = sum(o.timesteps for o in outs)
         rates[f"{name} K={k}"] = total / wall.cpu
-        label = "batched-ddpg" if name == "batched" else "batched-ddpg on device (MJX)"
-        rows.append((f"{label}, K = {k}", k, total, wall))
-    for name in [n for n in LEARNERS if n not in _BATCHED]:
+        where = "" if name == "batched" else " on device (MJX)"
+        rows.append((f"batched-{s.algorithm}{where}, K = {k}", k, total, wall))
+    singles_of = [n for n in LEARNERS if n not in _BATCHED] if others is None else others
+    for name in singles_of:
         specs = [
             _spec(s, tasks[i], f"tp-{name}-{i}", budget, 100 + i, UNREACHABLE)
             for i in range(singles)
@@ -230,7 +246,7 @@ def throughput(
         outs, wall = _one_at_a_time(s.learner(name, learning_starts=0), specs, s)
         total = sum(o.timesteps for o in outs)
         rates[name] = total / wall.cpu
-        rows.append((f"{_LABEL[name]}, one at a time", singles, total, wall))
+        rows.append((f"{label[name]}, one at a time", singles, total, wall))
     base = rates["sb3"]
     lines = [
         f"| {label} | {n} | {total} | {took.wall:.1f} | {took.cpu:.1f} | "
@@ -285,6 +301,84 @@ def _load(load: tuple[float, float, float]) -> str:
     return "/".join(f"{x:.1f}" for x in load)
 
 
+def _throughput_only(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    started: float,
+    load_before: tuple[float, float, float],
+) -> int:
+    """The throughput table alone (``--throughput-only``), as a report section; the batched
+    learner against SB3 torch (and, for DDPG, SBX)."""
+    others = ("sb3",) if args.algorithm == "sac" else ("sb3", "sbx")
+    with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
+        s = setup(Path(tmp), args.lanes, args.algorithm)
+        _warm_up(s, [n for n in LEARNERS if n in _BATCHED] + list(others))
+        tp_rows, rates = throughput(s, args.budget, [1, 4, 16], args.singles, others)
+        lanes = s.learner("batched").options["lanes"]
+    name = f"batched-{args.algorithm}"
+    sb3 = _SAC_LABEL["sb3"] if args.algorithm == "sac" else _LABEL["sb3"]
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""
+## Throughput of {name} against {sb3}: {args.budget} timesteps per attempt
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Machine: {_machine()}. One thread per library; load average (1, 5, 15 min) at the start
+{_load(load_before)}, at the end {_load(os.getloadavg())}. `examples/hard.toml`'s tasks and
+options with the {args.algorithm} learners' defaults (net_arch [64, 64], minibatch 256,
+evaluation every 1,000 steps x 5 episodes{", no action noise" if args.algorithm == "sac" else ""}),
+`learning_starts = 0` (every step a gradient step), threshold unreachable; {name} with
+`lanes = {lanes}`; {sb3} one attempt at a time is the baseline ("vs SB3": per CPU second).
+At K = 16: {rates["batched K=16"] / rates["sb3"]:.2f}x.
+
+| learner | attempts | attempt-timesteps | wall s | CPU s | per wall s | per CPU s | vs SB3 |
+| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |
+{chr(10).join(tp_rows)}
+"""
+    print(report)
+    if args.out is not None:
+        with args.out.open("a" if args.append else "w") as f:
+            f.write(report)
+    return 0
+
+
+def _sample_only(
+    args: argparse.Namespace,
+    argv: list[str] | None,
+    started: float,
+    load_before: tuple[float, float, float],
+) -> int:
+    """The sample-efficiency table alone (``--sample-only``), as a report section."""
+    with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
+        s = setup(Path(tmp), args.lanes, args.algorithm)
+        cfg = s.components.config
+        budget = args.sample_budget or cfg.initial_budget
+        rows = sample_efficiency(s, args.seeds, budget)
+    name = f"batched-{args.algorithm}"
+    sb3 = _SAC_LABEL["sb3"] if args.algorithm == "sac" else _LABEL["sb3"]
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""
+## Sample efficiency of {name} against {sb3}: 0.3-0.3 from scratch to {cfg.threshold:g}
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Load average (1, 5, 15 min) at the start {_load(load_before)}, at the end {_load(os.getloadavg())}.
+`examples/hard.toml`'s initial task, budget {budget}, with the {args.algorithm} learners' defaults
+(`learning_starts` 1,000, evaluation every 1,000 steps x 5 episodes). An unsolved seed counts
+as its budget in the median and mean (a lower bound). Mean: {_MEANS["batched"] / _MEANS["sb3"]:.2f}
+of SB3's.
+
+| learner | timesteps to threshold, seeds 0-{args.seeds - 1} | solved | median | mean | wall s |
+| --- | --- | ---: | ---: | ---: | ---: |
+{chr(10).join(rows)}
+"""
+    print(report)
+    if args.out is not None:
+        with args.out.open("a" if args.append else "w") as f:
+            f.write(report)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
@@ -308,11 +402,34 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mjx", action="store_true", help="add batched-ddpg on device (MJX)")
     p.add_argument("--no-sbx", action="store_true", help="leave SBX out")
     p.add_argument("--out", type=Path, default=None, help="write the report here")
+    p.add_argument(
+        "--algorithm",
+        choices=("ddpg", "sac"),
+        default="ddpg",
+        help="batched-ddpg against SB3 DDPG (default) or batched-sac against SB3 SAC",
+    )
+    p.add_argument(
+        "--throughput-only", action="store_true", help="measure the throughput table only"
+    )
+    p.add_argument(
+        "--sample-only", action="store_true", help="measure the sample-efficiency table only"
+    )
+    p.add_argument("--append", action="store_true", help="append the report to --out")
     args = p.parse_args(argv)
+    if args.algorithm == "sac" and not (args.throughput_only or args.sample_only):
+        p.error(
+            "--algorithm sac: with --throughput-only or --sample-only (the full report is DDPG's)"
+        )
+    if args.algorithm == "sac" and args.mjx:
+        p.error("--mjx: batched-ddpg only (batched-sac does not run on device)")
     LEARNERS[:] = ["batched", "sb3"] + ([] if args.no_sbx else ["sbx"])
     LEARNERS.extend(["ondevice"] if args.mjx else [])
     started = time.perf_counter()
     load_before = os.getloadavg()
+    if args.throughput_only:
+        return _throughput_only(args, argv, started, load_before)
+    if args.sample_only:
+        return _sample_only(args, argv, started, load_before)
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
         s = setup(Path(tmp), args.lanes)
         cfg = s.components.config

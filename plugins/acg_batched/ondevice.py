@@ -38,6 +38,7 @@ from acg_core.functional import FunctionalEnv, functional_form
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
 
 from .ddpg import Hyper, Member, Minibatch, actor_forward, member_step
+from .options import ON_DEVICE_ALGORITHMS
 from .policy import PolicyHeader
 from .program import Program, unstack
 from .training import _build_state, _outcome, hyper_of
@@ -112,7 +113,7 @@ def on_device(options: Mapping[str, Any], make_envs: Sequence[EnvFactory]) -> An
     """The functional forms to train on (``on_device`` option: ``"auto"`` uses them when every
     environment offers them, ``true`` requires them, ``false`` never), or ``None``."""
     choice = options.get("on_device", "auto")
-    if choice is False:
+    if choice is False or options.get("algorithm", "ddpg") not in ON_DEVICE_ALGORITHMS:
         return None
     forms = forms_of(make_envs)
     if forms is None and choice is True:
@@ -258,7 +259,7 @@ def _compile(form: FunctionalEnv, static: Static) -> tuple[Any, Any]:
 # -- the host side ---------------------------------------------------------------------------
 @dataclass
 class _Member:
-    """One attempt inside the batch (host side); the fields :func:`training._outcome` reads."""
+    """One attempt inside the batch (host side); a :class:`training.Finished`."""
 
     index: int
     spec: AttemptSpec
@@ -272,6 +273,8 @@ class _Member:
     first: tuple[int, float] | None = None
     first_steps: int = 0
     started: float = field(default_factory=time.perf_counter)
+    #: no gym training environment: the functional form is stepped on the device
+    train_env: None = None
 
     @property
     def transfer(self) -> bool:
@@ -396,6 +399,7 @@ def _open(
         state=state,
         callback=None,  # type: ignore[arg-type]  # set below: it needs the member
         header=PolicyHeader(
+            algorithm=program.hyper.algorithm,
             obs_dim=obs_dim,
             act_dim=act_dim,
             net_arch=arch,
@@ -492,7 +496,7 @@ def _capacity(buffer_size: int, budget: int) -> int:
 
 
 def _finished(m: _Member, options: Mapping[str, Any]) -> tuple[int, AttemptOutcome]:
-    outcome = _outcome(m, options, m.header)  # type: ignore[arg-type]  # the fields it reads
+    outcome = _outcome(m, options, m.header)
     info = {**outcome.info, "backend": "jax-on-device"}
     return m.index, dataclasses.replace(outcome, info=info)
 

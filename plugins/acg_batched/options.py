@@ -1,14 +1,17 @@
-"""The ``[learner]`` options of ``batched-ddpg``: names, defaults, validation.
+"""The ``[learner]`` options of ``batched-ddpg``, ``-td3`` and ``-sac``: names, defaults,
+validation (one table: :data:`DEFAULTS` and what each algorithm adds, :data:`ALGORITHMS`).
 
 Validation runs in the main process when the config is loaded, so it imports no JAX. The
 training defaults are the SB3 DDPG learner's (``acg_sb3.options``: learning rate, buffer,
 warm-up, minibatch, network) and Stable-Baselines3's own (``tau``, ``gamma``, one gradient step
 per environment step), so that sample efficiency is comparable; the evaluation options and
-their defaults are the SB3 learner's too.
+their defaults are the SB3 learner's too. TD3 and SAC add SB3's own options of theirs with
+SB3's defaults, and SAC takes the ``sac`` learner's ``noise_std`` (0).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,7 +20,15 @@ from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
 from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number
 
-__all__ = ["DEFAULTS", "TD3_DEFAULTS", "validate_options"]
+__all__ = [
+    "ALGORITHMS",
+    "DEFAULTS",
+    "SAC_DEFAULTS",
+    "TD3_DEFAULTS",
+    "defaults_of",
+    "ent_coef_of",
+    "validate_options",
+]
 
 _SB3 = ALGORITHM_DEFAULTS["ddpg"]
 
@@ -52,6 +63,17 @@ TD3_DEFAULTS: dict[str, Any] = {
     "target_noise_clip": 0.5,
 }
 
+#: the options ``batched-sac`` adds, with SB3's SAC defaults; and the ``sac`` learner's
+#: ``noise_std`` (none: SAC explores by sampling its actor)
+SAC_DEFAULTS: dict[str, Any] = {
+    "ent_coef": "auto",  # "auto", "auto_<initial value>", or a fixed number
+    "target_entropy": "auto",  # "auto" (-act_dim) or a number
+    "noise_std": ALGORITHM_DEFAULTS["sac"]["noise_std"],
+}
+
+#: the algorithms of the program, and what each adds to (or changes in) :data:`DEFAULTS`
+ALGORITHMS: dict[str, dict[str, Any]] = {"ddpg": {}, "td3": TD3_DEFAULTS, "sac": SAC_DEFAULTS}
+
 _INTEGERS = {
     "buffer_size": 1,
     "learning_starts": 0,
@@ -68,16 +90,17 @@ _FRACTIONS = {"tau": "a number in (0, 1]", "gamma": "a number in (0, 1]"}
 
 def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dict[str, Any]:
     """``options`` (a ``[learner]`` table without ``name``) checked and merged over
-    :data:`DEFAULTS` (and, for ``td3``, :data:`TD3_DEFAULTS`); the result also names the
-    ``algorithm``.
+    :func:`defaults_of` the ``algorithm``; the result also names the ``algorithm``.
 
     :raises OptionError: naming the key, the value and what is accepted.
     """
-    defaults = {**DEFAULTS, **(TD3_DEFAULTS if algorithm == "td3" else {})}
+    defaults = defaults_of(algorithm)
     check_options(dict(options), list(defaults), plugin=f"batched-{algorithm}")
     merged = {**defaults, **options}
     if algorithm == "td3":
         _check_td3(merged)
+    if algorithm == "sac":
+        _check_sac(merged)
     for key, low in _INTEGERS.items():
         integer(
             key,
@@ -109,11 +132,7 @@ def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dic
             accepted="a list of layer sizes, e.g. [64, 64] (actor and critic alike)",
         )
     merged["algorithm"] = algorithm
-    choice = merged["on_device"]
-    if not (isinstance(choice, bool) or choice == "auto"):
-        raise OptionError(
-            "invalid value", key="on_device", value=choice, accepted='"auto", true, false'
-        )
+    _check_on_device(merged["on_device"], algorithm)
     if not isinstance(merged["evaluate_prior"], bool):
         raise OptionError(
             "must be true or false",
@@ -122,6 +141,42 @@ def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dic
             accepted="true, false",
         )
     return merged
+
+
+def defaults_of(algorithm: str) -> dict[str, Any]:
+    """Every option of ``batched-<algorithm>`` and its default."""
+    return {**DEFAULTS, **ALGORITHMS[algorithm]}
+
+
+def ent_coef_of(value: Any) -> tuple[bool, float] | None:
+    """SB3's ``ent_coef`` as (learned?, initial or fixed value); ``None`` when not accepted."""
+    if isinstance(value, str) and (value == "auto" or value.startswith("auto_")):
+        try:
+            init = float(value[5:]) if value != "auto" else 1.0
+        except ValueError:
+            return None
+        return (True, init) if math.isfinite(init) and init > 0 else None
+    if is_finite_number(value) and value >= 0:
+        return False, float(value)
+    return None
+
+
+def _check_sac(merged: Mapping[str, Any]) -> None:
+    if ent_coef_of(merged["ent_coef"]) is None:
+        raise OptionError(
+            "invalid entropy coefficient",
+            key="ent_coef",
+            value=merged["ent_coef"],
+            accepted='"auto", "auto_<initial value > 0>" (learned), or a number >= 0 (fixed)',
+        )
+    entropy = merged["target_entropy"]
+    if not (entropy == "auto" or is_finite_number(entropy)):
+        raise OptionError(
+            "invalid target entropy",
+            key="target_entropy",
+            value=entropy,
+            accepted='"auto" (minus the action dimension) or a number',
+        )
 
 
 def _check_td3(merged: Mapping[str, Any]) -> None:
@@ -136,3 +191,21 @@ def _check_td3(merged: Mapping[str, Any]) -> None:
         value = merged[key]
         if not (is_finite_number(value) and value >= 0):
             raise OptionError("invalid value", key=key, value=value, accepted="a number >= 0")
+
+
+#: the algorithms whose program can run with the environments on the device
+ON_DEVICE_ALGORITHMS = ("ddpg", "td3")
+
+
+def _check_on_device(choice: Any, algorithm: str) -> None:
+    if not (isinstance(choice, bool) or choice == "auto"):
+        raise OptionError(
+            "invalid value", key="on_device", value=choice, accepted='"auto", true, false'
+        )
+    if choice is True and algorithm not in ON_DEVICE_ALGORITHMS:
+        raise OptionError(
+            f"batched-{algorithm} does not run on device",
+            key="on_device",
+            value=choice,
+            accepted='"auto" or false (on device: batched-ddpg, batched-td3)',
+        )

@@ -18,20 +18,27 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from acg_sb3.evaluation import AttemptCallback, evaluate
 from acg_sb3.learner import eval_seed
 
-from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
+from acg_core.interfaces import (
+    AttemptContext,
+    AttemptOutcome,
+    AttemptSpec,
+    EnvFactory,
+    ValueReceiver,
+)
 
 from .ddpg import Hyper, Member, Minibatch
+from .options import ent_coef_of
 from .policy import PolicyHeader, read_policy, write_policy
 from .program import Program, stack, unstack
 from .replay import Replay
 
-__all__ = ["first_evaluation", "hyper_of", "train_batch"]
+__all__ = ["first_evaluation", "hyper_of", "load_policy", "train_batch"]
 
 
 def hyper_of(options: Mapping[str, Any]) -> Hyper:
@@ -44,9 +51,21 @@ def hyper_of(options: Mapping[str, Any]) -> Hyper:
         actor_arch=arch,
         critic_arch=arch,
     )
-    if options.get("algorithm") != "td3":
+    algorithm = str(options.get("algorithm", "ddpg"))
+    if algorithm == "sac":
+        learned, value = ent_coef_of(options["ent_coef"]) or (True, 1.0)
+        entropy = options["target_entropy"]
+        return hyper._replace(
+            algorithm="sac",
+            n_critics=2,
+            ent_coef_auto=learned,
+            ent_coef_init=value,
+            target_entropy=None if entropy == "auto" else float(entropy),
+        )
+    if algorithm != "td3":
         return hyper
     return hyper._replace(
+        algorithm="td3",
         n_critics=2,
         policy_delay=int(options["policy_delay"]),
         target_policy_noise=float(options["target_policy_noise"]),
@@ -100,6 +119,8 @@ class _Member:
     first: tuple[int, float] | None = None
     first_steps: int = 0
     started: float = field(default_factory=time.perf_counter)
+    #: () -> the member's current state as host arrays (its lane's, once the batch runs)
+    source: Any = None
 
     @property
     def transfer(self) -> bool:
@@ -114,6 +135,12 @@ def _build_state(
     if spec.prior_policy is None:
         return program.init(spec.seed, obs_dim, act_dim)
     arrays, header = read_policy(spec.prior_policy)
+    algorithm = program.hyper.algorithm
+    if header.algorithm != algorithm:
+        raise ValueError(
+            f"prior policy {spec.prior_policy}: a batched-{header.algorithm} policy; accepted: "
+            f"a batched-{algorithm} policy (python -m acg_batched.convert converts SB3 zips)"
+        )
     if (header.obs_dim, header.act_dim, header.net_arch) != (obs_dim, act_dim, arch):
         raise ValueError(
             f"prior policy {spec.prior_policy}: observations {header.obs_dim}, actions "
@@ -121,7 +148,7 @@ def _build_state(
             f"{obs_dim}, {act_dim}, {list(arch)}"
         )
     template = program.init(0, obs_dim, act_dim)
-    return _from_arrays(template, arrays, spec.prior_policy)
+    return program.reseed(_from_arrays(template, arrays, spec.prior_policy), spec.seed)
 
 
 def _names(state: Member) -> list[str]:
@@ -130,10 +157,15 @@ def _names(state: Member) -> list[str]:
     return [jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_flatten_with_path(state)[0]]
 
 
+#: state that is the attempt's, not the policy's: not saved, set from the attempt's seed
+_NOT_SAVED = (".key",)
+
+
 def _to_arrays(state: Member) -> dict[str, np.ndarray]:
     import jax
 
-    return dict(zip(_names(state), jax.tree.leaves(state), strict=True))
+    named = zip(_names(state), jax.tree.leaves(state), strict=True)
+    return {name: leaf for name, leaf in named if name not in _NOT_SAVED}
 
 
 def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) -> Member:
@@ -141,6 +173,9 @@ def _from_arrays(template: Member, arrays: Mapping[str, np.ndarray], path: str) 
 
     leaves = []
     for name, leaf in zip(_names(template), jax.tree.leaves(template), strict=True):
+        if name in _NOT_SAVED:
+            leaves.append(np.asarray(leaf))
+            continue
         if name not in arrays or arrays[name].shape != np.shape(leaf):
             raise ValueError(f"prior policy {path}: array {name} missing or of another shape")
         leaves.append(np.asarray(arrays[name], dtype=np.asarray(leaf).dtype))
@@ -155,7 +190,8 @@ def _open(
     options: Mapping[str, Any],
     program: Program,
 ) -> _Member:
-    train_env, eval_env = make_env(), make_env()
+    # a curriculum method's spec evaluates on its own factory (Learner.separate_evaluation)
+    train_env, eval_env = make_env(), (spec.eval_env or make_env)()
     try:
         space: Any = train_env.action_space  # a Box (checked by the spec's simulator)
         obs_space: Any = train_env.observation_space
@@ -194,10 +230,38 @@ def _open(
         noise_std=float(options["noise_std"]),
     )
     actor.source = lambda: [(w, b) for w, b in state.actor]
+    member.source = lambda: member.state
+    if isinstance(train_env, ValueReceiver) and train_env.accepts_values:
+        train_env.accept_values(_Values(member))  # a curriculum that scores with values
     _seed_evaluation(member)
     obs, _ = train_env.reset(seed=spec.seed)
     member.obs = np.asarray(obs, np.float32).reshape(obs_dim)
     return member
+
+
+class _Values:
+    """The member's value estimates for a training environment that asks for them
+    (:class:`~acg_core.interfaces.ValueReceiver`): as the SB3 learners estimate them for an
+    off-policy actor-critic, the first critic at the deterministic action, ``Q₁(s, μ(s))``,
+    read from the member's current networks."""
+
+    def __init__(self, member: _Member) -> None:
+        self.member = member
+
+    def __call__(self, observations: Any) -> list[float]:
+        state = self.member.source()
+        obs_dim = np.shape(state.actor[0][0])[0]
+        obs = np.asarray(observations, np.float32).reshape(-1, obs_dim)
+        action = np.tanh(_numpy_mlp(state.actor, obs))
+        q = _numpy_mlp(state.critic, np.concatenate([obs, action], axis=1))
+        return [float(v) for v in q.reshape(-1)]
+
+
+def _numpy_mlp(params: Any, x: np.ndarray) -> np.ndarray:
+    for w, b in params[:-1]:
+        x = np.maximum(x @ np.asarray(w) + np.asarray(b), 0.0)
+    w, b = params[-1]
+    return np.asarray(x @ np.asarray(w) + np.asarray(b))
 
 
 def _seed_evaluation(m: _Member) -> None:
@@ -221,6 +285,37 @@ def first_evaluation(
         m.eval_env.close()
 
 
+class _Acting:
+    """A stored policy acting deterministically (what ``policy()`` returns): the evaluations'
+    actor, in the action space's bounds."""
+
+    def __init__(self, actor: _Actor) -> None:
+        self.actor = actor
+
+    def act(self, observation: Any) -> Any:
+        return self.actor.predict(observation, deterministic=True)[0]
+
+
+def load_policy(options: Mapping[str, Any], spec: AttemptSpec, make_env: EnvFactory) -> _Acting:
+    """``spec.prior_policy`` loaded as a transfer loads it (:func:`_build_state`), to act on
+    ``spec.task``; nothing is written."""
+    if spec.prior_policy is None:
+        raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
+    program = Program.of(hyper_of(options), int(options["lanes"]))
+    env = make_env()
+    try:
+        space: Any = env.action_space
+        obs_dim = int(np.prod(env.observation_space.shape or ()))
+        act_dim = int(np.prod(space.shape))
+        state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
+    finally:
+        env.close()
+    actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
+    actor.params = [(np.asarray(w), np.asarray(b)) for w, b in state.actor]
+    actor.source = lambda: actor.params
+    return _Acting(actor)
+
+
 class _Silent:
     def report(self, timesteps: int, mean_return: float | None = None) -> None:
         pass
@@ -229,7 +324,25 @@ class _Silent:
         return False
 
 
-def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
+class Finished(Protocol):
+    """What :func:`_outcome` reads of a finished member: this module's and the on-device
+    path's (:mod:`acg_batched.ondevice`)."""
+
+    spec: AttemptSpec
+    context: AttemptContext
+    callback: AttemptCallback
+    state: Any
+    first: tuple[int, float] | None
+    first_steps: int
+    started: float
+    #: the training environment (a curriculum's reports ``curriculum_info``), or ``None``
+    train_env: Any
+
+    @property
+    def transfer(self) -> bool: ...
+
+
+def _outcome(m: Finished, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
     cb = m.callback
     by_prior = m.first is not None and m.first[1] >= m.spec.threshold
     if by_prior or cb.solved_at is None:
@@ -253,15 +366,18 @@ def _outcome(m: _Member, options: Mapping[str, Any], header: PolicyHeader) -> At
             "transfer": m.transfer,
             "cancelled": cb.cancelled,
             "wall_seconds": round(wall, 3),
+            # a curriculum's training environment: steps and episodes per task (switching_env)
+            **getattr(m.train_env, "curriculum_info", dict)(),
         },
     )
 
 
-def _header(m: _Member, arch: tuple[int, ...]) -> PolicyHeader:
+def _header(m: _Member, hyper: Hyper) -> PolicyHeader:
     return PolicyHeader(
+        algorithm=hyper.algorithm,
         obs_dim=int(m.obs.shape[0]),
         act_dim=int(m.actor.low.shape[0]),
-        net_arch=arch,
+        net_arch=hyper.actor_arch,
         action_low=tuple(float(v) for v in m.actor.low),
         action_high=tuple(float(v) for v in m.actor.high),
         task=dict(m.spec.task.params),
@@ -322,11 +438,11 @@ def _prior_evaluations(members: list[_Member], options: Mapping[str, Any]) -> It
 def _run(
     members: list[_Member], options: Mapping[str, Any], program: Program
 ) -> Iterator[tuple[int, AttemptOutcome]]:
-    arch = program.hyper.actor_arch
+    hyper = program.hyper
     done = {m.index for m in _prior_evaluations(members, options)}
     for m in members:
         if m.index in done:
-            yield m.index, _outcome(m, options, _header(m, arch))
+            yield m.index, _outcome(m, options, _header(m, hyper))
     running = [m for m in members if m.index not in done]
     if not running:
         return
@@ -343,7 +459,7 @@ def _run(
                 still.append(m)
                 continue
             groups.pull(m)
-            yield m.index, _outcome(m, options, _header(m, arch))
+            yield m.index, _outcome(m, options, _header(m, hyper))
         running = still
         if running:
             actions = groups.step(running)
@@ -379,9 +495,13 @@ class _Groups:
         for m in members:
             g, lane = divmod(m.index, self.lanes)
             m.actor.source = self._actor_source(g, lane)
+            m.source = self._source(g, lane)
 
     def _actor_source(self, g: int, lane: int) -> Any:
         return lambda: unstack(self.states[g].actor, lane)
+
+    def _source(self, g: int, lane: int) -> Any:
+        return lambda: unstack(self.states[g], lane)
 
     def actions(self) -> dict[int, np.ndarray]:
         for m in self.members:

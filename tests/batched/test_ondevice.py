@@ -15,7 +15,8 @@ import pytest
 
 pytest.importorskip("mujoco.mjx")
 
-from acg_batched import BatchedDDPGLearner
+from acg_batched import BatchedDDPGLearner, BatchedSACLearner, BatchedTD3Learner
+from acg_batched.policy import read_policy
 from acg_pendulum.parametriser import PendulumParametriser
 from acg_pendulum.simulators import MjxSimulator
 
@@ -106,3 +107,25 @@ def test_the_cpu_path_is_kept_without_a_functional_form(tmp_path):
         learner.learn(spec(tmp_path, "cpu", seed=1), pendulum(), NullContext())
     with pytest.raises(OptionError, match="on_device"):
         BatchedDDPGLearner(on_device="yes")
+
+
+def test_td3_on_device_writes_a_td3_policy_that_transfers(tmp_path):
+    learner = BatchedTD3Learner(**TINY)
+    env = mjx_pendulum()
+    attempt = spec(tmp_path, "td3", seed=1, budget=400, make_env=env)
+    first = learner.learn(attempt, env, NullContext())
+    assert first.info["backend"] == "jax-on-device"
+    assert read_policy(first.policy)[1].algorithm == "td3"
+    target = mjx_pendulum(0.3, 1.5)
+    attempt = spec(tmp_path, "td3-next", seed=2, budget=400, prior=first.policy, make_env=target)
+    outcome = learner.learn(attempt, target, NullContext())
+    assert outcome.info["transfer"] and outcome.timesteps == 400
+
+
+def test_sac_does_not_run_on_device(tmp_path):
+    with pytest.raises(OptionError, match="on_device"):
+        BatchedSACLearner(on_device=True)
+    learner = BatchedSACLearner(**{**TINY, "learning_starts": 50})
+    env = mjx_pendulum()
+    out = learner.learn(spec(tmp_path, "sac", seed=1, budget=200, make_env=env), env, NullContext())
+    assert out.info["backend"] != "jax-on-device"  # "auto": the CPU loop, on the gym env
