@@ -10,7 +10,9 @@ the profile's ``DevToolsActivePort`` file, the page's target driven through one 
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -134,41 +136,75 @@ def _page_target(port: int) -> str:
 
 def check_page(url: str, executable: str, timeout: float = 60.0) -> PageCheck:
     """Load ``url`` in a fresh headless Chromium and check it (see :class:`PageCheck`)."""
-    with tempfile.TemporaryDirectory(prefix="acg-chromium-") as profile:
-        process = subprocess.Popen(
-            [executable, *_FLAGS, f"--user-data-dir={profile}", "about:blank"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        try:
-            from websockets.sync.client import connect
+    profile = tempfile.mkdtemp(prefix="acg-chromium-")
+    process = subprocess.Popen(
+        [executable, *_FLAGS, f"--user-data-dir={profile}", "about:blank"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its renderer and helper processes share the group
+    )
+    try:
+        from websockets.sync.client import connect
 
-            url_ws = _page_target(_devtools_port(Path(profile), process, timeout))
-            with connect(url_ws, max_size=None, open_timeout=10) as ws:
-                session = _Session(ws)
-                for domain in ("Runtime", "Log", "Page"):
-                    session.send(f"{domain}.enable")
-                session.send("Page.navigate", url=url)
-                session.wait_for("Page.loadEventFired", timeout)
-                result = session.send(
-                    "Runtime.evaluate",
-                    timeout,
-                    expression=_DECODE_IMAGES,
-                    awaitPromise=True,
-                    returnByValue=True,
-                )
-                state = session.send(
-                    "Runtime.evaluate", expression="document.readyState", returnByValue=True
-                )
-                return PageCheck(
-                    ready_state=str(state["result"].get("value")),
-                    images=[tuple(i) for i in result["result"].get("value", [])],
-                    errors=_errors(session.events),
-                )
-        finally:
-            process.terminate()
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        url_ws = _page_target(_devtools_port(Path(profile), process, timeout))
+        with connect(url_ws, max_size=None, open_timeout=10) as ws:
+            session = _Session(ws)
+            for domain in ("Runtime", "Log", "Page"):
+                session.send(f"{domain}.enable")
+            session.send("Page.navigate", url=url)
+            session.wait_for("Page.loadEventFired", timeout)
+            result = session.send(
+                "Runtime.evaluate",
+                timeout,
+                expression=_DECODE_IMAGES,
+                awaitPromise=True,
+                returnByValue=True,
+            )
+            state = session.send(
+                "Runtime.evaluate", expression="document.readyState", returnByValue=True
+            )
+            return PageCheck(
+                ready_state=str(state["result"].get("value")),
+                images=[tuple(i) for i in result["result"].get("value", [])],
+                errors=_errors(session.events),
+            )
+    finally:
+        _stop(process)
+        _remove(Path(profile))
+
+
+def _stop(process: subprocess.Popen[bytes]) -> None:
+    """End Chromium and every process it started (they share its process group)."""
+    for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 10.0)):
+        try:
+            os.killpg(process.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            process.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+        if not _group_alive(process.pid):
+            break
+        time.sleep(0.2)
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _remove(profile: Path, attempts: int = 20) -> None:
+    """Remove the profile; a helper process that outlived the group may still be writing."""
+    for _ in range(attempts):
+        try:
+            shutil.rmtree(profile)
+            return
+        except FileNotFoundError:
+            return
+        except OSError:
+            time.sleep(0.25)
+    shutil.rmtree(profile, ignore_errors=True)
