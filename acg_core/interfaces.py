@@ -150,9 +150,15 @@ class Simulator(ABC):
     ``renders``: the environments it builds with ``render_mode="rgb_array"`` return RGB frames
     from ``render()`` (what ``acg render`` and the HTML report's GIFs need). Optional; a
     simulator that does not declare it is refused by ``acg render`` with exit code 2.
+
+    ``functional``: the environments it builds offer their dynamics as pure functions,
+    ``env.unwrapped.functional()`` (:mod:`acg_core.functional`), which a learner may compile
+    and batch (``batched-ddpg``'s on-device path). Optional; a learner asks the flag before it
+    builds any environment, and the simulator contract checks the promise.
     """
 
     renders: bool = False
+    functional: bool = False
 
     @abstractmethod
     def make_env(
@@ -189,6 +195,11 @@ class EnvFactory:
         env = self.simulator.make_env(self.physics, render_mode=render_mode)
         name = self.simulator_name or type(self.simulator).__name__
         return FiniteEnv(env, name, self.task.label)
+
+    @property
+    def functional(self) -> bool:
+        """Its environments offer a functional form (:attr:`Simulator.functional`)."""
+        return bool(self.simulator.functional)
 
 
 # --------------------------------------------------------------------------------------------

@@ -247,12 +247,48 @@ def check_simulator_picklable(sim: Simulator, physics: Mapping[str, Any]) -> Non
     env.close()
 
 
+def check_functional_declared(sim: Simulator, physics: Mapping[str, Any]) -> None:
+    """A simulator that declares ``functional`` builds environments that offer the form, with
+    the declared sizes; one that does not declare it offers none (a learner asks the flag and
+    would never see it)."""
+    from ..functional import functional_form
+
+    env = sim.make_env(physics)
+    try:
+        form = functional_form(env)
+        if sim.functional and form is None:
+            raise _fail(
+                f"{type(sim).__name__} declares functional = True, but its env's "
+                "unwrapped.functional() gives no acg_core.functional.FunctionalEnv"
+            )
+        if not sim.functional and form is not None:
+            raise _fail(
+                f"{type(sim).__name__}'s env offers a functional form, but the simulator does "
+                "not declare functional = True (learners would not use it)"
+            )
+        if form is not None:
+            _check_form_sizes(type(sim).__name__, form, env)
+    finally:
+        env.close()
+
+
+def _check_form_sizes(name: str, form: Any, env: Any) -> None:
+    obs_size = int(math.prod(env.observation_space.shape))
+    act_size = int(math.prod(env.action_space.shape))
+    if (form.observation_size, form.action_size) != (obs_size, act_size):
+        raise _fail(
+            f"{name}: functional form's sizes (observation {form.observation_size}, action "
+            f"{form.action_size}) differ from the env's spaces ({obs_size}, {act_size})"
+        )
+
+
 SIMULATOR_CHECKS: list[Callable[[Simulator, Mapping[str, Any]], None]] = [
     check_env_finite,
     check_env_api,
     check_env_deterministic,
     check_envs_independent,
     check_simulator_picklable,
+    check_functional_declared,
 ]
 
 

@@ -88,6 +88,9 @@ class SimulatorContract:
     def test_simulator_picklable(self) -> None:
         checks.check_simulator_picklable(self.make_simulator(), self.physics())
 
+    def test_functional_declared(self) -> None:
+        checks.check_functional_declared(self.make_simulator(), self.physics())
+
 
 class LearnerContract:
     """Override :meth:`make_learner` and :meth:`make_env_factory`; optionally :meth:`budget`,

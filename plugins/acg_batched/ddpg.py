@@ -13,7 +13,7 @@ before the actor, Polyak-averaged targets after both. Actions are kept in ``[-1,
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, Generic, NamedTuple, TypeVar
 
 import jax
 import jax.numpy as jnp
@@ -29,6 +29,8 @@ __all__ = [
 ]
 
 Params = list[tuple[jax.Array, jax.Array]]
+#: the parameters one Adam state is over: a network's ``Params`` or any pytree of them
+P = TypeVar("P")
 
 
 class Hyper(NamedTuple):
@@ -54,11 +56,12 @@ class Hyper(NamedTuple):
     target_entropy: float | None = None
 
 
-class Adam(NamedTuple):
-    """Adam's state for one network (torch's ``Adam`` defaults)."""
+class Adam(NamedTuple, Generic[P]):
+    """Adam's state over the parameters ``P`` (torch's ``Adam`` defaults): one network's, or
+    several networks' under one optimiser (SB3's SAC actor and heads, its twin critics)."""
 
-    m: Params
-    v: Params
+    m: P
+    v: P
     steps: jax.Array  # not ``count``: that is tuple.count
 
 
@@ -69,12 +72,12 @@ class Member(NamedTuple):
     critic: Params
     actor_target: Params
     critic_target: Params
-    actor_opt: Adam
-    critic_opt: Adam
+    actor_opt: Adam[Params]
+    critic_opt: Adam[Params]
     # TD3's second critic (``None`` for DDPG: no arrays, so DDPG's files are unchanged)
     critic2: Params | None = None
     critic2_target: Params | None = None
-    critic2_opt: Adam | None = None
+    critic2_opt: Adam[Params] | None = None
 
 
 class Minibatch(NamedTuple):
@@ -124,12 +127,12 @@ def critic_forward(params: Params, obs: jax.Array, action: jax.Array) -> jax.Arr
     return _mlp(params, jnp.concatenate([obs, action], axis=-1))[..., 0]
 
 
-def _adam_init(params: Params) -> Adam:
+def _adam_init(params: P) -> Adam[P]:
     zeros = jax.tree.map(jnp.zeros_like, params)
     return Adam(zeros, jax.tree.map(jnp.zeros_like, params), jnp.zeros((), jnp.int32))
 
 
-def _adam_step(params: Params, grads: Params, opt: Adam, lr: float) -> tuple[Params, Adam]:
+def _adam_step(params: P, grads: P, opt: Adam[P], lr: float) -> tuple[P, Adam[P]]:
     count = opt.steps + 1
     m = jax.tree.map(lambda m, g: _BETA1 * m + (1 - _BETA1) * g, opt.m, grads)
     v = jax.tree.map(lambda v, g: _BETA2 * v + (1 - _BETA2) * g * g, opt.v, grads)

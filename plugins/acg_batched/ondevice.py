@@ -23,27 +23,33 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from collections.abc import Hashable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from acg_sb3.evaluation import AttemptCallback
 from acg_sb3.learner import eval_seed
 
 from acg_core.functional import FunctionalEnv, functional_form
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
+from acg_core.outcomes import NonFiniteObservation
 
 from .ddpg import Hyper, Member, Minibatch, actor_forward, member_step
 from .options import ON_DEVICE_ALGORITHMS
 from .policy import PolicyHeader
 from .program import Program, unstack
-from .training import _build_state, _outcome, hyper_of
+from .training import HostMember, _build_state, _outcome, hyper_of, member_callback
 
-__all__ = ["Ring", "first_evaluation_on_device", "forms_of", "on_device", "train_on_device"]
+__all__ = [
+    "Offered",
+    "Ring",
+    "first_evaluation_on_device",
+    "forms_of",
+    "on_device",
+    "train_on_device",
+]
 
 
 class Ring(NamedTuple):
@@ -71,6 +77,9 @@ class Lane(NamedTuple):
     key: jax.Array
     ring: Ring
     active: jax.Array
+    #: the training timestep at which the environment first gave a non-finite observation
+    #: or reward, -1 while it has not (the host raises NonFiniteObservation after the chunk)
+    bad: jax.Array
 
 
 class Task(NamedTuple):
@@ -90,13 +99,23 @@ class Static(NamedTuple):
     episodes: int  # per evaluation
 
 
-def forms_of(make_envs: Sequence[EnvFactory]) -> list[tuple[FunctionalEnv, Any]] | None:
+class Offered(NamedTuple):
+    """One environment's functional form, its gym action space and its simulator's name."""
+
+    form: FunctionalEnv
+    space: Any
+    simulator: str
+
+
+def forms_of(make_envs: Sequence[EnvFactory]) -> list[Offered] | None:
     """Each environment's functional form and action space, when every one offers it with one
-    signature (they can share a compiled program); else ``None``."""
+    signature (they can share a compiled program); else ``None``. No environment is built
+    unless every factory's simulator declares the form (:attr:`EnvFactory.functional`; any
+    other callable that builds environments has none)."""
+    if not all(getattr(make_env, "functional", False) for make_env in make_envs):
+        return None
     forms = []
     for make_env in make_envs:
-        if type(make_env) is not EnvFactory:  # a curriculum's factory changes tasks
-            return None
         env = make_env()
         try:
             form = functional_form(env)
@@ -105,8 +124,9 @@ def forms_of(make_envs: Sequence[EnvFactory]) -> list[tuple[FunctionalEnv, Any]]
             env.close()
         if form is None:
             return None
-        forms.append((form, space))
-    return forms if len({f.signature for f, _ in forms}) == 1 else None
+        name = getattr(make_env, "simulator_name", "") or type(make_env.simulator).__name__
+        forms.append(Offered(form, space, name))
+    return forms if len({f.form.signature for f in forms}) == 1 else None
 
 
 def on_device(options: Mapping[str, Any], make_envs: Sequence[EnvFactory]) -> Any:
@@ -161,6 +181,9 @@ def _lane_step(lane: Lane, task: Task, form: FunctionalEnv, static: Static) -> L
     scaled = jnp.clip(scaled, -1.0, 1.0)
     env, next_obs, reward, terminated = form.step(task.params, lane.env, _unscale(task, scaled))
     next_obs = next_obs.astype(jnp.float32)
+    t = lane.t + 1
+    finite = jnp.all(jnp.isfinite(next_obs)) & jnp.isfinite(reward)
+    bad = jnp.where((lane.bad < 0) & ~finite & lane.active, t, lane.bad)
     episode = lane.episode + 1
     truncated = (episode >= static.episode_steps) & ~terminated
     ring = _insert(lane.ring, lane.obs, scaled, reward, next_obs, terminated.astype(jnp.float32))
@@ -168,7 +191,6 @@ def _lane_step(lane: Lane, task: Task, form: FunctionalEnv, static: Static) -> L
     fresh, fresh_obs = form.reset(task.params, k_reset)
     env = jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, env)
     next_obs = jnp.where(done, fresh_obs.astype(jnp.float32), next_obs)
-    t = lane.t + 1
     hyper = static.hyper
     noise = None
     if hyper.target_policy_noise > 0:  # TD3's target smoothing
@@ -188,14 +210,15 @@ def _lane_step(lane: Lane, task: Task, form: FunctionalEnv, static: Static) -> L
         key,
         ring,
         lane.active,
+        bad,
     )
 
 
 def _evaluate_lane(
     actor: Any, task: Task, key: jax.Array, form: FunctionalEnv, static: Static
-) -> tuple[jax.Array, jax.Array, jax.Array]:
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """``eval_episodes`` deterministic episodes (run side by side); (mean return, steps, the
-    stream's next key)."""
+    stream's next key, whether an observation or reward was non-finite)."""
     key, sub = jax.random.split(key)
     starts = jax.vmap(form.reset, in_axes=(None, 0))(
         task.params, jax.random.split(sub, static.episodes)
@@ -206,13 +229,15 @@ def _evaluate_lane(
         return _unscale(task, actor_forward(actor, obs.astype(jnp.float32)))
 
     def cond(c: Any) -> Any:
-        return jnp.any(~c[3])
+        return jnp.any(~c[3]) & ~c[5]
 
     def body(c: Any) -> Any:
-        state, obs, total, done, steps = c
+        state, obs, total, done, steps, bad = c
         new, new_obs, reward, terminated = jax.vmap(form.step, in_axes=(None, 0, 0))(
             task.params, state, jax.vmap(act)(obs)
         )
+        finite = jnp.all(jnp.isfinite(new_obs), axis=-1) & jnp.isfinite(reward)
+        bad = bad | jnp.any(~finite & ~done)
         n = steps + 1
         finished = terminated | (n >= static.episode_steps)
         total = jnp.where(done, total, total + reward)
@@ -220,7 +245,7 @@ def _evaluate_lane(
             jnp.reshape(done, done.shape + (1,) * (a.ndim - 1)), b, a
         )
         state = jax.tree.map(keep, new, state)
-        return state, keep(new_obs, obs), total, done | finished, jnp.where(done, steps, n)
+        return state, keep(new_obs, obs), total, done | finished, jnp.where(done, steps, n), bad
 
     zeros = jnp.zeros(static.episodes, jnp.float32)
     init = (
@@ -229,9 +254,10 @@ def _evaluate_lane(
         zeros,
         jnp.zeros(static.episodes, bool),
         jnp.zeros(static.episodes, jnp.int32),
+        jnp.zeros((), bool),
     )
-    _, _, total, _, steps = jax.lax.while_loop(cond, body, init)
-    return jnp.mean(total), jnp.sum(steps), key
+    _, _, total, _, steps, bad = jax.lax.while_loop(cond, body, init)
+    return jnp.mean(total), jnp.sum(steps), key, bad
 
 
 _PROGRAMS: dict[tuple[Hashable, Static], tuple[Any, Any]] = {}
@@ -239,8 +265,9 @@ _PROGRAMS: dict[tuple[Hashable, Static], tuple[Any, Any]] = {}
 
 def _programs(form: FunctionalEnv, static: Static) -> tuple[Any, Any]:
     """The jitted chunk ``(lanes, tasks, n) -> lanes`` and evaluation
-    ``(actors, tasks, keys) -> (means, steps, keys)``, compiled once per process for each
-    signature: forms of one signature share their functions, so the first one's serve all."""
+    ``(actors, tasks, keys) -> (means, steps, keys, non-finite)``, compiled once per process
+    for each signature: forms of one signature share their functions, so the first one's
+    serve all."""
     key = (form.signature, static)
     if key not in _PROGRAMS:
         _PROGRAMS[key] = _compile(form, static)
@@ -257,34 +284,29 @@ def _compile(form: FunctionalEnv, static: Static) -> tuple[Any, Any]:
 
 
 # -- the host side ---------------------------------------------------------------------------
-@dataclass
-class _Member:
-    """One attempt inside the batch (host side); a :class:`training.Finished`."""
+class _Pending:
+    """The evaluation the device computed for one member, until its callback takes it."""
 
-    index: int
-    spec: AttemptSpec
-    context: AttemptContext
+    def __init__(self) -> None:
+        self.value: tuple[float, int] | None = None
+
+    def take(self) -> tuple[float, int]:
+        if self.value is None:
+            raise RuntimeError("evaluation asked for outside an evaluation step")
+        value, self.value = self.value, None
+        return value
+
+
+@dataclass(kw_only=True)
+class _Member(HostMember):
+    """One attempt on the device (host side): no gym training environment, the functional
+    form is stepped on the device."""
+
     form: FunctionalEnv
-    state: Member
-    callback: AttemptCallback
+    simulator: str
     header: PolicyHeader
     eval_key: Any
-    result: tuple[float, int] | None = None
-    first: tuple[int, float] | None = None
-    first_steps: int = 0
-    started: float = field(default_factory=time.perf_counter)
-    #: no gym training environment: the functional form is stepped on the device
-    train_env: None = None
-
-    @property
-    def transfer(self) -> bool:
-        return self.spec.prior_policy is not None
-
-    def evaluation(self) -> tuple[float, int]:
-        if self.result is None:
-            raise RuntimeError("evaluation asked for outside an evaluation step")
-        result, self.result = self.result, None
-        return result
+    pending: _Pending
 
 
 def _ring(capacity: int, obs_dim: int, act_dim: int) -> Ring:
@@ -339,28 +361,45 @@ class _Group:
                     key=key,
                     ring=_ring(capacity, obs.shape[0], len(m.header.action_low)),
                     active=jnp.asarray(i < len(members)),
+                    bad=jnp.asarray(-1, jnp.int32),
                 )
             )
         self.lanes = stack_tree(lane_list)
         self.eval_keys = stack_tree([m.eval_key for m in filled])
 
     def run(self, n: int) -> None:
+        """``n`` more steps of every lane; a member whose environment gave a non-finite
+        observation or reward raises :class:`NonFiniteObservation` (as the CPU path's)."""
         self.lanes = self.chunk(self.lanes, self.tasks, jnp.asarray(n, jnp.int32))
+        bad = np.asarray(self.lanes.bad)
+        for m in self.members:
+            if bad[self.lane_of[m.index]] >= 0:
+                where = f"training timestep {int(bad[self.lane_of[m.index]])}"
+                raise _non_finite(m, where)
 
     def evaluate_now(self, which: list[_Member], actors: Any = None) -> None:
         """Evaluate every lane; hand ``which`` their results and advance their streams."""
         actors = self.lanes.member.actor if actors is None else actors
-        means, steps, keys = self.evaluate(actors, self.tasks, self.eval_keys)
-        means, steps = np.asarray(means), np.asarray(steps)
+        means, steps, keys, bad = self.evaluate(actors, self.tasks, self.eval_keys)
+        means, steps, bad = np.asarray(means), np.asarray(steps), np.asarray(bad)
         for m in which:
             lane = self.lane_of[m.index]
-            m.result = (float(means[lane]), int(steps[lane]))
+            if bad[lane]:
+                raise _non_finite(m, f"an evaluation at training timestep {m.callback.timesteps}")
+            m.pending.value = (float(means[lane]), int(steps[lane]))
             self.eval_keys = self.eval_keys.at[lane].set(keys[lane])
 
     def finish(self, m: _Member) -> None:
         lane = self.lane_of[m.index]
         m.state = unstack(self.lanes.member, lane)
         self.lanes = self.lanes._replace(active=self.lanes.active.at[lane].set(False))
+
+
+def _non_finite(m: _Member, where: str) -> NonFiniteObservation:
+    return NonFiniteObservation(
+        f"simulator '{m.simulator}' gave a non-finite observation or reward on task "
+        f"{m.spec.task.label} at {where} (on device)"
+    )
 
 
 def _task(m: _Member) -> Task:
@@ -382,22 +421,26 @@ def stack_tree(items: list[Any]) -> Any:
 def _open(
     index: int,
     spec: AttemptSpec,
-    form: FunctionalEnv,
-    space: Any,
+    offered: Offered,
     context: AttemptContext,
     options: Mapping[str, Any],
     program: Program,
 ) -> _Member:
+    form, space = offered.form, offered.space
     obs_dim, act_dim = int(form.observation_size), int(form.action_size)
     arch = program.hyper.actor_arch
     state = _build_state(program, spec, obs_dim, act_dim, arch)
-    member = _Member(
+    pending = _Pending()
+    callback = member_callback(options, spec, context, evaluator=pending.take)
+    callback.model = _Clock()
+    return _Member(
         index=index,
         spec=spec,
         context=context,
-        form=form,
+        callback=callback,
         state=state,
-        callback=None,  # type: ignore[arg-type]  # set below: it needs the member
+        form=form,
+        simulator=offered.simulator,
         header=PolicyHeader(
             algorithm=program.hyper.algorithm,
             obs_dim=obs_dim,
@@ -408,19 +451,8 @@ def _open(
             task=dict(spec.task.params),
         ),
         eval_key=jax.random.PRNGKey(eval_seed(spec.seed)),
+        pending=pending,
     )
-    member.callback = AttemptCallback(
-        eval_env=None,
-        budget=spec.budget,
-        threshold=spec.threshold,
-        eval_every=int(options["eval_every"]),
-        eval_episodes=int(options["eval_episodes"]),
-        context=context,
-        report_every=int(options["report_every"]),
-        evaluator=member.evaluation,
-    )
-    member.callback.model = _Clock()
-    return member
 
 
 class _Clock:
@@ -432,13 +464,13 @@ class _Clock:
 def _members(
     options: Mapping[str, Any],
     specs: Sequence[AttemptSpec],
-    forms: Sequence[tuple[FunctionalEnv, Any]],
+    forms: Sequence[Offered],
     contexts: Sequence[AttemptContext],
 ) -> list[_Member]:
     program = Program.of(hyper_of(options), int(options["lanes"]))
     return [
-        _open(i, spec, form, space, ctx, options, program)
-        for i, (spec, (form, space), ctx) in enumerate(zip(specs, forms, contexts, strict=True))
+        _open(i, spec, offered, ctx, options, program)
+        for i, (spec, offered, ctx) in enumerate(zip(specs, forms, contexts, strict=True))
     ]
 
 
@@ -454,7 +486,7 @@ def _static(options: Mapping[str, Any], members: list[_Member]) -> Static:
 def train_on_device(
     options: Mapping[str, Any],
     specs: Sequence[AttemptSpec],
-    forms: Sequence[tuple[FunctionalEnv, Any]],
+    forms: Sequence[Offered],
     contexts: Sequence[AttemptContext],
 ) -> Iterator[tuple[int, AttemptOutcome]]:
     """Train ``specs`` together on the device; yield ``(index, outcome)`` as each finishes."""
@@ -471,14 +503,14 @@ def train_on_device(
 
 
 def first_evaluation_on_device(
-    options: Mapping[str, Any], spec: AttemptSpec, form: tuple[FunctionalEnv, Any]
+    options: Mapping[str, Any], spec: AttemptSpec, form: Offered
 ) -> tuple[float, int]:
     """The evaluation an attempt on ``spec`` runs at t = 0 on the device, alone: zero-shot
     screening's (mean return, environment steps)."""
     members = list(_members(options, [spec], [form], [_Silent()]))
     group = _Group(members, int(options["lanes"]), _static(options, members), 1, [0])
     group.evaluate_now(members)
-    return members[0].evaluation()
+    return members[0].pending.take()
 
 
 class _Silent:
@@ -510,7 +542,7 @@ def _prior_evaluations(groups: list[_Group], options: Mapping[str, Any]) -> set[
             continue
         g.evaluate_now(which)
         for m in which:
-            mean, steps = m.evaluation()
+            mean, steps = m.pending.take()
             m.first, m.first_steps = (0, mean), steps
             m.context.report(0, mean)
             if mean >= m.spec.threshold:

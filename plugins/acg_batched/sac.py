@@ -55,19 +55,23 @@ _SQUASH_EPS = 1e-6  # SB3's SquashedDiagGaussianDistribution
 _SAMPLING = 0x5AC
 
 
+#: one layer's (weights, bias): the log-std head
+Head = tuple[jax.Array, jax.Array]
+
+
 class SACMember(NamedTuple):
     """All of one SAC member's training state."""
 
     actor: Params  # the trunk's layers and, last, the mean head ``mu``
-    log_std: tuple[jax.Array, jax.Array]  # the log-std head, on the trunk's output
+    log_std: Head  # the log-std head, on the trunk's output
     critic: Params
     critic2: Params
     critic_target: Params
     critic2_target: Params
-    actor_opt: Adam  # over (actor, log_std): SB3's actor.optimizer
-    critic_opt: Adam  # over (critic, critic2): SB3's critic.optimizer
+    actor_opt: Adam[tuple[Params, Head]]  # over (actor, log_std): SB3's actor.optimizer
+    critic_opt: Adam[tuple[Params, Params]]  # over (critic, critic2): SB3's critic.optimizer
     log_ent_coef: jax.Array  # a scalar; fixed when the coefficient is
-    ent_coef_opt: Adam
+    ent_coef_opt: Adam[jax.Array]
     key: jax.Array  # the member's sampling key (raw uint32[2])
 
 
@@ -96,10 +100,10 @@ def init_sac_member(
         critic2=critic2,
         critic_target=critic,
         critic2_target=critic2,
-        actor_opt=_adam_init((actor, log_std)),  # type: ignore[arg-type]
-        critic_opt=_adam_init((critic, critic2)),  # type: ignore[arg-type]
+        actor_opt=_adam_init((actor, log_std)),
+        critic_opt=_adam_init((critic, critic2)),
         log_ent_coef=log_alpha,
-        ent_coef_opt=_adam_init(log_alpha),  # type: ignore[arg-type]
+        ent_coef_opt=_adam_init(log_alpha),
         key=sampling,
     )
 
@@ -139,11 +143,6 @@ def _target_entropy(hyper: Hyper, act_dim: int) -> float:
     return -float(act_dim) if hyper.target_entropy is None else hyper.target_entropy
 
 
-def _adam(params: Any, grads: Any, opt: Adam, lr: float) -> tuple[Any, Adam]:
-    """Adam on any pytree of parameters (one optimiser over several networks, as SB3's)."""
-    return _adam_step(params, grads, opt, lr)
-
-
 def _update(
     m: SACMember, batch: Minibatch, k_pi: jax.Array, k_next: jax.Array, hyper: Hyper
 ) -> SACMember:
@@ -157,7 +156,7 @@ def _update(
         act_dim = actions_pi.shape[-1]
         # d/dlog_alpha of -mean(log_alpha * (log_prob + target_entropy)), log_prob detached
         grad = -jnp.mean(jax.lax.stop_gradient(log_prob) + _target_entropy(hyper, act_dim))
-        log_alpha, ent_opt = _adam(log_alpha, grad, ent_opt, lr)
+        log_alpha, ent_opt = _adam_step(log_alpha, grad, ent_opt, lr)
 
     next_action, next_log_prob = _sample(m.actor, m.log_std, batch.next_obs, k_next)
     next_q = jnp.minimum(
@@ -173,15 +172,16 @@ def _update(
         return 0.5 * (jnp.mean((q1 - target) ** 2) + jnp.mean((q2 - target) ** 2))
 
     critics = (m.critic, m.critic2)
-    (critic, critic2), critic_opt = _adam(critics, jax.grad(critic_loss)(critics), m.critic_opt, lr)
+    critic_grads = jax.grad(critic_loss)(critics)
+    (critic, critic2), critic_opt = _adam_step(critics, critic_grads, m.critic_opt, lr)
 
-    def actor_loss(params: tuple[Params, tuple[jax.Array, jax.Array]]) -> jax.Array:
+    def actor_loss(params: tuple[Params, Head]) -> jax.Array:
         actions, logp = _sample(params[0], params[1], obs, k_pi)
         q = jnp.minimum(critic_forward(critic, obs, actions), critic_forward(critic2, obs, actions))
         return jnp.mean(alpha * logp - q)
 
     policy = (m.actor, m.log_std)
-    (actor, log_std), actor_opt = _adam(policy, jax.grad(actor_loss)(policy), m.actor_opt, lr)
+    (actor, log_std), actor_opt = _adam_step(policy, jax.grad(actor_loss)(policy), m.actor_opt, lr)
     return m._replace(
         actor=actor,
         log_std=log_std,

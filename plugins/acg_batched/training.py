@@ -16,9 +16,9 @@ is saved and yielded at once; its lane stops training (masked) and its timesteps
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from acg_sb3.evaluation import AttemptCallback, evaluate
@@ -98,33 +98,66 @@ class _Actor:
         return self.low + (scaled + 1.0) * 0.5 * (self.high - self.low)
 
 
-@dataclass
-class _Member:
-    """One attempt inside the batch (host side)."""
+@dataclass(kw_only=True)
+class HostMember:
+    """One attempt inside a batch, host side: what :func:`_outcome` reads when it finishes.
+    The CPU loop's member (here) and the on-device path's (:mod:`acg_batched.ondevice`) extend
+    it."""
 
     index: int
     spec: AttemptSpec
     context: AttemptContext
-    train_env: Any
-    eval_env: Any
-    actor: _Actor
-    state: Member
-    learning_starts: int
-    rng: np.random.Generator
-    replay: Replay
     callback: AttemptCallback
-    noise_std: float = 0.0
-    obs: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    t: int = 0
+    #: its training state: a :class:`ddpg.Member` (DDPG, TD3) or a :class:`sac.SACMember`
+    state: Any
+    #: the training environment (a curriculum's reports ``curriculum_info``), or ``None``
+    train_env: Any = None
+    #: the prior's evaluation at t = 0 on transfer: (timesteps, mean return)
     first: tuple[int, float] | None = None
     first_steps: int = 0
     started: float = field(default_factory=time.perf_counter)
-    #: () -> the member's current state as host arrays (its lane's, once the batch runs)
-    source: Any = None
 
     @property
     def transfer(self) -> bool:
         return self.spec.prior_policy is not None
+
+
+@dataclass(kw_only=True)
+class _Member(HostMember):
+    """One attempt of the CPU loop: its gym environments, actor, replay and noise."""
+
+    eval_env: Any
+    actor: _Actor
+    learning_starts: int
+    rng: np.random.Generator
+    replay: Replay
+    noise_std: float = 0.0
+    obs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    t: int = 0
+    #: () -> the member's current state as host arrays (its lane's, once the batch runs)
+    source: Any = None
+
+
+def member_callback(
+    options: Mapping[str, Any],
+    spec: AttemptSpec,
+    context: AttemptContext,
+    *,
+    eval_env: Any = None,
+    evaluator: Callable[[], tuple[float, int]] | None = None,
+) -> AttemptCallback:
+    """The ``ddpg`` learner's rule for one member (evaluation, solve, budget, progress,
+    cancellation): on ``eval_env``, or through ``evaluator`` (the on-device path's)."""
+    return AttemptCallback(
+        eval_env=eval_env,
+        budget=spec.budget,
+        threshold=spec.threshold,
+        eval_every=int(options["eval_every"]),
+        eval_episodes=int(options["eval_episodes"]),
+        context=context,
+        report_every=int(options["report_every"]),
+        evaluator=evaluator,
+    )
 
 
 def _build_state(
@@ -203,15 +236,7 @@ def _open(
         train_env.close()
         eval_env.close()
         raise
-    callback = AttemptCallback(
-        eval_env=eval_env,
-        budget=spec.budget,
-        threshold=spec.threshold,
-        eval_every=int(options["eval_every"]),
-        eval_episodes=int(options["eval_episodes"]),
-        context=context,
-        report_every=int(options["report_every"]),
-    )
+    callback = member_callback(options, spec, context, eval_env=eval_env)
     callback.model = actor
     # SB3 acts at random while t < learning_starts; on transfer that would discard the prior
     starts = 0 if spec.prior_policy is not None else int(options["learning_starts"])
@@ -324,25 +349,7 @@ class _Silent:
         return False
 
 
-class Finished(Protocol):
-    """What :func:`_outcome` reads of a finished member: this module's and the on-device
-    path's (:mod:`acg_batched.ondevice`)."""
-
-    spec: AttemptSpec
-    context: AttemptContext
-    callback: AttemptCallback
-    state: Any
-    first: tuple[int, float] | None
-    first_steps: int
-    started: float
-    #: the training environment (a curriculum's reports ``curriculum_info``), or ``None``
-    train_env: Any
-
-    @property
-    def transfer(self) -> bool: ...
-
-
-def _outcome(m: Finished, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
+def _outcome(m: HostMember, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
     cb = m.callback
     by_prior = m.first is not None and m.first[1] >= m.spec.threshold
     if by_prior or cb.solved_at is None:

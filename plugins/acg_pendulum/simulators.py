@@ -151,6 +151,7 @@ class MjxSimulator(Simulator):
     """
 
     renders = True
+    functional = True
 
     def __init__(self, integrator: str = "RK4") -> None:
         if integrator not in MJX_INTEGRATOR_NAMES:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from acg_pendulum.parametriser import PendulumParametriser
 from acg_pendulum.simulators import MujocoSimulator
 
-from acg_core.interfaces import AttemptSpec, EnvFactory
+from acg_core.interfaces import AttemptOutcome, AttemptSpec, EnvFactory, NullContext
 from acg_core.task import Task
+from acg_core.testing import LearnerContract, point_mass_factory
 
 #: small enough for tests: warm-up, updates and three evaluations within 600 steps
 TINY = dict(
@@ -42,3 +45,37 @@ def spec(
         prior_policy=prior,
         prior_task=task if prior else None,
     )
+
+
+#: the core's point mass, for the learner contract suite: 200 timesteps per attempt
+POINT = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
+
+
+class PointMassContract(LearnerContract):
+    """The learner contract suite on the core's point mass; subclasses give the learner."""
+
+    def make_env_factory(self) -> EnvFactory:
+        return point_mass_factory()
+
+    def budget(self) -> int:
+        return 200
+
+
+def curve_key(outcome: AttemptOutcome) -> tuple[Any, ...]:
+    """What must be equal for two runs of a member to be the same run."""
+    return outcome.solved, outcome.timesteps, outcome.curve, outcome.eval_timesteps
+
+
+def run_batch(
+    learner: Any,
+    specs: Sequence[AttemptSpec],
+    envs: Sequence[EnvFactory] | None = None,
+    contexts: Sequence[Any] | None = None,
+) -> list[AttemptOutcome]:
+    """``learn_batch`` on ``specs`` (on the 0.3-0.3 pendulum unless ``envs``), its outcomes in
+    the specs' order; every member yielded once."""
+    envs = envs if envs is not None else [pendulum()] * len(specs)
+    contexts = contexts if contexts is not None else [NullContext() for _ in specs]
+    out = dict(learner.learn_batch(specs, envs, contexts))
+    assert sorted(out) == list(range(len(specs)))
+    return [out[i] for i in range(len(specs))]

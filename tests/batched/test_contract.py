@@ -9,18 +9,11 @@ pytest.importorskip("jax")
 
 from acg_batched import BatchedDDPGLearner
 
-from acg_core.interfaces import EnvFactory, Learner
-from acg_core.testing import LearnerContract, point_mass_factory
+from acg_core.interfaces import Learner
 
-TINY = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
+from .helpers import POINT, PointMassContract
 
 
-class TestBatchedDDPGContract(LearnerContract):
+class TestBatchedDDPGContract(PointMassContract):
     def make_learner(self) -> Learner:
-        return BatchedDDPGLearner(**TINY)
-
-    def make_env_factory(self) -> EnvFactory:
-        return point_mass_factory()
-
-    def budget(self) -> int:
-        return 200
+        return BatchedDDPGLearner(**POINT)

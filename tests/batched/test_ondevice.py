@@ -24,7 +24,7 @@ from acg_core.errors import OptionError
 from acg_core.interfaces import EnvFactory, NullContext
 from acg_core.task import Task
 
-from .helpers import TINY, pendulum, spec
+from .helpers import TINY, curve_key, pendulum, run_batch, spec
 
 pytestmark = pytest.mark.slow
 
@@ -33,17 +33,6 @@ def mjx_pendulum(l1: float = 0.3, l2: float = 0.3) -> EnvFactory:
     task = Task.of({"length1": l1, "length2": l2})
     physics = PendulumParametriser(preset="gymnasium").physics(task)
     return EnvFactory(MjxSimulator(), task, physics, "mjx")
-
-
-def _batch(learner, specs, envs, contexts=None):
-    contexts = contexts or [NullContext() for _ in specs]
-    out = dict(learner.learn_batch(specs, envs, contexts))
-    assert sorted(out) == list(range(len(specs)))
-    return [out[i] for i in range(len(specs))]
-
-
-def _key(outcome):
-    return outcome.solved, outcome.timesteps, outcome.curve, outcome.eval_timesteps
 
 
 def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
@@ -60,11 +49,11 @@ def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
         spec(tmp_path, f"sixteen-{i}", seed=100 + i, make_env=sixteen_envs[i]) for i in range(16)
     ]
     sixteen[8] = spec(tmp_path, "sixteen-8", seed=7, make_env=env)  # group 3, lane 1
-    in_four = _batch(learner, four, [env] * 4)
-    in_sixteen = _batch(learner, sixteen, sixteen_envs)
-    assert _key(in_four[2]) == _key(alone)
-    assert _key(in_sixteen[8]) == _key(alone)
-    assert len({_key(o) for o in in_four}) == 4  # the members did differ: seeds are their own
+    in_four = run_batch(learner, four, [env] * 4)
+    in_sixteen = run_batch(learner, sixteen, sixteen_envs)
+    assert curve_key(in_four[2]) == curve_key(alone)
+    assert curve_key(in_sixteen[8]) == curve_key(alone)
+    assert len({curve_key(o) for o in in_four}) == 4  # the members did differ: seeds are their own
 
 
 def test_budgets_are_exact_per_member_and_a_cancelled_member_is_masked(tmp_path):
@@ -80,12 +69,12 @@ def test_budgets_are_exact_per_member_and_a_cancelled_member_is_masked(tmp_path)
         spec(tmp_path, "c", seed=3, budget=600, make_env=env),
     ]
     contexts = [NullContext(), NullContext(), CancelAt300()]
-    a, b, c = _batch(learner, specs, [env] * 3, contexts)
+    a, b, c = run_batch(learner, specs, [env] * 3, contexts)
     assert (a.timesteps, b.timesteps) == (600, 250)
     assert [t for t, _ in b.curve] == [200, 250]  # the budget's own evaluation
     assert c.info["cancelled"] and c.timesteps == 300
-    (alone,) = _batch(learner, specs[:1], [env])
-    assert _key(alone) == _key(a)  # the others' end changed nothing of a's
+    (alone,) = run_batch(learner, specs[:1], [env])
+    assert curve_key(alone) == curve_key(a)  # the others' end changed nothing of a's
 
 
 def test_transfer_starts_from_the_prior_and_screening_is_its_first_evaluation(tmp_path):

@@ -12,21 +12,9 @@ from acg_batched import BatchedDDPGLearner
 
 from acg_core.interfaces import NullContext
 
-from .helpers import TINY, pendulum, spec
+from .helpers import TINY, curve_key, pendulum, run_batch, spec
 
 pytestmark = pytest.mark.slow
-
-
-def _batch(learner, specs, contexts=None):
-    contexts = contexts or [NullContext() for _ in specs]
-    env = pendulum()
-    out = dict(learner.learn_batch(specs, [env] * len(specs), contexts))
-    assert sorted(out) == list(range(len(specs)))
-    return [out[i] for i in range(len(specs))]
-
-
-def _key(outcome):
-    return outcome.solved, outcome.timesteps, outcome.curve, outcome.eval_timesteps
 
 
 def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
@@ -36,11 +24,11 @@ def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
     four = [spec(tmp_path, f"four-{i}", seed=s) for i, s in enumerate((1, 2, 7, 3))]
     sixteen = [spec(tmp_path, f"sixteen-{i}", seed=100 + i) for i in range(16)]
     sixteen[9] = spec(tmp_path, "sixteen-9", seed=7)  # another group, another lane
-    in_four = _batch(learner, four)[2]
-    in_sixteen = _batch(learner, sixteen)[9]
-    assert _key(in_four) == _key(alone)
-    assert _key(in_sixteen) == _key(alone)
-    others = {_key(o) for o in _batch(learner, four)}
+    in_four = run_batch(learner, four)[2]
+    in_sixteen = run_batch(learner, sixteen)[9]
+    assert curve_key(in_four) == curve_key(alone)
+    assert curve_key(in_sixteen) == curve_key(alone)
+    others = {curve_key(o) for o in run_batch(learner, four)}
     assert len(others) == 4  # the members did differ: seeds are their own
 
 
@@ -56,12 +44,12 @@ def test_budgets_are_exact_per_member_and_a_cancelled_member_is_masked(tmp_path)
         spec(tmp_path, "c", seed=3, budget=600),
     ]
     contexts = [NullContext(), NullContext(), CancelAt300()]
-    a, b, c = _batch(learner, specs, contexts)
+    a, b, c = run_batch(learner, specs, contexts=contexts)
     assert (a.timesteps, b.timesteps) == (600, 250)
     assert b.curve[-1][0] == 250  # evaluated at its own budget
     assert c.timesteps == 300 and c.info["cancelled"]
     alone = learner.learn(spec(tmp_path, "a-alone", seed=1, budget=600), pendulum(), NullContext())
-    assert _key(alone) == _key(a)
+    assert curve_key(alone) == curve_key(a)
 
 
 def test_a_solved_member_stops_at_its_evaluation_and_others_go_on(tmp_path):
@@ -70,6 +58,6 @@ def test_a_solved_member_stops_at_its_evaluation_and_others_go_on(tmp_path):
     hard = spec(tmp_path, "hard", seed=2)
     order = [i for i, _ in learner.learn_batch([hard, easy], [pendulum()] * 2, [NullContext()] * 2)]
     assert order == [1, 0]  # yielded as they finish
-    outs = _batch(learner, [hard, easy])
+    outs = run_batch(learner, [hard, easy])
     assert outs[1].solved and outs[1].timesteps == 200
     assert not outs[0].solved and outs[0].timesteps == 600

@@ -14,32 +14,14 @@ from acg_batched import BatchedSACLearner, BatchedTD3Learner
 from acg_batched.policy import read_policy
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import EnvFactory, Learner, NullContext
-from acg_core.testing import LearnerContract, point_mass_factory
+from acg_core.interfaces import Learner, NullContext
 
-from .helpers import TINY, pendulum, spec
-
-POINT = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
+from .helpers import POINT, TINY, PointMassContract, curve_key, pendulum, run_batch, spec
 
 
-class TestBatchedSACContract(LearnerContract):
+class TestBatchedSACContract(PointMassContract):
     def make_learner(self) -> Learner:
         return BatchedSACLearner(**POINT)
-
-    def make_env_factory(self) -> EnvFactory:
-        return point_mass_factory()
-
-    def budget(self) -> int:
-        return 200
-
-
-def _key(o):
-    return o.solved, o.timesteps, o.curve, o.eval_timesteps
-
-
-def _batch(learner, specs):
-    out = dict(learner.learn_batch(specs, [pendulum()] * len(specs), [NullContext()] * len(specs)))
-    return [out[i] for i in range(len(specs))]
 
 
 @pytest.mark.slow
@@ -51,10 +33,10 @@ def test_sac_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
     four = [spec(tmp_path, f"four-{i}", seed=s) for i, s in enumerate((1, 2, 7, 3))]
     sixteen = [spec(tmp_path, f"sixteen-{i}", seed=100 + i) for i in range(16)]
     sixteen[9] = spec(tmp_path, "sixteen-9", seed=7)  # another group, another lane
-    in_four = _batch(sac, four)
-    assert _key(in_four[2]) == _key(alone)
-    assert _key(_batch(sac, sixteen)[9]) == _key(alone)
-    assert len({_key(o) for o in in_four}) == 4  # the members differ: the seeds are their own
+    in_four = run_batch(sac, four)
+    assert curve_key(in_four[2]) == curve_key(alone)
+    assert curve_key(run_batch(sac, sixteen)[9]) == curve_key(alone)
+    assert len({curve_key(o) for o in in_four}) == 4  # the members differ: the seeds are their own
 
 
 @pytest.mark.slow

@@ -12,27 +12,14 @@ from acg_batched import BatchedDDPGLearner, BatchedTD3Learner
 from acg_batched.policy import read_policy
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import EnvFactory, Learner, NullContext
-from acg_core.testing import LearnerContract, point_mass_factory
+from acg_core.interfaces import Learner, NullContext
 
-from .helpers import TINY, pendulum, spec
-
-POINT = dict(eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32, lanes=4)
+from .helpers import POINT, TINY, PointMassContract, curve_key, pendulum, spec
 
 
-class TestBatchedTD3Contract(LearnerContract):
+class TestBatchedTD3Contract(PointMassContract):
     def make_learner(self) -> Learner:
         return BatchedTD3Learner(**POINT)
-
-    def make_env_factory(self) -> EnvFactory:
-        return point_mass_factory()
-
-    def budget(self) -> int:
-        return 200
-
-
-def _key(o):
-    return o.solved, o.timesteps, o.curve, o.eval_timesteps
 
 
 @pytest.mark.slow
@@ -41,7 +28,7 @@ def test_td3_alone_and_in_a_batch_the_same_and_not_ddpg(tmp_path):
     alone = td3.learn(spec(tmp_path, "alone", seed=7), pendulum(), NullContext())
     specs = [spec(tmp_path, f"b{i}", seed=s) for i, s in enumerate((1, 7, 2, 3, 4))]
     out = dict(td3.learn_batch(specs, [pendulum()] * 5, [NullContext()] * 5))
-    assert _key(out[1]) == _key(alone)
+    assert curve_key(out[1]) == curve_key(alone)
     assert alone.info["algorithm"] == "td3"
     arrays, _ = read_policy(alone.policy)
     assert any(name.startswith(".critic2[") for name in arrays)  # the twin is saved
