@@ -364,8 +364,11 @@ class _Group:
                     bad=jnp.asarray(-1, jnp.int32),
                 )
             )
-        self.lanes = stack_tree(lane_list)
-        self.eval_keys = stack_tree([m.eval_key for m in filled])
+        # committed to the device, as the programs' outputs are: a mix of uncommitted inputs
+        # (first call) and committed ones (every later call) compiles each program twice
+        self.tasks = _commit(self.tasks)
+        self.lanes = _commit(stack_tree(lane_list))
+        self.eval_keys = _commit(stack_tree([m.eval_key for m in filled]))
 
     def run(self, n: int) -> None:
         """``n`` more steps of every lane; a member whose environment gave a non-finite
@@ -379,7 +382,7 @@ class _Group:
 
     def evaluate_now(self, which: list[_Member], actors: Any = None) -> None:
         """Evaluate every lane; hand ``which`` their results and advance their streams."""
-        actors = self.lanes.member.actor if actors is None else actors
+        actors = self.lanes.member.actor if actors is None else _commit(actors)
         means, steps, keys, bad = self.evaluate(actors, self.tasks, self.eval_keys)
         means, steps, bad = np.asarray(means), np.asarray(steps), np.asarray(bad)
         for m in which:
@@ -405,6 +408,11 @@ def _non_finite(m: _Member, where: str) -> NonFiniteObservation:
 def _task(m: _Member) -> Task:
     low = jnp.asarray(m.header.action_low, jnp.float32)
     return Task(m.form.params, low, jnp.asarray(m.header.action_high, jnp.float32))
+
+
+def _commit(tree: Any) -> Any:
+    """``tree``'s arrays placed on (committed to) the default device."""
+    return jax.device_put(tree, jax.devices()[0])
 
 
 def stack_tree(items: list[Any]) -> Any:

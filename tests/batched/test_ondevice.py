@@ -15,7 +15,7 @@ import pytest
 
 pytest.importorskip("mujoco.mjx")
 
-from acg_batched import BatchedDDPGLearner, BatchedSACLearner, BatchedTD3Learner
+from acg_batched import BatchedDDPGLearner, BatchedSACLearner, BatchedTD3Learner, ondevice
 from acg_batched.policy import read_policy
 from acg_pendulum.parametriser import PendulumParametriser
 from acg_pendulum.simulators import MjxSimulator
@@ -36,6 +36,7 @@ def mjx_pendulum(l1: float = 0.3, l2: float = 0.3) -> EnvFactory:
 
 
 def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
+    before = set(ondevice._PROGRAMS)
     learner = BatchedDDPGLearner(**TINY)
     env = mjx_pendulum()
     alone = learner.learn(spec(tmp_path, "alone", seed=7, make_env=env), env, NullContext())
@@ -54,6 +55,10 @@ def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
     assert curve_key(in_four[2]) == curve_key(alone)
     assert curve_key(in_sixteen[8]) == curve_key(alone)
     assert len({curve_key(o) for o in in_four}) == 4  # the members did differ: seeds are their own
+    # one ring length and one lane count: each program this test made compiled once, for all
+    # 21 members (its inputs committed to the device as its outputs are)
+    made = [ondevice._PROGRAMS[k] for k in set(ondevice._PROGRAMS) - before]
+    assert made and all(f._cache_size() == 1 for program in made for f in program)
 
 
 def test_budgets_are_exact_per_member_and_a_cancelled_member_is_masked(tmp_path):
