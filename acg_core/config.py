@@ -322,7 +322,9 @@ class Config:
                 continue
             if not 1 <= value <= MAX_INTEGER:
                 raise ConfigError(
-                    "must be > 0", key=f"--{key.replace('_', '-')}", value=value,
+                    "must be > 0",
+                    key=f"--{key.replace('_', '-')}",
+                    value=value,
                     accepted=_RUN_KEYS[key],
                 )
             changes[key] = value

@@ -66,9 +66,7 @@ def _attempt_threads() -> dict[str, str | None]:
     """The thread variables as the attempts see them (after :func:`limit_threads`), whether or
     not this process has applied it yet: a store made before an executor started and one
     checked after must not differ."""
-    return {
-        v: os.environ.get(v, "1" if v in THREAD_LIMITS else None) for v in THREAD_VARIABLES
-    }
+    return {v: os.environ.get(v, "1" if v in THREAD_LIMITS else None) for v in THREAD_VARIABLES}
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ from .validate import is_integer
 
 __all__ = ["RUN_ORDER", "STUDY_METHODS", "Study", "parse_methods"]
 
+
 def _accepted(config: Config | None) -> str:
     names = study_methods(c.method for c in config.curricula) if config else BUILT_IN
     return "a comma-separated list of " + ", ".join(names)

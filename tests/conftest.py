@@ -29,4 +29,3 @@ def toy_manager():
     pm.register(acg_costs, "costs")
     pm.register(acg_strategies, "strategies")
     return pm
-

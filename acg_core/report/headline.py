@@ -240,8 +240,7 @@ def _curriculum_line(study: StudyData, method: str) -> CurriculumLine:
     done = [
         s
         for r in study.runs
-        if (s := r.summaries.get(method)) is not None
-        and s.status not in ("pending", "interrupted")
+        if (s := r.summaries.get(method)) is not None and s.status not in ("pending", "interrupted")
     ]
     return CurriculumLine(
         finished=len(done),

@@ -184,8 +184,9 @@ def test_a_batch_interrupted_mid_way_keeps_its_finished_members_and_resumes(tmp_
         tmp_path / "fresh",
         "plan",
         listeners=[
-            lambda e: isinstance(e, AttemptStarted)
-            and started_fresh.append((e.iteration, e.task.label))
+            lambda e: (
+                isinstance(e, AttemptStarted) and started_fresh.append((e.iteration, e.task.label))
+            )
         ],
     )
     first = next(i for i in fresh.to_json()["iterations"] if i["iteration"] == 1)

@@ -150,8 +150,15 @@ def test_budget_overrides_give_every_step_until_solved_up_to_n(found, tmp_path):
     curriculum, _ = found
     out = tmp_path / "tr"
     res = _train(
-        str(curriculum), "--seeds", "1", "--out", str(out),
-        "--budget", "40000", "--scratch-budget", "50000",
+        str(curriculum),
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        "--budget",
+        "40000",
+        "--scratch-budget",
+        "50000",
     )
     assert res.exit_code == 0, res.output
     result = load_train(out / "train.json")
