@@ -193,13 +193,19 @@ class EnvFactory:
         from .finite_env import FiniteEnv
 
         env = self.simulator.make_env(self.physics, render_mode=render_mode)
-        name = self.simulator_name or type(self.simulator).__name__
-        return FiniteEnv(env, name, self.task.label)
+        return FiniteEnv(env, self.name, self.task.label)
+
+    @property
+    def name(self) -> str:
+        """The simulator's name, for messages."""
+        return self.simulator_name or type(self.simulator).__name__
 
     @property
     def functional(self) -> bool:
-        """Its environments offer a functional form (:attr:`Simulator.functional`)."""
-        return bool(self.simulator.functional)
+        """Its environments offer a functional form (:attr:`Simulator.functional`). A subclass
+        whose call builds something else has none unless it says so."""
+        plain = type(self).__call__ is EnvFactory.__call__
+        return plain and bool(self.simulator.functional)
 
 
 # --------------------------------------------------------------------------------------------

@@ -75,7 +75,7 @@ def main() -> int:
                 m.form = _Stub(m.form)
         group = ondevice._Group(members, LANES, static, 2048, [0] * LANES)
         start = time.perf_counter()
-        for _ in range(2):  # compile (and a possible second compilation)
+        for _ in range(2):  # compile, then one warm call
             group.run(10)
             jax.block_until_ready(group.lanes.t)
         compiled = time.perf_counter() - start

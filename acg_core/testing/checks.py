@@ -14,6 +14,7 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, cast
 
 from ..errors import OptionError
+from ..functional import FunctionalEnv, functional_form
 from ..interfaces import (
     EnvFactory,
     ParameterSpec,
@@ -251,8 +252,6 @@ def check_functional_declared(sim: Simulator, physics: Mapping[str, Any]) -> Non
     """A simulator that declares ``functional`` builds environments that offer the form, with
     the declared sizes; one that does not declare it offers none (a learner asks the flag and
     would never see it)."""
-    from ..functional import functional_form
-
     env = sim.make_env(physics)
     try:
         form = functional_form(env)
@@ -272,7 +271,7 @@ def check_functional_declared(sim: Simulator, physics: Mapping[str, Any]) -> Non
         env.close()
 
 
-def _check_form_sizes(name: str, form: Any, env: Any) -> None:
+def _check_form_sizes(name: str, form: FunctionalEnv, env: Any) -> None:
     obs_size = int(math.prod(env.observation_space.shape))
     act_size = int(math.prod(env.action_space.shape))
     if (form.observation_size, form.action_size) != (obs_size, act_size):

@@ -124,8 +124,7 @@ def forms_of(make_envs: Sequence[EnvFactory]) -> list[Offered] | None:
             env.close()
         if form is None:
             return None
-        name = getattr(make_env, "simulator_name", "") or type(make_env.simulator).__name__
-        forms.append(Offered(form, space, name))
+        forms.append(Offered(form, space, make_env.name))
     return forms if len({f.form.signature for f in forms}) == 1 else None
 
 
@@ -182,13 +181,14 @@ def _lane_step(lane: Lane, task: Task, form: FunctionalEnv, static: Static) -> L
     env, next_obs, reward, terminated = form.step(task.params, lane.env, _unscale(task, scaled))
     next_obs = next_obs.astype(jnp.float32)
     t = lane.t + 1
-    finite = jnp.all(jnp.isfinite(next_obs)) & jnp.isfinite(reward)
-    bad = jnp.where((lane.bad < 0) & ~finite & lane.active, t, lane.bad)
     episode = lane.episode + 1
     truncated = (episode >= static.episode_steps) & ~terminated
     ring = _insert(lane.ring, lane.obs, scaled, reward, next_obs, terminated.astype(jnp.float32))
     done = terminated | truncated
     fresh, fresh_obs = form.reset(task.params, k_reset)
+    finite = jnp.all(jnp.isfinite(next_obs)) & jnp.isfinite(reward)
+    finite = finite & (jnp.all(jnp.isfinite(fresh_obs)) | ~done)  # the next episode's start
+    bad = jnp.where((lane.bad < 0) & ~finite & lane.active, t, lane.bad)
     env = jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, env)
     next_obs = jnp.where(done, fresh_obs.astype(jnp.float32), next_obs)
     hyper = static.hyper
@@ -284,11 +284,11 @@ def _compile(form: FunctionalEnv, static: Static) -> tuple[Any, Any]:
 
 
 # -- the host side ---------------------------------------------------------------------------
+@dataclass
 class _Pending:
     """The evaluation the device computed for one member, until its callback takes it."""
 
-    def __init__(self) -> None:
-        self.value: tuple[float, int] | None = None
+    value: tuple[float, int] | None = None
 
     def take(self) -> tuple[float, int]:
         if self.value is None:
@@ -332,22 +332,15 @@ class _Group:
         form = members[0].form
         self.chunk, self.evaluate = _programs(form, static)
         self.lane_of = {m.index: lane for lane, m in enumerate(members)}
-        self.tasks = stack_tree(
-            [
-                Task(
-                    m.form.params,
-                    jnp.asarray(m.header.action_low, jnp.float32),
-                    jnp.asarray(m.header.action_high, jnp.float32),
-                )
-                for m in filled
-            ]
-        )
+        self.tasks = stack_tree([_task(m) for m in filled])
         lane_list = []
         for i, m in enumerate(filled):
             key = jax.random.fold_in(jax.random.PRNGKey(m.spec.seed), 1)
             key, k_reset = jax.random.split(key)
             env, obs = m.form.reset(m.form.params, k_reset)
             obs = jnp.asarray(obs, jnp.float32)
+            if i < len(members) and not bool(jnp.all(jnp.isfinite(obs))):
+                raise _non_finite(m, "reset")
             start = starts[i] if i < len(members) else 0
             lane_list.append(
                 Lane(
@@ -371,24 +364,28 @@ class _Group:
         self.eval_keys = _commit(stack_tree([m.eval_key for m in filled]))
 
     def run(self, n: int) -> None:
-        """``n`` more steps of every lane; a member whose environment gave a non-finite
-        observation or reward raises :class:`NonFiniteObservation` (as the CPU path's)."""
+        """Dispatch ``n`` more steps of every lane (JAX runs them asynchronously)."""
         self.lanes = self.chunk(self.lanes, self.tasks, jnp.asarray(n, jnp.int32))
+
+    def check_finite(self) -> None:
+        """Raise :class:`NonFiniteObservation` (as the CPU path's ``FiniteEnv``) for the first
+        member whose environment gave a non-finite observation or reward (waits for the
+        chunk)."""
         bad = np.asarray(self.lanes.bad)
         for m in self.members:
-            if bad[self.lane_of[m.index]] >= 0:
-                where = f"training timestep {int(bad[self.lane_of[m.index]])}"
-                raise _non_finite(m, where)
+            at = int(bad[self.lane_of[m.index]])
+            if at >= 0:
+                raise _non_finite(m, f"training timestep {at}")
 
-    def evaluate_now(self, which: list[_Member], actors: Any = None) -> None:
-        """Evaluate every lane; hand ``which`` their results and advance their streams."""
-        actors = self.lanes.member.actor if actors is None else _commit(actors)
-        means, steps, keys, bad = self.evaluate(actors, self.tasks, self.eval_keys)
+    def evaluate_now(self, which: list[_Member], t: int) -> None:
+        """Evaluate every lane at training timestep ``t``; hand ``which`` their results and
+        advance their streams."""
+        means, steps, keys, bad = self.evaluate(self.lanes.member.actor, self.tasks, self.eval_keys)
         means, steps, bad = np.asarray(means), np.asarray(steps), np.asarray(bad)
         for m in which:
             lane = self.lane_of[m.index]
             if bad[lane]:
-                raise _non_finite(m, f"an evaluation at training timestep {m.callback.timesteps}")
+                raise _non_finite(m, f"an evaluation at training timestep {t}")
             m.pending.value = (float(means[lane]), int(steps[lane]))
             self.eval_keys = self.eval_keys.at[lane].set(keys[lane])
 
@@ -517,7 +514,7 @@ def first_evaluation_on_device(
     screening's (mean return, environment steps)."""
     members = list(_members(options, [spec], [form], [_Silent()]))
     group = _Group(members, int(options["lanes"]), _static(options, members), 1, [0])
-    group.evaluate_now(members)
+    group.evaluate_now(members, 0)
     return members[0].pending.take()
 
 
@@ -548,7 +545,7 @@ def _prior_evaluations(groups: list[_Group], options: Mapping[str, Any]) -> set[
         which = [m for m in g.members if m.transfer and options["evaluate_prior"]]
         if not which:
             continue
-        g.evaluate_now(which)
+        g.evaluate_now(which, 0)
         for m in which:
             mean, steps = m.pending.take()
             m.first, m.first_steps = (0, mean), steps
@@ -573,8 +570,11 @@ def _run(groups: list[_Group], options: Mapping[str, Any]) -> Iterator[tuple[int
             return
         budget = min(m.spec.budget for _, m in running)
         target = min(budget, _next(t, eval_every), _next(t, report_every))
-        for g in {id(g): g for g, _ in running}.values():
+        stepping = list({id(g): g for g, _ in running}.values())
+        for g in stepping:  # every group's chunk dispatched before any is waited for
             g.run(target - t)
+        for g in stepping:
+            g.check_finite()
         t = target
         for g in {id(g): g for g, _ in running}.values():
             which = [
@@ -583,7 +583,7 @@ def _run(groups: list[_Group], options: Mapping[str, Any]) -> Iterator[tuple[int
                 if m.index not in done and (t % eval_every == 0 or t >= m.spec.budget)
             ]
             if which:
-                g.evaluate_now(which)
+                g.evaluate_now(which, t)
         for g, m in running:
             m.callback.model.num_timesteps = t
             if m.callback._on_step():

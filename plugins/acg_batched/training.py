@@ -109,6 +109,7 @@ class HostMember:
     context: AttemptContext
     callback: AttemptCallback
     #: its training state: a :class:`ddpg.Member` (DDPG, TD3) or a :class:`sac.SACMember`
+    #: (the state functions here take either: they work on any pytree of arrays)
     state: Any
     #: the training environment (a curriculum's reports ``curriculum_info``), or ``None``
     train_env: Any = None

@@ -76,6 +76,7 @@ def run_batch(
     the specs' order; every member yielded once."""
     envs = envs if envs is not None else [pendulum()] * len(specs)
     contexts = contexts if contexts is not None else [NullContext() for _ in specs]
-    out = dict(learner.learn_batch(specs, envs, contexts))
-    assert sorted(out) == list(range(len(specs)))
+    pairs = list(learner.learn_batch(specs, envs, contexts))
+    assert sorted(i for i, _ in pairs) == list(range(len(specs)))
+    out = dict(pairs)
     return [out[i] for i in range(len(specs))]

@@ -35,8 +35,8 @@ def mjx_pendulum(l1: float = 0.3, l2: float = 0.3) -> EnvFactory:
     return EnvFactory(MjxSimulator(), task, physics, "mjx")
 
 
-def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
-    before = set(ondevice._PROGRAMS)
+def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path, monkeypatch):
+    monkeypatch.setattr(ondevice, "_PROGRAMS", {})  # this test's own compilations
     learner = BatchedDDPGLearner(**TINY)
     env = mjx_pendulum()
     alone = learner.learn(spec(tmp_path, "alone", seed=7, make_env=env), env, NullContext())
@@ -57,7 +57,7 @@ def test_alone_and_inside_batches_of_4_and_16_give_the_same_curve(tmp_path):
     assert len({curve_key(o) for o in in_four}) == 4  # the members did differ: seeds are their own
     # one ring length and one lane count: each program this test made compiled once, for all
     # 21 members (its inputs committed to the device as its outputs are)
-    made = [ondevice._PROGRAMS[k] for k in set(ondevice._PROGRAMS) - before]
+    made = list(ondevice._PROGRAMS.values())
     assert made and all(f._cache_size() == 1 for program in made for f in program)
 
 

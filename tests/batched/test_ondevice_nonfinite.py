@@ -140,3 +140,38 @@ def test_a_nan_in_an_evaluation_is_named_too(tmp_path):
     with pytest.raises(NonFiniteObservation, match="at an evaluation at training timestep 0"):
         screening = spec(tmp_path, "eval", seed=2, prior=prior.policy, make_env=broken)
         learner.evaluate(screening, broken)
+
+
+def test_a_nan_in_a_later_evaluation_names_its_timestep(tmp_path, monkeypatch):
+    """Evaluations every 200 steps; the second one (at 400) is made to report a non-finite
+    value: the error names 400, not the previous stop."""
+    from acg_batched import ondevice
+
+    real = ondevice._programs
+    calls = []
+
+    def programs(form, static):
+        chunk, evaluate = real(form, static)
+
+        def flagged(*args):
+            means, steps, keys, bad = evaluate(*args)
+            calls.append(1)
+            return means, steps, keys, bad | (len(calls) == 2)
+
+        return chunk, flagged
+
+    monkeypatch.setattr(ondevice, "_programs", programs)
+    learner = BatchedDDPGLearner(**TINY, on_device=True)
+    env = _factory(-1)
+    with pytest.raises(NonFiniteObservation, match="at an evaluation at training timestep 400 "):
+        learner.learn(spec(tmp_path, "late", seed=1, make_env=env), env, NullContext())
+
+
+
+def test_a_nan_at_reset_is_named(tmp_path):
+    """NaN from step 0 of every episode: the first reset, on the host before any chunk, is
+    named as such (the resets inside the program feed the same per-lane flag as steps)."""
+    learner = BatchedDDPGLearner(**TINY, on_device=True)
+    env = _factory(0)
+    with pytest.raises(NonFiniteObservation, match=r"on task 1 at reset \(on device\)"):
+        learner.learn(spec(tmp_path, "reset", seed=1, make_env=env), env, NullContext())

@@ -137,12 +137,16 @@ def _page_target(port: int) -> str:
 def check_page(url: str, executable: str, timeout: float = 60.0) -> PageCheck:
     """Load ``url`` in a fresh headless Chromium and check it (see :class:`PageCheck`)."""
     profile = tempfile.mkdtemp(prefix="acg-chromium-")
-    process = subprocess.Popen(
-        [executable, *_FLAGS, f"--user-data-dir={profile}", "about:blank"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,  # its renderer and helper processes share the group
-    )
+    try:
+        process = subprocess.Popen(
+            [executable, *_FLAGS, f"--user-data-dir={profile}", "about:blank"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # its renderer and helper processes share the group
+        )
+    except BaseException:
+        _remove(Path(profile))
+        raise
     try:
         from websockets.sync.client import connect
 
@@ -174,7 +178,9 @@ def check_page(url: str, executable: str, timeout: float = 60.0) -> PageCheck:
 
 
 def _stop(process: subprocess.Popen[bytes]) -> None:
-    """End Chromium and every process it started (they share its process group)."""
+    """End Chromium and every process it started (they share its process group): SIGTERM,
+    and SIGKILL for whatever is left 0.2 s after the main process has exited (or 10 s, if it
+    has not)."""
     for sig, wait in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 10.0)):
         try:
             os.killpg(process.pid, sig)
@@ -203,8 +209,8 @@ def _remove(profile: Path, attempts: int = 20) -> None:
         try:
             shutil.rmtree(profile)
             return
-        except FileNotFoundError:
-            return
-        except OSError:
+        except OSError:  # a file that appeared or vanished during the walk
+            if not profile.exists():
+                return
             time.sleep(0.25)
     shutil.rmtree(profile, ignore_errors=True)

@@ -1,6 +1,7 @@
-"""The ``functional`` flag: a simulator declares that its environments offer a functional form;
-the on-device path asks the flag before it builds any environment, and the simulator contract
-checks the promise both ways."""
+"""The ``functional`` flag: a simulator declares that its environments offer a functional form
+(:mod:`acg_core.functional`); a factory reports it without building an environment (a subclass
+that builds something else, the curriculum's, has none), and the simulator contract checks the
+promise both ways. What the on-device learner does with it: tests/batched/test_forms_of.py."""
 
 from __future__ import annotations
 
@@ -8,10 +9,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import pytest
-
-pytest.importorskip("jax")
-
-from acg_batched.ondevice import forms_of
 
 from acg_core.curriculum_env import CurriculumEnvFactory
 from acg_core.interfaces import EnvFactory, Simulator
@@ -72,19 +69,21 @@ class _WrongSizes(_Hides):
         return env
 
 
-def test_no_environment_is_built_for_a_simulator_without_the_form() -> None:
-    sim = _Counting()
-    factories = [EnvFactory(sim, _TASK, {"mass": 1.0}) for _ in range(4)]
-    assert forms_of(factories) is None
-    assert sim.built == 0
+def test_a_factory_reports_its_simulators_flag() -> None:
+    assert EnvFactory(_Claims(), _TASK, {"mass": 1.0}).functional
+    assert not EnvFactory(PointMassSimulator(), _TASK, {"mass": 1.0}).functional
 
 
 def test_a_curriculum_factory_never_has_a_functional_form() -> None:
-    sim = _Claims()
-    factory = CurriculumEnvFactory(sim, _TASK, {"mass": 1.0})
-    assert EnvFactory(sim, _TASK, {"mass": 1.0}).functional
-    assert not factory.functional
-    assert forms_of([factory]) is None
+    assert not CurriculumEnvFactory(_Claims(), _TASK, {"mass": 1.0}).functional
+
+
+def test_a_factory_subclass_that_builds_something_else_has_none() -> None:
+    class Wrapped(EnvFactory):
+        def __call__(self, render_mode: str | None = None) -> Any:
+            return super().__call__(render_mode)
+
+    assert not Wrapped(_Claims(), _TASK, {"mass": 1.0}).functional
 
 
 def test_the_pendulum_simulators_declare_what_they_offer() -> None:
