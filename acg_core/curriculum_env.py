@@ -97,9 +97,3 @@ class CurriculumEnvFactory(EnvFactory):
         if self.curriculum is None or self.space is None or not self.tasks:
             raise CurriculumError(f"curriculum method '{self.method}': incomplete recipe")
         return TaskSwitchingEnv(self, copy.deepcopy(self.curriculum), self.space)
-
-    @property
-    def functional(self) -> bool:
-        """Never: the environment switches tasks between episodes, which no fixed functional
-        form describes."""
-        return False

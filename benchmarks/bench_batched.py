@@ -335,10 +335,7 @@ At K = 16: {rates["batched K=16"] / rates["sb3"]:.2f}x.
 | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |
 {chr(10).join(tp_rows)}
 """
-    print(report)
-    if args.out is not None:
-        with args.out.open("a" if args.append else "w") as f:
-            f.write(report)
+    _publish(report, args)
     return 0
 
 
@@ -372,10 +369,7 @@ of SB3's.
 | --- | --- | ---: | ---: | ---: | ---: |
 {chr(10).join(rows)}
 """
-    print(report)
-    if args.out is not None:
-        with args.out.open("a" if args.append else "w") as f:
-            f.write(report)
+    _publish(report, args)
     return 0
 
 
@@ -506,10 +500,16 @@ a real iteration stops its members once the target is solved), every step a grad
 | --- | --- | ---: | ---: | ---: | ---: |
 {chr(10).join(it_rows)}
 """
+    _publish(report, args)
+    return 0
+
+
+def _publish(report: str, args: argparse.Namespace) -> None:
+    """Print the report and write it to ``--out`` (appended with ``--append``)."""
     print(report)
     if args.out is not None:
-        args.out.write_text(report)
-    return 0
+        with args.out.open("a" if args.append else "w") as f:
+            f.write(report)
 
 
 if __name__ == "__main__":
