@@ -6,8 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .errors import OptionError
-from .task import Task, TaskSpace
+from acg_core.errors import OptionError
+from acg_core.task import Task, TaskSpace
 
 __all__ = ["check_labels", "progress", "stages"]
 

@@ -13,8 +13,8 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from .interfaces import Attempt, CostFunction, Decision, Outcome
-from .task import Task, TaskSpace
+from acg_core.interfaces import Attempt, CostFunction, Decision, Outcome
+from acg_core.task import Task, TaskSpace
 
 __all__ = ["Bounds", "Decision", "Outcome", "attempt_order", "decide", "must_attempt", "skip_order"]
 # Decision and Outcome live in acg_core.interfaces, beside the Strategy interface that returns

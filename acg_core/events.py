@@ -14,13 +14,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
-from .formatting import format_steps
-from .interfaces import Attempt
-from .screening import Screening
-from .task import Task, TaskSpace
+from acg_core.formatting import format_steps
+from acg_core.interfaces import Attempt
+from acg_core.results.screening import Screening
+from acg_core.task import Task, TaskSpace
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .results import MethodResult
+    from acg_core.results import MethodResult
 
 __all__ = [
     "AttemptFinished",

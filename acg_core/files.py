@@ -14,7 +14,7 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from .errors import StoreError
+from acg_core.errors import StoreError
 
 __all__ = ["FileDigest", "digest", "relative_inside", "resolve_inside", "sha256_of"]
 

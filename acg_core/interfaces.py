@@ -32,10 +32,10 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-from .errors import OptionError
-from .files import FileDigest
-from .task import Task, TaskSpace, format_value
-from .validate import is_finite_number
+from acg_core.errors import OptionError
+from acg_core.files import FileDigest
+from acg_core.task import Task, TaskSpace, format_value
+from acg_core.validate import is_finite_number
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
@@ -190,7 +190,7 @@ class EnvFactory:
     def __call__(self, render_mode: str | None = None) -> gymnasium.Env:
         """A new environment, wrapped so that a non-finite observation or reward raises
         :class:`~acg_core.outcomes.NonFiniteObservation` naming the simulator and the task."""
-        from .finite_env import FiniteEnv
+        from acg_core.finite_env import FiniteEnv
 
         env = self.simulator.make_env(self.physics, render_mode=render_mode)
         return FiniteEnv(env, self.name, self.task.label)

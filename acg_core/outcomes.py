@@ -14,9 +14,9 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeGuard
 
-from .errors import AcgError
-from .interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
-from .task import Task, TaskSpace
+from acg_core.errors import AcgError
+from acg_core.interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
+from acg_core.task import Task, TaskSpace
 
 __all__ = [
     "CheckedCost",

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import Any, TypeGuard
 
-from .errors import OptionError
+from acg_core.errors import OptionError
 
 __all__ = ["integer", "is_finite_number", "is_integer", "number"]
 

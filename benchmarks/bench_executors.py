@@ -31,9 +31,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from acg_core.components import build_components
-from acg_core.config import load_config
-from acg_core.executor import AttemptJob, Executor, ProcessExecutor, SerialExecutor
+from acg_core.config.components import build_components
+from acg_core.config.loader import load_config
+from acg_core.execution.executor import AttemptJob, Executor, ProcessExecutor, SerialExecutor
 from acg_core.interfaces import Attempt, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
 from acg_core.task import Task
@@ -82,7 +82,7 @@ def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     c = _components(args.budget)
     work = Path(tempfile.mkdtemp(prefix="bench-executors-"))
-    from acg_core.executor import run_job
+    from acg_core.execution.executor import run_job
 
     prior_job = _job(c, work, _task(0.3, 0.3), None, args.prior_budget, 1e9)
     prior = run_job(prior_job, NullContext())
@@ -101,7 +101,7 @@ def main() -> None:
         elif name == "process pool":
             executor = ProcessExecutor(args.workers)
         else:
-            from acg_core.ray_executor import RayExecutor
+            from acg_core.execution.ray.executor import RayExecutor
 
             executor = RayExecutor(num_cpus=args.workers)
         startup = time.perf_counter() - t0

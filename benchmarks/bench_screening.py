@@ -23,13 +23,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from acg_core.components import build_components
-from acg_core.config import load_config
-from acg_core.executor import ProcessExecutor, SerialExecutor
+from acg_core.config.components import build_components
+from acg_core.config.loader import load_config
+from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution.screening import ScreeningJob
 from acg_core.interfaces import AttemptSpec
-from acg_core.screening import Screening, ScreeningJob, screening_key
+from acg_core.results.screening import Screening, screening_key
 from acg_core.seeding import derive_seed
-from acg_core.store import RunStore
+from acg_core.storage.store import RunStore
 
 
 def _jobs(config_path: str, run_dir: Path, tmp: Path) -> tuple[list[ScreeningJob], RunStore]:

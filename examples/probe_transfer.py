@@ -4,7 +4,7 @@ This is how ``examples/hard.toml`` was chosen (docs/results.md). For one seed it
 config's initial task from scratch (within ``initial_budget``) and then attempts each task given
 on the command line by transfer within ``budget`` -- from that prior, or, with ``--via TASK``,
 from a policy first transferred to ``TASK``. It uses the config's components exactly as
-``acg plan`` does (``acg_core.components.build_components``), through the public learner
+``acg plan`` does (``acg_core.config.components.build_components``), through the public learner
 interface, without a run store: nothing here is resumable, it is a quick look.
 
     python examples/probe_transfer.py examples/hard.toml --seed 0 1.5-1.5 1.1-1.1
@@ -32,13 +32,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from acg_core.components import build_components
-from acg_core.config import load_config
-from acg_core.directory import RunDirectory
+from acg_core.config.components import build_components
+from acg_core.config.loader import load_config
 from acg_core.errors import AcgError, OptionError
 from acg_core.interfaces import AttemptOutcome, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
-from acg_core.store import RunStore
+from acg_core.storage.directory import RunDirectory
+from acg_core.storage.store import RunStore
 from acg_core.task import Task
 
 

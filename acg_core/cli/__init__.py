@@ -14,8 +14,16 @@ from __future__ import annotations
 
 import typer
 
-from . import config_cmd, plan_cmd, plugins_cmd, render_cmd, report_cmd, study_cmd, train_cmd
-from .common import OneLineErrors, Terminated, user_errors
+from acg_core.cli import (
+    config_cmd,
+    plan_cmd,
+    plugins_cmd,
+    render_cmd,
+    report_cmd,
+    study_cmd,
+    train_cmd,
+)
+from acg_core.cli.common import OneLineErrors, Terminated, user_errors
 
 __all__ = ["Terminated", "app", "main", "user_errors"]
 

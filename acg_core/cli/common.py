@@ -24,7 +24,7 @@ except ImportError:  # pragma: no cover - older typer on click itself
         UsageError,
     )
 
-from ..errors import AcgError
+from acg_core.errors import AcgError
 
 __all__ = [
     "ExecutorOpt",

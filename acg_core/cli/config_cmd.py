@@ -6,9 +6,9 @@ from typing import Annotated
 
 import typer
 
-from ..components import build_components, probe_environments
-from ..config import load_config
-from .common import user_errors
+from acg_core.cli.common import user_errors
+from acg_core.config.components import build_components, probe_environments
+from acg_core.config.loader import load_config
 
 __all__ = ["app"]
 

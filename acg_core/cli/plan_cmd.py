@@ -9,16 +9,16 @@ from typing import Annotated
 
 import typer
 
-from ..components import build_components, probe_environments
-from ..config import load_config
-from ..directory import RunDirectory
-from ..errors import ConfigError
-from ..executor import executor_for
-from ..formatting import format_steps
-from ..results import BaselineResult, Curriculum, MethodResult
-from ..run import open_store, run_method
-from ..tui import LiveView, PlainLog
-from .common import ExecutorOpt, RayAddressOpt, live_output, user_errors
+from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
+from acg_core.config.components import build_components, probe_environments
+from acg_core.config.loader import load_config
+from acg_core.errors import ConfigError
+from acg_core.execution.executor import executor_for
+from acg_core.formatting import format_steps
+from acg_core.results import BaselineResult, Curriculum, MethodResult
+from acg_core.session.run import open_store, run_method
+from acg_core.storage.directory import RunDirectory
+from acg_core.tui import LiveView, PlainLog
 
 __all__ = ["app", "default_out", "run_from_cli"]
 
@@ -77,7 +77,7 @@ def run_from_cli(
     plain: bool,
     scratch_tasks: str | None = None,
 ) -> tuple[MethodResult, Path]:
-    """Load and check the configuration, then :func:`~acg_core.run.run_method` with the live
+    """Load and check the configuration, then :func:`~acg_core.session.run.run_method` with the live
     view or the plain log; return the result and where its file was written."""
     cfg = load_config(config).with_overrides(
         seed=seed,

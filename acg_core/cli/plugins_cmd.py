@@ -13,11 +13,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import MAX_INTEGER, PER_RUN, load_config
-from ..errors import OptionError, PluginError
-from ..plugin.manager import KINDS, get_plugin_manager
-from ..validate import integer
-from .common import user_errors
+from acg_core.cli.common import user_errors
+from acg_core.config.loader import MAX_INTEGER, PER_RUN, load_config
+from acg_core.errors import OptionError, PluginError
+from acg_core.plugin.manager import KINDS, get_plugin_manager
+from acg_core.validate import integer
 
 __all__ = ["app"]
 
@@ -57,7 +57,7 @@ def list_plugins(
 
 def _physics_for(sim: Any, config: str | None, sim_name: str) -> tuple[Any, str]:
     if config:
-        from ..components import build_components
+        from acg_core.config.components import build_components
 
         cfg = load_config(config)
         comps = build_components(cfg)
@@ -69,7 +69,7 @@ def _physics_for(sim: Any, config: str | None, sim_name: str) -> tuple[Any, str]
             return physics, "the simulator's default_physics()"
     pm = get_plugin_manager()
     if sim_name in pm.names("parametriser"):
-        from ..task import Task
+        from acg_core.task import Task
 
         par = pm.create("parametriser", sim_name, {})
         params = par.parameters()
@@ -83,13 +83,13 @@ Check = tuple[str, Callable[[], object]]
 
 
 def _parametriser_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
-    from ..testing import checks
+    from acg_core.testing import checks
 
     return [(c.__name__, partial(c, comp)) for c in checks.PARAMETRISER_CHECKS]
 
 
 def _simulator_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check] | None:
-    from ..testing import checks
+    from acg_core.testing import checks
 
     physics, source = _physics_for(comp, config, name)
     if physics is None:
@@ -100,8 +100,8 @@ def _simulator_checks(comp: Any, name: str, config: str | None, budget: int) -> 
 
 
 def _learner_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
-    from .. import testing
-    from ..testing import learner_checks
+    from acg_core import testing
+    from acg_core.testing import learner_checks
 
     factory = testing.point_mass_factory()
     env = factory()
@@ -119,19 +119,19 @@ def _learner_checks(comp: Any, name: str, config: str | None, budget: int) -> li
 
 
 def _cost_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
-    from ..testing import learner_checks
+    from acg_core.testing import learner_checks
 
     return [(c.__name__, partial(c, comp)) for c in learner_checks.COST_CHECKS]
 
 
 def _strategy_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
-    from ..testing import strategy_checks
+    from acg_core.testing import strategy_checks
 
     return [(c.__name__, partial(c, comp)) for c in strategy_checks.STRATEGY_CHECKS]
 
 
 def _curriculum_checks(comp: Any, name: str, config: str | None, budget: int) -> list[Check]:
-    from ..testing import curriculum_checks
+    from acg_core.testing import curriculum_checks
 
     return [(c.__name__, partial(c, comp)) for c in curriculum_checks.CURRICULUM_CHECKS]
 

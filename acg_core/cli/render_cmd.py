@@ -1,5 +1,5 @@
 """``acg render RUN_DIR``: watch a stored policy — roll it out with ``render_mode="rgb_array"``
-and write a GIF or an MP4 (:mod:`acg_core.render`, :mod:`acg_core.report.watch`)."""
+and write a GIF or an MP4 (:mod:`acg_core.session.render`, :mod:`acg_core.report.watch`)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from typing import Annotated
 
 import typer
 
-from ..directory import STORE_FILE, STUDY_FILE, directory_kind
-from ..errors import ConfigError, StoreError
-from ..train import TRAIN_FILE, is_train_directory
-from .common import user_errors
+from acg_core.cli.common import user_errors
+from acg_core.errors import ConfigError, StoreError
+from acg_core.session.train import TRAIN_FILE, is_train_directory
+from acg_core.storage.directory import STORE_FILE, STUDY_FILE, directory_kind
 
 __all__ = ["app"]
 
@@ -73,9 +73,9 @@ def render(
     Exit 0 when written, 2 for bad input (no such directory, no policies stored, an unknown
     task or method, another suffix than .gif/.mp4, MP4 without imageio-ffmpeg).
     """
-    from ..render import encode, rollout, video_format
-    from ..report.data import load
-    from ..report.watch import choose_method, choose_run, choose_task, watch_of
+    from acg_core.report.data import load
+    from acg_core.report.watch import choose_method, choose_run, choose_task, watch_of
+    from acg_core.session.render import encode, rollout, video_format
 
     _at_least("--episodes", episodes, 1)
     _at_least("--max-frames", max_frames, 1)

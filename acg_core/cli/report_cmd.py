@@ -15,13 +15,13 @@ from typing import Annotated
 
 import typer
 
-from ..directory import STORE_FILE, STUDY_FILE, RunDirectory, directory_kind
-from ..errors import ConfigError, StoreError
-from ..formatting import format_steps
-from ..methods import Method
-from ..results import BaselineResult, Curriculum, result_from_json
-from ..train import TRAIN_FILE, is_train_directory, load_train
-from .common import user_errors
+from acg_core.cli.common import user_errors
+from acg_core.errors import ConfigError, StoreError
+from acg_core.formatting import format_steps
+from acg_core.methods import Method
+from acg_core.results import BaselineResult, Curriculum, result_from_json
+from acg_core.session.train import TRAIN_FILE, is_train_directory, load_train
+from acg_core.storage.directory import STORE_FILE, STUDY_FILE, RunDirectory, directory_kind
 
 __all__ = ["app"]
 
@@ -54,7 +54,7 @@ def report(
     (Figs. 5-7), learning curves on the target (Figs. 8-9). Tables: methods.csv, seeds.csv,
     paired.csv and report.json.
     """
-    from ..report import FORMATS, Tables, build_report, load, text_summary
+    from acg_core.report import FORMATS, Tables, build_report, load, text_summary
 
     if fmt not in FORMATS:
         raise ConfigError(
@@ -90,7 +90,7 @@ def report(
 def _train_report(directory: Path, out: str | None) -> None:
     """The report of an ``acg train`` directory: its table and ratios, train.csv and
     report.json."""
-    from ..report.train import train_lines, write_train_report
+    from acg_core.report.train import train_lines, write_train_report
 
     result = load_train(directory / TRAIN_FILE)
     for line in train_lines(result):

@@ -7,15 +7,15 @@ from typing import Annotated
 
 import typer
 
-from ..components import build_components, probe_environments
-from ..config import load_config
-from ..executor import executor_for
-from ..formatting import format_seconds, format_steps
-from ..results import MethodSummary
-from ..study import Study, parse_methods
-from ..tui import StudyLog, StudyView
-from .common import ExecutorOpt, RayAddressOpt, live_output, user_errors
-from .plan_cmd import ScratchTasksOpt
+from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
+from acg_core.cli.plan_cmd import ScratchTasksOpt
+from acg_core.config.components import build_components, probe_environments
+from acg_core.config.loader import load_config
+from acg_core.execution.executor import executor_for
+from acg_core.formatting import format_seconds, format_steps
+from acg_core.results import MethodSummary
+from acg_core.session.study import Study, parse_methods
+from acg_core.tui import StudyLog, StudyView
 
 __all__ = ["app", "default_study_out"]
 

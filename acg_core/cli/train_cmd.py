@@ -1,5 +1,5 @@
 """``acg train CURRICULUM_JSON...``: replay found curricula with new seeds, beside the direct
-and scratch baselines on their target (:mod:`acg_core.train`)."""
+and scratch baselines on their target (:mod:`acg_core.session.train`)."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ from typing import Annotated
 
 import typer
 
-from ..config import load_config
-from ..errors import ConfigError
-from ..executor import make_executor
-from ..report.train import train_lines
-from ..train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
-from ..tui import PlainLog
-from .common import user_errors
+from acg_core.cli.common import user_errors
+from acg_core.config.loader import load_config
+from acg_core.errors import ConfigError
+from acg_core.execution.executor import make_executor
+from acg_core.report.train import train_lines
+from acg_core.session.train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
+from acg_core.tui import PlainLog
 
 __all__ = ["app"]
 

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import pluggy
 
-from .registry import Registry
+from acg_core.plugin.registry import Registry
 
 __all__ = ["PROJECT", "Registry", "hookimpl", "hookspec", "impl"]
 

@@ -1,7 +1,7 @@
 """The plugin kinds: the one place a kind is declared.
 
 Every other module -- the config loader, the plugin manager, the hook specifications'
-consumers, :mod:`acg_core.components` and the CLI -- reads :data:`KINDS`. Adding a kind means
+consumers, :mod:`acg_core.config.components` and the CLI -- reads :data:`KINDS`. Adding a kind means
 adding one :class:`Kind` record here, its hook specification in :mod:`acg_core.plugin.spec`
 and its interface (:mod:`acg_core.interfaces`, or :mod:`acg_core.strategy` for the search
 strategies); a meta test checks that the records and the hook specifications agree. A config
@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from ..errors import PluginError
-from ..interfaces import (
+from acg_core.errors import PluginError
+from acg_core.interfaces import (
     CostFunction,
     EpisodeCurriculum,
     Learner,

@@ -21,12 +21,12 @@ from typing import Any
 
 import pluggy
 
-from ..errors import AcgError, OptionError, PluginError
-from . import PROJECT
-from . import spec as hookspecs
-from .kinds import KINDS as _KINDS
-from .kinds import NAMES, get_kind
-from .registry import Component, Registry
+from acg_core.errors import AcgError, OptionError, PluginError
+from acg_core.plugin import PROJECT
+from acg_core.plugin import spec as hookspecs
+from acg_core.plugin.kinds import KINDS as _KINDS
+from acg_core.plugin.kinds import NAMES, get_kind
+from acg_core.plugin.registry import Component, Registry
 
 __all__ = ["KINDS", "Component", "LoadFailure", "PluginManager", "Registry", "get_plugin_manager"]
 

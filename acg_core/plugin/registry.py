@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import PluginError
+from acg_core.errors import PluginError
 
 __all__ = ["Component", "Registry"]
 

@@ -8,9 +8,9 @@ the kind, its interface and its config table; a meta test keeps the two in step.
 
 from __future__ import annotations
 
-from . import hookspec
-from .kinds import KINDS
-from .registry import Registry
+from acg_core.plugin import hookspec
+from acg_core.plugin.kinds import KINDS
+from acg_core.plugin.registry import Registry
 
 __all__ = [
     "HOOKS",

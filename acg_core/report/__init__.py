@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, StoreError
-from ..plugin.manager import PluginManager
-from .data import StudyData, load
-from .figures import (
+from acg_core.errors import ConfigError, StoreError
+from acg_core.plugin.manager import PluginManager
+from acg_core.report.data import StudyData, load
+from acg_core.report.figures import (
     Drawn,
     baseline_heatmap,
     figure_bytes,
@@ -28,9 +28,9 @@ from .figures import (
     target_curves,
     transfer_heatmap,
 )
-from .html import render_html
-from .tables import CONFIDENCE, Tables, text_summary, write_csv
-from .watch import Gifs, report_gifs
+from acg_core.report.html import render_html
+from acg_core.report.tables import CONFIDENCE, Tables, text_summary, write_csv
+from acg_core.report.watch import Gifs, report_gifs
 
 __all__ = [
     "FORMATS",

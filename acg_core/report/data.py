@@ -13,15 +13,21 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from ..directory import STORE_FILE, STUDY_FILE, RunDirectory, StudyDirectory, study_fingerprint
-from ..environment import Environment, differences
-from ..errors import StoreError
-from ..interfaces import Attempt
-from ..lock import holder
-from ..methods import is_curriculum, study_methods
-from ..results import BaselineResult, Curriculum, MethodResult, MethodSummary, StudyRecord
-from ..store import RunStore
-from ..task import Task, TaskSpace
+from acg_core.errors import StoreError
+from acg_core.interfaces import Attempt
+from acg_core.methods import is_curriculum, study_methods
+from acg_core.results import BaselineResult, Curriculum, MethodResult, MethodSummary, StudyRecord
+from acg_core.results.environment import Environment, differences
+from acg_core.storage.directory import (
+    STORE_FILE,
+    STUDY_FILE,
+    RunDirectory,
+    StudyDirectory,
+    study_fingerprint,
+)
+from acg_core.storage.lock import holder
+from acg_core.storage.store import RunStore
+from acg_core.task import Task, TaskSpace
 
 __all__ = ["IterationView", "RunData", "Segment", "StudyData", "curve_of", "load"]
 

@@ -30,12 +30,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
-from ..formatting import format_steps
-from ..methods import STUDY_METHODS
-from ..methods import label as method_label
-from ..task import Task, TaskSpace, format_value
-from .data import IterationView, RunData, StudyData, curve_of
-from .stats import band, on_grid
+from acg_core.formatting import format_steps
+from acg_core.methods import STUDY_METHODS
+from acg_core.methods import label as method_label
+from acg_core.report.data import IterationView, RunData, StudyData, curve_of
+from acg_core.report.stats import band, on_grid
+from acg_core.task import Task, TaskSpace, format_value
 
 __all__ = [
     "GRID_POINTS",

@@ -28,8 +28,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..results import Curriculum
-from .data import RunData, StudyData
+from acg_core.report.data import RunData, StudyData
+from acg_core.results import Curriculum
 
 __all__ = ["CurriculumLine", "Headline", "Ratio", "headline"]
 

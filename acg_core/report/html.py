@@ -9,11 +9,11 @@ import html
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from ..formatting import format_steps
-from .figures import Drawn, figure_bytes
+from acg_core.formatting import format_steps
+from acg_core.report.figures import Drawn, figure_bytes
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .watch import Gif
+    from acg_core.report.watch import Gif
 
 __all__ = ["render_html"]
 

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..formatting import format_steps
-from ..methods import STUDY_METHODS, label
-from ..results import MethodResult
-from .data import StudyData
-from .headline import Headline, headline
-from .stats import mean_ci
+from acg_core.formatting import format_steps
+from acg_core.methods import STUDY_METHODS, label
+from acg_core.report.data import StudyData
+from acg_core.report.headline import Headline, headline
+from acg_core.report.stats import mean_ci
+from acg_core.results import MethodResult
 
 __all__ = [
     "COMPARISONS",

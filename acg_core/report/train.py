@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..formatting import format_steps
-from ..results import TrainPath, TrainResult, TrainSeed
-from .headline import Headline, Ratio
+from acg_core.formatting import format_steps
+from acg_core.report.headline import Headline, Ratio
+from acg_core.results import TrainPath, TrainResult, TrainSeed
 
 __all__ = [
     "TRAIN_REPORT_SCHEMA",

@@ -14,16 +14,16 @@ import base64
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..components import build_components
-from ..config import parse_recorded
-from ..directory import POLICIES, RunDirectory
-from ..errors import AcgError, ConfigError, StoreError
-from ..interfaces import Attempt
-from ..methods import STUDY_METHODS, Method
-from ..plugin.manager import PluginManager
-from ..render import Watch, encode, rollout, scaled_size
-from ..task import Task
-from .data import RunData, StudyData
+from acg_core.config.components import build_components
+from acg_core.config.loader import parse_recorded
+from acg_core.errors import AcgError, ConfigError, StoreError
+from acg_core.interfaces import Attempt
+from acg_core.methods import STUDY_METHODS, Method
+from acg_core.plugin.manager import PluginManager
+from acg_core.report.data import RunData, StudyData
+from acg_core.session.render import Watch, encode, rollout, scaled_size
+from acg_core.storage.directory import POLICIES, RunDirectory
+from acg_core.task import Task
 
 __all__ = [
     "GIF_COLORS",

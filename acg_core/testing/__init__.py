@@ -16,7 +16,7 @@ Two ways to use them:
 
 from __future__ import annotations
 
-from .checks import (
+from acg_core.testing.checks import (
     PARAMETRISER_CHECKS,
     SIMULATOR_CHECKS,
     PointMassSimulator,
@@ -24,7 +24,7 @@ from .checks import (
     check_simulator,
     point_mass_factory,
 )
-from .contracts import (
+from acg_core.testing.contracts import (
     CostContract,
     CurriculumContract,
     LearnerContract,
@@ -32,9 +32,9 @@ from .contracts import (
     SimulatorContract,
     StrategyContract,
 )
-from .curriculum_checks import CURRICULUM_CHECKS, check_curriculum
-from .learner_checks import COST_CHECKS, LEARNER_CHECKS, check_cost, check_learner
-from .strategy_checks import STRATEGY_CHECKS, check_strategy
+from acg_core.testing.curriculum_checks import CURRICULUM_CHECKS, check_curriculum
+from acg_core.testing.learner_checks import COST_CHECKS, LEARNER_CHECKS, check_cost, check_learner
+from acg_core.testing.strategy_checks import STRATEGY_CHECKS, check_strategy
 
 __all__ = [
     "COST_CHECKS",

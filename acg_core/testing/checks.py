@@ -13,18 +13,18 @@ import pickle
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, cast
 
-from ..errors import OptionError
-from ..functional import FunctionalEnv, functional_form
-from ..interfaces import (
+from acg_core.errors import OptionError
+from acg_core.functional import FunctionalEnv, functional_form
+from acg_core.interfaces import (
     EnvFactory,
     ParameterSpec,
     Parametriser,
     Simulator,
 )
-from ..task import Task
+from acg_core.task import Task
 
 if TYPE_CHECKING:  # gymnasium is imported when an environment is made
-    from .envs import PointMassEnv
+    from acg_core.testing.envs import PointMassEnv
 
 __all__ = [
     "PARAMETRISER_CHECKS",
@@ -159,7 +159,7 @@ def _rollout(env: Any, seed: int, steps: int) -> list[Any]:
 def check_env_finite(sim: Simulator, physics: Mapping[str, Any]) -> None:
     """Observations and rewards are finite over 100 random steps (from ``reset(seed=0)``): a
     NaN or inf would be trained on, or stop a run."""
-    from ..finite_env import is_finite_observation
+    from acg_core.finite_env import is_finite_observation
 
     env = sim.make_env(physics)
     try:
@@ -305,7 +305,7 @@ class PointMassSimulator(Simulator):
     def make_env(
         self, physics: Mapping[str, Any], *, render_mode: str | None = None
     ) -> PointMassEnv:
-        from .envs import PointMassEnv
+        from acg_core.testing.envs import PointMassEnv
 
         return PointMassEnv(
             mass=float(physics.get("mass", 1.0)),

@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..interfaces import (
+from acg_core.interfaces import (
     CostFunction,
     EnvFactory,
     EpisodeCurriculum,
@@ -30,7 +30,7 @@ from ..interfaces import (
     Simulator,
     Strategy,
 )
-from . import checks, curriculum_checks, learner_checks, strategy_checks
+from acg_core.testing import checks, curriculum_checks, learner_checks, strategy_checks
 
 __all__ = [
     "CostContract",

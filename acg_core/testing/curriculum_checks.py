@@ -16,8 +16,8 @@ import random
 from collections.abc import Callable
 from typing import Any
 
-from ..interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
-from ..task import Dimension, Task, TaskSpace
+from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
+from acg_core.task import Dimension, Task, TaskSpace
 
 __all__ = ["CURRICULUM_CHECKS", "check_curriculum", "curriculum_setup", "run_episodes"]
 

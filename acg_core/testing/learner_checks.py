@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..interfaces import (
+from acg_core.interfaces import (
     Attempt,
     AttemptOutcome,
     AttemptSpec,
@@ -18,9 +18,9 @@ from ..interfaces import (
     Learner,
     NullContext,
 )
-from ..task import Dimension, Task, TaskSpace
-from ..validate import is_finite_number
-from .checks import _fail
+from acg_core.task import Dimension, Task, TaskSpace
+from acg_core.testing.checks import _fail
+from acg_core.validate import is_finite_number
 
 __all__ = [
     "COST_CHECKS",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pickle
 from collections.abc import Callable
 
-from ..interfaces import Attempt, Outcome, Strategy
-from ..task import Dimension, Task, TaskSpace
+from acg_core.interfaces import Attempt, Outcome, Strategy
+from acg_core.task import Dimension, Task, TaskSpace
 
 __all__ = ["STRATEGY_CHECKS", "check_strategy"]
 

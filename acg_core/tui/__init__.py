@@ -6,8 +6,15 @@ folds events into a state object and draws it with a pure ``render`` function.
 
 from __future__ import annotations
 
-from .run_view import LiveState, LiveView, PlainLog, format_seconds, format_steps, render
-from .study_view import StudyLog, StudyState, StudyView, render_study
+from acg_core.tui.run_view import (
+    LiveState,
+    LiveView,
+    PlainLog,
+    format_seconds,
+    format_steps,
+    render,
+)
+from acg_core.tui.study_view import StudyLog, StudyState, StudyView, render_study
 
 __all__ = [
     "LiveState",

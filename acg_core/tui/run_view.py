@@ -29,7 +29,7 @@ from rich.progress_bar import ProgressBar
 from rich.table import Table
 from rich.text import Text
 
-from ..events import (
+from acg_core.events import (
     AttemptFinished,
     AttemptProgressed,
     AttemptsDiscarded,
@@ -45,9 +45,9 @@ from ..events import (
     TasksPruned,
     TasksSkipped,
 )
-from ..formatting import format_seconds, format_steps
-from ..screening import Screening
-from ..task import Task, TaskSpace, format_value
+from acg_core.formatting import format_seconds, format_steps
+from acg_core.results.screening import Screening
+from acg_core.task import Task, TaskSpace, format_value
 
 __all__ = [
     "LiveScreen",

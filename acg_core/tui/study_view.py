@@ -11,7 +11,7 @@ from rich.console import Console, Group, RenderableType
 from rich.table import Table
 from rich.text import Text
 
-from ..events import (
+from acg_core.events import (
     STUDY_EVENTS,
     AttemptFinished,
     Event,
@@ -20,9 +20,9 @@ from ..events import (
     StudyFinished,
     StudyStarted,
 )
-from ..formatting import format_seconds
-from ..methods import label
-from .run_view import LiveScreen, LiveState, PlainLog, render
+from acg_core.formatting import format_seconds
+from acg_core.methods import label
+from acg_core.tui.run_view import LiveScreen, LiveState, PlainLog, render
 
 __all__ = ["StudyLog", "StudyState", "StudyView", "render_study"]
 

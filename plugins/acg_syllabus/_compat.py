@@ -34,7 +34,7 @@ Two more of Syllabus 0.7's bugs are avoided rather than patched, and tested as s
 
 * ``TaskWrapper.reset(seed=...)`` without ``new_task`` takes the seed for a task (SB3 resets
   its environments with a seed, so every run would start on "task 7"): the adapters use no
-  Syllabus environment wrapper; acg's :class:`~acg_core.switching_env.TaskSwitchingEnv` is the
+  Syllabus environment wrapper; acg's :class:`~acg_core.envs.switching.TaskSwitchingEnv` is the
   wrapper, and its ``reset`` takes the task from the curriculum whatever the seed.
 * ``SimulatedAnnealing`` overshoots its ``Box`` (``start + (end - start) * t / T`` on float32
   bounds, computed in float64, lands above ``high``): no adapter uses a continuous task space;

@@ -18,9 +18,9 @@ import pytest
 
 pytest.importorskip("jax")
 
-from acg_core.config import parse_config
+from acg_core.config.loader import parse_config
 from acg_core.events import AttemptFinished, AttemptStarted
-from acg_core.run import run_method
+from acg_core.session.run import run_method
 
 pytestmark = pytest.mark.slow
 

@@ -14,9 +14,9 @@ pytest.importorskip("jax")
 
 from acg_batched import BatchedDDPGLearner, BatchedSACLearner
 
-from acg_core.config import load_config
+from acg_core.config.loader import load_config
 from acg_core.interfaces import NullContext
-from acg_core.run import run_method
+from acg_core.session.run import run_method
 
 from .helpers import TINY, pendulum, spec
 

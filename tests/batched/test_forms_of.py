@@ -9,7 +9,7 @@ pytest.importorskip("jax")
 
 from acg_batched.ondevice import forms_of
 
-from acg_core.curriculum_env import CurriculumEnvFactory
+from acg_core.envs.curriculum import CurriculumEnvFactory
 from acg_core.interfaces import EnvFactory
 
 from ..core.test_functional_flag import _TASK, _Claims, _Counting

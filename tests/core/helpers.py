@@ -6,11 +6,11 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from acg_core.config import parse_config
+from acg_core.config.loader import parse_config
 from acg_core.events import Event
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodResult
-from acg_core.run import run_method
+from acg_core.session.run import run_method
 
 
 def toy_config(

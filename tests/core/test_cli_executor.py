@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 import acg_core
 from acg_core.cli import app
-from acg_core.config import parse_config
+from acg_core.config.loader import parse_config
 from acg_core.errors import ConfigError
 
 from .helpers import toy_config

@@ -12,15 +12,15 @@ from typing import Any
 import pytest
 from acg_strategies.curricula import FixedSequence, Uniform
 
-from acg_core.components import build_components
-from acg_core.config import parse_config
-from acg_core.curriculum_env import CurriculumEnvFactory, CurriculumError
-from acg_core.directory import study_fingerprint
+from acg_core.config.components import build_components
+from acg_core.config.loader import parse_config
+from acg_core.envs.curriculum import CurriculumEnvFactory, CurriculumError
 from acg_core.errors import ConfigError, OptionError
 from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, NullContext
 from acg_core.methods import check_curriculum_name, label, result_file, run_order
 from acg_core.plugin import impl
-from acg_core.run import run_method
+from acg_core.session.run import run_method
+from acg_core.storage.directory import study_fingerprint
 from acg_core.testing import CurriculumContract, check_curriculum
 from acg_core.testing.curriculum_checks import curriculum_setup, run_episodes
 

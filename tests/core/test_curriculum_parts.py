@@ -19,14 +19,14 @@ from acg_strategies.curricula import FixedSequence, Uniform
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config import parse_config
+from acg_core.config.loader import parse_config
 from acg_core.curricula import check_labels, progress, stages
-from acg_core.curriculum_env import CurriculumEnvFactory, CurriculumError
+from acg_core.envs.curriculum import CurriculumEnvFactory, CurriculumError
 from acg_core.errors import ConfigError, OptionError
 from acg_core.interfaces import EnvFactory, Episode, EpisodeCurriculum, Simulator
 from acg_core.plugin import impl
-from acg_core.run import run_method
 from acg_core.seeding import derive_seed
+from acg_core.session.run import run_method
 from acg_core.testing.curriculum_checks import curriculum_setup
 from acg_core.testing.envs import PointMassEnv
 

@@ -8,7 +8,7 @@ import sqlite3
 from pathlib import Path
 from typing import Any
 
-from acg_core.environment import Environment, capture, differences
+from acg_core.results.environment import Environment, capture, differences
 
 from .helpers import run_toy, toy_config
 
@@ -30,7 +30,7 @@ def test_results_and_store_record_this_environment(tmp_path: Path, toy_manager: 
     here = capture()
     assert Environment.from_json(result["environment"]) == here
     assert here.packages["acg"] and here.packages["numpy"] and here.python
-    from acg_core.store import RunStore
+    from acg_core.storage.store import RunStore
 
     store = RunStore.read_only(tmp_path)
     try:
@@ -61,9 +61,9 @@ def test_resume_in_the_same_environment_is_quiet(
 
 
 def test_the_report_notes_seeds_made_elsewhere(tmp_path: Path, toy_manager: Any) -> None:
-    from acg_core.config import parse_config
+    from acg_core.config.loader import parse_config
     from acg_core.report import load
-    from acg_core.study import Study
+    from acg_core.session.study import Study
 
     Study(parse_config(_data(), path="t.toml"), 2, tmp_path, manager=toy_manager).run()
     _rewrite(tmp_path / "seed-1" / "run.sqlite", packages={**capture().packages, "torch": "9.9"})

@@ -88,7 +88,7 @@ def test_skipping_keeps_every_decision(
         run={"seed": seed, "initial_budget": 100_000},
         learner={"noise": noise, "transfer_per_unit": transfer, "power": power},
     )
-    from acg_core.config import parse_config
+    from acg_core.config.loader import parse_config
 
     space = parse_config(data).space.build()
     bad = [space.tasks[i % len(space)].label for i in unsolvable]

@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from acg_core.curriculum_env import CurriculumEnvFactory
+from acg_core.envs.curriculum import CurriculumEnvFactory
 from acg_core.interfaces import EnvFactory, Simulator
 from acg_core.task import Task
 from acg_core.testing.checks import PointMassSimulator, check_functional_declared

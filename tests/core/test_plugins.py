@@ -212,8 +212,8 @@ def test_every_kind_is_documented_with_its_interface_and_hook():
 
 
 def test_the_config_manager_and_cli_read_the_kinds_table():
-    from acg_core import config
     from acg_core.cli import plugins_cmd
+    from acg_core.config import loader as config
     from acg_core.plugin import manager
 
     assert config.KINDS == manager.KINDS == NAMES
@@ -335,7 +335,7 @@ def test_no_import_cycle_in_the_plugin_package():
 
 def test_reading_a_config_imports_no_heavy_library():
     code = (
-        "import sys, acg_core.config, acg_core.plugin.kinds; "
+        "import sys, acg_core.config.loader, acg_core.plugin.kinds; "
         "print(sorted(m for m in ('numpy', 'gymnasium', 'torch', 'mujoco', 'pybullet', "
         "'stable_baselines3', 'matplotlib', 'rich', 'typer') if m in sys.modules))"
     )
@@ -353,7 +353,7 @@ def _with_cost(factory: Any) -> PluginManager:
 def test_an_option_the_signature_does_not_take_is_an_option_error_before_the_call():
     from acg_costs import LinearCost
 
-    from acg_core.components import create_component
+    from acg_core.config.components import create_component
 
     calls = []
 
@@ -493,8 +493,8 @@ FIFTH_KIND = textwrap.dedent('''
     import acg_costs, acg_strategies, acg_toy
     from typer.testing import CliRunner
     from acg_core.cli import app
-    from acg_core.components import build_components
-    from acg_core.config import parse_config
+    from acg_core.config.components import build_components
+    from acg_core.config.loader import parse_config
     from acg_core.errors import AcgError
     from acg_core.plugin import manager
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from acg_core.config import parse_config
-from acg_core.executor import ProcessExecutor, SerialExecutor
-from acg_core.policy_files import PolicyFiles
-from acg_core.run import run_method
+from acg_core.config.loader import parse_config
+from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution.ray.policy_files import PolicyFiles
+from acg_core.session.run import run_method
 
 from .helpers import toy_config
 

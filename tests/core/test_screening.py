@@ -13,21 +13,21 @@ import pytest
 from acg_toy import ToyLearner
 from rich.console import Console
 
-from acg_core.components import build_components
-from acg_core.config import parse_config
+from acg_core.config.components import build_components
+from acg_core.config.loader import parse_config
 from acg_core.events import (
     IterationStarted,
     PriorScreened,
     ScreeningUnavailable,
     TaskScreened,
 )
-from acg_core.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution.executor import ProcessExecutor, SerialExecutor
 from acg_core.interfaces import Evaluation
 from acg_core.report import build_report
 from acg_core.results import Curriculum, Execution, IterationRecord, ScreenRow
-from acg_core.run import run_method
 from acg_core.seeding import derive_seed
-from acg_core.store import RunStore
+from acg_core.session.run import run_method
+from acg_core.storage.store import RunStore
 from acg_core.task import Task
 from acg_core.testing import check_learner
 from acg_core.testing.learner_checks import check_learner_evaluates
@@ -139,8 +139,9 @@ def test_process_executor_evaluates_like_the_serial_one(tmp_path, toy_manager):
     store = RunStore(tmp_path / "r", cfg.fingerprint(), cfg.to_dict(), resume=True)
     stored = store.screenings("plan")
     store.close()
+    from acg_core.execution.screening import ScreeningJob
     from acg_core.interfaces import AttemptSpec
-    from acg_core.screening import ScreeningJob, screening_key
+    from acg_core.results.screening import screening_key
 
     c = build_components(cfg, toy_manager)
     prior_file = next((tmp_path / "r" / "policies" / "initial").iterdir())
@@ -342,7 +343,7 @@ def test_a_store_older_than_screening_reads_none(tmp_path):
 
 
 def test_events_say_and_keep_what_they_should():
-    from acg_core.screening import Screening
+    from acg_core.results.screening import Screening
 
     task, prior = Task.of({"x": 1.0}), Task.of({"x": 0.0})
     ok = Screening("plan", 1, task, prior, 5, 120.0, 40, threshold=100.0)

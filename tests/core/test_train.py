@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from acg_core.cli import app
 from acg_core.results import TrainResult
 from acg_core.seeding import derive_seed
-from acg_core.train import load_train
+from acg_core.session.train import load_train
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()

@@ -31,7 +31,7 @@ def ray_cluster(tmp_path_factory):
 
 @pytest.fixture
 def ray_executor(ray_cluster):
-    from acg_core.ray_executor import RayExecutor
+    from acg_core.execution.ray.executor import RayExecutor
 
     with RayExecutor(cancel_grace=2.0) as executor:  # joins the module's instance
         yield executor

@@ -14,7 +14,7 @@ import pytest
 
 from acg_core.errors import ConfigError
 from acg_core.events import AttemptProgressed
-from acg_core.executor import SerialExecutor
+from acg_core.execution.executor import SerialExecutor
 
 from .conftest import pythonpath
 from .test_ray_executor import _noisy, _run, _strip
@@ -38,7 +38,7 @@ def cluster():
 
 
 def test_a_node_lost_mid_attempt_gives_the_same_curriculum(tmp_path, toy_manager, cluster):
-    from acg_core.ray_executor import RayExecutor
+    from acg_core.execution.ray.executor import RayExecutor
 
     c, workers = cluster
     data = _noisy()
@@ -92,7 +92,7 @@ def _write_config(path, data):
 
 
 def test_cpus_per_attempt_larger_than_any_node_is_refused(tmp_path, cluster):
-    from acg_core.ray_executor import RayExecutor
+    from acg_core.execution.ray.executor import RayExecutor
 
     with pytest.raises(ConfigError, match=r"cpus_per_attempt = 2: larger than any node"):
         RayExecutor(cpus_per_attempt=2)

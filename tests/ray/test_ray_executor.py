@@ -14,11 +14,11 @@ from pathlib import Path
 import pytest
 from acg_toy.learner import ToyLearner
 
-from acg_core.components import build_components
-from acg_core.config import parse_config
+from acg_core.config.components import build_components
+from acg_core.config.loader import parse_config
 from acg_core.events import AttemptProgressed
-from acg_core.executor import ProcessExecutor, SerialExecutor
-from acg_core.run import run_method
+from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.session.run import run_method
 
 from ..core.helpers import labels, toy_config
 
@@ -218,7 +218,7 @@ def test_progress_arrives_from_the_workers(tmp_path, toy_manager, ray_executor):
 
 
 def test_attempt_timeout_stops_the_attempt_and_names_the_task(tmp_path, toy_manager, ray_cluster):
-    from acg_core.ray_executor import RayExecutor
+    from acg_core.execution.ray.executor import RayExecutor
 
     data = _race()
     data["learner"]["seconds_per_eval"] = 0.05  # M_0 from scratch: 10 evaluations, 0.5 s

@@ -9,10 +9,10 @@ import threading
 
 import pytest
 
-from acg_core.config import load_config
+from acg_core.config.loader import load_config
 from acg_core.events import AttemptStarted
-from acg_core.executor import SerialExecutor
-from acg_core.study import Study
+from acg_core.execution.executor import SerialExecutor
+from acg_core.session.study import Study
 from acg_core.tui import StudyLog
 
 from ..study.helpers import write_config

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from acg_core.errors import StoreError
-from acg_core.store import RunStore
+from acg_core.storage.store import RunStore
 
 from .helpers import acg, dump, one_error_line, sql, write_toy
 
@@ -121,7 +121,7 @@ def test_a_second_process_on_one_run_directory_is_refused_naming_the_holder(fini
     folder = _copy(finished, tmp_path)
     store = folder / "run" / "run.sqlite"
     before = dump(store)
-    from acg_core.config import load_config
+    from acg_core.config.loader import load_config
 
     cfg = load_config(folder / "toy.toml")
     holder = RunStore(folder / "run", cfg.fingerprint(), cfg.to_dict(), resume=True)

@@ -1,4 +1,4 @@
-"""The rollout and its encoding (acg_core.render), on the toy point mass: frames, seeds,
+"""The rollout and its encoding (acg_core.session.render), on the toy point mass: frames, seeds,
 caps, the GIF/MP4 bytes, and the refusals when a simulator or learner cannot."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from acg_toy import ToyLearner, ToyParametriser, ToySimulator
 
 from acg_core.errors import ConfigError
 from acg_core.interfaces import EnvFactory, Learner
-from acg_core.render import MAX_FPS, RenderError, Watch, encode, rollout, video_format
+from acg_core.session.render import MAX_FPS, RenderError, Watch, encode, rollout, video_format
 from acg_core.task import Task
 from acg_core.testing.envs import PointMassEnv
 

@@ -16,10 +16,10 @@ from pathlib import Path
 import pytest
 from acg_sb3 import DDPGLearner
 
-from acg_core.config import parse_config
+from acg_core.config.loader import parse_config
 from acg_core.interfaces import AttemptSpec, EnvFactory, NullContext
 from acg_core.results import Curriculum
-from acg_core.run import run_method
+from acg_core.session.run import run_method
 from acg_core.task import Task
 from acg_core.testing.learner_checks import check_learner_evaluates
 

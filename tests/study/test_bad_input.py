@@ -7,9 +7,9 @@ import json
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config import load_config
+from acg_core.config.loader import load_config
 from acg_core.report import build_report
-from acg_core.study import Study
+from acg_core.session.study import Study
 
 from .helpers import write_config
 

@@ -189,9 +189,9 @@ def test_a_study_interrupted_during_a_curriculum_method_resumes_at_its_attempt(
     """Resume is at attempt granularity: the interrupted curriculum attempt is trained again
     from its start, every finished attempt (another seed's curriculum method included) is
     reused, and the study ends as an uninterrupted one does."""
-    from acg_core.config import load_config
+    from acg_core.config.loader import load_config
     from acg_core.events import AttemptProgressed, AttemptStarted
-    from acg_core.study import Study
+    from acg_core.session.study import Study
 
     from .helpers import stored_keys
 

@@ -11,12 +11,12 @@ import time
 
 import pytest
 
-from acg_core.config import load_config
+from acg_core.config.loader import load_config
 from acg_core.errors import StoreError
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.report import build_report
-from acg_core.store import attempt_key
-from acg_core.study import RUN_ORDER, Study, parse_methods
+from acg_core.session.study import RUN_ORDER, Study, parse_methods
+from acg_core.storage.store import attempt_key
 
 from .helpers import stored_keys, write_config
 

@@ -17,7 +17,7 @@ from acg_core.events import (
 )
 from acg_core.interfaces import Attempt
 from acg_core.report.stats import band, mean_ci, on_grid, t_quantile
-from acg_core.study import MethodFinished, MethodStarted, StudyFinished, StudyStarted
+from acg_core.session.study import MethodFinished, MethodStarted, StudyFinished, StudyStarted
 from acg_core.task import Dimension, TaskSpace
 from acg_core.tui import StudyLog, StudyState, render_study
 

@@ -13,8 +13,8 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config import load_config
-from acg_core.directory import study_fingerprint
+from acg_core.config.loader import load_config
+from acg_core.storage.directory import study_fingerprint
 from acg_core.testing import check_curriculum
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,8 +34,8 @@ def _example_module(monkeypatch) -> types.ModuleType:
 def test_the_documented_curriculum_passes_the_contract_and_is_a_method(
     toy_manager, tmp_path, monkeypatch
 ):
-    from acg_core.config import parse_config
-    from acg_core.run import run_method
+    from acg_core.config.loader import parse_config
+    from acg_core.session.run import run_method
 
     from ..core.helpers import toy_config
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from acg_core.config import load_config
-from acg_core.run import run_method
+from acg_core.config.loader import load_config
+from acg_core.session.run import run_method
 
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("syllabus")

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from acg_core.config import load_config
+from acg_core.config.loader import load_config
 from acg_core.events import AttemptFinished, AttemptProgressed, AttemptStarted
-from acg_core.run import run_method
+from acg_core.session.run import run_method
 
 pytest.importorskip("mujoco")
 pytest.importorskip("stable_baselines3")

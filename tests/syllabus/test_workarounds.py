@@ -116,9 +116,9 @@ def test_task_wrapper_takes_a_reset_seed_for_a_task(toy_manager):
     # curriculum's choice stands
     from acg_strategies.curricula import FixedSequence
 
-    from acg_core.components import build_components
-    from acg_core.config import parse_config
-    from acg_core.curriculum_env import CurriculumEnvFactory
+    from acg_core.config.components import build_components
+    from acg_core.config.loader import parse_config
+    from acg_core.envs.curriculum import CurriculumEnvFactory
 
     from ..core.helpers import toy_config
 

@@ -1,8 +1,8 @@
 """The paper's study: for each seed, the scratch baseline, the direct baseline and Algorithm 1.
 
 Each seed ``s`` (``run.seed + 0 .. K-1``) gets its own run directory ``DIR/seed-<s>/`` with one
-:class:`~acg_core.store.RunStore` holding all three methods, so the direct baseline and the plan
-share π₀ and an interrupted study resumes where it stopped: the engine reuses every finished
+:class:`~acg_core.storage.store.RunStore` holding all three methods, so the direct baseline and the
+plan share π₀ and an interrupted study resumes where it stopped: the engine reuses every finished
 attempt, and a method whose result is already stored is not run again (its stored wall time
 stays what it was). ``DIR/study.json`` (:class:`~acg_core.results.StudyRecord`, schema
 ``acg.study/1``) is rewritten after every method and when the study is interrupted.
@@ -22,12 +22,10 @@ from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
-from .components import build_components
-from .config import Config
-from .directory import StudyDirectory, study_fingerprint, write_json
-from .environment import capture
-from .errors import ConfigError, StoreError
-from .events import (
+from acg_core.config.components import build_components
+from acg_core.config.loader import Config
+from acg_core.errors import ConfigError, StoreError
+from acg_core.events import (
     AttemptFinished,
     Event,
     MethodFinished,
@@ -35,13 +33,15 @@ from .events import (
     StudyFinished,
     StudyStarted,
 )
-from .executor import Executor, executor_for
-from .lock import RunLock
-from .methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
-from .plugin.manager import PluginManager
-from .results import MethodSummary, SeedRecord, StudyRecord, StudySettings
-from .run import open_store, run_method
-from .validate import is_integer
+from acg_core.execution.executor import Executor, executor_for
+from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
+from acg_core.plugin.manager import PluginManager
+from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings
+from acg_core.results.environment import capture
+from acg_core.session.run import open_store, run_method
+from acg_core.storage.directory import StudyDirectory, study_fingerprint, write_json
+from acg_core.storage.lock import RunLock
+from acg_core.validate import is_integer
 
 __all__ = ["RUN_ORDER", "STUDY_METHODS", "Study", "parse_methods"]
 

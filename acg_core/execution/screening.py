@@ -6,60 +6,23 @@ the executor. The result is shown (live view, plain log, report) and recorded (s
 ``curriculum.json``); it never changes what Algorithm 1 does: a task the prior already solves is
 still solved by its attempt, at timestep 0 (``docs/algorithm.md``, "Zero-shot screening").
 
-This module holds the job, the record and the one function that runs a job; the engine builds
+This module holds the job and the one function that runs a job (the record is
+``acg_core.results.screening``); the engine builds
 the jobs and the executors run them (serially, or in their worker processes).
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 import traceback
 from dataclasses import dataclass
 
-from .interfaces import Evaluation
-from .job import Job
-from .task import Task
+from acg_core.execution.job import Job
+from acg_core.interfaces import Evaluation
+from acg_core.results.screening import Screening
 
-__all__ = ["Screening", "ScreeningJob", "run_screening", "screening_key"]
-
-
-def screening_key(iteration: int, task: Task, prior: Task | None, seed: int) -> str:
-    """The identity of a screening evaluation: the same key means the same evaluation (the
-    prior's policy file is fixed by the run directory, the iteration and the prior task)."""
-    text = json.dumps(["screen", iteration, task.key, prior.key if prior else None, seed])
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
-
-
-@dataclass(frozen=True)
-class Screening:
-    """The prior's zero-shot return on one candidate of one iteration.
-
-    ``reaches_threshold``: the return is at or above the run's threshold (the attempt on the
-    task will report it solved at timestep 0 when its learner evaluates the prior first).
-    ``error``: the learner raised; such a screening is shown as missing and not stored.
-    """
-
-    method: str
-    iteration: int
-    task: Task
-    prior: Task | None
-    seed: int
-    mean_return: float
-    eval_timesteps: int
-    threshold: float
-    wall_seconds: float = 0.0
-    error: str | None = None
-
-    @property
-    def label(self) -> str:
-        return self.task.label
-
-    @property
-    def reaches_threshold(self) -> bool:
-        return self.error is None and self.mean_return >= self.threshold
+__all__ = ["ScreeningJob", "run_screening"]
 
 
 @dataclass(frozen=True)

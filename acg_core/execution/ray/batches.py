@@ -1,14 +1,15 @@
 """Batches on Ray: one Ray task per batch, for a learner that offers ``learn_batch``.
 
-:meth:`RayExecutor.run <acg_core.ray_executor.RayExecutor.run>` hands an iteration's jobs here
-when their learner batches (:func:`~acg_core.batching.batchable`). They are cut into batches as
-on the other executors (:func:`~acg_core.batching.batches_of`), and each batch runs as one Ray
-task asking for ``cpus_per_attempt`` CPUs: up to ``workers`` batches at once. Inside the task
-the batch runs through :func:`~acg_core.batching.run_batch` in a temporary directory of the
-worker, exactly as one attempt does (:func:`~acg_core.ray_executor._attempt_task`); nothing but
-Ray travels:
+:meth:`RayExecutor.run <acg_core.execution.ray.executor.RayExecutor.run>` hands an iteration's jobs
+here when their learner batches (:func:`~acg_core.execution.batching.batchable`). They are cut into
+batches as on the other executors (:func:`~acg_core.execution.batching.batches_of`), and each batch
+runs as one Ray task asking for ``cpus_per_attempt`` CPUs: up to ``workers`` batches at once.
+Inside the task the batch runs through :func:`~acg_core.execution.batching.run_batch` in a
+temporary directory of the worker, exactly as one attempt does
+(:func:`~acg_core.execution.ray.executor._attempt_task`); nothing but Ray travels:
 
-* the members' priors go as :class:`~acg_core.policy_files.PolicyFiles` in the object store,
+* the members' priors go as :class:`~acg_core.execution.ray.policy_files.PolicyFiles` in the object
+store,
   once per prior and call;
 * each member, as soon as it finishes, is sent to the board actor with its policy's bytes; the
   driver writes them into the run directory and emits ``AttemptFinished`` then (so the store
@@ -33,15 +34,23 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .batching import BatchRunner, StopWhen, run_batch
-from .events import AttemptProgressed, Event
-from .executor import AttemptJob, Skip, unfinished
-from .interfaces import Attempt
-from .policy_files import PolicyFiles
-from .ray_executor import _POLL, FINISHED, _inside, _limit_threads, _lost, _mirrored, _RayContext
+from acg_core.events import AttemptProgressed, Event
+from acg_core.execution.batching import BatchRunner, StopWhen, run_batch
+from acg_core.execution.executor import AttemptJob, Skip, unfinished
+from acg_core.execution.ray.executor import (
+    _POLL,
+    FINISHED,
+    _inside,
+    _limit_threads,
+    _lost,
+    _mirrored,
+    _RayContext,
+)
+from acg_core.execution.ray.policy_files import PolicyFiles
+from acg_core.interfaces import Attempt
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .ray_executor import RayExecutor
+    from acg_core.execution.ray.executor import RayExecutor
 
 __all__ = ["RayBatches", "batch_task"]
 

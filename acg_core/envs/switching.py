@@ -1,5 +1,5 @@
 """The task-switching training environment of a curriculum method
-(:class:`~acg_core.curriculum_env.CurriculumEnvFactory` describes what it does). Imported when
+(:class:`~acg_core.envs.curriculum.CurriculumEnvFactory` describes what it does). Imported when
 one is made: it needs gymnasium."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from typing import Any, SupportsFloat
 
 import gymnasium
 
-from .curriculum_env import CurriculumEnvFactory, CurriculumError
-from .interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
-from .seeding import derive_seed
-from .task import Task, TaskSpace
+from acg_core.envs.curriculum import CurriculumEnvFactory, CurriculumError
+from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
+from acg_core.seeding import derive_seed
+from acg_core.task import Task, TaskSpace
 
 __all__ = ["TaskSwitchingEnv"]
 

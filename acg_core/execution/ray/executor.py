@@ -3,9 +3,9 @@
 Workers may be other machines, so nothing but Ray travels between them and the driver:
 
 * a job (learner, environment factory, spec) goes as the task's argument; its prior policy
-  goes as :class:`~acg_core.policy_files.PolicyFiles` put into the object store once per
-  prior and batch (an iteration), not once per attempt;
-* the worker runs the attempt through :func:`~acg_core.executor.run_job` in a temporary
+  goes as :class:`~acg_core.execution.ray.policy_files.PolicyFiles` put into the object store once
+  per prior and batch (an iteration), not once per attempt;
+* the worker runs the attempt through :func:`~acg_core.execution.executor.run_job` in a temporary
   directory of its own (the prior written there from bytes, the policy saved there), and
   returns the :class:`~acg_core.interfaces.Attempt` with the new policy's bytes;
 * only the driver writes the run directory: it puts those bytes at the job's ``policy_path``.
@@ -33,10 +33,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .environment import THREAD_LIMITS
-from .errors import ConfigError
-from .events import AttemptFinished, AttemptProgressed, Event
-from .executor import (
+from acg_core.errors import ConfigError
+from acg_core.events import AttemptFinished, AttemptProgressed, Event
+from acg_core.execution.executor import (
     AttemptJob,
     Executor,
     Skip,
@@ -44,8 +43,9 @@ from .executor import (
     timeout_error,
     unfinished,
 )
-from .interfaces import Attempt, AttemptSpec
-from .policy_files import PolicyFiles
+from acg_core.execution.ray.policy_files import PolicyFiles
+from acg_core.interfaces import Attempt, AttemptSpec
+from acg_core.results.environment import THREAD_LIMITS
 
 __all__ = ["INSTALL", "RayExecutor"]
 
@@ -259,7 +259,7 @@ class RayExecutor(Executor):
         self._task = ray.remote(_attempt_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
         )
-        from .ray_batching import batch_task
+        from acg_core.execution.ray.batches import batch_task
 
         self._batch_task = ray.remote(batch_task).options(
             num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
@@ -331,8 +331,8 @@ class RayExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
-        from .batching import batchable
-        from .ray_batching import RayBatches  # it builds on this module
+        from acg_core.execution.batching import batchable
+        from acg_core.execution.ray.batches import RayBatches  # it builds on this module
 
         if batchable(jobs):  # one Ray task per batch
             return RayBatches(self).run(jobs, emit, stop_when, skip)

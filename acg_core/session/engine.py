@@ -33,13 +33,11 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
-from .components import Components
-from .curriculum_env import CurriculumEnvFactory
-from .decision import Bounds, Decision, Outcome, must_attempt, skip_order
-from .directory import RunDirectory
-from .environment import capture
-from .errors import ConfigError
-from .events import (
+from acg_core.config.components import Components
+from acg_core.decision import Bounds, Decision, Outcome, must_attempt, skip_order
+from acg_core.envs.curriculum import CurriculumEnvFactory
+from acg_core.errors import ConfigError
+from acg_core.events import (
     AttemptFinished,
     AttemptsDiscarded,
     Event,
@@ -54,11 +52,12 @@ from .events import (
     TasksPruned,
     TasksSkipped,
 )
-from .executor import AttemptJob, Executor, SerialExecutor, Skip
-from .interfaces import Attempt, AttemptSpec
-from .methods import INITIAL, Method, is_curriculum
-from .outcomes import CheckedCost, CostError
-from .results import (
+from acg_core.execution.executor import AttemptJob, Executor, SerialExecutor, Skip
+from acg_core.execution.screening import ScreeningJob
+from acg_core.interfaces import Attempt, AttemptSpec
+from acg_core.methods import INITIAL, Method, is_curriculum
+from acg_core.outcomes import CheckedCost, CostError
+from acg_core.results import (
     BASELINE_SCHEMA,
     CURRICULUM_SCHEMA,
     AttemptRow,
@@ -73,10 +72,12 @@ from .results import (
     ScreenRow,
     Totals,
 )
-from .screening import Screening, ScreeningJob, screening_key
-from .seeding import derive_seed
-from .store import RunStore, attempt_key
-from .task import Task
+from acg_core.results.environment import capture
+from acg_core.results.screening import Screening, screening_key
+from acg_core.seeding import derive_seed
+from acg_core.storage.directory import RunDirectory
+from acg_core.storage.store import RunStore, attempt_key
+from acg_core.task import Task
 
 __all__ = ["BASELINE_SCHEMA", "CURRICULUM_SCHEMA", "METHODS", "Engine"]
 

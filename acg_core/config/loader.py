@@ -58,12 +58,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, OptionError, StoreError
-from .methods import BUILT_IN, check_curriculum_name, is_curriculum
-from .plugin.kinds import KINDS as _KINDS
-from .plugin.kinds import NAMES, Kind
-from .task import Dimension, TaskSpace, format_value
-from .validate import integer, is_finite_number, is_integer, number
+from acg_core.errors import ConfigError, OptionError, StoreError
+from acg_core.methods import BUILT_IN, check_curriculum_name, is_curriculum
+from acg_core.plugin.kinds import KINDS as _KINDS
+from acg_core.plugin.kinds import NAMES, Kind
+from acg_core.task import Dimension, TaskSpace, format_value
+from acg_core.validate import integer, is_finite_number, is_integer, number
 
 __all__ = [
     "ComponentConfig",

@@ -1,5 +1,5 @@
 """Policies as bytes: what travels between the driver and a worker that shares no filesystem
-with it (:mod:`acg_core.ray_executor`).
+with it (:mod:`acg_core.execution.ray.executor`).
 
 A policy is the file a learner returned in :attr:`~acg_core.interfaces.AttemptOutcome.policy`
 plus the files beside it whose names start with that file's name (a replay buffer saved as

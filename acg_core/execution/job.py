@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .interfaces import AttemptSpec, EnvFactory, Learner
+from acg_core.interfaces import AttemptSpec, EnvFactory, Learner
 
 __all__ = ["Job"]
 
@@ -13,7 +13,8 @@ __all__ = ["Job"]
 @dataclass(frozen=True)
 class Job:
     """The fields an attempt and a screening evaluation share
-    (:class:`~acg_core.executor.AttemptJob`, :class:`~acg_core.screening.ScreeningJob`)."""
+    (:class:`~acg_core.execution.executor.AttemptJob`,
+    :class:`~acg_core.execution.screening.ScreeningJob`)."""
 
     method: str
     iteration: int

@@ -25,17 +25,17 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from . import store_schema as schema
-from .directory import STORE_FILE
-from .environment import Environment, capture
-from .errors import StoreError
-from .events import Event
-from .files import FileDigest
-from .interfaces import Attempt
-from .lock import RunLock
-from .results import MethodResult, result_from_json
-from .screening import Screening, screening_key
-from .task import Task
+from acg_core.errors import StoreError
+from acg_core.events import Event
+from acg_core.files import FileDigest
+from acg_core.interfaces import Attempt
+from acg_core.results import MethodResult, result_from_json
+from acg_core.results.environment import Environment, capture
+from acg_core.results.screening import Screening, screening_key
+from acg_core.storage import schema
+from acg_core.storage.directory import STORE_FILE
+from acg_core.storage.lock import RunLock
+from acg_core.task import Task
 
 __all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key"]
 

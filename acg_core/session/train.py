@@ -32,16 +32,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .components import Components, build_components, probe_environments
-from .config import Config, parse_recorded
-from .directory import RunDirectory, study_fingerprint, write_json
-from .environment import capture
-from .errors import ConfigError, StoreError
-from .events import AttemptFinished, Event
-from .executor import AttemptJob, Executor
-from .interfaces import Attempt, AttemptSpec
-from .methods import INITIAL
-from .results import (
+from acg_core.config.components import Components, build_components, probe_environments
+from acg_core.config.loader import Config, parse_recorded
+from acg_core.errors import ConfigError, StoreError
+from acg_core.events import AttemptFinished, Event
+from acg_core.execution.executor import AttemptJob, Executor
+from acg_core.interfaces import Attempt, AttemptSpec
+from acg_core.methods import INITIAL
+from acg_core.results import (
     CURRICULUM_SCHEMA,
     Curriculum,
     TrainPath,
@@ -51,10 +49,12 @@ from .results import (
     TrainSource,
     TrainStep,
 )
-from .run import open_store
-from .seeding import derive_seed
-from .store import RunStore, attempt_key
-from .task import Task
+from acg_core.results.environment import capture
+from acg_core.seeding import derive_seed
+from acg_core.session.run import open_store
+from acg_core.storage.directory import RunDirectory, study_fingerprint, write_json
+from acg_core.storage.store import RunStore, attempt_key
+from acg_core.task import Task
 
 __all__ = [
     "DEFAULT_FIRST_SEED",

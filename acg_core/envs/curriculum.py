@@ -15,7 +15,7 @@ worker builds a :class:`TaskSwitchingEnv`, which
   :class:`~acg_core.interfaces.ValueReceiver`) and refuses to start an episode without them.
 
 The timesteps the learner counts are the sum over tasks; :attr:`TaskSwitchingEnv.trained`
-keeps them per task. The environment lives in :mod:`acg_core.switching_env`, imported when it is
+keeps them per task. The environment lives in :mod:`acg_core.envs.switching`, imported when it is
 made (it needs gymnasium).
 """
 
@@ -24,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .interfaces import EnvFactory, EpisodeCurriculum
-from .task import TaskSpace
+from acg_core.interfaces import EnvFactory, EpisodeCurriculum
+from acg_core.task import TaskSpace
 
 __all__ = ["CurriculumEnvFactory", "CurriculumError"]
 
@@ -88,11 +88,11 @@ class CurriculumEnvFactory(EnvFactory):
         )
 
     def __call__(self, render_mode: str | None = None) -> Any:
-        """A new :class:`~acg_core.switching_env.TaskSwitchingEnv` with a fresh copy of the
+        """A new :class:`~acg_core.envs.switching.TaskSwitchingEnv` with a fresh copy of the
         curriculum (started by the environment)."""
         import copy
 
-        from .switching_env import TaskSwitchingEnv
+        from acg_core.envs.switching import TaskSwitchingEnv
 
         if self.curriculum is None or self.space is None or not self.tasks:
             raise CurriculumError(f"curriculum method '{self.method}': incomplete recipe")

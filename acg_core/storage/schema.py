@@ -22,8 +22,8 @@ import logging
 import sqlite3
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
-from .errors import StoreError
-from .files import FileDigest, sha256_of
+from acg_core.errors import StoreError
+from acg_core.files import FileDigest, sha256_of
 
 __all__ = ["APPLICATION_ID", "DDL", "LEGACY_SCHEMA", "SCHEMA", "VERSION", "check", "create"]
 

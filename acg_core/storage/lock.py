@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import IO
 
-from .errors import StoreError
+from acg_core.errors import StoreError
 
 __all__ = ["LOCK_FILE", "RunLock", "holder"]
 

@@ -16,10 +16,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
-from .environment import Environment
-from .interfaces import Attempt
-from .screening import Screening
-from .task import Task
+from acg_core.interfaces import Attempt
+from acg_core.results.environment import Environment
+from acg_core.results.screening import Screening
+from acg_core.task import Task
 
 __all__ = [
     "BASELINE_SCHEMA",
@@ -868,7 +868,7 @@ class TrainSource:
 @dataclass(frozen=True, kw_only=True)
 class TrainSettings:
     """The configuration the replay trained with: where it came from, its seed-independent
-    fingerprint (:func:`acg_core.directory.study_fingerprint`), the learner and the budget
+    fingerprint (:func:`acg_core.storage.directory.study_fingerprint`), the learner and the budget
     rules (π₀: ``initial_budget``; every later task and direct transfer: ``budget``; scratch:
     ``scratch_budget``)."""
 

@@ -32,17 +32,18 @@ from multiprocessing.managers import SyncManager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .environment import limit_threads
-from .errors import ConfigError
-from .events import AttemptFinished, AttemptProgressed, AttemptStarted, Event, TaskScreened
-from .files import FileDigest, relative_inside, sha256_of
-from .interfaces import Attempt, AttemptOutcome, curve_from
-from .job import Job
-from .outcomes import OutcomeError, check_outcome
-from .screening import Screening, ScreeningJob, run_screening
+from acg_core.errors import ConfigError
+from acg_core.events import AttemptFinished, AttemptProgressed, AttemptStarted, Event, TaskScreened
+from acg_core.execution.job import Job
+from acg_core.execution.screening import ScreeningJob, run_screening
+from acg_core.files import FileDigest, relative_inside, sha256_of
+from acg_core.interfaces import Attempt, AttemptOutcome, curve_from
+from acg_core.outcomes import OutcomeError, check_outcome
+from acg_core.results.environment import limit_threads
+from acg_core.results.screening import Screening
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .config import Config
+    from acg_core.config.loader import Config
 
 __all__ = [
     "AttemptJob",
@@ -343,7 +344,10 @@ class SerialExecutor(Executor):
         stop_when: Callable[[Attempt], bool] | None = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
-        from .batching import batchable, run_batches_serially  # it builds on this module
+        from acg_core.execution.batching import (  # it builds on this module
+            batchable,
+            run_batches_serially,
+        )
 
         if batchable(jobs):
             return run_batches_serially(jobs, emit, stop_when, skip, self.attempt_timeout)
@@ -427,7 +431,7 @@ class ProcessExecutor(Executor):
         skip: Skip | None = None,
     ) -> list[Attempt]:
         jobs = list(jobs)
-        from .batching import BatchPool, batchable  # it builds on this module
+        from acg_core.execution.batching import BatchPool, batchable  # it builds on this module
 
         if batchable(jobs):
             return BatchPool(self).run(jobs, emit, stop_when, skip)
@@ -604,10 +608,10 @@ def make_executor(
     attempt_timeout: float | None = None,
 ) -> Executor:
     """``kind = "local"``: :class:`SerialExecutor` for one worker, :class:`ProcessExecutor` for
-    more. ``kind = "ray"``: :class:`~acg_core.ray_executor.RayExecutor` (Ray is imported only
-    then; a missing ``ray`` is a :class:`~acg_core.errors.ConfigError`)."""
+    more. ``kind = "ray"``: :class:`~acg_core.execution.ray.executor.RayExecutor` (Ray is imported
+    only then; a missing ``ray`` is a :class:`~acg_core.errors.ConfigError`)."""
     if kind == "ray":
-        from .ray_executor import RayExecutor  # Ray only when asked for
+        from acg_core.execution.ray.executor import RayExecutor  # Ray only when asked for
 
         return RayExecutor(
             address=ray_address, cpus_per_attempt=cpus_per_attempt, attempt_timeout=attempt_timeout

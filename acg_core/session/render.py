@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import AcgError, ConfigError
-from .interfaces import AttemptSpec, EnvFactory, Learner, Policy
-from .seeding import derive_seed
-from .task import Task
+from acg_core.errors import AcgError, ConfigError
+from acg_core.interfaces import AttemptSpec, EnvFactory, Learner, Policy
+from acg_core.seeding import derive_seed
+from acg_core.task import Task
 
 __all__ = [
     "FORMATS",

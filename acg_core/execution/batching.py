@@ -14,9 +14,9 @@ a batch every member keeps what it has with one attempt at a time:
 * ``run.attempt_timeout`` per member, counted from its batch's start.
 
 :func:`run_batches_serially` runs the batches one after another in this process
-(:class:`~acg_core.executor.SerialExecutor`); :class:`BatchPool` runs up to ``workers`` batches
-at once in the worker processes of a :class:`~acg_core.executor.ProcessExecutor`, finished
-members travelling back through the progress queue as they finish.
+(:class:`~acg_core.execution.executor.SerialExecutor`); :class:`BatchPool` runs up to ``workers``
+batches at once in the worker processes of a :class:`~acg_core.execution.executor.ProcessExecutor`,
+finished members travelling back through the progress queue as they finish.
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .events import AttemptFinished, AttemptProgressed, Event
-from .executor import (
+from acg_core.events import AttemptFinished, AttemptProgressed, Event
+from acg_core.execution.executor import (
     _PROGRESS_INTERVAL,
     RETRIES,
     AttemptJob,
@@ -43,11 +43,11 @@ from .executor import (
     checked_outcome,
     finish_attempt,
 )
-from .interfaces import Attempt
-from .outcomes import OutcomeError
+from acg_core.interfaces import Attempt
+from acg_core.outcomes import OutcomeError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .executor import ProcessExecutor
+    from acg_core.execution.executor import ProcessExecutor
 
 __all__ = [
     "BatchPool",
@@ -203,8 +203,8 @@ class BatchRunner:
     """The loop both pooled executors share: submit up to ``workers`` batches, wait for one to
     end, take the members that finished meanwhile, collect the ended batches, stop members the
     results make useless. Subclasses say how a batch is sent, waited for, heard from and
-    stopped (:class:`BatchPool` on worker processes, :class:`~acg_core.ray_batching.RayBatches`
-    on Ray)."""
+    stopped (:class:`BatchPool` on worker processes,
+    :class:`~acg_core.execution.ray.batches.RayBatches` on Ray)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers

@@ -1,4 +1,4 @@
-"""Turn a validated :class:`~acg_core.config.Config` into live components.
+"""Turn a validated :class:`~acg_core.config.loader.Config` into live components.
 
 Everything the plugins reject (an unknown name, an unknown option, a target outside the
 parametriser's range) becomes a :class:`~acg_core.errors.ConfigError` naming the config file and
@@ -11,9 +11,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .config import Config
-from .errors import AcgError, ConfigError, OptionError, PluginError
-from .interfaces import (
+from acg_core.config.loader import Config
+from acg_core.errors import AcgError, ConfigError, OptionError, PluginError
+from acg_core.interfaces import (
     CostFunction,
     EnvFactory,
     EpisodeCurriculum,
@@ -22,9 +22,9 @@ from .interfaces import (
     Simulator,
     Strategy,
 )
-from .plugin.kinds import KINDS, get_kind
-from .plugin.manager import PluginManager, get_plugin_manager
-from .task import Task, TaskSpace
+from acg_core.plugin.kinds import KINDS, get_kind
+from acg_core.plugin.manager import PluginManager, get_plugin_manager
+from acg_core.task import Task, TaskSpace
 
 __all__ = ["Components", "build_components", "create_component", "probe_environments"]
 

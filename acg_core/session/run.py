@@ -1,0 +1,88 @@
+"""One run service: configuration → components → store → executor → engine → result.
+
+:func:`run_method` is what ``acg plan``, ``acg baseline``, ``acg study`` and the tests call to
+run one method in one run directory; nothing else puts a run together.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterable
+from contextlib import ExitStack
+from pathlib import Path
+
+from acg_core.config.components import Components, build_components
+from acg_core.config.loader import Config
+from acg_core.events import Event
+from acg_core.execution.executor import Executor, executor_for
+from acg_core.methods import Method, is_curriculum
+from acg_core.plugin.manager import PluginManager
+from acg_core.results import MethodResult
+from acg_core.results.environment import capture, differences
+from acg_core.session.engine import Engine
+from acg_core.storage.directory import RunDirectory, StudyDirectory, directory_kind
+from acg_core.storage.store import RunStore
+
+__all__ = ["RunDirectory", "StudyDirectory", "directory_kind", "open_store", "run_method"]
+
+log = logging.getLogger("acg")
+
+
+def warn_if_environment_changed(store: RunStore) -> list[str]:
+    """Warn (logger ``acg``) when the store was made under another environment: its attempts
+    stay valid, new ones may differ in the last bits and so in their results."""
+    stored = store.environment
+    changed = differences(stored, capture()) if stored is not None else []
+    if changed:
+        log.warning(
+            "%s was made under another environment (%s): stored attempts are reused, "
+            "new ones may not match what that environment would give",
+            store.directory,
+            "; ".join(changed[:4]) + ("; …" if len(changed) > 4 else ""),
+        )
+    return changed
+
+
+def open_store(
+    config: Config, directory: str | Path, *, resume: bool = False, method: str | None = None
+) -> RunStore:
+    """The run directory's store for ``config`` (created, or checked against the one there:
+    another configuration, or a method already run without ``resume``, is refused)."""
+    return RunStore(directory, config.fingerprint(), config.to_dict(), resume=resume, method=method)
+
+
+def run_method(
+    config: Config,
+    directory: str | Path,
+    method: str,
+    *,
+    workers: int | None = None,
+    resume: bool = False,
+    listeners: Iterable[Callable[[Event], None]] = (),
+    executor: Executor | None = None,
+    manager: PluginManager | None = None,
+    components: Components | None = None,
+) -> MethodResult:
+    """Run ``method`` (``plan``, ``scratch``, ``direct`` or a curriculum method) of ``config``
+    in ``directory`` and return its result (also written to the directory's result file and store).
+
+    :param workers: attempts run concurrently (default: ``run.workers``); ignored when an
+        ``executor`` is given.
+    :param resume: continue a run already in ``directory``, reusing its finished attempts.
+    :param listeners: called with every event, after the store.
+    :param executor: run attempts here (left open); default: a new one for this call.
+    :param manager: the plugin manager (default: the installed plugins).
+    :param components: already built components of ``config`` (default: built here).
+    """
+    name = method if is_curriculum(method) else Method.parse(method).value
+    if workers is not None:
+        config = config.with_overrides(workers=workers)
+    components = components or build_components(config, manager)
+    store = open_store(config, directory, resume=resume, method=name)
+    with ExitStack() as stack:
+        stack.callback(store.close)
+        if resume:
+            warn_if_environment_changed(store)
+        if executor is None:
+            executor = stack.enter_context(executor_for(config))
+        return Engine(components, store, executor, listeners).run(name)
