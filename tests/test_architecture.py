@@ -300,9 +300,7 @@ def test_the_checker_sees_a_room_looking_up_and_a_plugin_outside_the_sdk(tmp_pat
             "plugins/acg_y/__init__.py": "from acg_core.task import Task\n",
         },
     )
-    assert upward(t) == [
-        "acg_core.storage.store (layer 3) imports acg_core.session.run (layer 5)"
-    ]
+    assert upward(t) == ["acg_core.storage.store (layer 3) imports acg_core.session.run (layer 5)"]
     assert plugin_findings(t) == [
         "acg_x imports acg_core.storage.store, which is not the plugin SDK",
         "acg_x imports acg_y: an undeclared plugin dependency",
