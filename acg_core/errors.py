@@ -3,6 +3,12 @@
 Every error the user can fix (a bad config, an unknown plugin, an impossible range) is an
 :class:`AcgError`; the CLI prints its one-line message and exits with code 2, without a
 traceback. Anything else is a bug and keeps its traceback.
+
+The errors a plugin's misbehaviour becomes live here too, so that every module may name them
+without importing the code that raises them: :class:`OutcomeError` and
+:class:`NonFiniteObservation` (an attempt's error, raised by :mod:`acg_core.outcomes` and
+:mod:`acg_core.finite_env`), :class:`CostError` (:class:`~acg_core.outcomes.CheckedCost`) and
+:class:`CurriculumError` (:mod:`acg_core.envs`). Their old homes re-export them.
 """
 
 from __future__ import annotations
@@ -13,7 +19,11 @@ from typing import Any
 __all__ = [
     "AcgError",
     "ConfigError",
+    "CostError",
+    "CurriculumError",
+    "NonFiniteObservation",
     "OptionError",
+    "OutcomeError",
     "PluginError",
     "StoreError",
     "check_options",
@@ -83,6 +93,26 @@ class PluginError(AcgError):
 
 class StoreError(AcgError):
     """The run directory cannot be used (different config, unwritable, corrupt)."""
+
+
+class OutcomeError(ValueError):
+    """An outcome that breaks the learner contract; the message names plugin, field, value."""
+
+
+class NonFiniteObservation(OutcomeError):
+    """An environment gave NaN or inf (:class:`~acg_core.finite_env.FiniteEnv`); the message
+    names the simulator, the task and the step. An attempt that meets one ends with it as its
+    error, like an outcome that breaks the contract."""
+
+
+class CostError(AcgError):
+    """A cost plugin raised or returned something other than a finite number; ends the run as
+    ``failed`` (its ``curriculum.json`` written), naming the plugin, the task and the value."""
+
+
+class CurriculumError(RuntimeError):
+    """A curriculum that broke its contract, or cannot run with this learner: the attempt's
+    error, naming the method."""
 
 
 def check_options(given: dict[str, Any], accepted: Iterable[str], *, plugin: str = "") -> None:

@@ -16,7 +16,7 @@ from typing import Any, SupportsFloat
 import gymnasium
 import numpy as np
 
-from acg_core.outcomes import NonFiniteObservation
+from acg_core.errors import NonFiniteObservation
 
 __all__ = ["FiniteEnv", "NonFiniteObservation", "is_finite_observation"]
 

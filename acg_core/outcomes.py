@@ -4,6 +4,8 @@ A plugin is code someone else wrote: what it returns is input like any file.
 :func:`check_outcome` is the one place an outcome is judged (``docs/plugins.md``, "What the
 engine checks"); a violation becomes the attempt's error, naming the learner plugin, the field
 and the value, and the run fails cleanly on it. :class:`CheckedCost` does the same for a cost.
+The errors themselves live in :mod:`acg_core.errors` and are re-exported here, where plugins
+and the engine have always imported them.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeGuard
 
-from acg_core.errors import AcgError
+from acg_core.errors import CostError, NonFiniteObservation, OutcomeError
 from acg_core.interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
 from acg_core.task import Task, TaskSpace
 
@@ -26,16 +28,6 @@ __all__ = [
     "check_outcome",
     "checked_curve",
 ]
-
-
-class OutcomeError(ValueError):
-    """An outcome that breaks the learner contract; the message names plugin, field, value."""
-
-
-class NonFiniteObservation(OutcomeError):
-    """An environment gave NaN or inf (:class:`~acg_core.finite_env.FiniteEnv`); the message
-    names the simulator, the task and the step. An attempt that meets one ends with it as its
-    error, like an outcome that breaks the contract."""
 
 
 def _integer(value: object) -> TypeGuard[int]:
@@ -106,11 +98,6 @@ def _check_files(outcome: AttemptOutcome, learner: str) -> None:
     for field, path in files:
         if not isinstance(path, str) or not path or not Path(path).is_file():
             raise _fail(learner, field, path, "the path of a file the learner wrote")
-
-
-class CostError(AcgError):
-    """A cost plugin raised or returned something other than a finite number; ends the run as
-    ``failed`` (its ``curriculum.json`` written), naming the plugin, the task and the value."""
 
 
 class CheckedCost(CostFunction):

@@ -24,15 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from acg_core.errors import CurriculumError
 from acg_core.interfaces import EnvFactory, EpisodeCurriculum
 from acg_core.task import TaskSpace
 
 __all__ = ["CurriculumEnvFactory", "CurriculumError"]
-
-
-class CurriculumError(RuntimeError):
-    """A curriculum that broke its contract, or cannot run with this learner: the attempt's
-    error, naming the method."""
 
 
 @dataclass(frozen=True)

@@ -1,20 +1,51 @@
 """The task-switching training environment of a curriculum method
 (:class:`~acg_core.envs.curriculum.CurriculumEnvFactory` describes what it does). Imported when
-one is made: it needs gymnasium."""
+one is made: it needs gymnasium.
+
+The recipe is read through :class:`SwitchingRecipe`, the fields of a
+:class:`~acg_core.envs.curriculum.CurriculumEnvFactory` the environment uses, so that this module
+does not import the factory that imports it."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, SupportsFloat
+from typing import Any, Protocol, SupportsFloat
 
 import gymnasium
 
-from acg_core.envs.curriculum import CurriculumEnvFactory, CurriculumError
-from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
+from acg_core.errors import CurriculumError
+from acg_core.interfaces import (
+    CurriculumSetup,
+    EnvFactory,
+    Episode,
+    EpisodeCurriculum,
+    ValueFunction,
+)
 from acg_core.seeding import derive_seed
 from acg_core.task import Task, TaskSpace
 
-__all__ = ["TaskSwitchingEnv"]
+__all__ = ["SwitchingRecipe", "TaskSwitchingEnv"]
+
+
+class SwitchingRecipe(Protocol):
+    """What :class:`TaskSwitchingEnv` reads of its recipe (a
+    :class:`~acg_core.envs.curriculum.CurriculumEnvFactory`): the method's name, each task's
+    environment recipe, the solve threshold, the attempt's seed and the learner's name."""
+
+    @property
+    def method(self) -> str: ...
+
+    @property
+    def tasks(self) -> tuple[EnvFactory, ...]: ...
+
+    @property
+    def threshold(self) -> float: ...
+
+    @property
+    def seed(self) -> int: ...
+
+    @property
+    def learner(self) -> str: ...
 
 
 class TaskSwitchingEnv(gymnasium.Env):
@@ -23,7 +54,7 @@ class TaskSwitchingEnv(gymnasium.Env):
     accepts_values = True
 
     def __init__(
-        self, recipe: CurriculumEnvFactory, curriculum: EpisodeCurriculum, space: TaskSpace
+        self, recipe: SwitchingRecipe, curriculum: EpisodeCurriculum, space: TaskSpace
     ) -> None:
         self.recipe = recipe
         self.curriculum = curriculum

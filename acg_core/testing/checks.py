@@ -32,13 +32,16 @@ __all__ = [
     "PointMassSimulator",
     "check_parametriser",
     "check_simulator",
+    "contract_failure",
     "point_mass_factory",
 ]
 
 DOCS = "docs/plugins.md"
 
 
-def _fail(message: str) -> AssertionError:
+def contract_failure(message: str) -> AssertionError:
+    """The error a broken contract raises: ``message`` and where the contract is written.
+    Shared by the learner and cost checks (:mod:`acg_core.testing.learner_checks`)."""
     return AssertionError(f"{message} (see {DOCS})")
 
 
@@ -56,37 +59,41 @@ def _corner_tasks(p: Parametriser) -> tuple[Task, Task]:
 def check_parameters_declared(p: Parametriser) -> None:
     params = p.parameters()
     if not isinstance(params, Mapping) or not params:
-        raise _fail("parameters() must return a non-empty mapping name -> ParameterSpec")
+        raise contract_failure("parameters() must return a non-empty mapping name -> ParameterSpec")
     for name, spec in params.items():
         if not isinstance(spec, ParameterSpec) or spec.name != name:
-            raise _fail(f"parameters()[{name!r}] must be a ParameterSpec named {name!r}")
+            raise contract_failure(f"parameters()[{name!r}] must be a ParameterSpec named {name!r}")
         if not all(math.isfinite(v) for v in (spec.low, spec.default, spec.high)):
-            raise _fail(f"parameter {name!r}: low, default and high must be finite")
+            raise contract_failure(f"parameter {name!r}: low, default and high must be finite")
         if not spec.low <= spec.default <= spec.high or spec.low == spec.high:
-            raise _fail(
+            raise contract_failure(
                 f"parameter {name!r}: need low <= default <= high and low < high, got "
                 f"{spec.low}, {spec.default}, {spec.high}"
             )
     dims = p.default_dimensions()
     if not dims or any(d not in params for d in dims):
-        raise _fail(f"default_dimensions() {dims} must be non-empty parameters of the family")
+        raise contract_failure(
+            f"default_dimensions() {dims} must be non-empty parameters of the family"
+        )
 
 
 def check_physics_serialisable(p: Parametriser) -> None:
     for task in _corner_tasks(p):
         physics = p.physics(task)
         if not isinstance(physics, dict):
-            raise _fail(f"physics({task.label}) must return a dict")
+            raise contract_failure(f"physics({task.label}) must return a dict")
         try:
             json.dumps(physics)
         except (TypeError, ValueError) as exc:
-            raise _fail(f"physics({task.label}) must be JSON-serialisable: {exc}") from None
+            raise contract_failure(
+                f"physics({task.label}) must be JSON-serialisable: {exc}"
+            ) from None
 
 
 def check_physics_depends_on_task(p: Parametriser) -> None:
     low, high = _corner_tasks(p)
     if p.physics(low) == p.physics(high):
-        raise _fail(
+        raise contract_failure(
             f"physics() gives the same constants for {low.label} and {high.label}: a task "
             "dimension must change the physics"
         )
@@ -101,9 +108,11 @@ def check_rejects_out_of_range(p: Parametriser) -> None:
         p.validate(bad)
     except OptionError as exc:
         if exc.key != name:
-            raise _fail(f"validate() must name the parameter {name!r}, named {exc.key!r}") from None
+            raise contract_failure(
+                f"validate() must name the parameter {name!r}, named {exc.key!r}"
+            ) from None
     else:
-        raise _fail(
+        raise contract_failure(
             f"validate() accepted {name} = {bad[name]} above its high {spec.high}; raise "
             "acg_core.errors.OptionError"
         )
@@ -112,14 +121,14 @@ def check_rejects_out_of_range(p: Parametriser) -> None:
     except OptionError:
         pass
     else:
-        raise _fail("validate() accepted an unknown parameter; raise OptionError")
+        raise contract_failure("validate() accepted an unknown parameter; raise OptionError")
 
 
 def check_parametriser_picklable(p: Parametriser) -> None:
     clone = pickle.loads(pickle.dumps(p))
     for task in _corner_tasks(p):
         if clone.physics(task) != p.physics(task):
-            raise _fail("a pickled copy of the parametriser gives other physics")
+            raise contract_failure("a pickled copy of the parametriser gives other physics")
 
 
 PARAMETRISER_CHECKS: list[Callable[[Parametriser], None]] = [
@@ -134,7 +143,9 @@ PARAMETRISER_CHECKS: list[Callable[[Parametriser], None]] = [
 def check_parametriser(p: Parametriser) -> None:
     """Run every parametriser check."""
     if not isinstance(p, Parametriser):
-        raise _fail(f"{type(p).__name__} does not subclass acg_core.interfaces.Parametriser")
+        raise contract_failure(
+            f"{type(p).__name__} does not subclass acg_core.interfaces.Parametriser"
+        )
     for check in PARAMETRISER_CHECKS:
         check(p)
 
@@ -168,11 +179,15 @@ def check_env_finite(sim: Simulator, physics: Mapping[str, Any]) -> None:
         where = "reset()"
         for step in range(1, 101):
             if not is_finite_observation(obs):
-                raise _fail(f"non-finite observation at {where}: {obs!r}; return finite values")
+                raise contract_failure(
+                    f"non-finite observation at {where}: {obs!r}; return finite values"
+                )
             obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
             where = f"step {step}"
             if not math.isfinite(float(reward)):
-                raise _fail(f"non-finite reward at {where}: {reward!r}; return finite values")
+                raise contract_failure(
+                    f"non-finite reward at {where}: {reward!r}; return finite values"
+                )
             if terminated or truncated:
                 obs, _ = env.reset()
                 where = f"reset() after step {step}"
@@ -187,7 +202,7 @@ def check_env_api(sim: Simulator, physics: Mapping[str, Any]) -> None:
     env = sim.make_env(physics)
     try:
         if not isinstance(env, gymnasium.Env):
-            raise _fail(f"make_env() returned {type(env).__name__}, not a gymnasium.Env")
+            raise contract_failure(f"make_env() returned {type(env).__name__}, not a gymnasium.Env")
         check_env(env.unwrapped, skip_render_check=True)
     finally:
         env.close()
@@ -207,7 +222,7 @@ def check_env_deterministic(sim: Simulator, physics: Mapping[str, Any]) -> None:
         ys = y if isinstance(y, tuple) else (y,)
         for u, v in zip(xs, ys, strict=True):
             if not np.allclose(u, v):
-                raise _fail(
+                raise contract_failure(
                     "two environments reset with the same seed and given the same actions "
                     "diverged: seed every random source from reset(seed=...)"
                 )
@@ -233,7 +248,7 @@ def check_envs_independent(sim: Simulator, physics: Mapping[str, Any]) -> None:
         finally:
             c.close()
         if not np.allclose(ob2, oc):
-            raise _fail(
+            raise contract_failure(
                 "stepping one environment changed another: make_env() must return "
                 "independent environments (one physics client each)"
             )
@@ -256,12 +271,12 @@ def check_functional_declared(sim: Simulator, physics: Mapping[str, Any]) -> Non
     try:
         form = functional_form(env)
         if sim.functional and form is None:
-            raise _fail(
+            raise contract_failure(
                 f"{type(sim).__name__} declares functional = True, but its env's "
                 "unwrapped.functional() gives no acg_core.functional.FunctionalEnv"
             )
         if not sim.functional and form is not None:
-            raise _fail(
+            raise contract_failure(
                 f"{type(sim).__name__}'s env offers a functional form, but the simulator does "
                 "not declare functional = True (learners would not use it)"
             )
@@ -275,7 +290,7 @@ def _check_form_sizes(name: str, form: FunctionalEnv, env: Any) -> None:
     obs_size = int(math.prod(env.observation_space.shape))
     act_size = int(math.prod(env.action_space.shape))
     if (form.observation_size, form.action_size) != (obs_size, act_size):
-        raise _fail(
+        raise contract_failure(
             f"{name}: functional form's sizes (observation {form.observation_size}, action "
             f"{form.action_size}) differ from the env's spaces ({obs_size}, {act_size})"
         )
@@ -294,7 +309,9 @@ SIMULATOR_CHECKS: list[Callable[[Simulator, Mapping[str, Any]], None]] = [
 def check_simulator(sim: Simulator, physics: Mapping[str, Any]) -> None:
     """Run every simulator check on environments built from ``physics``."""
     if not isinstance(sim, Simulator):
-        raise _fail(f"{type(sim).__name__} does not subclass acg_core.interfaces.Simulator")
+        raise contract_failure(
+            f"{type(sim).__name__} does not subclass acg_core.interfaces.Simulator"
+        )
     for check in SIMULATOR_CHECKS:
         check(sim, physics)
 

@@ -19,7 +19,7 @@ from acg_core.interfaces import (
     NullContext,
 )
 from acg_core.task import Dimension, Task, TaskSpace
-from acg_core.testing.checks import _fail
+from acg_core.testing.checks import contract_failure
 from acg_core.validate import is_finite_number
 
 __all__ = [
@@ -58,28 +58,34 @@ def _spec(
 
 def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutcome:
     if not isinstance(out, AttemptOutcome):
-        raise _fail(f"learn() returned {type(out).__name__}, not AttemptOutcome")
+        raise contract_failure(f"learn() returned {type(out).__name__}, not AttemptOutcome")
     if not 0 <= out.timesteps <= spec.budget:
-        raise _fail(f"learn() used {out.timesteps} timesteps with a budget of {spec.budget}")
+        raise contract_failure(
+            f"learn() used {out.timesteps} timesteps with a budget of {spec.budget}"
+        )
     steps = [t for t, _ in out.curve]
     if steps != sorted(steps) or any(t > spec.budget for t in steps):
-        raise _fail(f"the learning curve's timesteps must be increasing and <= budget: {steps}")
+        raise contract_failure(
+            f"the learning curve's timesteps must be increasing and <= budget: {steps}"
+        )
     if not all(math.isfinite(r) for _, r in out.curve):
-        raise _fail("the learning curve holds a non-finite return")
+        raise contract_failure("the learning curve holds a non-finite return")
     if out.solved:
         if not out.curve or out.curve[-1][1] < spec.threshold:
-            raise _fail("solved=True, but the last evaluation is below the threshold")
+            raise contract_failure("solved=True, but the last evaluation is below the threshold")
         if out.curve[-1][0] != out.timesteps:
-            raise _fail("a solved attempt's timesteps must equal the solving evaluation's")
+            raise contract_failure(
+                "a solved attempt's timesteps must equal the solving evaluation's"
+            )
     if out.policy is None or not Path(out.policy).exists():
-        raise _fail(
+        raise contract_failure(
             f"learn() must save its policy to a file and return its path, got {out.policy!r}"
         )
     reported = [t for t, _ in ctx.reports]
     if not reported:
-        raise _fail("learn() never called context.report(timesteps, ...)")
+        raise contract_failure("learn() never called context.report(timesteps, ...)")
     if reported != sorted(reported) or reported[-1] > spec.budget:
-        raise _fail("context.report() timesteps must be non-decreasing and <= budget")
+        raise contract_failure("context.report() timesteps must be non-decreasing and <= budget")
     return out
 
 
@@ -90,9 +96,9 @@ def check_learner_scratch(
     ctx = NullContext()
     out = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
     if out.solved:
-        raise _fail("solved an unreachable threshold")
+        raise contract_failure("solved an unreachable threshold")
     if out.timesteps != budget:
-        raise _fail(
+        raise contract_failure(
             f"an unsolved attempt must train the whole budget ({budget}), trained {out.timesteps}"
         )
 
@@ -120,7 +126,7 @@ def check_learner_deterministic(
         ta == tb and math.isclose(ra, rb, rel_tol=1e-6, abs_tol=1e-6)
         for (ta, ra), (tb, rb) in zip(a.curve, b.curve, strict=True)  # lengths compared above
     ):
-        raise _fail(
+        raise contract_failure(
             "the same spec (same seed) gave different outcomes: seed every random source "
             "from spec.seed"
         )
@@ -138,7 +144,7 @@ def check_learner_cancels(
     spec = _spec(make_env, workdir, "cancel", big, _UNREACHABLE)
     out = learner.learn(spec, make_env, _CancelAfterFirst())
     if out.timesteps >= big:
-        raise _fail("learn() ignored context.cancelled() and trained the whole budget")
+        raise contract_failure("learn() ignored context.cancelled() and trained the whole budget")
 
 
 def check_learner_picklable(
@@ -151,11 +157,13 @@ def check_learner_picklable(
 def _evaluation(learner: Learner, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
     out = learner.evaluate(spec, make_env)
     if not isinstance(out, Evaluation):
-        raise _fail(f"evaluate() returned {type(out).__name__}, not Evaluation")
+        raise contract_failure(f"evaluate() returned {type(out).__name__}, not Evaluation")
     if not is_finite_number(out.mean_return):
-        raise _fail(f"evaluate() returned a non-finite mean_return {out.mean_return!r}")
+        raise contract_failure(f"evaluate() returned a non-finite mean_return {out.mean_return!r}")
     if not (isinstance(out.eval_timesteps, int) and out.eval_timesteps > 0):
-        raise _fail(f"evaluate() must report the steps it took (> 0), got {out.eval_timesteps!r}")
+        raise contract_failure(
+            f"evaluate() must report the steps it took (> 0), got {out.eval_timesteps!r}"
+        )
     return out
 
 
@@ -179,20 +187,22 @@ def check_learner_evaluates(
     if not math.isclose(a.mean_return, b.mean_return, rel_tol=1e-6, abs_tol=1e-6) or (
         a.eval_timesteps != b.eval_timesteps
     ):
-        raise _fail(
+        raise contract_failure(
             f"evaluate() of the same spec (seed 7) gave {a.mean_return} then {b.mean_return}: "
             "seed the evaluation from spec.seed"
         )
     _evaluation(learner, _spec(make_env, workdir / "eval", "scratch", budget, threshold), make_env)
     if any((workdir / "eval").iterdir()):
-        raise _fail("evaluate() wrote a file; it must not (it trains nothing and saves nothing)")
+        raise contract_failure(
+            "evaluate() wrote a file; it must not (it trains nothing and saves nothing)"
+        )
     out = learner.learn(spec, make_env, NullContext())
     if (
         out.curve
         and out.curve[0][0] == 0
         and not math.isclose(out.curve[0][1], a.mean_return, rel_tol=1e-6, abs_tol=1e-6)
     ):
-        raise _fail(
+        raise contract_failure(
             f"the attempt on the same spec evaluated its prior at timestep 0 to "
             f"{out.curve[0][1]}, evaluate() to {a.mean_return}: evaluate() must be that "
             "evaluation (same seed, same episodes)"
@@ -210,7 +220,9 @@ def _actions(learner: Learner, spec: AttemptSpec, make_env: EnvFactory, steps: i
         for _ in range(steps):
             action = policy.act(obs)
             if not env.action_space.contains(np.asarray(action).astype(env.action_space.dtype)):
-                raise _fail(f"policy().act() gave {action!r}, outside {env.action_space}")
+                raise contract_failure(
+                    f"policy().act() gave {action!r}, outside {env.action_space}"
+                )
             actions.append(np.asarray(action).tolist())
             obs, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
@@ -232,14 +244,14 @@ def check_learner_acts(
         _spec(make_env, workdir, "acts-policy", budget, threshold), make_env, NullContext()
     )
     if trained.policy is None:
-        raise _fail("learn() saved no policy file for policy() to load")
+        raise contract_failure("learn() saved no policy file for policy() to load")
     (workdir / "acts").mkdir(exist_ok=True)
     spec = _spec(make_env, workdir / "acts", "unused", budget, threshold, prior=trained.policy)
     first, again = _actions(learner, spec, make_env, 20), _actions(learner, spec, make_env, 20)
     if first != again:
-        raise _fail("policy() loaded twice acted differently on the same observations")
+        raise contract_failure("policy() loaded twice acted differently on the same observations")
     if any((workdir / "acts").iterdir()):
-        raise _fail("policy() wrote a file; it must not (it only loads the policy)")
+        raise contract_failure("policy() wrote a file; it must not (it only loads the policy)")
 
 
 def _batch(
@@ -252,13 +264,13 @@ def _batch(
     got: dict[int, AttemptOutcome] = {}
     for index, out in learner.learn_batch(specs, [make_env] * len(specs), contexts):
         if not isinstance(index, int) or not 0 <= index < len(specs) or index in got:
-            raise _fail(
+            raise contract_failure(
                 f"learn_batch() yielded member {index!r}: yield each of 0..{len(specs) - 1} once"
             )
         got[index] = out
     if len(got) != len(specs):
         missing = sorted(set(range(len(specs))) - set(got))
-        raise _fail(f"learn_batch() ended without an outcome for members {missing}")
+        raise contract_failure(f"learn_batch() ended without an outcome for members {missing}")
     return [
         _check_outcome(got[i], spec, ctx)
         for i, (spec, ctx) in enumerate(zip(specs, contexts, strict=True))
@@ -295,19 +307,21 @@ def check_learner_batches(
         ctx = NullContext()
         single = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
         if not _same(single, out):
-            raise _fail(
+            raise contract_failure(
                 f"member {i} (seed {spec.seed}) inside a batch gave {out.timesteps} timesteps "
                 f"and curve {list(out.curve)[:3]}..., alone {single.timesteps} and "
                 f"{list(single.curve)[:3]}...: a member's outcome must depend only on its spec"
             )
         if spec.threshold == _UNREACHABLE and out.timesteps != spec.budget:
-            raise _fail(
+            raise contract_failure(
                 f"member {i}: an unsolved member must train its whole budget ({spec.budget}), "
                 f"trained {out.timesteps}"
             )
     first = _batch(learner, alone[:1], make_env, [NullContext()])[0]
     if not _same(first, outs[0]):
-        raise _fail("a batch of one gave another outcome than the same member inside a batch")
+        raise contract_failure(
+            "a batch of one gave another outcome than the same member inside a batch"
+        )
 
 
 def check_learner_batch_cancels(
@@ -322,7 +336,9 @@ def check_learner_batch_cancels(
     contexts = [_CancelAfterFirst(), NullContext(), NullContext()]
     outs = _batch(learner, specs, make_env, contexts)
     if outs[0].timesteps >= big:
-        raise _fail("learn_batch() ignored a member's context.cancelled() and trained its budget")
+        raise contract_failure(
+            "learn_batch() ignored a member's context.cancelled() and trained its budget"
+        )
     ctx = NullContext()
     alone = learner.learn(
         _spec(make_env, workdir, "cancel-alone", *_budget_threshold(specs[1]), seed=12),
@@ -330,7 +346,7 @@ def check_learner_batch_cancels(
         ctx,
     )
     if not _same(alone, outs[1]):
-        raise _fail("cancelling one member changed another member's outcome")
+        raise contract_failure("cancelling one member changed another member's outcome")
 
 
 def _budget_threshold(spec: AttemptSpec) -> tuple[int, float]:
@@ -375,7 +391,9 @@ def check_learner(
         learner that offers ``evaluate()``, the same evaluation).
     """
     if not isinstance(learner, Learner):
-        raise _fail(f"{type(learner).__name__} does not subclass acg_core.interfaces.Learner")
+        raise contract_failure(
+            f"{type(learner).__name__} does not subclass acg_core.interfaces.Learner"
+        )
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     for check in LEARNER_CHECKS:
@@ -411,7 +429,9 @@ def check_cost_finite(cost: CostFunction) -> None:
         for t in (1, 500, 1000):
             value = cost.cost(_attempt(task, t), task, space.target, space)
             if not is_finite_number(value):
-                raise _fail(f"cost() returned {value!r} for {task.label}; return a finite float")
+                raise contract_failure(
+                    f"cost() returned {value!r} for {task.label}; return a finite float"
+                )
 
 
 def check_cost_deterministic(cost: CostFunction) -> None:
@@ -422,7 +442,9 @@ def check_cost_deterministic(cost: CostFunction) -> None:
     clone = pickle.loads(pickle.dumps(cost))
     c = clone.cost(_attempt(task, 300), task, space.target, space)
     if not a == b == c:
-        raise _fail("cost() must be a pure function of its arguments (and survive pickling)")
+        raise contract_failure(
+            "cost() must be a pure function of its arguments (and survive pickling)"
+        )
 
 
 def check_cost_lower_bound(cost: CostFunction) -> None:
@@ -434,13 +456,13 @@ def check_cost_lower_bound(cost: CostFunction) -> None:
         if low is None:
             continue
         if not is_finite_number(low):
-            raise _fail(
+            raise contract_failure(
                 f"lower_bound() returned {low!r} for {task.label}; return a finite float or None"
             )
         for t in (0, 1, 250, 500, 999, 1000):
             value = cost.cost(_attempt(task, t), task, space.target, space)
             if value < low:
-                raise _fail(
+                raise contract_failure(
                     f"lower_bound() = {low} for {task.label} exceeds cost() = {value} "
                     f"of an attempt solving it in {t} of 1000 timesteps; the bound must "
                     "hold for every T in [0, budget] (or return None)"
@@ -457,6 +479,8 @@ COST_CHECKS: list[Callable[[CostFunction], None]] = [
 def check_cost(cost: CostFunction) -> None:
     """Run every cost check."""
     if not isinstance(cost, CostFunction):
-        raise _fail(f"{type(cost).__name__} does not subclass acg_core.interfaces.CostFunction")
+        raise contract_failure(
+            f"{type(cost).__name__} does not subclass acg_core.interfaces.CostFunction"
+        )
     for check in COST_CHECKS:
         check(cost)

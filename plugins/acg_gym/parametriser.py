@@ -161,7 +161,7 @@ class GymParametriser(Parametriser):
         if self.constants:
             self.validate(Task.of(self.constants))
         self.dims = self._dimensions(options.get("dimensions"), family)
-        from .simulator import check_parameters
+        from .checks import check_parameters
 
         check_parameters(self.env_id, self.declared, self.make_kwargs)
 

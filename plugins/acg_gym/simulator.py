@@ -17,7 +17,8 @@ import numpy as np
 from acg_core.errors import OptionError
 from acg_core.interfaces import Simulator
 
-from .families import FAMILIES, GymParameter, derive
+from .checks import body_id, check_parameters
+from .families import FAMILIES, derive
 
 __all__ = ["ContextObservation", "GymSimulator", "check_parameters", "make_task_env"]
 
@@ -45,22 +46,10 @@ class ContextObservation(gym.ObservationWrapper):
         return np.concatenate([np.asarray(observation, dtype=self._context.dtype), self._context])
 
 
-def _body_id(model: Any, body: str) -> int:
-    import mujoco
-
-    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
-    if index < 0:
-        names = [model.body(i).name for i in range(model.nbody)]
-        raise OptionError(
-            "no such MuJoCo body", key="body", value=body, accepted=", ".join(n for n in names if n)
-        )
-    return int(index)
-
-
 def set_body_mass(env: Any, body: str, mass: float) -> None:
     """Set a body's mass and scale its inertia by the same factor (a uniformly denser body)."""
     model = env.model
-    i = _body_id(model, body)
+    i = body_id(model, body)
     factor = mass / float(model.body_mass[i])
     model.body_mass[i] = mass
     model.body_inertia[i] = model.body_inertia[i] * factor
@@ -89,73 +78,6 @@ def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) ->
     if physics.get("context"):
         env = ContextObservation(env, physics["context"])
     return env
-
-
-def check_parameters(
-    env_id: str, declared: Mapping[str, GymParameter], make_kwargs: Mapping[str, Any]
-) -> None:
-    """Make the env once and check that every keyword is accepted, every attribute exists and
-    holds a number, and every body exists; else an :class:`OptionError` naming it."""
-    kwargs = {n: p.spec.default for n, p in declared.items() if p.set == "kwarg"}
-    for name, value in {**make_kwargs, **kwargs}.items():
-        where = f"parameters.{name}" if name in kwargs else f"make_kwargs.{name}"
-        try:
-            gym.make(env_id, **{name: value}).close()
-        except TypeError as exc:
-            raise OptionError(
-                f"not a keyword of gymnasium.make({env_id!r}, ...) ({exc})",
-                key=where,
-                value=value,
-                accepted=_keywords(env_id),
-            ) from None
-    env = gym.make(env_id, **dict(make_kwargs))
-    try:
-        _check_attributes(env_id, env.unwrapped, declared)
-    finally:
-        env.close()
-
-
-def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter]) -> None:
-    numeric = sorted(k for k, v in vars(env).items() if _is_number(v))
-    for name, p in declared.items():
-        if p.set == "attribute":
-            if not _is_number(getattr(env, name, None)):
-                raise OptionError(
-                    f"not a numeric attribute of {env_id}'s unwrapped env",
-                    key=f"parameters.{name}",
-                    value=name,
-                    accepted=", ".join(numeric),
-                )
-        elif p.set == "body_mass":
-            if not hasattr(env, "model"):
-                raise OptionError(
-                    f"{env_id} is not a MuJoCo env",
-                    key=f"parameters.{name}.set",
-                    value=p.set,
-                    accepted="kwarg, attribute",
-                )
-            try:
-                _body_id(env.model, str(p.body))
-            except OptionError as exc:
-                raise OptionError(
-                    exc.detail, key=f"parameters.{name}.body", value=p.body, accepted=exc.accepted
-                ) from None
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _keywords(env_id: str) -> str:
-    import inspect
-
-    spec = gym.spec(env_id)
-    entry = spec.entry_point
-    cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
-    if cls is None:
-        return "none"
-    names = [n for n in inspect.signature(cls).parameters if n not in ("self", "kwargs")]
-    return ", ".join(names) or "none"
 
 
 class GymSimulator(Simulator):
