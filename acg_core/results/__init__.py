@@ -1,6 +1,8 @@
-"""The typed, frozen result records and their JSON schemas: the run's (`records`),
-screening (`screening`) and the machine a run was made on (`environment`). The only code
-that reads or writes the result files.
+"""The typed, frozen result records and their JSON schemas, the only code that reads or writes
+the result files: a run's (`run`: ``curriculum.json``, ``scratch.json``, ``direct.json``), a
+study's (`study`: ``study.json``), a replay's (`train`: ``train.json``), screening
+(`screening`) and the machine a run was made on (`environment`); `fields` is how each record
+lists its JSON object once.
 """
 
 from __future__ import annotations
@@ -14,11 +16,10 @@ from acg_core.results.environment import (
     differences,
     limit_threads,
 )
-from acg_core.results.records import (
+from acg_core.results.fields import Params
+from acg_core.results.run import (
     BASELINE_SCHEMA,
     CURRICULUM_SCHEMA,
-    STUDY_SCHEMA,
-    TRAIN_SCHEMA,
     AttemptRow,
     BaselineResult,
     BaselineRow,
@@ -26,26 +27,31 @@ from acg_core.results.records import (
     Execution,
     IterationRecord,
     MethodResult,
-    MethodSummary,
-    Params,
     PathStep,
     RunSettings,
     ScreenRow,
+    Totals,
+    result_from_json,
+)
+from acg_core.results.screening import (
+    Screening,
+    screening_key,
+)
+from acg_core.results.study import (
+    STUDY_SCHEMA,
+    MethodSummary,
     SeedRecord,
     StudyRecord,
     StudySettings,
-    Totals,
+)
+from acg_core.results.train import (
+    TRAIN_SCHEMA,
     TrainPath,
     TrainResult,
     TrainSeed,
     TrainSettings,
     TrainSource,
     TrainStep,
-    result_from_json,
-)
-from acg_core.results.screening import (
-    Screening,
-    screening_key,
 )
 
 __all__ = [

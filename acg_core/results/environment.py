@@ -16,9 +16,11 @@ import platform
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any
+
+from acg_core.results.fields import DICT, Field, JsonRecord, Layout, optional_record
 
 __all__ = [
+    "ENVIRONMENT_FIELD",
     "PACKAGES",
     "THREAD_LIMITS",
     "THREAD_VARIABLES",
@@ -70,7 +72,7 @@ def _attempt_threads() -> dict[str, str | None]:
 
 
 @dataclass(frozen=True)
-class Environment:
+class Environment(JsonRecord):
     """Versions, CPU and thread settings (``None``: not installed or not known)."""
 
     python: str
@@ -80,26 +82,14 @@ class Environment:
     torch_isa: str | None
     threads: Mapping[str, str | None] = field(default_factory=dict)
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "python": self.python,
-            "packages": dict(self.packages),
-            "machine": self.machine,
-            "cpu": self.cpu,
-            "torch_isa": self.torch_isa,
-            "threads": dict(self.threads),
-        }
-
-    @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> Environment:
-        return cls(
-            python=d["python"],
-            packages=dict(d.get("packages", {})),
-            machine=d.get("machine", ""),
-            cpu=d.get("cpu"),
-            torch_isa=d.get("torch_isa"),
-            threads=dict(d.get("threads", {})),
-        )
+    layout = Layout(
+        Field("python"),
+        Field("packages", DICT, default={}),
+        Field("machine", default=""),
+        Field("cpu", default=None),
+        Field("torch_isa", default=None),
+        Field("threads", DICT, default={}),
+    )
 
     def summary(self) -> str:
         """One line: what decides whether results reproduce exactly."""
@@ -165,3 +155,8 @@ def differences(a: Environment, b: Environment) -> list[str]:
         if a.threads.get(var) != b.threads.get(var):
             out.append(f"{var}={a.threads.get(var)} vs {b.threads.get(var)}")
     return out
+
+
+#: how every result file records its :class:`Environment`: written when known (older files lack
+#: it; an empty object reads as ``None``)
+ENVIRONMENT_FIELD = Field("environment", optional_record(Environment), default=None, omit="none")
