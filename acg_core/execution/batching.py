@@ -14,51 +14,42 @@ a batch every member keeps what it has with one attempt at a time:
 * ``run.attempt_timeout`` per member, counted from its batch's start.
 
 :func:`run_batches_serially` runs the batches one after another in this process
-(:class:`~acg_core.execution.executor.SerialExecutor`); :class:`BatchPool` runs up to ``workers``
-batches at once in the worker processes of a :class:`~acg_core.execution.executor.ProcessExecutor`,
-finished members travelling back through the progress queue as they finish.
+(:class:`~acg_core.execution.local.SerialExecutor`); :class:`BatchRunner` is the loop that runs
+up to ``workers`` batches at once, for the executors that have workers: its subclasses say how a
+batch is sent, waited for, heard from and stopped
+(:class:`~acg_core.execution.local.BatchPool` in the worker processes of a
+:class:`~acg_core.execution.local.ProcessExecutor`,
+:class:`~acg_core.execution.ray.batches.RayBatches` on Ray). This module builds on the base
+(``acg_core/execution/api.py``) only: the executors compose it, it imports none of them.
 """
 
 from __future__ import annotations
 
-import queue as queue_module
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, wait
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from acg_core.events import AttemptFinished, AttemptProgressed, Event
-from acg_core.execution.executor import (
-    _PROGRESS_INTERVAL,
-    RETRIES,
-    AttemptJob,
+from acg_core.events import AttemptFinished, Event
+from acg_core.execution.api import (
+    Deadline,
+    LocalContext,
     Skip,
-    _Deadline,
-    _failed,
-    _LocalContext,
-    _WorkerContext,
+    StopWhen,
     checked_outcome,
     finish_attempt,
 )
+from acg_core.execution.job import AttemptJob
 from acg_core.interfaces import Attempt
 from acg_core.outcomes import OutcomeError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from acg_core.execution.executor import ProcessExecutor
-
 __all__ = [
-    "BatchPool",
     "BatchRunner",
     "batchable",
     "batches_of",
     "run_batch",
     "run_batches_serially",
 ]
-
-StopWhen = Callable[[Attempt], bool] | None
 
 
 def batchable(jobs: Sequence[AttemptJob]) -> bool:
@@ -84,7 +75,7 @@ def run_batch(
     outcome breaks the contract gives that member the error; one that ends without yielding a
     member gives it an error saying so."""
     started = time.perf_counter()
-    ctxs = [_Deadline(c, timeout) if timeout is not None else c for c in contexts]
+    ctxs = [Deadline(c, timeout) if timeout is not None else c for c in contexts]
     learner = jobs[0].learner
     done: set[int] = set()
     error: str | None = None
@@ -168,7 +159,7 @@ def run_batches_serially(
         stop: set[str] = set()
         for job in batch:
             emit(job.started_event())
-        contexts = [_MemberContext(_LocalContext(j, emit), j.key, stop) for j in batch]
+        contexts = [_MemberContext(LocalContext(j, emit), j.key, stop) for j in batch]
         for job, attempt in run_batch(batch, contexts, timeout):
             results[job.key] = attempt
             emit(AttemptFinished(attempt))
@@ -180,30 +171,11 @@ def run_batches_serially(
     return [results[j.key] for j in jobs if j.key in results]
 
 
-@dataclass(frozen=True)
-class _Finished:
-    """A member's attempt, sent from a worker through the progress queue as it finishes."""
-
-    key: str
-    attempt: Attempt
-
-
-def _worker_run_batch(
-    jobs: list[AttemptJob], progress: Any, cancel: Any, timeout: float | None
-) -> list[Attempt]:
-    out = []
-    contexts = [_WorkerContext(j.key, progress, cancel) for j in jobs]
-    for job, attempt in run_batch(jobs, contexts, timeout):
-        progress.put(_Finished(job.key, attempt))
-        out.append(attempt)
-    return out
-
-
 class BatchRunner:
     """The loop both pooled executors share: submit up to ``workers`` batches, wait for one to
     end, take the members that finished meanwhile, collect the ended batches, stop members the
     results make useless. Subclasses say how a batch is sent, waited for, heard from and
-    stopped (:class:`BatchPool` on worker processes,
+    stopped (:class:`~acg_core.execution.local.BatchPool` on worker processes,
     :class:`~acg_core.execution.ray.batches.RayBatches` on Ray)."""
 
     def __init__(self, workers: int) -> None:
@@ -328,125 +300,3 @@ class BatchRunner:
 
     def close(self, jobs: Sequence[AttemptJob]) -> None:
         """The run ended: forget its bookkeeping."""
-
-
-class BatchPool(BatchRunner):
-    """Batches on a :class:`ProcessExecutor`'s workers: up to ``workers`` batches at once; a
-    batch whose worker died is run again once with its unfinished members only (the finished
-    ones were committed as they came)."""
-
-    def __init__(self, executor: ProcessExecutor) -> None:
-        super().__init__(executor.workers)
-        self.x = executor
-        self.futures: dict[Any, list[AttemptJob]] = {}  # Future[list[Attempt]] -> its batch
-
-    def batches(self) -> dict[Any, list[AttemptJob]]:
-        return self.futures
-
-    def retried(self, batch: list[AttemptJob]) -> bool:
-        return bool(batch) and batch[0].key in self.x._retries
-
-    def send(self, batch: list[AttemptJob]) -> None:
-        try:
-            fut = self._send(batch)
-        except BrokenProcessPool:
-            self.x._rebuild()
-            fut = self._send(batch)
-        self.futures[fut] = batch
-
-    def wait(self) -> list[Any]:
-        done, _ = wait(list(self.futures), timeout=_PROGRESS_INTERVAL, return_when=FIRST_COMPLETED)
-        return list(done)
-
-    def stop(self, keys: list[str]) -> None:
-        for key in keys:
-            self.x._cancel[key] = True
-
-    def abort(self, jobs: Sequence[AttemptJob]) -> None:
-        for fut in self.futures:
-            fut.cancel()
-        try:
-            for job in jobs:
-                self.x._cancel[job.key] = True
-        except Exception:  # the manager died with the same Ctrl-C
-            pass
-
-    def close(self, jobs: Sequence[AttemptJob]) -> None:
-        for job in jobs:
-            self.x._cancel.pop(job.key, None)
-
-    def _send(self, batch: list[AttemptJob]) -> Future[list[Attempt]]:
-        x = self.x
-        return x._pool.submit(_worker_run_batch, batch, x._progress, x._cancel, x.attempt_timeout)
-
-    def drain(
-        self,
-        by_key: dict[str, AttemptJob],
-        emit: Callable[[Event], None],
-        stop_when: StopWhen,
-        skip: Skip | None,
-    ) -> None:
-        while True:
-            try:
-                message = self.x._progress.get_nowait()
-            except queue_module.Empty:
-                return
-            except (EOFError, OSError):  # pragma: no cover - manager died
-                return
-            if isinstance(message, _Finished):
-                job = by_key.get(message.key)
-                if job is not None:
-                    self.finish(job, message.attempt, emit, stop_when, skip)
-                continue
-            key, timesteps, mean_return = message
-            job = by_key.get(key)
-            if job is not None and key not in self.results:
-                spec = job.spec
-                emit(
-                    AttemptProgressed(
-                        job.method, job.iteration, spec.task, timesteps, spec.budget, mean_return
-                    )
-                )
-
-    def collect(
-        self,
-        fut: Any,
-        pending: list[list[AttemptJob]],
-        emit: Callable[[Event], None],
-        stop_when: StopWhen,
-        skip: Skip | None,
-    ) -> None:
-        """A batch's future is done: its members not yet seen come from its result, or, when
-        its worker died, are run again once (then count as errors)."""
-        batch = self.futures[fut]
-        try:
-            attempts: list[Attempt] | None = fut.result()
-        except BrokenProcessPool as exc:
-            attempts = None
-            left = [j for j in batch if j.key not in self.results]
-            again = [j for j in left if self.x._retries.get(j.key, 0) < RETRIES]
-            for job in again:
-                self.x._retries[job.key] = self.x._retries.get(job.key, 0) + 1
-            if again:
-                pending.insert(0, again)
-            failed = [
-                (j, _failed(j, exc, "died, also when run again in a fresh process"))
-                for j in left
-                if j not in again
-            ]
-            self.x._rebuild()
-        except Exception as exc:  # the result could not be sent back
-            attempts = None
-            failed = [
-                (j, _failed(j, exc, "could not send its result back"))
-                for j in batch
-                if j.key not in self.results
-            ]
-        else:
-            failed = []
-        if attempts is not None:
-            by_task = {a.task: a for a in attempts}
-            failed = [(j, by_task[j.spec.task]) for j in batch if j.spec.task in by_task]
-        for job, attempt in failed:
-            self.finish(job, attempt, emit, stop_when, skip)
-        del self.futures[fut]

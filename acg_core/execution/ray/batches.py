@@ -6,7 +6,7 @@ batches as on the other executors (:func:`~acg_core.execution.batching.batches_o
 runs as one Ray task asking for ``cpus_per_attempt`` CPUs: up to ``workers`` batches at once.
 Inside the task the batch runs through :func:`~acg_core.execution.batching.run_batch` in a
 temporary directory of the worker, exactly as one attempt does
-(:func:`~acg_core.execution.ray.executor._attempt_task`); nothing but Ray travels:
+(:func:`~acg_core.execution.ray.worker.attempt_task`); nothing but Ray travels:
 
 * the members' priors go as :class:`~acg_core.execution.ray.policy_files.PolicyFiles` in the object
 store,
@@ -20,6 +20,9 @@ store,
 
 A batch whose worker died is rerun by Ray (``max_retries``) whole, with the same specs: its
 members already received are kept, the rerun's copies of them ignored.
+
+This module builds on the batch seam and the cluster handle
+(:class:`~acg_core.execution.ray.cluster.RayCluster`) only; the executor composes it.
 """
 
 from __future__ import annotations
@@ -32,36 +35,25 @@ import uuid
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from acg_core.events import AttemptProgressed, Event
-from acg_core.execution.batching import BatchRunner, StopWhen, run_batch
-from acg_core.execution.executor import AttemptJob, Skip, unfinished
-from acg_core.execution.ray.executor import (
-    _POLL,
-    FINISHED,
-    _inside,
-    _limit_threads,
-    _lost,
-    _mirrored,
-    _RayContext,
-)
+from acg_core.events import Event
+from acg_core.execution.api import Skip, StopWhen, unfinished
+from acg_core.execution.batching import BatchRunner, run_batch
+from acg_core.execution.job import AttemptJob
+from acg_core.execution.ray.cluster import RayCluster, lost
 from acg_core.execution.ray.policy_files import PolicyFiles
+from acg_core.execution.ray.worker import (
+    FINISHED,
+    RayContext,
+    inside,
+    limit_task_threads,
+    mirrored,
+    policy_of,
+)
 from acg_core.interfaces import Attempt
 
-if TYPE_CHECKING:  # pragma: no cover
-    from acg_core.execution.ray.executor import RayExecutor
-
 __all__ = ["RayBatches", "batch_task"]
-
-
-def _member_files(root: Path, attempt: Attempt) -> tuple[Attempt, PolicyFiles | None]:
-    if attempt.policy is None:
-        return attempt, None
-    try:
-        return attempt, PolicyFiles.read(root / attempt.policy)
-    except (OSError, ValueError) as exc:
-        return attempt.with_(error=f"{type(exc).__name__}: {exc}", solved=False), None
 
 
 def batch_task(
@@ -76,25 +68,25 @@ def batch_task(
     board as it finishes, and all of them returned."""
     import ray
 
-    _limit_threads(cpus)
+    limit_task_threads(cpus)
     node = ray.get_runtime_context().get_node_id()
     for job in jobs:
         board.started.remote(token, job.key, os.getpid(), node)
     files = {path: ray.get(ref) for path, ref in priors.items()}
     out = []
-    with tempfile.TemporaryDirectory(prefix="acg-batch-") as tmp, _inside(tmp):
+    with tempfile.TemporaryDirectory(prefix="acg-batch-") as tmp, inside(tmp):
         root = Path(tmp) / "mirror"
         here = [
             replace(
                 j,
-                spec=_mirrored(j, files.get(j.spec.prior_policy or ""), root),
+                spec=mirrored(j, files.get(j.spec.prior_policy or ""), root),
                 directory=str(root),
             )
             for j in jobs
         ]
-        contexts = [_RayContext(ray, board, token, j.key) for j in jobs]
+        contexts = [RayContext(ray, board, token, j.key) for j in jobs]
         for job, attempt in run_batch(here, contexts, timeout):
-            member = _member_files(root, attempt)
+            member = policy_of(root, attempt)
             with contextlib.suppress(Exception):  # the driver may be gone: finish the batch
                 board.finished.remote(token, job.key, member)
             out.append(member)
@@ -114,11 +106,13 @@ class _Group:
 
 
 class RayBatches(BatchRunner):
-    """Batches on a :class:`RayExecutor`: one Ray task each, up to ``workers`` at once."""
+    """Batches on the cluster of a :class:`~acg_core.execution.ray.executor.RayExecutor`
+    (its :class:`~acg_core.execution.ray.cluster.RayCluster`): one Ray task each, up to
+    ``workers`` at once."""
 
-    def __init__(self, executor: RayExecutor) -> None:
-        super().__init__(executor.workers)
-        self.x = executor
+    def __init__(self, cluster: RayCluster) -> None:
+        super().__init__(cluster.workers)
+        self.cluster = cluster
         self.token = uuid.uuid4().hex
         self.running: dict[Any, _Group] = {}
         self.priors: dict[str, Any] = {}
@@ -128,32 +122,27 @@ class RayBatches(BatchRunner):
 
     def send(self, batch: list[AttemptJob]) -> None:
         priors = {p: self._prior(p) for p in {j.spec.prior_policy for j in batch} if p is not None}
-        x = self.x
-        ref = x._batch_task.remote(
-            batch, priors, x._board, self.token, x.cpus_per_attempt, x.attempt_timeout
+        c = self.cluster
+        ref = c.batch_task.remote(
+            batch, priors, c.board, self.token, c.cpus_per_attempt, c.attempt_timeout
         )
         self.running[ref] = _Group(batch)
 
     def wait(self) -> list[Any]:
-        if self.x._aborted.is_set():
-            raise KeyboardInterrupt("another run on this executor was interrupted")
-        done, rest = self.x.ray.wait(list(self.running), num_returns=1, timeout=_POLL)
-        if done and rest:
-            done += self.x.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
-        return list(done)
+        return self.cluster.wait(list(self.running))
 
     def abort(self, jobs: Sequence[AttemptJob]) -> None:
         for ref in self.running:
             with contextlib.suppress(Exception):
-                self.x.ray.cancel(ref, force=True)
+                self.cluster.kill(ref)
         self.close(jobs)
 
     def close(self, jobs: Sequence[AttemptJob]) -> None:
-        self.x._board.forget.remote(self.token)
+        self.cluster.forget(self.token)
 
     def _prior(self, policy: str) -> Any:
         if policy not in self.priors:
-            self.priors[policy] = self.x.ray.put(PolicyFiles.read(policy))
+            self.priors[policy] = self.cluster.ray.put(PolicyFiles.read(policy))
         return self.priors[policy]
 
     def _group_of(self, key: str) -> tuple[Any, _Group] | None:
@@ -182,7 +171,7 @@ class RayBatches(BatchRunner):
     def stop(self, keys: list[str]) -> None:
         if not keys:
             return
-        self.x._board.stop.remote(self.token, keys)
+        self.cluster.stop(self.token, keys)
         now = time.monotonic()
         for group in self.running.values():
             group.told.update(k for k in keys if any(j.key == k for j in group.jobs))
@@ -197,7 +186,7 @@ class RayBatches(BatchRunner):
         stop_when: StopWhen,
         skip: Skip | None,
     ) -> None:
-        for key, kind, value, extra in self.x.ray.get(self.x._board.drain.remote(self.token)):
+        for key, kind, value, extra in self.cluster.messages(self.token):
             job = by_key.get(key)
             if job is None:
                 continue
@@ -213,8 +202,7 @@ class RayBatches(BatchRunner):
                 continue
             if found is not None:
                 found[1].timesteps[key] = value
-            spec = job.spec
-            emit(AttemptProgressed(job.method, job.iteration, spec.task, value, spec.budget, extra))
+            emit(job.progressed(value, extra))
 
     def collect(
         self,
@@ -227,7 +215,7 @@ class RayBatches(BatchRunner):
         """A batch's task ended: its members not received yet come from its result, or are
         cancelled (it was ended after its grace) or lost (Ray's retries exhausted)."""
         group = self.running[ref]
-        ray = self.x.ray
+        ray = self.cluster.ray
         members: dict[str, tuple[Attempt, PolicyFiles | None]] = {}
         try:
             got = ray.get(ref)
@@ -238,7 +226,7 @@ class RayBatches(BatchRunner):
                 steps = group.timesteps.get(j.key, 0)
                 members[j.key] = (unfinished(j, timesteps=steps, cancelled=True), None)
         except ray.exceptions.RayError as exc:
-            members = {j.key: (_lost(j, exc), None) for j in group.jobs}
+            members = {j.key: (lost(j, exc), None) for j in group.jobs}
         for job in group.jobs:
             if job.key in members:
                 self._received(job, members[job.key], emit, stop_when, skip)
@@ -249,7 +237,7 @@ class RayBatches(BatchRunner):
         grace (``attempt_timeout`` is each member's own, enforced inside the batch)."""
         now = time.monotonic()
         for ref, group in self.running.items():
-            late = group.stop_at is not None and now - group.stop_at > self.x.cancel_grace
+            late = group.stop_at is not None and now - group.stop_at > self.cluster.cancel_grace
             if late and not group.forced:
                 group.forced = True
-                self.x.ray.cancel(ref, force=True)
+                self.cluster.kill(ref)

@@ -5,188 +5,49 @@ Workers may be other machines, so nothing but Ray travels between them and the d
 * a job (learner, environment factory, spec) goes as the task's argument; its prior policy
   goes as :class:`~acg_core.execution.ray.policy_files.PolicyFiles` put into the object store once
   per prior and batch (an iteration), not once per attempt;
-* the worker runs the attempt through :func:`~acg_core.execution.executor.run_job` in a temporary
-  directory of its own (the prior written there from bytes, the policy saved there), and
-  returns the :class:`~acg_core.interfaces.Attempt` with the new policy's bytes;
+* the worker runs the attempt through :func:`~acg_core.execution.api.run_job` in a temporary
+  directory of its own (:func:`~acg_core.execution.ray.worker.attempt_task`: the prior
+  written there from bytes, the policy saved there), and returns the
+  :class:`~acg_core.interfaces.Attempt` with the new policy's bytes;
 * only the driver writes the run directory: it puts those bytes at the job's ``policy_path``.
 
-Progress and cancellation go through one small actor (:class:`_Board`) placed on the
-driver's node. A stopped attempt (the target was solved, the candidate was skipped, or
-``attempt_timeout`` passed) is first told to stop through ``context.cancelled()``; after
-``cancel_grace`` seconds it is ended with ``ray.cancel(force=True)``. A worker process or node
-lost mid-attempt is retried by Ray (``max_retries``) with the same job, hence the same seed.
+Progress and cancellation go through one small actor
+(:class:`~acg_core.execution.ray.worker.Board`) placed on the driver's node. A stopped attempt
+(the target was solved, the candidate was skipped, or ``attempt_timeout`` passed) is first told
+to stop through ``context.cancelled()``; after ``cancel_grace`` seconds it is ended with
+``ray.cancel(force=True)``. A worker process or node lost mid-attempt is retried by Ray
+(``max_retries``) with the same job, hence the same seed.
+
+Jobs whose learner batches run one Ray task per batch
+(:class:`~acg_core.execution.ray.batches.RayBatches`): the executor composes that seam,
+handing it the cluster (:class:`~acg_core.execution.ray.cluster.RayCluster`), not itself.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
-import os
 import socket
-import sys
-import tempfile
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from acg_core.errors import ConfigError
-from acg_core.events import AttemptFinished, AttemptProgressed, Event
-from acg_core.execution.executor import (
-    AttemptJob,
-    Executor,
-    Skip,
-    run_job,
-    timeout_error,
-    unfinished,
-)
+from acg_core.events import AttemptFinished, Event
+from acg_core.execution.api import Executor, Skip, StopWhen, timeout_error, unfinished
+from acg_core.execution.batching import batchable
+from acg_core.execution.job import AttemptJob
+from acg_core.execution.ray.batches import RayBatches, batch_task
+from acg_core.execution.ray.cluster import INSTALL, RayCluster, import_ray, lost
 from acg_core.execution.ray.policy_files import PolicyFiles
-from acg_core.interfaces import Attempt, AttemptSpec
-from acg_core.results.environment import THREAD_LIMITS
+from acg_core.execution.ray.worker import STARTED, Board, attempt_task
+from acg_core.interfaces import Attempt
 
-__all__ = ["INSTALL", "RayExecutor"]
-
-INSTALL = 'pip install "acg[ray]"  (or: pip install "ray[default]>=2.9")'
-_POLL = 0.1  # seconds between the driver's looks at the cluster
-_CHECK = 0.2  # seconds between a worker's looks at its cancel flag
-#: a board message's kind: a batch's member finished (its extra: the attempt and its files)
-FINISHED = 1
-
-
-def import_ray() -> Any:
-    """``ray``, or a :class:`ConfigError` (exit 2) that says how to install it."""
-    try:
-        import ray
-    except ImportError:
-        raise ConfigError(
-            "the ray executor needs Ray, which is not installed",
-            key="executor",
-            value="ray",
-            accepted=f"install it with: {INSTALL}",
-        ) from None
-    return ray
-
-
-# -- the worker's side ---------------------------------------------------------------------------
-class _Board:
-    """A Ray actor: attempts' progress for the driver, stop flags for the workers. Messages are
-    kept per batch ``token`` (one executor may serve several engines at once: a study)."""
-
-    def __init__(self) -> None:
-        self.messages: dict[str, list[tuple[str, int, int, Any]]] = {}
-        self.stops: set[tuple[str, str]] = set()
-
-    def started(self, token: str, key: str, pid: int, node: str) -> None:
-        self.messages.setdefault(token, []).append((key, -1, pid, node))
-
-    def progress(self, token: str, key: str, timesteps: int, mean_return: float | None) -> None:
-        self.messages.setdefault(token, []).append((key, 0, timesteps, mean_return))
-
-    def finished(self, token: str, key: str, member: Any) -> None:
-        self.messages.setdefault(token, []).append((key, FINISHED, 0, member))
-
-    def drain(self, token: str) -> list[tuple[str, int, int, Any]]:
-        return self.messages.pop(token, [])
-
-    def stop(self, token: str, keys: list[str]) -> None:
-        self.stops.update((token, k) for k in keys)
-
-    def stopped(self, token: str, key: str) -> bool:
-        return (token, key) in self.stops
-
-    def forget(self, token: str) -> None:
-        self.messages.pop(token, None)
-        self.stops = {s for s in self.stops if s[0] != token}
-
-
-class _RayContext:
-    """The attempt's context in a Ray worker: progress to the board (fire and forget, at most
-    every 0.1 s as in the process pool), its stop flag read at most every 0.2 s."""
-
-    def __init__(self, ray: Any, board: Any, token: str, key: str) -> None:
-        self.ray, self.board, self.token, self.key = ray, board, token, key
-        self._last_report = self._last_check = 0.0
-        self._stopped = False
-
-    def report(self, timesteps: int, mean_return: float | None = None) -> None:
-        now = time.monotonic()
-        if mean_return is None and now - self._last_report < _POLL:
-            return
-        self._last_report = now
-        with contextlib.suppress(Exception):  # the driver may be gone: keep training
-            self.board.progress.remote(self.token, self.key, int(timesteps), mean_return)
-
-    def cancelled(self) -> bool:
-        now = time.monotonic()
-        if not self._stopped and now - self._last_check >= _CHECK:
-            self._last_check = now
-            with contextlib.suppress(Exception):
-                ref = self.board.stopped.remote(self.token, self.key)
-                self._stopped = bool(self.ray.get(ref, timeout=30))
-        return self._stopped
-
-
-def _limit_threads(cpus: float) -> None:
-    """torch/BLAS threads = the CPUs the attempt was given."""
-    n = str(max(1, int(cpus)))
-    for var in THREAD_LIMITS:
-        os.environ[var] = n
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        torch.set_num_threads(int(n))
-
-
-@contextlib.contextmanager
-def _inside(folder: str) -> Iterator[None]:
-    before = os.getcwd()
-    os.chdir(folder)
-    try:
-        yield
-    finally:
-        os.chdir(before)
-
-
-def _attempt_task(
-    job: AttemptJob,
-    prior: PolicyFiles | None,
-    board: Any,
-    token: str,
-    cpus: float,
-    timeout: float | None,
-) -> tuple[Attempt, PolicyFiles | None]:
-    """A Ray task: one attempt in a temporary directory of the worker; the attempt and the
-    bytes of the policy it wrote."""
-    import ray
-
-    _limit_threads(cpus)
-    board.started.remote(token, job.key, os.getpid(), ray.get_runtime_context().get_node_id())
-    with tempfile.TemporaryDirectory(prefix="acg-attempt-") as tmp, _inside(tmp):
-        # a copy of the run directory's layout: the attempt's relative paths and checksums come
-        # out as the driver's own would
-        root = Path(tmp) / "mirror"
-        here = replace(job, spec=_mirrored(job, prior, root), directory=str(root))
-        attempt = run_job(here, _RayContext(ray, board, token, job.key), timeout)
-        if attempt.policy is None:
-            return attempt, None
-        try:
-            return attempt, PolicyFiles.read(root / attempt.policy)
-        except (OSError, ValueError) as exc:
-            return attempt.with_(error=f"{type(exc).__name__}: {exc}", solved=False), None
-
-
-def _mirrored(job: AttemptJob, prior: PolicyFiles | None, root: Path) -> AttemptSpec:
-    """The job's spec with its paths moved from the driver's run directory to ``root``, the
-    prior's bytes written where the run directory holds them."""
-    spec, home = job.spec, Path(job.directory)
-    policy_path = root / Path(spec.policy_path).relative_to(home)
-    policy_path.parent.mkdir(parents=True, exist_ok=True)
-    prior_path = None
-    if prior is not None and spec.prior_policy is not None:
-        prior_path = str(prior.write(root / Path(spec.prior_policy).parent.relative_to(home)))
-    return replace(spec, policy_path=str(policy_path), prior_policy=prior_path)
+__all__ = ["INSTALL", "RayExecutor", "import_ray"]
 
 
 # -- the driver's side ---------------------------------------------------------------------------
@@ -251,18 +112,26 @@ class RayExecutor(Executor):
         self._owned = self._connect(address, num_cpus)
         try:
             self.workers = self._slots(cpus_per_attempt)
-            self._board = self._make_board()
+            board = self._make_board()
         except BaseException:
             self.close()
             raise
-        self._aborted = threading.Event()
-        self._task = ray.remote(_attempt_task).options(
-            num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
-        )
-        from acg_core.execution.ray.batches import batch_task
-
-        self._batch_task = ray.remote(batch_task).options(
-            num_cpus=cpus_per_attempt, max_retries=max_retries, retry_exceptions=False
+        options: dict[str, Any] = {
+            "num_cpus": cpus_per_attempt,
+            "max_retries": max_retries,
+            "retry_exceptions": False,
+        }
+        #: what this executor's runs (and their batches) share: Ray, the board, the tasks
+        self.cluster = RayCluster(
+            ray=ray,
+            board=board,
+            attempt_task=ray.remote(attempt_task).options(**options),
+            batch_task=ray.remote(batch_task).options(**options),
+            aborted=threading.Event(),
+            workers=self.workers,
+            cpus_per_attempt=cpus_per_attempt,
+            attempt_timeout=attempt_timeout,
+            cancel_grace=cancel_grace,
         )
         #: the worker process and node of each running attempt, by (method, iteration, label)
         self.pids: dict[tuple[str, int, str], int] = {}
@@ -312,7 +181,7 @@ class RayExecutor(Executor):
         from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
         here = self.ray.get_runtime_context().get_node_id()
-        board = self.ray.remote(_Board).options(
+        board = self.ray.remote(Board).options(
             num_cpus=0,
             scheduling_strategy=NodeAffinitySchedulingStrategy(node_id=here, soft=False),
         )
@@ -328,14 +197,11 @@ class RayExecutor(Executor):
         self,
         jobs: Sequence[AttemptJob],
         emit: Callable[[Event], None],
-        stop_when: Callable[[Attempt], bool] | None = None,
+        stop_when: StopWhen = None,
         skip: Skip | None = None,
     ) -> list[Attempt]:
-        from acg_core.execution.batching import batchable
-        from acg_core.execution.ray.batches import RayBatches  # it builds on this module
-
         if batchable(jobs):  # one Ray task per batch
-            return RayBatches(self).run(jobs, emit, stop_when, skip)
+            return RayBatches(self.cluster).run(jobs, emit, stop_when, skip)
         batch = _Batch(uuid.uuid4().hex, list(jobs), list(jobs))
         try:
             while True:
@@ -347,7 +213,7 @@ class RayExecutor(Executor):
             self._abandon(batch)
             raise
         finally:
-            self._board.forget.remote(batch.token)
+            self.cluster.forget(batch.token)
         return [batch.results[j.key] for j in batch.jobs if j.key in batch.results]
 
     def _submit(self, batch: _Batch, emit: Callable[[Event], None], skip: Skip | None) -> None:
@@ -356,10 +222,10 @@ class RayExecutor(Executor):
             if skip is not None and skip(job, batch.finished()):
                 continue
             emit(job.started_event())
-            ref = self._task.remote(
+            ref = self.cluster.attempt_task.remote(
                 job,
                 self._prior(batch, job.spec.prior_policy),
-                self._board,
+                self.cluster.board,
                 batch.token,
                 self.cpus_per_attempt,
                 self.attempt_timeout,
@@ -375,20 +241,16 @@ class RayExecutor(Executor):
         return batch.priors[policy]
 
     def abort(self) -> None:
-        self._aborted.set()
+        self.cluster.aborted.set()
 
     def _step(
         self,
         batch: _Batch,
         emit: Callable[[Event], None],
-        stop_when: Callable[[Attempt], bool] | None,
+        stop_when: StopWhen,
         skip: Skip | None,
     ) -> None:
-        if self._aborted.is_set():
-            raise KeyboardInterrupt("another run on this executor was interrupted")
-        done, rest = self.ray.wait(list(batch.running), num_returns=1, timeout=_POLL)
-        if done and rest:  # and whatever else is ready by now
-            done += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
+        done = self.cluster.wait(list(batch.running))
         self._drain(batch, emit)
         for ref in done:
             run = batch.running.pop(ref)
@@ -406,22 +268,17 @@ class RayExecutor(Executor):
 
     def _drain(self, batch: _Batch, emit: Callable[[Event], None]) -> None:
         by_key = {run.job.key: run for run in batch.running.values()}
-        for key, kind, value, extra in self.ray.get(self._board.drain.remote(batch.token)):
+        for key, kind, value, extra in self.cluster.messages(batch.token):
             run = by_key.get(key)
             if run is None:
                 continue
-            if kind < 0:  # started (again, after a retry): from now on its clock runs
+            if kind == STARTED:  # started (again, after a retry): from now on its clock runs
                 self.restarts += run.started is not None
                 run.started, run.pid, run.timesteps = time.monotonic(), value, 0
                 self.pids[_where(run.job)], self.nodes[_where(run.job)] = value, extra
                 continue
             run.timesteps = value
-            job = run.job
-            emit(
-                AttemptProgressed(
-                    job.method, job.iteration, job.spec.task, value, job.spec.budget, extra
-                )
-            )
+            emit(run.job.progressed(value, extra))
 
     def _stop(self, batch: _Batch, refs: list[Any]) -> None:
         """Tell running attempts to stop; :meth:`_enforce` kills them after the grace."""
@@ -430,7 +287,7 @@ class RayExecutor(Executor):
         for ref in fresh:
             batch.running[ref].stop_at = now
         if fresh:
-            self._board.stop.remote(batch.token, [batch.running[r].job.key for r in fresh])
+            self.cluster.stop(batch.token, [batch.running[r].job.key for r in fresh])
 
     def _enforce(self, batch: _Batch) -> None:
         """Stop attempts past ``attempt_timeout``; kill stopped ones past the grace."""
@@ -448,7 +305,7 @@ class RayExecutor(Executor):
         for ref, run in batch.running.items():
             if run.stop_at is not None and not run.forced and now - run.stop_at > self.cancel_grace:
                 run.forced = True
-                self.ray.cancel(ref, force=True)
+                self.cluster.kill(ref)
 
     def _collect(self, ref: Any, run: _Running) -> Attempt:
         """The finished task's attempt, its policy written at the job's ``policy_path``."""
@@ -460,7 +317,7 @@ class RayExecutor(Executor):
         except self.ray.exceptions.TaskCancelledError:
             return _stopped(run, self.attempt_timeout)
         except self.ray.exceptions.RayError as exc:  # retries exhausted, object lost, ...
-            return _lost(job, exc)
+            return lost(job, exc)
         if run.timed_out and self.attempt_timeout is not None and attempt.error is None:
             attempt = attempt.with_(error=timeout_error(self.attempt_timeout), solved=False)
         if files is not None and attempt.policy is not None:
@@ -473,7 +330,7 @@ class RayExecutor(Executor):
         batch.pending.clear()
         for ref in batch.running:
             with contextlib.suppress(Exception):
-                self.ray.cancel(ref, force=True)
+                self.cluster.kill(ref)
 
 
 def _where(job: AttemptJob) -> tuple[str, int, str]:
@@ -494,8 +351,3 @@ def _stopped(run: _Running, timeout: float | None) -> Attempt:
     speculative) or, past ``attempt_timeout``, an error naming the timeout."""
     error = timeout_error(timeout) if run.timed_out and timeout is not None else None
     return unfinished(run.job, timesteps=run.timesteps, error=error, cancelled=error is None)
-
-
-def _lost(job: AttemptJob, exc: BaseException) -> Attempt:
-    last = (str(exc).strip().splitlines() or [""])[0]
-    return unfinished(job, error=f"Ray task failed after its retries: {type(exc).__name__}: {last}")

@@ -1,0 +1,236 @@
+"""The worker processes of :class:`~acg_core.execution.local.ProcessExecutor`: what runs inside
+them and the handle the executor's loops share.
+
+Workers are ``spawn``-ed (no state leaks from the engine into a worker); learners and
+environment factories reach them by pickling, policies by file. Progress and cancellation go
+through a manager process: a queue the workers put their reports (and, for batches, their
+finished members) into, and a dict of stop flags by job key.
+
+:class:`WorkerPool` is that handle: the pool, the manager's queue and flags, and the retries of
+attempts whose worker died. Both the attempt loop and the batch loop
+(:class:`~acg_core.execution.local.BatchPool`) drive the pool through it, never through the
+executor's own attributes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import queue as queue_module
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from multiprocessing.managers import SyncManager
+from typing import Any
+
+from acg_core.execution.api import PROGRESS_INTERVAL, run_job, unfinished
+from acg_core.execution.batching import run_batch
+from acg_core.execution.job import AttemptJob
+from acg_core.interfaces import Attempt
+from acg_core.results.environment import limit_threads
+
+__all__ = [
+    "GRACE_SECONDS",
+    "RETRIES",
+    "Finished",
+    "WorkerContext",
+    "WorkerPool",
+    "worker_failed",
+    "worker_run",
+    "worker_run_batch",
+]
+
+_WATCH_INTERVAL = 1.0
+#: seconds workers get to stop by themselves when the run ends or is interrupted, before they
+#: are terminated (a learner that hangs, or never looks at ``context.cancelled()``)
+GRACE_SECONDS = 5.0
+#: a worker that dies (killed, out of memory) takes its attempt with it: it is run again in a
+#: fresh process this many times before it counts as an error
+RETRIES = 1
+
+
+def _watch_parent(parent: int) -> None:
+    """End this process soon after ``parent`` dies (``kill -9`` of ``acg`` included): a worker
+    or the manager is re-parented then, so its parent pid changes."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_WATCH_INTERVAL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="acg-watch-parent", daemon=True).start()
+
+
+def _worker_init(parent: int) -> None:
+    limit_threads()
+    _watch_parent(parent)
+
+
+class WorkerContext:
+    """The context inside a worker process: progress through a queue, cancellation through a
+    shared dict, both owned by a manager process (each looked at most every
+    :data:`~acg_core.execution.api.PROGRESS_INTERVAL` seconds)."""
+
+    def __init__(self, key: str, progress: Any, cancel: Any) -> None:
+        self.key, self.progress, self.cancel = key, progress, cancel
+        self._last_report = 0.0
+        self._last_check = 0.0
+        self._cancelled = False
+
+    def report(self, timesteps: int, mean_return: float | None = None) -> None:
+        now = time.monotonic()
+        if mean_return is None and now - self._last_report < PROGRESS_INTERVAL:
+            return
+        self._last_report = now
+        # the engine may have gone away: keep training, the result is still useful
+        with contextlib.suppress(Exception):
+            self.progress.put((self.key, int(timesteps), mean_return))
+
+    def cancelled(self) -> bool:
+        now = time.monotonic()
+        if not self._cancelled and now - self._last_check >= PROGRESS_INTERVAL:
+            self._last_check = now
+            try:
+                self._cancelled = bool(self.cancel.get(self.key, False))
+            except Exception:
+                self._cancelled = False
+        return self._cancelled
+
+
+@dataclass(frozen=True)
+class Finished:
+    """A batch member's attempt, sent from a worker through the progress queue as it
+    finishes."""
+
+    key: str
+    attempt: Attempt
+
+
+def worker_run(job: AttemptJob, progress: Any, cancel: Any, timeout: float | None) -> Attempt:
+    """In a worker: one attempt, reporting through ``progress``, stopped through ``cancel``."""
+    return run_job(job, WorkerContext(job.key, progress, cancel), timeout)
+
+
+def worker_run_batch(
+    jobs: list[AttemptJob], progress: Any, cancel: Any, timeout: float | None
+) -> list[Attempt]:
+    """In a worker: one batch; each member also sent through ``progress`` as it finishes."""
+    out = []
+    contexts = [WorkerContext(j.key, progress, cancel) for j in jobs]
+    for job, attempt in run_batch(jobs, contexts, timeout):
+        progress.put(Finished(job.key, attempt))
+        out.append(attempt)
+    return out
+
+
+def worker_failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:
+    """The attempt of ``job`` whose worker process failed (``why``, raising ``exc``)."""
+    return unfinished(
+        job,
+        error=f"the worker process of the attempt on {job.spec.task.label} {why} "
+        f"({type(exc).__name__}: {exc or 'no message'})",
+    )
+
+
+class WorkerPool:
+    """``workers`` ``spawn``-ed processes, the manager's progress queue and stop flags, and
+    the retries of attempts whose worker died (by job key)."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.ctx = mp.get_context("spawn")
+        self.manager = SyncManager(ctx=self.ctx)
+        self.manager.start(_watch_parent, (os.getpid(),))
+        self.progress = self.manager.Queue()
+        self.cancel = self.manager.dict()
+        self.retries: dict[str, int] = {}
+        self.pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=self.ctx,
+            initializer=_worker_init,
+            initargs=(os.getpid(),),
+        )
+
+    def submit(self, fn: Callable[..., Any], work: Any, timeout: float | None) -> Future[Any]:
+        """``fn(work, progress, cancel, timeout)`` on a worker (:func:`worker_run`,
+        :func:`worker_run_batch`); a pool broken since the last look (a worker died: its
+        attempts come back broken and are retried) is replaced first."""
+        try:
+            return self.pool.submit(fn, work, self.progress, self.cancel, timeout)
+        except BrokenProcessPool:
+            self.rebuild()
+            return self.pool.submit(fn, work, self.progress, self.cancel, timeout)
+
+    def rebuild(self) -> None:
+        """Replace a broken pool (a worker died) with a fresh one, once per break."""
+        if getattr(self.pool, "_broken", True):
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = self._new_pool()
+
+    def retry(self, key: str) -> bool:
+        """Whether the attempt of ``key``, whose worker died, runs again (counted)."""
+        if self.retries.get(key, 0) < RETRIES:
+            self.retries[key] = self.retries.get(key, 0) + 1
+            return True
+        return False
+
+    def retried(self, key: str) -> bool:
+        """Whether the attempt of ``key`` is a rerun (its start was announced already)."""
+        return key in self.retries
+
+    def stop(self, keys: Iterable[str]) -> None:
+        """Raise the stop flags of ``keys``."""
+        for key in keys:
+            self.cancel[key] = True
+
+    def told(self, key: str) -> bool:
+        """Whether the stop flag of ``key`` is up."""
+        return bool(self.cancel.get(key))
+
+    def abort(self, futures: Iterable[Future[Any]], keys: Iterable[str]) -> None:
+        """Interrupted: drop ``futures`` not started and raise the flags of ``keys``, so that
+        shutting the pool down does not wait for attempts to train to the end of their budget."""
+        for fut in futures:
+            fut.cancel()
+        # the manager may have died with the same Ctrl-C; workers die with it too
+        with contextlib.suppress(Exception):
+            self.stop(keys)
+
+    def forget(self, keys: Iterable[str]) -> None:
+        """The run of ``keys`` ended: lower their flags."""
+        for key in keys:
+            self.cancel.pop(key, None)
+
+    def messages(self) -> Iterator[Any]:
+        """The workers' messages put since the last look, in order."""
+        while True:
+            try:
+                yield self.progress.get_nowait()
+            except queue_module.Empty:
+                return
+            except (EOFError, OSError):  # pragma: no cover - manager died
+                return
+
+    def close(self) -> None:
+        """Stop the workers: those still running an attempt get :data:`GRACE_SECONDS` to
+        stop by themselves, then are terminated, so that closing never waits on a learner."""
+        processes = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        deadline = time.monotonic() + GRACE_SECONDS
+        for process in processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+                process.join(1.0)
+            if process.is_alive():  # pragma: no cover - ignores SIGTERM
+                process.kill()
+        with contextlib.suppress(Exception):
+            self.manager.shutdown()
