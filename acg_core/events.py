@@ -156,6 +156,10 @@ class AttemptStarted(Event):
 
 @dataclass(frozen=True)
 class AttemptProgressed(Event):
+    """A running attempt reported its progress: ``timesteps`` of its ``budget`` trained and,
+    when it just evaluated, the ``mean_return`` it measured. The executors build it through
+    :meth:`AttemptJob.progressed <acg_core.execution.job.AttemptJob.progressed>`, one place."""
+
     method: str
     iteration: int
     task: Task
