@@ -58,8 +58,9 @@ SDK = {
     "acg_core.testing",
     "acg_core.validate",
 }
-# plugin -> the plugins it may import, and why (docs/architecture.md, "Plugins")
-PLUGIN_DEPENDS: dict[str, set[str]] = {}
+# plugin module -> the plugins it may import (docs/architecture.md, "Plugins"): acg_batched's
+# one door to acg_sb3, whose evaluation rule, option defaults and policy zips it shares
+PLUGIN_DEPENDS: dict[str, set[str]] = {"acg_batched.sb3": {"acg_sb3"}}
 
 
 @dataclass
@@ -190,7 +191,7 @@ def plugin_findings(tree: Tree) -> list[str]:
             t_top = t.split(".")[0]
             if t_top == "acg_core" and not any(t == s or t.startswith(s + ".") for s in SDK):
                 out.append(f"{m} imports {t}, which is not the plugin SDK")
-            elif t_top in plugins and t_top != top and t_top not in PLUGIN_DEPENDS.get(top, set()):
+            elif t_top in plugins and t_top != top and t_top not in PLUGIN_DEPENDS.get(m, set()):
                 out.append(f"{m} imports {t}: an undeclared plugin dependency")
     return out
 
@@ -224,9 +225,9 @@ def test_plugins_import_the_sdk_and_declared_plugins_only(tree):
 
 def test_every_declared_plugin_dependency_is_documented():
     docs = (ROOT / "docs" / "architecture.md").read_text()
-    for plugin, needs in PLUGIN_DEPENDS.items():
+    for module, needs in PLUGIN_DEPENDS.items():
         for other in needs:
-            assert f"`{plugin}` → `{other}`" in docs, (plugin, other)
+            assert f"`{module}` → `{other}`" in docs, (module, other)
 
 
 def test_every_room_is_declared_and_has_a_face_that_only_hands_names_on():
