@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -10,13 +12,12 @@ from typing import Annotated
 import typer
 
 from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
-from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
 from acg_core.errors import ConfigError
-from acg_core.execution.executor import executor_for
+from acg_core.events import Event
 from acg_core.formatting import format_steps
 from acg_core.results import BaselineResult, Curriculum, MethodResult
-from acg_core.session.run import open_store, run_method
+from acg_core.session.run import run_method
 from acg_core.storage.directory import RunDirectory
 from acg_core.tui import LiveView, PlainLog
 
@@ -77,8 +78,10 @@ def run_from_cli(
     plain: bool,
     scratch_tasks: str | None = None,
 ) -> tuple[MethodResult, Path]:
-    """Load and check the configuration, then :func:`~acg_core.session.run.run_method` with the live
-    view or the plain log; return the result and where its file was written."""
+    """Load the configuration with the command line's overrides and
+    :func:`~acg_core.session.run.run_method` it (which refuses what cannot run before anything
+    is started) with the live view or the plain log; return the result and where its file
+    was written."""
     cfg = load_config(config).with_overrides(
         seed=seed,
         workers=where.workers,
@@ -86,24 +89,30 @@ def run_from_cli(
         ray_address=where.ray_address,
         scratch_tasks=scratch_tasks,
     )
-    components = build_components(cfg)
-    probe_environments(components)
     if out is not None and not out.strip():
         raise ConfigError("must not be empty", key="--out", value=out, accepted="a directory path")
     directory = RunDirectory(out if out is not None else default_out(config))
-    with executor_for(cfg) as executor:  # a cluster that cannot be used: before anything is stored
-        open_store(cfg, directory.path, resume=resume, method=method).close()  # refusals first
-        with LiveView() if live_output(plain) else PlainLog() as view:
-            result = run_method(
-                cfg,
-                directory.path,
-                method,
-                resume=resume,
-                listeners=[view],
-                components=components,
-                executor=executor,
-            )
+    view = LiveView() if live_output(plain) else PlainLog()
+    with opened_on_first_event(view) as listener:
+        result = run_method(cfg, directory, method, resume=resume, listeners=[listener], probe=True)
     return result, directory.result_file(method)
+
+
+@contextmanager
+def opened_on_first_event(view: LiveView | PlainLog) -> Iterator[Callable[[Event], None]]:
+    """A listener that opens ``view`` at the first event and passes it every event; ``view``
+    is closed on leaving, so that a run refused before it starts draws nothing."""
+    with ExitStack() as stack:
+        opened = False
+
+        def listener(event: Event) -> None:
+            nonlocal opened
+            if not opened:
+                stack.enter_context(view)
+                opened = True
+            view(event)
+
+        yield listener
 
 
 @app.command()

@@ -1,6 +1,6 @@
 """The services a command runs: `run_method` (`run`: the one assembler of a run),
-Algorithm 1 and the baselines (`engine`), `acg study` (`study`), `acg train` (`train`),
-`acg render` (`render`).
+Algorithm 1 and the baselines (`engine`), every attempt's job (`jobs`), `acg study`
+(`study`), `acg train` (`train`), `acg render` (`render`).
 """
 
 from __future__ import annotations
@@ -8,6 +8,9 @@ from __future__ import annotations
 from acg_core.session.engine import (
     METHODS,
     Engine,
+)
+from acg_core.session.jobs import (
+    Jobs,
 )
 from acg_core.session.render import (
     FORMATS,
@@ -21,6 +24,7 @@ from acg_core.session.render import (
     video_format,
 )
 from acg_core.session.run import (
+    check,
     open_store,
     run_method,
 )
@@ -51,12 +55,14 @@ __all__ = [
     "STUDY_METHODS",
     "TRAIN_FILE",
     "Engine",
+    "Jobs",
     "RenderError",
     "Replay",
     "Rollout",
     "Study",
     "Trainer",
     "Watch",
+    "check",
     "encode",
     "is_train_directory",
     "load_curriculum",

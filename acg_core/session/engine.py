@@ -35,8 +35,6 @@ from dataclasses import dataclass, field
 
 from acg_core.config.components import Components
 from acg_core.decision import Bounds, Decision, Outcome, must_attempt, skip_order
-from acg_core.envs.curriculum import CurriculumEnvFactory
-from acg_core.errors import ConfigError
 from acg_core.events import (
     AttemptFinished,
     AttemptsDiscarded,
@@ -53,8 +51,7 @@ from acg_core.events import (
     TasksSkipped,
 )
 from acg_core.execution.executor import AttemptJob, Executor, SerialExecutor, Skip
-from acg_core.execution.screening import ScreeningJob
-from acg_core.interfaces import Attempt, AttemptSpec
+from acg_core.interfaces import Attempt
 from acg_core.methods import INITIAL, Method, is_curriculum
 from acg_core.outcomes import CheckedCost, CostError
 from acg_core.results import (
@@ -73,10 +70,10 @@ from acg_core.results import (
     Totals,
 )
 from acg_core.results.environment import capture
-from acg_core.results.screening import Screening, screening_key
-from acg_core.seeding import derive_seed
-from acg_core.storage.directory import RunDirectory
-from acg_core.storage.store import RunStore, attempt_key
+from acg_core.results.screening import Screening
+from acg_core.session.jobs import Jobs
+from acg_core.session.jobs import stored as find_stored
+from acg_core.storage.store import RunStore
 from acg_core.task import Task
 
 __all__ = ["BASELINE_SCHEMA", "CURRICULUM_SCHEMA", "METHODS", "Engine"]
@@ -146,7 +143,9 @@ class Engine:
         self.cost = CheckedCost(components.cost, components.config.cost.name)
         self.executor = executor or SerialExecutor()
         self.listeners = [store.listener, *listeners]
-        self.directory = RunDirectory(store.directory)
+        self.directory = store.run_directory
+        #: every attempt of this run directory is made here
+        self.jobs = Jobs(components, self.directory)
         self._reused = 0
 
     def run(self, method: str) -> MethodResult:
@@ -163,53 +162,6 @@ class Engine:
         for listener in self.listeners:
             listener(event)
 
-    def _job(
-        self, method: str, iteration: int, task: Task, prior: Attempt | None, budget: int
-    ) -> AttemptJob:
-        # The seed comes from (run seed, iteration, task), not the method, so the direct
-        # baseline's attempt on a task is the same training run as Algorithm 1's first
-        # iteration's, and the scratch baseline's on M_0 is π₀ (common random numbers: the
-        # methods' differences are the methods', not the seeds'), and is done once.
-        seed = derive_seed(self.config.seed, iteration, task.label)
-        prior_task = prior.task if prior else None
-        key = attempt_key(method, iteration, task, prior_task, budget, seed)
-        spec = AttemptSpec(
-            task=task,
-            budget=budget,
-            seed=seed,
-            threshold=self.config.threshold,
-            policy_path=str(self.directory.policy_path(method, iteration, task, key)),
-            prior_policy=self.directory.prior_policy(prior.policy, prior.files) if prior else None,
-            prior_task=prior_task,
-            log_dir=str(self.directory.log_dir(method, iteration, task, seed)),
-        )
-        return AttemptJob(
-            method,
-            iteration,
-            spec,
-            self.c.learner,
-            self.c.env_factory(task),
-            key,
-            str(self.directory.path.resolve()),
-            self.config.learner.name,
-        )
-
-    def _stored(self, job: AttemptJob) -> tuple[Attempt, bool] | None:
-        """The job's attempt from the store, and whether it is another method's identical
-        attempt taken under this method (``copied``)."""
-        found = self.store.lookup(job.key)
-        if found is not None:
-            return found, False
-        spec = job.spec
-        prior = job.relative(spec.prior_policy) if spec.prior_policy else None
-        other = self.store.same_work(
-            job.iteration, spec.task, spec.prior_task, spec.budget, spec.seed, prior
-        )
-        if other is None or other.method == job.method:
-            return None
-        same_as = {"method": other.method, "iteration": other.iteration}
-        return other.with_(method=job.method, info={**other.info, "same_as": same_as}), True
-
     def _reuse(self, attempt: Attempt, copied: bool) -> None:
         self._reused += 1
         self.emit(AttemptFinished(attempt, reused=True, copied=copied))
@@ -222,7 +174,9 @@ class Engine:
     ) -> list[Attempt]:
         """Reuse stored attempts, run the others (skipping those ``bounds`` rule out), return
         attempts in job order."""
-        stored = {job.key: found for job in jobs if (found := self._stored(job)) is not None}
+        stored = {
+            job.key: found for job in jobs if (found := find_stored(self.store, job)) is not None
+        }
         # target-first: a stored solved first job ends the batch without running anything
         if jobs and jobs[0].key in stored and stop_when and stop_when(stored[jobs[0].key][0]):
             self._reuse(*stored[jobs[0].key])
@@ -267,7 +221,7 @@ class Engine:
         """Learn ``M_0`` from scratch (or take it from the store); the error that ends the
         run, if any."""
         cfg, initial = self.config, self.space.initial
-        a0 = self._run([self._job(INITIAL, 0, initial, None, cfg.initial_budget)])[0]
+        a0 = self._run([self.jobs.attempt(INITIAL, 0, initial, None, cfg.initial_budget)])[0]
         if trace is not None:
             trace.attempts.append(a0)
         if a0.error:
@@ -344,7 +298,7 @@ class Engine:
             IterationStarted(Method.PLAN.value, iteration, prior.task, tuple(ordered), budget)
         )
         screened = self._screen(iteration, prior, candidates, budget) if self.screening else ()
-        jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
+        jobs = [self.jobs.attempt(Method.PLAN.value, iteration, t, prior, budget) for t in ordered]
         bounds = Bounds.of(ordered, space, self.cost, budget) if self.skipping else None
         results = self._run(jobs, stop_when=lambda a: a.task == target and a.solved, bounds=bounds)
         if bounds is None or (results and results[0].task == target and results[0].solved):
@@ -364,11 +318,10 @@ class Engine:
         candidate's own attempt spec (same seed, so the same evaluation the attempt starts
         with), through the executor; evaluations already in the store are reused."""
         started, method = time.perf_counter(), Method.PLAN.value
-        jobs = []
-        for task in sorted(candidates, key=self.space.index):
-            job = self._job(method, iteration, task, prior, budget)
-            key = screening_key(iteration, task, prior.task, job.spec.seed)
-            jobs.append(ScreeningJob(method, iteration, job.spec, job.learner, job.make_env, key))
+        jobs = [
+            self.jobs.screening(method, iteration, task, prior, budget)
+            for task in sorted(candidates, key=self.space.index)
+        ]
         stored = {j.key: found for j in jobs if (found := self.store.screening(j.key)) is not None}
         for found in stored.values():
             self.emit(TaskScreened(found, reused=True))
@@ -384,7 +337,7 @@ class Engine:
         self, iteration: int, prior: Attempt, budget: int, done: _Iteration, late: list[Task]
     ) -> _Iteration:
         """Attempt skipped tasks the decision needs after all (see :func:`must_attempt`)."""
-        jobs = [self._job(Method.PLAN.value, iteration, t, prior, budget) for t in late]
+        jobs = [self.jobs.attempt(Method.PLAN.value, iteration, t, prior, budget) for t in late]
         ran = {a.task: a for a in self._run(jobs)}
         order = [*(a.task for a in done.kept), *late]
         kept = {a.task: a for a in done.kept} | ran
@@ -551,7 +504,7 @@ class Engine:
         (``docs/curricula.md``)."""
         started = time.perf_counter()
         cfg, space = self.config, self.space
-        job = self._curriculum_job(method)
+        job = self.jobs.curriculum(method)
         self.emit(RunStarted(method, space, cfg.seed, cfg.curriculum_budget, self.executor.workers))
         self.emit(IterationStarted(method, 0, None, (space.target,), cfg.curriculum_budget))
         found = self.store.lookup(job.key)
@@ -581,69 +534,11 @@ class Engine:
         self.emit(RunFinished(method, status, result))
         return result
 
-    def _curriculum_job(self, method: str) -> AttemptJob:
-        """The curriculum method's one attempt: the target, from scratch, budget
-        ``study.curriculum_budget``, with the scratch baseline's seed on the target (common
-        random numbers: the same initial networks and noise), a training environment that
-        switches tasks and the target's as the evaluation environment."""
-        cfg, space, target = self.config, self.space, self.space.target
-        curriculum = self.c.curricula.get(method)
-        if curriculum is None:
-            raise ConfigError(
-                "not a configured curriculum method",
-                file=cfg.path,
-                key="study.methods",
-                value=method,
-                accepted=", ".join(self.c.curricula) or "a [curricula.<method>] table",
-            )
-        if not self.c.learner.separate_evaluation:
-            raise ConfigError(
-                f"cannot train curriculum method '{method}': the learner does not evaluate on a "
-                "separate environment (Learner.separate_evaluation)",
-                file=cfg.path,
-                key="learner.name",
-                value=cfg.learner.name,
-                accepted=(
-                    "a learner that honours AttemptSpec.eval_env "
-                    "(ddpg, td3, sac, batched-ddpg, batched-td3, batched-sac, toy)"
-                ),
-            )
-        budget = cfg.curriculum_budget
-        seed = derive_seed(cfg.seed, 0, target.label)
-        key = attempt_key(method, 0, target, None, budget, seed)
-        recipe = CurriculumEnvFactory.of(
-            method,
-            curriculum,
-            tuple(self.c.env_factory(t) for t in space.tasks),
-            space,
-            threshold=cfg.threshold,
-            seed=seed,
-            learner=cfg.learner.name,
-        )
-        spec = AttemptSpec(
-            task=target,
-            budget=budget,
-            seed=seed,
-            threshold=cfg.threshold,
-            policy_path=str(self.directory.policy_path(method, 0, target, key)),
-            eval_env=self.c.env_factory(target),
-        )
-        return AttemptJob(
-            method,
-            0,
-            spec,
-            self.c.learner,
-            recipe,
-            key,
-            str(self.directory.path.resolve()),
-            cfg.learner.name,
-        )
-
     def _scratch(self) -> list[Attempt]:
         cfg, space, kind = self.config, self.space, Method.SCRATCH.value
         tasks = space.tasks if cfg.scratch_tasks == "all" else (space.target,)
         self.emit(IterationStarted(kind, 0, None, tasks, cfg.scratch_budget))
-        return self._run([self._job(kind, 0, t, None, cfg.scratch_budget) for t in tasks])
+        return self._run([self.jobs.attempt(kind, 0, t, None, cfg.scratch_budget) for t in tasks])
 
     def _direct(self) -> tuple[list[Attempt], str | None]:
         cfg, space, kind = self.config, self.space, Method.DIRECT.value
@@ -653,7 +548,10 @@ class Engine:
             return [a0], error
         others = [t for t in space.tasks if t != space.initial]
         self.emit(IterationStarted(kind, 1, a0.task, tuple(others), cfg.budget))
-        return [a0, *self._run([self._job(kind, 1, t, a0, cfg.budget) for t in others])], None
+        return [
+            a0,
+            *self._run([self.jobs.attempt(kind, 1, t, a0, cfg.budget) for t in others]),
+        ], None
 
 
 def _ending(

@@ -1,4 +1,4 @@
-"""One run service: configuration → components → store → executor → engine → result.
+"""One run service: configuration → components → check → executor → store → engine → result.
 
 :func:`run_method` is what ``acg plan``, ``acg baseline``, ``acg study`` and the tests call to
 run one method in one run directory; nothing else puts a run together.
@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterable
 from contextlib import ExitStack
 from pathlib import Path
 
-from acg_core.config.components import Components, build_components
+from acg_core.config.components import Components, build_components, probe_environments
 from acg_core.config.loader import Config
 from acg_core.events import Event
 from acg_core.execution.executor import Executor, executor_for
@@ -22,8 +22,16 @@ from acg_core.results.environment import capture, differences
 from acg_core.session.engine import Engine
 from acg_core.storage.directory import RunDirectory, StudyDirectory, directory_kind
 from acg_core.storage.store import RunStore
+from acg_core.storage.store import check as check_store
 
-__all__ = ["RunDirectory", "StudyDirectory", "directory_kind", "open_store", "run_method"]
+__all__ = [
+    "RunDirectory",
+    "StudyDirectory",
+    "check",
+    "directory_kind",
+    "open_store",
+    "run_method",
+]
 
 log = logging.getLogger("acg")
 
@@ -43,17 +51,43 @@ def warn_if_environment_changed(store: RunStore) -> list[str]:
     return changed
 
 
+def _run_directory(directory: RunDirectory | str | Path) -> RunDirectory:
+    return directory if isinstance(directory, RunDirectory) else RunDirectory(directory)
+
+
 def open_store(
-    config: Config, directory: str | Path, *, resume: bool = False, method: str | None = None
+    config: Config,
+    directory: RunDirectory | str | Path,
+    *,
+    resume: bool = False,
+    method: str | None = None,
 ) -> RunStore:
     """The run directory's store for ``config`` (created, or checked against the one there:
     another configuration, or a method already run without ``resume``, is refused)."""
-    return RunStore(directory, config.fingerprint(), config.to_dict(), resume=resume, method=method)
+    return RunStore(
+        _run_directory(directory),
+        config.fingerprint(),
+        config.to_dict(),
+        resume=resume,
+        method=method,
+    )
+
+
+def check(
+    config: Config,
+    directory: RunDirectory | str | Path,
+    *,
+    resume: bool = False,
+    method: str | None = None,
+) -> None:
+    """Refuse, before anything is started or written, what :func:`open_store` would refuse
+    (:func:`acg_core.storage.store.check`: read only)."""
+    check_store(_run_directory(directory), config.fingerprint(), resume=resume, method=method)
 
 
 def run_method(
     config: Config,
-    directory: str | Path,
+    directory: RunDirectory | str | Path,
     method: str,
     *,
     workers: int | None = None,
@@ -62,9 +96,14 @@ def run_method(
     executor: Executor | None = None,
     manager: PluginManager | None = None,
     components: Components | None = None,
+    probe: bool = False,
 ) -> MethodResult:
     """Run ``method`` (``plan``, ``scratch``, ``direct`` or a curriculum method) of ``config``
     in ``directory`` and return its result (also written to the directory's result file and store).
+
+    What cannot run is refused before anything is started or stored, in this order: the
+    components (:class:`~acg_core.errors.ConfigError`), the environments (``probe``), the
+    run directory (:func:`check`), the executor (a cluster that cannot be used).
 
     :param workers: attempts run concurrently (default: ``run.workers``); ignored when an
         ``executor`` is given.
@@ -73,16 +112,22 @@ def run_method(
     :param executor: run attempts here (left open); default: a new one for this call.
     :param manager: the plugin manager (default: the installed plugins).
     :param components: already built components of ``config`` (default: built here).
+    :param probe: step every environment once first (:func:`probe_environments`: a learner
+        that cannot act here is refused before the run starts).
     """
     name = method if is_curriculum(method) else Method.parse(method).value
     if workers is not None:
         config = config.with_overrides(workers=workers)
     components = components or build_components(config, manager)
-    store = open_store(config, directory, resume=resume, method=name)
+    if probe:
+        probe_environments(components)
+    folder = _run_directory(directory)
+    check(config, folder, resume=resume, method=name)
     with ExitStack() as stack:
+        if executor is None:
+            executor = stack.enter_context(executor_for(config))
+        store = open_store(config, folder, resume=resume, method=name)
         stack.callback(store.close)
         if resume:
             warn_if_environment_changed(store)
-        if executor is None:
-            executor = stack.enter_context(executor_for(config))
         return Engine(components, store, executor, listeners).run(name)

@@ -38,7 +38,7 @@ from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, stud
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings
 from acg_core.results.environment import capture
-from acg_core.session.run import open_store, run_method
+from acg_core.session.run import check, open_store, run_method
 from acg_core.storage.directory import StudyDirectory, study_fingerprint, write_json
 from acg_core.storage.lock import RunLock
 from acg_core.validate import is_integer
@@ -155,8 +155,8 @@ class Study:
             folder = self.directory.seed(seed)
             if folder.exists():
                 cfg = self.config.with_overrides(seed=seed)
-                for method in self.all_methods:  # the store's own refusals, with its messages
-                    open_store(cfg, folder.path, resume=self.resume, method=method).close()
+                for method in self.all_methods:  # the store's own refusals, read only
+                    check(cfg, folder, resume=self.resume, method=method)
         return stored
 
     def _settings(self) -> StudySettings:
@@ -357,7 +357,7 @@ class Study:
             if not folder.exists():
                 continue
             # the refusals were checked in _check_directory, before anything was written
-            store = open_store(self.config.with_overrides(seed=seed), folder.path, resume=True)
+            store = open_store(self.config.with_overrides(seed=seed), folder, resume=True)
             try:
                 for method in self.all_methods:
                     result = store.result(method)
@@ -385,7 +385,7 @@ class Study:
         try:
             result = run_method(
                 self.config.with_overrides(seed=seed),
-                self.directory.seed(seed).path,
+                self.directory.seed(seed),
                 method,
                 resume=True,
                 listeners=[count, self._engine_events(seed, method)],

@@ -37,7 +37,7 @@ from acg_core.config.loader import Config, parse_recorded
 from acg_core.errors import ConfigError, StoreError
 from acg_core.events import AttemptFinished, Event
 from acg_core.execution.executor import AttemptJob, Executor
-from acg_core.interfaces import Attempt, AttemptSpec
+from acg_core.interfaces import Attempt
 from acg_core.methods import INITIAL
 from acg_core.results import (
     CURRICULUM_SCHEMA,
@@ -50,10 +50,12 @@ from acg_core.results import (
     TrainStep,
 )
 from acg_core.results.environment import capture
-from acg_core.seeding import derive_seed
+from acg_core.session.jobs import Jobs
+from acg_core.session.jobs import stored as find_stored
 from acg_core.session.run import open_store
 from acg_core.storage.directory import RunDirectory, study_fingerprint, write_json
-from acg_core.storage.store import RunStore, attempt_key
+from acg_core.storage.identity import AttemptIdentity
+from acg_core.storage.store import RunStore
 from acg_core.task import Task
 
 __all__ = [
@@ -242,56 +244,16 @@ class _Seed:
     seed: int
     directory: RunDirectory
     store: RunStore
-    components: Components
+    jobs: Jobs
     done: dict[str, list[Attempt]] = field(default_factory=dict)
 
     def job(self, step: _Step, prior: Attempt | None) -> AttemptJob:
-        seed = derive_seed(self.seed, step.iteration, step.task.label)
-        prior_task = prior.task if prior is not None else None
-        key = attempt_key(step.method, step.iteration, step.task, prior_task, step.budget, seed)
-        spec = AttemptSpec(
-            task=step.task,
-            budget=step.budget,
-            seed=seed,
-            threshold=self.components.config.threshold,
-            policy_path=str(
-                self.directory.policy_path(step.method, step.iteration, step.task, key)
-            ),
-            prior_policy=self._policy(prior),
-            prior_task=prior_task,
-            log_dir=str(self.directory.log_dir(step.method, step.iteration, step.task, seed)),
-        )
-        env = self.components.env_factory(step.task)
-        return AttemptJob(
-            step.method,
-            step.iteration,
-            spec,
-            self.components.learner,
-            env,
-            key,
-            str(self.directory.path.resolve()),
-            self.components.config.learner.name,
-        )
-
-    def _policy(self, prior: Attempt | None) -> str | None:
-        """The prior's policy as the learner opens it: inside the run directory, its SHA-256
-        checked against the store's (the engine's rule, :meth:`RunDirectory.prior_policy`)."""
-        if prior is None:
-            return None
-        return self.directory.prior_policy(prior.policy, prior.files)
+        """The step's attempt from ``prior`` (the engine's rule: :class:`Jobs`)."""
+        return self.jobs.attempt(step.method, step.iteration, step.task, prior, step.budget)
 
     def stored(self, job: AttemptJob) -> tuple[Attempt, bool] | None:
         """The job's attempt from the store, or another method's identical one (copied)."""
-        found = self.store.lookup(job.key)
-        if found is not None:
-            return found, False
-        s = job.spec
-        prior = job.relative(s.prior_policy) if s.prior_policy else None
-        other = self.store.same_work(job.iteration, s.task, s.prior_task, s.budget, s.seed, prior)
-        if other is None:
-            return None
-        same_as = {"method": other.method, "iteration": other.iteration}
-        return other.with_(method=job.method, info={**other.info, "same_as": same_as}), True
+        return find_stored(self.store, job)
 
     def step_record(self, attempt: Attempt) -> TrainStep:
         return TrainStep(
@@ -376,8 +338,9 @@ class Trainer:
     def _open(self, seed: int) -> _Seed:
         directory = RunDirectory(self.out.resolve() / f"seed-{seed}")
         config = self.replay.config.with_overrides(seed=seed)
-        store = open_store(config, directory.path, resume=True)
-        return _Seed(seed, directory, store, self.components, {m: [] for m in self.plans})
+        store = open_store(config, directory, resume=True)
+        jobs = Jobs(self.components, directory, seed)
+        return _Seed(seed, directory, store, jobs, {m: [] for m in self.plans})
 
     def run(self, executor: Executor) -> TrainResult:
         """Train every path of every seed; write ``train.json`` after each wave."""
@@ -496,7 +459,7 @@ class Trainer:
 
 
 def _key_of(a: Attempt) -> str:
-    return attempt_key(a.method, a.iteration, a.task, a.prior, a.budget, a.seed)
+    return AttemptIdentity.of(a).key
 
 
 # -- reading --------------------------------------------------------------------------------------

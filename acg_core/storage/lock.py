@@ -15,7 +15,7 @@ from typing import IO
 
 from acg_core.errors import StoreError
 
-__all__ = ["LOCK_FILE", "RunLock", "holder"]
+__all__ = ["LOCK_FILE", "RunLock", "holder", "refuse_if_held"]
 
 LOCK_FILE = ".acg-lock"
 
@@ -44,12 +44,9 @@ class RunLock:
             fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             f.seek(0)
-            holder = f.read().strip() or "unknown"
+            pid = f.read().strip() or "unknown"
             f.close()
-            raise StoreError(
-                f"{self.path.parent}: in use by another acg process (pid {holder}); nothing "
-                "was changed: wait for it to end, or use another --out"
-            ) from None
+            raise _in_use(self.path.parent, pid) from None
         f.seek(0)
         f.truncate()
         f.write(f"{os.getpid()}\n")
@@ -60,6 +57,24 @@ class RunLock:
         if self._file is not None:
             self._file.close()  # closing the descriptor drops the flock
             self._file = None
+
+
+def _in_use(directory: Path, pid: str) -> StoreError:
+    return StoreError(
+        f"{directory}: in use by another acg process (pid {pid}); nothing "
+        "was changed: wait for it to end, or use another --out"
+    )
+
+
+def refuse_if_held(directory: Path) -> None:
+    """Refuse, taking nothing, a directory whose lock another process holds (the refusal
+    :meth:`RunLock.acquire` gives).
+
+    :raises StoreError: naming the holder's pid.
+    """
+    pid = holder(directory)
+    if pid is not None:
+        raise _in_use(directory, pid)
 
 
 def holder(directory: Path) -> str | None:

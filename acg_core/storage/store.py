@@ -15,7 +15,6 @@ refused.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
@@ -33,23 +32,16 @@ from acg_core.results import MethodResult, result_from_json
 from acg_core.results.environment import Environment, capture
 from acg_core.results.screening import Screening, screening_key
 from acg_core.storage import schema
-from acg_core.storage.directory import STORE_FILE
-from acg_core.storage.lock import RunLock
+from acg_core.storage.directory import STORE_FILE, RunDirectory
+from acg_core.storage.identity import AttemptIdentity, attempt_key
+from acg_core.storage.lock import RunLock, refuse_if_held
 from acg_core.task import Task
 
-__all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key"]
+__all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key", "check"]
 
 SCHEMA = schema.SCHEMA
 
 log = logging.getLogger("acg")
-
-
-def attempt_key(
-    method: str, iteration: int, task: Task, prior: Task | None, budget: int, seed: int
-) -> str:
-    """The identity of an attempt: the same key means the same work, so it can be reused."""
-    text = json.dumps([method, iteration, task.key, prior.key if prior else None, budget, seed])
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
 def _new_meta(fingerprint: str, config: dict[str, Any]) -> dict[str, str]:
@@ -65,7 +57,8 @@ def _new_meta(fingerprint: str, config: dict[str, Any]) -> dict[str, str]:
 class RunStore:
     """A run directory's SQLite store.
 
-    :param directory: the run directory (created if missing).
+    :param directory: the run directory (created if missing); :attr:`run_directory` is it,
+        :attr:`directory` its path.
     :param fingerprint: the configuration's fingerprint (:meth:`Config.fingerprint`).
     :param config: the normalised configuration, recorded for ``acg report``.
     :param resume: continue a run already in the directory.
@@ -77,15 +70,16 @@ class RunStore:
 
     def __init__(
         self,
-        directory: str | Path,
+        directory: RunDirectory,
         fingerprint: str,
         config: dict[str, Any],
         *,
         resume: bool = False,
         method: str | None = None,
     ) -> None:
-        self.directory = Path(directory)
-        self.path = self.directory / STORE_FILE
+        self.run_directory = directory
+        self.directory = directory.path
+        self.path = directory.store
         existed = self.path.exists()
         self._prepare_directory()
         self._lock = RunLock(self.directory)
@@ -118,10 +112,17 @@ class RunStore:
         """Check the store already in the directory (complete, this configuration) and bring
         a legacy one to the current version."""
         stored = schema.check(self._db, self.path)
-        if stored["fingerprint"] != fingerprint:
+        self._refuse(stored["fingerprint"], fingerprint, resume, method)
+        if schema.is_legacy(self._db):
+            schema.migrate(self._db, self.directory)
+
+    def _refuse(self, stored: str, fingerprint: str, resume: bool, method: str | None) -> None:
+        """Refuse a store of another configuration, or one that holds ``method`` already
+        when not resuming."""
+        if stored != fingerprint:
             raise StoreError(
                 f"{self.directory}: holds a run of a different configuration (fingerprint "
-                f"{stored['fingerprint']}, this config {fingerprint}); nothing was "
+                f"{stored}, this config {fingerprint}); nothing was "
                 "changed: use another --out, or the configuration that made it"
             )
         if method and not resume and self.has_method(method):
@@ -129,19 +130,20 @@ class RunStore:
                 f"{self.directory}: already holds a '{method}' run of this configuration; "
                 "nothing was changed: pass --resume to continue it, or use another --out"
             )
-        if schema.is_legacy(self._db):
-            schema.migrate(self._db, self.directory)
 
     @classmethod
-    def read_only(cls, directory: str | Path) -> RunStore:
+    def read_only(cls, directory: RunDirectory | str | Path) -> RunStore:
         """Open an existing store for reading only: nothing is created or written (a report
         of a study in a read-only checkout, or of one still running).
 
         :raises StoreError: if ``directory`` holds no readable acg run store.
         """
         self = cls.__new__(cls)
-        self.directory = Path(directory)
-        self.path = self.directory / STORE_FILE
+        self.run_directory = (
+            directory if isinstance(directory, RunDirectory) else RunDirectory(directory)
+        )
+        self.directory = self.run_directory.path
+        self.path = self.run_directory.store
         self._lock = None
         if not self.path.is_file():
             raise StoreError(f"{self.path}: not a readable acg run store (no such file)")
@@ -272,14 +274,7 @@ class RunStore:
     # -- writing -----------------------------------------------------------------------------
     def record(self, attempt: Attempt, *, speculative: bool = False) -> None:
         """Commit a finished attempt (replacing an earlier try with the same key)."""
-        key = attempt_key(
-            attempt.method,
-            attempt.iteration,
-            attempt.task,
-            attempt.prior,
-            attempt.budget,
-            attempt.seed,
-        )
+        key = AttemptIdentity.of(attempt).key
         with self._db:
             self._db.execute(
                 f"INSERT OR REPLACE INTO attempts VALUES ({', '.join('?' * 21)})",
@@ -393,6 +388,30 @@ class RunStore:
             db.close()
         if self._lock is not None:
             self._lock.release()
+
+
+def check(
+    directory: RunDirectory,
+    fingerprint: str,
+    *,
+    resume: bool = False,
+    method: str | None = None,
+) -> None:
+    """Refuse, reading only, what opening :class:`RunStore` with these arguments would refuse
+    for the store already in ``directory`` (another process holds it, a damaged store, another
+    configuration, ``method`` already run without ``resume``); nothing is created or written.
+    A directory without a store passes (its writability is found when the store is made).
+
+    :raises StoreError: with the message opening the store gives.
+    """
+    if not directory.exists():
+        return
+    refuse_if_held(directory.path)
+    store = RunStore.read_only(directory)
+    try:
+        store._refuse(store.fingerprint, fingerprint, resume, method)
+    finally:
+        store.close()
 
 
 def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:

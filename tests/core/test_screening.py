@@ -27,6 +27,7 @@ from acg_core.report import build_report
 from acg_core.results import Curriculum, Execution, IterationRecord, ScreenRow
 from acg_core.seeding import derive_seed
 from acg_core.session.run import run_method
+from acg_core.storage.directory import RunDirectory
 from acg_core.storage.store import RunStore
 from acg_core.task import Task
 from acg_core.testing import check_learner
@@ -136,7 +137,7 @@ def test_process_executor_evaluates_like_the_serial_one(tmp_path, toy_manager):
     """The executor path itself: jobs spread over workers, each committed as it finishes."""
     cfg = parse_config(_config(True))
     run_toy(_config(True), tmp_path / "r", toy_manager)
-    store = RunStore(tmp_path / "r", cfg.fingerprint(), cfg.to_dict(), resume=True)
+    store = RunStore(RunDirectory(tmp_path / "r"), cfg.fingerprint(), cfg.to_dict(), resume=True)
     stored = store.screenings("plan")
     store.close()
     from acg_core.execution.screening import ScreeningJob
@@ -335,7 +336,7 @@ def test_report_draws_one_screening_map_per_iteration(tmp_path, toy_manager):
 
 def test_a_store_older_than_screening_reads_none(tmp_path):
     cfg = parse_config(_config(True))
-    store = RunStore(tmp_path / "r", cfg.fingerprint(), cfg.to_dict())
+    store = RunStore(RunDirectory(tmp_path / "r"), cfg.fingerprint(), cfg.to_dict())
     store.close()
     with sqlite3.connect(tmp_path / "r" / "run.sqlite") as db:
         db.execute("DROP TABLE screenings")

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from acg_core.errors import StoreError
+from acg_core.storage.directory import RunDirectory
 from acg_core.storage.store import RunStore
 
 from .helpers import acg, dump, one_error_line, sql, write_toy
@@ -124,18 +125,19 @@ def test_a_second_process_on_one_run_directory_is_refused_naming_the_holder(fini
     from acg_core.config.loader import load_config
 
     cfg = load_config(folder / "toy.toml")
-    holder = RunStore(folder / "run", cfg.fingerprint(), cfg.to_dict(), resume=True)
+    run = RunDirectory(folder / "run")
+    holder = RunStore(run, cfg.fingerprint(), cfg.to_dict(), resume=True)
     try:
         line = one_error_line(
             acg("plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume")
         )
         assert f"pid {os.getpid()}" in line
         with pytest.raises(StoreError, match="in use by another acg process"):
-            RunStore(folder / "run", cfg.fingerprint(), cfg.to_dict(), resume=True)
+            RunStore(run, cfg.fingerprint(), cfg.to_dict(), resume=True)
     finally:
         holder.close()
     assert dump(store) == before
-    RunStore(folder / "run", cfg.fingerprint(), cfg.to_dict(), resume=True).close()  # released
+    RunStore(run, cfg.fingerprint(), cfg.to_dict(), resume=True).close()  # released
 
 
 def test_a_legacy_store_without_checksums_is_read_and_migrated_on_resume(finished, tmp_path):
