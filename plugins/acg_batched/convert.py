@@ -213,7 +213,7 @@ def from_sb3(source: str, destination: str, *, algorithm: str | None = None) -> 
     :raises ValueError: naming the file when it is not an SB3 DDPG, TD3 or SAC policy of ReLU
         layers (or not of ``algorithm``).
     """
-    from acg_sb3.backends import read_spaces, read_tensors
+    from .sb3 import read_spaces, read_tensors
 
     obs, act = read_spaces(source)
     tensors = read_tensors(source)

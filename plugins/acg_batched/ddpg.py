@@ -13,10 +13,12 @@ before the actor, Polyak-averaged targets after both. Actions are kept in ``[-1,
 
 from __future__ import annotations
 
-from typing import Any, Generic, NamedTuple, TypeVar
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+
+from .nets import Adam, Params, adam_init, adam_step, init_network, polyak
 
 __all__ = [
     "Adam",
@@ -24,13 +26,11 @@ __all__ = [
     "Member",
     "Minibatch",
     "actor_forward",
+    "critic_forward",
     "init_member",
+    "init_network",
     "member_step",
 ]
-
-Params = list[tuple[jax.Array, jax.Array]]
-#: the parameters one Adam state is over: a network's ``Params`` or any pytree of them
-P = TypeVar("P")
 
 
 class Hyper(NamedTuple):
@@ -54,15 +54,6 @@ class Hyper(NamedTuple):
     ent_coef_auto: bool = True
     ent_coef_init: float = 1.0
     target_entropy: float | None = None
-
-
-class Adam(NamedTuple, Generic[P]):
-    """Adam's state over the parameters ``P`` (torch's ``Adam`` defaults): one network's, or
-    several networks' under one optimiser (SB3's SAC actor and heads, its twin critics)."""
-
-    m: P
-    v: P
-    steps: jax.Array  # not ``count``: that is tuple.count
 
 
 class Member(NamedTuple):
@@ -94,23 +85,6 @@ class Minibatch(NamedTuple):
     noise: Any = None
 
 
-_BETA1, _BETA2, _EPS = 0.9, 0.999, 1e-8
-
-
-def _linear(key: jax.Array, fan_in: int, fan_out: int) -> tuple[jax.Array, jax.Array]:
-    # torch.nn.Linear's default: weight and bias uniform in ±1/sqrt(fan_in)
-    bound = 1.0 / float(fan_in) ** 0.5
-    kw, kb = jax.random.split(key)
-    w = jax.random.uniform(kw, (fan_in, fan_out), jnp.float32, -bound, bound)
-    b = jax.random.uniform(kb, (fan_out,), jnp.float32, -bound, bound)
-    return w, b
-
-
-def init_network(key: jax.Array, sizes: tuple[int, ...]) -> Params:
-    keys = jax.random.split(key, len(sizes) - 1)
-    return [_linear(k, a, b) for k, a, b in zip(keys, sizes[:-1], sizes[1:], strict=True)]
-
-
 def _mlp(params: Params, x: jax.Array) -> jax.Array:
     for w, b in params[:-1]:
         x = jax.nn.relu(x @ w + b)
@@ -127,35 +101,16 @@ def critic_forward(params: Params, obs: jax.Array, action: jax.Array) -> jax.Arr
     return _mlp(params, jnp.concatenate([obs, action], axis=-1))[..., 0]
 
 
-def _adam_init(params: P) -> Adam[P]:
-    zeros = jax.tree.map(jnp.zeros_like, params)
-    return Adam(zeros, jax.tree.map(jnp.zeros_like, params), jnp.zeros((), jnp.int32))
-
-
-def _adam_step(params: P, grads: P, opt: Adam[P], lr: float) -> tuple[P, Adam[P]]:
-    count = opt.steps + 1
-    m = jax.tree.map(lambda m, g: _BETA1 * m + (1 - _BETA1) * g, opt.m, grads)
-    v = jax.tree.map(lambda v, g: _BETA2 * v + (1 - _BETA2) * g * g, opt.v, grads)
-    c1 = 1 - _BETA1 ** count.astype(jnp.float32)
-    c2 = 1 - _BETA2 ** count.astype(jnp.float32)
-    new = jax.tree.map(lambda p, m, v: p - lr * (m / c1) / (jnp.sqrt(v / c2) + _EPS), params, m, v)
-    return new, Adam(m, v, count)
-
-
-def _polyak(target: Params, source: Params, tau: float) -> Params:
-    return jax.tree.map(lambda t, s: (1 - tau) * t + tau * s, target, source)
-
-
 def init_member(key: jax.Array, obs_dim: int, act_dim: int, hyper: Hyper) -> Member:
     """A member from scratch: networks from ``key``, targets equal to them."""
     k_actor, k_critic = jax.random.split(key)
     actor = init_network(k_actor, (obs_dim, *hyper.actor_arch, act_dim))
     critic = init_network(k_critic, (obs_dim + act_dim, *hyper.critic_arch, 1))
-    member = Member(actor, critic, actor, critic, _adam_init(actor), _adam_init(critic))
+    member = Member(actor, critic, actor, critic, adam_init(actor), adam_init(critic))
     if hyper.n_critics == 1:
         return member
     critic2 = init_network(jax.random.fold_in(key, 2), (obs_dim + act_dim, *hyper.critic_arch, 1))
-    return member._replace(critic2=critic2, critic2_target=critic2, critic2_opt=_adam_init(critic2))
+    return member._replace(critic2=critic2, critic2_target=critic2, critic2_opt=adam_init(critic2))
 
 
 def _target(m: Member, batch: Minibatch, hyper: Hyper) -> jax.Array:
@@ -177,7 +132,7 @@ def _critic_step(
     def loss(p: Params) -> jax.Array:
         return jnp.mean((critic_forward(p, batch.obs, batch.action) - target) ** 2)
 
-    return _adam_step(params, jax.grad(loss)(params), opt, lr)
+    return adam_step(params, jax.grad(loss)(params), opt, lr)
 
 
 def _update(m: Member, batch: Minibatch, hyper: Hyper) -> Member:
@@ -194,19 +149,19 @@ def _update(m: Member, batch: Minibatch, hyper: Hyper) -> Member:
     def actor_loss(params: Params) -> jax.Array:
         return -jnp.mean(critic_forward(critic, obs, actor_forward(params, obs)))
 
-    actor, actor_opt = _adam_step(
+    actor, actor_opt = adam_step(
         m.actor, jax.grad(actor_loss)(m.actor), m.actor_opt, hyper.learning_rate
     )
     new = m._replace(
         actor=actor,
         critic=critic,
-        actor_target=_polyak(m.actor_target, actor, hyper.tau),
-        critic_target=_polyak(m.critic_target, critic, hyper.tau),
+        actor_target=polyak(m.actor_target, actor, hyper.tau),
+        critic_target=polyak(m.critic_target, critic, hyper.tau),
         actor_opt=actor_opt,
         critic_opt=critic_opt,
     )
     if m.critic2 is not None and m.critic2_target is not None:
-        new = new._replace(critic2_target=_polyak(m.critic2_target, m.critic2, hyper.tau))
+        new = new._replace(critic2_target=polyak(m.critic2_target, m.critic2, hyper.tau))
     if hyper.policy_delay == 1:
         return new
     # TD3: the actor and every target move only every policy_delay-th gradient step (SB3 counts

@@ -30,7 +30,6 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-from acg_sb3.learner import eval_seed
 
 from acg_core.functional import FunctionalEnv, functional_form
 from acg_core.interfaces import AttemptContext, AttemptOutcome, AttemptSpec, EnvFactory
@@ -40,7 +39,8 @@ from .ddpg import Hyper, Member, Minibatch, actor_forward, member_step
 from .options import ON_DEVICE_ALGORITHMS
 from .policy import PolicyHeader
 from .program import Program, unstack
-from .training import HostMember, _build_state, _outcome, hyper_of, member_callback
+from .sb3 import eval_seed
+from .training import HostMember, build_state, hyper_of, member_callback, member_outcome
 
 __all__ = [
     "Offered",
@@ -434,7 +434,7 @@ def _open(
     form, space = offered.form, offered.space
     obs_dim, act_dim = int(form.observation_size), int(form.action_size)
     arch = program.hyper.actor_arch
-    state = _build_state(program, spec, obs_dim, act_dim, arch)
+    state = build_state(program, spec, obs_dim, act_dim, arch)
     pending = _Pending()
     callback = member_callback(options, spec, context, evaluator=pending.take)
     callback.model = _Clock()
@@ -533,7 +533,7 @@ def _capacity(buffer_size: int, budget: int) -> int:
 
 
 def _finished(m: _Member, options: Mapping[str, Any]) -> tuple[int, AttemptOutcome]:
-    outcome = _outcome(m, options, m.header)
+    outcome = member_outcome(m, options, m.header)
     info = {**outcome.info, "backend": "jax-on-device"}
     return m.index, dataclasses.replace(outcome, info=info)
 

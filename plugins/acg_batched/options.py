@@ -15,10 +15,10 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
-
 from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number
+
+from .sb3 import ACG_OPTIONS, ALGORITHM_DEFAULTS
 
 __all__ = [
     "ALGORITHMS",

@@ -26,17 +26,8 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from .ddpg import (
-    Adam,
-    Hyper,
-    Minibatch,
-    _adam_init,
-    _adam_step,
-    _linear,
-    _polyak,
-    critic_forward,
-    init_network,
-)
+from .ddpg import Hyper, Minibatch, critic_forward
+from .nets import Adam, adam_init, adam_step, init_network, linear, polyak
 
 __all__ = [
     "SACMember",
@@ -87,9 +78,9 @@ def init_sac_member(
     initialisation), critic targets equal to the critics, ``log_alpha = log(ent_coef_init)``."""
     k_actor, k_std, k_critic, k_critic2 = jax.random.split(key, 4)
     trunk = (obs_dim, *hyper.actor_arch)
-    mu = _linear(jax.random.fold_in(k_actor, 1), trunk[-1], act_dim)
+    mu = linear(jax.random.fold_in(k_actor, 1), trunk[-1], act_dim)
     actor = [*init_network(k_actor, trunk), mu]
-    log_std = _linear(k_std, trunk[-1], act_dim)
+    log_std = linear(k_std, trunk[-1], act_dim)
     sizes = (obs_dim + act_dim, *hyper.critic_arch, 1)
     critic, critic2 = init_network(k_critic, sizes), init_network(k_critic2, sizes)
     log_alpha = jnp.log(jnp.asarray(hyper.ent_coef_init, jnp.float32))
@@ -100,10 +91,10 @@ def init_sac_member(
         critic2=critic2,
         critic_target=critic,
         critic2_target=critic2,
-        actor_opt=_adam_init((actor, log_std)),
-        critic_opt=_adam_init((critic, critic2)),
+        actor_opt=adam_init((actor, log_std)),
+        critic_opt=adam_init((critic, critic2)),
         log_ent_coef=log_alpha,
-        ent_coef_opt=_adam_init(log_alpha),
+        ent_coef_opt=adam_init(log_alpha),
         key=sampling,
     )
 
@@ -156,7 +147,7 @@ def _update(
         act_dim = actions_pi.shape[-1]
         # d/dlog_alpha of -mean(log_alpha * (log_prob + target_entropy)), log_prob detached
         grad = -jnp.mean(jax.lax.stop_gradient(log_prob) + _target_entropy(hyper, act_dim))
-        log_alpha, ent_opt = _adam_step(log_alpha, grad, ent_opt, lr)
+        log_alpha, ent_opt = adam_step(log_alpha, grad, ent_opt, lr)
 
     next_action, next_log_prob = _sample(m.actor, m.log_std, batch.next_obs, k_next)
     next_q = jnp.minimum(
@@ -173,7 +164,7 @@ def _update(
 
     critics = (m.critic, m.critic2)
     critic_grads = jax.grad(critic_loss)(critics)
-    (critic, critic2), critic_opt = _adam_step(critics, critic_grads, m.critic_opt, lr)
+    (critic, critic2), critic_opt = adam_step(critics, critic_grads, m.critic_opt, lr)
 
     def actor_loss(params: tuple[Params, Head]) -> jax.Array:
         actions, logp = _sample(params[0], params[1], obs, k_pi)
@@ -181,14 +172,14 @@ def _update(
         return jnp.mean(alpha * logp - q)
 
     policy = (m.actor, m.log_std)
-    (actor, log_std), actor_opt = _adam_step(policy, jax.grad(actor_loss)(policy), m.actor_opt, lr)
+    (actor, log_std), actor_opt = adam_step(policy, jax.grad(actor_loss)(policy), m.actor_opt, lr)
     return m._replace(
         actor=actor,
         log_std=log_std,
         critic=critic,
         critic2=critic2,
-        critic_target=_polyak(m.critic_target, critic, hyper.tau),
-        critic2_target=_polyak(m.critic2_target, critic2, hyper.tau),
+        critic_target=polyak(m.critic_target, critic, hyper.tau),
+        critic2_target=polyak(m.critic2_target, critic2, hyper.tau),
         actor_opt=actor_opt,
         critic_opt=critic_opt,
         log_ent_coef=log_alpha,

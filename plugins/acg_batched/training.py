@@ -21,8 +21,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from acg_sb3.evaluation import AttemptCallback, evaluate
-from acg_sb3.learner import eval_seed
 
 from acg_core.interfaces import (
     AttemptContext,
@@ -37,8 +35,18 @@ from .options import ent_coef_of
 from .policy import PolicyHeader, read_policy, write_policy
 from .program import Program, stack, unstack
 from .replay import Replay
+from .sb3 import AttemptCallback, eval_seed, evaluate
 
-__all__ = ["first_evaluation", "hyper_of", "load_policy", "train_batch"]
+__all__ = [
+    "HostMember",
+    "build_state",
+    "first_evaluation",
+    "hyper_of",
+    "load_policy",
+    "member_callback",
+    "member_outcome",
+    "train_batch",
+]
 
 
 def hyper_of(options: Mapping[str, Any]) -> Hyper:
@@ -100,7 +108,7 @@ class _Actor:
 
 @dataclass(kw_only=True)
 class HostMember:
-    """One attempt inside a batch, host side: what :func:`_outcome` reads when it finishes.
+    """One attempt inside a batch, host side: what :func:`member_outcome` reads when it finishes.
     The CPU loop's member (here) and the on-device path's (:mod:`acg_batched.ondevice`) extend
     it."""
 
@@ -161,7 +169,7 @@ def member_callback(
     )
 
 
-def _build_state(
+def build_state(
     program: Program, spec: AttemptSpec, obs_dim: int, act_dim: int, arch: tuple[int, ...]
 ) -> Member:
     """The member's networks and optimisers: the prior's (checked against the task's spaces
@@ -232,7 +240,7 @@ def _open(
         obs_dim = int(np.prod(obs_space.shape))
         act_dim = int(np.prod(space.shape))
         actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
-        state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
+        state = build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
     except BaseException:
         train_env.close()
         eval_env.close()
@@ -323,7 +331,7 @@ class _Acting:
 
 
 def load_policy(options: Mapping[str, Any], spec: AttemptSpec, make_env: EnvFactory) -> _Acting:
-    """``spec.prior_policy`` loaded as a transfer loads it (:func:`_build_state`), to act on
+    """``spec.prior_policy`` loaded as a transfer loads it (:func:`build_state`), to act on
     ``spec.task``; nothing is written."""
     if spec.prior_policy is None:
         raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
@@ -333,7 +341,7 @@ def load_policy(options: Mapping[str, Any], spec: AttemptSpec, make_env: EnvFact
         space: Any = env.action_space
         obs_dim = int(np.prod(env.observation_space.shape or ()))
         act_dim = int(np.prod(space.shape))
-        state = _build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
+        state = build_state(program, spec, obs_dim, act_dim, program.hyper.actor_arch)
     finally:
         env.close()
     actor = _Actor(np.asarray(space.low, np.float32), np.asarray(space.high, np.float32))
@@ -350,7 +358,12 @@ class _Silent:
         return False
 
 
-def _outcome(m: HostMember, options: Mapping[str, Any], header: PolicyHeader) -> AttemptOutcome:
+def member_outcome(
+    m: HostMember, options: Mapping[str, Any], header: PolicyHeader
+) -> AttemptOutcome:
+    """A finished member's outcome, its policy written under ``header``: solved by the prior
+    (t = 0), at the solving evaluation, or not within the budget; shared by the CPU loop and
+    the on-device path (:mod:`acg_batched.ondevice`)."""
     cb = m.callback
     by_prior = m.first is not None and m.first[1] >= m.spec.threshold
     if by_prior or cb.solved_at is None:
@@ -450,7 +463,7 @@ def _run(
     done = {m.index for m in _prior_evaluations(members, options)}
     for m in members:
         if m.index in done:
-            yield m.index, _outcome(m, options, _header(m, hyper))
+            yield m.index, member_outcome(m, options, _header(m, hyper))
     running = [m for m in members if m.index not in done]
     if not running:
         return
@@ -467,7 +480,7 @@ def _run(
                 still.append(m)
                 continue
             groups.pull(m)
-            yield m.index, _outcome(m, options, _header(m, hyper))
+            yield m.index, member_outcome(m, options, _header(m, hyper))
         running = still
         if running:
             actions = groups.step(running)
