@@ -33,7 +33,7 @@ from pathlib import Path
 
 from acg_core.config.components import build_components
 from acg_core.config.loader import load_config
-from acg_core.execution.executor import AttemptJob, Executor, ProcessExecutor, SerialExecutor
+from acg_core.execution import AttemptJob, Executor, ProcessExecutor, SerialExecutor
 from acg_core.interfaces import Attempt, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed
 from acg_core.task import Task
@@ -82,7 +82,7 @@ def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     c = _components(args.budget)
     work = Path(tempfile.mkdtemp(prefix="bench-executors-"))
-    from acg_core.execution.executor import run_job
+    from acg_core.execution.api import run_job
 
     prior_job = _job(c, work, _task(0.3, 0.3), None, args.prior_budget, 1e9)
     prior = run_job(prior_job, NullContext())

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from acg_core.config.components import build_components
 from acg_core.config.loader import load_config
-from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.execution.screening import ScreeningJob
 from acg_core.interfaces import AttemptSpec
 from acg_core.results.screening import Screening, screening_key

@@ -1,5 +1,5 @@
 """``python -m acg_core.cli`` runs the ``acg`` command."""
 
-from acg_core.cli import main
+from acg_core.cli.app import main
 
 main()

@@ -11,7 +11,7 @@ from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_er
 from acg_core.cli.plan_cmd import ScratchTasksOpt
 from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
-from acg_core.execution.executor import executor_for
+from acg_core.execution import executor_for
 from acg_core.formatting import format_seconds, format_steps
 from acg_core.results import MethodSummary
 from acg_core.session.study import Study, parse_methods

@@ -11,7 +11,7 @@ import typer
 from acg_core.cli.common import user_errors
 from acg_core.config.loader import load_config
 from acg_core.errors import ConfigError
-from acg_core.execution.executor import make_executor
+from acg_core.execution import make_executor
 from acg_core.report.train import train_lines
 from acg_core.session.train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
 from acg_core.tui import PlainLog

@@ -50,7 +50,8 @@ from acg_core.events import (
     TasksPruned,
     TasksSkipped,
 )
-from acg_core.execution.executor import AttemptJob, Executor, SerialExecutor, Skip
+from acg_core.execution import AttemptJob, Executor, SerialExecutor
+from acg_core.execution.api import Skip
 from acg_core.interfaces import Attempt
 from acg_core.methods import INITIAL, Method, is_curriculum
 from acg_core.outcomes import CheckedCost, CostError

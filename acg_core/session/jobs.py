@@ -21,8 +21,7 @@ from __future__ import annotations
 from acg_core.config.components import Components
 from acg_core.envs.curriculum import CurriculumEnvFactory
 from acg_core.errors import ConfigError
-from acg_core.execution import ScreeningJob
-from acg_core.execution.executor import AttemptJob
+from acg_core.execution import AttemptJob, ScreeningJob
 from acg_core.interfaces import Attempt, AttemptSpec, EnvFactory, EpisodeCurriculum
 from acg_core.results.screening import screening_key
 from acg_core.seeding import derive_seed

@@ -14,7 +14,7 @@ from pathlib import Path
 from acg_core.config.components import Components, build_components, probe_environments
 from acg_core.config.loader import Config
 from acg_core.events import Event
-from acg_core.execution.executor import Executor, executor_for
+from acg_core.execution import Executor, executor_for
 from acg_core.methods import Method, is_curriculum
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodResult

@@ -33,7 +33,7 @@ from acg_core.events import (
     StudyFinished,
     StudyStarted,
 )
-from acg_core.execution.executor import Executor, executor_for
+from acg_core.execution import Executor, executor_for
 from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings

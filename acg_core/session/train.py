@@ -36,7 +36,7 @@ from acg_core.config.components import Components, build_components, probe_envir
 from acg_core.config.loader import Config, parse_recorded
 from acg_core.errors import ConfigError, StoreError
 from acg_core.events import AttemptFinished, Event
-from acg_core.execution.executor import AttemptJob, Executor
+from acg_core.execution import AttemptJob, Executor
 from acg_core.interfaces import Attempt
 from acg_core.methods import INITIAL
 from acg_core.results import (

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from acg_core.config.loader import parse_config
-from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.execution.ray.policy_files import PolicyFiles
 from acg_core.session.run import run_method
 

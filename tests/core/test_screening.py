@@ -21,7 +21,7 @@ from acg_core.events import (
     ScreeningUnavailable,
     TaskScreened,
 )
-from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.interfaces import Evaluation
 from acg_core.report import build_report
 from acg_core.results import Curriculum, Execution, IterationRecord, ScreenRow

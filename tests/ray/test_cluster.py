@@ -14,7 +14,7 @@ import pytest
 
 from acg_core.errors import ConfigError
 from acg_core.events import AttemptProgressed
-from acg_core.execution.executor import SerialExecutor
+from acg_core.execution import SerialExecutor
 
 from .conftest import pythonpath
 from .test_ray_executor import _noisy, _run, _strip

@@ -9,7 +9,7 @@ import sqlite3
 import pytest
 
 from acg_core.events import AttemptFinished, AttemptStarted
-from acg_core.execution.executor import SerialExecutor
+from acg_core.execution import SerialExecutor
 
 from ..core import batch_toy
 from ..core.helpers import labels, toy_config

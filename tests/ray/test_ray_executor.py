@@ -17,7 +17,7 @@ from acg_toy.learner import ToyLearner
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_config
 from acg_core.events import AttemptProgressed
-from acg_core.execution.executor import ProcessExecutor, SerialExecutor
+from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.session.run import run_method
 
 from ..core.helpers import labels, toy_config

@@ -9,7 +9,7 @@ import pytest
 
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_config
-from acg_core.execution.executor import AttemptJob, SerialExecutor
+from acg_core.execution import AttemptJob, SerialExecutor
 from acg_core.files import sha256_of
 from acg_core.interfaces import AttemptSpec
 from acg_core.task import Task

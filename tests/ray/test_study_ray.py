@@ -11,7 +11,7 @@ import pytest
 
 from acg_core.config.loader import load_config
 from acg_core.events import AttemptStarted
-from acg_core.execution.executor import SerialExecutor
+from acg_core.execution import SerialExecutor
 from acg_core.session.study import Study
 from acg_core.tui import StudyLog
 
