@@ -19,6 +19,10 @@ learning), ``tiny-batched`` (``batched-ddpg`` on the same), ``tiny-gymnasium`` (
 ``CartPole-v1`` as a gymnasium family). :func:`config` deep-merges overrides into a preset;
 a value of ``None`` removes a key.
 
+For tests that drive the engine without the CLI: :func:`toy_config` builds a toy configuration
+from its space, :func:`run_toy` runs one method of it through the run service and returns the
+result as JSON, :func:`labels` / :func:`attempts` read that result.
+
 This module imports the CLI, so it is not part of the plugin SDK's face (``acg_core.testing``):
 import it as ``acg_core.testing.kit``.
 """
@@ -31,7 +35,7 @@ import math
 import os
 import subprocess
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -40,10 +44,14 @@ __all__ = [
     "Project",
     "acg",
     "acg_process",
+    "attempts",
     "config",
     "environment",
     "isolated_manager",
+    "labels",
+    "run_toy",
     "to_toml",
+    "toy_config",
     "write_config",
 ]
 
@@ -302,3 +310,59 @@ class Project:
 
     def path(self, *parts: str) -> Path:
         return self.folder.joinpath(*parts)
+
+
+# -- toy runs in this process, without the CLI ---------------------------------------------------
+def toy_config(
+    initial: dict[str, float],
+    target: dict[str, float],
+    *,
+    n: Any = 3,
+    budget: int = 1500,
+    learner: dict[str, Any] | None = None,
+    run: dict[str, Any] | None = None,
+    cost: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A toy configuration: T_scratch = 1000 + 1000*sum(values), T_transfer = 200 + 1000*d^2,
+    evaluations every 100 timesteps."""
+    return {
+        "run": {"seed": 0, "budget": budget, "threshold": 100.0, **(run or {})},
+        "space": {"initial": initial, "target": target, "n": n},
+        "parametriser": {"name": "toy"},
+        "simulator": {"name": "toy"},
+        "learner": {"name": "toy", **(learner or {})},
+        "cost": {"name": "linear", **(cost or {})},
+    }
+
+
+def run_toy(
+    data: dict[str, Any],
+    directory: str | Path,
+    manager: Any,
+    *,
+    method: str = "plan",
+    workers: int = 1,
+    resume: bool = False,
+    listeners: Iterable[Callable[[Any], None]] = (),
+) -> dict[str, Any]:
+    """Run ``method`` of a toy configuration through the one run service; returns its result
+    as the public JSON schema (what ``curriculum.json`` / ``KIND.json`` hold). ``manager``: a
+    :class:`~acg_core.plugin.manager.PluginManager` (:func:`isolated_manager`)."""
+    from acg_core.config.loader import parse_config
+    from acg_core.session.run import run_method
+
+    cfg = parse_config(data, path="test.toml")
+    result = run_method(
+        cfg, directory, method, workers=workers, resume=resume, listeners=listeners, manager=manager
+    )
+    return result.to_json()
+
+
+def labels(result: dict[str, Any]) -> list[str]:
+    """The labels of a result's curriculum, in order."""
+    return [step["label"] for step in result["curriculum"]]
+
+
+def attempts(iteration: dict[str, Any]) -> dict[str, tuple[bool, int]]:
+    """An iteration's attempts as ``label -> (solved, timesteps)``."""
+    return {a["label"]: (a["solved"], a["timesteps"]) for a in iteration["attempts"]}

@@ -167,7 +167,6 @@ def test_a_nan_in_a_later_evaluation_names_its_timestep(tmp_path, monkeypatch):
         learner.learn(spec(tmp_path, "late", seed=1, make_env=env), env, NullContext())
 
 
-
 def test_a_nan_at_reset_is_named(tmp_path):
     """NaN from step 0 of every episode: the first reset, on the host before any chunk, is
     named as such (the resets inside the program feed the same per-lane flag as steps)."""

@@ -15,8 +15,7 @@ import acg_core
 from acg_core.cli import app
 from acg_core.config.loader import parse_config
 from acg_core.errors import ConfigError
-
-from .helpers import toy_config
+from acg_core.testing.kit import toy_config
 
 runner = CliRunner()
 TOY = Path(__file__).resolve().parents[2] / "examples" / "toy.toml"

@@ -13,11 +13,11 @@ from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.interfaces import EnvFactory
 from acg_core.task import Task
 from acg_core.testing import LearnerContract
+from acg_core.testing.kit import labels, run_toy, toy_config
 from acg_core.testing.learner_checks import check_learner_batches
 
 from . import batch_toy
 from .batch_toy import BatchToyLearner
-from .helpers import labels, run_toy, toy_config
 
 
 class Interrupt(Exception):

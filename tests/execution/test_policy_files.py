@@ -9,8 +9,7 @@ from acg_core.config.loader import parse_config
 from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.execution.ray.policy_files import PolicyFiles
 from acg_core.session.run import run_method
-
-from .helpers import toy_config
+from acg_core.testing.kit import toy_config
 
 
 def test_a_policy_travels_with_its_companions_and_nothing_else(tmp_path):

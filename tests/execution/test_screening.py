@@ -31,10 +31,9 @@ from acg_core.storage.directory import RunDirectory
 from acg_core.storage.store import RunStore
 from acg_core.task import Task
 from acg_core.testing import check_learner
+from acg_core.testing.kit import run_toy, toy_config
 from acg_core.testing.learner_checks import check_learner_evaluates
 from acg_core.tui.run_view import LiveState, PlainLog, render
-
-from .helpers import run_toy, toy_config
 
 
 class Interrupt(Exception):

@@ -181,7 +181,8 @@ def test_every_hook_is_a_kind_and_every_kind_has_a_hook():
 
 
 def test_every_hook_has_a_docstring_documentation_and_a_test():
-    tests = "".join(p.read_text() for p in pathlib.Path(__file__).parent.glob("*.py"))
+    # the hooks' tests live beside what they test (tests/strategies, tests/session, ...)
+    tests = "".join(p.read_text() for p in (ROOT / "tests").rglob("*.py"))
     docs = (ROOT / "docs" / "plugins.md").read_text()
     for name, fn in _live_hooks().items():
         assert (fn.__doc__ or "").strip(), f"{name} has no docstring"

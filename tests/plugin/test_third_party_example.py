@@ -10,8 +10,7 @@ from pathlib import Path
 import pytest
 
 from acg_core.testing import check_cost
-
-from .helpers import labels, run_toy, toy_config
+from acg_core.testing.kit import labels, run_toy, toy_config
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "third_party_plugin"
 

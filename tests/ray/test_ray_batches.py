@@ -10,9 +10,9 @@ import pytest
 
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.execution import SerialExecutor
+from acg_core.testing.kit import labels, toy_config
 
-from ..core import batch_toy
-from ..core.helpers import labels, toy_config
+from ..execution import batch_toy
 from .test_ray_executor import _run, _strip
 
 ray = pytest.importorskip("ray")

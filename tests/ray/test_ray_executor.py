@@ -19,8 +19,7 @@ from acg_core.config.loader import parse_config
 from acg_core.events import AttemptProgressed
 from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.session.run import run_method
-
-from ..core.helpers import labels, toy_config
+from acg_core.testing.kit import labels, toy_config
 
 pytestmark = pytest.mark.timeout(600)
 

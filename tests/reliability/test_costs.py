@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from ..core.helpers import run_toy, toy_config
+from acg_core.testing.kit import run_toy, toy_config
 
 
 @pytest.mark.parametrize(

@@ -13,8 +13,8 @@ from acg_core.interfaces import EnvFactory
 from acg_core.outcomes import NonFiniteObservation
 from acg_core.task import Task
 from acg_core.testing import check_simulator
+from acg_core.testing.kit import run_toy, toy_config
 
-from ..core.helpers import run_toy, toy_config
 from .faulty import FaultySimulator
 
 PHYSICS = {"params": {"x": 1.0, "y": 1.0}, "mass": 1.2}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from ..core.helpers import run_toy, toy_config
+from acg_core.testing.kit import run_toy, toy_config
 
 CASES = [
     ("timesteps", "nan", "timesteps = nan"),

@@ -9,7 +9,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.helpers import labels, run_toy, toy_config
+from acg_core.testing.kit import labels, run_toy, toy_config
+
 from .helpers import ROOT
 
 
@@ -48,7 +49,7 @@ from tests.conftest import *  # noqa
 import acg_costs, acg_strategies, acg_toy
 from acg_core.plugin.manager import PluginManager
 from tests.reliability import faulty
-from tests.core.helpers import run_toy, toy_config
+from acg_core.testing.kit import run_toy, toy_config
 pm = PluginManager(autoload=False)
 for m, n in ((acg_toy, "toy"), (acg_costs, "costs"), (acg_strategies, "s"), (faulty, "f")):
     pm.register(m, n)

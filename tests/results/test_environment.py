@@ -9,8 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from acg_core.results.environment import Environment, capture, differences
-
-from .helpers import run_toy, toy_config
+from acg_core.testing.kit import run_toy, toy_config
 
 
 def _data() -> dict[str, Any]:

@@ -36,7 +36,7 @@ def test_committed_file_round_trips(path: Path) -> None:
 
 
 def test_toy_run_round_trips(tmp_path: Path, toy_manager) -> None:
-    from tests.core.helpers import run_toy, toy_config
+    from acg_core.testing.kit import run_toy, toy_config
 
     data = toy_config({"x": 0.0, "y": 0.0}, {"x": 2.0, "y": 2.0}, budget=1500)
     plan = run_toy(data, tmp_path, toy_manager)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sqlite3
 
-from .helpers import run_toy, toy_config
+from acg_core.testing.kit import run_toy, toy_config
 
 NOISY = {"noise": 0.5}  # the toy's timesteps vary with the attempt's seed
 

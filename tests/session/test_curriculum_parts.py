@@ -29,9 +29,9 @@ from acg_core.seeding import derive_seed
 from acg_core.session.run import run_method
 from acg_core.testing.curriculum_checks import curriculum_setup
 from acg_core.testing.envs import PointMassEnv
+from acg_core.testing.kit import toy_config
 
 from ..study.helpers import write_config
-from .helpers import toy_config
 
 
 # -- acg_core.curricula ---------------------------------------------------------------------------

@@ -8,7 +8,7 @@ from typing import Any
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.core.helpers import labels, run_toy, toy_config
+from acg_core.testing.kit import labels, run_toy, toy_config
 
 GRIDS = [
     ({"x": 0.0}, {"x": 4.0}, 5),

@@ -14,8 +14,8 @@ import json
 
 import pytest
 
-from .helpers import attempts, labels, run_toy
-from .helpers import toy_config as _toy_config
+from acg_core.testing.kit import attempts, labels, run_toy
+from acg_core.testing.kit import toy_config as _toy_config
 
 
 def toy_config(*args, **kwargs):

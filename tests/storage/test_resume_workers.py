@@ -8,8 +8,7 @@ import pytest
 
 from acg_core.errors import StoreError
 from acg_core.events import AttemptFinished, AttemptStarted
-
-from .helpers import labels, run_toy, toy_config
+from acg_core.testing.kit import labels, run_toy, toy_config
 
 
 def _strip(result):

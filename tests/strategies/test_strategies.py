@@ -13,8 +13,7 @@ from acg_core.interfaces import Strategy
 from acg_core.plugin import Registry, impl
 from acg_core.task import Dimension, TaskSpace
 from acg_core.testing import StrategyContract, check_strategy
-
-from .helpers import labels, run_toy, toy_config
+from acg_core.testing.kit import labels, run_toy, toy_config
 
 
 class TestAlgorithm1(StrategyContract):

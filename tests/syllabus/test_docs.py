@@ -36,8 +36,7 @@ def test_the_documented_curriculum_passes_the_contract_and_is_a_method(
 ):
     from acg_core.config.loader import parse_config
     from acg_core.session.run import run_method
-
-    from ..core.helpers import toy_config
+    from acg_core.testing.kit import toy_config
 
     module = _example_module(monkeypatch)
     check_curriculum(module.HardestUnsolved())

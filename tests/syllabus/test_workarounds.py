@@ -119,8 +119,7 @@ def test_task_wrapper_takes_a_reset_seed_for_a_task(toy_manager):
     from acg_core.config.components import build_components
     from acg_core.config.loader import parse_config
     from acg_core.envs.curriculum import CurriculumEnvFactory
-
-    from ..core.helpers import toy_config
+    from acg_core.testing.kit import toy_config
 
     comps = build_components(
         parse_config(toy_config({"x": 0.0, "y": 0.0}, {"x": 2.0, "y": 2.0})), toy_manager

@@ -1,14 +1,12 @@
-"""The shipped toy and linear-cost plugins pass their contract suites."""
+"""The shipped toy plugin passes its contract suites."""
 
 from __future__ import annotations
 
-from acg_costs import LinearCost
 from acg_toy import ToyLearner, ToyParametriser, ToySimulator
 
 from acg_core.interfaces import EnvFactory
 from acg_core.task import Task
 from acg_core.testing import (
-    CostContract,
     LearnerContract,
     ParametriserContract,
     SimulatorContract,
@@ -38,8 +36,3 @@ class TestToyLearner(LearnerContract):
 
     def budget(self):
         return 500
-
-
-class TestLinearCost(CostContract):
-    def make_cost(self):
-        return LinearCost()
