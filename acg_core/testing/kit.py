@@ -221,10 +221,13 @@ def write_config(
     return path
 
 
-def environment(extra: Mapping[str, str] | None = None) -> dict[str, str]:
+def environment(
+    extra: Mapping[str, str] | None = None, *, without: Iterable[str] = ()
+) -> dict[str, str]:
     """The environment of a subprocess that runs this checkout's acg: the checkout and its
     ``plugins/`` first on ``PYTHONPATH`` (the installed entry points find the plugins there),
-    one BLAS thread, plus ``extra``."""
+    one BLAS thread, plus ``extra``, less the variables named in ``without`` (a test of what
+    a run records of its environment: ``without=("OMP_NUM_THREADS", ...)``)."""
     import acg_core
 
     root = Path(acg_core.__file__).resolve().parents[1]
@@ -233,6 +236,8 @@ def environment(extra: Mapping[str, str] | None = None) -> dict[str, str]:
     env["PYTHONPATH"] = os.pathsep.join(p for p in paths if p)
     env.setdefault("OMP_NUM_THREADS", "1")
     env.update(extra or {})
+    for name in without:
+        env.pop(name, None)
     return env
 
 
@@ -241,15 +246,17 @@ def acg_process(
     cwd: str | Path | None = None,
     timeout: float = 600,
     env: Mapping[str, str] | None = None,
+    without: Iterable[str] = (),
 ) -> subprocess.CompletedProcess[str]:
-    """``python -m acg_core.cli ARGS`` as a real subprocess (text output captured)."""
+    """``python -m acg_core.cli ARGS`` as a real subprocess (text output captured), in
+    :func:`environment` ``(env, without=without)``."""
     return subprocess.run(
         [sys.executable, "-m", "acg_core.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=timeout,
         cwd=cwd,
-        env=environment(env),
+        env=environment(env, without=without),
     )
 
 

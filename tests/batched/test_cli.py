@@ -10,7 +10,6 @@ import shutil
 import sqlite3
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -21,40 +20,17 @@ pytest.importorskip("jax")
 from acg_core.config.loader import parse_config
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.session.run import run_method
+from acg_core.testing.kit import config, to_toml
 
 pytestmark = pytest.mark.slow
 
+
 #: tiny budgets: every evaluation solves (threshold -1e9), so this is about the plumbing
-CONFIG = """
-[run]
-seed = 3
-budget = 400
-initial_budget = 400
-threshold = -1e9
-workers = {workers}
-
-[space]
-initial = {{ length1 = 0.3, length2 = 0.3 }}
-target = {{ length1 = 0.5, length2 = 0.5 }}
-n = 2
-
-[parametriser]
-name = "pendulum"
-preset = "gymnasium"
-
-[simulator]
-name = "mujoco"
-
-[learner]
-name = "batched-ddpg"
-evaluate_prior = false   # transfers train up to their first evaluation
-learning_starts = 50
-batch_size = 32
-eval_every = 100
-eval_episodes = 1
-buffer_size = 1000
-lanes = 4
-"""
+def _config(workers: int, **overrides: dict) -> dict:
+    """The kit's ``tiny-batched`` (``batched-ddpg``, 4 lanes, ``evaluate_prior = false``: the
+    transfers train up to their first evaluation) with ``[run] workers``."""
+    run = {"workers": workers, **overrides.pop("run", {})}
+    return config("tiny-batched", run=run, **overrides)
 
 
 def _acg(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
@@ -67,7 +43,7 @@ def _plan(
     tmp_path: Path, workers: int, name: str, *extra: str
 ) -> tuple[subprocess.CompletedProcess[str], Path]:
     config = tmp_path / f"{name}.toml"
-    config.write_text(CONFIG.format(workers=workers))
+    config.write_text(to_toml(_config(workers)))
     out = tmp_path / name
     return _acg("plan", str(config), "--out", str(out), "--plain", *extra), out
 
@@ -138,7 +114,7 @@ def test_acg_plugins_check_batched_ddpg_passes():
 
 def test_a_bad_option_is_one_line_and_exit_2(tmp_path):
     config = tmp_path / "bad.toml"
-    config.write_text(CONFIG.format(workers=1).replace("lanes = 4", "lanes = 0"))
+    config.write_text(to_toml(_config(1, learner={"lanes": 0})))
     proc = _acg("config", "check", str(config), timeout=120)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -153,7 +129,7 @@ def test_a_bad_option_is_one_line_and_exit_2(tmp_path):
 # threshold between, iteration 1 is a batch whose members finish at different times: 0.5-0.3
 # is solved by the prior at t = 0, the target 0.3-0.3 and 0.3-0.5 train their whole budget.
 RESUME = {
-    **tomllib.loads(CONFIG.format(workers=1)),
+    **_config(1),
     "space": {
         "initial": {"length1": 0.5, "length2": 0.5},
         "target": {"length1": 0.3, "length2": 0.3},

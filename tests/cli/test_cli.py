@@ -15,6 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
+from acg_core.testing.kit import environment
 
 ROOT = Path(__file__).parents[2]
 TOY = ROOT / "examples" / "toy.toml"
@@ -289,6 +290,7 @@ def _acg(*args: str, **kw) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env=environment(),
         **kw,
     )
 

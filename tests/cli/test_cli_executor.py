@@ -3,7 +3,6 @@ and nothing is stored."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,11 +10,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-import acg_core
 from acg_core.cli import app
 from acg_core.config.loader import parse_config
 from acg_core.errors import ConfigError
-from acg_core.testing.kit import toy_config
+from acg_core.testing.kit import environment, toy_config
 
 runner = CliRunner()
 TOY = Path(__file__).resolve().parents[2] / "examples" / "toy.toml"
@@ -66,16 +64,14 @@ def test_execution_options_are_not_in_the_fingerprint():
 
 
 def test_missing_ray_is_exit_2_with_the_install_command(tmp_path):
-    root = Path(acg_core.__file__).resolve().parents[1]
     code = (
         "import sys; sys.modules['ray'] = None; sys.argv = ['acg'] + sys.argv[1:]; "
         "from acg_core.cli import main; main()"
     )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "plugins")])}
     done = subprocess.run(
         [sys.executable, "-c", code, "plan", str(TOY), "--out", "run", "--executor", "ray"],
         cwd=tmp_path,
-        env=env,
+        env=environment(),
         capture_output=True,
         text=True,
         timeout=120,

@@ -13,6 +13,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from acg_core.cli import app
+from acg_core.testing.kit import acg_process, environment
 
 from .test_cli import fast_toy
 
@@ -64,6 +65,7 @@ def test_kill_9_then_resume_gives_the_same_screening(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env=environment(),
     )
     assert proc.stdout is not None
     deadline = time.time() + 120
@@ -75,22 +77,7 @@ def test_kill_9_then_resume_gives_the_same_screening(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
     assert proc.returncode == -signal.SIGKILL
-    resumed = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "acg_core.cli",
-            "plan",
-            str(cfg),
-            "--out",
-            str(out),
-            "--resume",
-            "--plain",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    resumed = acg_process("plan", cfg, "--out", out, "--resume", "--plain", timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     lines = [line for line in resumed.stdout.splitlines() if "prior screened" in line]
     assert "iteration=1 prior=0-0 tasks=24 reused=24" in lines[0]  # nothing evaluated again

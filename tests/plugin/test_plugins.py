@@ -7,7 +7,6 @@ import ast
 import importlib.metadata as md
 import inspect
 import math
-import os
 import pathlib
 import subprocess
 import sys
@@ -24,19 +23,15 @@ from acg_core.errors import ConfigError, OptionError, PluginError
 from acg_core.plugin import Registry, impl, spec
 from acg_core.plugin.kinds import KINDS, NAMES, get_kind
 from acg_core.plugin.manager import PluginManager
+from acg_core.testing.kit import environment
 
 ROOT = pathlib.Path(__file__).parents[2]
 
 
 def _python(code: str) -> subprocess.CompletedProcess[str]:
     """Run ``code`` in a fresh interpreter that imports this checkout's acg_core and plugins."""
-    path = os.pathsep.join([str(ROOT), str(ROOT / "plugins"), os.environ.get("PYTHONPATH", "")])
     return subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": path},
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=environment()
     )
 
 

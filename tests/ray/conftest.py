@@ -6,8 +6,6 @@ so every Ray test also runs without a shared temporary directory.
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 ray = pytest.importorskip("ray")
@@ -35,12 +33,3 @@ def ray_executor(ray_cluster):
 
     with RayExecutor(cancel_grace=2.0) as executor:  # joins the module's instance
         yield executor
-
-
-def pythonpath() -> dict[str, str]:
-    """The environment for a subprocess ``acg``: this checkout first on the path."""
-    import acg_core
-
-    root = os.path.dirname(os.path.dirname(acg_core.__file__))
-    paths = [root, os.path.join(root, "plugins"), os.environ.get("PYTHONPATH", "")]
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)}

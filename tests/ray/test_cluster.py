@@ -15,8 +15,8 @@ import pytest
 from acg_core.errors import ConfigError
 from acg_core.events import AttemptProgressed
 from acg_core.execution import SerialExecutor
+from acg_core.testing.kit import acg_process, environment, to_toml
 
-from .conftest import pythonpath
 from .test_ray_executor import _noisy, _run, _strip
 
 ray = pytest.importorskip("ray")
@@ -66,29 +66,7 @@ def test_a_node_lost_mid_attempt_gives_the_same_curriculum(tmp_path, toy_manager
 
 
 def _cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", *args],
-        cwd=cwd,
-        env=pythonpath(),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-
-
-def _write_config(path, data):
-    lines = []
-    for table, values in data.items():
-        lines.append(f"[{table}]")
-        for key, value in values.items():
-            if isinstance(value, dict):
-                inner = ", ".join(f"{k} = {v!r}" for k, v in value.items())
-                lines.append(f"{key} = {{ {inner} }}")
-            elif isinstance(value, str):
-                lines.append(f'{key} = "{value}"')
-            else:
-                lines.append(f"{key} = {str(value).lower() if isinstance(value, bool) else value}")
-    path.write_text("\n".join(lines) + "\n")
+    return acg_process(*args, cwd=cwd, timeout=300)
 
 
 def test_cpus_per_attempt_larger_than_any_node_is_refused(tmp_path, cluster):
@@ -98,7 +76,7 @@ def test_cpus_per_attempt_larger_than_any_node_is_refused(tmp_path, cluster):
         RayExecutor(cpus_per_attempt=2)
     data = _noisy()
     data["run"]["cpus_per_attempt"] = 2
-    _write_config(tmp_path / "toy.toml", data)
+    (tmp_path / "toy.toml").write_text(to_toml(data))
     c, _ = cluster
     done = _cli(
         "plan",
@@ -132,7 +110,7 @@ def test_a_lost_driver_resumes_from_the_run_directory(tmp_path, toy_manager, clu
     data = _noisy()
     data["learner"]["seconds_per_eval"] = 0.02
     reference = _run(data, tmp_path / "serial", toy_manager, SerialExecutor())
-    _write_config(tmp_path / "toy.toml", data)
+    (tmp_path / "toy.toml").write_text(to_toml(data))
     c, _ = cluster
     driver = subprocess.Popen(
         [
@@ -150,7 +128,7 @@ def test_a_lost_driver_resumes_from_the_run_directory(tmp_path, toy_manager, clu
             c.address,
         ],
         cwd=tmp_path,
-        env=pythonpath(),
+        env=environment(),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )

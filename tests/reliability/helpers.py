@@ -1,68 +1,46 @@
-"""Shared by the reliability tests: the toy config as a file and the CLI in-process."""
+"""Shared by the reliability tests: the toy config as a file (from the kit's preset) and what
+they read of a refused command, a result and a store."""
 
 from __future__ import annotations
 
 import json
-import os
 import sqlite3
 import subprocess
-import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
+from acg_core.testing.kit import config, to_toml, write_config
 
-TOY = """\
-[run]
-seed = 0
-budget = 1500
-threshold = 100.0
-{run}
-[space]
-initial = {{ x = 0.0, y = 0.0 }}
-target = {{ x = 2.0, y = 2.0 }}
-n = 5
-
-[parametriser]
-name = "toy"
-
-[simulator]
-name = "toy"
-
-[learner]
-name = "toy"
-noise = 0.2
-{learner}
-[cost]
-name = "linear"
-"""
+#: the reliability toy: the kit's ``toy-study`` preset (0-0 to 2-2, noise 0.2) on 5 x 5 tasks
+#: with B = 1500 and the run's and learner's defaults otherwise
+TOY_RUN: dict[str, Any] = {"budget": 1500, "initial_budget": None, "scratch_budget": None}
+TOY_OVERRIDES: dict[str, Any] = {
+    "run": TOY_RUN,
+    "space": {"n": 5},
+    "learner": {"seconds_per_eval": None},
+}
+#: its configuration file's text (the bad-input table edits it)
+TOY = to_toml(config("toy-study", **TOY_OVERRIDES))
 
 
-def write_toy(folder: Path, *, run: str = "", learner: str = "", name: str = "toy.toml") -> Path:
-    path = folder / name
-    path.write_text(TOY.format(run=run, learner=learner))
-    return path
-
-
-def cli_env() -> dict[str, str]:
-    """The environment of a subprocess running this tree's code (the installed entry points)."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(ROOT), str(ROOT / "plugins"), env.get("PYTHONPATH", "")]
-    )
-    return env
-
-
-def acg(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python -m acg_core.cli ARGS`` in a subprocess (the installed entry points, this tree's
-    code)."""
-    return subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=cwd,
-        env=cli_env(),
+def write_toy(
+    folder: Path,
+    *,
+    run: Mapping[str, Any] | None = None,
+    learner: Mapping[str, Any] | None = None,
+    name: str = "toy.toml",
+) -> Path:
+    """The reliability toy in ``folder/name``, with ``run`` / ``learner`` keys added."""
+    return write_config(
+        folder,
+        "toy-study",
+        name=name,
+        **{
+            **TOY_OVERRIDES,
+            "run": {**TOY_RUN, **(run or {})},
+            "learner": {"seconds_per_eval": None, **(learner or {})},
+        },
     )
 
 

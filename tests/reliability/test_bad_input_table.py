@@ -17,7 +17,7 @@ from acg_core.cli import app
 from .helpers import TOY
 
 runner = CliRunner()
-BASE = TOY.format(run="", learner="")
+BASE = TOY  # the reliability toy's text, edited by each case
 
 # (id, command line, edits of the toy config as (old, new), a fragment the line must hold)
 # {cfg}: the edited config; {good}: the unedited one; {run}: a finished plan run directory;

@@ -21,10 +21,12 @@ from typing import Any
 
 import pytest
 
-from ..study.helpers import write_config
-from .helpers import cli_env, curriculum, write_toy
+from acg_core.testing.kit import acg_process, environment
 
-SLOW = "seconds_per_eval = 0.005"
+from ..study.helpers import write_config
+from .helpers import curriculum, write_toy
+
+SLOW = {"seconds_per_eval": 0.005}
 
 
 def _stored(directory: Path) -> dict[str, tuple]:
@@ -49,7 +51,7 @@ def _start(*args: str, cwd: Path) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         cwd=cwd,
-        env=cli_env(),
+        env=environment(),
     )
 
 
@@ -76,14 +78,7 @@ def _kill_at(args: tuple[str, ...], directory: Path, attempts: int, cwd: Path) -
 
 
 def _finish(args: tuple[str, ...], cwd: Path, plain: bool = True) -> subprocess.CompletedProcess:
-    done = subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", *args, *(["--plain"] if plain else [])],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=cwd,
-        env=cli_env(),
-    )
+    done = acg_process(*args, *(["--plain"] if plain else []), cwd=cwd, timeout=300)
     assert "Traceback" not in done.stderr, done.stderr
     return done
 

@@ -8,14 +8,16 @@ import shutil
 import sqlite3
 from pathlib import Path
 
-from .helpers import acg, curriculum, dump, one_error_line, sql, write_toy
+from acg_core.testing.kit import acg_process
+
+from .helpers import curriculum, dump, one_error_line, sql, write_toy
 
 
 def _interrupted(tmp_path: Path, out: str, cwd: Path) -> Path:
     """A plan of the toy config stopped after its first iterations: run it fully, then delete
     the later attempts and the result, as a kill would have left it."""
     cfg = write_toy(tmp_path)
-    done = acg("plan", str(cfg), "--out", out, "--plain", cwd=cwd)
+    done = acg_process("plan", str(cfg), "--out", out, "--plain", cwd=cwd)
     assert done.returncode == 0, done.stderr
     run = cwd / out
     with sqlite3.connect(run / "run.sqlite") as db:
@@ -39,7 +41,7 @@ def test_a_moved_run_directory_resumes_from_another_cwd(tmp_path):
     the result is the uninterrupted one and the other run's files are never opened."""
     cfg = write_toy(tmp_path)
     fresh = tmp_path / "fresh"
-    assert acg("plan", str(cfg), "--out", str(fresh), "--plain").returncode == 0
+    assert acg_process("plan", str(cfg), "--out", str(fresh), "--plain").returncode == 0
     work = tmp_path / "work"
     work.mkdir()
     old = _interrupted(tmp_path, "runs/a", work)
@@ -51,7 +53,9 @@ def test_a_moved_run_directory_resumes_from_another_cwd(tmp_path):
         policy.write_text("not the prior you are looking for")
     other_cwd = tmp_path / "other"
     other_cwd.mkdir()
-    done = acg("plan", str(cfg), "--out", "../elsewhere/b", "--resume", "--plain", cwd=other_cwd)
+    done = acg_process(
+        "plan", str(cfg), "--out", "../elsewhere/b", "--resume", "--plain", cwd=other_cwd
+    )
     assert done.returncode == 0, done.stderr
     assert curriculum(moved) == curriculum(fresh)
 
@@ -64,7 +68,7 @@ def test_a_changed_policy_file_is_refused_naming_it(tmp_path):
     data["trained_timesteps"] += 1
     prior.write_text(json.dumps(data))
     line = one_error_line(
-        acg("plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain")
+        acg_process("plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain")
     )
     assert prior.name in line and "SHA-256" in line
     assert dump(run / "run.sqlite") == before
@@ -84,7 +88,9 @@ def test_a_stored_path_outside_the_run_directory_is_refused(tmp_path):
         )
         sql(run / "run.sqlite", "DELETE FROM attempts WHERE method != 'initial'")
         line = one_error_line(
-            acg("plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain")
+            acg_process(
+                "plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain"
+            )
         )
         assert bad in line and "inside the run directory" in line
 
@@ -94,6 +100,6 @@ def test_a_missing_policy_file_is_refused_naming_it(tmp_path):
     prior = next((run / "policies" / "initial").glob("*.json"))
     prior.unlink()
     line = one_error_line(
-        acg("plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain")
+        acg_process("plan", str(tmp_path / "toy.toml"), "--out", str(run), "--resume", "--plain")
     )
     assert prior.name in line and "missing" in line

@@ -5,13 +5,15 @@ a plugin calling sys.exit at import, usage errors as one line. (Close ``space.va
 from __future__ import annotations
 
 import importlib.metadata as md
+import tomllib
 
 import pytest
 
 from acg_core.plugin import manager as manager_module
 from acg_core.plugin.manager import PluginManager
+from acg_core.testing.kit import acg_process
 
-from .helpers import acg, one_error_line, write_toy
+from .helpers import one_error_line, write_toy
 
 
 @pytest.mark.parametrize(
@@ -25,9 +27,9 @@ from .helpers import acg, one_error_line, write_toy
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, run, args, named):
-    cfg = write_toy(tmp_path, run=run)
+    cfg = write_toy(tmp_path, run=tomllib.loads(run))  # the case's [run] lines
     out = () if "--out" in args else ("--out", str(tmp_path / "run"))
-    line = one_error_line(acg("plan", str(cfg), *out, *args, "--plain", cwd=tmp_path))
+    line = one_error_line(acg_process("plan", str(cfg), *out, *args, "--plain", cwd=tmp_path))
     assert named in line, line
     assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
 
@@ -56,5 +58,5 @@ def test_a_plugin_calling_sys_exit_at_import_is_isolated(monkeypatch):
     ],
 )
 def test_usage_errors_are_the_documented_line(tmp_path, args, named):
-    line = one_error_line(acg(*args, cwd=tmp_path))
+    line = one_error_line(acg_process(*args, cwd=tmp_path))
     assert named in line and "--help" in line, line

@@ -10,8 +10,9 @@ import pytest
 from acg_core.errors import StoreError
 from acg_core.storage.directory import RunDirectory
 from acg_core.storage.store import RunStore
+from acg_core.testing.kit import acg_process
 
-from .helpers import acg, dump, one_error_line, sql, write_toy
+from .helpers import dump, one_error_line, sql, write_toy
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +20,7 @@ def finished(tmp_path_factory) -> Path:
     """One finished toy plan, copied by each test that damages it."""
     folder = tmp_path_factory.mktemp("finished")
     cfg = write_toy(folder)
-    done = acg("plan", str(cfg), "--out", str(folder / "run"), "--plain")
+    done = acg_process("plan", str(cfg), "--out", str(folder / "run"), "--plain")
     assert done.returncode == 0, done.stderr
     return folder
 
@@ -84,7 +85,9 @@ def test_resume_refuses_a_damaged_store_in_one_line(finished, tmp_path, kind):
     damage(store)
     before = _contents(store)
     line = one_error_line(
-        acg("plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume", "--plain")
+        acg_process(
+            "plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume", "--plain"
+        )
     )
     assert named in line and "run.sqlite" in line, line
     assert _contents(store) == before  # nothing adopted, repaired, recreated or lost
@@ -104,7 +107,7 @@ def test_report_of_a_damaged_store_is_one_line(finished, tmp_path, kind):
     damage, _ = DAMAGE[kind]
     damage(folder / "run" / "run.sqlite")
     (folder / "run" / "curriculum.json").unlink()
-    one_error_line(acg("report", str(folder / "run"), "--out", str(tmp_path / "rep")))
+    one_error_line(acg_process("report", str(folder / "run"), "--out", str(tmp_path / "rep")))
 
 
 def test_non_finite_values_in_a_stored_curve_do_not_crash_the_report(finished, tmp_path):
@@ -112,7 +115,7 @@ def test_non_finite_values_in_a_stored_curve_do_not_crash_the_report(finished, t
     sql(
         folder / "run" / "run.sqlite", "UPDATE attempts SET curve = '[[100, NaN], [200, Infinity]]'"
     )
-    done = acg("report", str(folder / "run"), "--out", str(tmp_path / "rep"))
+    done = acg_process("report", str(folder / "run"), "--out", str(tmp_path / "rep"))
     assert done.returncode in (0, 2) and "Traceback" not in done.stderr, done.stderr
 
 
@@ -129,7 +132,7 @@ def test_a_second_process_on_one_run_directory_is_refused_naming_the_holder(fini
     holder = RunStore(run, cfg.fingerprint(), cfg.to_dict(), resume=True)
     try:
         line = one_error_line(
-            acg("plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume")
+            acg_process("plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume")
         )
         assert f"pid {os.getpid()}" in line
         with pytest.raises(StoreError, match="in use by another acg process"):
@@ -153,7 +156,7 @@ def test_a_legacy_store_without_checksums_is_read_and_migrated_on_resume(finishe
         db.execute("UPDATE attempts SET policy = ? || '/' || policy", (run,))
         db.execute("ALTER TABLE attempts DROP COLUMN files")
     RunStore.read_only(folder / "run").close()
-    done = acg(
+    done = acg_process(
         "plan", str(folder / "toy.toml"), "--out", str(folder / "run"), "--resume", "--plain"
     )
     assert done.returncode == 0, done.stderr

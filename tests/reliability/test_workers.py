@@ -9,9 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from acg_core.testing.kit import labels, run_toy, toy_config
-
-from .helpers import ROOT
+from acg_core.testing.kit import environment, labels, run_toy, toy_config
 
 
 def _config(**learner):
@@ -44,7 +42,6 @@ def test_a_worker_that_always_dies_is_an_error_naming_the_task(tmp_path, faulty_
 
 _HANG = """
 import sys
-sys.path[:0] = [{root!r}, {plugins!r}]
 from tests.conftest import *  # noqa
 import acg_costs, acg_strategies, acg_toy
 from acg_core.plugin.manager import PluginManager
@@ -61,10 +58,10 @@ run_toy(cfg, {out!r}, pm, workers=2)
 
 def _hanging_run(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     marker = tmp_path / "hanging"
-    script = _HANG.format(
-        root=str(ROOT), plugins=str(ROOT / "plugins"), marker=str(marker), out=str(tmp_path / "r")
+    script = _HANG.format(marker=str(marker), out=str(tmp_path / "r"))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stderr=subprocess.PIPE, text=True, env=environment()
     )
-    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while not marker.exists():
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr

@@ -15,45 +15,32 @@ pytest.importorskip("jax")
 
 from acg_core.cli import app
 from acg_core.report.data import load
+from acg_core.testing.kit import config, write_config
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
 
-CONFIG = """
-[run]
-seed = 3
-budget = 200
-initial_budget = 200
-threshold = -1e9
 
-[space]
-initial = {{ length1 = 0.3, length2 = 0.3 }}
-target = {{ length1 = 0.5, length2 = 0.5 }}
-n = 2
-
-[parametriser]
-name = "pendulum"
-preset = "gymnasium"
-episode_steps = 50
-
-[simulator]
-name = "mujoco"
-
-[learner]
-name = "{learner}"
-learning_starts = 50
-batch_size = 32
-eval_every = 100
-eval_episodes = 1
-buffer_size = 500
-net_arch = [16, 16]
-"""
+def _config(learner: str) -> dict:
+    """The kit's ``tiny-batched`` with shorter episodes and budgets, a smaller buffer and
+    network, ``learner`` one of the batched learners (their defaults for prior and lanes)."""
+    return config(
+        "tiny-batched",
+        run={"budget": 200, "initial_budget": 200},
+        parametriser={"episode_steps": 50},
+        learner={
+            "name": learner,
+            "evaluate_prior": None,
+            "lanes": None,
+            "buffer_size": 500,
+            "net_arch": [16, 16],
+        },
+    )
 
 
 @pytest.mark.parametrize("learner", ["batched-ddpg", "batched-td3", "batched-sac"])
 def test_render_a_run_of_a_batched_learner(tmp_path: Path, learner: str) -> None:
-    cfg = tmp_path / "batched.toml"
-    cfg.write_text(CONFIG.format(learner=learner))
+    cfg = write_config(tmp_path, name="batched.toml", **_config(learner))
     run = tmp_path / "run"
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(run), "--plain"])
     assert res.exit_code == 0, res.output

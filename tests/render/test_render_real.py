@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from acg_core.cli import app
 from acg_core.report.data import load
+from acg_core.testing.kit import write_config
 
 from ..gym.test_real_runs import _toml as gym_toml
 from .browser import check_page, chromium
@@ -27,34 +28,11 @@ from .browser import check_page, chromium
 pytestmark = pytest.mark.slow
 runner = CliRunner()
 
-PENDULUM = """
-[run]
-seed = 3
-budget = 300
-initial_budget = 300
-scratch_budget = 300
-threshold = -1e9
-[space]
-initial = {{ length1 = 0.3, length2 = 0.3 }}
-target = {{ length1 = 0.5, length2 = 0.5 }}
-n = 2
-[parametriser]
-name = "pendulum"
-episode_steps = 200
-[simulator]
-name = "{simulator}"
-[learner]
-name = "ddpg"
-eval_every = 100
-eval_episodes = 1
-learning_starts = 50
-policy_kwargs = {{ net_arch = [16, 16] }}
-"""
-
 
 def _run(tmp: Path, simulator: str, methods: tuple[tuple[str, ...], ...]) -> Path:
-    cfg = tmp / f"{simulator}.toml"
-    cfg.write_text(PENDULUM.format(simulator=simulator))
+    cfg = write_config(
+        tmp, "tiny-pendulum", name=f"{simulator}.toml", simulator={"name": simulator}
+    )
     run = tmp / simulator
     for args in methods:
         res = runner.invoke(app, [*args, str(cfg), "--out", str(run), "--plain", "--resume"])

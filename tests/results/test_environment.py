@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from acg_core.results.environment import Environment, capture, differences
-from acg_core.testing.kit import run_toy, toy_config
+from acg_core.testing.kit import acg_process, run_toy, toy_config
 
 
 def _data() -> dict[str, Any]:
@@ -103,21 +103,16 @@ def test_resume_without_thread_variables_set_is_quiet(tmp_path: Path) -> None:
     """A user who sets no thread variable: the first run's store is written after the process
     pool has set them to 1, the resume checks before it starts. Both must record the same
     (a false "another environment (MKL_NUM_THREADS=1 vs None)" warning before the fix)."""
-    import os
-    import subprocess
-    import sys
 
     limits = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
     root = Path(__file__).resolve().parents[2]
     cfg = tmp_path / "toy.toml"
     text = (root / "examples" / "toy.toml").read_text()
     cfg.write_text(text.replace("seconds_per_eval = 0.004", "seconds_per_eval = 0"))
-    env = {k: v for k, v in os.environ.items() if k not in limits}
 
     def plan(*extra: str) -> str:
-        cmd = [sys.executable, "-m", "acg_core.cli", "plan", str(cfg), "--out", "r", "--plain"]
-        res = subprocess.run(
-            [*cmd, *extra], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+        res = acg_process(
+            "plan", cfg, "--out", "r", "--plain", *extra, cwd=tmp_path, timeout=300, without=limits
         )
         assert res.returncode == 0, res.stderr
         return res.stdout + res.stderr

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from acg_core.testing.kit import acg_process
+
 ROOT = Path(__file__).parents[2]
 SCRIPT = ROOT / "examples" / "probe_transfer.py"
 TOY = ROOT / "examples" / "toy.toml"
@@ -61,12 +63,7 @@ def test_continue_a_stored_direct_attempt_past_its_budget(tmp_path):
     where it would have been solved (4-4 from 0-0: d² = 32 -> 32,200, seen at the next
     evaluation, every 100 timesteps)."""
     run = tmp_path / "run"
-    done = subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", "plan", str(TOY), "--out", str(run)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = acg_process("plan", TOY, "--out", run, timeout=120)
     assert done.returncode == 0, done.stderr
     rc, lines, _ = _probe("4-4", "--continue", str(run), "--budget", "40000")
     assert rc == 0 and len(lines) == 1

@@ -1,4 +1,5 @@
-"""A small, fast toy study: 3 x 3 tasks from 0-0 to 2-2, noisy so seeds differ.
+"""A small, fast toy study (the kit's ``toy-study`` preset): 3 x 3 tasks from 0-0 to 2-2, noisy
+so seeds differ.
 
 Without noise the toy learner needs ``1000 + 1000 * (x + y)`` timesteps from scratch (the
 target 2-2: 5000, around ``scratch_budget`` = 5000, so some seeds do not solve it) and
@@ -13,33 +14,7 @@ import sqlite3
 from pathlib import Path
 from typing import Any
 
-TOY_STUDY = """\
-[run]
-seed = {seed}
-budget = 3000
-initial_budget = 6000
-scratch_budget = 5000
-threshold = 100.0
-
-[space]
-initial = {initial}
-target = {target}
-n = {n}
-
-[parametriser]
-name = "toy"
-
-[simulator]
-name = "toy"
-
-[learner]
-name = "toy"
-noise = 0.2
-seconds_per_eval = {seconds}
-
-[cost]
-name = "linear"
-"""
+from acg_core.testing.kit import config, to_toml
 
 
 def write_config(
@@ -47,15 +22,23 @@ def write_config(
     *,
     seed: int = 0,
     seconds: float = 0.0,
-    initial: str = "{ x = 0.0, y = 0.0 }",
-    target: str = "{ x = 2.0, y = 2.0 }",
+    initial: dict[str, float] | None = None,
+    target: dict[str, float] | None = None,
     n: int = 3,
     name: str = "toy.toml",
 ) -> Path:
+    """The kit's ``toy-study`` preset in ``folder/name``: ``seed`` the run's, ``seconds`` the
+    learner's ``seconds_per_eval``, ``initial`` / ``target`` / ``n`` the space (default
+    0-0 to 2-2, 3 x 3)."""
+    data = config("toy-study", run={"seed": seed}, learner={"seconds_per_eval": seconds})
+    space = data["space"]
+    data["space"] = {
+        "initial": space["initial"] if initial is None else initial,
+        "target": space["target"] if target is None else target,
+        "n": n,
+    }
     path = folder / name
-    path.write_text(
-        TOY_STUDY.format(seed=seed, seconds=seconds, initial=initial, target=target, n=n)
-    )
+    path.write_text(to_toml(data))
     return path
 
 

@@ -56,7 +56,7 @@ def test_bad_study_and_report_input(tmp_path):
         runner.invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "s")])
     )
     assert (tmp_path / "s" / "study.json").read_text() == before
-    other = write_config(tmp_path, target="{ x = 2.0, y = 1.0 }", name="other.toml")
+    other = write_config(tmp_path, target={"x": 2.0, "y": 1.0}, name="other.toml")
     line = one_line(
         runner.invoke(app, ["study", str(other), "--out", str(tmp_path / "s"), "--resume"])
     )
@@ -65,7 +65,7 @@ def test_bad_study_and_report_input(tmp_path):
 
 def test_one_dimension_is_a_strip_and_three_are_noted(tmp_path, toy_manager):
     one = load_config(
-        write_config(tmp_path, initial="{ x = 0.0 }", target="{ x = 2.0 }", name="one.toml")
+        write_config(tmp_path, initial={"x": 0.0}, target={"x": 2.0}, name="one.toml")
     )
     Study(one, 2, tmp_path / "one", manager=toy_manager).run()
     rep = build_report(tmp_path / "one")
@@ -74,8 +74,8 @@ def test_one_dimension_is_a_strip_and_three_are_noted(tmp_path, toy_manager):
     three = load_config(
         write_config(
             tmp_path,
-            initial="{ x = 0.0, y = 0.0, z = 0.0 }",
-            target="{ x = 1.0, y = 1.0, z = 1.0 }",
+            initial={"x": 0.0, "y": 0.0, "z": 0.0},
+            target={"x": 1.0, "y": 1.0, "z": 1.0},
             n=2,
             name="three.toml",
         )

@@ -17,6 +17,7 @@ from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.report import build_report
 from acg_core.session.study import RUN_ORDER, Study, parse_methods
 from acg_core.storage.store import attempt_key
+from acg_core.testing.kit import acg_process, environment
 
 from .helpers import stored_keys, write_config
 
@@ -119,7 +120,7 @@ def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
 def test_resume_refuses_another_configuration(tmp_path, toy_manager):
     cfg = load_config(write_config(tmp_path))
     Study(cfg, 1, tmp_path / "s", manager=toy_manager).run()
-    other = load_config(write_config(tmp_path, target="{ x = 2.0, y = 1.0 }", name="other.toml"))
+    other = load_config(write_config(tmp_path, target={"x": 2.0, "y": 1.0}, name="other.toml"))
     with pytest.raises(StoreError, match="different configuration"):
         Study(other, 1, tmp_path / "s", resume=True, manager=toy_manager).run()
 
@@ -143,7 +144,9 @@ def test_subprocess_sigint_then_resume(tmp_path, signum, code):
         str(out),
         "--plain",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment()
+    )
     assert proc.stdout is not None
     seen = 0
     deadline = time.time() + 60
@@ -162,7 +165,7 @@ def test_subprocess_sigint_then_resume(tmp_path, signum, code):
     assert len(cut) == 1 and cut[0]["wall_seconds"] > 0
     before = stored_keys(out)
     assert len(before) >= 12
-    done = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=120)
+    done = acg_process(*cmd[3:], "--resume", timeout=120)
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "study.json").read_text())["status"] == "complete"
     after = stored_keys(out)
@@ -190,12 +193,7 @@ def test_methods_subset_then_the_rest_equals_a_full_study(tmp_path, toy_manager)
 
 def test_methods_option_refuses_an_unknown_name(tmp_path):
     config = write_config(tmp_path)
-    proc = subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", "study", str(config), "--methods", "plan,bogus"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-    )
+    proc = acg_process("study", config, "--methods", "plan,bogus", cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "--methods" in lines[0] and "plan,bogus" in lines[0]

@@ -5,8 +5,6 @@ rest; the report does not count a task that was not trained as unsolved."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 from typer.testing import CliRunner
@@ -15,6 +13,7 @@ from acg_core.cli import app
 from acg_core.config.loader import load_config
 from acg_core.report import load
 from acg_core.report.figures import baseline_heatmap
+from acg_core.testing.kit import acg_process
 
 from .helpers import write_config
 
@@ -59,12 +58,7 @@ def test_bad_value_is_one_line_exit_2(tmp_path, where):
     if where == "config":
         text = config.read_text().replace("[run]\n", '[run]\nscratch_tasks = "some"\n')
         config.write_text(text)
-    proc = subprocess.run(
-        [sys.executable, "-m", "acg_core.cli", "baseline", "scratch", str(config), *args],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-    )
+    proc = acg_process("baseline", "scratch", config, *args, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr

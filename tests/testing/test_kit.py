@@ -84,6 +84,7 @@ def test_the_subprocess_environment_puts_this_checkout_first():
     first = env["PYTHONPATH"].split(":")[:2]
     assert first == [str(ROOT), str(ROOT / "plugins")]
     assert env["EXTRA"] == "1"
+    assert "EXTRA" not in environment({"EXTRA": "1"}, without=["EXTRA"])
     done = acg_process("--help", timeout=120)
     assert done.returncode == 0 and "plan" in done.stdout
 
