@@ -1,4 +1,6 @@
-"""Shared test helpers: an isolated plugin manager and a toy-run builder."""
+"""Shared by every test: one BLAS thread, MuJoCo's OpenGL platform chosen first, and the
+isolated toy plugin manager (the rest of what tests share is the kit,
+:mod:`acg_core.testing.kit`)."""
 
 from __future__ import annotations
 
@@ -17,15 +19,7 @@ import pytest  # noqa: E402
 @pytest.fixture
 def toy_manager():
     """A plugin manager with only the toy, cost and strategy plugins, isolated from whatever
-    else is installed (datasette's habit)."""
-    import acg_costs
-    import acg_strategies
-    import acg_toy
+    else is installed (datasette's habit): the kit's :func:`isolated_manager`."""
+    from acg_core.testing.kit import isolated_manager
 
-    from acg_core.plugin.manager import PluginManager
-
-    pm = PluginManager(autoload=False)
-    pm.register(acg_toy, "toy")
-    pm.register(acg_costs, "costs")
-    pm.register(acg_strategies, "strategies")
-    return pm
+    return isolated_manager("acg_toy", "acg_costs", "acg_strategies")

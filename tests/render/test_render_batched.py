@@ -15,17 +15,16 @@ pytest.importorskip("jax")
 
 from acg_core.cli import app
 from acg_core.report.data import load
-from acg_core.testing.kit import config, write_config
+from acg_core.testing.kit import write_config
 
 pytestmark = pytest.mark.slow
 runner = CliRunner()
 
 
-def _config(learner: str) -> dict:
-    """The kit's ``tiny-batched`` with shorter episodes and budgets, a smaller buffer and
+def _overrides(learner: str) -> dict:
+    """Over the kit's ``tiny-batched``: shorter episodes and budgets, a smaller buffer and
     network, ``learner`` one of the batched learners (their defaults for prior and lanes)."""
-    return config(
-        "tiny-batched",
+    return dict(
         run={"budget": 200, "initial_budget": 200},
         parametriser={"episode_steps": 50},
         learner={
@@ -40,7 +39,7 @@ def _config(learner: str) -> dict:
 
 @pytest.mark.parametrize("learner", ["batched-ddpg", "batched-td3", "batched-sac"])
 def test_render_a_run_of_a_batched_learner(tmp_path: Path, learner: str) -> None:
-    cfg = write_config(tmp_path, name="batched.toml", **_config(learner))
+    cfg = write_config(tmp_path, "tiny-batched", name="batched.toml", **_overrides(learner))
     run = tmp_path / "run"
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(run), "--plain"])
     assert res.exit_code == 0, res.output

@@ -157,7 +157,7 @@ def test_plr_needs_values_and_a_learner_without_them_is_refused():
     assert plr.needs_values and plr.step_updates
     from syllabus.utils import UsageError
 
-    # the task-switching environment refuses this before the first episode (tests/core); here
+    # the task-switching environment refuses this before the first episode (tests/session); here
     # the adapter's own guard fires when PLR first asks for values
     with pytest.raises(UsageError) as err:
         run_episodes(plr, episodes=20, values=None)
