@@ -14,6 +14,7 @@ from acg_core.interfaces import Learner
 from .helpers import POINT, PointMassContract
 
 
+@pytest.mark.slow
 class TestBatchedDDPGContract(PointMassContract):
     def make_learner(self) -> Learner:
         return BatchedDDPGLearner(**POINT)

@@ -27,6 +27,9 @@ from acg_core.testing.envs import PointMassEnv  # noqa: E402
 
 from .helpers import TINY, spec  # noqa: E402
 
+# every test compiles the on-device program first (about 15 s on two cores)
+pytestmark = pytest.mark.slow
+
 EPISODE = 100
 
 

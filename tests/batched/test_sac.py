@@ -19,6 +19,7 @@ from acg_core.interfaces import Learner, NullContext
 from .helpers import POINT, TINY, PointMassContract, curve_key, pendulum, run_batch, spec
 
 
+@pytest.mark.slow
 class TestBatchedSACContract(PointMassContract):
     def make_learner(self) -> Learner:
         return BatchedSACLearner(**POINT)

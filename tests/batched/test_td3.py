@@ -17,6 +17,7 @@ from acg_core.interfaces import Learner, NullContext
 from .helpers import POINT, TINY, PointMassContract, curve_key, pendulum, spec
 
 
+@pytest.mark.slow
 class TestBatchedTD3Contract(PointMassContract):
     def make_learner(self) -> Learner:
         return BatchedTD3Learner(**POINT)

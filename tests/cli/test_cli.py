@@ -33,6 +33,7 @@ def fast_toy(tmp_path: Path, **edits: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_plan_writes_curriculum_and_prints_summary(tmp_path):
     cfg = fast_toy(tmp_path)
     res = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "run"), "--plain"])
@@ -295,6 +296,7 @@ def _acg(*args: str, **kw) -> subprocess.Popen:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_subprocess_interrupt_then_resume(tmp_path, signum, code):
     """A real `acg plan` process interrupted mid-run (Ctrl-C, or SIGTERM as `kill` and
@@ -322,6 +324,7 @@ def test_subprocess_interrupt_then_resume(tmp_path, signum, code):
     assert stdout.count("reused") == data["execution"]["reused_attempts"]
 
 
+@pytest.mark.slow
 def test_console_script_runs_the_dry_run_example(tmp_path):
     """The README's dry run, through the installed `acg` script."""
     env = dict(os.environ)

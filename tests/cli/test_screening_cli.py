@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
@@ -55,6 +56,7 @@ def test_screen_must_be_a_boolean(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.slow
 def test_kill_9_then_resume_gives_the_same_screening(tmp_path):
     cfg = _screened_toy(tmp_path, delay="0.01")
     fresh = runner.invoke(app, ["plan", str(cfg), "--out", str(tmp_path / "fresh"), "--plain"])

@@ -96,6 +96,7 @@ def test_batch_size_splits_an_iteration(tmp_path, batch_manager):
     assert max(batch_toy.CALLS) == 3
 
 
+@pytest.mark.slow
 def test_batches_on_two_workers_give_the_same_curriculum(tmp_path, batch_manager):
     one = run_toy(_config(batch_size=4), tmp_path / "one", batch_manager)
     two = run_toy(_config(batch_size=4), tmp_path / "two", batch_manager, workers=2)
@@ -169,6 +170,7 @@ def test_a_batch_interrupted_mid_way_keeps_its_finished_members(tmp_path, batch_
     assert _strip(resumed) == _strip(fresh)
 
 
+@pytest.mark.slow
 def test_a_batch_whose_worker_dies_reruns_its_unfinished_members_once(tmp_path, batch_manager):
     fresh = run_toy(_config(batch_size=4), tmp_path / "fresh", batch_manager, workers=2)
     marker = tmp_path / "worker-died"

@@ -31,6 +31,7 @@ def test_names_that_would_leave_the_folder_are_refused(tmp_path):
     assert not (tmp_path / "evil").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make", [SerialExecutor, lambda t: ProcessExecutor(2, t)])
 def test_attempt_timeout_fails_the_run_naming_the_task(tmp_path, toy_manager, make):
     data = toy_config({"x": 0}, {"x": 1}, learner={"seconds_per_eval": 0.05})

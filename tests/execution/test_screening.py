@@ -92,6 +92,7 @@ def test_screen_is_a_boolean_outside_the_fingerprint():
 
 
 # -- Algorithm 1's result -------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("alpha, exact_skip", [(-1.0, True), (-0.25, True), (-1.0, False)])
 def test_screening_never_changes_the_curriculum(tmp_path, toy_manager, alpha, exact_skip):
     results = {}
@@ -124,6 +125,7 @@ def test_every_candidate_is_screened_with_its_attempts_seed(tmp_path, toy_manage
     assert result["totals"]["eval_timesteps"] == 0  # screening is not counted in the totals
 
 
+@pytest.mark.slow
 def test_two_workers_screen_the_same(tmp_path, toy_manager):
     one = run_toy(_config(True), tmp_path / "one", toy_manager)
     two = run_toy(_config(True), tmp_path / "two", toy_manager, workers=2)
@@ -324,6 +326,7 @@ def test_live_view_draws_the_prior_returns(tmp_path, toy_manager):
     assert "screened on" in text  # the last-event line
 
 
+@pytest.mark.slow
 def test_report_draws_one_screening_map_per_iteration(tmp_path, toy_manager):
     result = run_toy(_config(True), tmp_path / "on", toy_manager)
     report = build_report(tmp_path / "on")

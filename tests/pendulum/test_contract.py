@@ -42,6 +42,7 @@ class TestPybulletSimulator(SimulatorContract):
         return _physics()
 
 
+@pytest.mark.slow
 class TestMjxSimulator(SimulatorContract):
     def make_simulator(self) -> MjxSimulator:
         pytest.importorskip("mujoco.mjx")

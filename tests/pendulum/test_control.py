@@ -31,6 +31,7 @@ def _episode(env: DoubleInvertedPendulumEnv, gain: np.ndarray | None, seed: int)
             return total
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset", ["roboschool", "gymnasium"])
 def test_lqr_reaches_the_threshold_on_every_task(backend: str, preset: str) -> None:
     tasks = paper_grid() if preset == "roboschool" else paper_grid()[::6]

@@ -131,6 +131,7 @@ def _assert_agree(pairs: list[tuple[Any, Any]], min_steps: int) -> dict[str, flo
     return worst
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_random_policy_agrees_until_the_pendulum_falls(seed: int) -> None:
     pairs = _run("random", seed)
@@ -138,12 +139,14 @@ def test_random_policy_agrees_until_the_pendulum_falls(seed: int) -> None:
     print(_assert_agree(pairs, min_steps=5))
 
 
+@pytest.mark.slow
 def test_the_controller_balances_both_the_same_way_for_a_whole_episode() -> None:
     pairs = _run("lqr", seed=3)
     print(_assert_agree(pairs, min_steps=STEPS))
     assert all(np.sum(c[1]) >= 9100.0 for c, _ in pairs)  # balanced: the test is not vacuous
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "wrong", [{"frame_skip": 4}, {"pole_mass": 1.1 * _physics(TASKS[0])["pole_mass"]}]
 )
@@ -153,6 +156,7 @@ def test_a_wrong_frame_skip_or_mass_is_caught(policy: str, wrong: dict[str, Any]
         _assert_agree(_run(policy, seed=0, **wrong), min_steps=5)
 
 
+@pytest.mark.slow
 def test_reset_draws_the_envs_start_noise_from_a_jax_key() -> None:
     pendulum = MjxPendulum(_physics(TASKS[-1]))
     c = pendulum.constants
@@ -167,6 +171,7 @@ def test_reset_draws_the_envs_start_noise_from_a_jax_key() -> None:
     np.testing.assert_array_equal(np.asarray(again), np.asarray(obs))
 
 
+@pytest.mark.slow
 def test_the_gym_env_offers_its_functional_form_and_steps_like_it() -> None:
     physics = _physics(TASKS[1])
     env = DoubleInvertedPendulumEnv(backend="mjx", **physics)

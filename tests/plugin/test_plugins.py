@@ -535,6 +535,7 @@ FIFTH_KIND = textwrap.dedent('''
 ''')
 
 
+@pytest.mark.slow
 def test_a_new_kind_needs_only_a_record_a_hookspec_and_an_interface():
     """What adding a kind takes (``strategy`` was added this way): the config, the manager, the
     components and the CLI pick a new record up with no other change."""

@@ -39,5 +39,6 @@ def test_contract_and_a_run(nearest, toy_manager, tmp_path):
     assert labels(r) == ["0-0", "1-0.5", "2-1"]
 
 
+@pytest.mark.slow
 def test_its_own_tests_pass(nearest):
     assert pytest.main(["-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests")]) == 0

@@ -37,6 +37,7 @@ def cluster():
         c.shutdown()
 
 
+@pytest.mark.slow
 def test_a_node_lost_mid_attempt_gives_the_same_curriculum(tmp_path, toy_manager, cluster):
     from acg_core.execution.ray.executor import RayExecutor
 
@@ -69,6 +70,7 @@ def _cli(*args, cwd):
     return acg_process(*args, cwd=cwd, timeout=300)
 
 
+@pytest.mark.slow
 def test_cpus_per_attempt_larger_than_any_node_is_refused(tmp_path, cluster):
     from acg_core.execution.ray.executor import RayExecutor
 
@@ -106,6 +108,7 @@ def _stored(directory):
         return 0
 
 
+@pytest.mark.slow
 def test_a_lost_driver_resumes_from_the_run_directory(tmp_path, toy_manager, cluster):
     data = _noisy()
     data["learner"]["seconds_per_eval"] = 0.02

@@ -45,6 +45,7 @@ def _order(events):
     return out
 
 
+@pytest.mark.slow
 def test_batches_on_ray_give_the_serial_results_one_task_per_batch(
     tmp_path, batch_manager, ray_executor
 ):
@@ -65,6 +66,7 @@ def test_batches_on_ray_give_the_serial_results_one_task_per_batch(
     assert first[:6] == ["s"] * 6 and first[6] == "f"
 
 
+@pytest.mark.slow
 def test_a_solved_target_stops_the_rest_of_its_batch_on_ray(tmp_path, batch_manager, ray_executor):
     # the target (d=1) is solved at 1200 while the others, unsolvable, still run beside it
     data = toy_config(

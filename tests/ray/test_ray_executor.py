@@ -56,6 +56,7 @@ def _policy_files(directory: Path) -> dict[str, bytes]:
     return {str(p.relative_to(root)): p.read_bytes() for p in root.rglob("*") if p.is_file()}
 
 
+@pytest.mark.slow
 def test_same_results_as_serial_and_the_process_pool(tmp_path, toy_manager, ray_executor):
     data = _noisy()
     with ProcessExecutor(2) as pool:
@@ -107,6 +108,7 @@ def _spy_learner(driver_cwd: str, driver_tmp: str) -> ToyLearner:
     return Spy(noise=0.2, seconds_per_eval=0.001)
 
 
+@pytest.mark.slow
 def test_workers_share_no_filesystem_with_the_driver(
     tmp_path, toy_manager, ray_executor, ray_cluster, monkeypatch
 ):
@@ -147,6 +149,7 @@ def _speculative_rows(directory: Path):
         ).fetchall()
 
 
+@pytest.mark.slow
 def test_target_first_cancels_running_attempts(tmp_path, toy_manager, ray_executor):
     serial = _run(_race(), tmp_path / "one", toy_manager, SerialExecutor())
     ray = _run(_race(), tmp_path / "ray", toy_manager, ray_executor)
@@ -181,6 +184,7 @@ def _deaf_learner(**options) -> ToyLearner:
     return Deaf(**options)
 
 
+@pytest.mark.slow
 def test_an_attempt_that_ignores_the_stop_is_killed_after_the_grace(
     tmp_path, toy_manager, ray_executor
 ):
@@ -199,6 +203,7 @@ def test_an_attempt_that_ignores_the_stop_is_killed_after_the_grace(
     assert result["execution"]["speculative_timesteps"] == sum(t for *_, t in rows)
 
 
+@pytest.mark.slow
 def test_progress_arrives_from_the_workers(tmp_path, toy_manager, ray_executor):
     data = _noisy()
 
@@ -216,6 +221,7 @@ def test_progress_arrives_from_the_workers(tmp_path, toy_manager, ray_executor):
     assert local and sorted(remote) == sorted(local)  # every evaluation, as in this process
 
 
+@pytest.mark.slow
 def test_attempt_timeout_stops_the_attempt_and_names_the_task(tmp_path, toy_manager, ray_cluster):
     from acg_core.execution.ray.executor import RayExecutor
 
@@ -238,6 +244,7 @@ def test_attempt_timeout_stops_the_attempt_and_names_the_task(tmp_path, toy_mana
         assert "run.attempt_timeout = 0.2 s" in result["error"], name
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_retried_with_the_same_seed(tmp_path, toy_manager, ray_executor):
     data = _noisy()
     data["learner"]["seconds_per_eval"] = 0.03  # the target from 0-0: 15 evaluations, 0.45 s

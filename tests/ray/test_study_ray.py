@@ -46,6 +46,7 @@ def _record(study_dir):
     return {k: v for k, v in record.items() if k not in ("updated", "wall_seconds", "environment")}
 
 
+@pytest.mark.slow
 def test_seeds_run_at_once_and_give_the_same_study(tmp_path, toy_manager, ray_executor):
     cfg = load_config(write_config(tmp_path, seconds=0.002))
     seeds = (0, 1)

@@ -99,6 +99,7 @@ def uninterrupted(tmp_path_factory) -> tuple[Path, dict[str, Any], int]:
     return cfg, curriculum(folder / "run"), len(_stored(folder / "run"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
 def test_plan_killed_at_several_points_resumes_to_the_same_curriculum(
     tmp_path, uninterrupted, workers
@@ -132,6 +133,7 @@ def _children(pid: int) -> list[tuple[int, int]]:
     return sorted(found)
 
 
+@pytest.mark.slow
 def test_a_worker_killed_at_several_points_leaves_the_curriculum_unchanged(tmp_path, uninterrupted):
     cfg, fresh, total = uninterrupted
     for point in (total // 2,):
@@ -163,6 +165,7 @@ def _outcomes(study: Path) -> dict[int, dict[str, dict[str, Any]]]:
     }
 
 
+@pytest.mark.slow
 def test_study_killed_at_several_points_resumes_to_the_same_outcomes(tmp_path):
     cfg = write_config(tmp_path, seconds=0.003)
     args = ("study", str(cfg), "--seeds", "2")

@@ -8,6 +8,8 @@ import shutil
 import sqlite3
 from pathlib import Path
 
+import pytest
+
 from acg_core.testing.kit import acg_process
 
 from .helpers import curriculum, dump, one_error_line, sql, write_toy
@@ -27,6 +29,7 @@ def _interrupted(tmp_path: Path, out: str, cwd: Path) -> Path:
     return run
 
 
+@pytest.mark.slow
 def test_stored_policy_paths_are_relative_to_the_run_directory(tmp_path):
     work = tmp_path / "work"
     work.mkdir()
@@ -36,6 +39,7 @@ def test_stored_policy_paths_are_relative_to_the_run_directory(tmp_path):
     assert paths and all(p.startswith("policies/") for p in paths), paths
 
 
+@pytest.mark.slow
 def test_a_moved_run_directory_resumes_from_another_cwd(tmp_path):
     """Rename the run directory, put another run at its old name, resume from another cwd:
     the result is the uninterrupted one and the other run's files are never opened."""
@@ -60,6 +64,7 @@ def test_a_moved_run_directory_resumes_from_another_cwd(tmp_path):
     assert curriculum(moved) == curriculum(fresh)
 
 
+@pytest.mark.slow
 def test_a_changed_policy_file_is_refused_naming_it(tmp_path):
     run = _interrupted(tmp_path, "run", tmp_path)
     before = dump(run / "run.sqlite")
@@ -74,6 +79,7 @@ def test_a_changed_policy_file_is_refused_naming_it(tmp_path):
     assert dump(run / "run.sqlite") == before
 
 
+@pytest.mark.slow
 def test_a_stored_path_outside_the_run_directory_is_refused(tmp_path):
     outside = tmp_path / "outside.toy.json"
     for bad in (str(outside), "../outside.toy.json"):
@@ -95,6 +101,7 @@ def test_a_stored_path_outside_the_run_directory_is_refused(tmp_path):
         assert bad in line and "inside the run directory" in line
 
 
+@pytest.mark.slow
 def test_a_missing_policy_file_is_refused_naming_it(tmp_path):
     run = _interrupted(tmp_path, "run", tmp_path)
     prior = next((run / "policies" / "initial").glob("*.json"))

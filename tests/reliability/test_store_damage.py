@@ -77,6 +77,7 @@ DAMAGE = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", DAMAGE)
 def test_resume_refuses_a_damaged_store_in_one_line(finished, tmp_path, kind):
     folder = _copy(finished, tmp_path)
@@ -110,6 +111,7 @@ def test_report_of_a_damaged_store_is_one_line(finished, tmp_path, kind):
     one_error_line(acg_process("report", str(folder / "run"), "--out", str(tmp_path / "rep")))
 
 
+@pytest.mark.slow
 def test_non_finite_values_in_a_stored_curve_do_not_crash_the_report(finished, tmp_path):
     folder = _copy(finished, tmp_path)
     sql(
@@ -143,6 +145,7 @@ def test_a_second_process_on_one_run_directory_is_refused_naming_the_holder(fini
     RunStore(run, cfg.fingerprint(), cfg.to_dict(), resume=True).close()  # released
 
 
+@pytest.mark.slow
 def test_a_legacy_store_without_checksums_is_read_and_migrated_on_resume(finished, tmp_path):
     """Stores from before version 2 (the committed ones under docs/results) keep working: read
     as they are, migrated on a writable open with a warning."""

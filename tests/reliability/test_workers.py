@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from acg_core.testing.kit import environment, labels, run_toy, toy_config
 
 
@@ -18,6 +20,7 @@ def _config(**learner):
     )
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_retried_once_in_a_fresh_process(tmp_path, faulty_manager):
     fresh = run_toy(_config(), tmp_path / "fresh", faulty_manager, workers=2)
     marker = tmp_path / "died"
@@ -77,6 +80,7 @@ def _alive(pid: int) -> bool:
     return Path(f"/proc/{pid}").exists() and "zombie" not in Path(f"/proc/{pid}/status").read_text()
 
 
+@pytest.mark.slow
 def test_ctrl_c_ends_within_seconds_whatever_the_learner_does(tmp_path):
     proc, marker = _hanging_run(tmp_path)
     worker = int(marker.read_text())
@@ -88,6 +92,7 @@ def test_ctrl_c_ends_within_seconds_whatever_the_learner_does(tmp_path):
     assert not _alive(worker)
 
 
+@pytest.mark.slow
 def test_workers_exit_when_the_main_process_is_killed(tmp_path):
     proc, marker = _hanging_run(tmp_path)
     worker = int(marker.read_text())

@@ -158,6 +158,7 @@ def test_html_report_embeds_a_gif_per_method(toy_run, tmp_path):
     assert all(g["task"] == "4-4" and 0 < g["bytes"] < 300_000 for g in gifs)
 
 
+@pytest.mark.slow
 def test_html_report_without_policies_says_so(toy_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(toy_run, run)

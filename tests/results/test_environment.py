@@ -8,6 +8,8 @@ import sqlite3
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from acg_core.results.environment import Environment, capture, differences
 from acg_core.testing.kit import acg_process, run_toy, toy_config
 
@@ -99,6 +101,7 @@ def test_the_cli_prints_the_warning_on_stderr(tmp_path: Path) -> None:
     assert "acg: warning:" in res.stderr and "python 3.99.0" in res.stderr
 
 
+@pytest.mark.slow
 def test_resume_without_thread_variables_set_is_quiet(tmp_path: Path) -> None:
     """A user who sets no thread variable: the first run's store is written after the process
     pool has set them to 1, the resume checks before it starts. Both must record the same

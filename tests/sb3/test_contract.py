@@ -31,12 +31,14 @@ class _SB3Contract(LearnerContract):
         return 200
 
 
+@pytest.mark.slow
 class TestSB3Contract(_SB3Contract):
     @pytest.fixture(autouse=True, params=ALL)
     def _algorithm(self, request: pytest.FixtureRequest) -> None:
         self.name = request.param
 
 
+@pytest.mark.slow
 @_JAX
 class TestSB3JaxContract(_SB3Contract):
     backend = "jax"

@@ -35,11 +35,13 @@ def _factory(length1: float, length2: float) -> EnvFactory:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_ddpg_passes_the_evaluate_contract_on_the_pendulum(tmp_path: Path) -> None:
     check_learner_evaluates(DDPGLearner(**TINY), _factory(0.3, 0.3), tmp_path, 300, 1e9)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_screened_return_is_the_transfer_attempts_first_evaluation(tmp_path: Path) -> None:
     learner = DDPGLearner(**TINY)

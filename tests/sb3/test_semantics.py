@@ -64,6 +64,7 @@ def test_solved_stops_at_the_first_evaluation_reaching_the_threshold(tmp_path: P
     assert out.eval_timesteps == 2 * 50
 
 
+@pytest.mark.slow
 def test_threshold_is_inclusive_and_timesteps_are_those_of_the_solving_evaluation(
     tmp_path: Path,
 ) -> None:
@@ -81,6 +82,7 @@ def test_threshold_is_inclusive_and_timesteps_are_those_of_the_solving_evaluatio
     assert again.curve == tuple(p for p in first.curve if p[0] <= expected)
 
 
+@pytest.mark.slow
 def test_same_spec_gives_the_same_outcome(tmp_path: Path) -> None:
     a = TD3Learner(**FAST).learn(spec(tmp_path, "a", seed=7), point_factory(), NullContext())
     b = TD3Learner(**FAST).learn(spec(tmp_path, "b", seed=7), point_factory(), NullContext())
@@ -118,6 +120,7 @@ def test_policy_opens_with_plain_sb3(algorithm: str, tmp_path: Path) -> None:
     assert action.shape == (() if discrete(algorithm) else (1,))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not jax_available(), reason="sbx-rl / jax not installed (extra acg[jax])")
 def test_jax_backend_budget_and_plain_sbx_load(tmp_path: Path) -> None:
     import sbx

@@ -182,6 +182,7 @@ def test_carry_replay_buffer(tmp_path: Path) -> None:
     assert model.replay_buffer.size() == 149
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ALL)
 def test_prior_that_already_solves_is_solved_before_any_training(
     algorithm: str, tmp_path: Path

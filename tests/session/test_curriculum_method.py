@@ -225,6 +225,7 @@ def test_the_runner_refuses_a_learner_that_cannot_evaluate_apart(toy_manager, tm
         run_method(cfg, tmp_path / "run", "u", manager=toy_manager)
 
 
+@pytest.mark.slow
 def test_the_runner_trains_on_the_switching_env_and_evaluates_on_the_target(toy_manager, tmp_path):
     seen: dict[str, Any] = {}
 
@@ -275,6 +276,7 @@ def test_a_toy_learner_under_a_curriculum_reports_its_progress(toy_manager):
     assert sum(out.info["curriculum"]["trained"].values()) == out.timesteps
 
 
+@pytest.mark.slow
 def test_a_third_party_curriculum_is_a_method(toy_manager, tmp_path):
     class Always(Uniform):
         """Always the target."""

@@ -246,6 +246,7 @@ def test_a_curriculum_that_raises_fails_the_method_naming_the_error(toy_manager,
     assert "2-2" in result.error
 
 
+@pytest.mark.slow
 def test_a_solved_curriculum_method_counts_its_training_timesteps(toy_manager, tmp_path):
     cfg = parse_config(
         _toy(

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -51,6 +52,7 @@ def _assert_same_result(on: dict[str, Any], off: dict[str, Any]) -> None:
     assert on["totals"]["search_timesteps"] <= off["totals"]["search_timesteps"]
 
 
+@pytest.mark.slow
 @settings(
     max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -118,6 +120,7 @@ def test_skipping_saves_on_the_toy_and_says_so(tmp_path: Any, toy_manager: Any) 
     assert all("skipped" not in it for it in off["iterations"])
 
 
+@pytest.mark.slow
 def test_two_workers_skip_the_same_tasks(tmp_path: Any, toy_manager: Any) -> None:
     data = toy_config(
         {"x": 0.0, "y": 0.0},

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from acg_core.testing.kit import acg_process
 
 ROOT = Path(__file__).parents[2]
@@ -57,6 +59,7 @@ def test_bad_task_label_is_exit_2():
         assert err.count("\n") == 1 and "Traceback" not in err and label.split("-")[0] in err
 
 
+@pytest.mark.slow
 def test_continue_a_stored_direct_attempt_past_its_budget(tmp_path):
     """--continue re-runs a run's attempt from π₀ with a larger budget: the same seed and
     prior, so the curve repeats up to the old budget and the toy's T = 200 + 1000 d² shows

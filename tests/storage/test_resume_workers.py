@@ -78,6 +78,7 @@ def test_store_refuses_rerun_and_other_config_and_keeps_what_it_has(tmp_path, to
     )
 
 
+@pytest.mark.slow
 def test_two_workers_give_the_same_curriculum(tmp_path, toy_manager):
     cfg = _config()
     cfg["learner"]["seconds_per_eval"] = 0.001
@@ -88,6 +89,7 @@ def test_two_workers_give_the_same_curriculum(tmp_path, toy_manager):
     assert (tmp_path / "two" / "curriculum.json").exists()
 
 
+@pytest.mark.slow
 def test_parallel_attempts_are_cancelled_when_the_target_is_solved(tmp_path, toy_manager):
     # the target (d=1: 1200 timesteps) is solved while the others, unsolvable, still run
     cfg = toy_config(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
@@ -63,6 +64,7 @@ def test_bad_study_and_report_input(tmp_path):
     assert "different configuration" in line
 
 
+@pytest.mark.slow
 def test_one_dimension_is_a_strip_and_three_are_noted(tmp_path, toy_manager):
     one = load_config(
         write_config(tmp_path, initial={"x": 0.0}, target={"x": 2.0}, name="one.toml")

@@ -56,6 +56,7 @@ def study_dir(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_curriculum_methods_run_beside_the_three_with_their_accounting(study_dir):
     record = json.loads((study_dir / "study.json").read_text())
     assert record["methods"] == ["scratch", "direct", "plan", "uniform", "seq"]
@@ -104,6 +105,7 @@ def test_a_second_run_reuses_every_curriculum_attempt(study_dir, tmp_path):
             assert a["methods"][m]["search_timesteps"] == b["methods"][m]["search_timesteps"]
 
 
+@pytest.mark.slow
 def test_a_study_made_without_curricula_is_resumed_with_them(tmp_path):
     out = tmp_path / "out"
     _study(write_config(tmp_path, name="plain.toml"), out)
@@ -183,6 +185,7 @@ def test_unknown_method_on_the_command_line(tmp_path):
     assert "--methods" in line and "uniform, seq" in line
 
 
+@pytest.mark.slow
 def test_a_study_interrupted_during_a_curriculum_method_resumes_at_its_attempt(
     tmp_path, toy_manager
 ):

@@ -32,6 +32,7 @@ def _outcomes(record):
     }
 
 
+@pytest.mark.slow
 def test_listener_interrupt_then_resume_redoes_nothing(tmp_path, toy_manager):
     cfg = load_config(write_config(tmp_path))
     fresh = Study(cfg, 2, tmp_path / "fresh", manager=toy_manager).run().to_json()
@@ -125,6 +126,7 @@ def test_resume_refuses_another_configuration(tmp_path, toy_manager):
         Study(other, 1, tmp_path / "s", resume=True, manager=toy_manager).run()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_subprocess_sigint_then_resume(tmp_path, signum, code):
     """A real `acg study` process interrupted with SIGINT (exit 130) or SIGTERM (exit 143)
@@ -191,6 +193,7 @@ def test_methods_subset_then_the_rest_equals_a_full_study(tmp_path, toy_manager)
     assert _outcomes(record) == _outcomes(full)
 
 
+@pytest.mark.slow
 def test_methods_option_refuses_an_unknown_name(tmp_path):
     config = write_config(tmp_path)
     proc = acg_process("study", config, "--methods", "plan,bogus", cwd=tmp_path)

@@ -107,6 +107,7 @@ def test_study_writes_one_run_directory_per_seed_and_study_json(study_dir):
         )
 
 
+@pytest.mark.slow
 def test_report_writes_every_figure_and_table(study_dir):
     res = runner.invoke(app, ["report", str(study_dir)])
     assert res.exit_code == 0, res.output
@@ -134,6 +135,7 @@ def test_report_writes_every_figure_and_table(study_dir):
     assert {f["file"] for f in data["figures"]} == {n for n in names if n.endswith(".png")}
 
 
+@pytest.mark.slow
 def test_table_numbers_equal_the_stores(study_dir):
     stats = pytest.importorskip("scipy.stats")
     runner.invoke(app, ["report", str(study_dir)])
@@ -211,6 +213,7 @@ def test_table_numbers_equal_the_stores(study_dir):
     }
 
 
+@pytest.mark.slow
 def test_html_report_is_one_self_contained_file(study_dir, tmp_path):
     res = runner.invoke(
         app,
@@ -336,6 +339,7 @@ def test_headline_ratios_are_the_stores(study_dir, tmp_path):
     assert ("path_vs_direct", "<") in kinds  # the toy's direct transfer fails within B
 
 
+@pytest.mark.slow
 def test_headline_without_the_direct_baseline_uses_algorithm_1s_first_target_attempt(
     study_dir, tmp_path
 ):

@@ -55,6 +55,7 @@ class TestSequenceContract(CurriculumContract):
         return FixedSequence(episodes=2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name",
     ["syllabus-dr", "syllabus-sequential", "syllabus-plr", "syllabus-lp", "uniform", "sequence"],

@@ -60,6 +60,7 @@ LEARNERS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("learner", sorted(LEARNERS))
 @pytest.mark.parametrize(
     ("method", "plugin", "options"),

@@ -54,6 +54,7 @@ num_steps = 32
 """
 
 
+@pytest.mark.slow
 def test_ddpg_under_plr_is_interrupted_and_resumed(tmp_path: Path):
     path = tmp_path / "c.toml"
     path.write_text(CONFIG)

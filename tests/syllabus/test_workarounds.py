@@ -155,6 +155,7 @@ def test_simulated_annealing_overshoots_its_box():
         assert set(run_episodes(adapter, episodes=40)) <= tasks
 
 
+@pytest.mark.slow
 def test_importing_syllabus_curricula_makes_numpy_raise_and_import_syllabus_restores_it():
     probe = textwrap.dedent(
         """
@@ -187,6 +188,7 @@ def test_sequential_curriculum_prints_on_every_sample_and_the_adapter_is_quiet(c
     assert capsys.readouterr().out == ""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("code", "leaks"),
     [

@@ -67,6 +67,7 @@ def test_a_bad_preset_value_is_refused_by_acg_with_one_line(tmp_path):
     assert "run.budget" in done.output and "Traceback" not in done.output
 
 
+@pytest.mark.slow
 def test_in_process_and_subprocess_runs_give_the_same_curriculum(tmp_path):
     project = Project(tmp_path, "toy", space={"n": 3, "target": {"x": 2.0, "y": 2.0}})
     done = project.acg("plan", "CONFIG", "--out", "a", "--plain")
