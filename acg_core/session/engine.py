@@ -31,10 +31,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import TypeVar
 
 from acg_core.config.components import Components
 from acg_core.decision import Bounds, Decision, Outcome, must_attempt, skip_order
+from acg_core.errors import StoreError
 from acg_core.events import (
     AttemptFinished,
     AttemptsDiscarded,
@@ -80,6 +82,8 @@ from acg_core.task import Task
 __all__ = ["BASELINE_SCHEMA", "CURRICULUM_SCHEMA", "METHODS", "Engine"]
 
 METHODS = tuple(m.value for m in (Method.PLAN, Method.SCRATCH, Method.DIRECT))
+
+_R = TypeVar("_R", Curriculum, BaselineResult)
 
 
 @dataclass
@@ -148,6 +152,10 @@ class Engine:
         #: every attempt of this run directory is made here
         self.jobs = Jobs(components, self.directory)
         self._reused = 0
+        #: attempts and screenings this session ran (not taken from the store)
+        self._ran = 0
+        #: the method's result as the store had it when this session began
+        self._before: MethodResult | None = None
 
     def run(self, method: str) -> MethodResult:
         """Run ``method`` (``plan``, ``scratch``, ``direct`` or a configured curriculum
@@ -190,6 +198,7 @@ class Engine:
         ran = (
             {a.task: a for a in self.executor.run(todo, self.emit, stop_when, skip)} if todo else {}
         )
+        self._ran += len(ran)
         out = []
         for job in jobs:
             if job.key in stored:
@@ -212,6 +221,35 @@ class Engine:
             return bounds.skipped(job.spec.task, self._costs([*stored, *finished]))
 
         return skip
+
+    def _begin(self, method: str) -> None:
+        """Note what the store holds of ``method`` before this session adds to it."""
+        self._ran = 0
+        try:
+            self._before = self.store.result(method)
+        except StoreError:  # an unreadable result is replaced, as a missing one is written
+            self._before = None
+
+    def _first_run(self, result: _R) -> _R:
+        """``result`` with the facts of the sessions before this one.
+
+        A replay (``--resume`` on a finished method: nothing ran, every attempt came from the
+        store) keeps what the run that made it recorded -- its wall time, its execution (the
+        workers, the attempts it copied) and the environment it ran in -- so the result file,
+        the store and the report say what the first run did, not how long the replay took.
+        A resume that ran attempts again (a method that had failed) adds this session's wall
+        time to the recorded one.
+        """
+        before = self._before
+        if not isinstance(before, type(result)):
+            return result
+        if self._ran == 0:
+            totals = replace(result.totals, wall_seconds=before.totals.wall_seconds)
+            return replace(
+                result, totals=totals, execution=before.execution, environment=before.environment
+            )
+        wall = round(before.totals.wall_seconds + result.totals.wall_seconds, 3)
+        return replace(result, totals=replace(result.totals, wall_seconds=wall))
 
     @staticmethod
     def _failure(attempt: Attempt) -> str:
@@ -238,6 +276,7 @@ class Engine:
     def plan(self) -> Curriculum:
         """Run Algorithm 1 and write ``DIR/curriculum.json``; return it."""
         method, space, cfg = Method.PLAN.value, self.space, self.config
+        self._begin(method)
         trace = _Trace()
         self.emit(RunStarted(method, space, cfg.seed, cfg.budget, self.executor.workers))
         if self.screen and not self.screening:
@@ -328,6 +367,7 @@ class Engine:
             self.emit(TaskScreened(found, reused=True))
         todo = [j for j in jobs if j.key not in stored]
         ran = self.executor.evaluate(todo, self.emit) if todo else []
+        self._ran += len(ran)
         by_key = stored | {j.key: s for j, s in zip(todo, ran, strict=True)}
         screened = tuple(by_key[j.key] for j in jobs)
         wall = time.perf_counter() - started
@@ -455,6 +495,7 @@ class Engine:
             error=error,
             environment=capture(),
         )
+        result = self._first_run(result)
         self.directory.write_result(Method.PLAN, result.to_json())
         self.emit(RunFinished(Method.PLAN.value, status, result))
         return result
@@ -465,6 +506,7 @@ class Engine:
         scratch, then every other task from π_0 (budget ``B``). Writes ``DIR/KIND.json``."""
         if kind not in (Method.SCRATCH, Method.DIRECT):
             raise ValueError(f"unknown baseline {kind!r}")
+        self._begin(kind)
         started = time.perf_counter()
         cfg, space = self.config, self.space
         self.emit(RunStarted(kind, space, cfg.seed, cfg.budget, self.executor.workers))
@@ -492,6 +534,7 @@ class Engine:
             error=error,
             environment=capture(),
         )
+        result = self._first_run(result)
         self.directory.write_result(kind, result.to_json())
         self.emit(RunFinished(kind, status, result))
         return result
@@ -503,6 +546,7 @@ class Engine:
         evaluated on the target with the learner's own solve rule. One attempt (on the target,
         from scratch), stored and reused like any other; writes ``DIR/<method>.json``
         (``docs/curricula.md``)."""
+        self._begin(method)
         started = time.perf_counter()
         cfg, space = self.config, self.space
         job = self.jobs.curriculum(method)
@@ -514,6 +558,7 @@ class Engine:
             attempt = found
         else:
             attempt = self.executor.run([job], self.emit)[0]
+            self._ran += 1
         error = self._failure(attempt) if attempt.error else None
         status = "failed" if error else "solved" if attempt.solved else "unsolved"
         result = BaselineResult(
@@ -531,6 +576,7 @@ class Engine:
             error=error,
             environment=capture(),
         )
+        result = self._first_run(result)
         self.directory.write_result(method, result.to_json())
         self.emit(RunFinished(method, status, result))
         return result

@@ -311,10 +311,13 @@ class RunStore:
             )
 
     def finish(self, method: str, result: MethodResult) -> None:
-        """Commit a method's result (replacing an earlier one)."""
+        """Commit a method's result (replacing an earlier one; a replay's identical result
+        keeps the time the first run finished, and so the methods' order)."""
         with self._db:
             self._db.execute(
-                "INSERT OR REPLACE INTO runs VALUES (?,?,?,?)",
+                "INSERT INTO runs VALUES (?,?,?,?) ON CONFLICT (method) DO UPDATE SET"
+                " status = excluded.status, result = excluded.result, finished_at = CASE"
+                " WHEN result = excluded.result THEN finished_at ELSE excluded.finished_at END",
                 (method, result.status, json.dumps(result.to_json()), time.time()),
             )
 

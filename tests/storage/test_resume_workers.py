@@ -61,7 +61,7 @@ def test_resume_redoes_no_finished_attempt(tmp_path, toy_manager):
 
 
 def test_store_refuses_rerun_and_other_config_and_keeps_what_it_has(tmp_path, toy_manager):
-    run_toy(_config(), tmp_path, toy_manager)
+    first = run_toy(_config(), tmp_path, toy_manager)
     db = tmp_path / "run.sqlite"
     before = db.read_bytes()
     with pytest.raises(StoreError, match=r"already holds a 'plan' run.*--resume"):
@@ -71,11 +71,18 @@ def test_store_refuses_rerun_and_other_config_and_keeps_what_it_has(tmp_path, to
     with pytest.raises(StoreError, match="different configuration"):
         run_toy(other, tmp_path, toy_manager, resume=True)
     assert db.read_bytes() == before
-    # resuming a finished run reproduces it from the store alone
-    again = run_toy(_config(), tmp_path, toy_manager, resume=True)
-    assert again["execution"]["reused_attempts"] == 1 + sum(
-        len(i["attempts"]) for i in again["iterations"]
+    # resuming a finished run reproduces it from the store alone, as the first run recorded
+    # it (its execution and wall time: tests/session/test_replay.py)
+    started: list[object] = []
+    again = run_toy(
+        _config(),
+        tmp_path,
+        toy_manager,
+        resume=True,
+        listeners=[lambda e: isinstance(e, AttemptStarted) and started.append(e)],
     )
+    assert not started
+    assert again == first
 
 
 @pytest.mark.slow
