@@ -3,18 +3,24 @@
 A plugin is code someone else wrote: what it returns is input like any file.
 :func:`check_outcome` is the one place an outcome is judged (``docs/plugins.md``, "What the
 engine checks"); a violation becomes the attempt's error, naming the learner plugin, the field
-and the value, and the run fails cleanly on it. :class:`CheckedCost` does the same for a cost.
+and the value, and the run fails cleanly on it. It is also the boundary where numbers become
+Python's own: numpy scalars (``np.int64`` timesteps, ``np.bool_`` solved, ``np.float64``
+returns, numpy values in ``info``) come out as ``int``/``bool``/``float``, so nothing stored
+or written as JSON ever holds a foreign type. :class:`CheckedCost` does the same for a cost.
 The errors themselves live in :mod:`acg_core.errors` and are re-exported here, where plugins
 and the engine have always imported them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeGuard
+
+import numpy as np
 
 from acg_core.errors import CostError, NonFiniteObservation, OutcomeError
 from acg_core.interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFunction
@@ -44,7 +50,8 @@ def _fail(learner: str, field: str, value: object, accepted: str) -> OutcomeErro
 
 
 def check_outcome(outcome: object, spec: AttemptSpec, learner: str) -> AttemptOutcome:
-    """``outcome`` when every field keeps the contract.
+    """``outcome`` when every field keeps the contract, its numbers made Python's own
+    (``int`` timesteps, ``bool`` solved, ``(int, float)`` curve points, plain ``info``).
 
     :raises OutcomeError: naming ``learner``, the first bad field and its value.
     """
@@ -52,7 +59,7 @@ def check_outcome(outcome: object, spec: AttemptSpec, learner: str) -> AttemptOu
         raise OutcomeError(
             f"learner '{learner}' returned {type(outcome).__name__}, not AttemptOutcome"
         )
-    if not isinstance(outcome.solved, bool):
+    if not isinstance(outcome.solved, (bool, np.bool_)):
         raise _fail(learner, "solved", outcome.solved, "True or False")
     t = outcome.timesteps
     if not _integer(t) or not 0 <= t <= spec.budget:
@@ -60,11 +67,32 @@ def check_outcome(outcome: object, spec: AttemptSpec, learner: str) -> AttemptOu
     e = outcome.eval_timesteps
     if not _integer(e) or e < 0:
         raise _fail(learner, "eval_timesteps", e, "an integer >= 0")
-    checked_curve(outcome.curve, spec.budget, learner)
+    curve = checked_curve(outcome.curve, spec.budget, learner)
     if not isinstance(outcome.info, Mapping):
         raise _fail(learner, "info", outcome.info, "a mapping")
     _check_files(outcome, learner)
-    return outcome
+    return dataclasses.replace(
+        outcome,
+        solved=bool(outcome.solved),
+        timesteps=int(t),
+        eval_timesteps=int(e),
+        curve=curve,
+        info={str(k): _plain(v) for k, v in outcome.info.items()},
+    )
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays (at any depth of lists, tuples and dicts)
+    made Python's own, so that ``info`` is stored as the numbers it holds."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
 
 
 def checked_curve(curve: Any, budget: int, learner: str) -> tuple[tuple[int, float], ...]:
@@ -121,7 +149,9 @@ class CheckedCost(CostFunction):
     def _call(self, what: str, task: Task, call: Callable[[], object]) -> float | None:
         try:
             value = call()
-        except Exception as exc:
+        except KeyboardInterrupt:  # the user's Ctrl-C: the run stops, in order
+            raise
+        except BaseException as exc:  # SystemExit too: a plugin never ends acg
             raise CostError(
                 f"cost '{self.name}' raised in {what}() for task {task.label}: "
                 f"{type(exc).__name__}: {exc}"

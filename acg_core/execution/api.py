@@ -95,7 +95,8 @@ def timeout_error(timeout: float) -> str:
 def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Attempt:
     """Run one attempt and turn whatever happens into an :class:`Attempt`.
 
-    A learner that raises, or breaks its contract (:func:`~acg_core.outcomes.check_outcome`:
+    A learner that raises (``SystemExit`` and any other exception but
+    :class:`KeyboardInterrupt`), or breaks its contract (:func:`~acg_core.outcomes.check_outcome`:
     a field of the wrong type, more timesteps than the budget, a non-finite curve, a file
     outside the run directory), gives an attempt with ``error`` set; the engine then fails the
     run, naming it. So does an attempt still running ``timeout`` seconds after it started (told
@@ -109,7 +110,9 @@ def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Atte
         result = checked_outcome(job, job.learner.learn(job.spec, job.make_env, context))
     except OutcomeError as exc:
         result = str(exc)
-    except Exception:
+    except KeyboardInterrupt:  # the user's Ctrl-C (or SIGTERM): the run stops, in order
+        raise
+    except BaseException:  # SystemExit too: a plugin never ends acg, it fails its attempt
         result = traceback.format_exc(limit=-8)
     return finish_attempt(job, context, result, started)
 

@@ -97,7 +97,9 @@ def run_batch(
             yield job, finish_attempt(job, ctxs[index], result, started)
     except OutcomeError as exc:
         error = str(exc)
-    except Exception:
+    except KeyboardInterrupt:  # the user's Ctrl-C (or SIGTERM): the run stops, in order
+        raise
+    except BaseException:  # SystemExit too: a plugin never ends acg, it fails its members
         error = traceback.format_exc(limit=-8)
     for index, job in enumerate(jobs):
         if index not in done:

@@ -57,7 +57,9 @@ def run_screening(job: ScreeningJob) -> Screening:
                 f"evaluate() returned mean_return={out.mean_return}, "
                 f"eval_timesteps={out.eval_timesteps}"
             )
-    except Exception:
+    except KeyboardInterrupt:
+        raise
+    except BaseException:  # SystemExit too: a plugin never ends acg
         return job.failed(traceback.format_exc(limit=-4).strip().splitlines()[-1])
     s = job.spec
     return Screening(
