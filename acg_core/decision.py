@@ -16,7 +16,20 @@ from dataclasses import dataclass
 from acg_core.interfaces import Attempt, CostFunction, Decision, Outcome
 from acg_core.task import Task, TaskSpace
 
-__all__ = ["Bounds", "Decision", "Outcome", "attempt_order", "decide", "must_attempt", "skip_order"]
+__all__ = [
+    "MAX_BUDGET",
+    "Bounds",
+    "Decision",
+    "Outcome",
+    "attempt_order",
+    "decide",
+    "grown_budget",
+    "must_attempt",
+    "skip_order",
+]
+#: the largest budget an iteration may grow to without a ``max_budget``: the store's (SQLite's)
+#: 64-bit integers
+MAX_BUDGET = 2**63 - 1
 # Decision and Outcome live in acg_core.interfaces, beside the Strategy interface that returns
 # them; they are re-exported here, where the decisions are made.
 
@@ -59,8 +72,8 @@ def decide(
     solved = [a for a in attempts if a.solved]
     difficult = tuple(a.task for a in attempts if a.difficult)
     if not solved:
-        grown = math.ceil(budget * growth)
-        if growth > 1 and grown <= (max_budget if max_budget is not None else grown):
+        grown = grown_budget(budget, growth, max_budget)
+        if grown is not None:
             return Decision(Outcome.GROW, grown, difficult=difficult, candidates=tuple(candidates))
         return Decision(Outcome.STUCK, budget, difficult=difficult)
     costs = {a.task: float(cost.cost(a, a.task, target, space)) for a in solved}
@@ -80,6 +93,21 @@ def decide(
         pruned=pruned,
         candidates=tuple(t for t in candidates if t not in removed),
     )
+
+
+def grown_budget(budget: int, growth: float, max_budget: int | None = None) -> int | None:
+    """A stuck iteration's next budget, ``ceil(budget * growth)``, or ``None`` (the run is
+    stuck) when ``growth`` is not above 1 or the grown budget would pass ``max_budget`` (or
+    :data:`MAX_BUDGET` without one). Never overflows: a product too large for a float is
+    simply past the cap."""
+    cap = MAX_BUDGET if max_budget is None else min(max_budget, MAX_BUDGET)
+    if not growth > 1:  # NaN too
+        return None
+    scaled = budget * growth
+    if not math.isfinite(scaled) or scaled > cap:
+        return None
+    grown = math.ceil(scaled)
+    return grown if grown <= cap else None
 
 
 def skip_order(candidates: Sequence[Task], space: TaskSpace) -> list[Task]:

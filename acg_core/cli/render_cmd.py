@@ -19,12 +19,18 @@ app = typer.Typer()
 
 #: ``--max-frames`` by default: 40 s at 25 frames a second.
 MAX_FRAMES = 1000
+#: the bounds of --episodes, --max-frames and --width: every frame is held in memory
+MOST = {"--episodes": 1000, "--max-frames": 20_000, "--width": 4096}
 
 
 def _at_least(key: str, value: int, low: int) -> int:
-    if value < low:
+    high = MOST[key]
+    if not low <= value <= high:
         raise ConfigError(
-            f"must be >= {low}", key=key, value=value, accepted=f"an integer >= {low}"
+            f"must be from {low} to {high}",
+            key=key,
+            value=value,
+            accepted=f"an integer from {low} to {high}",
         )
     return value
 

@@ -9,7 +9,6 @@ figures (PNG, SVG or one HTML page) and the tables (CSV and ``report.json``) int
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -19,7 +18,7 @@ from acg_core.cli.common import user_errors
 from acg_core.errors import ConfigError, StoreError
 from acg_core.formatting import format_steps
 from acg_core.methods import Method
-from acg_core.results import BaselineResult, Curriculum, result_from_json
+from acg_core.results import BaselineResult, Curriculum, parse_json, result_from_json
 from acg_core.session.train import TRAIN_FILE, is_train_directory, load_train
 from acg_core.storage.directory import STORE_FILE, STUDY_FILE, RunDirectory, directory_kind
 
@@ -144,7 +143,7 @@ def run_summary(directory: RunDirectory) -> list[str]:
         if not path.exists():
             continue
         try:
-            result = result_from_json(json.loads(path.read_text()))
+            result = result_from_json(parse_json(path.read_text()))
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise StoreError(f"{path}: not a readable acg result ({exc})") from None
         if isinstance(result, Curriculum):

@@ -14,6 +14,7 @@ from acg_core.config.loader import load_config
 from acg_core.execution import executor_for
 from acg_core.formatting import format_seconds, format_steps
 from acg_core.results import MethodSummary
+from acg_core.seeding import MAX_SEEDS, check_seeds
 from acg_core.session.study import Study, parse_methods
 from acg_core.tui import StudyLog, StudyView
 
@@ -21,7 +22,10 @@ __all__ = ["app", "default_study_out"]
 
 app = typer.Typer()
 
-SeedsOpt = Annotated[int, typer.Option("--seeds", help="number of seeds K: run.seed + 0..K-1")]
+SeedsOpt = Annotated[
+    int,
+    typer.Option("--seeds", help=f"number of seeds K (1 to {MAX_SEEDS}): run.seed + 0..K-1"),
+]
 WorkersOpt = Annotated[
     int | None, typer.Option("--workers", help="attempts run concurrently (override run.workers)")
 ]
@@ -85,6 +89,7 @@ def study(
     cfg = load_config(config).with_overrides(
         workers=workers, executor=executor, ray_address=ray_address, scratch_tasks=scratch_tasks
     )
+    check_seeds(cfg.seed, seeds, first_key="run.seed")
     probe_environments(build_components(cfg))  # a learner that cannot act here: exit 2 now
     out_dir = out or default_study_out(config)
     chosen = parse_methods(methods, cfg) if methods is not None else None

@@ -10,9 +10,9 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.config.loader import load_config
-from acg_core.errors import ConfigError
 from acg_core.execution import make_executor
 from acg_core.report.train import train_lines
+from acg_core.seeding import MAX_SEEDS, check_seeds
 from acg_core.session.train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
 from acg_core.tui import PlainLog
 
@@ -31,7 +31,9 @@ def train(
             show_default=False,
         ),
     ],
-    seeds: Annotated[int, typer.Option("--seeds", help="number of new seeds K")] = 5,
+    seeds: Annotated[
+        int, typer.Option("--seeds", help=f"number of new seeds K (1 to {MAX_SEEDS})")
+    ] = 5,
     first_seed: Annotated[
         int, typer.Option("--first-seed", help="the new seeds are first-seed + 0..K-1")
     ] = DEFAULT_FIRST_SEED,
@@ -70,12 +72,7 @@ def train(
 
     Exit 0 when every path finished (solved or not), 1 when an attempt failed, 2 for bad input.
     """
-    if seeds < 1:
-        raise ConfigError("must be >= 1", key="--seeds", value=seeds, accepted="an integer >= 1")
-    if first_seed < 0:
-        raise ConfigError(
-            "must be >= 0", key="--first-seed", value=first_seed, accepted="an integer >= 0"
-        )
+    new_seeds = check_seeds(first_seed, seeds, first_key="--first-seed")
     config = load_config(learner_config) if learner_config else None
     if budget is not None or scratch_budget is not None:
         config = (config or stored_config(curricula[0])).with_budgets(
@@ -84,7 +81,6 @@ def train(
     replay, components = prepare(curricula, config)
     cfg = replay.config.with_overrides(workers=workers)
     out_dir = Path(out or Path("runs") / "train")
-    new_seeds = range(first_seed, first_seed + seeds)
     with PlainLog() as log:
         trainer = Trainer(
             replay,

@@ -62,6 +62,7 @@ from acg_core.errors import ConfigError, OptionError, StoreError
 from acg_core.methods import BUILT_IN, check_curriculum_name, is_curriculum
 from acg_core.plugin.kinds import KINDS as _KINDS
 from acg_core.plugin.kinds import NAMES, Kind
+from acg_core.seeding import MAX_SEED
 from acg_core.task import Dimension, TaskSpace, format_value
 from acg_core.validate import integer, is_finite_number, is_integer, number
 
@@ -84,14 +85,17 @@ PER_RUN: tuple[str, ...] = tuple(k.name for k in _KINDS if k.per_run)
 MAX_INTEGER = 2**63 - 1
 #: the most attempts run at once (``--workers``): each is a process with its own simulator
 MAX_WORKERS = 256
+#: the largest ``run.budget_growth``: a stuck iteration's budget is multiplied by it, and it
+#: stays within ``max_budget`` anyway, so a larger factor is a typo, not an experiment
+MAX_BUDGET_GROWTH = 100.0
 
 _RUN_KEYS = {
-    "seed": "an integer >= 0",
+    "seed": f"an integer from 0 to {MAX_SEED}",
     "budget": "an integer > 0 (timesteps)",
     "initial_budget": "an integer > 0 (timesteps)",
     "scratch_budget": "an integer > 0 (timesteps)",
     "threshold": "a finite number (evaluation return)",
-    "budget_growth": "a number >= 1",
+    "budget_growth": f"a number from 1 to {MAX_BUDGET_GROWTH:g}",
     "max_budget": "an integer >= budget",
     "workers": f"an integer from 1 to {MAX_WORKERS}",
     "scratch_tasks": "'all' (every task, the paper's Fig. 3) or 'target' (the target only)",
@@ -294,9 +298,12 @@ class Config:
         if ray_address is not None:
             changes["ray_address"] = _ray_address(ray_address, "--ray-address")
         if seed is not None:
-            if seed < 0:
+            if not 0 <= seed <= MAX_SEED:
                 raise ConfigError(
-                    "must be >= 0", key="--seed", value=seed, accepted=_RUN_KEYS["seed"]
+                    f"must be from 0 to {MAX_SEED}",
+                    key="--seed",
+                    value=seed,
+                    accepted=_RUN_KEYS["seed"],
                 )
             changes["seed"] = seed
         if workers is not None:
@@ -349,6 +356,10 @@ def load_config(path: str | Path) -> Config:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"not valid TOML: {exc}", file=name) from None
+    except RecursionError:
+        raise ConfigError(
+            "not valid TOML: nested too deeply to read", file=name, accepted="a TOML configuration"
+        ) from None
     return parse_config(data, path=name)
 
 
@@ -492,18 +503,18 @@ def _parse_run(run: Any, err: _ErrorAt) -> dict[str, Any]:
         except OptionError as exc:
             raise exc.located(err.path, prefix="run") from None
 
-    def real(key: str, default: Any, low: float | None = None) -> float:
+    def real(key: str, default: Any, low: float | None = None, high: float | None = None) -> float:
         try:
-            return number(key, given(key, default), low=low, accepted=_RUN_KEYS[key])
+            return number(key, given(key, default), low=low, high=high, accepted=_RUN_KEYS[key])
         except OptionError as exc:
             raise exc.located(err.path, prefix="run") from None
 
-    seed = whole("seed", 0, 0)
+    seed = whole("seed", 0, 0, MAX_SEED)
     budget = whole("budget", None, 1)
     initial_budget = whole("initial_budget", min(2 * budget, MAX_INTEGER), 1)
     scratch_budget = whole("scratch_budget", initial_budget, 1)
     threshold = real("threshold", None)
-    growth = real("budget_growth", 1.0, 1.0)
+    growth = real("budget_growth", 1.0, 1.0, MAX_BUDGET_GROWTH)
     max_budget = whole("max_budget", min(4 * budget, MAX_INTEGER), 1)
     if max_budget < budget:
         raise err(

@@ -8,7 +8,6 @@ one with ``study.json`` or ``seed-<s>/run.sqlite`` folders; a run directory (``a
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -16,7 +15,14 @@ from typing import Any
 from acg_core.errors import StoreError
 from acg_core.interfaces import Attempt
 from acg_core.methods import is_curriculum, study_methods
-from acg_core.results import BaselineResult, Curriculum, MethodResult, MethodSummary, StudyRecord
+from acg_core.results import (
+    BaselineResult,
+    Curriculum,
+    MethodResult,
+    MethodSummary,
+    StudyRecord,
+    parse_json,
+)
 from acg_core.results.environment import Environment, differences
 from acg_core.storage.directory import (
     STORE_FILE,
@@ -316,7 +322,7 @@ def _study_record(path: Path) -> StudyRecord | None:
     if not path.exists():
         return None
     try:
-        return StudyRecord.from_json(json.loads(path.read_text()))
+        return StudyRecord.from_json(parse_json(path.read_text()))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise StoreError(f"{path}: not a readable acg study file ({exc})") from None
 

@@ -16,7 +16,7 @@ from acg_core.results.environment import (
     differences,
     limit_threads,
 )
-from acg_core.results.fields import Params
+from acg_core.results.fields import Params, json_object, parse_json
 from acg_core.results.run import (
     BASELINE_SCHEMA,
     CURRICULUM_SCHEMA,
@@ -88,7 +88,9 @@ __all__ = [
     "TrainStep",
     "capture",
     "differences",
+    "json_object",
     "limit_threads",
+    "parse_json",
     "result_from_json",
     "screening_key",
 ]

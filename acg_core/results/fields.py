@@ -9,10 +9,16 @@ hand-written pairs did, in the same order: required keys are read with ``d[key]`
 one is a ``KeyError`` naming it), optional ones with ``d.get(key, default)``, each value is
 converted as it is read, and a field written only when present is left out when it is ``None``
 (or empty), so older files round-trip unchanged.
+
+Every reader takes a JSON object only through :func:`json_object`: a file whose record (or
+nested record) is a list, a number or a string is a ``TypeError`` naming what was found, which
+every caller reports as an unreadable file in one line. :func:`parse_json` is ``json.loads``
+for the files acg reads, with nesting too deep for the parser a ``ValueError`` as well.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Protocol, Self
@@ -35,8 +41,10 @@ __all__ = [
     "JsonRecord",
     "Layout",
     "Params",
+    "json_object",
     "maybe",
     "optional_record",
+    "parse_json",
     "record",
     "record_map",
     "records",
@@ -50,6 +58,27 @@ Convert = Callable[[Any], Any]
 
 def _same(value: Any) -> Any:
     return value
+
+
+def json_object(value: Any, what: str = "a record") -> Mapping[str, Any]:
+    """``value`` when it is a JSON object (a mapping).
+
+    :raises TypeError: naming ``what`` and the JSON type found instead.
+    """
+    if not isinstance(value, Mapping):
+        found = {list: "a list", str: "a string", bool: "a boolean", type(None): "null"}
+        kind = found.get(type(value), "a number" if isinstance(value, int | float) else "")
+        raise TypeError(f"{what} must be a JSON object, not {kind or type(value).__name__}")
+    return value
+
+
+def parse_json(text: str | bytes) -> Any:
+    """``json.loads(text)``; a document nested too deeply for the parser (``RecursionError``)
+    is a ``ValueError`` like any other malformed JSON, so callers report it in one line."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise ValueError("JSON nested too deeply to read") from None
 
 
 @dataclass(frozen=True)
@@ -111,7 +140,7 @@ def records(cls: type[JsonReadable]) -> Codec:
 def record_map(cls: type[JsonReadable]) -> Codec:
     """A mapping of names to records, a JSON object of objects (in its order)."""
     return Codec(
-        lambda v: {k: cls.from_json(x) for k, x in v.items()},
+        lambda v: {k: cls.from_json(x) for k, x in json_object(v).items()},
         lambda rs: {k: r.to_json() for k, r in rs.items()},
     )
 
@@ -160,7 +189,10 @@ class Field:
 #: has none): the field ``wall_seconds`` of ``study.json`` and ``train.json``
 WALL_TOTALS = Field(
     "wall_seconds",
-    Codec(lambda t: float(t.get("wall_seconds", 0.0)), lambda w: {"wall_seconds": w}),
+    Codec(
+        lambda t: float(json_object(t, "totals").get("wall_seconds", 0.0)),
+        lambda w: {"wall_seconds": w},
+    ),
     key="totals",
     default={},
 )
@@ -174,8 +206,8 @@ class Layout:
     as an unreadable file; ``AttributeError`` is not), so a layout can keep their order:
 
     :param reads: the attributes in the order they are read, when it is not the key order.
-    :param probed: look up with ``d.get`` before any field is read: a JSON value that is not an
-        object then raises ``AttributeError``, not ``TypeError``.
+    :param probed: kept for the layouts that name it; every layout now checks first that it
+        reads a JSON object (:func:`json_object`: a ``TypeError`` otherwise).
     """
 
     def __init__(
@@ -205,9 +237,11 @@ class Layout:
         return out
 
     def read(self, d: Mapping[str, Any]) -> dict[str, Any]:
-        """The record's constructor arguments read from ``d``."""
-        if self.probed:
-            d.get(self.fields[0].json_key)
+        """The record's constructor arguments read from ``d``.
+
+        :raises TypeError: when ``d`` is not a JSON object.
+        """
+        d = json_object(d)
         out: dict[str, Any] = {}
         for f in self.reading:
             if f.computed:
@@ -228,5 +262,6 @@ class JsonRecord:
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Self:
-        """The record ``d`` writes (``KeyError``, ``TypeError``, ``ValueError``: it is not one)."""
+        """The record ``d`` writes (``KeyError``, ``TypeError``, ``ValueError``: it is not one;
+        a ``d`` that is not a JSON object is a ``TypeError``)."""
         return cls(**cls.layout.read(d))

@@ -27,6 +27,7 @@ from acg_core.results.fields import (
     JsonRecord,
     Layout,
     Params,
+    json_object,
     maybe,
     optional_record,
     record,
@@ -379,7 +380,8 @@ MethodResult = Curriculum | BaselineResult
 
 
 def result_from_json(d: Mapping[str, Any]) -> MethodResult:
-    """A stored result of either schema."""
+    """A stored result of either schema (``TypeError`` when ``d`` is not a JSON object)."""
+    d = json_object(d, "an acg result")
     if d.get("schema") == CURRICULUM_SCHEMA:
         return Curriculum.from_json(d)
     if d.get("schema") == BASELINE_SCHEMA:

@@ -25,6 +25,7 @@ from acg_core.results.fields import (
     JsonRecord,
     Layout,
     Params,
+    json_object,
     record,
     records,
 )
@@ -203,7 +204,9 @@ class TrainResult(JsonRecord):
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> Self:
-        """The replay ``d`` writes (``ValueError`` first when it is not of this schema)."""
+        """The replay ``d`` writes (``ValueError`` first when it is not of this schema,
+        ``TypeError`` when it is not a JSON object)."""
+        d = json_object(d, "an acg train result")
         if d.get("schema") != TRAIN_SCHEMA:
             raise ValueError(
                 f"not an acg train result (schema {d.get('schema')!r}; accepted: {TRAIN_SCHEMA})"

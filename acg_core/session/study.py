@@ -14,7 +14,6 @@ seed and method are running and estimate the time left.
 
 from __future__ import annotations
 
-import json
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -36,7 +35,7 @@ from acg_core.events import (
 from acg_core.execution import Executor, executor_for
 from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
 from acg_core.plugin.manager import PluginManager
-from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings
+from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings, parse_json
 from acg_core.results.environment import capture
 from acg_core.session.run import check, open_store, run_method
 from acg_core.storage.directory import StudyDirectory, study_fingerprint, write_json
@@ -135,7 +134,7 @@ class Study:
         stored = None
         if self.path.exists():
             try:
-                stored = StudyRecord.from_json(json.loads(self.path.read_text()))
+                stored = StudyRecord.from_json(parse_json(self.path.read_text()))
             except (OSError, ValueError, KeyError, TypeError) as exc:
                 raise StoreError(f"{self.path}: not a readable acg study file ({exc})") from None
             if not self.resume:

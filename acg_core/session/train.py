@@ -25,7 +25,6 @@ Attempts run in waves (every path's next attempt, over all seeds, through one ex
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -48,6 +47,7 @@ from acg_core.results import (
     TrainSettings,
     TrainSource,
     TrainStep,
+    parse_json,
 )
 from acg_core.results.environment import capture
 from acg_core.session.jobs import Jobs
@@ -85,7 +85,7 @@ def load_curriculum(path: str | Path) -> Curriculum:
     if not p.is_file():
         raise ConfigError("no such file", file=name, accepted=accepted)
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        data = parse_json(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ConfigError(f"not readable JSON ({exc})", file=name, accepted=accepted) from None
     schema = data.get("schema") if isinstance(data, dict) else None
@@ -466,7 +466,7 @@ def _key_of(a: Attempt) -> str:
 def load_train(path: str | Path) -> TrainResult:
     """Read a ``train.json``; a file that is not one is a :class:`StoreError`."""
     try:
-        return TrainResult.from_json(json.loads(Path(path).read_text(encoding="utf-8")))
+        return TrainResult.from_json(parse_json(Path(path).read_text(encoding="utf-8")))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise StoreError(f"{path}: not a readable acg train result ({exc})") from None
 

@@ -31,7 +31,7 @@ from acg_core.interfaces import Attempt, AttemptContext, AttemptOutcome, Attempt
 from acg_core.plugin import Registry, impl
 from acg_core.task import Task, TaskSpace
 
-_SPECIAL = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
+_SPECIAL = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf, "huge": 10**400}
 
 
 class FaultyLearner(ToyLearner):
