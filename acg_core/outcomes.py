@@ -42,7 +42,12 @@ def _integer(value: object) -> TypeGuard[int]:
 
 
 def _finite(value: object) -> TypeGuard[float]:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer past a float's range (10**400) is no finite float
+        return False
 
 
 def _fail(learner: str, field: str, value: object, accepted: str) -> OutcomeError:

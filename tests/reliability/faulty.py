@@ -6,7 +6,7 @@ through the plugin manager like any third-party plugin (``faulty_manager`` in co
 ``step_env`` steps: the learner first resets the task's environment and steps it that many
 times (so that a simulator's observations reach it, as a real learner's would).
 ``faulty`` cost: the linear cost, except ``value`` (``"nan"``, ``"inf"``, ``"raise"``,
-``"text"``) on the tasks in ``on``.
+``"text"``, ``"huge"``: 10**400) on the tasks in ``on``.
 ``faulty`` simulator: the toy simulator, whose environments on the tasks in ``on`` (all when
 empty) observe ``value`` (``"nan"``, ``"inf"``) from step ``at_step`` on (0: at ``reset``).
 """
