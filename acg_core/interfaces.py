@@ -410,6 +410,16 @@ class Learner(ABC):
             space and what is accepted. The default accepts every space."""
         return None
 
+    def check_libraries(self, *, transfers: bool) -> None:
+        """Optional: refuse, before anything runs, options the installed libraries cannot
+        serve. ``transfers``: the command will start attempts from a prior (Algorithm 1, the
+        direct baseline, a study of either, ``acg train``); ``acg config check`` asks with
+        ``True``, ``acg baseline scratch`` and the curriculum methods with ``False``.
+
+        :raises OptionError: naming the option (the config adds ``learner.``), the version
+            needed and what is accepted. The default accepts everything."""
+        return None
+
     @property
     def evaluates(self) -> bool:
         """Whether this learner offers :meth:`evaluate` (default: it overrides it). The engine

@@ -9,6 +9,7 @@ import typer
 from acg_core.cli.common import user_errors
 from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
+from acg_core.session.run import check_libraries
 
 __all__ = ["app"]
 
@@ -22,6 +23,7 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     initial and the target task's environments) without training anything."""
     cfg = load_config(config)
     comps = build_components(cfg)
+    check_libraries(comps)  # as for Algorithm 1, which transfers
     environments = probe_environments(comps)
     space = comps.space
     dims = ", ".join(

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from acg_core.config.components import Components, build_components, probe_environments
 from acg_core.config.loader import Config
+from acg_core.errors import OptionError
 from acg_core.events import Event
 from acg_core.execution import Executor, executor_for
 from acg_core.methods import Method, is_curriculum
@@ -28,6 +29,7 @@ __all__ = [
     "RunDirectory",
     "StudyDirectory",
     "check",
+    "check_libraries",
     "directory_kind",
     "open_store",
     "run_method",
@@ -85,6 +87,22 @@ def check(
     check_store(_run_directory(directory), config.fingerprint(), resume=resume, method=method)
 
 
+#: the built-in methods whose attempts start from a prior (the others learn from scratch)
+TRANSFERS = (Method.PLAN.value, Method.DIRECT.value)
+
+
+def check_libraries(components: Components, methods: Iterable[str] | None = None) -> None:
+    """Refuse, before anything is started or written, a learner the installed libraries cannot
+    serve for ``methods`` (:meth:`~acg_core.interfaces.Learner.check_libraries`; ``None``: any
+    method, as ``acg config check`` asks): one line naming the file, the option and the
+    version needed."""
+    transfers = methods is None or any(m in TRANSFERS for m in methods)
+    try:
+        components.learner.check_libraries(transfers=transfers)
+    except OptionError as exc:
+        raise exc.located(components.config.path, prefix="learner") from None
+
+
 def run_method(
     config: Config,
     directory: RunDirectory | str | Path,
@@ -102,8 +120,9 @@ def run_method(
     in ``directory`` and return its result (also written to the directory's result file and store).
 
     What cannot run is refused before anything is started or stored, in this order: the
-    components (:class:`~acg_core.errors.ConfigError`), the environments (``probe``), the
-    run directory (:func:`check`), the executor (a cluster that cannot be used).
+    components (:class:`~acg_core.errors.ConfigError`), what the installed libraries cannot
+    serve for ``method`` (:func:`check_libraries`), the environments (``probe``), the run
+    directory (:func:`check`), the executor (a cluster that cannot be used).
 
     :param workers: attempts run concurrently (default: ``run.workers``); ignored when an
         ``executor`` is given.
@@ -119,6 +138,7 @@ def run_method(
     if workers is not None:
         config = config.with_overrides(workers=workers)
     components = components or build_components(config, manager)
+    check_libraries(components, [name])
     if probe:
         probe_environments(components)
     folder = _run_directory(directory)

@@ -37,7 +37,7 @@ from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, stud
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings, parse_json
 from acg_core.results.environment import capture
-from acg_core.session.run import check, open_store, run_method
+from acg_core.session.run import check, check_libraries, open_store, run_method
 from acg_core.storage.directory import StudyDirectory, study_fingerprint, write_json
 from acg_core.storage.lock import RunLock
 from acg_core.validate import is_integer
@@ -130,7 +130,7 @@ class Study:
         """Refuse what cannot be continued before anything is written (a configuration whose
         components cannot be built, curricula included; another study in the directory);
         return the stored study record, if any."""
-        build_components(self.config, self.manager)
+        check_libraries(build_components(self.config, self.manager), self.methods)
         stored = None
         if self.path.exists():
             try:

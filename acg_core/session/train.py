@@ -52,7 +52,7 @@ from acg_core.results import (
 from acg_core.results.environment import capture
 from acg_core.session.jobs import Jobs
 from acg_core.session.jobs import stored as find_stored
-from acg_core.session.run import open_store
+from acg_core.session.run import check_libraries, open_store
 from acg_core.storage.directory import RunDirectory, study_fingerprint, write_json
 from acg_core.storage.identity import AttemptIdentity
 from acg_core.storage.store import RunStore
@@ -181,6 +181,7 @@ def prepare(
     found = [load_curriculum(p) for p in curricula]
     config = config or stored_config(curricula[0])
     components = build_components(config, manager)
+    check_libraries(components)  # a path's steps transfer
     probe_environments(components)
     sources: list[TrainSource] = []
     paths: list[tuple[Task, ...]] = []

@@ -13,10 +13,17 @@ import os
 import zipfile
 from typing import Any
 
+from acg_core.errors import OptionError
+
 from .algorithms import algorithm as algorithm_record
 
+#: the first stable-baselines3 whose ``load`` has ``deserialization_mode="safe"``
+SAFE_LOAD_SB3 = "2.10"
+
 __all__ = [
+    "SAFE_LOAD_SB3",
     "algorithm_class",
+    "check_jax",
     "check_spaces",
     "jax_available",
     "jax_loads_safely",
@@ -41,13 +48,50 @@ def jax_available() -> bool:
 
 def jax_loads_safely() -> bool:
     """True when this stable-baselines3 can open an SBX zip through its restricted unpickler
-    (``deserialization_mode="safe"``, SB3 >= 2.10): what ``backend = "jax"`` needs to load a
-    prior (transfer, ``evaluate``, ``policy``)."""
+    (``deserialization_mode="safe"``, SB3 >= :data:`SAFE_LOAD_SB3`): what ``backend = "jax"``
+    needs to load a prior (transfer, ``evaluate``, ``policy``). Imports stable-baselines3
+    (and so torch)."""
     import inspect
 
     from stable_baselines3.common.base_class import BaseAlgorithm
 
     return "deserialization_mode" in inspect.signature(BaseAlgorithm.load).parameters
+
+
+def _installed(package: str) -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def check_jax(*, transfers: bool) -> None:
+    """Refuse ``backend = "jax"`` where the installed libraries cannot serve it: without SBX
+    and JAX nothing runs; with a stable-baselines3 older than :data:`SAFE_LOAD_SB3` an attempt
+    learns from scratch but no prior can be opened safely (:func:`jax_loads_safely`), so a
+    command that ``transfers`` (Algorithm 1, the direct baseline, ``acg train``) would fail
+    every transfer: it is refused before it starts.
+
+    :raises OptionError: on ``backend``, naming the version needed and what is accepted.
+    """
+    if not jax_available():
+        raise OptionError(
+            "needs SBX and JAX (pip install 'acg[jax]'), which are not installed",
+            key="backend",
+            value="jax",
+            accepted="'torch', or 'jax' once sbx-rl, jax and flax are installed",
+        )
+    if transfers and not jax_loads_safely():
+        raise OptionError(
+            f"transfer needs stable-baselines3 >= {SAFE_LOAD_SB3} to open an SBX prior safely "
+            f"(deserialization_mode='safe'; installed: {_installed('stable-baselines3')})",
+            key="backend",
+            value="jax",
+            accepted=f"'torch', or 'jax' with stable-baselines3 >= {SAFE_LOAD_SB3}; "
+            "without it only acg baseline scratch and the curriculum methods run on 'jax'",
+        )
 
 
 def limit_threads(threads: int, backend: str) -> None:
@@ -244,7 +288,7 @@ def _load_jax(model: Any, path: str, states: tuple[str, ...]) -> None:
     if not jax_loads_safely():
         raise ValueError(
             f"the prior policy {path!r} cannot be opened safely: backend = 'jax' transfer needs "
-            "stable-baselines3 >= 2.10 (its deserialization_mode='safe'); upgrade it"
+            f"stable-baselines3 >= {SAFE_LOAD_SB3} (its deserialization_mode='safe'); upgrade it"
         )
     try:
         prior = type(model).load(path, device="cpu", deserialization_mode="safe")

@@ -103,6 +103,15 @@ class SB3Learner(Learner):
         (DQN: Discrete only; DDPG, TD3, SAC: Box only; PPO, A2C: any of the four)."""
         check_action_space(self.algorithm, action_space, task)
 
+    def check_libraries(self, *, transfers: bool) -> None:
+        """Refuse ``backend = "jax"`` where SBX is missing, or where a command that
+        ``transfers`` meets a stable-baselines3 that cannot open an SBX prior safely
+        (:func:`acg_sb3.backends.check_jax`)."""
+        if self.backend == "jax":
+            from .backends import check_jax
+
+            check_jax(transfers=transfers)
+
     # -- zero-shot screening -------------------------------------------------------------
     def evaluate(self, spec: AttemptSpec, make_env: EnvFactory) -> Evaluation:
         """The prior's return on ``spec.task`` before any training: the model the attempt would
