@@ -1,8 +1,16 @@
-"""What every ``acg`` command shares: the user-error wrapper (exit codes 2, 130, 143) and the
-choice between the live view and the plain log."""
+"""What every ``acg`` command shares: the user-error wrapper (exit codes 2, 130, 143), the
+signal handlers it installs, and the choice between the live view and the plain log.
+
+Signals: every command installs its own handlers for SIGINT and SIGTERM, so Ctrl-C means exit
+130 (SIGTERM 143) however ``acg`` was started, also from a context that ignores SIGINT (a
+background job of a script, ``trap '' INT``). The first signal stops the run in order
+(workers told to stop and given a grace, the store closed, result files written); a second
+one, while that is under way, kills the workers and exits at once with its own code.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
@@ -25,6 +33,7 @@ except ImportError:  # pragma: no cover - older typer on click itself
     )
 
 from acg_core.errors import AcgError
+from acg_core.execution.pool import kill_workers
 
 __all__ = [
     "ExecutorOpt",
@@ -71,20 +80,55 @@ class Terminated(KeyboardInterrupt):
     (workers told to stop, the store closed, ``study.json`` written)."""
 
 
-def _terminate(signum: int, frame: Any) -> None:
-    raise Terminated()
+#: the exit code of ``acg`` ended by each signal
+_EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+class _Signals:
+    """The handlers of one command: the first SIGINT raises :class:`KeyboardInterrupt`, the
+    first SIGTERM :class:`Terminated`; any signal after that (the orderly stop is under way:
+    the workers' grace, the store closing) kills the workers and exits at once."""
+
+    def __init__(self) -> None:
+        self.stopping = False
+        self.previous: dict[int, Any] = {}
+
+    def install(self) -> None:
+        for signum in _EXIT_CODES:
+            self.previous[signum] = signal.signal(signum, self.handle)
+
+    def restore(self) -> None:
+        for signum, handler in self.previous.items():
+            signal.signal(signum, handler)
+
+    def handle(self, signum: int, frame: Any) -> None:
+        if not self.stopping:
+            self.stopping = True
+            raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        kill_workers()
+        with contextlib.suppress(Exception):  # a write may be under way: best effort
+            sys.stdout.flush()
+        what = "terminated" if signum == signal.SIGTERM else "interrupted"
+        line = (
+            f"acg: {what} again: workers stopped at once; finished attempts are stored, "
+            "continue with --resume\n"
+        )
+        with contextlib.suppress(OSError):
+            os.write(2, line.encode())
+        os._exit(_EXIT_CODES[signal.Signals(signum)])
 
 
 def user_errors(func: F) -> F:
     """Turn :class:`AcgError` into one line on stderr and exit code 2, Ctrl-C into 130 and
-    SIGTERM into 143."""
+    SIGTERM into 143 (a second signal during the orderly stop: at once)."""
 
     @wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         _log_to_stderr()
-        previous = None
+        signals = None
         if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGTERM, _terminate)
+            signals = _Signals()
+            signals.install()
         try:
             return func(*args, **kwargs)
         except AcgError as exc:
@@ -99,8 +143,8 @@ def user_errors(func: F) -> F:
             )
             raise typer.Exit(code) from None
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
+            if signals is not None:
+                signals.restore()
 
     return wrapper  # type: ignore[return-value]
 

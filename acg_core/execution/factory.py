@@ -25,7 +25,8 @@ def make_executor(
     attempt_timeout: float | None = None,
 ) -> Executor:
     """``kind = "local"``: :class:`~acg_core.execution.local.SerialExecutor` for one worker,
-    :class:`~acg_core.execution.local.ProcessExecutor` for more. ``kind = "ray"``:
+    :class:`~acg_core.execution.local.ProcessExecutor` for more, or for one when
+    ``attempt_timeout`` is set (so that a hung attempt can be killed). ``kind = "ray"``:
     :class:`~acg_core.execution.ray.executor.RayExecutor` (Ray is imported only then; a missing
     ``ray`` is a :class:`~acg_core.errors.ConfigError`)."""
     if kind == "ray":
@@ -36,9 +37,10 @@ def make_executor(
         )
     if kind != "local":
         raise ConfigError("unknown executor", key="executor", value=kind, accepted="local, ray")
-    if workers <= 1:
-        return SerialExecutor(attempt_timeout)
-    return ProcessExecutor(workers, attempt_timeout)
+    if workers <= 1 and attempt_timeout is None:
+        return SerialExecutor()
+    # with a timeout, even one worker: an attempt in this process could not be ended by force
+    return ProcessExecutor(max(1, workers), attempt_timeout)
 
 
 def executor_for(config: Config) -> Executor:

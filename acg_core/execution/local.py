@@ -3,7 +3,13 @@
 * :class:`SerialExecutor` runs attempts one after another in this process (``--workers 1``).
 * :class:`ProcessExecutor` runs up to ``workers`` attempts at once in worker processes
   (``acg_core/execution/pool.py``); an attempt whose worker died is run again once in a fresh
-  process.
+  process. With ``run.attempt_timeout``, an attempt still running 5 s after its timeout
+  (its learner ignores ``context.cancelled()``) has its worker killed: it is the timeout's
+  error, the pool is replaced, and the other attempts in flight run again.
+
+An attempt in this process cannot be killed, so a run on one worker with ``attempt_timeout``
+set runs on a :class:`ProcessExecutor` of one worker (``acg_core/execution/factory.py``);
+:class:`SerialExecutor` given a timeout itself only makes ``context.cancelled()`` true.
 
 Both hand an iteration's jobs to the batch seam (``acg_core/execution/batching.py``) when their
 learner batches: :func:`~acg_core.execution.batching.run_batches_serially` here,
@@ -26,6 +32,8 @@ from acg_core.execution.api import (
     Skip,
     StopWhen,
     run_job,
+    timeout_error,
+    unfinished,
 )
 from acg_core.execution.batching import BatchRunner, batchable, run_batches_serially
 from acg_core.execution.job import AttemptJob
@@ -45,7 +53,9 @@ __all__ = ["BatchPool", "ProcessExecutor", "SerialExecutor"]
 
 
 class SerialExecutor(Executor):
-    """Runs attempts one after another in this process (``--workers 1``)."""
+    """Runs attempts one after another in this process (``--workers 1`` without
+    ``attempt_timeout``). A timeout given here only makes ``context.cancelled()`` true: an
+    attempt in this process cannot be ended by force."""
 
     workers = 1
 
@@ -76,7 +86,10 @@ class SerialExecutor(Executor):
 
 
 class ProcessExecutor(Executor):
-    """Runs up to ``workers`` attempts concurrently in ``spawn``-ed worker processes."""
+    """Runs up to ``workers`` attempts concurrently in ``spawn``-ed worker processes; one still
+    running :data:`~acg_core.execution.pool.GRACE_SECONDS` after ``attempt_timeout`` has its
+    worker killed and is recorded as the timeout's error (batches: each member's timeout is
+    enforced inside its batch, through ``context.cancelled()``, as on Ray)."""
 
     def __init__(self, workers: int, attempt_timeout: float | None = None) -> None:
         if workers < 1:
@@ -144,20 +157,14 @@ class ProcessExecutor(Executor):
             broken = False
             for fut in done:
                 job = futures[fut]
-                try:
-                    attempt = fut.result()
-                except BrokenProcessPool as exc:  # a worker died: every attempt in flight
-                    broken = True  # is lost with the pool; each is run again, once
-                    if pool.retry(job.key):
-                        del futures[fut]
-                        pending.insert(0, job)
-                        continue
-                    attempt = worker_failed(
-                        job, exc, "died, also when run again in a fresh process"
-                    )
-                except Exception as exc:  # the result could not be sent back
-                    attempt = worker_failed(job, exc, "could not send its result back")
+                broken |= not fut.cancelled() and isinstance(fut.exception(), BrokenProcessPool)
+                attempt = self._attempt_of(fut, job)
+                if attempt is None:  # run again in a fresh pool
+                    del futures[fut]
+                    pending.insert(0, job)
+                    continue
                 results[job.key] = attempt
+                pool.done(job.key)
                 emit(AttemptFinished(attempt))
                 if not stopped and stop_when is not None and stop_when(attempt):
                     stopped = True
@@ -167,7 +174,25 @@ class ProcessExecutor(Executor):
                 pool.rebuild()
             if skip is not None and done:
                 self._stop_skipped(futures, results, skip)
+            if self.attempt_timeout is not None:
+                left = [j.key for j in futures.values() if j.key not in results]
+                pool.end_overdue(self.attempt_timeout, left)
             submit()
+
+    def _attempt_of(self, fut: Future[Attempt], job: AttemptJob) -> Attempt | None:
+        """The attempt of ``job``'s finished future; ``None`` when its worker died and it
+        runs again (once; not counted when another attempt's worker was killed for its
+        timeout and took the pool with it)."""
+        try:
+            return fut.result()
+        except BrokenProcessPool as exc:  # a worker died: every attempt in flight is lost
+            if self.pool.killed_for_timeout(job.key) and self.attempt_timeout is not None:
+                return unfinished(job, error=timeout_error(self.attempt_timeout))
+            if self.pool.retry(job.key):
+                return None
+            return worker_failed(job, exc, "died, also when run again in a fresh process")
+        except Exception as exc:  # the result could not be sent back
+            return worker_failed(job, exc, "could not send its result back")
 
     def _stop_skipped(
         self, futures: dict[Future[Attempt], AttemptJob], results: dict[str, Attempt], skip: Skip

@@ -6,10 +6,16 @@ environment factories reach them by pickling, policies by file. Progress and can
 through a manager process: a queue the workers put their reports (and, for batches, their
 finished members) into, and a dict of stop flags by job key.
 
-:class:`WorkerPool` is that handle: the pool, the manager's queue and flags, and the retries of
-attempts whose worker died. Both the attempt loop and the batch loop
-(:class:`~acg_core.execution.local.BatchPool`) drive the pool through it, never through the
-executor's own attributes.
+:class:`WorkerPool` is that handle: the pool, the manager's queue and flags, the retries of
+attempts whose worker died, and ``run.attempt_timeout``'s backstop: each attempt announces its
+worker's pid as it starts (:class:`Started`); one still running :data:`GRACE_SECONDS` after its
+timeout (a learner that ignores ``context.cancelled()``) has its worker killed
+(:meth:`WorkerPool.end_overdue`), which breaks the pool: it is replaced, the attempt is the
+timeout's error, and the other attempts in flight are run again without using up their retry.
+Both the attempt loop and the batch loop (:class:`~acg_core.execution.local.BatchPool`) drive
+the pool through it, never through the executor's own attributes.
+
+:func:`kill_workers` kills every pool's processes at once: the second Ctrl-C.
 """
 
 from __future__ import annotations
@@ -18,8 +24,10 @@ import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_module
+import signal
 import threading
 import time
+import weakref
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -37,8 +45,10 @@ __all__ = [
     "GRACE_SECONDS",
     "RETRIES",
     "Finished",
+    "Started",
     "WorkerContext",
     "WorkerPool",
+    "kill_workers",
     "worker_failed",
     "worker_run",
     "worker_run_batch",
@@ -110,8 +120,19 @@ class Finished:
     attempt: Attempt
 
 
+@dataclass(frozen=True)
+class Started:
+    """An attempt started in the worker process ``pid`` (sent through the progress queue)."""
+
+    key: str
+    pid: int
+
+
 def worker_run(job: AttemptJob, progress: Any, cancel: Any, timeout: float | None) -> Attempt:
-    """In a worker: one attempt, reporting through ``progress``, stopped through ``cancel``."""
+    """In a worker: one attempt, reporting through ``progress``, stopped through ``cancel``;
+    with a ``timeout``, its start (and this process's pid) announced first."""
+    if timeout is not None:
+        progress.put(Started(job.key, os.getpid()))
     return run_job(job, WorkerContext(job.key, progress, cancel), timeout)
 
 
@@ -136,9 +157,21 @@ def worker_failed(job: AttemptJob, exc: BaseException, why: str) -> Attempt:
     )
 
 
+#: the pools of this process that are not closed yet (:func:`kill_workers`)
+_LIVE: weakref.WeakSet[WorkerPool] = weakref.WeakSet()
+
+
+def kill_workers() -> None:
+    """Kill every worker process and manager of this process's pools now (SIGKILL), without
+    waiting for anything: ``acg`` is about to exit at once (a second Ctrl-C)."""
+    for pool in list(_LIVE):
+        pool.kill()
+
+
 class WorkerPool:
-    """``workers`` ``spawn``-ed processes, the manager's progress queue and stop flags, and
-    the retries of attempts whose worker died (by job key)."""
+    """``workers`` ``spawn``-ed processes, the manager's progress queue and stop flags, the
+    retries of attempts whose worker died, and the attempts whose worker was killed for
+    ``run.attempt_timeout`` (by job key)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
@@ -148,7 +181,16 @@ class WorkerPool:
         self.progress = self.manager.Queue()
         self.cancel = self.manager.dict()
         self.retries: dict[str, int] = {}
+        #: attempts whose start was announced and which are run again
+        self.again: set[str] = set()
+        #: running attempts (with a timeout): their worker's pid and when the start was seen
+        self.started: dict[str, tuple[int, float]] = {}
+        #: attempts whose worker was killed for their timeout, and those lost with that worker's
+        #: pool through no fault of their own (run again without using up their retry)
+        self.timed_out: set[str] = set()
+        self.spared: set[str] = set()
         self.pool = self._new_pool()
+        _LIVE.add(self)
 
     def _new_pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
@@ -175,15 +217,44 @@ class WorkerPool:
             self.pool = self._new_pool()
 
     def retry(self, key: str) -> bool:
-        """Whether the attempt of ``key``, whose worker died, runs again (counted)."""
-        if self.retries.get(key, 0) < RETRIES:
+        """Whether the attempt of ``key``, whose worker died, runs again (counted, unless the
+        pool broke because another attempt's worker was killed for its timeout)."""
+        if key in self.spared:
+            self.spared.discard(key)
+        elif self.retries.get(key, 0) < RETRIES:
             self.retries[key] = self.retries.get(key, 0) + 1
-            return True
-        return False
+        else:
+            return False
+        self.again.add(key)
+        self.started.pop(key, None)
+        return True
 
     def retried(self, key: str) -> bool:
         """Whether the attempt of ``key`` is a rerun (its start was announced already)."""
-        return key in self.retries
+        return key in self.again
+
+    def end_overdue(self, timeout: float, running: Iterable[str]) -> None:
+        """Kill the worker of each attempt in ``running`` still going :data:`GRACE_SECONDS`
+        after its ``timeout`` (it was told to stop at the timeout and did not): its future
+        fails with the pool broken, and :meth:`killed_for_timeout` says why."""
+        running = list(running)
+        now = time.monotonic()
+        for key in running:
+            pid, since = self.started.get(key, (0, now))
+            if key in self.timed_out or now - since <= timeout + GRACE_SECONDS:
+                continue
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGKILL)
+            self.timed_out.add(key)
+            self.spared |= set(running) - self.timed_out
+
+    def killed_for_timeout(self, key: str) -> bool:
+        """Whether the worker of ``key``'s attempt was killed because it ran past its timeout."""
+        return key in self.timed_out
+
+    def done(self, key: str) -> None:
+        """The attempt of ``key`` has its result."""
+        self.started.pop(key, None)
 
     def stop(self, keys: Iterable[str]) -> None:
         """Raise the stop flags of ``keys``."""
@@ -209,14 +280,27 @@ class WorkerPool:
             self.cancel.pop(key, None)
 
     def messages(self) -> Iterator[Any]:
-        """The workers' messages put since the last look, in order."""
+        """The workers' messages put since the last look, in order (the :class:`Started` ones
+        are kept here, for :meth:`end_overdue`)."""
         while True:
             try:
-                yield self.progress.get_nowait()
+                message = self.progress.get_nowait()
             except queue_module.Empty:
                 return
             except (EOFError, OSError):  # pragma: no cover - manager died
                 return
+            if isinstance(message, Started):
+                self.started[message.key] = (message.pid, time.monotonic())
+                continue
+            yield message
+
+    def kill(self) -> None:
+        """Kill the workers and the manager now (SIGKILL), waiting for nothing."""
+        processes = list((getattr(self.pool, "_processes", None) or {}).values())
+        manager = getattr(self.manager, "_process", None)
+        for process in [*processes, *([manager] if manager is not None else [])]:
+            with contextlib.suppress(Exception):
+                process.kill()
 
     def close(self) -> None:
         """Stop the workers: those still running an attempt get :data:`GRACE_SECONDS` to
@@ -224,13 +308,16 @@ class WorkerPool:
         processes = list((getattr(self.pool, "_processes", None) or {}).values())
         self.pool.shutdown(wait=False, cancel_futures=True)
         deadline = time.monotonic() + GRACE_SECONDS
-        for process in processes:
-            process.join(max(0.0, deadline - time.monotonic()))
-        for process in processes:
-            if process.is_alive():
-                process.terminate()
-                process.join(1.0)
-            if process.is_alive():  # pragma: no cover - ignores SIGTERM
-                process.kill()
-        with contextlib.suppress(Exception):
-            self.manager.shutdown()
+        try:
+            for process in processes:
+                process.join(max(0.0, deadline - time.monotonic()))
+        finally:  # also when the grace is broken off: no worker is left behind
+            for process in processes:
+                if process.is_alive():
+                    process.terminate()
+                    process.join(1.0)
+                if process.is_alive():  # pragma: no cover - ignores SIGTERM
+                    process.kill()
+            with contextlib.suppress(Exception):
+                self.manager.shutdown()
+            _LIVE.discard(self)

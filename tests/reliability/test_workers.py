@@ -43,8 +43,11 @@ def test_a_worker_that_always_dies_is_an_error_naming_the_task(tmp_path, faulty_
     assert "attempt on 1-1 died, also when run again" in result["error"]
 
 
+# the child's SIGINT is Python's default whatever the suite was started from (a background job
+# or ``trap '' INT`` hands on an ignored SIGINT, and this script is not acg, which sets its own)
 _HANG = """
-import sys
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from tests.conftest import *  # noqa
 import acg_costs, acg_strategies, acg_toy
 from acg_core.plugin.manager import PluginManager
