@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
+from acg_core.decision import Bounds
 from acg_core.formatting import format_steps
 from acg_core.interfaces import Attempt
 from acg_core.results.screening import Screening
@@ -38,6 +39,7 @@ __all__ = [
     "RunFinished",
     "RunStarted",
     "ScreeningUnavailable",
+    "SkipOutlook",
     "StudyFinished",
     "StudyStarted",
     "TaskChosen",
@@ -323,6 +325,31 @@ class TasksSkipped(Event):
 
     def data(self) -> dict[str, Any]:
         return {"iteration": self.iteration, "tasks": _params(self.tasks)}
+
+
+@dataclass(frozen=True)
+class SkipOutlook(Event):
+    """What exact skipping knows of an iteration while it runs: its ``bounds`` (the attempt
+    order and each candidate's lower bound) and the ``costs`` of the solved attempts finished so
+    far. Sent when the iteration's attempts start and after each one finishes, so that a
+    listener sees which candidates are already ruled out (``bounds.skipped_set(costs)``, the
+    engine's own rule) before :class:`TasksSkipped` names them at the iteration's end; the live
+    view counts only the attempts that can still run in its ETA. Not stored."""
+
+    method: str
+    iteration: int
+    bounds: Bounds
+    costs: tuple[tuple[Task, float], ...] = ()
+    kind: str = field(init=False, default="skip outlook")
+    quiet: ClassVar[bool] = True
+
+    @property
+    def ruled_out(self) -> tuple[Task, ...]:
+        """The candidates that will not be attempted (or are being stopped), in attempt order."""
+        return self.bounds.skipped_set(dict(self.costs))
+
+    def describe(self) -> str:
+        return f"iteration={self.iteration} ruled_out={_labels(self.ruled_out)}"
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -14,7 +12,6 @@ import typer
 from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
 from acg_core.config.loader import load_config
 from acg_core.errors import ConfigError
-from acg_core.events import Event
 from acg_core.formatting import format_steps
 from acg_core.results import BaselineResult, Curriculum, MethodResult
 from acg_core.session.run import run_method
@@ -92,27 +89,12 @@ def run_from_cli(
     if out is not None and not out.strip():
         raise ConfigError("must not be empty", key="--out", value=out, accepted="a directory path")
     directory = RunDirectory(out if out is not None else default_out(config))
-    view = LiveView() if live_output(plain) else PlainLog()
-    with opened_on_first_event(view) as listener:
-        result = run_method(cfg, directory, method, resume=resume, listeners=[listener], probe=True)
+    view = LiveView(title=f"acg {method}") if live_output(plain) else PlainLog()
+    # open at once: the live view says "starting…" while the run is put together, and erases
+    # it when the run is refused before its first event
+    with view:
+        result = run_method(cfg, directory, method, resume=resume, listeners=[view], probe=True)
     return result, directory.result_file(method)
-
-
-@contextmanager
-def opened_on_first_event(view: LiveView | PlainLog) -> Iterator[Callable[[Event], None]]:
-    """A listener that opens ``view`` at the first event and passes it every event; ``view``
-    is closed on leaving, so that a run refused before it starts draws nothing."""
-    with ExitStack() as stack:
-        opened = False
-
-        def listener(event: Event) -> None:
-            nonlocal opened
-            if not opened:
-                stack.enter_context(view)
-                opened = True
-            view(event)
-
-        yield listener
 
 
 @app.command()

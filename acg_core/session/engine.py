@@ -47,6 +47,7 @@ from acg_core.events import (
     RunFinished,
     RunStarted,
     ScreeningUnavailable,
+    SkipOutlook,
     TaskChosen,
     TaskScreened,
     TasksPruned,
@@ -195,8 +196,11 @@ class Engine:
                 self._reuse(*stored[job.key])
         todo = [job for job in jobs if job.key not in stored]
         skip = self._skip(bounds, [a for a, _ in stored.values()]) if bounds else None
+        emit = self._outlook(bounds, todo, [a for a, _ in stored.values()]) if bounds else None
         ran = (
-            {a.task: a for a in self.executor.run(todo, self.emit, stop_when, skip)} if todo else {}
+            {a.task: a for a in self.executor.run(todo, emit or self.emit, stop_when, skip)}
+            if todo
+            else {}
         )
         self._ran += len(ran)
         out = []
@@ -250,6 +254,32 @@ class Engine:
             )
         wall = round(before.totals.wall_seconds + result.totals.wall_seconds, 3)
         return replace(result, totals=replace(result.totals, wall_seconds=wall))
+
+    def _outlook(
+        self, bounds: Bounds, todo: Sequence[AttemptJob], stored: list[Attempt]
+    ) -> Callable[[Event], None] | None:
+        """The executor's emit, followed by a :class:`SkipOutlook` (what exact skipping knows)
+        now and after every attempt that finishes: the live view's ETA leaves out the
+        candidates already ruled out."""
+        if not todo:
+            return None
+        finished, method, iteration = list(stored), todo[0].method, todo[0].iteration
+
+        def outlook() -> None:
+            try:
+                costs = self._costs(finished)
+            except CostError:  # raised again by the skip rule, where the run handles it
+                return
+            self.emit(SkipOutlook(method, iteration, bounds, tuple(costs.items())))
+
+        def emit(event: Event) -> None:
+            self.emit(event)
+            if isinstance(event, AttemptFinished):
+                finished.append(event.attempt)
+                outlook()
+
+        outlook()
+        return emit
 
     @staticmethod
     def _failure(attempt: Attempt) -> str:

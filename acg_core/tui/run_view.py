@@ -40,6 +40,7 @@ from acg_core.events import (
     PriorScreened,
     RunFinished,
     RunStarted,
+    SkipOutlook,
     TaskChosen,
     TaskScreened,
     TasksPruned,
@@ -48,12 +49,23 @@ from acg_core.events import (
 from acg_core.formatting import format_seconds, format_steps
 from acg_core.results.screening import Screening
 from acg_core.task import Task, TaskSpace, format_value
+from acg_core.tui.eta import (
+    Estimate,
+    estimate,
+    per_attempt_rate,
+    run_chances,
+    seconds_left,
+    solve_chance,
+)
 
 __all__ = [
+    "Estimate",
     "LiveScreen",
     "LiveState",
     "LiveView",
     "PlainLog",
+    "Running",
+    "format_return",
     "format_seconds",
     "format_steps",
     "render",
@@ -69,6 +81,31 @@ class Cell:
     chosen_at: int | None = None
 
 
+#: the rate of new attempts is measured on this many attempts per worker finished last
+RECENT = 3
+
+
+@dataclass
+class Running:
+    """A running attempt: its timesteps of ``budget``, when it started (the view's clock) and
+    the mean returns its evaluations reported (``last``, the ``best`` so far)."""
+
+    timesteps: int
+    budget: int
+    started: float
+    last: float | None = None
+    best: float | None = None
+
+    def evaluated(self, mean_return: float) -> None:
+        self.last = mean_return
+        self.best = mean_return if self.best is None else max(self.best, mean_return)
+
+
+def format_return(value: float) -> str:
+    """A mean return to five significant digits (``9053.2``, ``-0.41``)."""
+    return f"{value:.5g}"
+
+
 @dataclass
 class LiveState:
     """What the live view knows, folded from events."""
@@ -81,7 +118,22 @@ class LiveState:
     workers: int = 1
     started: float = field(default_factory=time.monotonic)
     cells: dict[Task, Cell] = field(default_factory=dict)
-    running: dict[Task, tuple[int, int]] = field(default_factory=dict)
+    running: dict[Task, Running] = field(default_factory=dict)
+    #: the iteration's attempt order (the target first) and the candidates that left it
+    order: tuple[Task, ...] = ()
+    done: set[Task] = field(default_factory=set)
+    #: of those, the attempts finished without being solved
+    closed: set[Task] = field(default_factory=set)
+    #: what exact skipping knows of this iteration (``None``: it does not skip)
+    outlook: SkipOutlook | None = None
+    #: (timesteps, seconds) of the attempts trained in this session, for the rate
+    trained: list[tuple[float, float]] = field(default_factory=list)
+    #: this run's finished transfer attempts but the target's: (solved, all), for the chance
+    #: that a candidate is solved
+    transfers: tuple[int, int] = (0, 0)
+    #: the command, for the screen shown before the run's first event
+    title: str = "acg"
+    _chances: tuple[Any, dict[Task, float]] = field(default=(None, {}), repr=False)
     path: list[Task] = field(default_factory=list)
     #: the prior's zero-shot return on this iteration's candidates (screening on)
     screening: dict[Task, Screening] = field(default_factory=dict)
@@ -109,6 +161,7 @@ class LiveState:
     def _(self, event: IterationStarted) -> None:
         self.iteration, self.prior, self.budget = event.iteration, event.prior, event.budget
         self.screening = {}
+        self.order, self.done, self.closed, self.outlook = event.candidates, set(), set(), None
         for t in event.candidates:
             self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
         self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
@@ -127,18 +180,36 @@ class LiveState:
 
     @apply.register
     def _(self, event: AttemptStarted) -> None:
-        self.running[event.task] = (0, event.budget)
+        self.running[event.task] = Running(0, event.budget, self.clock())
         self.cells.setdefault(event.task, Cell()).status = "running"
 
     @apply.register
     def _(self, event: AttemptProgressed) -> None:
-        if event.task in self.running:
-            self.running[event.task] = (event.timesteps, event.budget)
+        run = self.running.get(event.task)
+        if run is not None:
+            run.timesteps, run.budget = event.timesteps, event.budget
+            if event.mean_return is not None:
+                run.evaluated(event.mean_return)
+
+    @apply.register
+    def _(self, event: SkipOutlook) -> None:
+        if event.iteration == self.iteration:
+            self.outlook = event
 
     @apply.register
     def _(self, event: AttemptFinished) -> None:
         a = event.attempt
-        self.running.pop(a.task, None)
+        run = self.running.pop(a.task, None)
+        if a.iteration == self.iteration:
+            self.done.add(a.task)
+            if not a.solved:
+                self.closed.add(a.task)
+        if run is not None and not event.reused:
+            self.trained.append((a.timesteps, a.wall_seconds or self.clock() - run.started))
+        # the target, attempted first in every iteration, says little of the others' chances
+        target = self.space.target if self.space is not None else None
+        if a.prior is not None and a.task != target and not a.cancelled and not a.error:
+            self.transfers = (self.transfers[0] + a.solved, self.transfers[1] + 1)
         cell = self.cells.setdefault(a.task, Cell())
         cell.timesteps, cell.budget = a.timesteps, a.budget
         cell.status = (
@@ -185,6 +256,7 @@ class LiveState:
 
     @apply.register
     def _(self, event: IterationFinished) -> None:
+        self.outlook = None
         if event.iteration == 0 and event.solved and not self.path:
             self.path.append(event.solved[0])
             self.cells[event.solved[0]].chosen_at = 0
@@ -194,17 +266,45 @@ class LiveState:
         self.status = event.status
         self.last = f"run {event.status}"
 
-    def estimate_left(self) -> float | None:
-        """Seconds until this iteration ends at the latest: the timesteps still allowed to the
-        running and pending attempts, at the throughput seen so far."""
-        elapsed = self.clock() - self.started
-        done = self.search_timesteps + sum(t for t, _ in self.running.values())
-        if done <= 0 or elapsed <= 0:
+    def eta(self) -> Estimate | None:
+        """When this iteration ends (:mod:`acg_core.tui.eta`): the attempts running and those
+        that can still run, exact skipping's ruled-out candidates left out; ``None`` before a
+        timestep was trained."""
+        now = self.clock()
+        lately = self.trained[-RECENT * max(1, self.workers) :]
+        rate = per_attempt_rate(
+            [*lately, *((r.timesteps, now - r.started) for r in self.running.values())]
+        )
+        if rate is None:
             return None
-        rate = done / elapsed
-        pending = sum(1 for c in self.cells.values() if c.status == "pending" and c.budget)
-        left = pending * self.budget + sum(b - t for t, b in self.running.values())
-        return left / rate
+        left = {
+            t: seconds_left(r.timesteps, r.budget, now - r.started, rate)
+            for t, r in self.running.items()
+        }
+        each = self.budget / rate
+        return estimate(self.order, left, self.done, self.chances(), each, self.workers)
+
+    def chances(self) -> dict[Task, float]:
+        """Each candidate's chance of being attempted (:func:`~acg_core.tui.eta.run_chances`;
+        empty without exact skipping: every candidate runs)."""
+        if self.outlook is None or self.space is None:
+            return {}
+        key = (id(self.outlook), len(self.closed), self.transfers)
+        if self._chances[0] != key:
+            p = solve_chance(*self.transfers)
+            found = run_chances(self.outlook, self.space.target, self.closed, p)
+            self._chances = (key, found)
+        return self._chances[1]
+
+    def estimate_left(self) -> float | None:
+        """Seconds until this iteration likely ends (:meth:`eta`)."""
+        eta = self.eta()
+        return eta.likely if eta is not None else None
+
+    @property
+    def ruled_out(self) -> tuple[Task, ...]:
+        """Candidates of this iteration that exact skipping already ruled out."""
+        return self.outlook.ruled_out if self.outlook is not None else ()
 
 
 _STYLE = {
@@ -220,7 +320,8 @@ _STYLE = {
 def _cell_text(task: Task, cell: Cell, state: LiveState) -> Text:
     target = state.space.target if state.space else None
     if cell.status == "running":
-        t, b = state.running.get(task, (0, cell.budget or 1))
+        run = state.running.get(task)
+        t, b = (run.timesteps, run.budget) if run is not None else (0, cell.budget or 1)
         text, style = f"▶{100 * t / max(b, 1):3.0f}%", _STYLE["running"]
     elif cell.status == "solved":
         frac = min(1.0, (cell.timesteps or 0) / max(cell.budget or 1, 1))
@@ -230,7 +331,7 @@ def _cell_text(task: Task, cell: Cell, state: LiveState) -> Text:
         text, style = "■■■■", _STYLE["difficult"]
     elif cell.status == "pruned":
         text, style = "╱╱╱╱", _STYLE["pruned"]
-    elif cell.status == "skipped":
+    elif cell.status == "skipped" or (cell.status == "pending" and task in state.ruled_out):
         text, style = "skip", _STYLE["skipped"]
     elif cell.status == "error":
         text, style = "err!", _STYLE["error"]
@@ -291,20 +392,55 @@ def _grid(state: LiveState, cell_text: _CellText = _cell_text) -> RenderableType
     return table
 
 
+def _ends_in(state: LiveState) -> str:
+    """The header's ETA: ``~likely``, and ``(≤ at most)`` when more skipping is counted on."""
+    eta = state.eta() if state.running and state.status == "running" else None
+    if eta is None:
+        return ""
+    text = f" · iteration ends in ~{format_seconds(eta.likely)}"
+    if eta.most_attempts > eta.likely_attempts:
+        text += f" (≤ {format_seconds(eta.at_most)} if no more is skipped)"
+    return text
+
+
+def _bars(state: LiveState) -> Table:
+    """A bar per running attempt: its timesteps, its last evaluation's mean return and the
+    best so far."""
+    bars = Table(box=None, show_header=False, pad_edge=False)
+    bars.add_column(justify="right")
+    bars.add_column(width=30)
+    bars.add_column()
+    bars.add_column()
+    for task, run in sorted(state.running.items()):
+        returns = (
+            f"return {format_return(run.last)} (best {format_return(run.best)})"
+            if run.last is not None and run.best is not None
+            else "return -"
+        )
+        bars.add_row(
+            task.label,
+            ProgressBar(total=max(run.budget, 1), completed=run.timesteps, width=30),
+            f"{format_steps(run.timesteps)}/{format_steps(run.budget)}",
+            Text(returns, style="cyan"),
+        )
+    return bars
+
+
 def render(state: LiveState) -> RenderableType:
     """The whole screen for ``state``."""
-    if state.space is None:
-        return Text("starting…")
     elapsed = state.clock() - state.started
-    left = state.estimate_left()
+    if state.space is None:
+        return Text.assemble(
+            (state.title, "bold"),
+            f" · starting… {format_seconds(elapsed)} (loading the plugins, checking the "
+            "environments, starting the workers)",
+        )
     prior = state.prior.label if state.prior else "scratch"
     header = Text.assemble(
         (f"acg {state.method}", "bold"),
         f" · iteration {state.iteration} · prior {prior} · budget {format_steps(state.budget)}"
         f" · elapsed {format_seconds(elapsed)}",
-        f" · iteration ends in ≤ ~{format_seconds(left)}"
-        if left is not None and state.running
-        else "",
+        _ends_in(state),
         f" · {state.status}" if state.status != "running" else "",
     )
     parts: list[RenderableType] = [header, _grid(state)]
@@ -312,17 +448,7 @@ def render(state: LiveState) -> RenderableType:
         parts.append(Text(f"zero-shot: the prior {prior}'s return before training", style="dim"))
         parts.append(_grid(state, _screen_text))
     if state.running:
-        bars = Table(box=None, show_header=False, pad_edge=False)
-        bars.add_column(justify="right")
-        bars.add_column(width=30)
-        bars.add_column()
-        for task, (t, b) in sorted(state.running.items()):
-            bars.add_row(
-                task.label,
-                ProgressBar(total=max(b, 1), completed=t, width=30),
-                f"{format_steps(t)}/{format_steps(b)}",
-            )
-        parts.append(bars)
+        parts.append(_bars(state))
     path = " → ".join(t.label for t in state.path) or "-"
     parts.append(
         Text(
@@ -348,7 +474,9 @@ class LiveScreen:
     """A listener that keeps a ``rich`` live screen of ``state`` drawn by ``draw`` up to date.
 
     Events are folded into the state under a lock; the screen refreshes 8 times a second from
-    its own thread, drawing under the same lock."""
+    its own thread, drawing under the same lock. Opened before the run is put together, it
+    shows what ``draw`` makes of the empty state ("starting…") at once; closed before any
+    event came (a run refused before it starts), it erases itself."""
 
     def __init__(self, state: Any, draw: Any, console: Console | None = None) -> None:
         import threading
@@ -357,6 +485,7 @@ class LiveScreen:
         self._draw = draw
         self.console = console or Console()
         self._lock = threading.Lock()
+        self._seen = False
         self._live = Live(
             console=self.console, refresh_per_second=8, transient=False, get_renderable=self._render
         )
@@ -370,19 +499,22 @@ class LiveScreen:
         return self
 
     def __exit__(self, *exc: Any) -> None:
+        self._live.transient = not self._seen
         self._live.refresh()
         self._live.__exit__(*exc)
 
     def __call__(self, event: Event) -> None:
         with self._lock:
+            self._seen = True
             self.state.apply(event)
 
 
 class LiveView(LiveScreen):
-    """The live screen of ``acg plan`` and ``acg baseline``."""
+    """The live screen of ``acg plan`` and ``acg baseline`` (``title``: the command, shown
+    until the run's first event)."""
 
-    def __init__(self, console: Console | None = None) -> None:
-        super().__init__(LiveState(), render, console)
+    def __init__(self, console: Console | None = None, title: str = "acg") -> None:
+        super().__init__(LiveState(title=title), render, console)
 
 
 class PlainLog:

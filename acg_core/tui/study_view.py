@@ -123,7 +123,7 @@ class StudyState:
             if ok:
                 measured.setdefault(m, []).append(seconds)
         elapsed = self.clock() - self.started
-        trained = self.trained + sum(t for t, _ in self.run.running.values())
+        trained = self.trained + sum(r.timesteps for r in self.run.running.values())
         rate = trained / elapsed if trained > 0 and elapsed > 0 else None
         bases = set()
 
