@@ -3,6 +3,7 @@ and write a GIF or an MP4 (:mod:`acg_core.session.render`, :mod:`acg_core.report
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Annotated
 
@@ -12,6 +13,7 @@ from acg_core.cli.common import user_errors
 from acg_core.errors import ConfigError, StoreError
 from acg_core.session.train import TRAIN_FILE, is_train_directory
 from acg_core.storage.directory import STORE_FILE, STUDY_FILE, directory_kind
+from acg_core.tui.progress import FrameProgress, show_progress
 
 __all__ = ["app"]
 
@@ -102,9 +104,13 @@ def render(
     run = choose_run(load(d), seed)
     name = choose_method(run, method)
     chosen, attempt = choose_task(run, name, task)
-    frames = rollout(watch_of(run, name, chosen, attempt), episodes=episodes, max_frames=max_frames)
+    watch = watch_of(run, name, chosen, attempt)
+    # on a terminal, bars of the frames rolled out and encoded; otherwise nothing more is printed
+    with FrameProgress(max_frames, fmt) if show_progress() else nullcontext() as bar:
+        rolled, encoded = (bar.rolled, bar.encoded) if bar else (None, None)
+        frames = rollout(watch, episodes=episodes, max_frames=max_frames, progress=rolled)
+        data = encode(frames, fmt, width=width, progress=encoded)
     path = Path(out) if out is not None else run.directory / "render" / f"{name}-{chosen.label}.gif"
-    data = encode(frames, fmt, width=width)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")

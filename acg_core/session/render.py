@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib.util
 import io
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +32,7 @@ from acg_core.task import Task
 __all__ = [
     "FORMATS",
     "MAX_FPS",
+    "Progress",
     "RenderError",
     "Rollout",
     "Watch",
@@ -154,11 +155,18 @@ def _policy_of(watch: Watch) -> Policy:
         raise RenderError(f"{watch.policy}: cannot be loaded to act ({_first_line(exc)})") from None
 
 
-class _Frames:
-    """Collects every ``stride``-th frame until ``max_frames``."""
+#: ``progress(n)``: ``n`` frames are done (kept by the rollout, or encoded)
+Progress = Callable[[int], None]
 
-    def __init__(self, watch: Watch, stride: int, max_frames: int | None) -> None:
+
+class _Frames:
+    """Collects every ``stride``-th frame until ``max_frames``, telling ``progress`` the count."""
+
+    def __init__(
+        self, watch: Watch, stride: int, max_frames: int | None, progress: Progress | None = None
+    ) -> None:
         self.watch, self.stride, self.max_frames = watch, stride, max_frames
+        self.progress = progress
         self.frames: list[np.ndarray] = []
 
     @property
@@ -172,6 +180,8 @@ class _Frames:
             except Exception as exc:  # a missing renderer (pygame, OpenGL) is the plugin's
                 raise RenderError(_cannot_render(self.watch, exc)) from None
             self.frames.append(_checked_frame(frame, self.watch))
+            if self.progress is not None:
+                self.progress(len(self.frames))
 
 
 def _episode(env: Any, policy: Policy, frames: _Frames, seed: int) -> tuple[float, int, bool]:
@@ -200,10 +210,12 @@ def rollout(
     episodes: int = 1,
     max_frames: int | None = None,
     max_fps: float = MAX_FPS,
+    progress: Progress | None = None,
 ) -> Rollout:
     """Roll the policy out for ``episodes`` episodes (at most ``max_frames`` frames kept,
     every ``stride``-th step so that real time is at most ``max_fps`` frames a second) on the
-    task's environment built with ``render_mode="rgb_array"``.
+    task's environment built with ``render_mode="rgb_array"``; ``progress`` is told the count
+    of frames kept after each one.
 
     :raises RenderError: the simulator or learner cannot, or the environment did not render.
     """
@@ -214,7 +226,7 @@ def rollout(
         raise RenderError(_cannot_render(watch, exc)) from None
     try:
         stride, fps = _stride(env, min(max_fps, MAX_FPS))
-        frames = _Frames(watch, stride, max_frames)
+        frames = _Frames(watch, stride, max_frames, progress)
         returns, steps, ended = [], 0, True
         for e in range(episodes):
             if frames.full:
@@ -271,15 +283,20 @@ def scaled_size(size: tuple[int, int], width: int | None, *, even: bool = False)
     return out
 
 
-def _scaled(frames: Rollout, width: int | None, even: bool) -> Iterator[np.ndarray]:
+def _scaled(
+    frames: Rollout, width: int | None, even: bool, progress: Progress | None = None
+) -> Iterator[np.ndarray]:
+    """The frames downscaled, ``progress`` told the count of those taken so far."""
     from PIL import Image
 
     size = scaled_size(frames.size, width, even=even)
-    for frame in frames.frames:
+    for done, frame in enumerate(frames.frames, 1):
         if size == frames.size:
             yield frame
         else:
             yield np.asarray(Image.fromarray(frame).resize(size, Image.Resampling.LANCZOS))
+        if progress is not None:
+            progress(done)
 
 
 def _gif(images: Iterator[np.ndarray], fps: float, colors: int) -> bytes:
@@ -318,13 +335,21 @@ def _mp4(images: Iterator[np.ndarray], fps: float) -> bytes:
         return path.read_bytes()
 
 
-def encode(frames: Rollout, fmt: str, *, width: int | None = None, colors: int = 256) -> bytes:
+def encode(
+    frames: Rollout,
+    fmt: str,
+    *,
+    width: int | None = None,
+    colors: int = 256,
+    progress: Progress | None = None,
+) -> bytes:
     """The rollout as ``gif`` (looping, ``colors`` colours a frame) or ``mp4`` bytes,
-    downscaled to at most ``width`` pixels wide (aspect kept)."""
+    downscaled to at most ``width`` pixels wide (aspect kept); ``progress`` is told the count
+    of frames encoded after each one."""
     if not frames.frames:
         raise RenderError("the rollout kept no frame")
     if fmt == "gif":
-        return _gif(_scaled(frames, width, even=False), frames.fps, colors)
+        return _gif(_scaled(frames, width, False, progress), frames.fps, colors)
     if fmt == "mp4":
-        return _mp4(_scaled(frames, width, even=True), frames.fps)
+        return _mp4(_scaled(frames, width, True, progress), frames.fps)
     raise ValueError(f"unknown video format {fmt!r}")
