@@ -11,6 +11,7 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.errors import ConfigError, StoreError
+from acg_core.formatting import count
 from acg_core.session.train import TRAIN_FILE, is_train_directory
 from acg_core.storage.directory import STORE_FILE, STUDY_FILE, directory_kind
 from acg_core.tui.progress import FrameProgress, show_progress
@@ -121,9 +122,10 @@ def render(
     returns = ", ".join(f"{r:.1f}" for r in frames.returns)
     typer.echo(
         f"{name} on {chosen.label} (seed {run.seed}, policy {attempt.policy}): "
-        f"{len(frames.returns)} episode(s), {frames.steps} steps, return {returns}"
-        + (" (stopped at --max-frames)" if frames.capped else "")
+        f"{count(len(frames.returns), 'episode')}, {count(frames.steps, 'step')}, "
+        f"return {returns}" + (" (stopped at --max-frames)" if frames.capped else "")
     )
     typer.echo(
-        f"wrote {path}: {len(frames.frames)} frames at {frames.fps:.0f} fps, {len(data)} bytes"
+        f"wrote {path}: {count(len(frames.frames), 'frame')} at {frames.fps:.0f} fps, "
+        f"{count(len(data), 'byte')}"
     )

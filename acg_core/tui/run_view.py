@@ -46,7 +46,7 @@ from acg_core.events import (
     TasksPruned,
     TasksSkipped,
 )
-from acg_core.formatting import format_seconds, format_steps
+from acg_core.formatting import count, format_seconds, format_steps
 from acg_core.results.screening import Screening
 from acg_core.task import Task, TaskSpace, format_value
 from acg_core.tui.eta import (
@@ -164,7 +164,7 @@ class LiveState:
         self.order, self.done, self.closed, self.outlook = event.candidates, set(), set(), None
         for t in event.candidates:
             self.cells[t] = Cell(budget=event.budget, chosen_at=self.cells.get(t, Cell()).chosen_at)
-        self.last = f"iteration {event.iteration}: {len(event.candidates)} candidates"
+        self.last = f"iteration {event.iteration}: {count(len(event.candidates), 'candidate')}"
 
     @apply.register
     def _(self, event: TaskScreened) -> None:
@@ -175,7 +175,7 @@ class LiveState:
         ready = sum(s.reaches_threshold for s in event.screenings)
         self.last = (
             f"iteration {event.iteration}: prior {event.prior.label} screened on "
-            f"{len(event.screenings)} candidates, {ready} at the threshold"
+            f"{count(len(event.screenings), 'candidate')}, {ready} at the threshold"
         )
 
     @apply.register
