@@ -202,8 +202,9 @@ class AttemptFinished(Event):
             if a.cancelled
             else "difficult"
         )
+        last = f"return={a.curve[-1][1]:.6g} " if a.curve else ""  # its last evaluation's
         return (
-            f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} "
+            f"iteration={a.iteration} task={a.label} {state} timesteps={a.timesteps} {last}"
             f"wall={a.wall_seconds:.2f}s" + (" reused" if self.reused else "")
         )
 

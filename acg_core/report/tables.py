@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from acg_core.formatting import format_steps
+from acg_core.formatting import count, format_steps
 from acg_core.methods import STUDY_METHODS, label
 from acg_core.report.data import StudyData
 from acg_core.report.headline import Headline, headline
@@ -312,7 +312,7 @@ def text_summary(study: StudyData, tables: Tables | None = None) -> list[str]:
     """The tables as lines for the terminal."""
     tables = Tables.of(study) if tables is None else tables
     lines = [
-        f"study of {len(study.runs)} seed(s) ({', '.join(map(str, study.seeds))}); "
+        f"study of {count(len(study.runs), 'seed')} ({', '.join(map(str, study.seeds))}); "
         "mean [95% CI] over seeds whose target was solved"
     ]
     for r in tables.methods:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from acg_core.formatting import format_steps
+from acg_core.formatting import count, format_steps
 from acg_core.report.headline import Headline, Ratio
 from acg_core.results import TrainPath, TrainResult, TrainSeed
 
@@ -101,7 +101,7 @@ def train_lines(result: TrainResult) -> list[str]:
     """The text report: the curricula, a per-seed table and the headline."""
     cfg = result.config
     lines = [
-        f"replay ({result.status}) of {len(result.sources)} curriculum(s) with seeds "
+        f"replay ({result.status}) of {count(len(result.sources), 'curriculum')} with seeds "
         f"{', '.join(map(str, result.seeds))}; learner {cfg.learner}, budgets: π₀ "
         f"{format_steps(cfg.initial_budget)}, each later task and direct "
         f"{format_steps(cfg.budget)}, scratch {format_steps(cfg.scratch_budget)}",

@@ -10,15 +10,23 @@ import re
 import select
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 from rich.console import Console
 
-from acg_core.events import AttemptProgressed, AttemptStarted, IterationStarted, RunStarted
+from acg_core.events import (
+    AttemptFinished,
+    AttemptProgressed,
+    AttemptStarted,
+    IterationStarted,
+    RunStarted,
+)
+from acg_core.interfaces import Attempt
 from acg_core.task import Dimension, TaskSpace
 from acg_core.testing.kit import write_config
-from acg_core.tui import LiveState, render
+from acg_core.tui import LiveState, PlainLog, render
 
 SPACE = TaskSpace([Dimension.linspace("x", 0, 2, 3), Dimension.linspace("y", 0, 2, 3)])
 T = SPACE.by_label
@@ -45,6 +53,25 @@ def test_each_running_attempt_shows_its_last_return_and_the_best():
     assert "300/1.0k" in line and "return 7001.5 (best 9053.2)" in line
     line = next(x for x in lines if x.strip().startswith("1-2"))
     assert "return -3.5 (best -3.5)" in line
+
+
+def test_the_plain_log_gives_each_finished_attempt_its_last_return():
+    attempt = Attempt(
+        method="plan",
+        iteration=1,
+        task=T("2-2"),
+        prior=T("0-0"),
+        budget=1000,
+        seed=0,
+        solved=False,
+        timesteps=1000,
+        curve=((0, 12.5), (500, 80.25), (1000, 61.0)),
+        wall_seconds=3.0,
+    )
+    line = PlainLog(io.StringIO()).line(AttemptFinished(attempt))
+    assert line is not None and "difficult timesteps=1000 return=61 wall=3.00s" in line
+    unevaluated = PlainLog(io.StringIO()).line(AttemptFinished(replace(attempt, curve=())))
+    assert unevaluated is not None and "return=" not in unevaluated
 
 
 def test_the_first_frame_says_starting_before_any_event():
