@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["format_seconds", "format_steps"]
+__all__ = ["count", "format_seconds", "format_steps"]
 
 
 def format_steps(n: float | None) -> str:
@@ -23,3 +23,16 @@ def format_seconds(s: float) -> str:
     h, rem = divmod(s, 3600)
     m, sec = divmod(rem, 60)
     return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+#: plurals that are not the singular + "s"
+_PLURALS = {"curriculum": "curricula"}
+
+
+def count(n: int, singular: str, plural: str | None = None) -> str:
+    """``1 candidate``, ``2 candidates``, ``0 attempts``: ``n`` and the noun in the form it
+    takes (``plural`` when it is not ``singular + "s"`` nor in the table: ``count(2,
+    "curriculum")`` is ``2 curricula``)."""
+    if n == 1:
+        return f"{n} {singular}"
+    return f"{n} {plural or _PLURALS.get(singular, singular + 's')}"

@@ -9,6 +9,7 @@ import typer
 from acg_core.cli.common import user_errors
 from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
+from acg_core.formatting import count
 from acg_core.session.run import check_libraries
 
 __all__ = ["app"]
@@ -27,12 +28,12 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     environments = probe_environments(comps)
     space = comps.space
     dims = ", ".join(
-        f"{d.name} {len(d.values)} values {d.values[0]:g}…{d.values[-1]:g}"
+        f"{d.name} {count(len(d.values), 'value')} {d.values[0]:g}…{d.values[-1]:g}"
         for d in space.dimensions
     )
     typer.echo(f"{config}: ok")
     typer.echo(
-        f"  space: {len(space)} tasks ({dims}); initial {space.initial.label}, "
+        f"  space: {count(len(space), 'task')} ({dims}); initial {space.initial.label}, "
         f"target {space.target.label}"
     )
     typer.echo(

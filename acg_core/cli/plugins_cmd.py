@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import json
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich import box
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from acg_core.cli.common import user_errors
@@ -46,13 +48,41 @@ def list_plugins(
             )
         )
         return
-    table = Table("kind", "name", "plugin", "distribution", "version", "description")
-    for c in comps:
-        table.add_row(c.kind, c.name, c.plugin, c.distribution, c.version, c.description)
     console = Console()
-    console.print(table)
+    for table in components_tables(comps):
+        console.print(table)
     for f in pm.failures:
         typer.echo(f"failed to load plugin '{f.plugin}' ({f.distribution}): {f.error}", err=True)
+
+
+def components_tables(comps: Sequence[Any]) -> list[Table]:
+    """The components, one table per kind (its title), whose names are never cut: name and
+    plugin stay whole, in columns of the same width in every table, and the terminal's
+    remaining width goes to the description, which wraps. Every cell is plain text: a
+    description's ``[low, high]`` or ``acg[batched]`` is not rich markup."""
+    widths = {
+        field: max((len(getattr(c, field)) for c in comps), default=0)
+        for field in ("name", "plugin")
+    }
+    tables = []
+    for kind in dict.fromkeys(c.kind for c in comps):
+        table = Table(
+            title=escape(kind),
+            title_justify="left",
+            title_style="bold",
+            box=box.SIMPLE_HEAD,
+            pad_edge=False,
+        )
+        table.add_column("name", no_wrap=True, min_width=widths["name"])
+        table.add_column("plugin", no_wrap=True, min_width=widths["plugin"])
+        table.add_column("distribution", overflow="fold")
+        table.add_column("description", ratio=1, min_width=16, overflow="fold")
+        for c in comps:
+            if c.kind == kind:
+                cells = (c.name, c.plugin, f"{c.distribution} {c.version}", c.description)
+                table.add_row(*(escape(str(cell)) for cell in cells))
+        tables.append(table)
+    return tables
 
 
 def _physics_for(sim: Any, config: str | None, sim_name: str) -> tuple[Any, str]:

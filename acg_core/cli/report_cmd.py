@@ -16,7 +16,7 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.errors import ConfigError, StoreError
-from acg_core.formatting import format_steps
+from acg_core.formatting import count, format_steps
 from acg_core.methods import Method
 from acg_core.results import BaselineResult, Curriculum, parse_json, result_from_json
 from acg_core.session.train import TRAIN_FILE, is_train_directory, load_train
@@ -81,7 +81,7 @@ def report(
     for note in written.notes:
         typer.echo(f"note: {note}")
     typer.echo(
-        f"wrote {len(written.files)} files to {written.directory}: "
+        f"wrote {count(len(written.files), 'file')} to {written.directory}: "
         + ", ".join(p.name for p in written.files)
     )
 
@@ -104,7 +104,8 @@ def _train_report(directory: Path, out: str | None) -> None:
             f"{target}: report directory is not writable ({exc.strerror or exc}); "
             "choose another --out"
         ) from None
-    typer.echo(f"wrote {len(files)} files to {target}: " + ", ".join(p.name for p in files))
+    names = ", ".join(p.name for p in files)
+    typer.echo(f"wrote {count(len(files), 'file')} to {target}: {names}")
 
 
 def _plan_lines(r: Curriculum) -> list[str]:
@@ -112,7 +113,7 @@ def _plan_lines(r: Curriculum) -> list[str]:
     for it in r.iterations:
         lines.append(
             f"  iteration {it.iteration} (prior {it.prior_label}, budget {it.budget}): "
-            f"{len(it.attempts)} attempts, solved {len(it.solved_labels())}, "
+            f"{count(len(it.attempts), 'attempt')}, solved {len(it.solved_labels())}, "
             f"chosen {it.chosen_label or '-'}, pruned {len(it.pruned)}, "
             f"difficult {len(it.difficult)}"
         )

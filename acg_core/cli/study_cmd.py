@@ -12,7 +12,7 @@ from acg_core.cli.plan_cmd import ScratchTasksOpt
 from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
 from acg_core.execution import executor_for
-from acg_core.formatting import format_seconds, format_steps
+from acg_core.formatting import count, format_seconds, format_steps
 from acg_core.results import MethodSummary
 from acg_core.seeding import MAX_SEEDS, check_seeds
 from acg_core.session.study import Study, parse_methods
@@ -106,7 +106,7 @@ def study(
         failed += sum(run.methods[m].status == "failed" for m in record.methods)
         typer.echo(f"seed {run.seed} ({format_seconds(run.wall_seconds)}): {cells}")
     typer.echo(
-        f"study {record.status}: {len(record.runs)} seeds, wall "
+        f"study {record.status}: {count(len(record.runs), 'seed')}, wall "
         f"{format_seconds(record.wall_seconds)}"
     )
     if record.status == "incomplete":

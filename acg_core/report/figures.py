@@ -30,7 +30,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
-from acg_core.formatting import format_steps
+from acg_core.formatting import count, format_steps
 from acg_core.methods import STUDY_METHODS
 from acg_core.methods import label as method_label
 from acg_core.report.data import IterationView, RunData, StudyData, curve_of
@@ -373,7 +373,7 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
     chosen = view.chosen.label if view.chosen else "none (nothing solved)"
     caption = (
         f"Seed {run.seed}, iteration {view.iteration} of Algorithm 1 (the paper's Figs. 5-7): "
-        f"{len(view.attempts)} attempts from {view.prior.label}; chosen {chosen}; "
+        f"{count(len(view.attempts), 'attempt')} from {view.prior.label}; chosen {chosen}; "
         f"{len(view.pruned)} pruned"
         + (f"; {len(view.skipped)} skipped (could not be chosen)." if view.skipped else ".")
     )

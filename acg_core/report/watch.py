@@ -17,6 +17,7 @@ from pathlib import Path
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_recorded
 from acg_core.errors import AcgError, ConfigError, StoreError
+from acg_core.formatting import count
 from acg_core.interfaces import Attempt
 from acg_core.methods import STUDY_METHODS, Method
 from acg_core.plugin.manager import PluginManager
@@ -98,7 +99,7 @@ def _attempted(run: RunData, method: str) -> list[str]:
 def choose_task(run: RunData, method: str, label: str | None) -> tuple[Task, Attempt]:
     """The task (default: the target) and the method's attempt on it."""
     attempted = _attempted(run, method)
-    accepted = ", ".join(attempted) if len(attempted) <= 30 else f"{len(attempted)} labels"
+    accepted = ", ".join(attempted) if len(attempted) <= 30 else count(len(attempted), "label")
     task = run.space.target
     if label is not None:
         try:
@@ -178,7 +179,7 @@ class Gif:
         ret = ", ".join(f"{r:.1f}" for r in self.returns)
         return (
             f"{Method(self.method).label}: its final policy on the target {self.task} (seed "
-            f"{self.seed}, {self.policy}), deterministic actions, {self.frames} frames "
+            f"{self.seed}, {self.policy}), deterministic actions, {count(self.frames, 'frame')} "
             f"({width}×{height}, at most {GIF_FPS} a second) of one episode from its start; "
             f"return of the steps shown: {ret}"
         )

@@ -19,20 +19,40 @@ with CPU MuJoCo is measured in ``tests/pendulum/test_mjx_agrees.py`` and ``docs/
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
+import logging
 from collections.abc import Hashable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
-from mujoco import mjx
 
 from acg_core.errors import OptionError
 
 from .constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT
 from .mujoco_backend import MujocoBackend, build_spec
+
+
+def _import_mjx() -> Any:
+    """``mujoco.mjx``, with what its import prints (``Failed to import warp: ...``: MJX's
+    optional GPU backend, absent here) sent to the ``acg`` logger at debug level instead of
+    stdout, where it mixed with acg's own output."""
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        from mujoco import mjx as module
+    for line in printed.getvalue().splitlines():
+        logging.getLogger("acg").debug("mujoco.mjx: %s", line)
+    return module
+
+
+if TYPE_CHECKING:
+    from mujoco import mjx
+else:
+    mjx = _import_mjx()
 
 __all__ = ["MJX_INTEGRATORS", "MjxBackend", "MjxParams", "MjxPendulum", "MjxState", "put_model"]
 
