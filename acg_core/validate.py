@@ -6,16 +6,21 @@ the tests; :func:`integer` and :func:`number` also raise the :class:`~acg_core.e
 a plugin constructor raises (key, value, what is accepted)::
 
     self.eval_every = integer("eval_every", eval_every, low=1, accepted="an integer >= 1")
+
+Files are input too: :func:`parse_json` is ``json.loads`` for every JSON file acg (or a
+plugin) reads, a document nested too deeply for the parser a ``ValueError`` like any other
+malformed JSON, so that it is reported in one line.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any, TypeGuard
 
 from acg_core.errors import OptionError
 
-__all__ = ["integer", "is_finite_number", "is_integer", "number"]
+__all__ = ["integer", "is_finite_number", "is_integer", "number", "parse_json"]
 
 
 def is_integer(value: object) -> TypeGuard[int]:
@@ -70,6 +75,15 @@ def number(
     if problem:
         raise OptionError(message or problem, key=key, value=value, accepted=accepted)
     return float(value)
+
+
+def parse_json(text: str | bytes) -> Any:
+    """``json.loads(text)``; a document nested too deeply for the parser (``RecursionError``)
+    is a ``ValueError`` (as ``json.JSONDecodeError`` is), so callers report it in one line."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise ValueError("JSON nested too deeply to read") from None
 
 
 def _problem(

@@ -13,15 +13,17 @@ converted as it is read, and a field written only when present is left out when 
 Every reader takes a JSON object only through :func:`json_object`: a file whose record (or
 nested record) is a list, a number or a string is a ``TypeError`` naming what was found, which
 every caller reports as an unreadable file in one line. :func:`parse_json` is ``json.loads``
-for the files acg reads, with nesting too deep for the parser a ``ValueError`` as well.
+for the files acg reads, with nesting too deep for the parser a ``ValueError`` as well
+(:func:`acg_core.validate.parse_json`, re-exported here for the readers).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal, Protocol, Self
+
+from acg_core.validate import parse_json
 
 __all__ = [
     "BOOL",
@@ -72,13 +74,6 @@ def json_object(value: Any, what: str = "a record") -> Mapping[str, Any]:
     return value
 
 
-def parse_json(text: str | bytes) -> Any:
-    """``json.loads(text)``; a document nested too deeply for the parser (``RecursionError``)
-    is a ``ValueError`` like any other malformed JSON, so callers report it in one line."""
-    try:
-        return json.loads(text)
-    except RecursionError:
-        raise ValueError("JSON nested too deeply to read") from None
 
 
 @dataclass(frozen=True)

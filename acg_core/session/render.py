@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib.util
 import io
 import math
+import pickle
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,9 +151,31 @@ def _policy_of(watch: Watch) -> Policy:
             "Learner.policy()); accepted: a learner that does (ddpg, td3, sac, toy)"
         )
     try:
-        return watch.learner.policy(watch.spec(), watch.make_env)
-    except (ValueError, OSError) as exc:
+        return _Acting(watch.learner.policy(watch.spec(), watch.make_env), watch)
+    except pickle.UnpicklingError:  # torch.load(weights_only=True) met more than tensors
+        raise RenderError(
+            f"{watch.policy}: refused: a member holds more than plain tensors (loading it "
+            "would run pickled code); accepted: a policy file of plain tensors, as acg writes"
+        ) from None
+    except Exception as exc:  # a file the learner refuses, whatever it raises: one line
         raise RenderError(f"{watch.policy}: cannot be loaded to act ({_first_line(exc)})") from None
+
+
+class _Acting:
+    """A loaded policy whose failure to act (arrays that do not fit the task, a plugin's
+    bug) is a :class:`RenderError` naming the policy file, not a traceback."""
+
+    def __init__(self, policy: Policy, watch: Watch) -> None:
+        self.policy, self.watch = policy, watch
+
+    def act(self, observation: Any) -> Any:
+        try:
+            return self.policy.act(observation)
+        except Exception as exc:
+            raise RenderError(
+                f"{self.watch.policy}: cannot act on task {self.watch.task.label} "
+                f"({_first_line(exc)})"
+            ) from None
 
 
 #: ``progress(n)``: ``n`` frames are done (kept by the rollout, or encoded)

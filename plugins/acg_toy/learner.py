@@ -21,7 +21,7 @@ from acg_core.interfaces import (
     Policy,
 )
 from acg_core.task import Task
-from acg_core.validate import integer, number
+from acg_core.validate import integer, is_finite_number, number, parse_json
 
 __all__ = ["POLICY_SUFFIX", "PushToOrigin", "ToyLearner"]
 
@@ -146,8 +146,7 @@ class ToyLearner(Learner):
         """The task the prior policy file was trained on (``None``: from scratch)."""
         if spec.prior_policy is None:
             return None
-        data = json.loads(Path(spec.prior_policy).read_text())
-        prior = Task.of(data["task"])
+        prior = read_policy_task(spec.prior_policy)
         if spec.prior_task is not None and prior != spec.prior_task:
             raise ValueError(
                 f"prior policy {spec.prior_policy} was trained on {prior.label}, "
@@ -258,6 +257,29 @@ class ToyLearner(Learner):
             eval_timesteps=0,
             info={"timesteps_needed": need if math.isfinite(need) else None},
         )
+
+
+def read_policy_task(path: str) -> Task:
+    """The task a toy policy file (``{"learner": "toy", "task": {name: value, ...}}``) was
+    trained on.
+
+    :raises ValueError: naming the file when it is not such a file (not JSON, not an object,
+        no ``task`` table of parameter names and finite numbers).
+    """
+    accepted = 'accepted: a toy policy, {"learner": "toy", "task": {name: number, ...}}'
+    try:
+        data = parse_json(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ValueError(f"toy policy {path}: not readable JSON ({exc}); {accepted}") from None
+    task = data.get("task") if isinstance(data, dict) else None
+    if (
+        not isinstance(task, dict)
+        or not task
+        or not all(isinstance(k, str) and is_finite_number(v) for k, v in task.items())
+    ):
+        found = task if isinstance(data, dict) else data
+        raise ValueError(f"toy policy {path}: task = {found!r:.80}; {accepted}")
+    return Task.of(task)
 
 
 class PushToOrigin:
