@@ -13,7 +13,9 @@ attempt's seed, key, files and environment follow one rule wherever it is run:
 * its prior policy is opened inside the run directory, its SHA-256 checked against the
   store's (:meth:`~acg_core.storage.directory.RunDirectory.prior_policy`).
 
-:func:`stored` finds a job's attempt in the store, or another method's identical one.
+:func:`stored` finds a job's attempt in the store, or another method's identical one; a job it
+does not find will run, so it clears the way for the files its learner writes (a link planted at
+the predictable policy path is removed, never followed: ``docs/security.md``).
 """
 
 from __future__ import annotations
@@ -156,7 +158,15 @@ class Jobs:
 def stored(store: RunStore, job: AttemptJob) -> tuple[Attempt, bool] | None:
     """The job's attempt from the store, and whether it is another method's identical attempt
     (the same iteration, task, prior task and policy file, budget and seed) taken under the
-    job's method (``copied``); ``None`` when it must run."""
+    job's method (``copied``); ``None`` when it must run, its policy path cleared first
+    (:meth:`~acg_core.storage.directory.RunDirectory.clear_way`)."""
+    found = _stored(store, job)
+    if found is None:
+        store.run_directory.clear_way(job.spec.policy_path)
+    return found
+
+
+def _stored(store: RunStore, job: AttemptJob) -> tuple[Attempt, bool] | None:
     found = store.lookup(job.key)
     if found is not None:
         return found, False

@@ -24,7 +24,15 @@ from pathlib import Path
 from typing import Any, Literal
 
 from acg_core.errors import StoreError
-from acg_core.files import FileDigest, relative_inside, resolve_inside, sha256_of
+from acg_core.files import (
+    FileDigest,
+    clear_way,
+    make_folder,
+    relative_inside,
+    resolve_inside,
+    sha256_of,
+    write_file,
+)
 from acg_core.methods import result_file
 from acg_core.task import Task
 
@@ -49,10 +57,10 @@ _SEED_DIR = re.compile(r"^seed-(\d+)$")
 
 def write_json(path: Path, data: Mapping[str, Any]) -> None:
     """Write ``data`` atomically (a reader never sees half a file), indented, finite numbers
-    only."""
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
-    tmp.replace(path)
+    only: through a new file of an unpredictable name in ``path``'s folder (the directory the
+    user named), never through a link planted at either name
+    (:func:`~acg_core.files.write_file`)."""
+    write_file(path, json.dumps(data, indent=2, allow_nan=False) + "\n", follow_folder=True)
 
 
 def study_fingerprint(config: Mapping[str, Any]) -> str:
@@ -87,10 +95,22 @@ class RunDirectory:
 
     def policy_path(self, method: str, iteration: int, task: Task, key: str) -> Path:
         """Where an attempt's learner writes its policy: an absolute path (the folder is
-        created), so that neither the worker's nor the user's current directory matters."""
-        folder = self.policy_folder(method)
-        folder.mkdir(parents=True, exist_ok=True)
+        created, a link in its place refused), so that neither the worker's nor the user's
+        current directory matters."""
+        folder = make_folder(self.path, f"{POLICIES}/{method}")
         return folder.resolve() / f"{iteration:02d}-{task.label}-{key[:8]}"
+
+    def clear_way(self, policy_path: str) -> None:
+        """Before a pending attempt's learner writes ``policy_path`` (and the files that extend
+        its name): remove whatever is already there, a link planted to make the learner write
+        elsewhere or a file of a try that was never recorded
+        (:func:`~acg_core.files.clear_way`).
+
+        :raises StoreError: when the policy folder is not a real directory inside this one.
+        """
+        path = Path(policy_path)
+        folder = make_folder(self.path, path.parent.relative_to(self.path.resolve()).as_posix())
+        clear_way(folder, path.name)
 
     def log_dir(self, method: str, iteration: int, task: Task, seed: int) -> Path:
         """The directory an attempt's learner may write its training logs to (not created):

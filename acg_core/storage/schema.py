@@ -21,11 +21,21 @@ import json
 import logging
 import sqlite3
 from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import Any
 
 from acg_core.errors import StoreError
 from acg_core.files import FileDigest, sha256_of
 
-__all__ = ["APPLICATION_ID", "DDL", "LEGACY_SCHEMA", "SCHEMA", "VERSION", "check", "create"]
+__all__ = [
+    "APPLICATION_ID",
+    "DDL",
+    "LEGACY_SCHEMA",
+    "SCHEMA",
+    "VERSION",
+    "check",
+    "config_of",
+    "create",
+]
 
 log = logging.getLogger("acg")
 
@@ -135,6 +145,10 @@ def check(db: sqlite3.Connection, path: Path, *, quick: bool = True) -> dict[str
     absent = [k for k in META_KEYS if k not in meta]
     if absent:
         raise _refuse(path, f"no meta row {absent[0]!r}")
+    wrong = [k for k in META_KEYS if not isinstance(meta[k], str)]
+    if wrong:
+        raise _refuse(path, f"meta row {wrong[0]!r} is not text")
+    config_of(meta["config"], path)
     if (app, version) == (APPLICATION_ID, VERSION) and meta["schema"] == SCHEMA:
         return meta
     if (app, version) == (0, 0) and meta["schema"] == LEGACY_SCHEMA:
@@ -142,6 +156,20 @@ def check(db: sqlite3.Connection, path: Path, *, quick: bool = True) -> dict[str
     raise _refuse(
         path, f"application_id {app:#x}, user_version {version}, schema {meta['schema']!r}"
     )
+
+
+def config_of(text: str, path: Path) -> dict[str, Any]:
+    """The ``meta.config`` row as the JSON object it must be.
+
+    :raises StoreError: for anything else (one line naming the store and the row).
+    """
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise _refuse(path, f"meta row 'config' is not JSON ({type(exc).__name__})") from None
+    if not isinstance(data, dict):
+        raise _refuse(path, f"meta row 'config' is a JSON {type(data).__name__}, not an object")
+    return data
 
 
 def is_legacy(db: sqlite3.Connection) -> bool:

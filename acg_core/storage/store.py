@@ -15,10 +15,13 @@ refused.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
+import os
 import sqlite3
+import stat
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,13 +29,13 @@ from typing import Any
 
 from acg_core.errors import StoreError
 from acg_core.events import Event
-from acg_core.files import FileDigest
+from acg_core.files import FileDigest, folder, make_folder, open_new
 from acg_core.interfaces import Attempt
 from acg_core.results import MethodResult, result_from_json
 from acg_core.results.environment import Environment, capture
 from acg_core.results.screening import Screening, screening_key
 from acg_core.storage import schema
-from acg_core.storage.directory import STORE_FILE, RunDirectory
+from acg_core.storage.directory import POLICIES, STORE_FILE, RunDirectory
 from acg_core.storage.identity import AttemptIdentity, attempt_key
 from acg_core.storage.lock import RunLock, refuse_if_held
 from acg_core.task import Task
@@ -80,12 +83,16 @@ class RunStore:
         self.run_directory = directory
         self.directory = directory.path
         self.path = directory.store
-        existed = self.path.exists()
         self._prepare_directory()
         self._lock = RunLock(self.directory)
         self._lock.acquire()
         try:
+            found = _store_file(self.path)
+            existed = found is not None
+            if found is None:
+                found = _new_store_file(self.path)
             self._db = sqlite3.connect(self.path)
+            _still(self.path, found)
             if existed:
                 self._adopt(fingerprint, resume, method)
             else:
@@ -98,10 +105,11 @@ class RunStore:
     def _prepare_directory(self) -> None:
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
-            (self.directory / "policies").mkdir(exist_ok=True)
-            probe = self.directory / ".acg-write-test"
-            probe.write_text("")
-            probe.unlink()
+            make_folder(self.directory, POLICIES)
+            with folder(self.directory, create=False) as fd:
+                probe, name = open_new(fd, ".acg-write-test-")
+                os.close(probe)
+                os.unlink(name, dir_fd=fd)
         except OSError as exc:
             raise StoreError(
                 f"{self.directory}: output directory is not writable ({exc.strerror or exc}); "
@@ -145,10 +153,12 @@ class RunStore:
         self.directory = self.run_directory.path
         self.path = self.run_directory.store
         self._lock = None
-        if not self.path.is_file():
+        found = _store_file(self.path)
+        if found is None:
             raise StoreError(f"{self.path}: not a readable acg run store (no such file)")
         try:
-            self._db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
+            self._db = _connect_read_only(self.path)
+            _still(self.path, found)
             stored = schema.check(self._db, self.path)
         except BaseException:
             self.close()
@@ -163,7 +173,8 @@ class RunStore:
 
     @property
     def config(self) -> dict[str, Any]:
-        return json.loads(self.meta("config") or "{}")
+        """The recorded configuration (a JSON object: :func:`schema.check` refused any other)."""
+        return schema.config_of(self.meta("config") or "{}", self.path)
 
     @property
     def environment(self) -> Environment | None:
@@ -389,8 +400,10 @@ class RunStore:
         db = getattr(self, "_db", None)
         if db is not None:
             db.close()
+            self._db = None  # type: ignore[assignment]
         if self._lock is not None:
             self._lock.release()
+            self._lock = None
 
 
 def check(
@@ -417,12 +430,103 @@ def check(
         store.close()
 
 
+def _not_a_store_file(path: Path, what: str) -> StoreError:
+    return StoreError(
+        f"{path}: {what} where acg keeps its store; refused, nothing was changed (accepted: "
+        "the regular file run.sqlite acg plan, acg baseline or acg study wrote; use another "
+        "--out)"
+    )
+
+
+def _store_file(path: Path) -> os.stat_result | None:
+    """``run.sqlite``'s status (``None``: absent), after checking that it and SQLite's
+    companion files (``-journal``, ``-wal``, ``-shm``) are regular files, not links: SQLite
+    follows a link, so a linked store or journal would read or write a file elsewhere.
+
+    :raises StoreError: for a link or anything but a regular file.
+    """
+    for companion in ("-journal", "-wal", "-shm"):
+        other = path.with_name(path.name + companion)
+        with contextlib.suppress(FileNotFoundError):
+            st = other.lstat()
+            if not stat.S_ISREG(st.st_mode):
+                raise _not_a_store_file(other, "a symbolic link or special file")
+    try:
+        st = path.lstat()
+    except FileNotFoundError:
+        return None
+    if stat.S_ISLNK(st.st_mode):
+        raise _not_a_store_file(path, "a symbolic link")
+    if not stat.S_ISREG(st.st_mode):
+        what = "a directory" if stat.S_ISDIR(st.st_mode) else "a special file"
+        raise _not_a_store_file(path, what)
+    return st
+
+
+def _new_store_file(path: Path) -> os.stat_result:
+    """Create an empty ``run.sqlite`` (an empty SQLite database) without following a link,
+    so SQLite opens the file acg made."""
+    with folder(path.parent, create=False) as fd:
+        try:
+            new = os.open(
+                path.name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666, dir_fd=fd
+            )
+        except FileExistsError:
+            raise _not_a_store_file(path, "a file that appeared while acg opened it") from None
+        try:
+            return os.fstat(new)
+        finally:
+            os.close(new)
+
+
+def _still(path: Path, found: os.stat_result) -> None:
+    """Refuse a store whose name was changed to another file (or a link) while SQLite opened
+    it."""
+    try:
+        now = path.lstat()
+    except FileNotFoundError:
+        raise _not_a_store_file(path, "a file removed while acg opened it") from None
+    if (now.st_dev, now.st_ino) != (found.st_dev, found.st_ino) or not stat.S_ISREG(now.st_mode):
+        raise _not_a_store_file(path, "a file replaced while acg opened it")
+
+
+def _connect_read_only(path: Path) -> sqlite3.Connection:
+    """A read-only connection. A *hot journal* (``run.sqlite-journal`` left by a process killed
+    inside a transaction) is rolled back first, as SQLite does on any writable open: the store
+    then holds exactly what was committed. Where the store cannot be written (a read-only
+    copy), that is one line naming the fix."""
+    uri = f"{path.resolve().as_uri()}?mode=ro"
+    db = sqlite3.connect(uri, uri=True)
+    try:
+        db.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        return db
+    except sqlite3.OperationalError as exc:
+        db.close()
+        if getattr(exc, "sqlite_errorname", "") != "SQLITE_READONLY_ROLLBACK":
+            return sqlite3.connect(uri, uri=True)  # schema.check names what is wrong
+    try:
+        writable = sqlite3.connect(path)
+        try:
+            writable.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        finally:
+            writable.close()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(
+            f"{path}: holds an unfinished transaction of an interrupted run "
+            f"({path.name}-journal) that cannot be rolled back here ({exc}); nothing was "
+            "changed: make the directory writable and run acg report again, or continue the "
+            "run with --resume"
+        ) from None
+    log.warning("%s: rolled back the unfinished transaction of an interrupted run", path)
+    return sqlite3.connect(uri, uri=True)
+
+
 def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:
     cols = [c[0] for c in (cur or db.execute("SELECT * FROM attempts LIMIT 0")).description]
     r = dict(zip(cols, row, strict=True))
     try:
         return _attempt_of(r)
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, RecursionError) as exc:
         path = db.execute("PRAGMA database_list").fetchone()[2]
         raise StoreError(
             f"{path}: attempt {r.get('key')!r} is not readable ({type(exc).__name__}: {exc}); "
@@ -444,7 +548,41 @@ def _finite_curve(points: list[Any], key: str) -> tuple[tuple[int, float], ...]:
     return finite
 
 
+#: the type each stored attempt column must have (SQLite keeps whatever it is given)
+_COLUMN_TYPES: dict[str, tuple[type, ...]] = {
+    "key": (str,),
+    "method": (str,),
+    "iteration": (int,),
+    "params": (str,),
+    "prior": (str, type(None)),
+    "budget": (int,),
+    "seed": (int,),
+    "solved": (int,),
+    "timesteps": (int,),
+    "eval_timesteps": (int,),
+    "curve": (str,),
+    "policy": (str, type(None)),
+    "prior_policy": (str, type(None)),
+    "wall_seconds": (int, float),
+    "error": (str, type(None)),
+    "cancelled": (int,),
+    "info": (str,),
+}
+
+
+def _typed(r: dict[str, Any]) -> None:
+    """Refuse a row whose column holds another type (text timesteps, a BLOB seed, ...)."""
+    for name, types in _COLUMN_TYPES.items():
+        value = r[name]
+        if not isinstance(value, types) or isinstance(value, bool):
+            accepted = " or ".join("NULL" if t is type(None) else t.__name__ for t in types)
+            raise ValueError(
+                f"column {name} holds {type(value).__name__} {value!r:.40}, accepted: {accepted}"
+            )
+
+
 def _attempt_of(r: dict[str, Any]) -> Attempt:
+    _typed(r)
     prior = r["prior"]
     return Attempt(
         method=r["method"],

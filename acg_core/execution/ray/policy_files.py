@@ -13,6 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
+from acg_core.files import make_folder, write_file
+
 __all__ = ["PolicyFiles"]
 
 
@@ -47,10 +49,11 @@ class PolicyFiles:
         return cls(path.name, tuple((n, (path.parent / n).read_bytes()) for n in names))
 
     def write(self, folder: Path) -> Path:
-        """Write the files into ``folder`` (created); return the policy file's path."""
+        """Write the files into ``folder`` (created); return the policy file's path. Each file
+        is written atomically under its name, never through a link planted there, and a folder
+        below ``folder`` that is a link is refused (:mod:`acg_core.files`)."""
         folder.mkdir(parents=True, exist_ok=True)
         for name, data in self.files:
-            target = folder / _checked(name)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(data)
+            relative = _checked(name)
+            write_file(make_folder(folder, relative.parent.as_posix()) / relative.name, data)
         return folder / _checked(self.name)
