@@ -11,6 +11,7 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.errors import ConfigError, StoreError
+from acg_core.files import make_folder, write_file
 from acg_core.formatting import count
 from acg_core.session.train import TRAIN_FILE, is_train_directory
 from acg_core.storage.directory import STORE_FILE, STUDY_FILE, directory_kind
@@ -112,11 +113,12 @@ def render(
         frames = rollout(watch, episodes=episodes, max_frames=max_frames, progress=rolled)
         data = encode(frames, fmt, width=width, progress=encoded)
     path = Path(out) if out is not None else run.directory / "render" / f"{name}-{chosen.label}.gif"
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(data)
-        tmp.replace(path)
+    try:  # DIR/render made without following a link there; the file never written through one
+        if out is None:
+            make_folder(run.directory, "render")
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        write_file(path, data)
     except OSError as exc:
         raise StoreError(f"{path}: cannot be written ({exc.strerror or exc})") from None
     returns = ", ".join(f"{r:.1f}" for r in frames.returns)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from acg_core.errors import ConfigError, StoreError
+from acg_core.files import make_folder, write_file
 from acg_core.plugin.manager import PluginManager
 from acg_core.report.data import StudyData, load
 from acg_core.report.figures import (
@@ -133,10 +134,12 @@ def build_report(
             "unknown report format", key="--format", value=fmt, accepted=", ".join(FORMATS)
         )
     study = study if study is not None else load(directory)
-    target = Path(out) if out is not None else Path(directory) / "report"
-    try:
-        target.mkdir(parents=True, exist_ok=True)
+    try:  # a link planted as DIR/report is refused, not followed (docs/security.md)
+        target = (
+            make_folder(Path(out)) if out is not None else make_folder(Path(directory), "report")
+        )
     except OSError as exc:
+        target = Path(out) if out is not None else Path(directory) / "report"
         raise StoreError(
             f"{target}: report directory is not writable ({exc.strerror or exc}); "
             "choose another --out"
@@ -170,7 +173,8 @@ def build_report(
             "environment": _environment_line(study),
             "headline": " · ".join(line.strip() for line in tables.headline.lines()[1:]),
         }
-        page.write_text(
+        write_file(
+            page,
             render_html(
                 title,
                 summary,
@@ -181,14 +185,14 @@ def build_report(
                 report.notes,
                 gifs.gifs,
                 gifs.why_none,
-            )
+            ),
         )
         report.files.append(page)
         figure_files = {d.name: "report.html" for d in drawn}
     else:
         for d in drawn:
             path = target / f"{d.name}.{fmt}"
-            path.write_bytes(figure_bytes(d.figure, fmt))
+            write_file(path, figure_bytes(d.figure, fmt))
             report.files.append(path)
             figure_files[d.name] = path.name
     report.files += write_csv(tables, target)
@@ -218,6 +222,6 @@ def build_report(
         "notes": report.notes,
     }
     json_path = target / "report.json"
-    json_path.write_text(json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
+    write_file(json_path, json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
     report.files.append(json_path)
     return report

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from acg_core.files import replacing
 from acg_core.formatting import count, format_steps
 from acg_core.methods import STUDY_METHODS, label
 from acg_core.report.data import StudyData
@@ -188,7 +189,7 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
     their paths."""
     files = []
     methods = out / "methods.csv"
-    with methods.open("w", newline="") as f:
+    with replacing(methods, newline="") as f:
         w = csv.writer(f)
         w.writerow(
             [
@@ -240,7 +241,7 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
             w.writerow(cells)
     files.append(methods)
     seeds = out / "seeds.csv"
-    with seeds.open("w", newline="") as f:
+    with replacing(seeds, newline="") as f:
         rows = tables.seeds
         dw = csv.DictWriter(f, fieldnames=list(rows[0]))
         dw.writeheader()
@@ -253,7 +254,7 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
             )
     files.append(seeds)
     paired = out / "paired.csv"
-    with paired.open("w", newline="") as f:
+    with replacing(paired, newline="") as f:
         w = csv.writer(f)
         w.writerow(
             [
@@ -282,7 +283,7 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
             )
     files.append(paired)
     top = out / "headline.csv"
-    with top.open("w", newline="") as f:
+    with replacing(top, newline="") as f:
         csv.writer(f).writerows(tables.headline.csv_rows())
     files.append(top)
     return files

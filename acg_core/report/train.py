@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from acg_core.files import make_folder, replacing, write_file
 from acg_core.formatting import count, format_steps
 from acg_core.report.headline import Headline, Ratio
 from acg_core.results import TrainPath, TrainResult, TrainSeed
@@ -143,10 +144,9 @@ def _csv_rows(result: TrainResult) -> list[list[Any]]:
 
 def write_train_report(result: TrainResult, out: str | Path) -> list[Path]:
     """``train.csv`` (one row per seed and method) and ``report.json`` into ``out``."""
-    target = Path(out)
-    target.mkdir(parents=True, exist_ok=True)
+    target = make_folder(Path(out))
     table = target / "train.csv"
-    with table.open("w", newline="") as f:
+    with replacing(table, newline="") as f:
         csv.writer(f).writerows(_csv_rows(result))
     data = {
         "schema": TRAIN_REPORT_SCHEMA,
@@ -158,7 +158,7 @@ def write_train_report(result: TrainResult, out: str | Path) -> list[Path]:
         "lines": train_lines(result),
     }
     summary = target / "report.json"
-    summary.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_file(summary, json.dumps(data, indent=2, allow_nan=False) + "\n")
     return [table, summary]
 
 

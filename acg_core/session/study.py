@@ -33,6 +33,7 @@ from acg_core.events import (
     StudyStarted,
 )
 from acg_core.execution import Executor, executor_for
+from acg_core.files import check_folder
 from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, study_methods
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings, parse_json
@@ -152,6 +153,7 @@ class Study:
                 )
         for seed in self.seeds:
             folder = self.directory.seed(seed)
+            check_folder(self.directory.path, folder.path.name)  # a link there: refused
             if folder.exists():
                 cfg = self.config.with_overrides(seed=seed)
                 for method in self.all_methods:  # the store's own refusals, read only

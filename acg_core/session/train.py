@@ -36,6 +36,7 @@ from acg_core.config.loader import Config, parse_recorded
 from acg_core.errors import ConfigError, StoreError
 from acg_core.events import AttemptFinished, Event
 from acg_core.execution import AttemptJob, Executor
+from acg_core.files import make_folder
 from acg_core.interfaces import Attempt
 from acg_core.methods import INITIAL
 from acg_core.results import (
@@ -337,7 +338,7 @@ class Trainer:
             )
 
     def _open(self, seed: int) -> _Seed:
-        directory = RunDirectory(self.out.resolve() / f"seed-{seed}")
+        directory = RunDirectory(make_folder(self.out.resolve(), f"seed-{seed}"))
         config = self.replay.config.with_overrides(seed=seed)
         store = open_store(config, directory, resume=True)
         jobs = Jobs(self.components, directory, seed)
