@@ -11,7 +11,6 @@ import typer
 from acg_core.cli.common import user_errors
 from acg_core.config.loader import load_config
 from acg_core.execution import make_executor
-from acg_core.report.train import train_lines
 from acg_core.seeding import MAX_SEEDS, check_seeds
 from acg_core.session.train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config
 from acg_core.tui import PlainLog
@@ -93,6 +92,10 @@ def train(
         )
         with make_executor(cfg.workers) as executor:
             result = trainer.run(executor)
+    # imported here: the report's figures load matplotlib, which every other command (and
+    # the live view's first frame) would otherwise wait for
+    from acg_core.report.train import train_lines
+
     for line in train_lines(result):
         typer.echo(line)
     typer.echo(f"wrote {trainer.path}; the report: acg report {out_dir}")
