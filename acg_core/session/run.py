@@ -147,7 +147,7 @@ def run_method(
         if executor is None:
             executor = stack.enter_context(executor_for(config))
         store = open_store(config, folder, resume=resume, method=name)
-        stack.callback(store.close)
+        stack.push(store)  # closed; a refusal (StoreError) leaves no event behind
         if resume:
             warn_if_environment_changed(store)
         return Engine(components, store, executor, listeners).run(name)

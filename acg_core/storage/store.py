@@ -70,6 +70,10 @@ class RunStore:
     """
 
     _lock: RunLock | None
+    #: the events logged before this session wrote anything else: kept back, so that a run
+    #: refused before it recorded anything (a missing prior, say) leaves the store as it was
+    _held: list[tuple[float, str, str, str]]
+    _writing: bool
 
     def __init__(
         self,
@@ -83,6 +87,7 @@ class RunStore:
         self.run_directory = directory
         self.directory = directory.path
         self.path = directory.store
+        self._held, self._writing = [], False
         self._prepare_directory()
         self._lock = RunLock(self.directory)
         self._lock.acquire()
@@ -153,6 +158,7 @@ class RunStore:
         self.directory = self.run_directory.path
         self.path = self.run_directory.store
         self._lock = None
+        self._held, self._writing = [], False
         found = _store_file(self.path)
         if found is None:
             raise StoreError(f"{self.path}: not a readable acg run store (no such file)")
@@ -287,6 +293,7 @@ class RunStore:
         """Commit a finished attempt (replacing an earlier try with the same key)."""
         key = AttemptIdentity.of(attempt).key
         with self._db:
+            self._flush()
             self._db.execute(
                 f"INSERT OR REPLACE INTO attempts VALUES ({', '.join('?' * 21)})",
                 (
@@ -315,16 +322,26 @@ class RunStore:
             )
 
     def log(self, method: str, kind: str, data: dict[str, Any]) -> None:
+        """Keep an event (written with this session's first attempt, screening or result, or
+        when the store is closed without a refusal: :meth:`__exit__`)."""
+        row = (time.time(), method, kind, json.dumps(data, default=str))
+        if not self._writing:
+            self._held.append(row)
+            return
         with self._db:
-            self._db.execute(
-                "INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)",
-                (time.time(), method, kind, json.dumps(data, default=str)),
-            )
+            self._db.execute("INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)", row)
+
+    def _flush(self) -> None:
+        """Write the events kept back (inside the caller's transaction)."""
+        self._writing = True
+        held, self._held = self._held, []
+        self._db.executemany("INSERT INTO events (time, method, kind, data) VALUES (?,?,?,?)", held)
 
     def finish(self, method: str, result: MethodResult) -> None:
         """Commit a method's result (replacing an earlier one; a replay's identical result
         keeps the time the first run finished, and so the methods' order)."""
         with self._db:
+            self._flush()
             self._db.execute(
                 "INSERT INTO runs VALUES (?,?,?,?) ON CONFLICT (method) DO UPDATE SET"
                 " status = excluded.status, result = excluded.result, finished_at = CASE"
@@ -343,6 +360,7 @@ class RunStore:
         s = screening
         key = screening_key(s.iteration, s.task, s.prior, s.seed)
         with self._db:
+            self._flush()
             self._db.execute(
                 "INSERT OR REPLACE INTO screenings VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
                 (
@@ -396,8 +414,21 @@ class RunStore:
             for m, it, params, prior, seed, ret, steps, threshold, wall in cur.fetchall()
         ]
 
-    def close(self) -> None:
+    def __enter__(self) -> RunStore:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *_: object) -> None:
+        """Close; a run refused (:class:`StoreError`) before it recorded anything leaves no
+        event behind, as its message says ("nothing was changed")."""
+        self.close(refused=kind is not None and issubclass(kind, StoreError))
+
+    def close(self, *, refused: bool = False) -> None:
+        """Close the store (the events kept back written, unless ``refused``) and drop the
+        lock."""
         db = getattr(self, "_db", None)
+        if db is not None and self._held and not refused:
+            with contextlib.suppress(sqlite3.Error), db:
+                self._flush()
         if db is not None:
             db.close()
             self._db = None  # type: ignore[assignment]
