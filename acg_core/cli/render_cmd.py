@@ -118,7 +118,7 @@ def render(
             make_folder(run.directory, "render")
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
-        write_file(path, data)
+        write_file(path, data, follow_folder=out is not None)  # --out: the folder as typed
     except OSError as exc:
         raise StoreError(f"{path}: cannot be written ({exc.strerror or exc})") from None
     returns = ", ".join(f"{r:.1f}" for r in frames.returns)

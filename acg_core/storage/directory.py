@@ -26,6 +26,7 @@ from typing import Any, Literal
 from acg_core.errors import StoreError
 from acg_core.files import (
     FileDigest,
+    check_folder,
     clear_way,
     make_folder,
     relative_inside,
@@ -114,8 +115,14 @@ class RunDirectory:
 
     def log_dir(self, method: str, iteration: int, task: Task, seed: int) -> Path:
         """The directory an attempt's learner may write its training logs to (not created):
-        one per attempt, named by method, iteration, task label and attempt seed."""
-        return self.path.resolve() / LOGS / f"{method}-{iteration:02d}-{task.label}-s{seed}"
+        one per attempt, named by method, iteration, task label and attempt seed.
+
+        :raises StoreError: when ``tensorboard/`` or this folder is a link (the learner would
+            write through it): refused, not followed.
+        """
+        name = f"{method}-{iteration:02d}-{task.label}-s{seed}"
+        check_folder(self.path, f"{LOGS}/{name}")
+        return self.path.resolve() / LOGS / name
 
     def relative(self, policy: str | None) -> str | None:
         """A policy path as the result files write it: relative to this directory (stored

@@ -18,9 +18,12 @@ from pathlib import Path
 
 import pytest
 
+from acg_core.errors import StoreError
+from acg_core.execution.ray.policy_files import PolicyFiles
+from acg_core.files import clear_way, make_folder, write_file
+from acg_core.storage.directory import RunDirectory
+from acg_core.task import Task
 from acg_core.testing.kit import Project
-
-pytestmark = pytest.mark.slow
 
 
 class Outside:
@@ -100,6 +103,7 @@ def _policy_names(reference: Path, method: str) -> list[str]:
     return sorted(p.name for p in (reference / "policies" / method).iterdir())
 
 
+@pytest.mark.slow
 def test_plan_into_a_prepared_out_writes_through_no_planted_link(
     tmp_path: Path, reference: Path
 ) -> None:
@@ -118,6 +122,7 @@ def test_plan_into_a_prepared_out_writes_through_no_planted_link(
     assert not any(p.is_symlink() for p in (out / "policies" / "plan").iterdir())
 
 
+@pytest.mark.slow
 def test_a_resumed_baseline_writes_its_pending_policies_in_the_directory(
     tmp_path: Path, reference: Path
 ) -> None:
@@ -136,6 +141,7 @@ def test_a_resumed_baseline_writes_its_pending_policies_in_the_directory(
     assert not any(p.is_symlink() for p in (out / "policies" / "scratch").iterdir())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["link", "directory", "fifo"])
 def test_a_lock_that_is_not_a_regular_file_is_refused(tmp_path: Path, kind: str) -> None:
     outside = Outside(tmp_path / "outside")
@@ -154,6 +160,7 @@ def test_a_lock_that_is_not_a_regular_file_is_refused(tmp_path: Path, kind: str)
     outside.assert_unchanged()
 
 
+@pytest.mark.slow
 def test_a_linked_store_is_refused_and_the_other_store_untouched(
     tmp_path: Path, reference: Path
 ) -> None:
@@ -168,6 +175,7 @@ def test_a_linked_store_is_refused_and_the_other_store_untouched(
     outside.assert_unchanged()
 
 
+@pytest.mark.slow
 def test_report_replaces_planted_file_links_and_refuses_a_linked_folder(
     tmp_path: Path, reference: Path
 ) -> None:
@@ -191,6 +199,7 @@ def test_report_replaces_planted_file_links_and_refuses_a_linked_folder(
     outside.assert_unchanged()
 
 
+@pytest.mark.slow
 def test_render_replaces_planted_file_links_and_refuses_a_linked_folder(tmp_path: Path) -> None:
     outside = Outside(tmp_path / "outside")
     project = Project(tmp_path / "p", "toy")
@@ -206,6 +215,7 @@ def test_render_replaces_planted_file_links_and_refuses_a_linked_folder(tmp_path
     assert project.path("r", "render", "plan-4-4.gif").read_bytes()[:3] == b"GIF"
 
 
+@pytest.mark.slow
 def test_study_resume_writes_through_no_planted_link(tmp_path: Path) -> None:
     outside = Outside(tmp_path / "outside")
     project = Project(tmp_path / "p", "toy-study")
@@ -235,6 +245,7 @@ def test_study_resume_writes_through_no_planted_link(tmp_path: Path) -> None:
     outside.assert_unchanged()
 
 
+@pytest.mark.slow
 def test_train_into_a_prepared_out_writes_through_no_planted_link(tmp_path: Path) -> None:
     outside = Outside(tmp_path / "outside")
     project = Project(tmp_path / "p", "toy")
@@ -252,4 +263,77 @@ def test_train_into_a_prepared_out_writes_through_no_planted_link(tmp_path: Path
     outside.plant(project.path("t2", "seed-100"), outside.folder())
     outside.freeze()
     _refused(project.acg("train", "r/curriculum.json", "--seeds", "1", "--out", "t2"), "seed-100")
+    outside.assert_unchanged()
+
+
+# -- the primitives, one planted link each ------------------------------------------------------
+def test_an_atomic_write_replaces_a_planted_link_and_leaves_no_temporary(tmp_path: Path) -> None:
+    outside = Outside(tmp_path / "outside")
+    out = tmp_path / "run"
+    victim = outside.plant(out / "curriculum.json")
+    outside.freeze()
+    write_file(out / "curriculum.json", "{}\n", follow_folder=True)
+    outside.assert_unchanged()
+    assert victim.read_text() == "precious\n"
+    assert sorted(p.name for p in out.iterdir()) == ["curriculum.json"]
+    assert not (out / "curriculum.json").is_symlink()
+
+
+def test_a_linked_folder_is_refused_at_every_depth(tmp_path: Path) -> None:
+    outside = Outside(tmp_path / "outside")
+    out = tmp_path / "run"
+    outside.plant(out / "policies", outside.folder())
+    outside.freeze()
+    with pytest.raises(StoreError, match="policies: a symbolic link"):
+        make_folder(out, "policies/plan")
+    with pytest.raises(StoreError, match="a symbolic link"):
+        write_file(out / "policies" / "x.zip", b"data")
+    with pytest.raises(StoreError, match="a symbolic link"):
+        RunDirectory(out).policy_path("plan", 1, Task.of({"x": 1.0}), "0" * 16)
+    outside.assert_unchanged()
+
+
+def test_the_way_is_cleared_for_a_pending_policy(tmp_path: Path) -> None:
+    outside = Outside(tmp_path / "outside")
+    folder = make_folder(tmp_path / "run", "policies/plan")
+    for name in ("01-a-1234abcd.zip", "01-a-1234abcd.zip.replay.npz", "01-a-1234abcd.toy.json"):
+        outside.plant(folder / name)
+    (folder / "01-a-1234abcd.stale").write_text("a try that was killed")
+    (folder / "02-b-00000000.zip").write_text("another attempt's policy")
+    outside.freeze()
+    clear_way(folder, "01-a-1234abcd")
+    outside.assert_unchanged()
+    assert sorted(p.name for p in folder.iterdir()) == ["02-b-00000000.zip"]
+    (folder / "01-a-1234abcd.d").mkdir()
+    with pytest.raises(StoreError, match="a directory where a pending attempt's policy"):
+        clear_way(folder, "01-a-1234abcd")
+
+
+def test_a_linked_log_folder_is_refused(tmp_path: Path) -> None:
+    outside = Outside(tmp_path / "outside")
+    out = tmp_path / "run"
+    out.mkdir()
+    outside.plant(out / "tensorboard", outside.folder())
+    outside.freeze()
+    with pytest.raises(StoreError, match="tensorboard: a symbolic link"):
+        RunDirectory(out).log_dir("plan", 1, Task.of({"x": 1.0}), 7)
+    outside.assert_unchanged()
+
+
+def test_policy_bytes_from_a_worker_never_go_through_a_planted_link(tmp_path: Path) -> None:
+    """The Ray driver writes a worker's policy files into the run directory."""
+    outside = Outside(tmp_path / "outside")
+    folder = make_folder(tmp_path / "run", "policies/plan")
+    outside.plant(folder / "p.zip")
+    outside.plant(folder / "p.zip.replay.npz")
+    outside.freeze()
+    files = PolicyFiles("p.zip", (("p.zip", b"zip"), ("p.zip.replay.npz", b"npz")))
+    assert files.write(folder) == folder / "p.zip"
+    outside.assert_unchanged()
+    assert (folder / "p.zip").read_bytes() == b"zip"
+    assert not (folder / "p.zip").is_symlink()
+    outside.plant(tmp_path / "run2" / "policies" / "plan", outside.folder())
+    outside.freeze()
+    with pytest.raises(StoreError, match="a symbolic link"):
+        files.write(tmp_path / "run2" / "policies" / "plan")
     outside.assert_unchanged()
