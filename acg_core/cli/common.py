@@ -11,9 +11,11 @@ one, while that is under way, kills the workers and exits at once with its own c
 from __future__ import annotations
 
 import contextlib
+import errno
 import logging
 import os
 import signal
+import sqlite3
 import sys
 import threading
 from collections.abc import Callable, Sequence
@@ -33,6 +35,7 @@ except ImportError:  # pragma: no cover - older typer on click itself
     )
 
 from acg_core.errors import AcgError
+from acg_core.execution.api import FULL_ERRNOS, disk_full
 from acg_core.execution.pool import kill_workers
 
 __all__ = [
@@ -119,8 +122,9 @@ class _Signals:
 
 
 def user_errors(func: F) -> F:
-    """Turn :class:`AcgError` into one line on stderr and exit code 2, Ctrl-C into 130 and
-    SIGTERM into 143 (a second signal during the orderly stop: at once)."""
+    """Turn :class:`AcgError` and a full disk (no space, quota, ``ulimit -f``) into one line on
+    stderr and exit code 2, Ctrl-C into 130 and SIGTERM into 143 (a second signal during the
+    orderly stop: at once)."""
 
     @wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -134,6 +138,12 @@ def user_errors(func: F) -> F:
         except AcgError as exc:
             typer.echo(f"acg: error: {exc}", err=True)
             raise typer.Exit(exc.exit_code) from None
+        except (OSError, sqlite3.Error) as exc:
+            full = disk_full(exc)
+            if full is None:
+                raise
+            typer.echo(f"acg: error: {_full_line(full)}", err=True)
+            raise typer.Exit(2) from None
         except KeyboardInterrupt as exc:
             what, code = (
                 ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
@@ -147,6 +157,28 @@ def user_errors(func: F) -> F:
                 signals.restore()
 
     return wrapper  # type: ignore[return-value]
+
+
+def _full_line(exc: BaseException) -> str:
+    """The one line of a full disk: where, what, and what to do."""
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if exc.filename else "writing a file: "
+        what = FULL_ERRNOS.get(exc.errno or 0, "no space left on device")
+        if exc.errno == errno.EFBIG:
+            what += " (over the file size limit: ulimit -f)"
+    elif getattr(exc, "sqlite_errorname", "") == "SQLITE_FULL":
+        where, what = "the run's store (run.sqlite): ", f"no space left on device ({exc})"
+    else:  # SQLite's own I/O error: the errno is not handed on
+        name = getattr(exc, "sqlite_errorname", "SQLITE_IOERR")
+        where = "the run's store (run.sqlite): "
+        what = (
+            f"a write failed ({name}: {exc}; no space left on device, or over the file size "
+            "limit: ulimit -f)"
+        )
+    return (
+        f"{where}{what}; what was stored is kept (the store rolls back a change it could not "
+        "finish): free some space and run the command again (--resume continues a run)"
+    )
 
 
 class OneLineErrors(TyperGroup):

@@ -19,6 +19,8 @@ Results do not depend on the executor: seeds come from the job, not from the wor
 
 from __future__ import annotations
 
+import errno
+import sqlite3
 import time
 import traceback
 from abc import ABC, abstractmethod
@@ -41,6 +43,7 @@ __all__ = [
     "Skip",
     "StopWhen",
     "checked_outcome",
+    "disk_full",
     "finish_attempt",
     "run_job",
     "timeout_error",
@@ -55,6 +58,32 @@ PROGRESS_INTERVAL = 0.1
 Skip = Callable[[AttemptJob, Sequence[Attempt]], bool]
 #: ``stop_when(attempt)`` after an attempt finished: whether every other job stops
 StopWhen = Callable[[Attempt], bool] | None
+
+
+#: what a full disk looks like: no space, the quota spent, the file size limit (``ulimit -f``)
+FULL_ERRNOS = {errno.ENOSPC: "no space left on device", errno.EFBIG: "file too large"}
+if hasattr(errno, "EDQUOT"):  # pragma: no branch - every POSIX system has it
+    FULL_ERRNOS[errno.EDQUOT] = "no space left on device (disk quota exceeded)"
+
+
+def disk_full(exc: BaseException) -> BaseException | None:
+    """The exception in ``exc``'s chain that says the disk is full (an :class:`OSError` of
+    :data:`FULL_ERRNOS`; SQLite's ``SQLITE_FULL``, or an ``SQLITE_IOERR``, which is what
+    SQLite makes of a write over the file size limit), or ``None``. A full disk is no plugin's
+    fault: it ends the command (one line, exit 2), it is not an attempt's error."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        if isinstance(current, OSError) and current.errno in FULL_ERRNOS:
+            return current
+        name = getattr(current, "sqlite_errorname", None) or ""
+        if isinstance(current, sqlite3.Error) and (
+            name == "SQLITE_FULL" or name.startswith("SQLITE_IOERR")
+        ):
+            return current
+        current = current.__cause__ or current.__context__
+    return None
 
 
 def checked_outcome(
@@ -100,7 +129,8 @@ def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Atte
     a field of the wrong type, more timesteps than the budget, a non-finite curve, a file
     outside the run directory), gives an attempt with ``error`` set; the engine then fails the
     run, naming it. So does an attempt still running ``timeout`` seconds after it started (told
-    to stop through ``context.cancelled()``).
+    to stop through ``context.cancelled()``). A full disk (:func:`disk_full`) is raised, not
+    recorded: it ends the command.
     """
     started = time.perf_counter()
     if timeout is not None:
@@ -112,7 +142,9 @@ def run_job(job: AttemptJob, context: Any, timeout: float | None = None) -> Atte
         result = str(exc)
     except KeyboardInterrupt:  # the user's Ctrl-C (or SIGTERM): the run stops, in order
         raise
-    except BaseException:  # SystemExit too: a plugin never ends acg, it fails its attempt
+    except BaseException as exc:  # SystemExit too: a plugin never ends acg, it fails its attempt
+        if disk_full(exc):  # but a full disk ends the command
+            raise
         result = traceback.format_exc(limit=-8)
     return finish_attempt(job, context, result, started)
 

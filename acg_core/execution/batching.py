@@ -37,6 +37,7 @@ from acg_core.execution.api import (
     Skip,
     StopWhen,
     checked_outcome,
+    disk_full,
     finish_attempt,
 )
 from acg_core.execution.job import AttemptJob
@@ -99,7 +100,9 @@ def run_batch(
         error = str(exc)
     except KeyboardInterrupt:  # the user's Ctrl-C (or SIGTERM): the run stops, in order
         raise
-    except BaseException:  # SystemExit too: a plugin never ends acg, it fails its members
+    except BaseException as exc:  # SystemExit too: a plugin never ends acg, it fails its members
+        if disk_full(exc):  # but a full disk ends the command
+            raise
         error = traceback.format_exc(limit=-8)
     for index, job in enumerate(jobs):
         if index not in done:

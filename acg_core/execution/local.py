@@ -31,6 +31,7 @@ from acg_core.execution.api import (
     LocalContext,
     Skip,
     StopWhen,
+    disk_full,
     run_job,
     timeout_error,
     unfinished,
@@ -192,6 +193,8 @@ class ProcessExecutor(Executor):
                 return None
             return worker_failed(job, exc, "died, also when run again in a fresh process")
         except Exception as exc:  # the result could not be sent back
+            if disk_full(exc):  # the worker's disk is full: the command ends
+                raise
             return worker_failed(job, exc, "could not send its result back")
 
     def _stop_skipped(
@@ -314,6 +317,8 @@ class BatchPool(BatchRunner):
             ]
             self.pool.rebuild()
         except Exception as exc:  # the result could not be sent back
+            if disk_full(exc):  # the worker's disk is full: the command ends
+                raise
             attempts = None
             failed = [
                 (j, worker_failed(j, exc, "could not send its result back"))
