@@ -393,13 +393,13 @@ def _grid(state: LiveState, cell_text: _CellText = _cell_text) -> RenderableType
 
 
 def _ends_in(state: LiveState) -> str:
-    """The header's ETA: ``~likely``, and ``(≤ at most)`` when more skipping is counted on."""
+    """The header's ETA: ``~likely``, and ``(at most ...)`` when more skipping is counted on."""
     eta = state.eta() if state.running and state.status == "running" else None
     if eta is None:
         return ""
     text = f" · iteration ends in ~{format_seconds(eta.likely)}"
-    if eta.most_attempts > eta.likely_attempts:
-        text += f" (≤ {format_seconds(eta.at_most)} if no more is skipped)"
+    if eta.at_most >= 1.1 * eta.likely + 1.0:
+        text += f" (at most {format_seconds(eta.at_most)})"
     return text
 
 

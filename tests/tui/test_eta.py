@@ -106,7 +106,7 @@ def test_eta_leaves_out_the_candidates_exact_skipping_ruled_out():
     assert eta.likely == eta.at_most == 8.0
     assert (eta.likely_attempts, eta.most_attempts) == (1, 1)
     out = text_of(render(state))
-    assert "iteration ends in ~0:08" in out and "if no more is skipped" not in out
+    assert "iteration ends in ~0:08" in out and "at most" not in out
     assert out.count("skip") >= 5  # the ruled-out cells say so before the iteration ends
 
 
@@ -131,7 +131,7 @@ def test_eta_before_anything_is_solved_counts_on_the_skipping_to_come():
     # the six candidates not started at 10 s each, 3 per lane
     assert (eta.likely, eta.likely_attempts) == (17.0, 4)
     assert (eta.at_most, eta.most_attempts) == (37.0, 8)
-    assert "iteration ends in ~0:17 (≤ 0:37 if no more is skipped)" in text_of(render(state))
+    assert "iteration ends in ~0:17 (at most 0:37)" in text_of(render(state))
 
 
 def test_each_attempt_finished_unsolved_makes_the_skipping_less_likely():
