@@ -235,7 +235,7 @@ class SB3Learner(Learner):
         load_prior_networks(model, prior, self.backend, self.algorithm)
         replay = prior + REPLAY_SUFFIX
         if self.options["carry_replay_buffer"] and os.path.exists(replay):
-            load_replay(model, replay)
+            load_replay(model, replay, prior)  # only a buffer the prior records
         if burn_in:
             model.critic_burn_in = burn_in
         if self.backend == "torch":
@@ -340,7 +340,7 @@ class SB3Learner(Learner):
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         model.save(path)
         if self.options["carry_replay_buffer"]:
-            return path, (save_replay(model, path + REPLAY_SUFFIX),)
+            return path, (save_replay(model, path + REPLAY_SUFFIX, path),)
         return path, ()
 
 
