@@ -150,6 +150,23 @@ CASES: list[tuple[str, str, tuple[tuple[str, str], ...], str]] = [
     ("render unrun method", "render {run} --method scratch --out {new}/a.gif", (), "scratch"),
     ("render --episodes 0", "render {run} --episodes 0 --out {new}/a.gif", (), "--episodes"),
     ("render --seed", "render {study} --seed 7 --out {new}/a.gif", (), "--seed = 7"),
+    # issue 24: bounds on every count, seed and growth factor
+    (
+        "budget_growth 1e308",
+        CONFIG,
+        (("seed = 0", "seed = 0\nbudget_growth = 1e308"),),
+        "run.budget_growth = 1e+308",
+    ),
+    ("seed past 2**32", CONFIG, (("seed = 0", "seed = 4294967296"),), "run.seed = 4294967296"),
+    ("--seed past 2**32", "plan {good} --out {new} --seed 4294967296", (), "--seed = 4294967296"),
+    ("study --seeds 1e11", "study {good} --seeds 100000000000 --out {new}", (), "--seeds = 1000"),
+    (
+        "train --seeds 1e11",
+        "train {run}/curriculum.json --seeds 100000000000 --out {new}",
+        (),
+        "--seeds = 100000000000",
+    ),
+    ("render --max-frames", "render {run} --max-frames 1000000000 --out {new}/a.gif", (), "--max"),
 ]
 
 
