@@ -74,8 +74,6 @@ def json_object(value: Any, what: str = "a record") -> Mapping[str, Any]:
     return value
 
 
-
-
 @dataclass(frozen=True)
 class Codec:
     """How one field's value is read from its JSON value and written back to it."""
