@@ -28,6 +28,7 @@ from acg_core.report.figures import (
     target_curves,
     transfer_heatmap,
 )
+from acg_core.report.headline import BASELINES, baselines_hint, curriculum_lines, plan_only
 from acg_core.report.html import render_html
 from acg_core.report.tables import CONFIDENCE, Tables, write_csv
 from acg_core.report.watch import Gifs, report_gifs
@@ -49,9 +50,13 @@ class Report:
 
 
 def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Drawn]:
+    """The figures, in the report's order; ``notes`` gets one line per figure left out (a
+    report of Algorithm 1 alone leaves the baselines' out without a word: the one line of
+    :func:`baselines_hint` says how to add them)."""
     drawn: list[Drawn] = []
     p = len(study.space.dimensions)
-    for method in ("scratch", "direct"):
+    quiet = plan_only(study)
+    for method in () if quiet else BASELINES:
         if p > 2:
             notes.append(
                 f"{method} heatmap skipped: the space has {p} dimensions (drawn for 1 or 2)"
@@ -77,7 +82,7 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
         drawn.append(target_curves(study, paper_style=paper_style))
     else:
         notes.append("learning curves skipped: no finished method")
-    extra = [
+    extra: list[tuple[Drawn | None, str]] = [
         (
             transfer_heatmap(study),
             "transfer map skipped: no direct baseline evaluated π₀ "
@@ -86,10 +91,10 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
         (solved_fraction(study), "solved-fraction figure skipped: no finished method"),
     ]
     for figure, note in extra:
-        if figure is None:
-            notes.append(note)
-        else:
+        if figure is not None:
             drawn.append(figure)
+        elif not quiet:
+            notes.append(note)
     return drawn
 
 
@@ -145,9 +150,13 @@ def build_report(
             "choose another --out"
         ) from None
     report = Report(target, notes=list(study.notes), study=study)
+    lead = curriculum_lines(study)
+    quiet = plan_only(study)
+    if quiet:
+        report.notes.insert(0, baselines_hint(study))
     for run in study.runs:
         for m, s in run.summaries.items():
-            if s.status == "pending":
+            if s.status == "pending" and not (quiet and m in BASELINES):
                 report.notes.append(
                     f"seed {run.seed}: {m} has no finished result (excluded from its means)"
                 )
@@ -185,6 +194,8 @@ def build_report(
                 report.notes,
                 gifs.gifs,
                 gifs.why_none,
+                lead=lead,
+                compare=not quiet,
             ),
         )
         report.files.append(page)
@@ -203,6 +214,7 @@ def build_report(
         "seeds": study.seeds,
         "space": study.space.to_dict(),
         "threshold": study.threshold,
+        "curriculum": lead,
         "confidence": CONFIDENCE,
         "interval": "mean ± t(0.975, n-1)·s/√n over the seeds whose target was solved",
         "curves": "paper-style (intermediate tasks rescaled)"

@@ -277,6 +277,24 @@ def _pruned(ax: Axes, i: int, j: int) -> None:
     )
 
 
+#: the fill of a candidate exact skipping left unattempted: light, and unlike "solved" grey
+_SKIPPED = "#cfe0f0"
+
+
+def _cell_label(ax: Axes, i: int, j: int, text: str) -> None:
+    """A cell's word, legible over any fill or hatch (on a white box)."""
+    ax.text(
+        i,
+        j,
+        text,
+        ha="center",
+        va="center",
+        fontsize=7,
+        color="0.15",
+        bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.5, "alpha": 0.9},
+    )
+
+
 def iteration_map(run: RunData, view: IterationView) -> Drawn:
     """Figs. 5-7: one Algorithm 1 iteration of one seed in grey scale."""
     space = run.space
@@ -326,11 +344,12 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
                 )
             )
         elif t in view.skipped:
-            ax.text(i, j, "skipped", ha="center", va="center", fontsize=6, color="0.4")
+            ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=_SKIPPED, edgecolor="white"))
             if t in view.pruned:
                 _pruned(ax, i, j)
+            _cell_label(ax, i, j, "skipped")
         else:
-            ax.text(i, j, "not run", ha="center", va="center", fontsize=6, color="0.4")
+            _cell_label(ax, i, j, "not run")
     markers = [(view.prior, "o", "tab:blue", "prior"), (space.target, "D", "none", "target")]
     if view.chosen is not None:
         markers.append((view.chosen, "*", "tab:red", "chosen"))
@@ -352,6 +371,19 @@ def iteration_map(run: RunData, view: IterationView) -> Drawn:
         Patch(facecolor="white", edgecolor="0.6", hatch="///", label="no longer a candidate"),
         Patch(
             facecolor="white", edgecolor="tab:red", hatch="xx", label="pruned after this iteration"
+        ),
+        *(
+            [Patch(facecolor=_SKIPPED, label="skipped (could not be chosen)")]
+            if view.skipped
+            else []
+        ),
+        *(
+            [Patch(facecolor="white", edgecolor="0.6", label="not run")]
+            if any(
+                t not in view.attempts and t not in view.removed and t not in view.skipped
+                for t in space.tasks
+            )
+            else []
         ),
         Line2D([], [], marker="o", color="tab:blue", linestyle="none", label="prior"),
         Line2D(
@@ -545,6 +577,7 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
     ax = fig.add_subplot()
     grid = np.linspace(0.0, end or 1.0, GRID_POINTS)
     colours = _colours(study)
+    switch_labels: list[str] = []  # drawn above the axes, under the title
     for m, per_seed in series.items():
         colour = colours[m]
         curves = np.array([on_grid(xs, ys, grid) for _, xs, ys, _ in per_seed])
@@ -562,6 +595,7 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
             for x, label in switches:
                 ax.axvline(x, color=colour, linestyle=":", linewidth=1, alpha=0.7)
                 if len(study.runs) == 1:
+                    switch_labels.append(f"→{label}")
                     ax.text(
                         x,
                         1.02,
@@ -588,7 +622,9 @@ def target_curves(study: StudyData, *, paper_style: bool = False) -> Drawn:
     title = "Learning curves on the way to the target"
     if paper_style:
         title += " — paper-style: intermediate tasks drawn at j/(k+1) of the threshold"
-    ax.set_title(title, fontsize=10)
+    # the title stands above the tallest rotated task label (at most 5 points a character)
+    longest = max((len(t) for t in switch_labels), default=0)
+    ax.set_title(title, fontsize=10, pad=10 + 5 * longest if longest else 6)
     ax.legend(fontsize=8, loc="lower right")
     how = (
         "A method with one seed is drawn through its own evaluations. Otherwise: mean over "

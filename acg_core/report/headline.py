@@ -28,10 +28,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from acg_core.formatting import format_steps
 from acg_core.report.data import RunData, StudyData
 from acg_core.results import Curriculum
 
-__all__ = ["CurriculumLine", "Headline", "Ratio", "headline"]
+__all__ = [
+    "BASELINES",
+    "CurriculumLine",
+    "Headline",
+    "Ratio",
+    "baselines_hint",
+    "curriculum_lines",
+    "headline",
+    "plan_only",
+]
+
+#: the methods a curriculum is compared with
+BASELINES = ("scratch", "direct")
 
 
 @dataclass(frozen=True)
@@ -272,4 +285,50 @@ def headline(study: StudyData) -> Headline:
         search_vs_scratch={r.seed: _search_vs_scratch(r) for r in study.runs},
         skipped_attempts={r.seed: _skipped(r) for r in study.runs},
         curricula={m: _curriculum_line(study, m) for m in study.curricula},
+    )
+
+
+# -- what exists before the baselines do --------------------------------------------------------
+def plan_only(study: StudyData) -> bool:
+    """True when Algorithm 1 has finished on some seed and no baseline has even started on
+    any (``acg plan`` alone, as the README's first job leaves it): nothing is there to
+    compare with yet. (A baseline cut short has attempts stored: its report says what is
+    missing, seed by seed.)"""
+    runs = study.runs
+    return any(run.results.get("plan") for run in runs) and not any(
+        run.results.get(m) or run.attempts.get(m) for run in runs for m in BASELINES
+    )
+
+
+def curriculum_lines(study: StudyData) -> list[str]:
+    """What Algorithm 1 found, one line per seed that finished it: the status, the path with
+    each step's timesteps, the path and search timesteps and the wall time."""
+    lines = []
+    for run in study.runs:
+        plan = run.results.get("plan")
+        if not isinstance(plan, Curriculum):
+            continue
+        path = " → ".join(f"{s.label} ({format_steps(s.timesteps)})" for s in plan.curriculum)
+        t = plan.totals
+        lines.append(
+            f"seed {run.seed}: {plan.status}: {path or '-'}; path "
+            f"{format_steps(t.path_timesteps)}, search {format_steps(t.search_timesteps)} "
+            f"timesteps, wall {t.wall_seconds:.1f} s"
+        )
+    return lines
+
+
+def baselines_hint(study: StudyData) -> str:
+    """One line: the commands that add the baselines to a report that has none yet."""
+    d = study.directory
+    if study.kind == "study":
+        config = (study.record.config.path if study.record is not None else None) or "CONFIG"
+        return (
+            f"no baselines yet: `acg study {config} --out {d} --resume --seeds "
+            f"{len(study.runs)} --methods scratch,direct` adds them"
+        )
+    return (
+        f"no baselines yet: `acg baseline scratch CONFIG --out {d}` and `acg baseline direct "
+        f"CONFIG --out {d}` add them (CONFIG: the configuration of the run), or `acg study "
+        "CONFIG` runs every method on several seeds"
     )

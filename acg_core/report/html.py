@@ -86,19 +86,46 @@ def render_html(
     notes: list[str],
     gifs: Sequence[Gif] = (),
     no_gifs: str = "no policies stored",
+    *,
+    lead: Sequence[str] = (),
+    compare: bool = True,
 ) -> str:
-    """The whole page: what was run, the tables, the final policies on the target (``gifs``;
-    ``no_gifs`` says why there are none), every figure with its caption, the notes."""
+    """The whole page: what was run, the curriculum found (``lead``: one line per seed), the
+    tables, the final policies on the target (``gifs``; ``no_gifs`` says why there are none),
+    every figure with its caption, the notes.
+
+    ``compare`` false (Algorithm 1 alone, no baseline yet): the page leads with what exists --
+    the curriculum, the notes (the one line that says how to add the baselines), the figures
+    (the iteration maps, the learning curves), then the per-seed table and the policies -- and
+    leaves out the tables that compare methods, which would be empty."""
     parts = [
         f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>"
         f"<style>{_CSS}</style></head><body>",
         f"<h1>{_e(title)}</h1>",
     ]
+    if lead:
+        parts.append("<h2>The curriculum</h2>")
+        parts.append("<ul>" + "".join(f"<li>{_e(line)}</li>" for line in lead) + "</ul>")
     parts.append(
         "<p>" + "<br>".join(f"<b>{_e(k)}</b>: {_e(v)}" for k, v in summary.items()) + "</p>"
     )
     for note in notes:
         parts.append(f"<p class='note'>{_e(note)}</p>")
+    if not compare:
+        parts += _figures(figures)
+    if compare:
+        parts += _comparisons(methods, paired)
+    parts += _per_seed(seeds)
+    parts += _gifs(gifs, no_gifs)
+    if compare:
+        parts += _figures(figures)
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def _comparisons(methods: list[dict[str, Any]], paired: list[dict[str, Any]]) -> list[str]:
+    """The per-method table and the paired differences."""
+    parts: list[str] = []
     parts.append(
         "<h2>Timesteps to solve the target, per method</h2><p>Mean and 95 % confidence "
         "interval (Student t, n − 1 degrees of freedom) over the seeds whose target was "
@@ -160,6 +187,11 @@ def render_html(
             ],
         )
     )
+    return parts
+
+
+def _per_seed(seeds: list[dict[str, Any]]) -> list[str]:
+    parts: list[str] = []
     parts.append(
         "<h2>Per seed</h2><p>Search timesteps of a baseline are those of every task of "
         "the space (trained for the heatmaps), not what reaching the target cost it. Wall s: "
@@ -198,7 +230,11 @@ def render_html(
             ],
         )
     )
-    parts.append("<h2>The final policies on the target</h2>")
+    return parts
+
+
+def _gifs(gifs: Sequence[Gif], no_gifs: str) -> list[str]:
+    parts = ["<h2>The final policies on the target</h2>"]
     if not gifs:
         parts.append(f"<p class='note'>No GIF: {_e(no_gifs)}.</p>")
     for g in gifs:
@@ -208,12 +244,15 @@ def render_html(
             f"height='{height}' src='{g.data_uri()}'><figcaption>{_e(g.caption)}</figcaption>"
             "</figure>"
         )
-    parts.append("<h2>Figures</h2>")
+    return parts
+
+
+def _figures(figures: Sequence[Drawn]) -> list[str]:
+    parts = ["<h2>Figures</h2>"]
     for d in figures:
         data = base64.b64encode(figure_bytes(d.figure, "png")).decode("ascii")
         parts.append(
             f"<figure><img alt='{_e(d.title)}' src='data:image/png;base64,{data}'>"
             f"<figcaption>{_e(d.caption)}</figcaption></figure>"
         )
-    parts.append("</body></html>\n")
-    return "\n".join(parts)
+    return parts

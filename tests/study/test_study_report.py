@@ -267,7 +267,8 @@ def test_report_of_a_single_run_directory_keeps_its_summary(tmp_path):
     res = runner.invoke(app, ["report", str(tmp_path / "run")])
     assert res.exit_code == 0, res.output
     assert "plan: solved: 0-0 → 1-1 → 2-2" in res.output and "iteration 1 (prior 0-0" in res.output
-    assert "note: scratch heatmap skipped" in res.output
+    # Algorithm 1 alone: one line says how to add the baselines (tests/results/test_first_report.py)
+    assert "note: no baselines yet: `acg baseline scratch CONFIG" in res.output
     names = {p.name for p in (tmp_path / "run" / "report").iterdir()}
     assert {"curves_target.png", "iteration_seed0_1.png", "report.json"} <= names
     assert "heatmap_scratch.png" not in names
