@@ -112,10 +112,12 @@ def per_attempt_rate(samples: Iterable[tuple[float, float]]) -> float | None:
 OWN_RATE_PRIOR = 20.0
 
 
-def seconds_left(timesteps: int, budget: int, seconds: float, rate: float) -> float:
-    """Seconds a running attempt has left of its budget after ``timesteps`` in ``seconds``, at
-    its own rate blended with the pooled ``rate`` (:data:`OWN_RATE_PRIOR`)."""
-    own = (timesteps + rate * OWN_RATE_PRIOR) / (max(0.0, seconds) + OWN_RATE_PRIOR)
+def seconds_left(timesteps: int, budget: int, measured: tuple[float, float], rate: float) -> float:
+    """Seconds a running attempt at ``timesteps`` has left of its budget, at its own rate
+    (``measured``: timesteps, seconds) blended with the pooled ``rate``
+    (:data:`OWN_RATE_PRIOR`)."""
+    steps, seconds = measured
+    own = (max(0.0, steps) + rate * OWN_RATE_PRIOR) / (max(0.0, seconds) + OWN_RATE_PRIOR)
     return max(0, budget - timesteps) / own
 
 

@@ -87,18 +87,32 @@ RECENT = 3
 
 @dataclass
 class Running:
-    """A running attempt: its timesteps of ``budget``, when it started (the view's clock) and
-    the mean returns its evaluations reported (``last``, the ``best`` so far)."""
+    """A running attempt: its timesteps of ``budget``, when it started (the view's clock), its
+    first report (clock, timesteps) and the mean returns its evaluations reported (``last``,
+    the ``best`` so far)."""
 
     timesteps: int
     budget: int
     started: float
     last: float | None = None
     best: float | None = None
+    first: tuple[float, int] | None = None
+
+    def reported(self, now: float, timesteps: int, budget: int) -> None:
+        if self.first is None:
+            self.first = (now, timesteps)
+        self.timesteps, self.budget = timesteps, budget
 
     def evaluated(self, mean_return: float) -> None:
         self.last = mean_return
         self.best = mean_return if self.best is None else max(self.best, mean_return)
+
+    def measured(self, now: float) -> tuple[float, float]:
+        """(timesteps, seconds) trained since its first report: its own rate, without the
+        start (a worker's first attempt imports the learning library)."""
+        if self.first is None:
+            return 0.0, 0.0
+        return float(self.timesteps - self.first[1]), now - self.first[0]
 
 
 def format_return(value: float) -> str:
@@ -187,7 +201,7 @@ class LiveState:
     def _(self, event: AttemptProgressed) -> None:
         run = self.running.get(event.task)
         if run is not None:
-            run.timesteps, run.budget = event.timesteps, event.budget
+            run.reported(self.clock(), event.timesteps, event.budget)
             if event.mean_return is not None:
                 run.evaluated(event.mean_return)
 
@@ -272,13 +286,11 @@ class LiveState:
         timestep was trained."""
         now = self.clock()
         lately = self.trained[-RECENT * max(1, self.workers) :]
-        rate = per_attempt_rate(
-            [*lately, *((r.timesteps, now - r.started) for r in self.running.values())]
-        )
+        rate = per_attempt_rate([*lately, *(r.measured(now) for r in self.running.values())])
         if rate is None:
             return None
         left = {
-            t: seconds_left(r.timesteps, r.budget, now - r.started, rate)
+            t: seconds_left(r.timesteps, r.budget, r.measured(now), rate)
             for t, r in self.running.items()
         }
         each = self.budget / rate
