@@ -59,7 +59,7 @@ def test_render_writes_the_final_policy_on_the_target(toy_run, tmp_path):
     final = run.chain("plan")[-1]
     assert final.task == run.space.target and final.method == "plan"
     assert f"plan on 4-4 (seed 0, policy {final.policy})" in res.output
-    assert "1 episode(s), 100 steps" in res.output and "101 frames at 20 fps" in res.output
+    assert "1 episode, 100 steps" in res.output and "101 frames at 20 fps" in res.output
     frames = iio.imread(out, index=None, extension=".gif")
     assert frames.shape[1:] == (32, 64, 3) and 1 < frames.shape[0] <= 101
 
@@ -71,7 +71,7 @@ def test_render_default_out_task_method_and_episodes(toy_run):
     assert res.exit_code == 0, res.output
     # direct on its initial task is π₀'s attempt, stored under "initial"
     assert "direct on 0-0 (seed 0, policy policies/initial/" in res.output
-    assert "3 episode(s), 300 steps" in res.output
+    assert "3 episodes, 300 steps" in res.output
     assert (toy_run / "render" / "direct-0-0.gif").is_file()
     res = runner.invoke(app, ["render", str(toy_run), "--method", "scratch", "--max-frames", "7"])
     assert res.exit_code == 0 and "(stopped at --max-frames)" in res.output
