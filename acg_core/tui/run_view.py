@@ -88,8 +88,8 @@ RECENT = 3
 @dataclass
 class Running:
     """A running attempt: its timesteps of ``budget``, when it started (the view's clock), its
-    first report (clock, timesteps) and the mean returns its evaluations reported (``last``,
-    the ``best`` so far)."""
+    first evaluation (clock, timesteps) and the mean returns its evaluations reported
+    (``last``, the ``best`` so far)."""
 
     timesteps: int
     budget: int
@@ -98,18 +98,16 @@ class Running:
     best: float | None = None
     first: tuple[float, int] | None = None
 
-    def reported(self, now: float, timesteps: int, budget: int) -> None:
+    def evaluated(self, now: float, mean_return: float) -> None:
         if self.first is None:
-            self.first = (now, timesteps)
-        self.timesteps, self.budget = timesteps, budget
-
-    def evaluated(self, mean_return: float) -> None:
+            self.first = (now, self.timesteps)
         self.last = mean_return
         self.best = mean_return if self.best is None else max(self.best, mean_return)
 
     def measured(self, now: float) -> tuple[float, float]:
-        """(timesteps, seconds) trained since its first report: its own rate, without the
-        start (a worker's first attempt imports the learning library)."""
+        """(timesteps, seconds) trained since its first evaluation: its own rate, without its
+        start (a worker's first attempt imports the learning library; an attempt from scratch
+        begins with fast random steps, a transfer with the prior's evaluation)."""
         if self.first is None:
             return 0.0, 0.0
         return float(self.timesteps - self.first[1]), now - self.first[0]
@@ -201,9 +199,9 @@ class LiveState:
     def _(self, event: AttemptProgressed) -> None:
         run = self.running.get(event.task)
         if run is not None:
-            run.reported(self.clock(), event.timesteps, event.budget)
+            run.timesteps, run.budget = event.timesteps, event.budget
             if event.mean_return is not None:
-                run.evaluated(event.mean_return)
+                run.evaluated(self.clock(), event.mean_return)
 
     @apply.register
     def _(self, event: SkipOutlook) -> None:
