@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from acg_core.decision import Bounds
@@ -344,7 +345,7 @@ class SkipOutlook(Event):
     kind: str = field(init=False, default="skip outlook")
     quiet: ClassVar[bool] = True
 
-    @property
+    @cached_property
     def ruled_out(self) -> tuple[Task, ...]:
         """The candidates that will not be attempted (or are being stopped), in attempt order."""
         return self.bounds.skipped_set(dict(self.costs))
