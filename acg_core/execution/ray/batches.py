@@ -50,6 +50,7 @@ from acg_core.execution.ray.worker import (
     limit_task_threads,
     mirrored,
     policy_of,
+    watch_raylet,
 )
 from acg_core.interfaces import Attempt
 
@@ -68,6 +69,7 @@ def batch_task(
     board as it finishes, and all of them returned."""
     import ray
 
+    watch_raylet()
     limit_task_threads(cpus)
     node = ray.get_runtime_context().get_node_id()
     for job in jobs:

@@ -9,8 +9,12 @@ loop reaches into the other's attributes.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import threading
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from acg_core.errors import ConfigError
@@ -19,7 +23,7 @@ from acg_core.execution.job import AttemptJob
 from acg_core.execution.ray.worker import POLL
 from acg_core.interfaces import Attempt
 
-__all__ = ["INSTALL", "RayCluster", "import_ray", "lost"]
+__all__ = ["INSTALL", "RayCluster", "import_ray", "lost", "start_watchdog"]
 
 INSTALL = 'pip install "acg[ray]"  (or: pip install "ray[default]>=2.9")'
 
@@ -85,6 +89,20 @@ class RayCluster:
     def forget(self, token: str) -> None:
         """The run ``token`` ended: the board drops its messages and flags."""
         self.board.forget.remote(token)
+
+
+def start_watchdog() -> subprocess.Popen[bytes]:
+    """The watchdog of the local Ray instance this process just started
+    (``acg_core/execution/ray/watchdog.py``): a child that kills what is left of the instance
+    as soon as this process is gone, SIGKILL included. Stop it (``terminate``) after a clean
+    ``ray.shutdown()``."""
+    script = Path(__file__).with_name("watchdog.py")
+    return subprocess.Popen(
+        [sys.executable, "-I", str(script), str(os.getpid())],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def lost(job: AttemptJob, exc: BaseException) -> Attempt:

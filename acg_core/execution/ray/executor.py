@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import socket
+import subprocess
 import threading
 import time
 import uuid
@@ -42,7 +43,7 @@ from acg_core.execution.api import Executor, Skip, StopWhen, timeout_error, unfi
 from acg_core.execution.batching import batchable
 from acg_core.execution.job import AttemptJob
 from acg_core.execution.ray.batches import RayBatches, batch_task
-from acg_core.execution.ray.cluster import INSTALL, RayCluster, import_ray, lost
+from acg_core.execution.ray.cluster import INSTALL, RayCluster, import_ray, lost, start_watchdog
 from acg_core.execution.ray.policy_files import PolicyFiles
 from acg_core.execution.ray.worker import STARTED, Board, attempt_task
 from acg_core.interfaces import Attempt
@@ -82,7 +83,8 @@ class _Batch:
 class RayExecutor(Executor):
     """Runs attempts as Ray tasks on a local Ray instance or an existing cluster.
 
-    :param address: ``None``: start a local Ray instance (shut down by :meth:`close`);
+    :param address: ``None``: start a local Ray instance (shut down by :meth:`close`; killed
+        by a watchdog process when this process dies without closing it, SIGKILL included);
         ``"auto"`` or ``HOST:PORT``: join that cluster. When this process is already connected
         to Ray (``ray.init`` was called), that connection is used as it is and left open.
     :param cpus_per_attempt: CPUs each attempt asks for (and its torch/BLAS threads).
@@ -109,7 +111,10 @@ class RayExecutor(Executor):
         self.attempt_timeout = attempt_timeout
         self.cpus_per_attempt = cpus_per_attempt
         self.cancel_grace = cancel_grace
+        self._watchdog: subprocess.Popen[bytes] | None = None
         self._owned = self._connect(address, num_cpus)
+        if self._owned and address is None:  # a local instance dies with this process
+            self._watchdog = start_watchdog()
         try:
             self.workers = self._slots(cpus_per_attempt)
             board = self._make_board()
@@ -191,6 +196,10 @@ class RayExecutor(Executor):
         if self._owned and self.ray.is_initialized():
             self.ray.shutdown()
         self._owned = False
+        if self._watchdog is not None:  # the instance is gone: nothing left to watch
+            self._watchdog.terminate()
+            self._watchdog.wait()
+            self._watchdog = None
 
     # -- running -----------------------------------------------------------------------------
     def run(

@@ -6,7 +6,10 @@
 * :class:`RayContext`: an attempt's context in a worker, reporting to and reading the board;
 * :func:`attempt_task`: the Ray task of one attempt, run in a temporary directory of the worker
   that mirrors the run directory's layout (:func:`mirrored`, :func:`inside`), so that the
-  attempt's relative paths and checksums come out as the driver's own would.
+  attempt's relative paths and checksums come out as the driver's own would;
+* :func:`watch_raylet`: a worker process (and the board) leaves within a second of its parent,
+  the node's raylet: a local Ray instance dies with a driver killed by SIGKILL (Ray's services
+  share its fate), and a worker in the middle of a task would notice only a minute later.
 
 The batch's task is in ``acg_core/execution/ray/batches.py``; the driver's side in
 ``acg_core/execution/ray/executor.py``.
@@ -18,6 +21,7 @@ import contextlib
 import os
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import replace
@@ -42,6 +46,7 @@ __all__ = [
     "limit_task_threads",
     "mirrored",
     "policy_of",
+    "watch_raylet",
 ]
 
 #: seconds between the driver's looks at the cluster (and between a worker's reports)
@@ -54,6 +59,30 @@ STARTED = -1
 FINISHED = 1
 
 
+#: seconds between a worker's looks at its parent process
+_WATCH_INTERVAL = 1.0
+_watching = threading.Lock()
+_watched: list[int] = []
+
+
+def watch_raylet() -> None:
+    """End this worker process soon after its parent (the raylet that started it) is gone,
+    as the local pool's workers do (``acg_core/execution/pool.py``): its parent pid changes
+    then. Once per process; a worker whose parent is already init (1) is left alone."""
+    with _watching:
+        parent = os.getppid()
+        if _watched or parent == 1:
+            return
+        _watched.append(parent)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_WATCH_INTERVAL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="acg-watch-raylet", daemon=True).start()
+
+
 class Board:
     """A Ray actor: attempts' progress for the driver, stop flags for the workers. Messages are
     kept per batch ``token`` (one executor may serve several engines at once: a study); each is
@@ -61,6 +90,7 @@ class Board:
     timesteps and the mean return) and :data:`FINISHED`."""
 
     def __init__(self) -> None:
+        watch_raylet()
         self.messages: dict[str, list[tuple[str, int, int, Any]]] = {}
         self.stops: set[tuple[str, str]] = set()
 
@@ -171,6 +201,7 @@ def attempt_task(
     bytes of the policy it wrote."""
     import ray
 
+    watch_raylet()
     limit_task_threads(cpus)
     board.started.remote(token, job.key, os.getpid(), ray.get_runtime_context().get_node_id())
     with tempfile.TemporaryDirectory(prefix="acg-attempt-") as tmp, inside(tmp):
