@@ -210,7 +210,10 @@ def make_folder(root: Path, relative: str | PurePosixPath = "") -> Path:
 
 def check_folder(root: Path, relative: str | PurePosixPath) -> None:
     """Refuse, creating nothing, a component of ``root/relative`` that exists and is a link or
-    not a directory (what :func:`make_folder` would refuse); a missing one passes."""
+    not a directory (what :func:`make_folder` would refuse); a missing one passes, and so does
+    a ``root`` that is not a directory (what writes there will say)."""
+    if not root.is_dir():
+        return
     with contextlib.suppress(FileNotFoundError):
         os.close(open_folder(root, relative, create=False))
 
