@@ -58,11 +58,19 @@ def test_off_a_terminal_render_prints_its_two_lines_and_nothing_more(toy_run, tm
 def _on_a_terminal(args: list[str], timeout: float = 120.0) -> str:
     """What ``acg ARGS`` shows in a pseudo-terminal (escape codes removed), to its end."""
     import pty
+    import subprocess
 
-    pid, fd = pty.fork()
-    if pid == 0:  # pragma: no cover - the child
-        os.environ.update(COLUMNS="120", LINES="40", TERM="xterm-256color")
-        os.execv(sys.executable, [sys.executable, "-m", "acg_core.cli", *args])
+    fd, child_end = pty.openpty()
+    env = {**os.environ, "COLUMNS": "120", "LINES": "40", "TERM": "xterm-256color"}
+    child = subprocess.Popen(
+        [sys.executable, "-m", "acg_core.cli", *args],
+        stdin=child_end,
+        stdout=child_end,
+        stderr=child_end,
+        env=env,
+        start_new_session=True,
+    )
+    os.close(child_end)
     chunks, started = [], time.monotonic()
     try:
         while time.monotonic() - started < timeout:
@@ -77,8 +85,8 @@ def _on_a_terminal(args: list[str], timeout: float = 120.0) -> str:
                 break
             chunks.append(data.decode("utf-8", "replace"))
     finally:
-        os.kill(pid, 9)
-        os.waitpid(pid, 0)
+        child.kill()
+        child.wait()
         os.close(fd)
     return re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", "".join(chunks))
 

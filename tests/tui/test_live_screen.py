@@ -86,13 +86,21 @@ def _watch(
     """Run ``acg ARGS`` in a pseudo-terminal; the text it showed (escape codes removed) and
     when, until ``until`` appears."""
     import pty
+    import subprocess
 
     started = time.monotonic()
-    pid, fd = pty.fork()
-    if pid == 0:  # pragma: no cover - the child
-        os.chdir(cwd)
-        os.environ.update(COLUMNS="120", LINES="40", TERM="xterm-256color")
-        os.execv(sys.executable, [sys.executable, "-m", "acg_core.cli", *args])
+    fd, child_end = pty.openpty()
+    env = {**os.environ, "COLUMNS": "120", "LINES": "40", "TERM": "xterm-256color"}
+    child = subprocess.Popen(
+        [sys.executable, "-m", "acg_core.cli", *args],
+        stdin=child_end,
+        stdout=child_end,
+        stderr=child_end,
+        cwd=cwd,
+        env=env,
+        start_new_session=True,
+    )
+    os.close(child_end)
     seen: list[tuple[float, str]] = []
     try:
         while time.monotonic() - started < timeout:
@@ -110,8 +118,8 @@ def _watch(
             if until in "".join(t for _, t in seen):
                 break
     finally:
-        os.kill(pid, 9)
-        os.waitpid(pid, 0)
+        child.kill()
+        child.wait()
         os.close(fd)
     return seen
 
