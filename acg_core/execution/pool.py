@@ -240,8 +240,10 @@ class WorkerPool:
         running = list(running)
         now = time.monotonic()
         for key in running:
-            pid, since = self.started.get(key, (0, now))
-            if key in self.timed_out or now - since <= timeout + GRACE_SECONDS:
+            if key not in self.started or key in self.timed_out:
+                continue  # not started yet (or its start not seen yet), or killed already
+            pid, since = self.started[key]
+            if now - since <= timeout + GRACE_SECONDS:
                 continue
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.kill(pid, signal.SIGKILL)
