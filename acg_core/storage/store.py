@@ -499,9 +499,8 @@ def _new_store_file(path: Path) -> os.stat_result:
     so SQLite opens the file acg made."""
     with folder(path.parent, create=False) as fd:
         try:
-            new = os.open(
-                path.name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666, dir_fd=fd
-            )
+            flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+            new = os.open(path.name, flags, 0o666, dir_fd=fd)
         except FileExistsError:
             raise _not_a_store_file(path, "a file that appeared while acg opened it") from None
         try:
