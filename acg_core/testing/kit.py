@@ -29,12 +29,15 @@ import it as ``acg_core.testing.kit``.
 
 from __future__ import annotations
 
+import codecs
 import copy
 import json
 import math
 import os
+import re
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -47,8 +50,10 @@ __all__ = [
     "attempts",
     "config",
     "environment",
+    "error_line",
     "isolated_manager",
     "labels",
+    "on_a_terminal",
     "run_toy",
     "to_toml",
     "toy_config",
@@ -274,6 +279,72 @@ def acg(*args: str | Path, cwd: str | Path | None = None) -> Any:
         return CliRunner().invoke(app, [str(a) for a in args])
     finally:
         os.chdir(previous)
+
+
+def error_line(result: Any) -> str:
+    """The one ``acg: error: ...`` line of a command :func:`acg` ran and acg refused: exit code
+    2, that line alone on stderr, no traceback and no exception but the exit. Fails the test
+    otherwise."""
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    assert len(lines) == 1 and lines[0].startswith("acg: error: "), result.stderr
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    return str(lines[0])
+
+
+_ESCAPES = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
+_UNFINISHED = re.compile(r"\x1b[^A-Za-z]*$")
+
+
+def on_a_terminal(
+    *args: str | Path,
+    cwd: str | Path | None = None,
+    until: str | None = None,
+    timeout: float = 120.0,
+) -> list[tuple[float, str]]:
+    """``python -m acg_core.cli ARGS`` in a pseudo-terminal of 120 x 40: what it showed (escape
+    codes removed) as ``(seconds since the start, text)`` chunks, until it ends, ``until``
+    appears or ``timeout`` passes (then it is killed)."""
+    import pty
+    import select
+
+    started = time.monotonic()
+    fd, child_end = pty.openpty()
+    env = environment({"COLUMNS": "120", "LINES": "40", "TERM": "xterm-256color"})
+    child = subprocess.Popen(
+        [sys.executable, "-m", "acg_core.cli", *map(str, args)],
+        stdin=child_end,
+        stdout=child_end,
+        stderr=child_end,
+        cwd=cwd,
+        env=env,
+        start_new_session=True,
+    )
+    os.close(child_end)
+    seen: list[tuple[float, str]] = []
+    decoder, pending = codecs.getincrementaldecoder("utf-8")(errors="replace"), ""
+    try:
+        while time.monotonic() - started < timeout:
+            if not select.select([fd], [], [], 0.1)[0]:
+                continue
+            try:
+                data = os.read(fd, 65536)
+            except OSError:  # the child closed its end
+                break
+            if not data:
+                break
+            text = pending + decoder.decode(data)
+            cut = _UNFINISHED.search(text)  # an escape code split between two reads
+            pending, text = (text[cut.start() :], text[: cut.start()]) if cut else ("", text)
+            seen.append((time.monotonic() - started, _ESCAPES.sub("", text)))
+            if until is not None and until in "".join(text for _, text in seen):
+                break
+    finally:
+        child.kill()
+        child.wait()
+        os.close(fd)
+    return seen
 
 
 def isolated_manager(*plugins: str) -> Any:

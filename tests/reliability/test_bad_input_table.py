@@ -13,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
+from acg_core.testing.kit import error_line
 
 from .helpers import TOY
 
@@ -195,15 +196,6 @@ def finished(tmp_path_factory) -> tuple[Path, Path, Path]:
     return good, folder / "run", folder / "study"
 
 
-def _one_line(res) -> str:
-    lines = [line for line in res.stderr.splitlines() if line.strip()]
-    assert res.exit_code == 2, (res.exit_code, res.output)
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.stderr
-    assert "Traceback" not in res.output
-    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
-    return lines[0]
-
-
 @pytest.mark.parametrize(
     ("args", "edits", "named"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
@@ -230,7 +222,7 @@ def test_bad_input_exits_2_with_one_line_and_changes_nothing(
         binary=tmp_path / "binary.toml",
     )
     before = _snapshot(run, study)
-    line = _one_line(runner.invoke(app, [a.format(**paths) for a in args.split(" ")]))
+    line = error_line(runner.invoke(app, [a.format(**paths) for a in args.split(" ")]))
     assert named in line, line
     assert _snapshot(run, study) == before
     assert not (tmp_path / "new").exists() and not (tmp_path / "runs").exists()

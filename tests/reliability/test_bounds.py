@@ -11,18 +11,9 @@ import pytest
 
 from acg_core.decision import MAX_BUDGET, Outcome, decide, grown_budget
 from acg_core.seeding import MAX_SEED, MAX_SEEDS
-from acg_core.testing.kit import acg, run_toy, toy_config
+from acg_core.testing.kit import acg, error_line, run_toy, toy_config
 
 from .helpers import write_toy
-
-
-def one_line(res) -> str:
-    """The single ``acg: error:`` line of a command refused with exit code 2."""
-    lines = [line for line in res.stderr.splitlines() if line.strip()]
-    assert res.exit_code == 2, (res.exit_code, res.output)
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.stderr
-    assert "Traceback" not in res.output
-    return lines[0]
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +68,7 @@ def test_a_count_or_seed_out_of_range_is_one_line(tmp_path, finished, args, name
     config, run = finished
     late = write_toy(tmp_path, run={"seed": MAX_SEED - 1}, name="late.toml")
     paths = {"cfg": config, "run": run, "new": tmp_path / "new", "late": late}
-    line = one_line(acg(*(a.format(**paths) for a in args.split(" ")), cwd=tmp_path))
+    line = error_line(acg(*(a.format(**paths) for a in args.split(" ")), cwd=tmp_path))
     assert named in line, line
     assert not (tmp_path / "new").exists()
 
@@ -93,7 +84,7 @@ def test_a_count_or_seed_out_of_range_is_one_line(tmp_path, finished, args, name
 )
 def test_a_growth_or_seed_out_of_range_in_the_config_is_one_line(tmp_path, run, named):
     config = write_toy(tmp_path, run=run)
-    line = one_line(acg("config", "check", config))
+    line = error_line(acg("config", "check", config))
     assert named in line and "accepted:" in line, line
 
 

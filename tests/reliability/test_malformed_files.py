@@ -18,20 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from acg_core.testing.kit import acg, write_config
+from acg_core.testing.kit import acg, error_line, write_config
 
 from .helpers import write_toy
 
 DEEP_JSON = "[" * 100_000 + "]" * 100_000
-
-
-def one_line(res) -> str:
-    """The single ``acg: error:`` line of a command refused with exit code 2."""
-    lines = [line for line in res.stderr.splitlines() if line.strip()]
-    assert res.exit_code == 2, (res.exit_code, res.output)
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.stderr
-    assert "Traceback" not in res.output
-    return lines[0]
 
 
 def forge(run: Path, name: str) -> None:
@@ -72,14 +63,14 @@ def _copy(source: Path, tmp_path: Path) -> Path:
 def test_a_deeply_nested_toml_config_is_one_line(tmp_path):
     config = write_toy(tmp_path)
     config.write_text(config.read_text() + "\n[study]\ndeep = " + "[" * 5000 + "]" * 5000 + "\n")
-    line = one_line(acg("config", "check", config))
+    line = error_line(acg("config", "check", config))
     assert str(config) in line and "nested too deeply" in line, line
 
 
 def test_a_deeply_nested_curriculum_json_is_one_line_for_train(tmp_path):
     path = tmp_path / "curriculum.json"
     path.write_text(DEEP_JSON)
-    line = one_line(acg("train", path, "--out", tmp_path / "new"))
+    line = error_line(acg("train", path, "--out", tmp_path / "new"))
     assert str(path) in line and "nested too deeply" in line, line
 
 
@@ -115,14 +106,14 @@ def test_a_study_json_record_that_is_no_object_is_one_line_for_report(
         _edit_json(study / "study.json", where, value)
     else:
         (study / "study.json").write_text(str(value))
-    line = one_line(acg("report", study))
+    line = error_line(acg("report", study))
     assert "study.json" in line and named in line, line
 
 
 def test_a_curriculum_json_that_is_a_list_is_one_line_for_report(tmp_path, toy):
     run = _copy(toy[1], tmp_path)
     _edit_json(run / "curriculum.json", (), [1, 2])
-    line = one_line(acg("report", run))
+    line = error_line(acg("report", run))
     assert "curriculum.json" in line and "must be a JSON object, not a list" in line, line
 
 
@@ -131,7 +122,7 @@ def test_a_curriculum_iteration_that_is_no_object_is_one_line(tmp_path, toy, val
     run = _copy(toy[1], tmp_path)
     _edit_json(run / "curriculum.json", ("iterations", 0), value)
     for args in (("report", run), ("train", run / "curriculum.json", "--out", tmp_path / "new")):
-        line = one_line(acg(*args))
+        line = error_line(acg(*args))
         assert "curriculum.json" in line and "must be a JSON object" in line, line
 
 
@@ -139,7 +130,7 @@ def test_a_train_json_that_is_no_object_is_one_line_for_report(tmp_path):
     folder = tmp_path / "train"
     folder.mkdir()
     (folder / "train.json").write_text("[1, 2]")
-    line = one_line(acg("report", folder))
+    line = error_line(acg("report", folder))
     assert "train.json" in line and "not a list" in line, line
 
 
@@ -153,7 +144,7 @@ def test_a_toy_policy_of_the_wrong_shape_is_one_line_for_render(tmp_path, toy, c
     policy = final_policy(run)
     policy.write_text(content)
     forge(run, policy.name)
-    line = one_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
+    line = error_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
     assert policy.name in line and "toy policy" in line, line
     assert not (tmp_path / "new").exists()
 
@@ -210,7 +201,7 @@ def test_a_malformed_batched_policy_is_one_line_for_render(tmp_path, batched, ca
     policy = final_policy(run)
     _rewrite_npz(policy, case)
     forge(run, policy.name)
-    line = one_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
+    line = error_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
     assert policy.name in line and named in line, line
 
 
@@ -251,7 +242,7 @@ def test_a_refused_sb3_pth_is_one_line_for_render_and_a_note_in_the_html_report(
         for name, data in members.items():
             archive.writestr(name, data)
     forge(run, policy.name)
-    line = one_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
+    line = error_line(acg("render", run, "--out", tmp_path / "new" / "a.gif"))
     assert policy.name in line and "refused" in line and "pickle" in line, line
     res = acg("report", run, "--format", "html")
     assert res.exit_code == 0, res.output

@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from acg_core.cli import app
 from acg_core.report.data import load
+from acg_core.testing.kit import error_line
 
 from .browser import check_page, chromium
 
@@ -41,14 +42,6 @@ def toy_run(tmp_path_factory) -> Path:
         res = runner.invoke(app, [*args, str(cfg), "--out", str(run), "--plain", "--resume"])
         assert res.exit_code == 0, res.output
     return run
-
-
-def _one_line(res) -> str:
-    lines = [line for line in res.stderr.splitlines() if line.strip()]
-    assert res.exit_code == 2, (res.exit_code, res.output)
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.stderr
-    assert "Traceback" not in res.output
-    return lines[0]
 
 
 def test_render_writes_the_final_policy_on_the_target(toy_run, tmp_path):
@@ -108,16 +101,16 @@ def test_a_changed_policy_file_is_refused(toy_run, tmp_path):
     shutil.copytree(toy_run, run)
     final = load(run).runs[0].chain("plan")[-1]
     (run / str(final.policy)).write_text(json.dumps({"task": {"x": 4.0, "y": 4.0}, "x": 1}))
-    assert "SHA-256" in _one_line(runner.invoke(app, ["render", str(run)]))
+    assert "SHA-256" in error_line(runner.invoke(app, ["render", str(run)]))
     (run / str(final.policy)).unlink()
-    assert "is not stored" in _one_line(runner.invoke(app, ["render", str(run)]))
+    assert "is not stored" in error_line(runner.invoke(app, ["render", str(run)]))
     shutil.rmtree(run / "policies")
-    assert "no policies stored" in _one_line(runner.invoke(app, ["render", str(run)]))
+    assert "no policies stored" in error_line(runner.invoke(app, ["render", str(run)]))
 
 
 def test_a_committed_study_has_no_policies_to_watch():
     study = ROOT / "docs" / "results" / "hard-2026-12-14" / "study"
-    line = _one_line(runner.invoke(app, ["render", str(study), "--out", "/nonexistent/a.gif"]))
+    line = error_line(runner.invoke(app, ["render", str(study), "--out", "/nonexistent/a.gif"]))
     assert "no policies stored" in line and "docs/results" in line
 
 
@@ -141,7 +134,7 @@ def test_a_policy_that_is_not_the_tasks_is_refused_by_the_learner(toy_run, tmp_p
             ]
             db.execute("UPDATE attempts SET files = ? WHERE key = ?", (json.dumps(rows), key))
     db.close()
-    line = _one_line(runner.invoke(app, ["render", str(run)]))
+    line = error_line(runner.invoke(app, ["render", str(run)]))
     assert "cannot be loaded to act" in line and "trained on 1-1, not 4-4" in line
 
 

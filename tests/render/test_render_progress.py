@@ -4,11 +4,7 @@ finish, the command draws bars of them on a terminal and prints nothing more oth
 
 from __future__ import annotations
 
-import os
 import re
-import select
-import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -16,7 +12,7 @@ import pytest
 from acg_core.report.data import load
 from acg_core.report.watch import choose_method, choose_run, choose_task, watch_of
 from acg_core.session.render import encode, rollout
-from acg_core.testing.kit import acg, write_config
+from acg_core.testing.kit import acg, on_a_terminal, write_config
 
 #: each carries the toy run it renders (a plan through the CLI: about 4 s on two cores)
 pytestmark = pytest.mark.slow
@@ -55,44 +51,8 @@ def test_off_a_terminal_render_prints_its_two_lines_and_nothing_more(toy_run, tm
     assert len(lines) == 2 and lines[1].startswith("wrote "), lines
 
 
-def _on_a_terminal(args: list[str], timeout: float = 120.0) -> str:
-    """What ``acg ARGS`` shows in a pseudo-terminal (escape codes removed), to its end."""
-    import pty
-    import subprocess
-
-    fd, child_end = pty.openpty()
-    env = {**os.environ, "COLUMNS": "120", "LINES": "40", "TERM": "xterm-256color"}
-    child = subprocess.Popen(
-        [sys.executable, "-m", "acg_core.cli", *args],
-        stdin=child_end,
-        stdout=child_end,
-        stderr=child_end,
-        env=env,
-        start_new_session=True,
-    )
-    os.close(child_end)
-    chunks, started = [], time.monotonic()
-    try:
-        while time.monotonic() - started < timeout:
-            ready, _, _ = select.select([fd], [], [], 0.1)
-            if not ready:
-                continue
-            try:
-                data = os.read(fd, 65536)
-            except OSError:
-                break
-            if not data:
-                break
-            chunks.append(data.decode("utf-8", "replace"))
-    finally:
-        child.kill()
-        child.wait()
-        os.close(fd)
-    return re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", "".join(chunks))
-
-
 def test_on_a_terminal_render_shows_the_frames_rolled_out_and_encoded(toy_run, tmp_path):
-    out = _on_a_terminal(["render", str(toy_run), "--out", str(tmp_path / "plan.gif")])
+    out = "".join(t for _, t in on_a_terminal("render", toy_run, "--out", tmp_path / "plan.gif"))
     assert re.search(r"rolling out\s.*101/101 frames", out), out
     assert re.search(r"encoding GIF\s.*101/101 frames", out), out
     assert "wrote " in out and (tmp_path / "plan.gif").is_file()

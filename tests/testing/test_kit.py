@@ -16,7 +16,9 @@ from acg_core.testing.kit import (
     acg_process,
     config,
     environment,
+    error_line,
     isolated_manager,
+    on_a_terminal,
     to_toml,
     write_config,
 )
@@ -93,3 +95,20 @@ def test_the_subprocess_environment_puts_this_checkout_first():
 def test_the_isolated_manager_has_only_the_plugins_it_was_given():
     names = {c.name for c in isolated_manager().components("parametriser")}
     assert names == {"toy"}
+
+
+def test_error_line_returns_the_refusal_and_fails_on_anything_else(tmp_path):
+    refused = acg("config", "check", tmp_path / "missing.toml")
+    assert error_line(refused).startswith("acg: error: ")
+    accepted = acg("config", "check", write_config(tmp_path, "toy"))
+    with pytest.raises(AssertionError):
+        error_line(accepted)  # exit 0 is no refusal
+
+
+def test_on_a_terminal_shows_what_acg_writes_to_a_terminal_without_escape_codes():
+    """``acg --help`` on a terminal is drawn in colour (rich); what the kit gives back is its
+    text alone."""
+    seen = on_a_terminal("--help", timeout=60)
+    text = "".join(chunk for _, chunk in seen)
+    assert "Usage" in text and "plan" in text, text
+    assert "\x1b" not in text, repr(text[:300])

@@ -5,13 +5,7 @@ event (issue 24, finding 10)."""
 from __future__ import annotations
 
 import io
-import os
-import re
-import select
-import sys
-import time
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
 from rich.console import Console
@@ -25,7 +19,7 @@ from acg_core.events import (
 )
 from acg_core.interfaces import Attempt
 from acg_core.task import Dimension, TaskSpace
-from acg_core.testing.kit import write_config
+from acg_core.testing.kit import on_a_terminal, write_config
 from acg_core.tui import LiveState, PlainLog, render
 
 SPACE = TaskSpace([Dimension.linspace("x", 0, 2, 3), Dimension.linspace("y", 0, 2, 3)])
@@ -80,56 +74,14 @@ def test_the_first_frame_says_starting_before_any_event():
     assert text_of(render(state)).startswith("acg plan · starting… 0:02")
 
 
-def _watch(
-    args: list[str], cwd: Path, until: str, timeout: float = 120.0
-) -> list[tuple[float, str]]:
-    """Run ``acg ARGS`` in a pseudo-terminal; the text it showed (escape codes removed) and
-    when, until ``until`` appears."""
-    import pty
-    import subprocess
-
-    started = time.monotonic()
-    fd, child_end = pty.openpty()
-    env = {**os.environ, "COLUMNS": "120", "LINES": "40", "TERM": "xterm-256color"}
-    child = subprocess.Popen(
-        [sys.executable, "-m", "acg_core.cli", *args],
-        stdin=child_end,
-        stdout=child_end,
-        stderr=child_end,
-        cwd=cwd,
-        env=env,
-        start_new_session=True,
-    )
-    os.close(child_end)
-    seen: list[tuple[float, str]] = []
-    try:
-        while time.monotonic() - started < timeout:
-            ready, _, _ = select.select([fd], [], [], 0.1)
-            if not ready:
-                continue
-            try:
-                data = os.read(fd, 65536)
-            except OSError:
-                break
-            if not data:
-                break
-            text = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", data.decode("utf-8", "replace"))
-            seen.append((time.monotonic() - started, text))
-            if until in "".join(t for _, t in seen):
-                break
-    finally:
-        child.kill()
-        child.wait()
-        os.close(fd)
-    return seen
-
-
 @pytest.mark.slow
 def test_a_terminal_shows_starting_before_the_run_has_put_itself_together(tmp_path):
     """With two workers the process pool starts before the run's first event: the screen says
     "starting…" from the start, not blank."""
     config = write_config(tmp_path, "toy", run={"workers": 2})
-    seen = _watch(["plan", str(config), "--out", str(tmp_path / "run")], tmp_path, "iteration 1")
+    seen = on_a_terminal(
+        "plan", config, "--out", tmp_path / "run", cwd=tmp_path, until="iteration 1"
+    )
     text = "".join(t for _, t in seen)
     assert "acg plan · starting…" in text, text[:500]
     assert text.index("starting…") < text.index("iteration 0")
