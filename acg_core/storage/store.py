@@ -18,10 +18,8 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
-import math
 import os
 import sqlite3
-import stat
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -29,7 +27,7 @@ from typing import Any
 
 from acg_core.errors import StoreError
 from acg_core.events import Event
-from acg_core.files import FileDigest, folder, make_folder, open_new
+from acg_core.files import folder, make_folder, open_new
 from acg_core.interfaces import Attempt
 from acg_core.results import MethodResult, result_from_json
 from acg_core.results.environment import Environment, capture
@@ -38,6 +36,13 @@ from acg_core.storage import schema
 from acg_core.storage.directory import POLICIES, STORE_FILE, RunDirectory
 from acg_core.storage.identity import AttemptIdentity, attempt_key
 from acg_core.storage.lock import RunLock, refuse_if_held
+from acg_core.storage.rows import attempt_of_row
+from acg_core.storage.store_file import (
+    connect_read_only,
+    new_store_file,
+    store_file,
+    unchanged,
+)
 from acg_core.task import Task
 
 __all__ = ["SCHEMA", "STORE_FILE", "RunStore", "attempt_key", "check"]
@@ -92,12 +97,12 @@ class RunStore:
         self._lock = RunLock(self.directory)
         self._lock.acquire()
         try:
-            found = _store_file(self.path)
+            found = store_file(self.path)
             existed = found is not None
             if found is None:
-                found = _new_store_file(self.path)
+                found = new_store_file(self.path)
             self._db = sqlite3.connect(self.path)
-            _still(self.path, found)
+            unchanged(self.path, found)
             if existed:
                 self._adopt(fingerprint, resume, method)
             else:
@@ -159,12 +164,12 @@ class RunStore:
         self.path = self.run_directory.store
         self._lock = None
         self._held, self._writing = [], False
-        found = _store_file(self.path)
+        found = store_file(self.path)
         if found is None:
             raise StoreError(f"{self.path}: not a readable acg run store (no such file)")
         try:
-            self._db = _connect_read_only(self.path)
-            _still(self.path, found)
+            self._db = connect_read_only(self.path)
+            unchanged(self.path, found)
             stored = schema.check(self._db, self.path)
         except BaseException:
             self.close()
@@ -219,7 +224,7 @@ class RunStore:
         row = self._db.execute(
             "SELECT * FROM attempts WHERE key = ? AND error IS NULL AND cancelled = 0", (key,)
         ).fetchone()
-        return _attempt(self._db, row) if row else None
+        return attempt_of_row(self._db, row) if row else None
 
     def same_work(
         self,
@@ -239,7 +244,7 @@ class RunStore:
             " ORDER BY finished_at, rowid LIMIT 1",
             (iteration, task.key, prior.key if prior else None, budget, seed, prior_policy),
         ).fetchone()
-        return _attempt(self._db, row) if row else None
+        return attempt_of_row(self._db, row) if row else None
 
     def attempts(
         self, method: str | None = None, *, include_speculative: bool = True
@@ -256,7 +261,7 @@ class RunStore:
             sql += " WHERE " + " AND ".join(clauses)
         sql += " ORDER BY finished_at, rowid"
         cur = self._db.execute(sql, args)
-        return [_attempt(self._db, row, cur) for row in cur.fetchall()]
+        return [attempt_of_row(self._db, row, cur) for row in cur.fetchall()]
 
     def count(self, method: str | None = None) -> int:
         if method:
@@ -459,177 +464,3 @@ def check(
         store._refuse(store.fingerprint, fingerprint, resume, method)
     finally:
         store.close()
-
-
-def _not_a_store_file(path: Path, what: str) -> StoreError:
-    return StoreError(
-        f"{path}: {what} where acg keeps its store; refused, nothing was changed (accepted: "
-        "the regular file run.sqlite acg plan, acg baseline or acg study wrote; use another "
-        "--out)"
-    )
-
-
-def _store_file(path: Path) -> os.stat_result | None:
-    """``run.sqlite``'s status (``None``: absent), after checking that it and SQLite's
-    companion files (``-journal``, ``-wal``, ``-shm``) are regular files, not links: SQLite
-    follows a link, so a linked store or journal would read or write a file elsewhere.
-
-    :raises StoreError: for a link or anything but a regular file.
-    """
-    for companion in ("-journal", "-wal", "-shm"):
-        other = path.with_name(path.name + companion)
-        with contextlib.suppress(FileNotFoundError):
-            st = other.lstat()
-            if not stat.S_ISREG(st.st_mode):
-                raise _not_a_store_file(other, "a symbolic link or special file")
-    try:
-        st = path.lstat()
-    except FileNotFoundError:
-        return None
-    if stat.S_ISLNK(st.st_mode):
-        raise _not_a_store_file(path, "a symbolic link")
-    if not stat.S_ISREG(st.st_mode):
-        what = "a directory" if stat.S_ISDIR(st.st_mode) else "a special file"
-        raise _not_a_store_file(path, what)
-    return st
-
-
-def _new_store_file(path: Path) -> os.stat_result:
-    """Create an empty ``run.sqlite`` (an empty SQLite database) without following a link,
-    so SQLite opens the file acg made."""
-    with folder(path.parent, create=False) as fd:
-        try:
-            flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
-            new = os.open(path.name, flags, 0o666, dir_fd=fd)
-        except FileExistsError:
-            raise _not_a_store_file(path, "a file that appeared while acg opened it") from None
-        try:
-            return os.fstat(new)
-        finally:
-            os.close(new)
-
-
-def _still(path: Path, found: os.stat_result) -> None:
-    """Refuse a store whose name was changed to another file (or a link) while SQLite opened
-    it."""
-    try:
-        now = path.lstat()
-    except FileNotFoundError:
-        raise _not_a_store_file(path, "a file removed while acg opened it") from None
-    if (now.st_dev, now.st_ino) != (found.st_dev, found.st_ino) or not stat.S_ISREG(now.st_mode):
-        raise _not_a_store_file(path, "a file replaced while acg opened it")
-
-
-def _connect_read_only(path: Path) -> sqlite3.Connection:
-    """A read-only connection. A *hot journal* (``run.sqlite-journal`` left by a process killed
-    inside a transaction) is rolled back first, as SQLite does on any writable open: the store
-    then holds exactly what was committed. Where the store cannot be written (a read-only
-    copy), that is one line naming the fix."""
-    uri = f"{path.resolve().as_uri()}?mode=ro"
-    db = sqlite3.connect(uri, uri=True)
-    try:
-        db.execute("SELECT count(*) FROM sqlite_master").fetchone()
-        return db
-    except sqlite3.DatabaseError as exc:
-        db.close()
-        if getattr(exc, "sqlite_errorname", "") != "SQLITE_READONLY_ROLLBACK":
-            return sqlite3.connect(uri, uri=True)  # schema.check names what is wrong
-    try:
-        writable = sqlite3.connect(path)
-        try:
-            writable.execute("SELECT count(*) FROM sqlite_master").fetchone()
-        finally:
-            writable.close()
-    except sqlite3.DatabaseError as exc:
-        raise StoreError(
-            f"{path}: holds an unfinished transaction of an interrupted run "
-            f"({path.name}-journal) that cannot be rolled back here ({exc}); nothing was "
-            "changed: make the directory writable and run acg report again, or continue the "
-            "run with --resume"
-        ) from None
-    log.warning("%s: rolled back the unfinished transaction of an interrupted run", path)
-    return sqlite3.connect(uri, uri=True)
-
-
-def _attempt(db: sqlite3.Connection, row: tuple, cur: sqlite3.Cursor | None = None) -> Attempt:
-    cols = [c[0] for c in (cur or db.execute("SELECT * FROM attempts LIMIT 0")).description]
-    r = dict(zip(cols, row, strict=True))
-    try:
-        return _attempt_of(r)
-    except (ValueError, KeyError, TypeError, RecursionError) as exc:
-        path = db.execute("PRAGMA database_list").fetchone()[2]
-        raise StoreError(
-            f"{path}: attempt {r.get('key')!r} is not readable ({type(exc).__name__}: {exc}); "
-            "accepted: a store written by acg"
-        ) from None
-
-
-def _finite_curve(points: list[Any], key: str) -> tuple[tuple[int, float], ...]:
-    """A stored curve without its non-finite points (a store from before outcomes were
-    checked may hold NaN or inf); their number is logged, never drawn."""
-    curve = tuple((int(t), float(v)) for t, v in points)
-    finite = tuple(p for p in curve if math.isfinite(p[1]))
-    if len(finite) != len(curve):
-        log.warning(
-            "attempt %s: %d non-finite learning-curve points left out",
-            key,
-            len(curve) - len(finite),
-        )
-    return finite
-
-
-#: the type each stored attempt column must have (SQLite keeps whatever it is given)
-_COLUMN_TYPES: dict[str, tuple[type, ...]] = {
-    "key": (str,),
-    "method": (str,),
-    "iteration": (int,),
-    "params": (str,),
-    "prior": (str, type(None)),
-    "budget": (int,),
-    "seed": (int,),
-    "solved": (int,),
-    "timesteps": (int,),
-    "eval_timesteps": (int,),
-    "curve": (str,),
-    "policy": (str, type(None)),
-    "prior_policy": (str, type(None)),
-    "wall_seconds": (int, float),
-    "error": (str, type(None)),
-    "cancelled": (int,),
-    "info": (str,),
-}
-
-
-def _typed(r: dict[str, Any]) -> None:
-    """Refuse a row whose column holds another type (text timesteps, a BLOB seed, ...)."""
-    for name, types in _COLUMN_TYPES.items():
-        value = r[name]
-        if not isinstance(value, types) or isinstance(value, bool):
-            accepted = " or ".join("NULL" if t is type(None) else t.__name__ for t in types)
-            raise ValueError(
-                f"column {name} holds {type(value).__name__} {value!r:.40}, accepted: {accepted}"
-            )
-
-
-def _attempt_of(r: dict[str, Any]) -> Attempt:
-    _typed(r)
-    prior = r["prior"]
-    return Attempt(
-        method=r["method"],
-        iteration=r["iteration"],
-        task=Task.of(json.loads(r["params"])),
-        prior=Task.of(json.loads(prior)) if prior else None,
-        budget=r["budget"],
-        seed=r["seed"],
-        solved=bool(r["solved"]),
-        timesteps=r["timesteps"],
-        curve=_finite_curve(json.loads(r["curve"]), r["key"]),
-        policy=r["policy"],
-        prior_policy=r["prior_policy"],
-        eval_timesteps=r["eval_timesteps"],
-        wall_seconds=r["wall_seconds"],
-        error=r["error"],
-        cancelled=bool(r["cancelled"]),
-        info=json.loads(r["info"]),
-        files=tuple(FileDigest.from_json(f) for f in json.loads(r.get("files") or "[]")),
-    )
