@@ -9,7 +9,7 @@ other. Imports gymnasium: the parametriser imports this module only when it is b
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -17,6 +17,7 @@ import gymnasium as gym
 from acg_core.errors import OptionError
 
 from .families import GymParameter
+from .packages import WrapperSpec, last_line
 
 __all__ = ["body_id", "check_parameters"]
 
@@ -36,10 +37,14 @@ def body_id(model: Any, body: str) -> int:
 
 
 def check_parameters(
-    env_id: str, declared: Mapping[str, GymParameter], make_kwargs: Mapping[str, Any]
+    env_id: str,
+    declared: Mapping[str, GymParameter],
+    make_kwargs: Mapping[str, Any],
+    wrappers: Sequence[WrapperSpec] = (),
 ) -> None:
     """Make the env once and check that every keyword is accepted, every attribute exists and
-    holds a number, and every body exists; else an :class:`OptionError` naming it."""
+    holds a number, every body exists and every wrapper can be built around it; else an
+    :class:`OptionError` naming it."""
     kwargs = {n: p.spec.default for n, p in declared.items() if p.set == "kwarg"}
     for name, value in {**make_kwargs, **kwargs}.items():
         where = f"parameters.{name}" if name in kwargs else f"make_kwargs.{name}"
@@ -55,8 +60,27 @@ def check_parameters(
     env = gym.make(env_id, **dict(make_kwargs))
     try:
         _check_attributes(env_id, env.unwrapped, declared)
+        env = _check_wrappers(env, wrappers)
     finally:
         env.close()
+
+
+def _check_wrappers(env: Any, wrappers: Sequence[WrapperSpec]) -> Any:
+    """``env`` in each wrapper in turn; a wrapper that raises (a keyword's value it refuses, a
+    space it cannot take) is an :class:`OptionError` naming ``wrappers[i]``."""
+    from .packages import apply_wrappers
+
+    for i, spec in enumerate(wrappers):
+        try:
+            env = apply_wrappers(env, [spec.to_json()])
+        except Exception as exc:  # the wrapper's own refusal, reported as one line
+            raise OptionError(
+                f"{spec.path} cannot wrap the env ({last_line(exc)})",
+                key=f"wrappers[{i}]",
+                value=dict(spec.kwargs) or spec.path,
+                accepted="keywords and an env the wrapper takes",
+            ) from None
+    return env
 
 
 def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter]) -> None:

@@ -5,7 +5,10 @@ config alone.
 
     [parametriser]
     name = "gymnasium"
-    env_id = "Pendulum-v1"            # a shipped family brings its parameters (families.py)
+    env_id = "Pendulum-v1"            # a shipped family brings its parameters (families.py);
+                                      # "module:EnvId" imports module first (gymnasium's form)
+    imports = [ ]                     # modules imported before make (they register the env)
+    wrappers = [ ]                    # "pkg.mod.Wrapper" or { "pkg.mod.Wrapper" = { k = v } }
     context_in_observation = false    # true: the task's parameters appended to observations
     make_kwargs = { }                 # constant keywords of gymnasium.make
     constants = { }                   # constant parameters (not dimensions), by name
@@ -18,9 +21,12 @@ config alone.
     unit = "N m s"
     doc = "..."
 
-Every value is checked against its declared range; an unknown env id, a keyword ``make``
-refuses or an attribute the env does not have is an :class:`OptionError` naming it, found when
-the parametriser is built (it makes the env once).
+Every value is checked against its declared range; a module that does not import, an unknown
+env id, a keyword ``make`` refuses, an attribute the env does not have or a wrapper that is not
+found, is not a ``gymnasium.Wrapper`` or refuses its keywords is an :class:`OptionError` naming
+it, found when the parametriser is built (it imports the modules and makes the env once). The
+modules and wrappers travel in the physics by name (:mod:`acg_gym.packages`), so every worker
+imports and builds them itself.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from acg_core.task import Task
 from acg_core.validate import is_finite_number
 
 from .families import FAMILIES, SETTERS, GymParameter
+from .packages import check_imports, parse_wrappers, split_env_id, try_import
 
 __all__ = ["GymParametriser", "declare"]
 
@@ -45,6 +52,8 @@ _OPTIONS = (
     "context_in_observation",
     "make_kwargs",
     "constants",
+    "imports",
+    "wrappers",
 )
 
 
@@ -103,26 +112,39 @@ def declare(name: str, table: Any) -> GymParameter:
     return GymParameter(spec, setter, body)
 
 
-def _env_id(env_id: Any) -> str:
+def _env_id(env_id: Any) -> tuple[str, str | None]:
+    """The registered id and, for ``"module:EnvId"``, the module (imported here)."""
     import gymnasium as gym
 
     accepted = "a registered gymnasium id, e.g. " + ", ".join(FAMILIES)
     if not isinstance(env_id, str) or not env_id:
         raise OptionError("must be a gymnasium id", key="env_id", value=env_id, accepted=accepted)
+    module, name = split_env_id(env_id)
+    if module is not None:
+        try_import(module, "env_id", env_id)
     try:
-        gym.spec(env_id)
+        gym.spec(name)
     except gym.error.Error:
+        if module is None and "/" in name:
+            accepted = (
+                "a registered gymnasium id; a package's env is registered when its module is "
+                f'imported: imports = ["module"] or env_id = "module:{name}"'
+            )
         raise OptionError(
             "unknown gymnasium id", key="env_id", value=env_id, accepted=accepted
         ) from None
-    return env_id
+    return name, module
 
 
 class GymParametriser(Parametriser):
     """A gymnasium env whose task parameters are make keywords, attributes of the unwrapped
     env, or MuJoCo body masses (:mod:`acg_gym.families`).
 
-    :param env_id: a registered gymnasium id; a shipped family's id brings its parameters.
+    :param env_id: a registered gymnasium id; a shipped family's id brings its parameters;
+        ``"module:EnvId"`` imports ``module`` first.
+    :param imports: modules imported before the env is made (where it is made: every worker).
+    :param wrappers: wrapper classes applied in order around the made env (the first
+        innermost), each a dotted class path or a one-key table of its keywords.
     :param parameters: declarations by name (``set``, ``default``, ``low``, ``high``, ``unit``,
         ``doc``, ``body``), added to (or replacing) the family's.
     :param dimensions: the usual dimensions (default: the family's, else every parameter).
@@ -133,7 +155,10 @@ class GymParametriser(Parametriser):
 
     def __init__(self, **options: Any) -> None:
         check_options(options, _OPTIONS, plugin="gymnasium")
-        self.env_id = _env_id(options.get("env_id"))
+        imports = check_imports(options.get("imports", []))
+        self.env_id, module = _env_id(options.get("env_id"))
+        self.imports = (*imports, module) if module and module not in imports else imports
+        self.wrappers = parse_wrappers(options.get("wrappers", []))
         family = FAMILIES.get(self.env_id)
         declared = dict(family.parameters) if family else {}
         tables = options.get("parameters", {})
@@ -163,7 +188,7 @@ class GymParametriser(Parametriser):
         self.dims = self._dimensions(options.get("dimensions"), family)
         from .checks import check_parameters
 
-        check_parameters(self.env_id, self.declared, self.make_kwargs)
+        check_parameters(self.env_id, self.declared, self.make_kwargs, self.wrappers)
 
     def _dimensions(self, given: Any, family: Any) -> tuple[str, ...]:
         if given is None:
@@ -185,7 +210,8 @@ class GymParametriser(Parametriser):
         return self.dims
 
     def physics(self, task: Task) -> dict[str, Any]:
-        """The env id, the make keywords, the attributes and model masses to set, and (with
+        """The env id, the make keywords, the attributes and model masses to set, the modules to
+        import and the wrappers to apply (only where given), and (with
         ``context_in_observation``) the context appended to observations."""
         self.validate(task)
         values = {**self.constants, **task.params}
@@ -195,6 +221,10 @@ class GymParametriser(Parametriser):
             "attributes": {},
             "body_mass": {},
         }
+        if self.imports:
+            out["imports"] = list(self.imports)
+        if self.wrappers:
+            out["wrappers"] = [w.to_json() for w in self.wrappers]
         for name, value in values.items():
             p = self.declared[name]
             if p.set == "kwarg":

@@ -1,6 +1,7 @@
-"""The ``gymnasium`` simulator: ``gymnasium.make`` with the task's keywords, then its
-attributes and MuJoCo body masses set on the unwrapped env, the family's derivation applied and,
-optionally, the task's parameters appended to the observation.
+"""The ``gymnasium`` simulator: the env package's modules imported, ``gymnasium.make`` with the
+task's keywords, then its attributes and MuJoCo body masses set on the unwrapped env, the
+family's derivation applied, the configured wrappers applied in order and, optionally, the
+task's parameters appended to the observation.
 
 It holds no state, so it pickles into worker processes; every env it makes is new.
 """
@@ -19,6 +20,7 @@ from acg_core.interfaces import Simulator
 
 from .checks import body_id, check_parameters
 from .families import FAMILIES, derive
+from .packages import apply_wrappers, import_modules
 
 __all__ = ["ContextObservation", "GymSimulator", "check_parameters", "make_task_env"]
 
@@ -64,10 +66,13 @@ def _offscreen() -> None:
 
 
 def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) -> gym.Env:
-    """The env of ``physics`` (:meth:`GymParametriser.physics`)."""
+    """The env of ``physics`` (:meth:`GymParametriser.physics`): its modules imported (here,
+    so in every worker), made, the task put in, then its wrappers in order (the first innermost)
+    and the context. The engine's finite-value check wraps the result, outermost."""
     env_id = str(physics["env_id"])
     if render_mode is not None:
         _offscreen()
+    import_modules(physics.get("imports", ()))
     env = gym.make(env_id, render_mode=render_mode, **dict(physics.get("kwargs", {})))
     unwrapped = env.unwrapped
     for name, value in physics.get("attributes", {}).items():
@@ -75,6 +80,7 @@ def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) ->
     for body, mass in physics.get("body_mass", {}).items():
         set_body_mass(unwrapped, body, float(mass))
     derive(env_id, unwrapped)
+    env = apply_wrappers(env, physics.get("wrappers", ()))
     if physics.get("context"):
         env = ContextObservation(env, physics["context"])
     return env
