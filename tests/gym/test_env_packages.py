@@ -213,18 +213,17 @@ def test_wrappers_must_be_a_list(tmp_path, package):
     assert f"parametriser.wrappers = '{WRAPPERS}.Tag': must be a list" in line
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(300)
-def test_plan_on_the_package_env_with_a_wrapper_in_two_workers(tmp_path):
-    """A real ``acg plan`` (PPO, tiny budgets) in a subprocess: the spawned workers import the
-    package and build the wrapper themselves (``Mark`` leaves a file per process)."""
+def plan(tmp_path: Path, **run: object) -> tuple[dict, set[str]]:
+    """A real ``acg plan`` (PPO, tiny budgets) of Reach with ``imports`` and the ``Mark`` and
+    ``Tag`` wrappers in a subprocess, ``run`` added to ``[run]``; its curriculum.json and the
+    processes (``NAME-PID``) that made an env."""
     marks = tmp_path / "marks"
     marks.mkdir()
     data = reach(
         imports=["acg_testenvs"],
         wrappers=[{f"{WRAPPERS}.Mark": {"folder": str(marks)}}, f"{WRAPPERS}.Tag"],
     )
-    data["run"]["workers"] = 2
+    data["run"].update(run)
     pythonpath = os.pathsep.join([str(HERE), environment()["PYTHONPATH"]])
     res = acg_process(
         "plan",
@@ -236,6 +235,25 @@ def test_plan_on_the_package_env_with_a_wrapper_in_two_workers(tmp_path):
     )
     assert res.returncode == 0, res.stdout + res.stderr
     result = json.loads((tmp_path / "run" / "curriculum.json").read_text())
+    return result, {p.name for p in marks.iterdir()}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_plan_on_the_package_env_with_a_wrapper_in_two_workers(tmp_path):
+    """The spawned workers of the process pool import the package and build the wrapper
+    themselves."""
+    result, made_in = plan(tmp_path, workers=2)
     assert result["status"] == "solved" and result["curriculum"][-1]["label"] == "1"
-    made_in = {p.name for p in marks.iterdir()}
     assert any(name.startswith("SpawnProcess") for name in made_in), made_in
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_plan_on_the_package_env_with_a_wrapper_on_ray(tmp_path):
+    """Ray's workers (a local instance the run starts) do the same: envs are made in a process
+    other than acg's, which made only the probes'."""
+    pytest.importorskip("ray")
+    result, made_in = plan(tmp_path, executor="ray", workers=2)
+    assert result["status"] == "solved" and result["curriculum"][-1]["label"] == "1"
+    assert len({name.rsplit("-", 1)[1] for name in made_in}) >= 2, made_in

@@ -47,12 +47,13 @@ class NotAWrapper:
 
 
 class Mark(gym.Wrapper):
-    """Writes an empty file named after the process that made the env into ``folder``, so a
-    test can see that workers made it."""
+    """Writes an empty file named after the process that made the env (``NAME-PID``) into
+    ``folder``, so a test can see that workers made it."""
 
     def __init__(self, env: gym.Env, folder: str = ".") -> None:
         super().__init__(env)
         import multiprocessing
+        import os
         from pathlib import Path
 
-        Path(folder, multiprocessing.current_process().name).touch()
+        Path(folder, f"{multiprocessing.current_process().name}-{os.getpid()}").touch()
