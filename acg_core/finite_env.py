@@ -11,6 +11,7 @@ then ends with that error and the run fails naming it. Imported when an environm
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any, SupportsFloat
 
 import gymnasium
@@ -22,14 +23,32 @@ __all__ = ["FiniteEnv", "NonFiniteObservation", "is_finite_observation"]
 
 
 def is_finite_observation(value: Any) -> bool:
-    """Whether every float in an observation (an array, or a dict or tuple of arrays) is
-    finite; integer and boolean parts are finite by construction."""
-    if isinstance(value, dict):
-        return all(is_finite_observation(v) for v in value.values())
-    if isinstance(value, (tuple, list)):
-        return all(is_finite_observation(v) for v in value)
-    arr = np.asarray(value)
-    return arr.dtype.kind not in "fc" or bool(np.isfinite(arr).all())
+    """Whether every float in an observation (an array, or a dict or tuple of arrays, nested
+    as gymnasium's ``Dict`` and ``Tuple`` spaces nest) is finite; integer and boolean parts
+    are finite by construction, and entries that are not numbers (a ``Text`` space's string)
+    are not checked."""
+    return _non_finite_entry(value, "") is None
+
+
+def _non_finite_entry(value: Any, where: str) -> tuple[str, Any] | None:
+    """The first entry of ``value`` holding a non-finite float: its path (``['goal']``,
+    ``[1]``; empty for ``value`` itself) and the entry; ``None`` when every float is finite."""
+    if isinstance(value, Mapping):
+        parts: Any = ((f"[{k!r}]", v) for k, v in value.items())
+    elif isinstance(value, (tuple, list)):
+        parts = ((f"[{i}]", v) for i, v in enumerate(value))
+    else:
+        try:
+            arr = np.asarray(value)
+        except (TypeError, ValueError):  # not a number: nothing to check
+            return None
+        finite = arr.dtype.kind not in "fc" or bool(np.isfinite(arr).all())
+        return None if finite else (where, value)
+    for key, part in parts:
+        found = _non_finite_entry(part, where + key)
+        if found is not None:
+            return found
+    return None
 
 
 def _short(value: Any) -> str:
@@ -64,8 +83,10 @@ class FiniteEnv(gymnasium.Wrapper):
         return obs, reward, terminated, truncated, info
 
     def _check(self, obs: Any, what: str, where: str) -> None:
-        if not is_finite_observation(obs):
-            self._fail(what, obs, where)
+        found = _non_finite_entry(obs, "")
+        if found is not None:
+            entry, value = found
+            self._fail(f"{what}{' entry ' + entry if entry else ''}", value, where)
 
     def _fail(self, what: str, value: Any, where: str) -> None:
         raise NonFiniteObservation(

@@ -189,8 +189,15 @@ _SPACE_KEYS = ("observation_space", "action_space")
 def space_record(space: Any) -> dict[str, Any]:
     """The fields of SB3's JSON record of ``space`` that :func:`check_spaces` compares: the
     class, shape, dtype and, for a ``Box``, the bounds as SB3 writes them (``str`` of the
-    array)."""
-    record: dict[str, Any] = {":type:": str(type(space)), "_shape": list(space.shape or ())}
+    array); for a ``Dict`` (no shape, no dtype) its sub-spaces as SB3 writes them (``str`` of
+    the key -> space mapping: every key, class, bounds, shape and dtype)."""
+    shape = space.shape
+    record: dict[str, Any] = {
+        ":type:": str(type(space)),
+        "_shape": list(shape) if shape is not None else None,
+    }
+    if isinstance(getattr(space, "spaces", None), dict):
+        record["spaces"] = str(space.spaces)
     if getattr(space, "dtype", None) is not None:
         record["dtype"] = str(space.dtype)
     for bound in ("low", "high"):
@@ -199,19 +206,32 @@ def space_record(space: Any) -> dict[str, Any]:
     return record
 
 
+def _one_line(text: Any, limit: int = 60) -> str:
+    """SB3's ``str`` of a bound array (an image's runs over many lines) on one short line."""
+    flat = " ".join(str(text).split())
+    return flat if len(flat) <= limit else flat[: limit - 3] + "..."
+
+
 def _describe(record: dict[str, Any]) -> str:
     kind = str(record.get(":type:", "?")).rsplit(".", 1)[-1].rstrip("'>")
     shape = record.get("_shape")
+    if "spaces" in record:
+        return f"{kind}({record['spaces']})"
     fields = [f"shape {tuple(shape) if isinstance(shape, list) else shape}"]
-    fields += [f"{k} {record[k]}" for k in ("dtype", "low", "high") if k in record]
+    fields += [f"{k} {_one_line(record[k])}" for k in ("dtype", "low", "high") if k in record]
     return f"{kind}({', '.join(fields)})"
 
 
 def check_spaces(path: str, observation_space: Any, action_space: Any) -> None:
-    """Raise ``ValueError`` naming both spaces when the prior's spaces differ from the task's."""
+    """Raise ``ValueError`` naming both spaces when the prior's spaces differ from the task's.
+
+    The task's observation space is compared as SB3 stores it (image ``Box`` es channels
+    first: :func:`acg_sb3.policies.stored_observation_space`)."""
+    from .policies import stored_observation_space
+
     prior_obs, prior_act = read_spaces(path)
     for what, prior, task in (
-        ("observation", prior_obs, observation_space),
+        ("observation", prior_obs, stored_observation_space(observation_space)),
         ("action", prior_act, action_space),
     ):
         wanted = space_record(task)

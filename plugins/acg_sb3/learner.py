@@ -8,6 +8,7 @@ cheaply; torch, JAX and SB3 are imported inside :meth:`SB3Learner.learn`.
 One attempt, from scratch or by transfer::
 
     model = Algorithm(policy, train_env, seed=spec.seed, action_noise=..., **options)
+                                                  (policy: configured, else from the space)
     if spec.prior_policy:                       # transfer
         check the prior's spaces against the task's   (ValueError naming both)
         copy all of its networks into the model       (actor, critic, targets, optimisers)
@@ -42,6 +43,7 @@ from acg_core.interfaces import (
 
 from .algorithms import check_action_space
 from .options import validate_options
+from .policies import check_policy
 from .replay import REPLAY_SUFFIX
 
 __all__ = [
@@ -100,8 +102,11 @@ class SB3Learner(Learner):
 
     def check_spaces(self, observation_space: Any, action_space: Any, task: str) -> None:
         """Refuse, before any training, a task whose action space the algorithm cannot act in
-        (DQN: Discrete only; DDPG, TD3, SAC: Box only; PPO, A2C: any of the four)."""
+        (DQN: Discrete only; DDPG, TD3, SAC: Box only; PPO, A2C: any of the four), or whose
+        observation space the policy cannot take (the configured ``policy``, else the one
+        chosen for the space: :mod:`acg_sb3.policies`)."""
         check_action_space(self.algorithm, action_space, task)
+        check_policy(self.options, observation_space, task)
 
     def check_libraries(self, *, transfers: bool) -> None:
         """Refuse ``backend = "jax"`` where SBX is missing, or where a command that
@@ -193,7 +198,7 @@ class SB3Learner(Learner):
 
         record = algorithm(self.algorithm)
         cls = algorithm_class(self.algorithm, self.backend)
-        kwargs = constructor_kwargs(self.algorithm, self.options)
+        kwargs = constructor_kwargs(self.algorithm, self.options, train_env.observation_space)
         log = self._log_dir(spec)
         if log is not None:
             kwargs["tensorboard_log"] = os.path.dirname(log)

@@ -21,6 +21,7 @@ from acg_core.errors import OptionError, check_options
 from acg_core.validate import integer, is_finite_number, is_integer
 
 from .algorithms import ALGORITHMS, Algorithm
+from .policies import POLICIES, policy_for
 
 __all__ = [
     "ACG_OPTIONS",
@@ -241,6 +242,13 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
                 raise OptionError(
                     "invalid value", key=key, value=options[key], accepted=accepted_text
                 )
+    if backend == "jax" and merged.get("policy", "MlpPolicy") != "MlpPolicy":
+        raise OptionError(
+            "backend = 'jax' (SBX) builds MlpPolicy only",
+            key="policy",
+            value=merged["policy"],
+            accepted="\"MlpPolicy\" with backend = 'jax', or backend = 'torch'",
+        )
     if backend == "jax" and merged.get("device", "cpu") not in ("cpu", "auto"):
         raise OptionError(
             "the jax backend chooses its device itself",
@@ -346,7 +354,10 @@ def _check_applicable(record: Algorithm, merged: Mapping[str, Any]) -> None:
 #: Constructor arguments passed through to SB3/SBX, checked here so that a bad value is refused
 #: when the config is loaded (exit 2) instead of failing the first attempt.
 _PASS_THROUGH: dict[str, tuple[Any, str]] = {
-    "policy": (lambda v: v == "MlpPolicy", '"MlpPolicy" (observations are vectors)'),
+    "policy": (
+        lambda v: v in POLICIES,
+        ", ".join(f'"{p}"' for p in POLICIES) + " (left out: chosen from the observation space)",
+    ),
     "learning_rate": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
     "tau": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
     "gamma": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
@@ -529,9 +540,14 @@ def _check_policy_kwargs(value: Any) -> None:
         )
 
 
-def constructor_kwargs(algorithm: str, merged: Mapping[str, Any]) -> dict[str, Any]:
+def constructor_kwargs(
+    algorithm: str, merged: Mapping[str, Any], observation_space: Any = None
+) -> dict[str, Any]:
     """The keyword arguments for the SB3/SBX constructor (without ``env``, ``seed`` and
     ``action_noise``), from validated options. Runs in the worker: it may import the backend.
+
+    ``policy`` is the configured one, else the one :func:`acg_sb3.policies.policy_for` chooses
+    for ``observation_space`` (``MlpPolicy`` when no space is given).
 
     TOML has no tuples or callables, so ``train_freq = [n, "step"]`` becomes a tuple and
     ``policy_kwargs.activation_fn = "relu"`` the backend's activation.
@@ -539,7 +555,10 @@ def constructor_kwargs(algorithm: str, merged: Mapping[str, Any]) -> dict[str, A
     backend = merged["backend"]
     names = set(constructor_arguments(algorithm, backend)) - set(MANAGED)
     kwargs = {k: v for k, v in merged.items() if k in names}
-    kwargs.setdefault("policy", "MlpPolicy")
+    if "policy" not in kwargs:
+        kwargs["policy"] = (
+            "MlpPolicy" if observation_space is None else policy_for(observation_space, backend)
+        )
     kwargs.setdefault("verbose", 0)
     if backend == "torch":
         kwargs.setdefault("device", "cpu")

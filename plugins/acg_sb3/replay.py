@@ -13,6 +13,11 @@ whose policy zip records no digest (one placed beside a prior, or written before
 or another one. Before anything is decompressed it also refuses a member the format does not
 name or one larger than the new model's buffer needs, and after loading a ``pos`` outside
 ``0 .. buffer_size - 1`` or a ``full`` that is not a boolean: a ``ValueError`` naming the file.
+
+A ``Dict`` observation space gives SB3's ``DictReplayBuffer`` (one array per key for the
+observations and the next observations): each is a member of its own, ``observations.<i>``
+and ``next_observations.<i>`` for the ``i``-th key in the space's (sorted) order, and is
+checked and loaded like the others.
 """
 
 from __future__ import annotations
@@ -40,13 +45,27 @@ def _sha256(path: str) -> str:
     return digest.hexdigest()
 
 
+def _arrays(buffer: Any) -> dict[str, Any]:
+    """The buffer's own arrays by member name (a ``DictReplayBuffer``'s observation dicts as
+    one array per key, ``observations.<i>``); ``next_observations`` is absent with SB3's
+    ``optimize_memory_usage``."""
+    arrays: dict[str, Any] = {}
+    for name in _ARRAYS:
+        value = getattr(buffer, name, None)
+        if isinstance(value, dict):
+            arrays.update({f"{name}.{i}": value[key] for i, key in enumerate(value)})
+        elif value is not None:
+            arrays[name] = value
+    return arrays
+
+
 def save_replay(model: Any, path: str, policy: str) -> str:
     """Write ``model``'s replay buffer to ``path`` and its SHA-256 into the ``policy`` zip
     (already saved); returns ``path``."""
     import numpy as np
 
     buffer = model.replay_buffer
-    arrays = {k: getattr(buffer, k) for k in _ARRAYS if getattr(buffer, k, None) is not None}
+    arrays = _arrays(buffer)
     with open(path, "wb") as f:
         np.savez(f, pos=np.int64(buffer.pos), full=np.bool_(buffer.full), **arrays)
     with zipfile.ZipFile(policy, "a") as archive:
@@ -91,16 +110,14 @@ def load_replay(model: Any, path: str, policy: str) -> None:
             "records; the file was changed or replaced, refused"
         )
     buffer = model.replay_buffer
-    _check_members(path, buffer)
+    arrays = _arrays(buffer)
+    _check_members(path, arrays)
     try:
         with np.load(path, allow_pickle=False) as data:
             loaded = {k: data[k] for k in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"replay buffer {path!r} is not a readable .npz ({exc})") from None
-    for key in _ARRAYS:
-        mine = getattr(buffer, key, None)
-        if mine is None:
-            continue
+    for key, mine in arrays.items():
         theirs = loaded.get(key)
         if theirs is None or theirs.shape != mine.shape or theirs.dtype != mine.dtype:
             found = "missing" if theirs is None else f"{theirs.dtype}{list(theirs.shape)}"
@@ -109,21 +126,17 @@ def load_replay(model: Any, path: str, policy: str) -> None:
                 f"{mine.dtype}{list(mine.shape)} (same buffer_size and spaces)"
             )
     pos, full = _position(loaded, int(buffer.buffer_size), path)
-    for key in _ARRAYS:
-        mine = getattr(buffer, key, None)
-        if mine is not None:
-            mine[...] = loaded[key]
+    for key, mine in arrays.items():
+        mine[...] = loaded[key]
     buffer.pos, buffer.full = pos, full
 
 
-def _check_members(path: str, buffer: Any) -> None:
+def _check_members(path: str, arrays: dict[str, Any]) -> None:
     """Refuse, from the zip's directory alone, a member the format does not name (the arrays,
     ``pos`` and ``full``) or one that declares more than this buffer's array of that name."""
     limits = {"pos.npy": _NPY_HEADER + 8, "full.npy": _NPY_HEADER + 8}
-    for key in _ARRAYS:
-        mine = getattr(buffer, key, None)
-        if mine is not None:
-            limits[key + ".npy"] = _NPY_HEADER + int(mine.nbytes)
+    for key, mine in arrays.items():
+        limits[key + ".npy"] = _NPY_HEADER + int(mine.nbytes)
     try:
         with zipfile.ZipFile(path) as archive:
             members = archive.infolist()

@@ -8,6 +8,10 @@ What ``V(s)`` is depends on the policy's networks (torch backend only):
   first critic at the actor's deterministic action, ``Q₁(s, μ(s))``;
 * an on-policy actor-critic (PPO, A2C) has one: ``V(s)`` itself;
 * a Q-network (DQN): ``max_a Q(s, a)``.
+
+The batch is an array (first axis the batch) or, for a ``Dict`` observation space, a dict of
+such arrays or a sequence of observation dicts (stacked key by key); SB3's ``obs_to_tensor``
+then feeds the policy's ``MultiInputPolicy`` (and transposes image observations).
 """
 
 from __future__ import annotations
@@ -35,8 +39,19 @@ def critic_values(model: Any) -> Callable[[Any], Sequence[float]]:
 
     def values(observations: Any) -> Sequence[float]:
         with torch.no_grad():
-            obs, _ = policy.obs_to_tensor(observations)
+            obs, _ = policy.obs_to_tensor(_batch(observations))
             v = estimate(obs)
         return [float(x) for x in v.reshape(-1).cpu().numpy()]
 
     return values
+
+
+def _batch(observations: Any) -> Any:
+    """A sequence of observation dicts as one dict of stacked arrays; anything else as it is."""
+    import numpy as np
+
+    if isinstance(observations, (list, tuple)) and observations and all(
+        isinstance(o, dict) for o in observations
+    ):
+        return {k: np.stack([np.asarray(o[k]) for o in observations]) for k in observations[0]}
+    return observations
