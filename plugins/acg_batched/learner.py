@@ -27,7 +27,7 @@ from acg_core.interfaces import (
     Policy,
 )
 
-from .options import validate_options
+from .options import check_spaces, validate_options
 
 __all__ = ["BatchedDDPGLearner", "BatchedSACLearner", "BatchedTD3Learner", "limit_threads"]
 
@@ -74,6 +74,11 @@ class BatchedDDPGLearner(Learner):
 
     def __hash__(self) -> int:
         return hash((type(self), repr(sorted(self.options.items()))))
+
+    def check_spaces(self, observation_space: Any, action_space: Any, task: str) -> None:
+        """Refuse, before any training (``acg config check``, plan start), a task whose
+        observation is not a flat float vector or whose actions are not a ``Box``."""
+        check_spaces(f"batched-{self.algorithm}", observation_space, action_space, task)
 
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext

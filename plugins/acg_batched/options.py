@@ -22,6 +22,7 @@ from .sb3 import ACG_OPTIONS, ALGORITHM_DEFAULTS
 
 __all__ = [
     "ALGORITHMS",
+    "check_spaces",
     "DEFAULTS",
     "SAC_DEFAULTS",
     "TD3_DEFAULTS",
@@ -208,4 +209,38 @@ def _check_on_device(choice: Any, algorithm: str) -> None:
             key="on_device",
             value=choice,
             accepted='"auto" or false (on device: batched-ddpg, batched-td3)',
+        )
+
+
+def check_spaces(name: str, observation_space: Any, action_space: Any, task: str) -> None:
+    """Refuse a task the compiled program cannot train on: it takes a flat observation vector
+    (a 1-dimensional float ``Box``) and acts in a ``Box``. A ``Dict``, an image or any other
+    observation space is refused here, before any training (the SB3 learners take them:
+    ``MultiInputPolicy``, ``CnnPolicy``).
+
+    :param name: the learner's name (``batched-ddpg``...), the refused key's value.
+    :raises OptionError: with key ``name``, naming the space and what is accepted.
+    """
+    obs_shape = getattr(observation_space, "shape", None)
+    flat = (
+        type(observation_space).__name__ == "Box"
+        and obs_shape is not None
+        and len(obs_shape) == 1
+        and getattr(observation_space.dtype, "kind", "") == "f"
+    )
+    if not flat:
+        raise OptionError(
+            f"takes a flat observation vector (a 1-dimensional float Box), but task {task}'s "
+            f"observation space is {observation_space}",
+            key="name",
+            value=name,
+            accepted="an SB3 learner for it (ddpg, td3, sac: MultiInputPolicy for a Dict, "
+            "CnnPolicy for images)",
+        )
+    if type(action_space).__name__ != "Box":
+        raise OptionError(
+            f"acts only in Box action spaces, but task {task}'s action space is {action_space}",
+            key="name",
+            value=name,
+            accepted="a Box action space, or an SB3 learner for it",
         )
