@@ -4,7 +4,9 @@ alone (no plugin code).
 Registers, through the ``acg`` entry-point group, the parametriser ``gymnasium``
 (:class:`GymParametriser`: the env id and each task parameter, a ``gymnasium.make`` keyword, an
 attribute of the unwrapped env or a MuJoCo body mass, with its range) and the simulator
-``gymnasium`` (:class:`GymSimulator`). Shipped families with learnable ranges
+``gymnasium`` (:class:`GymSimulator`). An env package's modules (``imports``, or
+``"module:EnvId"``) and wrappers (``wrappers``) are named in the config and built where the env
+is made (:mod:`acg_gym.packages`). Shipped families with learnable ranges
 (:data:`FAMILIES`): CartPole-v1, Pendulum-v1, Acrobot-v1, MountainCarContinuous-v0 and
 InvertedPendulum-v5; ``docs/families.md`` documents them.
 """

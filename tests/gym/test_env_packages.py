@@ -188,6 +188,12 @@ def test_the_env_is_made_after_importing_in_a_fresh_process(package):
             "ValueError: could not convert string to float: 'big'",
             "keywords and an env the wrapper takes",
         ),
+        (
+            {"gymnasium.wrappers.RescaleAction": {"min_action": -1.0}},
+            "wrappers[0] = 'gymnasium.wrappers.RescaleAction'",
+            "needs the keyword 'max_action'",
+            "max_action = ...",
+        ),
         ("Scale", "wrappers[0] = 'Scale'", "not a dotted class path", "pkg.mod.Wrapper"),
         (
             {f"{WRAPPERS}.Scale": {}, f"{WRAPPERS}.Tag": {}},
@@ -257,3 +263,14 @@ def test_plan_on_the_package_env_with_a_wrapper_on_ray(tmp_path):
     result, made_in = plan(tmp_path, executor="ray", workers=2)
     assert result["status"] == "solved" and result["curriculum"][-1]["label"] == "1"
     assert len({name.rsplit("-", 1)[1] for name in made_in}) >= 2, made_in
+
+
+def test_the_env_package_example_checks(monkeypatch):
+    """examples/env_package/reach.toml, its package on ``sys.path``, passes ``config check``."""
+    example = HERE.parents[1] / "examples" / "env_package"
+    monkeypatch.syspath_prepend(str(example))
+    res = acg("config", "check", example / "reach.toml")
+    assert res.exit_code == 0, res.output
+    assert "environment 1.5: observation Box([-5. -5.  0.], [5. 5. 1.], (3,), float32)" in (
+        res.output
+    )
