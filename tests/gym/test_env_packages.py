@@ -19,6 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from acg_gym import DERIVATIONS
 
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_config
@@ -61,6 +62,7 @@ def package(monkeypatch):
         for name in [m for m in sys.modules if m.split(".")[0] == "acg_testenvs"]:
             del sys.modules[name]
         gym.registry.pop(ENV_ID, None)
+        DERIVATIONS.pop(ENV_ID, None)
 
     forget()
     yield
@@ -146,12 +148,17 @@ def test_wrappers_wrap_the_env_in_order_inside_the_finite_check(package):
 
 
 def test_the_env_is_made_after_importing_in_a_fresh_process(package):
-    """What a spawned or Ray worker does: unpickle the recipe with the package not imported."""
-    factory = _env(reach(imports=["acg_testenvs"], wrappers=[f"{WRAPPERS}.Tag"]))
+    """What a spawned or Ray worker does: unpickle the recipe with the package not imported;
+    making the env imports it, so its env and the derivation it registers are there."""
+    factory = _env(
+        reach(imports=["acg_testenvs"], wrappers=[f"{WRAPPERS}.Tag"], make_kwargs={"speed": 0.2})
+    )
     del sys.modules["acg_testenvs"]
     gym.registry.pop(ENV_ID)
+    DERIVATIONS.pop(ENV_ID)
     env = pickle.loads(pickle.dumps(factory))()
     assert np.asarray(env.reset(seed=0)[0]).shape == (2,) and ENV_ID in gym.registry
+    assert env.unwrapped.steps_needed == pytest.approx(1.0 / 0.2)  # goal 1.0 (the target)
     env.close()
 
 

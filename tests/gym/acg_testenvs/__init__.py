@@ -3,7 +3,9 @@ parametriser's ``imports`` and ``wrappers``): importing it registers ``acg_teste
 
 ``Reach``: a point on a line moves towards a goal at 1.0, by ``speed`` (a make keyword) times
 the action in [-1, 1] each step; observation ``[position, goal]``, reward ``-|goal - position|``,
-20 steps. Its attribute ``goal`` is a float, so both ways of setting a parameter reach it.
+20 steps. Its attribute ``goal`` is a float, so both ways of setting a parameter reach it; the
+package registers a derivation (``steps_needed = goal / speed``) as it is imported, as an env
+package may.
 
 :mod:`acg_testenvs.wrappers` holds the wrappers, :mod:`acg_testenvs.broken` fails to import.
 Found by subprocesses and workers because the tests put ``tests/gym`` on ``PYTHONPATH``.
@@ -15,6 +17,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from acg_gym import register_derivation
 
 __all__ = ["Reach"]
 
@@ -25,6 +28,7 @@ class Reach(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, speed: float = 0.1, render_mode: str | None = None) -> None:
         self.speed = float(speed)
         self.goal = 1.0
+        self.steps_needed = self.goal / self.speed
         self.render_mode = render_mode
         self.position = 0.0
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -47,3 +51,10 @@ class Reach(gym.Env[np.ndarray, np.ndarray]):
 
 
 gym.register(id="acg_testenvs/Reach-v0", entry_point=Reach, max_episode_steps=20)
+
+
+def _steps_needed(env: Reach) -> None:
+    env.steps_needed = env.goal / env.speed
+
+
+register_derivation("acg_testenvs/Reach-v0", _steps_needed)
