@@ -22,10 +22,10 @@ from .sb3 import ACG_OPTIONS, ALGORITHM_DEFAULTS
 
 __all__ = [
     "ALGORITHMS",
-    "check_spaces",
     "DEFAULTS",
     "SAC_DEFAULTS",
     "TD3_DEFAULTS",
+    "check_spaces",
     "defaults_of",
     "ent_coef_of",
     "validate_options",

@@ -75,9 +75,7 @@ def _refusal(policy: str, space: Any) -> str | None:
         if not _is_image(space):
             return "needs an image observation space (a uint8 Box of 3 dimensions, 0 to 255)"
         if min(_image_sides(space)) < MIN_CNN_SIDE:
-            return (
-                f"needs images of at least {MIN_CNN_SIDE}x{MIN_CNN_SIDE} (SB3's NatureCNN)"
-            )
+            return f"needs images of at least {MIN_CNN_SIDE}x{MIN_CNN_SIDE} (SB3's NatureCNN)"
     return None
 
 

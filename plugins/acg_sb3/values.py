@@ -50,8 +50,10 @@ def _batch(observations: Any) -> Any:
     """A sequence of observation dicts as one dict of stacked arrays; anything else as it is."""
     import numpy as np
 
-    if isinstance(observations, (list, tuple)) and observations and all(
-        isinstance(o, dict) for o in observations
+    if (
+        isinstance(observations, (list, tuple))
+        and observations
+        and all(isinstance(o, dict) for o in observations)
     ):
         return {k: np.stack([np.asarray(o[k]) for o in observations]) for k in observations[0]}
     return observations

@@ -43,7 +43,7 @@ def test_a_dict_or_image_observation_is_refused_naming_it(cls, space, named) -> 
 
 def test_a_flat_observation_is_taken_and_a_discrete_action_refused() -> None:
     BatchedDDPGLearner().check_spaces(FLAT, ACTION, "x")
-    with pytest.raises(OptionError, match="Box action spaces.*Discrete"):
+    with pytest.raises(OptionError, match=r"Box action spaces.*Discrete"):
         BatchedDDPGLearner().check_spaces(FLAT, gym.spaces.Discrete(2), "x")
 
 

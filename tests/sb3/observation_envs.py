@@ -5,7 +5,7 @@ classes, so that an :class:`EnvFactory` built from them pickles."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -30,7 +30,7 @@ class GoalEnv(gym.Env):
     """A point that moves towards a goal: ``{"position": Box(2), "goal": Box(2)}``; the goal
     lies at ``goal_scale`` times a fixed direction; ``nan_at``: the goal turns NaN then."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,
@@ -70,7 +70,7 @@ class GoalEnv(gym.Env):
 class ImageEnv(gym.Env):
     """A ``SIDE`` x ``SIDE`` x 3 ``uint8`` image whose brightness is the state; a 1-d action."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(self, level: float = 0.5, steps: int = 10, render_mode: str | None = None) -> None:
         self.render_mode = render_mode
