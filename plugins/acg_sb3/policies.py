@@ -65,8 +65,25 @@ def _image_sides(space: Any) -> tuple[int, int]:
     return (shape[1], shape[2]) if is_image_space_channels_first(space) else (shape[0], shape[1])
 
 
+#: the spaces SB3 takes as an observation (or as an entry of a ``Dict`` one)
+_SB3_SPACES = ("Box", "Discrete", "MultiDiscrete", "MultiBinary")
+
+
+def _unsupported(space: Any) -> str | None:
+    """The kind of (an entry of) ``space`` that no SB3 policy takes, or ``None``."""
+    entries = space.spaces.values() if _is_dict(space) else (space,)
+    for entry in entries:
+        if type(entry).__name__ not in _SB3_SPACES:
+            return type(entry).__name__
+    return None
+
+
 def _refusal(policy: str, space: Any) -> str | None:
     """Why ``policy`` cannot take ``space``, or ``None``."""
+    kind = _unsupported(space)
+    if kind is not None:
+        where = "a Dict entry" if _is_dict(space) else "an observation"
+        return f"cannot take {kind} as {where} (SB3 takes {', '.join(_SB3_SPACES)})"
     if policy == "MultiInputPolicy":
         return None if _is_dict(space) else "needs a Dict observation space"
     if _is_dict(space):
@@ -104,7 +121,10 @@ def check_policy(options: dict[str, Any], observation_space: Any, task: str) -> 
         f"{policy} {why}, but task {task}'s observation space is {observation_space}",
         key="policy",
         value=policy,
-        accepted=f"{' or '.join(fits)} for this space, or leave it out" if fits else "none fits",
+        accepted=f"{' or '.join(fits)} for this space, or leave it out"
+        if fits
+        else "no SB3 policy takes this space: wrap the env so that it gives one SB3 takes "
+        "([parametriser] wrappers, e.g. gymnasium.wrappers.FilterObservation)",
     )
 
 

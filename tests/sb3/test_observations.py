@@ -89,6 +89,17 @@ def test_a_policy_that_cannot_take_the_space_is_refused(policy: str, space: Any,
     assert "\n" not in str(info.value)
 
 
+def test_a_space_no_sb3_policy_takes_is_refused_naming_it() -> None:
+    text_entry = gym.spaces.Dict({"position": FLAT, "mission": gym.spaces.Text(8)})
+    with pytest.raises(OptionError) as info:
+        PPOLearner().check_spaces(text_entry, ACTION, "goal_scale=0.5")
+    assert info.value.key == "policy" and info.value.value == "MultiInputPolicy"
+    assert "cannot take Text as a Dict entry" in str(info.value) and "Dict(" in str(info.value)
+    assert "no SB3 policy takes this space" in str(info.value.accepted)
+    with pytest.raises(OptionError, match=r"cannot take Tuple as an observation"):
+        PPOLearner().check_spaces(gym.spaces.Tuple((FLAT, FLAT)), ACTION, "goal_scale=0.5")
+
+
 def test_an_unknown_policy_and_a_jax_policy_are_refused() -> None:
     with pytest.raises(OptionError) as info:
         SACLearner(policy="LnMlpPolicy")
