@@ -11,6 +11,8 @@ its solver-specific constraint force::
 
     [x, sin θ1, sin θ2, cos θ1, cos θ2, ẋ, θ̇1, θ̇2]      velocities clipped to [-10, 10]
 
+followed, with ``context=[names]``, by those constants' values (:mod:`acg_pendulum.context`).
+
 ``θ1`` is the lower pole's angle from vertical, ``θ2`` the upper pole's angle relative to the
 lower one (hinge2). Action: ``Box(-1, 1, (1,), float32)``, the cart force is
 ``motor_force · clip(a, -1, 1)``.
@@ -29,7 +31,7 @@ task, and one threshold means the same for every pole length.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -45,6 +47,7 @@ from .constants import (
     TERMINATION_HEIGHT,
     resolve_constants,
 )
+from .context import check_context, context_bounds, context_values
 
 __all__ = [
     "BACKENDS",
@@ -134,6 +137,8 @@ class DoubleInvertedPendulumEnv(gym.Env):
     :param backend_options: engine-specific settings, e.g. ``{"integrator": "RK4"}`` for MuJoCo.
     :param render_width: image width in pixels (default 480).
     :param render_height: image height in pixels (default 480).
+    :param context: names of constants whose values are appended to every observation, in
+        this order (default none); the observation space is extended by their declared ranges.
     :param constants: any constant of :data:`acg_pendulum.constants.PARAMETERS`
         (``length1``, ``length2``, ``pole_mass``, ``motor_force``, ``timestep``, ...).
     :raises OptionError: for an unknown backend or constant, or a value out of range.
@@ -151,6 +156,7 @@ class DoubleInvertedPendulumEnv(gym.Env):
         backend_options: dict[str, Any] | None = None,
         render_width: int = 480,
         render_height: int = 480,
+        context: Sequence[str] | None = None,
         **constants: Any,
     ) -> None:
         if not isinstance(backend, str) or backend not in BACKENDS:
@@ -173,7 +179,14 @@ class DoubleInvertedPendulumEnv(gym.Env):
         self.dt = float(c["timestep"] * c["frame_skip"])
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64)
+        self.context = check_context(context)
+        self._context = context_values(c, self.context)
+        low, high = context_bounds(self.context)
+        self.observation_space = spaces.Box(
+            np.concatenate([np.full(8, -np.inf), low]),
+            np.concatenate([np.full(8, np.inf), high]),
+            dtype=np.float64,
+        )
         options = dict(backend_options or {})
         check_options(options, BACKEND_OPTIONS[backend], plugin=backend)
         self._sim: Backend | None = BACKENDS[backend](c, **options)
@@ -224,10 +237,10 @@ class DoubleInvertedPendulumEnv(gym.Env):
     def functional(self) -> Any:
         """The task's dynamics as pure JAX functions
         (:class:`acg_core.functional.FunctionalEnv`) when the backend has them (``mjx``),
-        else ``None``. The same observation, reward, termination and reset noise as this
-        env; truncation after ``episode_steps`` is the caller's."""
+        else ``None``. The same observation (the context included), reward, termination and
+        reset noise as this env; truncation after ``episode_steps`` is the caller's."""
         offer = getattr(self.sim, "functional", None)
-        return offer() if callable(offer) else None
+        return offer(self.context) if callable(offer) else None
 
     def set_state(self, qpos: Any, qvel: Any) -> np.ndarray:
         """Put the pendulum in joint state ``(x, θ1, θ2)``, ``(ẋ, θ̇1, θ̇2)``; returns the
@@ -265,5 +278,6 @@ class DoubleInvertedPendulumEnv(gym.Env):
                 np.sin(qpos[1:]),
                 np.cos(qpos[1:]),
                 np.clip(qvel, -_VELOCITY_CLIP, _VELOCITY_CLIP),
+                self._context,
             ]
         ).astype(np.float64)

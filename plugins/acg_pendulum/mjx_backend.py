@@ -12,18 +12,21 @@ with ``mjx.put_model``; nothing about the physics is written twice. Two ways to 
   ``backend="mjx"``: the same jitted step, one environment at a time (slow, but every learner
   works with it), its functional form one call away (``env.unwrapped.functional()``).
 
-What the step computes -- frame skip, observation, reward, termination, reset noise -- is
-:mod:`acg_pendulum.env`'s, in ``float32`` (JAX's default) instead of ``float64``; the agreement
-with CPU MuJoCo is measured in ``tests/pendulum/test_mjx_agrees.py`` and ``docs/pendulum.md``.
+What the step computes -- frame skip, observation (its ``context`` included), reward,
+termination, reset noise -- is :mod:`acg_pendulum.env`'s, in ``float32`` (JAX's default)
+instead of ``float64``; the agreement with CPU MuJoCo is measured in
+``tests/pendulum/test_mjx_agrees.py``, ``tests/pendulum/test_mjx_context.py`` and
+``docs/pendulum.md``.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import functools
 import io
 import logging
-from collections.abc import Hashable
+from collections.abc import Hashable, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import jax
@@ -34,6 +37,7 @@ import numpy as np
 from acg_core.errors import OptionError
 
 from .constants import PENALTY_HEIGHT, REFERENCE_HEIGHT, TERMINATION_HEIGHT
+from .context import check_context, context_values
 from .mujoco_backend import MujocoBackend, build_spec
 
 
@@ -71,6 +75,8 @@ class MjxParams(NamedTuple):
     healthy_reward: jax.Array
     velocity_weight1: jax.Array
     velocity_weight2: jax.Array
+    #: the constants appended to the observation (``context``; empty without it)
+    context: jax.Array
 
 
 class MjxState(NamedTuple):
@@ -112,15 +118,20 @@ class MjxPendulum:
 
     :param constants: the resolved constants (:func:`acg_pendulum.constants.resolve_constants`).
     :param integrator: ``"RK4"`` (default), ``"Euler"`` or ``"implicitfast"``.
+    :param context: names of constants appended to the observation, as the gym env's
+        ``context`` (:mod:`acg_pendulum.context`).
     """
 
-    observation_size = 8
     action_size = 1
 
-    def __init__(self, constants: dict[str, Any], integrator: str = "RK4") -> None:
+    def __init__(
+        self, constants: dict[str, Any], integrator: str = "RK4", context: Sequence[str] = ()
+    ) -> None:
         c = constants
         self.constants = constants
         self.integrator = integrator
+        self.context = check_context(context)
+        self.observation_size = 8 + len(self.context)
         self.cpu_model, model = put_model(constants, integrator)
         self.frame_skip = int(c["frame_skip"])
         self.episode_steps = int(c["episode_steps"])
@@ -133,8 +144,21 @@ class MjxPendulum:
             healthy_reward=_scalar(c["healthy_reward"]),
             velocity_weight1=_scalar(c["velocity_weight1"]),
             velocity_weight2=_scalar(c["velocity_weight2"]),
+            context=jnp.asarray(context_values(c, self.context), jnp.float32),
         )
         self._blank = mjx.make_data(model)
+
+    def with_context(self, context: Sequence[str]) -> MjxPendulum:
+        """This task's form with ``context`` appended to its observations (the same model)."""
+        names = check_context(context)
+        if names == self.context:
+            return self
+        form = copy.copy(self)
+        form.context = names
+        form.observation_size = 8 + len(names)
+        values = jnp.asarray(context_values(self.constants, names), jnp.float32)
+        form.params = self.params._replace(context=values)
+        return form
 
     @property
     def signature(self) -> Hashable:
@@ -143,6 +167,7 @@ class MjxPendulum:
             self.frame_skip,
             self.episode_steps,
             self.tip_site,
+            self.context,
             jax.tree.structure(self.params),
         )
 
@@ -155,7 +180,7 @@ class MjxPendulum:
         qvel = jax.random.normal(k_vel, (3,), jnp.float32) * params.reset_velocity_noise
         # no kinematics: the next step's forward pass computes everything from qpos, qvel
         data = self._blank.replace(qpos=qpos, qvel=qvel)
-        return MjxState(data), observation(data)
+        return MjxState(data), observation(data, params.context)
 
     def set_state(self, params: MjxParams, qpos: jax.Array, qvel: jax.Array) -> MjxState:
         """A fresh state (``mj_resetData``'s zeros) with the joints at ``qpos``, ``qvel``, its
@@ -172,7 +197,7 @@ class MjxPendulum:
         a = jnp.clip(jnp.reshape(action, (-1,))[:1], -1.0, 1.0).astype(jnp.float32)
         data = advance(params.model, state.data, a, self.frame_skip)
         reward, terminated = self.reward(params, data)
-        return MjxState(data), observation(data), reward, terminated
+        return MjxState(data), observation(data, params.context), reward, terminated
 
     def reward(self, params: MjxParams, data: mjx.Data) -> tuple[jax.Array, jax.Array]:
         """env.py's ``reward()``: survive − distance − velocity penalties; terminated at
@@ -189,12 +214,12 @@ class MjxPendulum:
         return reward, terminated
 
 
-def observation(data: mjx.Data) -> jax.Array:
-    """``[x, sin θ1, sin θ2, cos θ1, cos θ2, ẋ, θ̇1, θ̇2]``, velocities clipped to ±10."""
+def observation(data: mjx.Data, context: jax.Array) -> jax.Array:
+    """``[x, sin θ1, sin θ2, cos θ1, cos θ2, ẋ, θ̇1, θ̇2]``, velocities clipped to ±10, then
+    the ``context`` values (none without it)."""
     q, v = data.qpos, data.qvel
-    return jnp.concatenate(
-        [q[:1], jnp.sin(q[1:]), jnp.cos(q[1:]), jnp.clip(v, -_VELOCITY_CLIP, _VELOCITY_CLIP)]
-    )
+    clipped = jnp.clip(v, -_VELOCITY_CLIP, _VELOCITY_CLIP)
+    return jnp.concatenate([q[:1], jnp.sin(q[1:]), jnp.cos(q[1:]), clipped, context])
 
 
 def advance(model: mjx.Model, data: mjx.Data, ctrl: jax.Array, substeps: int) -> mjx.Data:
@@ -235,8 +260,9 @@ class MjxBackend:
         self._renderer: MujocoBackend | None = None
         self.set_state(np.zeros(3), np.zeros(3))
 
-    def functional(self) -> MjxPendulum:
-        return self.pendulum
+    def functional(self, context: Sequence[str] = ()) -> MjxPendulum:
+        """The functional form, its observations ending with the constants ``context``."""
+        return self.pendulum.with_context(context)
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         self._data = _placed(
