@@ -68,7 +68,7 @@ def acg_register_parametrisers(register: Registry) -> None:
         "pendulum",
         PendulumParametriser,
         description="double inverted pendulum on a cart; pole lengths (and any "
-        "constant) as dimensions; presets roboschool, gymnasium",
+        "constant) as dimensions; presets roboschool, gymnasium; context_in_observation",
     )
 
 
