@@ -141,7 +141,7 @@ def test_registered_through_the_entry_point() -> None:
         ("ddpg", "gamma", 5.0),
         ("ddpg", "device", 3),
         ("ddpg", "verbose", "x"),
-        ("ddpg", "policy", "CnnPolicy"),
+        ("ddpg", "policy", "LnMlpPolicy"),  # CnnPolicy is accepted (issue 22)
         ("ddpg", "gradient_steps", 0),
         ("ddpg", "replay_buffer_class", "x"),
         ("ddpg", "policy_kwargs", {"foo": 1}),
