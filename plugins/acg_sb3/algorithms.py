@@ -94,6 +94,7 @@ def check_action_space(name: str, action_space: Any, where: str) -> None:
     """
     record = algorithm(name)
     if record.accepts(action_space):
+        _check_bounded(name, action_space, where)
         return
     others = names_accepting(action_space)
     raise OptionError(
@@ -103,3 +104,23 @@ def check_action_space(name: str, action_space: Any, where: str) -> None:
         value=name,
         accepted=f"a learner for it: {', '.join(others)}" if others else "no SB3 learner does",
     )
+
+
+def _check_bounded(name: str, action_space: Any, where: str) -> None:
+    """Refuse a ``Box`` action space with an infinite bound (``gymnasium.wrappers.ClipAction``
+    makes one): SB3 scales actions into the bounds and asserts they are finite, so the run
+    would fail at its first attempt."""
+    import numpy as np
+    from gymnasium import spaces
+
+    if isinstance(action_space, spaces.Box) and not (
+        np.isfinite(action_space.low).all() and np.isfinite(action_space.high).all()
+    ):
+        raise OptionError(
+            f"task {where}'s action space {action_space} has an infinite bound, which no SB3 "
+            "algorithm acts in",
+            key="name",
+            value=name,
+            accepted="a Box action space with finite low and high (leave out a wrapper that "
+            "unbounds it, such as gymnasium.wrappers.ClipAction)",
+        )

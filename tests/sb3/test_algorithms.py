@@ -172,3 +172,30 @@ def test_tensorboard_writes_one_run_per_attempt_in_its_log_dir(tmp_path: Path) -
     quiet = replace(spec(tmp_path, "b", budget=64), log_dir=str(tmp_path / "quiet" / "run"))
     learner("ppo").learn(quiet, point_factory(), NullContext())
     assert not (tmp_path / "quiet").exists()
+
+
+def test_an_unbounded_box_action_space_is_refused_before_training() -> None:
+    """SB3 asserts finite action bounds at its first attempt; acg refuses the space first."""
+    from gymnasium import spaces
+
+    with pytest.raises(OptionError, match="infinite bound"):
+        LEARNERS["sac"]().check_spaces(
+            spaces.Box(-1.0, 1.0, (3,)), spaces.Box(-float("inf"), float("inf"), (1,)), "1.0"
+        )
+    LEARNERS["sac"]().check_spaces(spaces.Box(-1.0, 1.0, (3,)), spaces.Box(-2.0, 2.0, (1,)), "1")
+
+
+def test_config_check_refuses_a_wrapper_that_unbounds_the_actions(tmp_path) -> None:
+    """``gymnasium.wrappers.ClipAction`` makes the action space Box(-inf, inf): ``acg config
+    check`` refuses it in one line instead of the run failing at its first attempt."""
+    from acg_core.testing.kit import acg, error_line, write_config
+
+    path = write_config(
+        tmp_path,
+        "tiny-gymnasium",
+        space={"initial": {"length": None, "l": 1.0}, "target": {"length": None, "l": 1.2}},
+        parametriser={"env_id": "Pendulum-v1", "wrappers": ["gymnasium.wrappers.ClipAction"]},
+        learner={"name": "sac", "n_steps": None, "batch_size": None},
+    )
+    line = error_line(acg("config", "check", path))
+    assert "infinite bound" in line and "ClipAction" in line, line
