@@ -112,6 +112,9 @@ class Board:
     def stopped(self, token: str, key: str) -> bool:
         return (token, key) in self.stops
 
+    def ping(self) -> None:
+        """Nothing: a caller that waits for it knows every call it made before is applied."""
+
     def forget(self, token: str) -> None:
         self.messages.pop(token, None)
         self.stops = {s for s in self.stops if s[0] != token}
@@ -134,6 +137,14 @@ class RayContext:
         self._last_report = now
         with contextlib.suppress(Exception):  # the driver may be gone: keep training
             self.board.progress.remote(self.token, self.key, int(timesteps), mean_return)
+
+    def flush(self) -> None:
+        """Wait until the board has applied this worker's reports. Ray runs an actor's calls
+        from one caller in order, but they are fire and forget: without this, the task's
+        result can reach the driver before its last evaluations, which the driver then
+        drops with the finished attempt."""
+        with contextlib.suppress(Exception):  # the driver may be gone
+            self.ray.get(self.board.ping.remote(), timeout=30)
 
     def cancelled(self) -> bool:
         now = time.monotonic()
@@ -209,5 +220,7 @@ def attempt_task(
         # out as the driver's own would
         root = Path(tmp) / "mirror"
         here = replace(job, spec=mirrored(job, prior, root), directory=str(root))
-        attempt = run_job(here, RayContext(ray, board, token, job.key), timeout)
+        context = RayContext(ray, board, token, job.key)
+        attempt = run_job(here, context, timeout)
+        context.flush()
         return policy_of(root, attempt)
