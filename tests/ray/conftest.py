@@ -16,6 +16,7 @@ def ray_cluster(tmp_path_factory):
     """A local two-CPU Ray instance; yields the workers' temporary directory."""
     worker_tmp = tmp_path_factory.mktemp("worker-tmp")
     ray.init(
+        address="local",  # not another test's cluster (tests/ray/test_local_instance.py)
         num_cpus=2,
         include_dashboard=False,
         log_to_driver=False,

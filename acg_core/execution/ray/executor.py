@@ -84,7 +84,8 @@ class RayExecutor(Executor):
     """Runs attempts as Ray tasks on a local Ray instance or an existing cluster.
 
     :param address: ``None``: start a local Ray instance (shut down by :meth:`close`; killed
-        by a watchdog process when this process dies without closing it, SIGKILL included);
+        by a watchdog process when this process dies without closing it, SIGKILL included),
+        never a cluster ``ray start`` left running nor ``RAY_ADDRESS``'s;
         ``"auto"`` or ``HOST:PORT``: join that cluster. When this process is already connected
         to Ray (``ray.init`` was called), that connection is used as it is and left open.
     :param cpus_per_attempt: CPUs each attempt asks for (and its torch/BLAS threads).
@@ -156,7 +157,9 @@ class RayExecutor(Executor):
         try:
             if address not in (None, "auto"):
                 _probe(address)  # Ray itself retries an unreachable address for a minute
-            ray.init(address=address, **options)
+            # "local": Ray's own default (None) would join a cluster that ``ray start`` left
+            # running on this machine (its /tmp/ray/ray_current_cluster) or RAY_ADDRESS's
+            ray.init(address="local" if address is None else address, **options)
         except (OSError, RuntimeError, ValueError) as exc:  # ConnectionError is an OSError
             first = str(exc).strip().splitlines()[:1] or [type(exc).__name__]
             raise ConfigError(
