@@ -211,7 +211,7 @@ def row(c: Corner, out: Path) -> Row | None:
     study = json.loads(path.read_text())
     s = SETTINGS[c.family]
     times: list[int | None] = []
-    for seed in study["seeds"]:
+    for seed in study["runs"]:
         m = seed["methods"].get("scratch", {})
         if m.get("status") in (None, "pending", "running"):
             continue
