@@ -213,6 +213,12 @@ def test_the_users_keys_override_the_zoos_and_each_names_its_source() -> None:
     assert '  noise_type               = "normal"  (zoo)' in text
     assert "zoo's suggested budget: 20,000 timesteps (not applied)" in text
     assert f"from rl_zoo3 {zoo.version} td3.yml [Pendulum-v1]" in text
+    merged["policy_kwargs"]["net_arch"].append(1)  # the result is the caller's: no aliasing
+    assert zoo.options["policy_kwargs"] == {"net_arch": [400, 300]}
+    assert zoo_settings("td3", "Pendulum-v1").options["policy_kwargs"] == {"net_arch": [400, 300]}
+    car = zoo_settings("ppo", "CarRacing-v3")
+    shown = show_lines(merge({}, car, {})[1], car, own_wrappers=True)
+    assert any("(not used: the parametriser's own wrappers are given)" in s for s in shown)
 
 
 def test_sb3_defaults_are_the_installed_sb3s_and_cover_acgs_own() -> None:

@@ -1,41 +1,8 @@
-"""RL Zoo's tuned hyperparameters as ``[learner]`` options (``hyperparams = "zoo"``).
-
-rl-baselines3-zoo ships one YAML file per algorithm (``rl_zoo3/hyperparams/ppo.yml``...), one
-entry per env id. :func:`zoo_settings` reads the entry for an ``acg`` learner and a gymnasium id
-from the installed ``rl_zoo3`` package (the extra ``acg[zoo]``) and translates it into the
-options :func:`acg_sb3.options.validate_options` takes; :func:`merge` lays the user's own keys
-over it and says where each resolved value came from, for ``acg config check --show``.
-
-The files are read, never the package imported: ``import rl_zoo3`` takes seconds and imports
-torch, SB3, sb3-contrib and huggingface_hub, and a config is checked in the main process,
-which must import none of them. The zoo's Python-in-strings (``policy_kwargs: "dict(net_arch=
-[64, 64], activation_fn=nn.Tanh)"``, ``normalize: "{'norm_obs': False}"``) is parsed with
-:mod:`ast` into plain values, never evaluated: a call other than ``dict(...)`` is refused.
-
-What the zoo's ``ExperimentManager`` does with each key, and what it becomes here:
-
-- ``learning_rate``, ``clip_range``, ``clip_range_vf``: a number, or ``"lin_<x>"`` (linear from x
-  to 0), kept as that string (``acg`` takes it).
-- ``policy_kwargs``: a ``dict(...)`` string into a table; ``activation_fn=nn.ReLU`` into
-  ``"relu"``; a class (``optimizer_class=RMSpropTFLike``) cannot be given in TOML: not
-  translated, nor the keywords that belong to it.
-- ``n_envs``, ``normalize`` (true, or a table of VecNormalize's keywords; its ``gamma`` is the
-  learner's, as in the zoo), ``noise_type`` and ``noise_std`` (both on SB3's scaled action, so
-  the same numbers): ``acg`` options of the same names.
-- ``env_wrapper``: the gymnasium parametriser's ``wrappers`` (the same form);
-  ``frame_stack``: not translated (the zoo stacks on the vectorised env).
-- ``n_timesteps``: the suggested budget, shown, never applied (``acg``'s budgets are the run's).
-- ``env_kwargs``, ``monitor_kwargs``, ``callback``, ``vec_env_wrapper``, ``replay_buffer_class``
-  and ``replay_buffer_kwargs``: not translated, each with why.
-
-An env id the file has no entry for is an :class:`OptionError` naming the ids near it; the zoo's
-own ``default`` entry (for ids it does not list) is not used, and its ``atari`` entry only for
-an env registered with gymnasium's ``AtariEnv`` entry point.
-"""
+"""The installed RL Zoo's entry for a learner and an env id, read (never imported) and
+translated into ``[learner]`` options: :func:`zoo_settings` (see :mod:`acg_sb3.zoo`)."""
 
 from __future__ import annotations
 
-import ast
 import copy
 import difflib
 import importlib.metadata
@@ -45,47 +12,21 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from acg_core.errors import OptionError
 
-from .algorithms import ALGORITHMS
-from .options import ACG_OPTIONS, ALGORITHM_DEFAULTS, MANAGED, constructor_arguments
-from .policies import POLICIES
+from ..algorithms import ALGORITHMS
+from ..options import MANAGED, constructor_arguments
+from ..policies import POLICIES
+from ._literal import NotALiteral, Symbol, parse_literal
 
-__all__ = [
-    "INSTALL",
-    "SB3_DEFAULTS",
-    "ResolvedOption",
-    "ZooSettings",
-    "merge",
-    "parse_literal",
-    "show_lines",
-    "zoo_defaults",
-    "zoo_settings",
-]
+__all__ = ["INSTALL", "ZooSettings", "zoo_settings"]
 
 #: what to install when the zoo is missing
 INSTALL = "pip install 'acg[zoo]'"
 _KEY = "hyperparams"
 _VALUE = "zoo"
-#: the longest Python string of a zoo file parsed (the longest in rl_zoo3 2.9.2 is ~130)
-_MAX_TEXT = 4000
-
-#: SB3's own constructor defaults where ``acg``'s differ (``ALGORITHM_DEFAULTS``): what the zoo's
-#: runs used for a key its entry leaves out (``tests/sb3/test_zoo.py`` checks them against the
-#: installed SB3). ``policy_kwargs = {}`` leaves the network to SB3's policy (PPO/A2C/DQN
-#: [64, 64], TD3/DDPG [400, 300], SAC [256, 256]).
-_OFF_POLICY = {"buffer_size": 1_000_000, "learning_starts": 100, "batch_size": 256}
-SB3_DEFAULTS: dict[str, dict[str, Any]] = {
-    "ddpg": {"learning_rate": 1e-3, **_OFF_POLICY, "policy_kwargs": {}},
-    "td3": {"learning_rate": 1e-3, **_OFF_POLICY, "policy_kwargs": {}},
-    "sac": {"learning_rate": 3e-4, **_OFF_POLICY, "policy_kwargs": {}},
-    "ppo": {"policy_kwargs": {}},
-    "a2c": {"policy_kwargs": {}},
-    "dqn": {"buffer_size": 1_000_000, "policy_kwargs": {}},
-}
-
 #: ``activation_fn=nn.<class>`` → the name ``policy_kwargs.activation_fn`` takes
 _ACTIVATIONS = {
     "ReLU": "relu",
@@ -115,14 +56,6 @@ _NOT_TRANSLATED = {
 }
 
 
-class _Symbol(str):
-    """A name in a zoo string that is not a literal (``nn.ReLU``, ``RMSpropTFLike``)."""
-
-
-class _Refused(ValueError):
-    """A zoo string that is not a literal; never evaluated."""
-
-
 @dataclass(frozen=True)
 class ZooSettings:
     """One zoo entry, translated.
@@ -148,15 +81,6 @@ class ZooSettings:
     def source(self) -> str:
         """``rl_zoo3 2.9.2 ppo.yml [CartPole-v1]``: where the settings came from."""
         return f"rl_zoo3 {self.version} {Path(self.file).name} [{self.entry}]"
-
-
-@dataclass(frozen=True)
-class ResolvedOption:
-    """One learner option as resolved: its value and where it came from."""
-
-    key: str
-    value: Any
-    source: Literal["zoo", "user", "default"]
 
 
 @dataclass
@@ -277,7 +201,7 @@ def zoo_settings(algorithm: str, env_id: str, *, directory: Path | None = None) 
         )
     try:
         out = _translate(algorithm, hyperparams)
-    except _Refused as exc:
+    except NotALiteral as exc:
         raise OptionError(
             f"{path} [{entry}]: {exc} (refused, not evaluated)",
             key=_KEY,
@@ -370,7 +294,7 @@ def _normalize(value: Any) -> bool | dict[str, Any]:
 def _policy_kwargs(value: Any, out: _Translation) -> None:
     parsed = parse_literal(value) if isinstance(value, str) else value
     if not isinstance(parsed, Mapping):
-        raise _Refused(f"policy_kwargs is not a table: {value!r}")
+        raise NotALiteral(f"policy_kwargs is not a table: {value!r}")
     kwargs: dict[str, Any] = {}
     dropped = set()
     for key, item in parsed.items():
@@ -391,144 +315,17 @@ def _policy_kwargs(value: Any, out: _Translation) -> None:
 
 
 def _activation(item: Any) -> str | None:
-    if not isinstance(item, _Symbol):
+    if not isinstance(item, Symbol):
         return None
     module, _, name = item.rpartition(".")
     return _ACTIVATIONS.get(name) if module in _TORCH_NN else None
 
 
 def _has_symbol(item: Any) -> bool:
-    if isinstance(item, _Symbol):
+    if isinstance(item, Symbol):
         return True
     if isinstance(item, Mapping):
         return any(_has_symbol(v) for v in item.values())
     if isinstance(item, list):
         return any(_has_symbol(v) for v in item)
     return False
-
-
-# -- the zoo's Python strings, parsed, never evaluated ----------------------------------------
-def parse_literal(text: str) -> Any:
-    """The value of a zoo string such as ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"``:
-    numbers, strings, booleans, ``None``, lists, tuples (as lists), ``{...}`` and
-    ``dict(k=v, ...)`` (as dicts); a name or dotted name (``nn.Tanh``) becomes a marked string
-    for the caller to translate or refuse. Anything else (another call, an operator, a
-    subscript, a lambda) raises ``ValueError``; nothing is evaluated.
-    """
-    if len(text) > _MAX_TEXT:
-        raise _Refused(f"a string of {len(text)} characters (more than {_MAX_TEXT})")
-    try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
-        raise _Refused(f"not a Python expression: {text!r} ({exc.msg})") from None
-    return _value(tree.body, text)
-
-
-_CONSTANTS = (int, float, str, bool, type(None))
-
-
-def _value(node: ast.expr, text: str) -> Any:
-    if isinstance(node, ast.Constant) and isinstance(node.value, _CONSTANTS):
-        return node.value
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        operand = _value(node.operand, text)
-        if isinstance(operand, (int, float)) and not isinstance(operand, bool):
-            return -operand if isinstance(node.op, ast.USub) else operand
-    elif isinstance(node, (ast.List, ast.Tuple)):
-        return [_value(e, text) for e in node.elts]
-    elif isinstance(node, ast.Dict):
-        if all(k is not None for k in node.keys):
-            pairs = zip(node.keys, node.values, strict=True)
-            return {_key(k, text): _value(v, text) for k, v in pairs}
-    elif isinstance(node, ast.Call) and _is_dict_call(node):
-        return {str(k.arg): _value(k.value, text) for k in node.keywords}
-    elif isinstance(node, (ast.Name, ast.Attribute)) and _dotted(node):
-        return _Symbol(_dotted(node))
-    raise _Refused(f"{ast.get_source_segment(text, node) or type(node).__name__!r} in {text!r}")
-
-
-def _key(node: ast.expr | None, text: str) -> str:
-    key = _value(node, text) if node is not None else None
-    if not isinstance(key, str) or isinstance(key, _Symbol):
-        raise _Refused(f"a table key that is not a string in {text!r}")
-    return key
-
-
-def _is_dict_call(node: ast.Call) -> bool:
-    return (
-        isinstance(node.func, ast.Name)
-        and node.func.id == "dict"
-        and not node.args
-        and all(k.arg is not None for k in node.keywords)
-    )
-
-
-def _dotted(node: ast.expr) -> str:
-    if isinstance(node, ast.Name):
-        return node.id
-    if isinstance(node, ast.Attribute):
-        base = _dotted(node.value)
-        return f"{base}.{node.attr}" if base else ""
-    return ""
-
-
-# -- merged with the user's options -----------------------------------------------------------
-def zoo_defaults(algorithm: str) -> dict[str, Any]:
-    """The values of the keys a zoo entry leaves out: ``acg``'s own options' defaults, and
-    SB3's constructor defaults where ``acg``'s differ (:data:`SB3_DEFAULTS`), since the zoo
-    tuned its entries over SB3's."""
-    defaults = {**ACG_OPTIONS, **ALGORITHM_DEFAULTS[algorithm]}
-    return {**defaults, **SB3_DEFAULTS[algorithm]}
-
-
-def merge(
-    user_options: Mapping[str, Any], zoo: ZooSettings, defaults: Mapping[str, Any]
-) -> tuple[dict[str, Any], list[ResolvedOption]]:
-    """``defaults`` overlaid by the zoo's options, overlaid by the user's (each key whole: a
-    user's ``policy_kwargs`` replaces the zoo's table); and every resolved key, in key order,
-    with its source."""
-    merged: dict[str, Any] = {}
-    sources: dict[str, Literal["zoo", "user", "default"]] = {}
-    layers: tuple[tuple[Literal["zoo", "user", "default"], Mapping[str, Any]], ...] = (
-        ("default", defaults),
-        ("zoo", zoo.options),
-        ("user", user_options),
-    )
-    for source, layer in layers:
-        for key, value in layer.items():
-            merged[key] = value
-            sources[key] = source
-    return merged, [ResolvedOption(k, merged[k], sources[k]) for k in sorted(merged)]
-
-
-def show_lines(resolved: list[ResolvedOption], zoo: ZooSettings) -> list[str]:
-    """The lines ``acg config check --show`` prints: each option with its source, the zoo's
-    wrappers and suggested budget, and what was not translated."""
-    width = max((len(r.key) for r in resolved), default=0)
-    lines = [f"learner options ({zoo.algorithm}, from {zoo.source}):"]
-    lines += [f"  {r.key:<{width}} = {_toml(r.value)}  ({r.source})" for r in resolved]
-    if zoo.wrappers:
-        lines.append(f"  zoo wrappers: {_toml(list(zoo.wrappers))}")
-    if zoo.n_timesteps is not None:
-        lines.append(f"  zoo's suggested budget: {zoo.n_timesteps:,} timesteps (not applied)")
-    lines += [f"  not translated: {u}" for u in zoo.untranslated]
-    return lines
-
-
-def _toml(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, Mapping):
-        inner = ", ".join(f"{_toml_key(k)} = {_toml(v)}" for k, v in value.items())
-        return "{ " + inner + " }" if inner else "{}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return repr(value)
-
-
-def _toml_key(key: Any) -> str:
-    text = str(key)
-    bare = text and all(c.isalnum() or c in "_-" for c in text)
-    return text if bare else _toml(text)
