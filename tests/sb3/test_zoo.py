@@ -149,6 +149,9 @@ def test_an_unknown_env_id_names_the_ids_near_it() -> None:
     with pytest.raises(OptionError) as err:
         zoo_settings("dqn", "Pendulum-v1")
     assert "a2c, ddpg, ppo, sac, td3 have settings for 'Pendulum-v1'" in str(err.value)
+    assert err.value.accepted == (
+        "one of its ids (none is near it): CartPole-v1, MountainCar-v0, LunarLander-v3, Acrobot-v1"
+    )
     with pytest.raises(OptionError) as err:
         zoo_settings("td3", "Zzzzzzzz-v9")
     assert "none is near it" in str(err.value)

@@ -163,12 +163,16 @@ def _entry(algorithm: str, env_id: str, path: Path, table: Mapping[str, Any]) ->
         f"RL Zoo ({path.name}) has no {algorithm} settings for the env {env_id!r}{also}",
         key=_KEY,
         value=_VALUE,
-        accepted=(
-            "the ids near it: " + ", ".join(near)
-            if near
-            else f"one of its {len(ids)} ids (none is near it; see {path})"
-        ),
+        accepted=_ids_accepted(near, ids, path),
     )
+
+
+def _ids_accepted(near: list[str], ids: list[str], path: Path) -> str:
+    if near:
+        return "the ids near it: " + ", ".join(near)
+    if len(ids) <= 10:
+        return "one of its ids (none is near it): " + ", ".join(ids)
+    return f"one of its {len(ids)} ids (none is near it; see {path})"
 
 
 def _load_if(path: Path) -> dict[str, Any]:
