@@ -30,7 +30,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 from acg_core.errors import OptionError
 from acg_core.files import FileDigest
@@ -72,13 +72,23 @@ __all__ = [
 class ParameterSpec:
     """A physical parameter a task dimension may vary.
 
+    A task holds every value as a float. An ``int`` parameter's task values are integer-valued
+    floats; a ``choice`` parameter's are the *indices* of its :attr:`choices` (``0.0``,
+    ``1.0``, ...), so distances and labels stay numeric (the distance between two choices is
+    the distance between their indices). :meth:`native` is the value the environment receives.
+
     :param name: the parameter's name, used as a task dimension and in labels' order.
-    :param default: its value when it is not a task dimension.
-    :param low: smallest valid value (inclusive).
-    :param high: largest valid value (inclusive).
+    :param default: its value when it is not a task dimension (a choice's: its index).
+    :param low: smallest valid value (inclusive; a choice's: 0).
+    :param high: largest valid value (inclusive; a choice's: the last index).
     :param unit: SI unit, for documentation (``"m"``, ``"kg"``).
     :param doc: one sentence on its physical meaning.
+    :param kind: ``"float"`` (default), ``"int"`` or ``"choice"`` (:attr:`KINDS`).
+    :param choices: a choice parameter's values (strings or numbers), in index order.
     """
+
+    #: the kinds of value a parameter takes
+    KINDS: ClassVar[tuple[str, ...]] = ("float", "int", "choice")
 
     name: str
     default: float
@@ -86,24 +96,88 @@ class ParameterSpec:
     high: float
     unit: str = ""
     doc: str = ""
+    kind: str = "float"
+    choices: tuple[str | int | float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in self.KINDS:
+            raise ValueError(f"parameter {self.name!r}: kind must be one of {self.KINDS}")
+        if (self.kind == "choice") != bool(self.choices):
+            raise ValueError(f"parameter {self.name!r}: choices go with kind 'choice' only")
+
+    @classmethod
+    def choice(
+        cls,
+        name: str,
+        choices: Sequence[str | int | float],
+        default: str | int | float,
+        unit: str = "",
+        doc: str = "",
+    ) -> ParameterSpec:
+        """A choice parameter of ``choices``, ``default`` being one of them."""
+        values = tuple(choices)
+        spec = cls(name, 0.0, 0.0, float(len(values) - 1), unit, doc, "choice", values)
+        return replace(spec, default=spec.index_of(default))
 
     def check(self, value: float) -> None:
-        """Raise :class:`OptionError` when ``value`` is outside ``[low, high]``."""
+        """Raise :class:`OptionError` when ``value`` is outside ``[low, high]`` or, for an
+        ``int`` or a ``choice`` parameter, not an integer."""
         if not is_finite_number(value):
-            raise OptionError(
-                "not a finite number",
-                key=self.name,
-                value=value,
-                accepted=f"a number in [{format_value(self.low)}, {format_value(self.high)}]",
+            accepted = (
+                self.accepted
+                if self.kind != "float"
+                else f"a number in [{format_value(self.low)}, {format_value(self.high)}]"
             )
+            raise OptionError("not a finite number", key=self.name, value=value, accepted=accepted)
+        if self.kind != "float" and float(value) != round(float(value)):
+            detail = "must be an integer" if self.kind == "int" else "must be a choice's index"
+            raise OptionError(detail, key=self.name, value=value, accepted=self.accepted)
         if not (self.low <= value <= self.high):
-            unit = f" {self.unit}" if self.unit else ""
             raise OptionError(
                 "outside the parameter's valid range",
                 key=self.name,
                 value=value,
-                accepted=f"{format_value(self.low)} to {format_value(self.high)}{unit}",
+                accepted=self.accepted,
             )
+
+    @property
+    def accepted(self) -> str:
+        """What :meth:`check` accepts, in words (``0.5 to 1.6 kg``, ``an integer 2 to 9``)."""
+        if self.kind == "choice":
+            return "an index " + ", ".join(f"{i} ({c!r})" for i, c in enumerate(self.choices))
+        unit = f" {self.unit}" if self.unit else ""
+        span = f"{format_value(self.low)} to {format_value(self.high)}{unit}"
+        return f"an integer {span}" if self.kind == "int" else span
+
+    def native(self, value: float) -> str | int | float:
+        """The task value as the environment receives it: a ``float``, an ``int`` for an
+        ``int`` parameter, the choice itself (not its index) for a ``choice``."""
+        if self.kind == "int":
+            return round(value)
+        if self.kind == "choice":
+            return self.choices[round(value)]
+        return float(value)
+
+    def index_of(self, given: Any) -> float:
+        """A choice parameter's index of ``given``, one of its :attr:`choices` (a string or a
+        number, matched as declared: ``3`` and ``"3"`` are different choices); else an
+        :class:`OptionError` listing them."""
+        for i, c in enumerate(self.choices):
+            if self._names(given, c):
+                return float(i)
+        raise OptionError(
+            "not one of the parameter's choices",
+            key=self.name,
+            value=given,
+            accepted=", ".join(repr(c) for c in self.choices),
+        )
+
+    @staticmethod
+    def _names(given: Any, choice: str | int | float) -> bool:
+        """``given`` names ``choice``: an equal string, or an equal number (``2`` is ``2.0``)."""
+        if isinstance(choice, str) or isinstance(given, str):
+            return bool(given == choice)
+        return is_finite_number(given) and float(given) == float(choice)
 
 
 class Parametriser(ABC):

@@ -70,6 +70,7 @@ __all__ = [
     "ComponentConfig",
     "Config",
     "CurriculumConfig",
+    "GivenDimension",
     "SpaceConfig",
     "load_config",
     "parse_config",
@@ -154,16 +155,94 @@ class CurriculumConfig:
         return {"name": self.name, **self.options}
 
 
+#: ``space.initial`` or ``space.target``: a number, or a string naming a choice
+_Point = dict[str, float | str]
+
+
+@dataclass(frozen=True)
+class GivenDimension:
+    """One dimension as ``[space]`` wrote it, kept so that a parameter's kind (``int``,
+    ``choice``: :class:`~acg_core.interfaces.ParameterSpec`) can be applied once the
+    parametriser's parameters are known (:func:`acg_core.config.space_types.typed_space`).
+
+    A string names a choice of a ``choice`` parameter; its :class:`SpaceConfig` dimension is a
+    placeholder (the positions ``0, 1, ...``) until then.
+    """
+
+    name: str
+    #: ``space.initial.<name>`` and ``space.target.<name>`` (``None``: not given)
+    initial: float | str | None
+    target: float | str | None
+    #: the key that gave the values: ``space.values.<name>``, ``space.n`` or ``space.n.<name>``
+    key: str
+    #: ``space.values.<name>`` as written; empty when the values are spaced by ``n``
+    values: tuple[float | str, ...] = ()
+    #: the number of values (``len(values)`` when listed)
+    n: int = 0
+
+    @property
+    def listed(self) -> bool:
+        return bool(self.values)
+
+    @property
+    def named(self) -> bool:
+        """Whether a string names one of its values (only a choice parameter's can)."""
+        return any(isinstance(v, str) for v in (self.initial, self.target, *self.values))
+
+    def to_dict(self, dimension: Dimension) -> dict[str, Any]:
+        """The recorded form (:meth:`Config.to_dict`): the values, or, for a dimension that
+        names choices by ``n``, its ends and ``n``."""
+        if not self.named:
+            return {"name": self.name, "values": list(dimension.values)}
+        if self.listed:
+            return {"name": self.name, "values": list(self.values)}
+        return {"name": self.name, "values": [self.initial, self.target], "n": self.n}
+
+
 @dataclass(frozen=True)
 class SpaceConfig:
-    """The ``[space]`` table: the task space's dimensions and its distance."""
+    """The ``[space]`` table: the task space's dimensions and its distance.
+
+    ``given`` (one per dimension, in order) is the table as written: a parameter's kind is
+    applied to it where the parameters are known (:mod:`acg_core.config.space_types`).
+    """
 
     dimensions: tuple[Dimension, ...]
     distance: str = "euclidean"
+    given: tuple[GivenDimension, ...] = ()
+
+    @property
+    def size(self) -> int:
+        """How many tasks the space holds (known before the parameters' kinds are applied)."""
+        return math.prod(len(d.values) for d in self.dimensions)
 
     def build(self) -> TaskSpace:
-        """The :class:`~acg_core.task.TaskSpace` these dimensions span."""
+        """The :class:`~acg_core.task.TaskSpace` these dimensions span, when no string names a
+        choice (:func:`acg_core.config.space_types.typed_space` applies the parameters' kinds:
+        ``int``, ``choice``)."""
+        for g in self.given:
+            if g.named:
+                where = [
+                    (f"space.{e}.{g.name}", v)
+                    for e, v in (("initial", g.initial), ("target", g.target))
+                    if isinstance(v, str)
+                ]
+                key, value = where[0] if where else (g.key, list(g.values))
+                raise ConfigError(
+                    "names a choice, but the space was built without its parameters",
+                    key=key,
+                    value=value,
+                    accepted="a number, or a choice parameter's value",
+                )
         return TaskSpace(self.dimensions, distance=self.distance)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The recorded form: every dimension's values (see :meth:`GivenDimension.to_dict`)."""
+        given = self.given or tuple(GivenDimension(d.name, None, None, "") for d in self.dimensions)
+        return {
+            "dimensions": [g.to_dict(d) for g, d in zip(given, self.dimensions, strict=True)],
+            "distance": self.distance,
+        }
 
 
 @dataclass(frozen=True)
@@ -257,12 +336,7 @@ class Config:
                 "budget_growth": self.budget_growth,
                 "max_budget": self.max_budget,
             },
-            "space": {
-                "dimensions": [
-                    {"name": d.name, "values": list(d.values)} for d in self.space.dimensions
-                ],
-                "distance": self.space.distance,
-            },
+            "space": self.space.to_dict(),
             **{k: self.component(k).to_dict() for k in PER_RUN},
         }
 
@@ -447,9 +521,12 @@ def parse_recorded(stored: Mapping[str, Any], path: str) -> Config:
         data["space"] = {
             "initial": {d["name"]: d["values"][0] for d in dims},
             "target": {d["name"]: d["values"][-1] for d in dims},
-            "values": {d["name"]: list(d["values"]) for d in dims},
+            "values": {d["name"]: list(d["values"]) for d in dims if "n" not in d},
             "distance": stored["space"].get("distance", "euclidean"),
         }
+        spaced = {d["name"]: d["n"] for d in dims if "n" in d}  # choices named by n
+        if spaced:
+            data["space"]["n"] = spaced
         return parse_config(data, path=path)
     except (KeyError, TypeError, IndexError) as exc:
         raise StoreError(f"{path}: its recorded configuration is not readable ({exc})") from None
@@ -612,12 +689,13 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
         raise err("space.initial", None, "is required", _SPACE_KEYS["initial"])
     n_raw = space.get("n", 5)
     ends = (initial, target)
-    dims = [
+    given = [
         _listed_dimension(name, values[name], n_raw, ends, err)
         if name in values
         else _spaced_dimension(name, n_raw, ends, err)
         for name in names
     ]
+    dims = [d for d, _ in given]
     if isinstance(n_raw, Mapping):
         for name in n_raw:
             if name not in names:
@@ -635,21 +713,23 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
     distance = space.get("distance", "euclidean")
     if distance not in TaskSpace.DISTANCES:
         raise err("space.distance", distance, "unknown distance", _SPACE_KEYS["distance"])
-    return SpaceConfig(tuple(dims), distance)
+    return SpaceConfig(tuple(dims), distance, tuple(g for _, g in given))
 
 
 def _listed_dimension(
-    name: str, vals: Any, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]], err: _ErrorAt
-) -> Dimension:
-    """A dimension given by ``space.values.<name>``."""
+    name: str, vals: Any, n_raw: Any, ends: tuple[_Point, _Point], err: _ErrorAt
+) -> tuple[Dimension, GivenDimension]:
+    """A dimension given by ``space.values.<name>`` (strings: a choice parameter's values,
+    kept for :mod:`acg_core.config.space_types`; their dimension holds their positions)."""
     key = f"space.values.{name}"
     if not isinstance(vals, list) or len(vals) < 2:
         raise err(key, vals, "needs at least 2 values", _SPACE_KEYS["values"])
-    if not all(is_finite_number(v) for v in vals):
+    if not all(is_finite_number(v) or isinstance(v, str) for v in vals):
         raise err(key, vals, "values must be finite numbers", _SPACE_KEYS["values"])
     if len(set(vals)) != len(vals):
         raise err(key, vals, "values repeat", _SPACE_KEYS["values"])
-    steps = [b - a for a, b in itertools.pairwise(vals)]
+    named = any(isinstance(v, str) for v in vals)
+    steps = [] if named else [b - a for a, b in itertools.pairwise(vals)]
     if not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
         raise err(
             key,
@@ -665,16 +745,29 @@ def _listed_dimension(
             "either space.n or space.values for a dimension, not both",
         )
     for end, point, idx in (("initial", ends[0], 0), ("target", ends[1], -1)):
-        if name in point and float(point[name]) != float(vals[idx]):
+        if name in point and not _same(point[name], vals[idx]):
             verb = "start" if idx == 0 else "end"
-            raise err(key, vals, f"must {verb} with space.{end}.{name} = {point[name]}")
-    return _distinct(key, Dimension(name, tuple(round(float(v), 10) for v in vals)), err, vals)
+            raise err(key, vals, f"must {verb} with space.{end}.{name} = {point[name]!r}")
+    given = GivenDimension(name, ends[0].get(name), ends[1].get(name), key, tuple(vals), len(vals))
+    if named:
+        return Dimension(name, tuple(float(i) for i in range(len(vals)))), given
+    dim = Dimension(name, tuple(round(float(v), 10) for v in vals))
+    return _distinct(key, dim, err, vals), given
+
+
+def _same(a: float | str, b: float | str) -> bool:
+    """One value written twice: equal strings, or equal numbers."""
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    return float(a) == float(b)
 
 
 def _spaced_dimension(
-    name: str, n_raw: Any, ends: tuple[dict[str, float], dict[str, float]], err: _ErrorAt
-) -> Dimension:
-    """A dimension of ``space.n`` equally spaced values from its initial to its target value."""
+    name: str, n_raw: Any, ends: tuple[_Point, _Point], err: _ErrorAt
+) -> tuple[Dimension, GivenDimension]:
+    """A dimension of ``space.n`` equally spaced values from its initial to its target value
+    (an end that is a string names a choice: the dimension holds the positions ``0..n-1``
+    until :mod:`acg_core.config.space_types` spaces the choices' indices)."""
     initial, target = ends
     for end, point in (("initial", initial), ("target", target)):
         if name not in point:
@@ -692,15 +785,18 @@ def _spaced_dimension(
         raise err(nkey, n, "must be >= 2 (the initial and the target value)", _SPACE_KEYS["n"])
     if n > MAX_TASKS:
         raise err(nkey, n, "too many values", f"at most {MAX_TASKS} tasks in the whole space")
-    if initial[name] == target[name]:
+    if _same(initial[name], target[name]):
         raise err(
             f"space.target.{name}",
             target[name],
             f"equals space.initial.{name}; a constant belongs in the parametriser's options",
             "a value different from the initial one",
         )
-    dim = Dimension.linspace(name, float(initial[name]), float(target[name]), n)
-    return _distinct(nkey, dim, err, n)
+    given = GivenDimension(name, initial[name], target[name], nkey, (), n)
+    a, b = initial[name], target[name]
+    if isinstance(a, str) or isinstance(b, str):
+        return Dimension.linspace(name, 0.0, float(n - 1), n), given
+    return _distinct(nkey, Dimension.linspace(name, float(a), float(b), n), err, n), given
 
 
 def _distinct(key: str, dim: Dimension, err: _ErrorAt, given: Any) -> Dimension:
@@ -717,11 +813,16 @@ def _distinct(key: str, dim: Dimension, err: _ErrorAt, given: Any) -> Dimension:
     return dim
 
 
-def _point(value: Any, key: str, err: _ErrorAt) -> dict[str, float]:
+def _point(value: Any, key: str, err: _ErrorAt) -> _Point:
+    """``space.initial`` or ``space.target``: numbers, or strings naming a choice parameter's
+    values (resolved by :mod:`acg_core.config.space_types`)."""
     if not isinstance(value, Mapping):
         raise err(key, value, "must be a table", "a table of parameter = number")
-    out = {}
+    out: _Point = {}
     for name, v in value.items():
+        if isinstance(v, str):
+            out[name] = v
+            continue
         if not is_finite_number(v):
             raise err(f"{key}.{name}", v, "must be a finite number", "a number")
         out[name] = float(v)

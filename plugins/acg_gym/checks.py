@@ -9,6 +9,7 @@ other. Imports gymnasium: the parametriser imports this module only when it is b
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -16,7 +17,7 @@ import gymnasium as gym
 
 from acg_core.errors import OptionError
 
-from .families import GymParameter
+from .families import GymParameter, put_path
 from .packages import WrapperSpec, last_line
 
 __all__ = ["body_id", "check_parameters"]
@@ -43,11 +44,17 @@ def check_parameters(
     wrappers: Sequence[WrapperSpec] = (),
 ) -> None:
     """Make the env once and check that every keyword is accepted, every attribute exists and
-    holds a number, every body exists and every wrapper can be built around it; else an
-    :class:`OptionError` naming it."""
-    kwargs = {n: p.spec.default for n, p in declared.items() if p.set == "kwarg"}
-    for name, value in {**make_kwargs, **kwargs}.items():
-        where = f"parameters.{name}" if name in kwargs else f"make_kwargs.{name}"
+    holds a number (at its dotted path: every step exists), every body exists and every
+    wrapper can be built around it; else an :class:`OptionError` naming it."""
+    kwargs: dict[str, Any] = copy.deepcopy(dict(make_kwargs))
+    owners: dict[str, str] = {}  # a keyword → the key that gave it
+    for n, p in declared.items():
+        if p.set == "kwarg":
+            put_path(kwargs, p.where, p.spec.native(p.spec.default))
+            top = p.where.split(".")[0]
+            owners[top] = f"parameters.{n}.path" if p.path else f"parameters.{n}"
+    for name, value in kwargs.items():
+        where = owners.get(name, f"make_kwargs.{name}")
         try:
             gym.make(env_id, **{name: value}).close()
         except TypeError as exc:
@@ -86,8 +93,11 @@ def _check_wrappers(env: Any, wrappers: Sequence[WrapperSpec]) -> Any:
 def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter]) -> None:
     numeric = sorted(k for k, v in vars(env).items() if _is_number(v))
     for name, p in declared.items():
-        if p.set == "attribute":
-            if not _is_number(getattr(env, name, None)):
+        if p.set == "attribute" and p.path:
+            _check_path(env_id, env, name, p)
+        elif p.set == "attribute":
+            value = getattr(env, name, None)
+            if not (_is_number(value) or (p.spec.kind == "choice" and hasattr(env, name))):
                 raise OptionError(
                     f"not a numeric attribute of {env_id}'s unwrapped env",
                     key=f"parameters.{name}",
@@ -108,6 +118,45 @@ def _check_attributes(env_id: str, env: Any, declared: Mapping[str, GymParameter
                 raise OptionError(
                     exc.detail, key=f"parameters.{name}.body", value=p.body, accepted=exc.accepted
                 ) from None
+
+
+def _check_path(env_id: str, env: Any, name: str, p: GymParameter) -> None:
+    """Every step of ``p``'s dotted path exists on the unwrapped env (an attribute, or a key
+    of a dict), and its leaf holds a number (or, for a choice, is there)."""
+    parts = p.where.split(".")
+    target = env
+    for i, part in enumerate(parts):
+        fields = _fields(target)
+        reached = ".".join(parts[: i + 1])
+        if part not in fields:
+            raise OptionError(
+                f"{env_id}'s unwrapped env has no {reached}",
+                key=f"parameters.{name}.path",
+                value=p.where,
+                accepted=", ".join(sorted(fields)) or "none here",
+            )
+        target = fields[part]
+    if p.spec.kind != "choice" and not _is_number(target):
+        raise OptionError(
+            f"{p.where} of {env_id}'s unwrapped env is {type(target).__name__}, not a number",
+            key=f"parameters.{name}.path",
+            value=p.where,
+            accepted="the path of a numeric attribute",
+        )
+
+
+def _fields(target: Any) -> dict[str, Any]:
+    """The attributes (or, for a dict, the items) a path's next step can name."""
+    if isinstance(target, Mapping):
+        return {str(k): v for k, v in target.items()}
+    names = dict(getattr(target, "__dict__", {}))
+    for k in dir(type(target)):  # properties and class attributes
+        if k not in names:
+            try:
+                names[k] = getattr(target, k)
+            except Exception:  # a property that cannot be read here is not a path step
+                continue
+    return {k: v for k, v in names.items() if not k.startswith("_") and not callable(v)}
 
 
 def _is_number(value: Any) -> bool:

@@ -18,7 +18,7 @@ by the measurements of ``tests/gym``; the defaults are gymnasium's.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, MutableMapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,6 +31,7 @@ __all__ = [
     "Family",
     "GymParameter",
     "derive",
+    "put_path",
     "register_derivation",
 ]
 
@@ -40,15 +41,37 @@ SETTERS = ("kwarg", "attribute", "body_mass")
 
 @dataclass(frozen=True)
 class GymParameter:
-    """A task parameter of a gymnasium env: its spec (default, range, unit, doc), how it is
-    set (:data:`SETTERS`) and, for ``body_mass``, the body it sets."""
+    """A task parameter of a gymnasium env: its spec (default, range or choices, kind, unit,
+    doc), how it is set (:data:`SETTERS`), for ``body_mass`` the body it sets and, for
+    ``attribute`` and ``kwarg``, the dotted path it is set at (``None``: its name)."""
 
     spec: ParameterSpec
     set: str = "attribute"
     body: str | None = None
+    path: str | None = None
+
+    @property
+    def where(self) -> str:
+        """The attribute (of ``env.unwrapped``) or keyword it is set at, dotted:
+        ``task.distance_threshold`` is ``env.unwrapped.task.distance_threshold``,
+        ``config.lanes_count`` is ``gymnasium.make(..., config={"lanes_count": ...})``."""
+        return self.path or self.spec.name
 
     def to_json(self) -> dict[str, Any]:
-        return {"set": self.set, "body": self.body}
+        return {"set": self.set, "body": self.body, "path": self.path}
+
+
+def put_path(kwargs: MutableMapping[str, Any], path: str, value: Any) -> None:
+    """``kwargs[a][b] = value`` for ``path`` ``"a.b"``: a keyword, or a key of a dict keyword
+    (a table is made where the constant ``make_kwargs`` gives none)."""
+    *parents, leaf = path.split(".")
+    table = kwargs
+    for part in parents:
+        inner = table.get(part)
+        if not isinstance(inner, MutableMapping):
+            inner = table[part] = {}
+        table = inner
+    table[leaf] = value
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,17 @@ config alone.
 
     [parametriser.parameters.damping] # declare (or redeclare) a parameter
     set = "attribute"                 # kwarg | attribute | body_mass (then: body = "pole")
+    type = "float"                    # float | int | choice (then: values = [...], no range)
+    path = "damping"                  # dotted: "task.damping" (attribute), "config.k" (kwarg)
     default = 1.0
     low = 0.5
     high = 2.0
     unit = "N m s"
     doc = "..."
+
+An ``int`` parameter's env values are Python ints; a ``choice`` parameter's task values are the
+indices of its ``values`` and its env values the values themselves
+(:class:`~acg_core.interfaces.ParameterSpec`, :mod:`acg_core.config.space_types`).
 
 Every value is checked against its declared range; a module that does not import, an unknown
 env id, a keyword ``make`` refuses, an attribute the env does not have or a wrapper that is not
@@ -31,20 +37,21 @@ imports and builds them itself.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from typing import Any
 
 from acg_core.errors import OptionError, check_options
 from acg_core.interfaces import ParameterSpec, Parametriser
 from acg_core.task import Task
-from acg_core.validate import is_finite_number
+from acg_core.validate import is_finite_number, is_integer
 
-from .families import FAMILIES, SETTERS, GymParameter
+from .families import FAMILIES, SETTERS, GymParameter, put_path
 from .packages import check_imports, parse_wrappers, split_env_id, try_import
 
 __all__ = ["GymParametriser", "declare"]
 
-_DECLARATION = ("set", "default", "low", "high", "unit", "doc", "body")
+_DECLARATION = ("set", "type", "default", "low", "high", "values", "path", "unit", "doc", "body")
 _OPTIONS = (
     "env_id",
     "parameters",
@@ -76,12 +83,51 @@ def declare(name: str, table: Any) -> GymParameter:
             value=setter,
             accepted=", ".join(SETTERS),
         )
+    kind = table.get("type", "float")
+    if kind not in ParameterSpec.KINDS:
+        raise OptionError(
+            "unknown parameter type",
+            key=f"{key}.type",
+            value=kind,
+            accepted=", ".join(ParameterSpec.KINDS),
+        )
+    spec = _choice_spec(name, table) if kind == "choice" else _range_spec(name, table, kind)
+    body = table.get("body")
+    if setter == "body_mass" and not isinstance(body, str):
+        raise OptionError(
+            "a body_mass parameter names its MuJoCo body",
+            key=f"{key}.body",
+            value=body,
+            accepted="a body name of the env's model",
+        )
+    if setter == "body_mass" and kind != "float":
+        raise OptionError(
+            "a body's mass is a float parameter",
+            key=f"{key}.type",
+            value=kind,
+            accepted='"float" with set = "body_mass"',
+        )
+    return GymParameter(spec, setter, body, _path(name, table.get("path"), setter))
+
+
+def _range_spec(name: str, table: Mapping[str, Any], kind: str) -> ParameterSpec:
+    """A ``float`` or an ``int`` parameter: ``low``, ``high``, ``default`` (default ``low``)."""
+    key = f"parameters.{name}"
+    check = is_integer if kind == "int" else is_finite_number
     numbers = {}
     for field in ("low", "high", "default"):
         value = table.get(field, table.get("low") if field == "default" else None)
-        if not is_finite_number(value):
+        if not check(value):
+            what, accepted = (
+                ("an integer", "an integer")
+                if kind == "int"
+                else (
+                    "a finite number",
+                    "a number",
+                )
+            )
             raise OptionError(
-                "must be a finite number", key=f"{key}.{field}", value=value, accepted="a number"
+                f"must be {what}", key=f"{key}.{field}", value=value, accepted=accepted
             )
         numbers[field] = float(value)
     if not numbers["low"] < numbers["high"] or not (
@@ -93,23 +139,73 @@ def declare(name: str, table: Any) -> GymParameter:
             value=numbers,
             accepted="an ordered range",
         )
-    body = table.get("body")
-    if setter == "body_mass" and not isinstance(body, str):
-        raise OptionError(
-            "a body_mass parameter names its MuJoCo body",
-            key=f"{key}.body",
-            value=body,
-            accepted="a body name of the env's model",
-        )
-    spec = ParameterSpec(
+    return ParameterSpec(
         name,
         numbers["default"],
         numbers["low"],
         numbers["high"],
         str(table.get("unit", "")),
         str(table.get("doc", "")),
+        kind,
     )
-    return GymParameter(spec, setter, body)
+
+
+def _choice_spec(name: str, table: Mapping[str, Any]) -> ParameterSpec:
+    """A ``choice`` parameter: ``values`` (strings or numbers), ``default`` one of them
+    (default the first); its task values are the indices."""
+    key = f"parameters.{name}"
+    for field in ("low", "high"):
+        if field in table:
+            raise OptionError(
+                "a choice parameter has values, not a range",
+                key=f"{key}.{field}",
+                value=table[field],
+                accepted=f"values = [...] (and default) for {name}",
+            )
+    values = table.get("values")
+    accepted = 'a list of at least 2 distinct strings or numbers, e.g. ["open", "maze"]'
+    if (
+        not isinstance(values, list)
+        or len(values) < 2
+        or not all(isinstance(v, str) or is_finite_number(v) for v in values)
+    ):
+        raise OptionError(
+            "must list the choices", key=f"{key}.values", value=values, accepted=accepted
+        )
+    if len({(type(v) is str, v) for v in values}) != len(values):
+        raise OptionError("choices repeat", key=f"{key}.values", value=values, accepted=accepted)
+    default = table.get("default", values[0])
+    try:
+        return ParameterSpec.choice(
+            name, values, default, str(table.get("unit", "")), str(table.get("doc", ""))
+        )
+    except OptionError as exc:
+        raise OptionError(
+            exc.detail, key=f"{key}.default", value=default, accepted=exc.accepted
+        ) from None
+
+
+def _path(name: str, path: Any, setter: str) -> str | None:
+    """``path``: where the value goes, dotted (``task.distance_threshold``); ``None``: the
+    parameter's name."""
+    if path is None:
+        return None
+    key = f"parameters.{name}.path"
+    if setter == "body_mass":
+        raise OptionError(
+            "a body_mass parameter names its body, not a path",
+            key=key,
+            value=path,
+            accepted='body = "..." (path goes with set = "attribute" or "kwarg")',
+        )
+    if not isinstance(path, str) or not all(p.isidentifier() for p in path.split(".")):
+        raise OptionError(
+            "must be a dotted path of names",
+            key=key,
+            value=path,
+            accepted='"attr", "attr.attr" or, for a dict keyword, "keyword.key"',
+        )
+    return path
 
 
 def _env_id(env_id: Any) -> tuple[str, str | None]:
@@ -145,8 +241,9 @@ class GymParametriser(Parametriser):
     :param imports: modules imported before the env is made (where it is made: every worker).
     :param wrappers: wrapper classes applied in order around the made env (the first
         innermost), each a dotted class path or a one-key table of its keywords.
-    :param parameters: declarations by name (``set``, ``default``, ``low``, ``high``, ``unit``,
-        ``doc``, ``body``), added to (or replacing) the family's.
+    :param parameters: declarations by name (``set``, ``type``, ``default``, ``low``, ``high``,
+        ``values``, ``path``, ``unit``, ``doc``, ``body``), added to (or replacing) the
+        family's.
     :param dimensions: the usual dimensions (default: the family's, else every parameter).
     :param context_in_observation: append the task's parameters to every observation.
     :param make_kwargs: constant keywords of ``gymnasium.make``.
@@ -181,7 +278,8 @@ class GymParametriser(Parametriser):
         self.context = _flag(options.get("context_in_observation", False))
         self.make_kwargs = _table(options.get("make_kwargs", {}), "make_kwargs")
         self.constants = {
-            str(k): v for k, v in _table(options.get("constants", {}), "constants").items()
+            str(k): self._constant(str(k), v)
+            for k, v in _table(options.get("constants", {}), "constants").items()
         }
         if self.constants:
             self.validate(Task.of(self.constants))
@@ -189,6 +287,23 @@ class GymParametriser(Parametriser):
         from .checks import check_parameters
 
         check_parameters(self.env_id, self.declared, self.make_kwargs, self.wrappers)
+
+    def _constant(self, name: str, value: Any) -> Any:
+        """A constant as a task holds it: a choice's index (named by its value), else the
+        number (checked with the task by :meth:`validate`)."""
+        p = self.declared.get(name)
+        if p is not None and p.spec.kind == "choice":
+            try:
+                return p.spec.index_of(value)
+            except OptionError as exc:
+                raise OptionError(
+                    exc.detail, key=f"constants.{name}", value=value, accepted=exc.accepted
+                ) from None
+        if not is_finite_number(value):
+            raise OptionError(
+                "must be a finite number", key=f"constants.{name}", value=value, accepted="a number"
+            )
+        return value
 
     def _dimensions(self, given: Any, family: Any) -> tuple[str, ...]:
         if given is None:
@@ -217,7 +332,7 @@ class GymParametriser(Parametriser):
         values = {**self.constants, **task.params}
         out: dict[str, Any] = {
             "env_id": self.env_id,
-            "kwargs": dict(self.make_kwargs),
+            "kwargs": copy.deepcopy(self.make_kwargs),
             "attributes": {},
             "body_mass": {},
         }
@@ -227,10 +342,11 @@ class GymParametriser(Parametriser):
             out["wrappers"] = [w.to_json() for w in self.wrappers]
         for name, value in values.items():
             p = self.declared[name]
+            native = p.spec.native(value)
             if p.set == "kwarg":
-                out["kwargs"][name] = float(value)
+                put_path(out["kwargs"], p.where, native)
             elif p.set == "attribute":
-                out["attributes"][name] = float(value)
+                out["attributes"][p.where] = native
             else:
                 out["body_mass"][str(p.body)] = float(value)
         if self.context:

@@ -1,7 +1,7 @@
 """The ``gymnasium`` simulator: the env package's modules imported, ``gymnasium.make`` with the
-task's keywords, then its attributes and MuJoCo body masses set on the unwrapped env, the
-family's derivation applied, the configured wrappers applied in order and, optionally, the
-task's parameters appended to the observation.
+task's keywords, then its attributes (dotted paths too) and MuJoCo body masses set on the
+unwrapped env, the family's derivation applied, the configured wrappers applied in order and,
+optionally, the task's parameters appended to the observation.
 
 It holds no state, so it pickles into worker processes; every env it makes is new.
 """
@@ -9,7 +9,7 @@ It holds no state, so it pickles into worker processes; every env it makes is ne
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, MutableMapping
 from typing import Any
 
 import gymnasium as gym
@@ -22,7 +22,13 @@ from .checks import body_id, check_parameters
 from .families import FAMILIES, derive
 from .packages import apply_wrappers, import_modules
 
-__all__ = ["ContextObservation", "GymSimulator", "check_parameters", "make_task_env"]
+__all__ = [
+    "ContextObservation",
+    "GymSimulator",
+    "check_parameters",
+    "make_task_env",
+    "set_path",
+]
 
 
 class ContextObservation(gym.ObservationWrapper):
@@ -46,6 +52,19 @@ class ContextObservation(gym.ObservationWrapper):
 
     def observation(self, observation: Any) -> Any:
         return np.concatenate([np.asarray(observation, dtype=self._context.dtype), self._context])
+
+
+def set_path(env: Any, path: str, value: Any) -> None:
+    """``env.a.b = value`` for ``path`` ``"a.b"``; an intermediate that is a dict is indexed
+    (``env.a["b"] = value`` when ``env.a`` is a dict)."""
+    *parents, leaf = path.split(".")
+    target = env
+    for part in parents:
+        target = target[part] if isinstance(target, Mapping) else getattr(target, part)
+    if isinstance(target, MutableMapping):
+        target[leaf] = value
+    else:
+        setattr(target, leaf, value)
 
 
 def set_body_mass(env: Any, body: str, mass: float) -> None:
@@ -75,8 +94,8 @@ def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) ->
     import_modules(physics.get("imports", ()))
     env = gym.make(env_id, render_mode=render_mode, **dict(physics.get("kwargs", {})))
     unwrapped = env.unwrapped
-    for name, value in physics.get("attributes", {}).items():
-        setattr(unwrapped, name, value)
+    for path, value in physics.get("attributes", {}).items():
+        set_path(unwrapped, path, value)
     for body, mass in physics.get("body_mass", {}).items():
         set_body_mass(unwrapped, body, float(mass))
     derive(env_id, unwrapped)
