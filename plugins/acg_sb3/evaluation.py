@@ -4,11 +4,17 @@
 
 * every ``eval_every`` training timesteps (and once at the budget) the current policy runs
   ``eval_episodes`` deterministic episodes on a separate evaluation environment; the mean
-  return is a point of the learning curve;
+  return is a point of the learning curve. Timesteps are counted as SB3 counts them: a step of
+  ``n_envs`` environments is ``n_envs`` timesteps, so the evaluation falls at the first step
+  whose count reaches or passes each multiple of ``eval_every`` (with ``n_envs = 1``: at every
+  multiple); progress reports and cancel checks follow ``report_every`` the same way;
 * the attempt is solved when that mean reaches the threshold; training stops at once and the
   attempt's timesteps are the training timesteps at that evaluation;
 * training never goes past the budget (SB3 collects whole ``train_freq`` rollouts and would
-  otherwise overshoot by up to ``train_freq - 1`` steps);
+  otherwise overshoot by up to ``train_freq - 1`` steps). With ``n_envs`` environments the
+  last step is the last one that keeps the count within the budget: an attempt takes
+  ``budget // n_envs * n_envs`` timesteps, up to ``n_envs - 1`` fewer than the budget, and
+  reports that count (its final evaluation is at that step);
 * on transfer, gradient updates are held back for ``transfer_learning_starts`` timesteps while
   the prior's own policy (plus noise) fills the replay buffer -- never random actions.
 
@@ -25,15 +31,28 @@ import numpy as np
 __all__ = ["AttemptCallback", "DeterministicPolicy", "evaluate", "make_callback"]
 
 
+def _normaliser(model: Any) -> Any:
+    """``model``'s VecNormalize (``normalize``), or ``None``: its statistics are read, never
+    updated, by ``normalize_obs``."""
+    get = getattr(model, "get_vec_normalize_env", None)
+    return get() if get is not None else None
+
+
 def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:
     """Mean return of ``episodes`` deterministic episodes of ``model`` on ``env``, and the
-    environment steps they took. ``env`` is a plain ``gymnasium.Env`` already seeded."""
+    environment steps they took. ``env`` is a plain ``gymnasium.Env`` already seeded.
+
+    With ``normalize``, the policy sees each observation normalised by the model's current
+    VecNormalize statistics, which this does not update; the returns are the environment's
+    own rewards."""
     returns, steps = [], 0
+    norm = _normaliser(model)
     for _ in range(episodes):
         obs, _ = env.reset()
         done, total = False, 0.0
         while not done:
-            action, _ = model.predict(obs, deterministic=True)
+            seen = obs if norm is None else norm.normalize_obs(obs)
+            action, _ = model.predict(seen, deterministic=True)
             obs, reward, terminated, truncated, _ = env.step(action)
             total += float(reward)
             steps += 1
@@ -44,12 +63,16 @@ def evaluate(model: Any, env: Any, episodes: int) -> tuple[float, int]:
 
 class DeterministicPolicy:
     """A loaded model as an :class:`~acg_core.interfaces.Policy`: the action evaluations
-    take (``predict(..., deterministic=True)``)."""
+    take (``predict(..., deterministic=True)``, on the observation normalised by the model's
+    frozen VecNormalize statistics with ``normalize``)."""
 
     def __init__(self, model: Any) -> None:
         self.model = model
+        self.normaliser = _normaliser(model)
 
     def act(self, observation: Any) -> Any:
+        if self.normaliser is not None:
+            observation = self.normaliser.normalize_obs(observation)
         action, _ = self.model.predict(observation, deterministic=True)
         return action
 
@@ -78,6 +101,7 @@ class AttemptCallback:
     :param context: the engine's :class:`~acg_core.interfaces.AttemptContext`.
     :param report_every: timesteps between progress reports and cancel checks.
     :param hold_updates: timesteps during which gradient updates are held back (transfer).
+    :param n_envs: the timesteps of one step of the training environment (``n_envs``).
     :param evaluator: ``() -> (mean return, environment steps)`` replacing
         ``evaluate(model, eval_env, eval_episodes)`` (a learner that evaluates elsewhere, e.g.
         on the JAX device); the rule around it is unchanged.
@@ -97,6 +121,7 @@ class AttemptCallback:
         report_every: int = 100,
         hold_updates: int = 0,
         evaluator: Callable[[], tuple[float, int]] | None = None,
+        n_envs: int = 1,
     ) -> None:
         self.eval_env = eval_env
         self.budget = budget
@@ -107,6 +132,7 @@ class AttemptCallback:
         self.report_every = report_every
         self.hold_updates = hold_updates
         self.evaluator = evaluator
+        self.n_envs = n_envs
         self.curve: list[tuple[int, float]] = []
         self.eval_timesteps = 0
         self.solved_at: int | None = None
@@ -125,7 +151,8 @@ class AttemptCallback:
         self.timesteps = t
         if self._gradient_steps is not None and t >= self.hold_updates:
             self.model.gradient_steps, self._gradient_steps = self._gradient_steps, None
-        if t % self.eval_every == 0 or t >= self.budget:
+        last = t + self.n_envs > self.budget  # the next step would pass the budget
+        if self._crossed(t, self.eval_every) or last:
             if self.evaluator is not None:
                 mean, steps = self.evaluator()
             else:
@@ -136,12 +163,17 @@ class AttemptCallback:
             if mean >= self.threshold:
                 self.solved_at = t
                 return False
-        elif t % self.report_every == 0:
+        elif self._crossed(t, self.report_every):
             self.context.report(t)
-        if t % self.report_every == 0 and self.context.cancelled():
+        if self._crossed(t, self.report_every) and self.context.cancelled():
             self.cancelled = True
             return False
-        return t < self.budget
+        return not last
+
+    def _crossed(self, t: int, every: int) -> bool:
+        """This step's count ``t`` reached or passed a multiple of ``every`` (``t % every == 0``
+        with one environment)."""
+        return t // every > (t - self.n_envs) // every
 
     def _on_training_end(self) -> None:
         if self._gradient_steps is not None:

@@ -7,6 +7,7 @@ cheaply; torch, JAX and SB3 are imported inside :meth:`SB3Learner.learn`.
 
 One attempt, from scratch or by transfer::
 
+    train_env = make_training_env(make_env, options)   (n_envs, vec_env, normalize: vecenv)
     model = Algorithm(policy, train_env, seed=spec.seed, action_noise=..., **options)
                                                   (policy: configured, else from the space)
     if spec.prior_policy:                       # transfer
@@ -14,15 +15,19 @@ One attempt, from scratch or by transfer::
         copy all of its networks into the model       (actor, critic, targets, optimisers)
         learning_starts = 0                           (no random warm-up actions, ever)
         DQN: epsilon = exploration_final_eps          (no epsilon = 1 schedule either)
+        its VecNormalize statistics                   (normalize; they keep updating)
         optionally load its replay buffer             (carry_replay_buffer = true)
         optionally: critic-only first gradient steps  (transfer_critic_burn_in, torch)
                     scaled learning rates             (transfer_lr_factor, torch)
     model.learn(budget, callback=AttemptCallback)    (evaluate, solve, budget, cancel)
     model.save(policy_path)                          (a zip that plain DDPG.load opens)
+    VecNormalize statistics into the zip             (normalize: acg_vecnormalize.json)
 
 :meth:`SB3Learner.evaluate` (zero-shot screening) builds the same model from the same spec and
 runs the same first evaluation (:meth:`SB3Learner._first_evaluation`, the one place for it), so
-its return is the attempt's return at t = 0.
+its return is the attempt's return at t = 0. It and :meth:`SB3Learner.policy` (``acg render``)
+build one training environment whatever ``n_envs`` is (they never step it: the networks do not
+depend on it) and use the prior's VecNormalize statistics frozen.
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ from .algorithms import check_action_space
 from .options import validate_options
 from .policies import check_policy
 from .replay import REPLAY_SUFFIX
+from .vecenv import check_normalize
 
 __all__ = [
     "REPLAY_SUFFIX",
@@ -107,6 +113,7 @@ class SB3Learner(Learner):
         chosen for the space: :mod:`acg_sb3.policies`)."""
         check_action_space(self.algorithm, action_space, task)
         check_policy(self.options, observation_space, task)
+        check_normalize(self.options, observation_space, task)
 
     def check_libraries(self, *, transfers: bool) -> None:
         """Refuse ``backend = "jax"`` where SBX is missing, or where a command that
@@ -123,13 +130,15 @@ class SB3Learner(Learner):
         build from ``spec`` and the evaluation it would run at t = 0 (with ``evaluate_prior``),
         same seed, same ``eval_episodes``. Nothing is trained or saved."""
         from .backends import limit_threads
+        from .vecenv import freeze, make_training_env
 
         limit_threads(int(self.options["threads"]), self.backend)
         start = time.perf_counter()
-        train_env = make_env()
+        train_env = make_training_env(make_env, self.options, n_envs=1)
         eval_env = make_env()
         try:
-            model = self.build_model(spec, train_env)
+            model = self.build_model(spec, train_env.env)
+            freeze(model)
             mean, steps = self._first_evaluation(model, eval_env, spec)
         finally:
             train_env.close()
@@ -148,15 +157,17 @@ class SB3Learner(Learner):
         as evaluations do: deterministically."""
         from .backends import limit_threads
         from .evaluation import DeterministicPolicy
+        from .vecenv import freeze, make_training_env
 
         if spec.prior_policy is None:
             raise ValueError("policy() needs spec.prior_policy: the stored policy file to load")
         limit_threads(int(self.options["threads"]), self.backend)
-        env = make_env()
+        env = make_training_env(make_env, self.options, n_envs=1)
         try:
-            model = self.build_model(spec, env)
+            model = self.build_model(spec, env.env)
         finally:
             env.close()
+        freeze(model)
         return DeterministicPolicy(model)
 
     def _seed_evaluation(self, eval_env: Any, spec: AttemptSpec) -> None:
@@ -175,12 +186,22 @@ class SB3Learner(Learner):
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
     ) -> AttemptOutcome:
-        """Run one attempt (see the module docstring) and return its outcome."""
-        from .backends import limit_threads
+        """Run one attempt (see the module docstring) and return its outcome.
 
+        :raises ValueError: when the budget is smaller than ``n_envs`` (one step would pass it).
+        """
+        from .backends import limit_threads
+        from .vecenv import make_training_env
+
+        n_envs = int(self.options["n_envs"])
+        if spec.budget < n_envs:
+            raise ValueError(
+                f"the attempt's budget of {spec.budget} timesteps is smaller than n_envs = "
+                f"{n_envs} (one step of the environments takes {n_envs}); lower n_envs"
+            )
         limit_threads(int(self.options["threads"]), self.backend)
         start = time.perf_counter()
-        train_env = make_env()
+        train_env = make_training_env(make_env, self.options)
         eval_env = (spec.eval_env or make_env)()
         try:
             return self._learn(spec, train_env, eval_env, context, start)
@@ -189,9 +210,10 @@ class SB3Learner(Learner):
             eval_env.close()
 
     def build_model(self, spec: AttemptSpec, train_env: Any) -> Any:
-        """The algorithm object for ``spec``: configured, seeded and, on transfer, holding the
-        prior's networks. Public so that benchmarks can time plain SB3 ``learn()`` on the
-        exact same model."""
+        """The algorithm object for ``spec`` on ``train_env`` (a ``gymnasium.Env`` or the
+        ``VecEnv`` of :func:`acg_sb3.vecenv.make_training_env`): configured, seeded and, on
+        transfer, holding the prior's networks (and VecNormalize statistics). Public so that
+        benchmarks can time plain SB3 ``learn()`` on the exact same model."""
         from .algorithms import algorithm
         from .backends import algorithm_class, check_spaces, make_action_noise
         from .options import constructor_kwargs
@@ -231,12 +253,14 @@ class SB3Learner(Learner):
         return model
 
     def _load_prior(self, model: Any, prior: str, burn_in: int) -> None:
-        """Copy the prior's networks (and buffer) into ``model`` and apply the transfer-only
-        training options."""
+        """Copy the prior's networks (VecNormalize statistics, buffer) into ``model`` and apply
+        the transfer-only training options."""
         from .backends import load_prior_networks
         from .replay import load_replay
         from .transfer import scale_learning_rate
+        from .vecenv import load_statistics
 
+        load_statistics(model, prior)  # first: it refuses a normalize mismatch in one line
         load_prior_networks(model, prior, self.backend, self.algorithm)
         replay = prior + REPLAY_SUFFIX
         if self.options["carry_replay_buffer"] and os.path.exists(replay):
@@ -256,26 +280,27 @@ class SB3Learner(Learner):
     ) -> AttemptOutcome:
         from .evaluation import make_callback
 
-        model = self.build_model(spec, train_env)
-        if getattr(train_env, "accepts_values", False) and self.backend == "torch":
+        model = self.build_model(spec, train_env.env)
+        first = train_env.first  # a curriculum's environment, when it is one
+        if getattr(first, "accepts_values", False) and self.backend == "torch":
             from .values import critic_values
 
-            train_env.accept_values(critic_values(model))
+            first.accept_values(critic_values(model))
         transfer = spec.prior_policy is not None
-        first: tuple[int, float] | None = None
+        t0: tuple[int, float] | None = None
         first_steps = 0
         if transfer and self.options["evaluate_prior"]:
             # A prior that already reaches the threshold solves the task with no training
             # (and is not first degraded by updates from a near-empty replay buffer).
             mean, first_steps = self._first_evaluation(model, eval_env, spec)
-            first = (0, mean)
+            t0 = (0, mean)
             context.report(0, mean)
             if mean >= spec.threshold:
                 policy, files = self._save(model, spec.policy_path)
                 return AttemptOutcome(
                     solved=True,
                     timesteps=0,
-                    curve=(first,),
+                    curve=(t0,),
                     policy=policy,
                     files=files,
                     eval_timesteps=first_steps,
@@ -299,6 +324,7 @@ class SB3Learner(Learner):
             context=context,
             report_every=int(self.options["report_every"]),
             hold_updates=int(self.options["transfer_learning_starts"]) if transfer else 0,
+            n_envs=int(self.options["n_envs"]),
         )
         log = self._log_dir(spec)
         model.learn(
@@ -313,7 +339,7 @@ class SB3Learner(Learner):
         return AttemptOutcome(
             solved=callback.solved,
             timesteps=int(timesteps),
-            curve=((first,) if first else ()) + tuple(callback.curve),
+            curve=((t0,) if t0 else ()) + tuple(callback.curve),
             policy=policy,
             files=files,
             eval_timesteps=int(callback.eval_timesteps) + first_steps,
@@ -326,7 +352,7 @@ class SB3Learner(Learner):
                 "steps_per_second": round(
                     callback.timesteps / max(time.perf_counter() - start, 1e-9), 1
                 ),
-                **getattr(train_env, "curriculum_info", dict)(),
+                **getattr(first, "curriculum_info", dict)(),
             },
         )
 
@@ -340,10 +366,14 @@ class SB3Learner(Learner):
         """Save the policy (and, with ``carry_replay_buffer``, its replay buffer); the policy's
         path and the other files, for :class:`AttemptOutcome`."""
         from .replay import save_replay
+        from .vecenv import save_statistics
 
         path = policy_path if policy_path.endswith(".zip") else policy_path + ".zip"
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         model.save(path)
+        norm = model.get_vec_normalize_env()
+        if norm is not None:
+            save_statistics(norm, path)
         if self.options["carry_replay_buffer"]:
             return path, (save_replay(model, path + REPLAY_SUFFIX, path),)
         return path, ()

@@ -29,6 +29,7 @@ __all__ = [
     "MANAGED",
     "constructor_arguments",
     "constructor_kwargs",
+    "is_schedule",
     "validate_options",
 ]
 
@@ -47,7 +48,24 @@ ACG_OPTIONS: dict[str, Any] = {
     "threads": 1,  # torch intra-op, BLAS and XLA threads of the worker
     "report_every": 100,  # training timesteps between progress reports / cancel checks
     "tensorboard": False,  # SB3's TensorBoard log per attempt, under the run directory
+    "n_envs": 1,  # training environments stepped together (SB3 counts n_envs timesteps a step)
+    "vec_env": "dummy",  # "dummy" (one process) or "subproc" (one process per environment)
+    "normalize": False,  # SB3's VecNormalize: false, true, or a table of its options
 }
+#: the most training environments of one attempt
+MAX_ENVS = 64
+_VEC_ENVS = ("dummy", "subproc")
+#: ``normalize = { ... }``: VecNormalize's options, each with its check and what is accepted
+_NORMALIZE_KEYS: dict[str, tuple[Any, str]] = {
+    "norm_obs": (lambda v: isinstance(v, bool), "true or false"),
+    "norm_reward": (lambda v: isinstance(v, bool), "true or false"),
+    "clip_obs": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "clip_reward": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "gamma": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "epsilon": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+}
+#: constructor arguments that also take RL Zoo's ``"lin_<x>"`` (linear from x to 0)
+SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 
 #: Constructor defaults that differ from SB3's, per algorithm (measured on the pendulum family:
 #: see docs/learners.md). Everything not listed keeps SB3's own default.
@@ -233,6 +251,7 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
     _check_applicable(record, merged)
     _check_transfer_options(merged, backend)
     _check_train_freq(merged.get("train_freq"))
+    _check_vectorised(merged)
     _check_policy_kwargs(merged.get("policy_kwargs"))
     checks = {**_PASS_THROUGH, **(_ON_POLICY_CHECKS if record.on_policy else {})}
     for key in options:
@@ -242,6 +261,7 @@ def validate_options(algorithm: str, options: Mapping[str, Any]) -> dict[str, An
                 raise OptionError(
                     "invalid value", key=key, value=options[key], accepted=accepted_text
                 )
+    _check_schedules(merged, backend)
     if backend == "jax" and merged.get("policy", "MlpPolicy") != "MlpPolicy":
         raise OptionError(
             "backend = 'jax' (SBX) builds MlpPolicy only",
@@ -358,7 +378,10 @@ _PASS_THROUGH: dict[str, tuple[Any, str]] = {
         lambda v: v in POLICIES,
         ", ".join(f'"{p}"' for p in POLICIES) + " (left out: chosen from the observation space)",
     ),
-    "learning_rate": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
+    "learning_rate": (
+        lambda v: (is_finite_number(v) and v > 0) or is_schedule(v),
+        'a number > 0, or "lin_<x>" (linear from x > 0 to 0 over the attempt)',
+    ),
     "tau": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
     "gamma": (lambda v: is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
     "gradient_steps": (
@@ -399,8 +422,14 @@ _PASS_THROUGH: dict[str, tuple[Any, str]] = {
     "rollout_buffer_kwargs": (lambda v: isinstance(v, Mapping), "a table"),
     "n_epochs": (lambda v: is_integer(v) and v >= 1, "an integer >= 1"),
     "gae_lambda": (lambda v: is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
-    "clip_range": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
-    "clip_range_vf": (lambda v: is_finite_number(v) and v > 0, "a number > 0 (omit: no clip)"),
+    "clip_range": (
+        lambda v: (is_finite_number(v) and v > 0) or is_schedule(v),
+        'a number > 0, or "lin_<x>" (linear from x > 0 to 0 over the attempt)',
+    ),
+    "clip_range_vf": (
+        lambda v: (is_finite_number(v) and v > 0) or is_schedule(v),
+        'a number > 0, or "lin_<x>" (linear from x > 0 to 0); omit: no clip',
+    ),
     "normalize_advantage": (lambda v: isinstance(v, bool), "true or false"),
     "vf_coef": (lambda v: is_finite_number(v) and v >= 0, "a number >= 0"),
     "max_grad_norm": (lambda v: is_finite_number(v) and v > 0, "a number > 0"),
@@ -436,6 +465,65 @@ _POLICY_KWARGS = (
     "layer_norm",
     "dropout_rate",
 )
+
+
+def is_schedule(value: Any) -> bool:
+    """RL Zoo's ``"lin_<x>"``: a schedule from ``x`` (a finite number > 0) down to 0."""
+    if not isinstance(value, str) or not value.startswith("lin_"):
+        return False
+    return _is_float_text(value[4:]) and float(value[4:]) > 0
+
+
+def _check_vectorised(merged: Mapping[str, Any]) -> None:
+    n = merged["n_envs"]
+    if not is_integer(n) or not 1 <= n <= MAX_ENVS:
+        raise OptionError(
+            "invalid number of environments",
+            key="n_envs",
+            value=n,
+            accepted=f"an integer from 1 to {MAX_ENVS}",
+        )
+    if merged["vec_env"] not in _VEC_ENVS:
+        raise OptionError(
+            "unknown vectorised environment",
+            key="vec_env",
+            value=merged["vec_env"],
+            accepted=" or ".join(f'"{v}"' for v in _VEC_ENVS),
+        )
+    given = merged["normalize"]
+    if isinstance(given, bool):
+        return
+    if not isinstance(given, Mapping):
+        raise OptionError(
+            "must be true, false or a table",
+            key="normalize",
+            value=given,
+            accepted="true, false, or a table of " + ", ".join(_NORMALIZE_KEYS),
+        )
+    for key, value in given.items():
+        if key not in _NORMALIZE_KEYS:
+            raise OptionError(
+                "unknown VecNormalize option",
+                key=f"normalize.{key}",
+                value=value,
+                accepted=", ".join(_NORMALIZE_KEYS),
+            )
+        check, accepted = _NORMALIZE_KEYS[key]
+        if not check(value):
+            raise OptionError(
+                "invalid value", key=f"normalize.{key}", value=value, accepted=accepted
+            )
+
+
+def _check_schedules(merged: Mapping[str, Any], backend: str) -> None:
+    for key in SCHEDULED:
+        if backend == "jax" and is_schedule(merged.get(key)):
+            raise OptionError(
+                "schedules are built for backend = 'torch' only",
+                key=key,
+                value=merged[key],
+                accepted="a number with backend = 'jax', or backend = 'torch'",
+            )
 
 
 def _is_float_text(text: str) -> bool:
@@ -550,7 +638,9 @@ def constructor_kwargs(
     for ``observation_space`` (``MlpPolicy`` when no space is given).
 
     TOML has no tuples or callables, so ``train_freq = [n, "step"]`` becomes a tuple and
-    ``policy_kwargs.activation_fn = "relu"`` the backend's activation.
+    ``policy_kwargs.activation_fn = "relu"`` the backend's activation, and RL Zoo's
+    ``"lin_<x>"`` (``learning_rate``, ``clip_range``, ``clip_range_vf``) SB3's
+    ``LinearSchedule(x, 0, 1)``.
     """
     backend = merged["backend"]
     names = set(constructor_arguments(algorithm, backend)) - set(MANAGED)
@@ -566,6 +656,9 @@ def constructor_kwargs(
         kwargs.pop("device", None)
     if isinstance(kwargs.get("train_freq"), list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    for key in SCHEDULED:
+        if is_schedule(kwargs.get(key)):
+            kwargs[key] = _linear_schedule(float(kwargs[key][4:]))
     pk = dict(kwargs.get("policy_kwargs") or {})
     if isinstance(pk.get("net_arch"), Mapping):
         pk["net_arch"] = dict(pk["net_arch"])
@@ -573,6 +666,14 @@ def constructor_kwargs(
         pk["activation_fn"] = _activation(pk["activation_fn"], backend)
     kwargs["policy_kwargs"] = pk
     return kwargs
+
+
+def _linear_schedule(start: float) -> Any:
+    """SB3's ``LinearSchedule`` from ``start`` (progress remaining 1) to 0 (progress remaining
+    0): RL Zoo's ``lin_<x>``, ``progress_remaining * x``."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(start, 0.0, 1.0)
 
 
 def _activation(name: str, backend: str) -> Any:

@@ -123,7 +123,7 @@ def load_replay(model: Any, path: str, policy: str) -> None:
             found = "missing" if theirs is None else f"{theirs.dtype}{list(theirs.shape)}"
             raise ValueError(
                 f"replay buffer {path!r}: {key} is {found}, this learner's buffer needs "
-                f"{mine.dtype}{list(mine.shape)} (same buffer_size and spaces)"
+                f"{mine.dtype}{list(mine.shape)} (same buffer_size, n_envs and spaces)"
             )
     pos, full = _position(loaded, int(buffer.buffer_size), path)
     for key, mine in arrays.items():

@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["scale_learning_rate", "with_critic_burn_in"]
+__all__ = ["ScaledSchedule", "scale_learning_rate", "with_critic_burn_in"]
 
 _CLASSES: dict[type, type] = {}
 
@@ -34,12 +34,27 @@ def with_critic_burn_in(cls: type) -> type:
 
 
 def scale_learning_rate(model: Any, factor: float) -> None:
-    """Multiply ``model``'s (constant) learning rate by ``factor``: actor, critic and, for SAC,
-    the entropy coefficient."""
+    """Multiply ``model``'s learning rate (a number, or a schedule such as ``"lin_<x>"``'s) by
+    ``factor``: actor, critic and, for SAC, the entropy coefficient."""
     if factor == 1.0:
         return
-    model.learning_rate = float(model.learning_rate) * factor
+    rate = model.learning_rate
+    model.learning_rate = ScaledSchedule(rate, factor) if callable(rate) else float(rate) * factor
     model._setup_lr_schedule()
+
+
+class ScaledSchedule:
+    """A learning-rate schedule times a factor (a class, so that SB3 can save it)."""
+
+    def __init__(self, schedule: Any, factor: float) -> None:
+        self.schedule = schedule
+        self.factor = factor
+
+    def __call__(self, progress_remaining: float) -> float:
+        return float(self.schedule(progress_remaining)) * self.factor
+
+    def __repr__(self) -> str:
+        return f"ScaledSchedule({self.schedule!r}, {self.factor})"
 
 
 class _CriticBurnIn:

@@ -11,7 +11,9 @@ What ``V(s)`` is depends on the policy's networks (torch backend only):
 
 The batch is an array (first axis the batch) or, for a ``Dict`` observation space, a dict of
 such arrays or a sequence of observation dicts (stacked key by key); SB3's ``obs_to_tensor``
-then feeds the policy's ``MultiInputPolicy`` (and transposes image observations).
+then feeds the policy's ``MultiInputPolicy`` (and transposes image observations). With
+``normalize`` the batch is first normalised by the model's current VecNormalize statistics
+(read, not updated), as the policy sees its observations in training.
 """
 
 from __future__ import annotations
@@ -37,9 +39,14 @@ def critic_values(model: Any) -> Callable[[Any], Sequence[float]]:
         actions = policy._predict(obs, deterministic=True)
         return policy.critic(obs, actions)[0]
 
+    norm = model.get_vec_normalize_env()  # normalize: the policy sees normalised observations
+
     def values(observations: Any) -> Sequence[float]:
+        batch = _batch(observations)
+        if norm is not None:
+            batch = norm.normalize_obs(batch)
         with torch.no_grad():
-            obs, _ = policy.obs_to_tensor(_batch(observations))
+            obs, _ = policy.obs_to_tensor(batch)
             v = estimate(obs)
         return [float(x) for x in v.reshape(-1).cpu().numpy()]
 
