@@ -18,7 +18,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
-from acg_gym import GymParametriser
+from acg_gym import GymParametriser, GymSimulator
 
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_config, parse_recorded
@@ -26,6 +26,7 @@ from acg_core.config.space_types import choice_lines, typed_space
 from acg_core.errors import ConfigError, OptionError
 from acg_core.interfaces import ParameterSpec
 from acg_core.task import Task
+from acg_core.testing import check_parametriser, check_simulator
 from acg_core.testing.kit import acg, acg_process, config, environment, error_line, to_toml
 
 HERE = Path(__file__).parent
@@ -189,8 +190,8 @@ def test_choices_are_mapped_to_their_indices():
         ),
         (
             {"initial": {"layout": "open"}, "target": {"layout": "rooms"}, "n": 4},
-            "t.toml: space.n = 4: the indices of layout's choices would be 0, 0.666667, 1.33333, 2: "
-            "not integers (accepted: n = 2 or 3, or space.values.layout)",
+            "t.toml: space.n = 4: the indices of layout's choices would be "
+            "0, 0.666667, 1.33333, 2: not integers (accepted: n = 2 or 3, or space.values.layout)",
         ),
         (
             {"initial": {"size": "big"}, "target": {"size": 5}},
@@ -332,6 +333,13 @@ def test_a_choice_constant_is_named_by_its_value(package):
         GymParametriser(
             env_id=f"{MODULE}:{GRID}", parameters=PARAMETERS, constants={"layout": "cave"}
         )
+
+
+def test_the_typed_parametriser_passes_the_contract_suites(package):
+    p = GymParametriser(env_id=f"{MODULE}:{GRID}", parameters=PARAMETERS)
+    check_parametriser(p)
+    sim = GymSimulator()
+    check_simulator(sim, p.physics(Task.of({n: s.high for n, s in p.parameters().items()})))
 
 
 # -- a real plan -------------------------------------------------------------------------------
