@@ -9,6 +9,7 @@ import typer
 from acg_core.cli.common import user_errors
 from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import load_config
+from acg_core.config.space_types import choice_lines
 from acg_core.formatting import count
 from acg_core.session.run import check_libraries
 
@@ -36,6 +37,8 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
         f"  space: {count(len(space), 'task')} ({dims}); initial {space.initial.label}, "
         f"target {space.target.label}"
     )
+    for line in choice_lines(space, comps.parametriser.parameters()):
+        typer.echo(f"  choices {line}")
     typer.echo(
         f"  budget {cfg.budget}, initial budget {cfg.initial_budget}, "
         f"threshold {cfg.threshold:g}, seed {cfg.seed}"

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from acg_core.config.loader import Config
+from acg_core.config.space_types import typed_space
 from acg_core.errors import AcgError, ConfigError, OptionError, PluginError
 from acg_core.interfaces import (
     CostFunction,
@@ -143,7 +144,7 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
         for c in config.curricula
     }
     parametriser: Parametriser = made["parametriser"]
-    space = config.space.build()
+    space = typed_space(config, parametriser.parameters())
     params = parametriser.parameters()
     for dim in space.dimensions:
         if dim.name not in params:

@@ -170,7 +170,7 @@ class Study:
             initial_budget=cfg.initial_budget,
             scratch_budget=cfg.scratch_budget,
             threshold=cfg.threshold,
-            tasks=len(cfg.space.build().tasks),
+            tasks=cfg.space.size,
             curriculum_budget=cfg.curriculum_budget if cfg.curricula else None,
         )
 
