@@ -25,6 +25,7 @@ from acg_sb3.zoo import (
     SB3_DEFAULTS,
     merge,
     parse_literal,
+    resolve_hyperparams,
     show_lines,
     zoo_defaults,
     zoo_settings,
@@ -254,3 +255,62 @@ def test_the_zoos_cartpole_settings_train_a_ppo_learner(tmp_path: Path) -> None:
     factory = EnvFactory(GymSimulator(), Task.of({"id": 0.0}), {"id": "CartPole-v1"})
     out = learner.learn(spec(tmp_path, budget=512), factory, NullContext())
     assert out.timesteps == 512  # two rollouts of n_steps 32 x n_envs 8
+
+
+# -- hyperparams = "zoo" in a config: what the loader will call ---------------------------------
+def test_resolve_hyperparams_merges_checks_and_hands_the_wrappers_to_the_parametriser(
+    tmp_path: Path,
+) -> None:
+    from acg_core.plugin.manager import PluginManager
+
+    assert resolve_hyperparams("ppo", {"n_steps": 64}, "gymnasium", {"env_id": "x"}) is None
+    done = resolve_hyperparams(
+        "ppo", {"hyperparams": "zoo", "n_steps": 64}, "gymnasium", {"env_id": "CartPole-v1"}
+    )
+    assert done is not None and "hyperparams" not in done.learner_options
+    assert done.learner_options["n_steps"] == 64 and done.learner_options["n_envs"] == 8
+    PPOLearner(**done.learner_options)  # what the learner is built with
+    assert any(line.startswith("  n_steps") and "(user)" in line for line in done.lines())
+    # the zoo's env_wrapper becomes the parametriser's wrappers, which the parametriser takes
+    (tmp_path / "ppo.yml").write_text(
+        "CartPole-v1:\n  n_timesteps: 1000\n  policy: MlpPolicy\n  env_wrapper:\n"
+        "    - gymnasium.wrappers.TimeLimit: {max_episode_steps: 100}\n"
+    )
+    wrapped = resolve_hyperparams(
+        "ppo", {"hyperparams": "zoo"}, "gymnasium", {"env_id": "CartPole-v1"}, directory=tmp_path
+    )
+    assert wrapped is not None
+    assert wrapped.parametriser_options["wrappers"] == [
+        {"gymnasium.wrappers.TimeLimit": {"max_episode_steps": 100}}
+    ]
+    made = PluginManager(autoload=True).create(
+        "parametriser", "gymnasium", wrapped.parametriser_options
+    )
+    assert [w.path for w in made.wrappers] == ["gymnasium.wrappers.TimeLimit"]
+    own = {"env_id": "CartPole-v1", "wrappers": []}
+    kept = resolve_hyperparams("ppo", {"hyperparams": "zoo"}, "gymnasium", own, directory=tmp_path)
+    assert kept is not None and kept.parametriser_options["wrappers"] == []
+    assert any("not used" in line for line in kept.lines())
+
+
+def test_resolve_hyperparams_errors_name_the_key_and_the_zoo(tmp_path: Path) -> None:
+    with pytest.raises(OptionError) as err:
+        resolve_hyperparams("ppo", {"hyperparams": "optuna"}, "gymnasium", {"env_id": "x"})
+    assert err.value.key == "hyperparams" and '"zoo"' in str(err.value.accepted)
+    with pytest.raises(OptionError) as err:
+        resolve_hyperparams("ddpg", {"hyperparams": "zoo"}, "pendulum", {})
+    assert "gymnasium parametriser" in str(err.value)
+    # a zoo value acg refuses says where it came from and how to override it
+    (tmp_path / "ppo.yml").write_text("CartPole-v1:\n  n_timesteps: 1000\n  n_envs: 1000\n")
+    cartpole, folder = {"env_id": "CartPole-v1"}, tmp_path
+    with pytest.raises(OptionError) as err:
+        resolve_hyperparams("ppo", {"hyperparams": "zoo"}, "gymnasium", cartpole, directory=folder)
+    assert err.value.key == "n_envs" and "set n_envs in [learner] to override it" in str(err.value)
+    done = resolve_hyperparams(
+        "ppo",
+        {"hyperparams": "zoo", "n_envs": 2},
+        "gymnasium",
+        {"env_id": "CartPole-v1"},
+        directory=tmp_path,
+    )
+    assert done is not None and done.learner_options["n_envs"] == 2

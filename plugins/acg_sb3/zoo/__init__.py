@@ -35,6 +35,7 @@ an env registered with gymnasium's ``AtariEnv`` entry point.
 
 from ._literal import NotALiteral, parse_literal
 from ._merge import SB3_DEFAULTS, ResolvedOption, merge, show_lines, zoo_defaults
+from ._resolve import ZooResolution, resolve_hyperparams
 from ._settings import INSTALL, ZooSettings, zoo_settings
 
 __all__ = [
@@ -42,9 +43,11 @@ __all__ = [
     "SB3_DEFAULTS",
     "NotALiteral",
     "ResolvedOption",
+    "ZooResolution",
     "ZooSettings",
     "merge",
     "parse_literal",
+    "resolve_hyperparams",
     "show_lines",
     "zoo_defaults",
     "zoo_settings",
