@@ -92,7 +92,9 @@ def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) ->
     if render_mode is not None:
         _offscreen()
     import_modules(physics.get("imports", ()))
-    env = gym.make(env_id, render_mode=render_mode, **dict(physics.get("kwargs", {})))
+    # no render mode: none passed, so the env's own default holds (panda-gym's envs refuse None)
+    modes = {} if render_mode is None else {"render_mode": render_mode}
+    env = gym.make(env_id, **modes, **dict(physics.get("kwargs", {})))
     unwrapped = env.unwrapped
     for path, value in physics.get("attributes", {}).items():
         set_path(unwrapped, path, value)

@@ -281,3 +281,32 @@ def test_the_env_package_example_checks(monkeypatch):
     assert "environment 1.5: observation Box([-5. -5.  0.], [5. 5. 1.], (3,), float32)" in (
         res.output
     )
+
+
+def test_an_env_whose_constructor_refuses_render_mode_none_is_made(tmp_path, package):
+    """No render mode is passed where none is asked for, so the env's own default holds:
+    panda-gym's envs refuse ``render_mode=None`` (before: ``cannot build an environment``)."""
+    data = config(
+        "tiny-gymnasium",
+        parametriser={
+            "env_id": "acg_testenvs/OwnRender-v0",
+            "imports": ["acg_testenvs.own_render"],
+            "parameters": {"gain": {"set": "attribute", "default": 1.0, "low": 0.5, "high": 2.0}},
+        },
+    )
+    data["space"] = {"initial": {"gain": 0.5}, "target": {"gain": 2.0}, "n": 2}
+    res = acg("config", "check", write(tmp_path, data))
+    assert res.exit_code == 0, res.output
+    assert "environment 2: observation Box(-1.0, 1.0, (1,), float32)" in res.output
+
+
+def test_the_panda_gym_example_checks():
+    """examples/panda_reach.toml: a third-party package from PyPI (``acg[panda]``), its
+    parameter a nested attribute (``task.distance_threshold``), its observation a Dict."""
+    pytest.importorskip("panda_gym")
+    res = acg("config", "check", HERE.parents[1] / "examples" / "panda_reach.toml")
+    assert res.exit_code == 0, res.output
+    assert "environment 0.05: observation Dict('achieved_goal': Box(-10.0, 10.0, (3,)" in (
+        res.output
+    )
+    assert "learner: ddpg" in res.output
