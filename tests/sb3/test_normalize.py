@@ -227,3 +227,17 @@ def test_plan_with_two_environments_normalize_and_a_transfer(tmp_path: Path) -> 
     # the transfer started from the prior's statistics and kept updating them: its 256 steps
     # of 2 environments (128 steps) and first reset came on top of the prior's count
     assert then["count"] == first["count"] + 256 + 2
+
+
+def test_an_observation_space_vecnormalize_cannot_normalise_is_refused() -> None:
+    import gymnasium as gym
+
+    from .observation_envs import image_factory
+
+    image = image_factory()().observation_space
+    for space in (image, gym.spaces.Discrete(4)):
+        with pytest.raises(OptionError) as err:
+            PPOLearner(normalize=True).check_spaces(space, gym.spaces.Discrete(2), "0.5")
+        assert err.value.key == "normalize" and "norm_obs = false" in str(err.value)
+    # rewards only: any observation space
+    PPOLearner(normalize={"norm_obs": False}).check_spaces(image, gym.spaces.Discrete(2), "0.5")
