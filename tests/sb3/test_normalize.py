@@ -241,3 +241,25 @@ def test_an_observation_space_vecnormalize_cannot_normalise_is_refused() -> None
         assert err.value.key == "normalize" and "norm_obs = false" in str(err.value)
     # rewards only: any observation space
     PPOLearner(normalize={"norm_obs": False}).check_spaces(image, gym.spaces.Discrete(2), "0.5")
+
+
+def test_a_curriculums_value_estimates_see_normalised_observations(tmp_path: Path) -> None:
+    from acg_sb3 import DDPGLearner
+    from acg_sb3.values import critic_values
+    from stable_baselines3 import DDPG
+
+    from .test_curriculum_learner import _Make
+
+    counter: dict = {}
+    learner = DDPGLearner(
+        normalize=True, eval_every=100, eval_episodes=1, learning_starts=50, batch_size=32
+    )
+    out = learner.learn(spec(tmp_path, budget=200), _Make(counter, accepts=True), NullContext())
+    record = stats(str(out.policy))["obs_rms"][""]
+    batch = np.array([[0.5, -0.3], [1.0, 0.2], [-1.5, 0.0]], np.float32)
+    seen = np.clip(
+        (batch - np.array(record["mean"])) / np.sqrt(np.array(record["var"]) + 1e-8), -10, 10
+    ).astype(np.float32)
+    plain = critic_values(DDPG.load(str(out.policy), device="cpu"))
+    assert counter["values"](batch) == pytest.approx(plain(seen), rel=1e-5)
+    assert counter["values"](batch) != pytest.approx(plain(batch), rel=1e-3)

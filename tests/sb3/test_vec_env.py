@@ -125,3 +125,16 @@ def test_config_check_refuses_bad_values_in_one_line(tmp_path: Path) -> None:
     project = Project(tmp_path / "b", "tiny-gymnasium", learner={"vec_env": "threads"})
     line = error_line(project.acg("config", "check", "CONFIG"))
     assert "learner.vec_env = 'threads'" in line and '"subproc"' in line
+
+
+def test_a_curriculums_training_environment_takes_one_environment(tmp_path: Path) -> None:
+    from acg_core.envs.curriculum import CurriculumEnvFactory
+    from acg_core.task import Task
+
+    from .sb3_helpers import PointMassSimulator
+
+    factory = CurriculumEnvFactory(
+        PointMassSimulator(), Task.of({"mass": 1.0}), {"mass": 1.0}, method="uniform"
+    )
+    with pytest.raises(ValueError, match="set n_envs = 1 for curriculum methods"):
+        PPOLearner(n_envs=2, **PPO).learn(spec(tmp_path), factory, NullContext())
