@@ -100,7 +100,7 @@ class Setup:
 
 def setup(workdir: Path, lanes: int | None, algorithm: str = "ddpg") -> Setup:
     from acg_core.config.components import build_components
-    from acg_core.config.loader import load_config
+    from acg_core.config.resolve import load_config
 
     config = load_config(str(CONFIG))
     components = build_components(config)

@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 
 from acg_core.config.components import build_components
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.execution import AttemptJob, Executor, ProcessExecutor, SerialExecutor
 from acg_core.interfaces import Attempt, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed

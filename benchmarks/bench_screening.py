@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from acg_core.config.components import build_components
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.execution import ProcessExecutor, SerialExecutor
 from acg_core.execution.screening import ScreeningJob
 from acg_core.interfaces import AttemptSpec

@@ -155,7 +155,7 @@ class Bench:
 
 def load_bench(priors: Path, budget: int) -> Bench:
     from acg_core.config.components import build_components
-    from acg_core.config.loader import load_config
+    from acg_core.config.resolve import load_config
 
     components = build_components(load_config(str(CONFIG)))
     return Bench(components, dict(components.config.learner.options), priors, budget)

@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 from acg_core.config.components import build_components
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.errors import AcgError, OptionError
 from acg_core.interfaces import AttemptOutcome, AttemptSpec, NullContext
 from acg_core.seeding import derive_seed

@@ -8,7 +8,7 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.config.components import build_components, probe_environments
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.config.space_types import choice_lines
 from acg_core.formatting import count
 from acg_core.session.run import check_libraries

@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.errors import ConfigError
 from acg_core.formatting import format_steps
 from acg_core.results import BaselineResult, Curriculum, MethodResult

@@ -16,7 +16,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from acg_core.cli.common import user_errors
-from acg_core.config.loader import MAX_INTEGER, PER_RUN, load_config
+from acg_core.config.loader import MAX_INTEGER, PER_RUN
+from acg_core.config.resolve import load_config
 from acg_core.errors import OptionError, PluginError
 from acg_core.plugin.manager import KINDS, get_plugin_manager
 from acg_core.validate import integer

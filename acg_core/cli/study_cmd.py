@@ -10,7 +10,7 @@ import typer
 from acg_core.cli.common import ExecutorOpt, RayAddressOpt, live_output, user_errors
 from acg_core.cli.plan_cmd import ScratchTasksOpt
 from acg_core.config.components import build_components, probe_environments
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.execution import executor_for
 from acg_core.formatting import count, format_seconds, format_steps
 from acg_core.results import MethodSummary

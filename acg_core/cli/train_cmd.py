@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from acg_core.cli.common import user_errors
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.execution import make_executor
 from acg_core.seeding import MAX_SEEDS, check_seeds
 from acg_core.session.train import DEFAULT_FIRST_SEED, Trainer, prepare, stored_config

@@ -1,5 +1,6 @@
-"""Configuration: a TOML file read into a validated `Config` (`loader`), and the
-live components built from it by the plugin manager (`components`).
+"""Configuration: a TOML file read into a validated `Config` (`loader`), its learner's options
+resolved by the learner's plugin (`resolve`), and the live components built from it by the
+plugin manager (`components`).
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from acg_core.config.loader import (
     Config,
     CurriculumConfig,
     SpaceConfig,
-    load_config,
     parse_config,
     parse_recorded,
+    read_config,
 )
+from acg_core.config.resolve import load_config, resolve_options
 
 __all__ = [
     "ComponentConfig",
@@ -32,4 +34,6 @@ __all__ = [
     "parse_config",
     "parse_recorded",
     "probe_environments",
+    "read_config",
+    "resolve_options",
 ]

@@ -72,9 +72,9 @@ __all__ = [
     "CurriculumConfig",
     "GivenDimension",
     "SpaceConfig",
-    "load_config",
     "parse_config",
     "parse_recorded",
+    "read_config",
 ]
 
 #: The plugin kinds' names, in order (the records are :data:`acg_core.plugin.kinds.KINDS`).
@@ -414,8 +414,9 @@ class Config:
         return replace(self, **changes)
 
 
-def load_config(path: str | Path) -> Config:
-    """Read and validate a TOML configuration file."""
+def read_config(path: str | Path) -> Config:
+    """Read and validate a TOML configuration file, as it is written (what commands use is
+    :func:`acg_core.config.resolve.load_config`, which resolves the learner's options)."""
     p = Path(path)
     name = str(path)
     if not p.exists():

@@ -93,7 +93,7 @@ def make_task_env(physics: Mapping[str, Any], render_mode: str | None = None) ->
         _offscreen()
     import_modules(physics.get("imports", ()))
     # no render mode: none passed, so the env's own default holds (panda-gym's envs refuse None)
-    modes = {} if render_mode is None else {"render_mode": render_mode}
+    modes: dict[str, Any] = {} if render_mode is None else {"render_mode": render_mode}
     env = gym.make(env_id, **modes, **dict(physics.get("kwargs", {})))
     unwrapped = env.unwrapped
     for path, value in physics.get("attributes", {}).items():

@@ -14,7 +14,7 @@ pytest.importorskip("jax")
 
 from acg_batched import BatchedDDPGLearner, BatchedSACLearner
 
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.interfaces import NullContext
 from acg_core.session.run import run_method
 

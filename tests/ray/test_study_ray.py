@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.events import AttemptStarted
 from acg_core.execution import SerialExecutor
 from acg_core.session.study import Study

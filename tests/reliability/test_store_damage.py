@@ -127,7 +127,7 @@ def test_a_second_process_on_one_run_directory_is_refused_naming_the_holder(fini
     folder = _copy(finished, tmp_path)
     store = folder / "run" / "run.sqlite"
     before = dump(store)
-    from acg_core.config.loader import load_config
+    from acg_core.config.resolve import load_config
 
     cfg = load_config(folder / "toy.toml")
     run = RunDirectory(folder / "run")

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.report import build_report
 from acg_core.session.study import Study
 

@@ -192,7 +192,7 @@ def test_a_study_interrupted_during_a_curriculum_method_resumes_at_its_attempt(
     """Resume is at attempt granularity: the interrupted curriculum attempt is trained again
     from its start, every finished attempt (another seed's curriculum method included) is
     reused, and the study ends as an uninterrupted one does."""
-    from acg_core.config.loader import load_config
+    from acg_core.config.resolve import load_config
     from acg_core.events import AttemptProgressed, AttemptStarted
     from acg_core.session.study import Study
 

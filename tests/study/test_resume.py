@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.errors import StoreError
 from acg_core.events import AttemptFinished, AttemptStarted
 from acg_core.report import build_report

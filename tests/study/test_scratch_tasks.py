@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.report import load
 from acg_core.report.figures import baseline_heatmap
 from acg_core.testing.kit import acg_process

@@ -13,7 +13,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from acg_core.cli import app
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.storage.directory import study_fingerprint
 from acg_core.testing import check_curriculum
 

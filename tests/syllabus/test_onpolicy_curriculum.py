@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.session.run import run_method
 
 pytest.importorskip("stable_baselines3")

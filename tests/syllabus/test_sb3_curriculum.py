@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from acg_core.config.loader import load_config
+from acg_core.config.resolve import load_config
 from acg_core.events import AttemptFinished, AttemptProgressed, AttemptStarted
 from acg_core.session.run import run_method
 

@@ -4,7 +4,7 @@ importing this module registers ``acg_testenvs/OwnRender-v0``."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -13,7 +13,7 @@ __all__ = ["OwnRender"]
 
 
 class OwnRender(gym.Env[np.ndarray, np.ndarray]):
-    metadata = {"render_modes": ["rgb_array", "human"]}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"]}
 
     def __init__(self, render_mode: str | None = "rgb_array") -> None:
         if render_mode not in self.metadata["render_modes"]:
