@@ -8,7 +8,8 @@ import typer
 
 from acg_core.cli.common import user_errors
 from acg_core.config.components import build_components, probe_environments
-from acg_core.config.resolve import load_config
+from acg_core.config.loader import read_config
+from acg_core.config.resolve import resolve_options
 from acg_core.config.space_types import choice_lines
 from acg_core.formatting import count
 from acg_core.session.run import check_libraries
@@ -20,10 +21,21 @@ app = typer.Typer(help="Validate configurations.", no_args_is_help=True)
 
 @app.command("check")
 @user_errors
-def check(config: Annotated[str, typer.Argument(help="the TOML configuration")]) -> None:
+def check(
+    config: Annotated[str, typer.Argument(help="the TOML configuration")],
+    show: Annotated[
+        bool,
+        typer.Option(
+            "--show",
+            help="also print the learner's resolved options and where each came from "
+            '(zoo, user, default: [learner] hyperparams = "zoo")',
+        ),
+    ] = False,
+) -> None:
     """Validate CONFIG fully (plugins, options, ranges, and that the simulator builds the
     initial and the target task's environments) without training anything."""
-    cfg = load_config(config)
+    resolved = resolve_options(read_config(config))
+    cfg = resolved.config
     comps = build_components(cfg)
     check_libraries(comps)  # as for Algorithm 1, which transfers
     environments = probe_environments(comps)
@@ -49,3 +61,14 @@ def check(config: Annotated[str, typer.Argument(help="the TOML configuration")])
     for line in environments:
         typer.echo(f"  environment {line}")
     typer.echo(f"  fingerprint {cfg.fingerprint()}")
+    if show:
+        _show(resolved.lines, cfg.learner.options)
+
+
+def _show(lines: tuple[str, ...], options: dict[str, object]) -> None:
+    """The resolution's own lines, else the learner's options as written (all the user's)."""
+    if not lines:
+        typer.echo("  learner options (as written; no hyperparams source):")
+        lines = tuple(f"{k} = {v!r}  (user)" for k, v in options.items())
+    for line in lines:
+        typer.echo(f"    {line}")
