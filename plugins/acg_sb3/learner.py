@@ -188,12 +188,21 @@ class SB3Learner(Learner):
     ) -> AttemptOutcome:
         """Run one attempt (see the module docstring) and return its outcome.
 
-        :raises ValueError: when the budget is smaller than ``n_envs`` (one step would pass it).
+        :raises ValueError: when the budget is smaller than ``n_envs`` (one step would pass
+            it), or for ``n_envs > 1`` with a curriculum method's training environment (given
+            with ``spec.eval_env``: one environment whose curriculum picks each episode's task,
+            which cannot be split).
         """
         from .backends import limit_threads
         from .vecenv import make_training_env
 
         n_envs = int(self.options["n_envs"])
+        if n_envs > 1 and spec.eval_env is not None:
+            raise ValueError(
+                f"n_envs = {n_envs}: a curriculum method's training environment is one "
+                "environment whose curriculum picks each episode's task; set n_envs = 1 for "
+                "curriculum methods"
+            )
         if spec.budget < n_envs:
             raise ValueError(
                 f"the attempt's budget of {spec.budget} timesteps is smaller than n_envs = "

@@ -113,11 +113,7 @@ def make_training_env(
     make_env: Any, options: Mapping[str, Any], *, n_envs: int | None = None
 ) -> TrainingEnv:
     """The training environment of an attempt (the module docstring). ``n_envs`` overrides
-    the option (screening and ``policy()`` build one environment: they never step it).
-
-    :raises ValueError: for ``n_envs > 1`` with a curriculum's training environment (one
-        environment that switches tasks per episode: its curriculum cannot be split).
-    """
+    the option (screening and ``policy()`` build one environment: they never step it)."""
     n = int(options.get("n_envs", 1)) if n_envs is None else n_envs
     settings = normalize_settings(options)
     if n == 1 and settings is None:
@@ -125,13 +121,6 @@ def make_training_env(
         return TrainingEnv(env, env)
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    from acg_core.envs.curriculum import CurriculumEnvFactory
-
-    if n > 1 and isinstance(make_env, CurriculumEnvFactory):
-        raise ValueError(
-            f"n_envs = {n}: a curriculum method's training environment is one environment "
-            "whose curriculum picks each episode's task; set n_envs = 1 for curriculum methods"
-        )
     first = None
     if n == 1 or options.get("vec_env", "dummy") == "dummy":
         envs = [make_env() for _ in range(n)]
@@ -335,14 +324,14 @@ def check_normalize(options: Mapping[str, Any], observation_space: Any, task: st
 
     from acg_core.errors import OptionError
 
-    from .policies import _is_image
-
     settings = normalize_settings(options)
     if settings is None or not settings["norm_obs"]:
         return
-    ok = isinstance(observation_space, gymnasium.spaces.Dict) or (
-        isinstance(observation_space, gymnasium.spaces.Box) and not _is_image(observation_space)
-    )
+    ok = isinstance(observation_space, gymnasium.spaces.Dict)
+    if isinstance(observation_space, gymnasium.spaces.Box):
+        from stable_baselines3.common.preprocessing import is_image_space
+
+        ok = not is_image_space(observation_space)
     if not ok:
         raise OptionError(
             f"VecNormalize normalises Box (not image) and Dict observations, but task {task}'s "

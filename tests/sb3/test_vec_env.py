@@ -128,13 +128,9 @@ def test_config_check_refuses_bad_values_in_one_line(tmp_path: Path) -> None:
 
 
 def test_a_curriculums_training_environment_takes_one_environment(tmp_path: Path) -> None:
-    from acg_core.envs.curriculum import CurriculumEnvFactory
-    from acg_core.task import Task
+    import dataclasses
 
-    from .sb3_helpers import PointMassSimulator
-
-    factory = CurriculumEnvFactory(
-        PointMassSimulator(), Task.of({"mass": 1.0}), {"mass": 1.0}, method="uniform"
-    )
+    # a curriculum method's attempt: trained on its switching environment, evaluated apart
+    attempt = dataclasses.replace(spec(tmp_path), eval_env=point_factory())
     with pytest.raises(ValueError, match="set n_envs = 1 for curriculum methods"):
-        PPOLearner(n_envs=2, **PPO).learn(spec(tmp_path), factory, NullContext())
+        PPOLearner(n_envs=2, **PPO).learn(attempt, point_factory(), NullContext())
