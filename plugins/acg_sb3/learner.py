@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 from acg_core.interfaces import (
     AttemptContext,
@@ -51,6 +52,9 @@ from .options import validate_options
 from .policies import check_policy
 from .replay import REPLAY_SUFFIX
 from .vecenv import check_normalize
+
+if TYPE_CHECKING:
+    from .zoo import ZooResolution
 
 __all__ = [
     "REPLAY_SUFFIX",
@@ -88,6 +92,17 @@ class SB3Learner(Learner):
     def __init__(self, **options: Any) -> None:
         self.given = dict(options)
         self.options = validate_options(self.algorithm, options)
+
+    @classmethod
+    def resolve_config(
+        cls, options: Mapping[str, Any], parametriser: str, parametriser_options: Mapping[str, Any]
+    ) -> ZooResolution | None:
+        """``hyperparams = "zoo"``: RL Zoo's settings for the parametriser's env under the
+        user's keys (:func:`acg_sb3.zoo.resolve_hyperparams`; called by the config loader,
+        :mod:`acg_core.config.resolve`); ``None`` without ``hyperparams``."""
+        from .zoo import resolve_hyperparams
+
+        return resolve_hyperparams(cls.algorithm, options, parametriser, parametriser_options)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
