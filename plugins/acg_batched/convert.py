@@ -9,7 +9,9 @@ and ``SAC``, both ways.
 * :func:`from_sb3`: an SB3 DDPG, TD3 or SAC zip (written by the SB3 learners or by SB3 itself)
   as a batched policy, so that an SB3-trained policy becomes a prior here. The zip is read
   without unpickling: its JSON ``data`` record and its ``.pth`` state dicts with
-  ``torch.load(weights_only=True)`` (``acg_sb3.backends``).
+  ``torch.load(weights_only=True)`` (``acg_sb3.backends``). A zip trained with ``normalize``
+  (VecNormalize's statistics inside, ``acg_vecnormalize.json``) is refused
+  (:func:`refuse_normalised`): these learners feed the policy raw observations.
 
 SB3's ``Linear`` keeps ``(out, in)`` weights, these learners ``(in, out)``: weights and Adam
 moments are transposed on the way. SB3 keeps one Adam over both critics (TD3, SAC) and one over
@@ -23,6 +25,7 @@ file, and ``--algorithm`` refuses a file of another one.
 from __future__ import annotations
 
 import sys
+import zipfile
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,7 +33,7 @@ import numpy as np
 
 from .policy import PolicyHeader, read_policy, write_policy
 
-__all__ = ["ALGORITHMS", "from_sb3", "main", "to_sb3"]
+__all__ = ["ALGORITHMS", "from_sb3", "main", "refuse_normalised", "to_sb3"]
 
 #: the algorithms converted, each with its SB3 class's name
 ALGORITHMS = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
@@ -206,15 +209,41 @@ def _expect(path: str, found: str | None, wanted: str | None, what: str) -> None
         raise ValueError(f"{path}: {described}; accepted: {accepted}")
 
 
+def refuse_normalised(path: str, named: str) -> None:
+    """Refuse the SB3 zip ``path`` when it was trained with ``normalize`` (it holds
+    VecNormalize's statistics): the batched learners neither normalise observations nor carry
+    the statistics, so its networks would act on inputs they were not trained on. A file that
+    is not a zip, or cannot be read, is left to the reader that follows.
+
+    :param named: how the message names the file (``path`` itself, or ``prior policy PATH``).
+    :raises ValueError: one line naming the file.
+    """
+    from .sb3 import STATS_MEMBER
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            normalised = STATS_MEMBER in archive.namelist()
+    except (OSError, zipfile.BadZipFile):
+        return
+    if normalised:
+        raise ValueError(
+            f"{named}: an SB3 policy trained with normalised observations (normalize = true: "
+            f"its VecNormalize statistics, {STATS_MEMBER}, are in the zip), which the batched "
+            "learners cannot apply; accepted: an SB3 DDPG, TD3 or SAC policy trained with "
+            "normalize = false"
+        )
+
+
 def from_sb3(source: str, destination: str, *, algorithm: str | None = None) -> str:
     """Write the SB3 DDPG, TD3 or SAC zip ``source`` as a batched policy; the ``.npz``'s path.
 
     :param algorithm: refuse a zip of another algorithm (default: any of :data:`ALGORITHMS`).
     :raises ValueError: naming the file when it is not an SB3 DDPG, TD3 or SAC policy of ReLU
-        layers (or not of ``algorithm``).
+        layers (or not of ``algorithm``), or was trained with ``normalize``.
     """
     from .sb3 import read_spaces, read_tensors
 
+    refuse_normalised(source, source)
     obs, act = read_spaces(source)
     tensors = read_tensors(source)
     policy = tensors.get("policy")

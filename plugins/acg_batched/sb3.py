@@ -11,7 +11,9 @@ than restate,
 * the option defaults (:data:`ACG_OPTIONS`, :data:`ALGORITHM_DEFAULTS`: learning rate, buffer,
   warm-up, minibatch, network, evaluation), so that sample efficiency is comparable;
 * the reading of an SB3 policy zip (:func:`read_spaces`, :func:`read_tensors`), to convert
-  SB3 policies to batched ones and back (:mod:`acg_batched.convert`).
+  SB3 policies to batched ones and back (:mod:`acg_batched.convert`), and the name of the
+  member that holds a ``normalize`` policy's VecNormalize statistics (:data:`STATS_MEMBER`),
+  so that such a policy is refused rather than read without them.
 
 ``docs/plugins.md`` ("Plugins that depend on another") states the dependency. Importing this
 module imports neither torch nor SB3 (``acg_sb3`` imports them when it trains).
@@ -23,10 +25,12 @@ from acg_sb3.backends import read_spaces, read_tensors
 from acg_sb3.evaluation import AttemptCallback, evaluate
 from acg_sb3.learner import eval_seed
 from acg_sb3.options import ACG_OPTIONS, ALGORITHM_DEFAULTS
+from acg_sb3.vecenv import STATS_MEMBER
 
 __all__ = [
     "ACG_OPTIONS",
     "ALGORITHM_DEFAULTS",
+    "STATS_MEMBER",
     "AttemptCallback",
     "eval_seed",
     "evaluate",

@@ -30,6 +30,7 @@ from acg_core.interfaces import (
     ValueReceiver,
 )
 
+from .convert import refuse_normalised
 from .ddpg import Hyper, Member, Minibatch
 from .options import ent_coef_of
 from .policy import PolicyHeader, read_policy, write_policy
@@ -176,6 +177,7 @@ def build_state(
     and the network) or new ones from ``spec.seed``."""
     if spec.prior_policy is None:
         return program.init(spec.seed, obs_dim, act_dim)
+    refuse_normalised(spec.prior_policy, f"prior policy {spec.prior_policy}")
     arrays, header = read_policy(spec.prior_policy)
     algorithm = program.hyper.algorithm
     if header.algorithm != algorithm:
