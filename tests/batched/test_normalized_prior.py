@@ -15,6 +15,8 @@ from acg_core.interfaces import NullContext
 
 from .helpers import TINY, pendulum, spec
 
+pytestmark = pytest.mark.slow  # a real SB3 DDPG attempt, then the batched learner's build
+
 
 @pytest.fixture(scope="module")
 def normalised(tmp_path_factory) -> str:
