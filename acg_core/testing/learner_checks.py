@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +31,8 @@ __all__ = [
     "check_learner_batch_cancels",
     "check_learner_batches",
     "check_learner_evaluates",
+    "check_learner_scratch",
+    "envs_per_step",
 ]
 
 _UNREACHABLE = 1e12
@@ -89,17 +91,50 @@ def _check_outcome(out: Any, spec: AttemptSpec, ctx: NullContext) -> AttemptOutc
     return out
 
 
+def envs_per_step(learner: Learner) -> int:
+    """How many environments one step of ``learner`` moves: its declaration, an ``int`` >= 1
+    as its attribute ``n_envs`` or, failing that, under ``"n_envs"`` in its mapping ``options``
+    (as the SB3 learners hold their ``n_envs``); 1 for a learner that declares neither.
+
+    :raises AssertionError: for a declaration that is not such a count.
+    """
+    declared = getattr(learner, "n_envs", None)
+    options = getattr(learner, "options", None)
+    if declared is None and isinstance(options, Mapping):
+        declared = options.get("n_envs")
+    if declared is None:
+        return 1
+    if not isinstance(declared, int) or isinstance(declared, bool) or declared < 1:
+        raise contract_failure(
+            f"{type(learner).__name__}.n_envs = {declared!r}: must be an int >= 1 (the "
+            "environments one step of the learner moves)"
+        )
+    return declared
+
+
 def check_learner_scratch(
     learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
 ) -> None:
+    """An unsolved attempt (an unreachable threshold) trains its whole budget: exactly
+    ``budget`` timesteps, or, for a learner that declares it steps ``n > 1`` environments at
+    once (:func:`envs_per_step`), whose last step cannot be split, more than ``budget - n`` and
+    at most ``budget`` (SB3 takes ``budget // n * n``)."""
     spec = _spec(make_env, workdir, "scratch", budget, _UNREACHABLE)
     ctx = NullContext()
+    n = envs_per_step(learner)
     out = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
     if out.solved:
         raise contract_failure("solved an unreachable threshold")
-    if out.timesteps != budget:
+    if n == 1 and out.timesteps != budget:
         raise contract_failure(
             f"an unsolved attempt must train the whole budget ({budget}), trained {out.timesteps}"
+        )
+    if not budget - n < out.timesteps <= budget:
+        least = max(budget - n + 1, 0)
+        raise contract_failure(
+            f"an unsolved attempt of {n} environments a step must train the whole budget "
+            f"({budget}): {least} or more, at most {budget}, as the last step of the "
+            f"environments allows; trained {out.timesteps}"
         )
 
 
