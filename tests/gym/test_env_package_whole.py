@@ -15,6 +15,7 @@ what reaches the env, the learner and the files, not what is learned.
 
 from __future__ import annotations
 
+import base64
 import json
 import os
 import re
@@ -116,7 +117,10 @@ def test_one_env_package_through_plan_and_render(tmp_path: Path) -> None:
     for policy in policies:
         data, members = _zip_data(policy)
         assert "acg_vecnormalize.json" in members, (policy, members)
-        assert "MultiInputActorCriticPolicy" in json.dumps(data["policy_class"]), policy
+        # the class as SB3 pickled it (a reference: module, then name), read without unpickling
+        pickled = base64.b64decode(data["policy_class"][":serialized:"])
+        assert b"stable_baselines3.common.policies" in pickled, pickled
+        assert b"MultiInputActorCriticPolicy" in pickled, pickled
         assert data["n_envs"] == 2, policy
     initial, target = (run / s["policy"] for s in steps)
     assert _count(target) > _count(initial)

@@ -32,6 +32,7 @@ class Declared(Learner):
         return self.inner.learn(spec, make_env, ctx)
 
 
+@pytest.mark.slow  # torch and SB3 imported, then a real attempt: about 10 s
 def test_an_sb3_learner_of_two_environments_passes_with_an_odd_budget(tmp_path):
     learner = PPOLearner(n_envs=2, **PPO)
     assert envs_per_step(learner) == 2  # its options say so
