@@ -16,20 +16,22 @@ when started again. The table (``docs/results/zoo_settings.md``) and the records
 (``docs/results/zoo_settings.json``) are rewritten from every study that has a ``study.json``.
 
 Thresholds: CartPole-v1's registered ``reward_threshold`` (475, what the zoo's benchmark calls
-solved). Pendulum-v1 has none registered; -200 is used, below the zoo's own TD3 result on it
-(its benchmark table: about -150 mean return) by the spread of a 10-episode evaluation, and
-the usual "swung up and held" mark (a failed swing-up scores below -700).
+solved). Pendulum-v1 has none registered; -200 is used: the zoo's benchmark table (its
+repository's ``benchmark.md``; the rl_zoo3 package ships none) gives TD3 on Pendulum-v1, trained
+for its 20k timesteps, -151.9 +- 90.2 over 750 episodes, and the mean of 10 such episodes has a
+standard error of about 90 / sqrt(10) = 29: -200 is that result less 1.7 standard errors.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import json
 import os
 import platform
+import sqlite3
 import subprocess
 import sys
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -70,7 +72,8 @@ SETTINGS = (
         "td3",
         20_000,
         -200.0,
-        "none registered; the zoo's TD3 benchmark about -150, less a 10-episode spread",
+        "none registered: the zoo's benchmark.md, TD3 Pendulum-v1 20k: -151.9 +- 90.2 (750 "
+        "episodes), less 1.7 standard errors of a 10-episode mean (29)",
         1000,
         {"m": 1.0, "l": 1.0},
         {"m": 0.5, "l": 0.5},
@@ -95,7 +98,6 @@ class Row:
     timesteps: list[int | None]  # per seed, at the solving evaluation; None: not solved
     final_returns: list[float | None]  # per seed, the last evaluation's mean return
     wall_seconds: list[float | None]  # per seed, the attempt's wall time
-    study_wall_seconds: float | None  # this script's run time for the setting (all seeds)
     command: str
 
 
@@ -144,26 +146,33 @@ def study_args(s: Setting, out: Path, seeds: int) -> list[str]:
     return ["acg", "study", cfg, "--seeds", str(seeds), *methods, "--out", folder]
 
 
-def run_setting(s: Setting, out: Path, seeds: int) -> float:
+def run_setting(s: Setting, out: Path, seeds: int) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{s.name}.toml").write_text(config_text(s))
     args = [*study_args(s, out, seeds), "--plain"]
     if (out / s.name / "study.json").exists():
         args.append("--resume")
     print(" ".join(args), flush=True)
-    start = time.monotonic()
     subprocess.run([sys.executable, "-m", "acg_core.cli", *args[1:]], cwd=ROOT, check=False)
-    return time.monotonic() - start
 
 
-def _seed_result(m: dict) -> tuple[int | None, float | None, float | None]:
-    curve = m.get("target_curve") or m.get("curve") or []
-    last = float(curve[-1][1]) if curve else m.get("target_return")
+def _curve(seed_dir: Path) -> list[tuple[int, float]]:
+    """The scratch attempt's learning curve, from the run's store (read only)."""
+    path = seed_dir / "run.sqlite"
+    if not path.exists():
+        return []
+    with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as db:
+        got = db.execute("SELECT curve FROM attempts WHERE method = 'scratch'").fetchone()
+    return [(int(t), float(r)) for t, r in json.loads(got[0])] if got else []
+
+
+def _seed_result(m: dict, seed_dir: Path) -> tuple[int | None, float | None, float | None]:
+    curve = _curve(seed_dir)
     t = m.get("target_timesteps") if m.get("target_solved") else None
-    return t, last, m.get("wall_seconds")
+    return t, (curve[-1][1] if curve else None), m.get("wall_seconds")
 
 
-def row(s: Setting, out: Path, seeds: int, wall: float | None) -> Row | None:
+def row(s: Setting, out: Path, seeds: int) -> Row | None:
     path = out / s.name / "study.json"
     if not path.exists():
         return None
@@ -173,7 +182,7 @@ def row(s: Setting, out: Path, seeds: int, wall: float | None) -> Row | None:
         m = run["methods"].get("scratch", {})
         if m.get("status") in (None, "pending", "running"):
             continue
-        results.append(_seed_result(m))
+        results.append(_seed_result(m, out / s.name / run["directory"]))
     return Row(
         s.env_id,
         s.learner,
@@ -187,7 +196,6 @@ def row(s: Setting, out: Path, seeds: int, wall: float | None) -> Row | None:
         [t for t, _, _ in results],
         [r for _, r, _ in results],
         [w for _, _, w in results],
-        wall,
         " ".join(study_args(s, Path("OUT"), seeds)),
     )
 
@@ -202,6 +210,18 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+def versions() -> str:
+    """The versions of the packages the numbers depend on."""
+    names = ("rl_zoo3", "stable-baselines3", "gymnasium", "torch")
+    out = []
+    for name in names:
+        try:
+            out.append(f"{name} {importlib.metadata.version(name)}")
+        except importlib.metadata.PackageNotFoundError:
+            out.append(f"{name} (not installed)")
+    return ", ".join(out)
+
+
 def _fmt(v: float | None, spec: str) -> str:
     return "-" if v is None else format(v, spec)
 
@@ -213,12 +233,14 @@ def write_table(rows: list[Row], md: Path, machine: str) -> None:
         "Written by `python benchmarks/zoo_settings.py` (issue 22, item 8): scratch only, the",
         "env at gymnasium's defaults, the zoo's `n_timesteps` as the budget, evaluated every",
         f"`eval_every` timesteps on {EVAL_EPISODES} deterministic episodes (solved: mean >=",
-        "threshold). Timesteps: at the solving evaluation, `-` where not solved; final: the last",
-        "evaluation's mean return.",
+        "threshold; training stops there). Timesteps: at the solving evaluation, `-` where not",
+        "solved; return: the last evaluation's mean (the solving one where solved); wall: the",
+        "attempt's seconds, its evaluations included.",
         "",
         f"Machine: {machine}, {_cores()} cores, shared with other work (`nice -n 10`).",
+        f"Versions: {versions()}.",
         "",
-        "| setting | budget | threshold | eval_every | solved | timesteps | final | wall s |",
+        "| setting | budget | threshold | eval_every | solved | timesteps | return | wall s |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
@@ -231,10 +253,23 @@ def write_table(rows: list[Row], md: Path, machine: str) -> None:
         )
     lines += ["", "Thresholds:", ""]
     lines += [f"- {r.env_id}: {r.threshold:g} ({r.threshold_source})" for r in rows]
-    lines += ["", "Commands (`OUT` is `--out`):", ""]
+    lines += [
+        "",
+        "Run: `nice -n 10 python benchmarks/zoo_settings.py --out OUT`, which writes each",
+        "",
+    ]
+    lines += ["config below to `OUT/ENV-LEARNER.toml` and runs (resuming with `--resume`):", ""]
     lines += [f"    {r.command}" for r in rows]
+    for r in rows:
+        text = config_text(next(s for s in SETTINGS if s.env_id == r.env_id))
+        lines += ["", f"`{r.env_id}-{r.learner}.toml`:", "", "```toml", text.rstrip(), "```"]
     md.write_text("\n".join(lines) + "\n")
-    record = {"machine": machine, "cores": _cores(), "rows": [asdict(r) for r in rows]}
+    record = {
+        "machine": machine,
+        "cores": _cores(),
+        "versions": versions(),
+        "rows": [asdict(r) for r in rows],
+    }
     md.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n")
 
 
@@ -257,13 +292,12 @@ def main() -> int:
         print(f"--settings: unknown {unknown} (accepted: {', '.join(by_name)})", file=sys.stderr)
         return 2
     todo = [by_name[n] for n in names]
-    walls: dict[str, float | None] = {s.name: None for s in todo}
     machine = cpu_model()
     for s in [] if a.table_only else todo:
-        walls[s.name] = run_setting(s, a.out, a.seeds)
-        rows = [r for s2 in todo if (r := row(s2, a.out, a.seeds, walls[s2.name]))]
+        run_setting(s, a.out, a.seeds)
+        rows = [r for s2 in todo if (r := row(s2, a.out, a.seeds))]
         write_table(rows, a.table, machine)
-    rows = [r for s in todo if (r := row(s, a.out, a.seeds, walls[s.name]))]
+    rows = [r for s in todo if (r := row(s, a.out, a.seeds))]
     write_table(rows, a.table, machine)
     return 0
 
