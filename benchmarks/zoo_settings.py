@@ -255,10 +255,10 @@ def write_table(rows: list[Row], md: Path, machine: str) -> None:
     lines += [f"- {r.env_id}: {r.threshold:g} ({r.threshold_source})" for r in rows]
     lines += [
         "",
-        "Run: `nice -n 10 python benchmarks/zoo_settings.py --out OUT`, which writes each",
+        "Run: `nice -n 10 python benchmarks/zoo_settings.py --out OUT`, which writes each config",
+        "below to `OUT/ENV-LEARNER.toml` and runs (resuming with `--resume`):",
         "",
     ]
-    lines += ["config below to `OUT/ENV-LEARNER.toml` and runs (resuming with `--resume`):", ""]
     lines += [f"    {r.command}" for r in rows]
     for r in rows:
         text = config_text(next(s for s in SETTINGS if s.env_id == r.env_id))
