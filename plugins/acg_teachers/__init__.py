@@ -1,15 +1,27 @@
 """The ``teachers`` plugin: the published teachers for reaching a target task, as acg
 curricula (study methods beside Algorithm 1; docs/teachers.md): ALP-GMM (Portelas et al.,
 CoRL 2019), and later CURROT, SPDL and GRADIENT.
+
+``alp-gmm`` needs scikit-learn (the extra ``acg[teachers]``); without it the plugin is still
+listed and building the curriculum is refused with one line naming the extra.
 """
 
 from __future__ import annotations
 
 from acg_core.plugin import Registry, impl
 
-__all__: list[str] = []
+from .alp_gmm import ALPGMM, ALPGMMState
+from .curriculum import ALPGMMCurriculum
+from .toy_space import ToyCubes
+
+__all__ = ["ALPGMM", "ALPGMMCurriculum", "ALPGMMState", "ToyCubes"]
 
 
 @impl
 def acg_register_curricula(register: Registry) -> None:
-    """The teachers (none registered yet)."""
+    """The teachers."""
+    register.add(
+        "alp-gmm",
+        ALPGMMCurriculum,
+        description="ALP-GMM: tasks where absolute learning progress is high (a grid: snapped)",
+    )
