@@ -589,12 +589,18 @@ class CurriculumSetup:
     """What a curriculum is started with, in the process that trains.
 
     :param space: the run's task space.
-    :param tasks: the tasks it may choose from: every task of the space, in the space's order.
+    :param tasks: the grid's tasks, in the space's order (empty for a box without a grid).
     :param threshold: the evaluation return at which a task counts as solved (the learner's
         solve rule, as :attr:`AttemptSpec.threshold`).
     :param seed: seeds every random choice the curriculum makes (from the run seed).
     :param observation_space: the environments' observation space (all tasks share it).
     :param action_space: their action space.
+    :param box: the space when it is a box (``[space] kind = "box"``), else ``None``: a
+        :attr:`EpisodeCurriculum.continuous` curriculum samples any point of it. It has
+        ``names``, ``low`` and ``high`` (tuples in dimension order), ``initial``, ``target``,
+        ``contains(task)``, ``sample(rng, n)``, ``point(values)`` (the task at ``values``,
+        rounded and clipped into the box: what ``sample()`` returns), ``distance(a, b)`` and
+        ``grid`` (its grid's tasks, or ``None``).
     """
 
     space: TaskSpace
@@ -603,6 +609,7 @@ class CurriculumSetup:
     seed: int
     observation_space: Any = None
     action_space: Any = None
+    box: TaskSpace | None = None
 
 
 @dataclass(frozen=True)
@@ -631,11 +638,15 @@ class EpisodeCurriculum(ABC):
     ``step_updates``: wants :meth:`step`. ``needs_values``: needs the learner's value
     estimates (:meth:`use_values` is called before the first episode, or the attempt fails
     naming the learner). ``label``: how reports name it (default: the method's name).
+    ``continuous``: on a box (``[space] kind = "box"``, :attr:`CurriculumSetup.box`) it
+    samples any point of the box; otherwise (the default) it chooses among the grid's tasks, and
+    a box without a grid is refused before training (exit 2, naming ``space``).
     """
 
     step_updates: bool = False
     needs_values: bool = False
     label: str = ""
+    continuous: bool = False
 
     def check(self, space: TaskSpace) -> None:
         """Optional: raise :class:`~acg_core.errors.OptionError` when the options do not fit
@@ -650,7 +661,9 @@ class EpisodeCurriculum(ABC):
 
     @abstractmethod
     def sample(self) -> Task:
-        """The task of the next training episode (one of ``setup.tasks``)."""
+        """The task of the next training episode: one of ``setup.tasks``, or, for a
+        :attr:`continuous` curriculum on a box, any task inside ``setup.box`` (make it with
+        ``setup.box.point(values)``)."""
 
     @abstractmethod
     def update(self, episode: Episode) -> None:

@@ -19,6 +19,7 @@ from acg_core.interfaces import (
     EnvFactory,
     EpisodeCurriculum,
     Learner,
+    ParameterSpec,
     Parametriser,
     Simulator,
     Strategy,
@@ -122,6 +123,40 @@ def _spaces(components: Components, task: Task) -> tuple[Any, Any]:
         ) from None
 
 
+def _check_dimensions(
+    config: Config, space: TaskSpace, params: Mapping[str, ParameterSpec]
+) -> None:
+    """Every dimension is a parameter and its values (a box's ``low`` and ``high`` too) are in
+    the parameter's range; the ends first: "the target is out of range" is the message the user
+    needs."""
+    for dim in space.dimensions:
+        if dim.name not in params:
+            raise ConfigError(
+                f"not a parameter of parametriser '{config.parametriser.name}'",
+                file=config.path,
+                key=f"space.initial.{dim.name}",
+                accepted=", ".join(params),
+            )
+        last = len(dim.values) - 1
+        checks = [
+            (dim.values[i], "initial" if i == 0 else "target" if i == last else "values")
+            for i in (last, 0, *range(1, last))
+        ]
+        if dim.low is not None and dim.high is not None:
+            checks += [(dim.low, "low"), (dim.high, "high")]
+        for value, where in checks:
+            try:
+                params[dim.name].check(value)
+            except OptionError as exc:
+                raise ConfigError(
+                    exc.detail,
+                    file=config.path,
+                    key=f"space.{where}.{dim.name}",
+                    value=value,
+                    accepted=exc.accepted,
+                ) from None
+
+
 def build_components(config: Config, manager: PluginManager | None = None) -> Components:
     """Create one component of every plugin kind, and check the task space against the
     parametriser's parameters and ranges."""
@@ -146,37 +181,28 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
     parametriser: Parametriser = made["parametriser"]
     space = typed_space(config, parametriser.parameters())
     params = parametriser.parameters()
-    for dim in space.dimensions:
-        if dim.name not in params:
-            raise ConfigError(
-                f"not a parameter of parametriser '{config.parametriser.name}'",
-                file=config.path,
-                key=f"space.initial.{dim.name}",
-                accepted=", ".join(params),
-            )
-        last = len(dim.values) - 1
-        # the ends first: "the target is out of range" is the message the user needs
-        for i in (last, 0, *range(1, last)):
-            value = dim.values[i]
-            try:
-                params[dim.name].check(value)
-            except OptionError as exc:
-                where = "initial" if i == 0 else "target" if i == last else "values"
-                raise ConfigError(
-                    exc.detail,
-                    file=config.path,
-                    key=f"space.{where}.{dim.name}",
-                    value=value,
-                    accepted=exc.accepted,
-                ) from None
-    for task in (space.initial, space.target):
+    _check_dimensions(config, space, params)
+    corners: tuple[Task, ...] = (space.initial, space.target)
+    if space.is_box:  # any point is a task: the parametriser must take the box's corners too
+        low = Task.of(list(zip(space.names, space.low, strict=True)))
+        high = Task.of(list(zip(space.names, space.high, strict=True)))
+        corners += (low, high)
+    for task in corners:
         try:
             parametriser.validate(task)
         except OptionError as exc:
-            raise exc.located(
-                config.path, prefix="space.target" if task == space.target else "space.initial"
-            ) from None
+            where = ("space.initial", "space.target", "space.low", "space.high")
+            raise exc.located(config.path, prefix=where[corners.index(task)]) from None
     for method, curriculum in curricula.items():
+        if space.grid is None and not curriculum.continuous:
+            raise ConfigError(
+                f"is a box without a grid, but curriculum method '{method}' chooses among a "
+                "grid's tasks",
+                file=config.path,
+                key="space",
+                value="kind = 'box'",
+                accepted="space.n (a grid inside the box), or a continuous curriculum",
+            )
         try:
             curriculum.check(space)
         except OptionError as exc:

@@ -23,6 +23,9 @@ Layout::
     n = 5                       # values per dimension, or a table { length1 = 5, length2 = 3 }
     # values = { length1 = [0.3, 0.5, 1.1] }     # explicit values instead (first = initial)
     distance = "euclidean"      # or "normalised"
+    # kind = "box"              # any point from initial to target is a task (no n: no grid)
+    # low = { length1 = 0.2 }   # a box wider than initial..target (only with kind = "box")
+    # high = { length1 = 1.5 }
 
     [parametriser]              # one table per plugin kind: `name`, then the plugin's options
     name = "pendulum"
@@ -59,7 +62,7 @@ from pathlib import Path
 from typing import Any
 
 from acg_core.errors import ConfigError, OptionError, StoreError
-from acg_core.methods import BUILT_IN, check_curriculum_name, is_curriculum
+from acg_core.methods import BUILT_IN, Method, check_curriculum_name, is_curriculum
 from acg_core.plugin.kinds import KINDS as _KINDS
 from acg_core.plugin.kinds import NAMES, Kind
 from acg_core.seeding import MAX_SEED
@@ -115,7 +118,11 @@ _SPACE_KEYS = {
     "n": "an integer >= 2, or a table of parameter = integer >= 2",
     "values": "a table of parameter = list of >= 2 distinct numbers",
     "distance": "'euclidean' or 'normalised'",
+    "kind": "'grid' (default) or 'box' (any point from low to high is a task)",
+    "low": "a table of parameter = number <= its initial and target value (kind = 'box')",
+    "high": "a table of parameter = number >= its initial and target value (kind = 'box')",
 }
+SPACE_KINDS = ("grid", "box")
 _SEARCH_KEYS = {
     "exact_skip": "true or false (default true: skip candidates that cannot be chosen)",
     "screen": "true or false (default false: evaluate the prior on every candidate first)",
@@ -210,10 +217,17 @@ class SpaceConfig:
     dimensions: tuple[Dimension, ...]
     distance: str = "euclidean"
     given: tuple[GivenDimension, ...] = ()
+    #: ``space.kind``: ``"grid"``, or ``"box"`` (the dimensions have ``low`` and ``high``)
+    kind: str = "grid"
+    #: whether the dimensions' values form a grid (a box without ``n`` or ``values`` has none)
+    gridded: bool = True
 
     @property
     def size(self) -> int:
-        """How many tasks the space holds (known before the parameters' kinds are applied)."""
+        """How many tasks the grid holds (known before the parameters' kinds are applied; 0 for
+        a box without a grid)."""
+        if not self.gridded:
+            return 0
         return math.prod(len(d.values) for d in self.dimensions)
 
     def build(self) -> TaskSpace:
@@ -234,14 +248,23 @@ class SpaceConfig:
                     value=value,
                     accepted="a number, or a choice parameter's value",
                 )
-        return TaskSpace(self.dimensions, distance=self.distance)
+        return TaskSpace(self.dimensions, distance=self.distance, grid=self.gridded)
 
     def to_dict(self) -> dict[str, Any]:
-        """The recorded form: every dimension's values (see :meth:`GivenDimension.to_dict`)."""
+        """The recorded form: every dimension's values (see :meth:`GivenDimension.to_dict`); a
+        box adds ``kind``, ``grid`` and each dimension's ``low`` and ``high``
+        (:meth:`~acg_core.task.TaskSpace.to_dict`'s form)."""
         given = self.given or tuple(GivenDimension(d.name, None, None, "") for d in self.dimensions)
+        dims = [g.to_dict(d) for g, d in zip(given, self.dimensions, strict=True)]
+        if self.kind != "box":
+            return {"dimensions": dims, "distance": self.distance}
+        for row, d in zip(dims, self.dimensions, strict=True):
+            row.update(low=d.low, high=d.high)
         return {
-            "dimensions": [g.to_dict(d) for g, d in zip(given, self.dimensions, strict=True)],
+            "dimensions": dims,
             "distance": self.distance,
+            "kind": "box",
+            "grid": self.gridded,
         }
 
 
@@ -452,15 +475,18 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
         if kind.per_run
     }
     search = _parse_search(data.get("search", {}), err)
-    study = _parse_study(data.get("study", {}), data.get("curricula", {}), run, err)
+    study = _parse_study(
+        data.get("study", {}), data.get("curricula", {}), run, err, gridded=space.gridded
+    )
     return Config(path=path, **run, space=space, components=components, **search, **study)
 
 
 def _parse_study(
-    study: Any, curricula: Any, run: Mapping[str, Any], err: _ErrorAt
+    study: Any, curricula: Any, run: Mapping[str, Any], err: _ErrorAt, *, gridded: bool = True
 ) -> dict[str, Any]:
     """``[study]`` and ``[curricula.<method>]``: the methods ``acg study`` runs and the
-    curriculum methods among them."""
+    curriculum methods among them (by default every method; on a box without a grid, where
+    Algorithm 1 and the direct baseline cannot run, the scratch baseline and the curricula)."""
     if not isinstance(study, Mapping):
         raise err("study", study, "must be a table", "[study]")
     if not isinstance(curricula, Mapping):
@@ -468,7 +494,8 @@ def _parse_study(
     for key in study:
         if key not in _STUDY_KEYS:
             raise err(f"study.{key}", study[key], "unknown key", ", ".join(_STUDY_KEYS))
-    listed = study.get("methods", [*BUILT_IN, *curricula])
+    every = [*BUILT_IN, *curricula] if gridded else [Method.SCRATCH.value, *curricula]
+    listed = study.get("methods", every)
     if not isinstance(listed, list) or not listed or not all(isinstance(m, str) for m in listed):
         raise err(
             "study.methods", listed, "must be a non-empty list of names", _STUDY_KEYS["methods"]
@@ -528,6 +555,14 @@ def parse_recorded(stored: Mapping[str, Any], path: str) -> Config:
         spaced = {d["name"]: d["n"] for d in dims if "n" in d}  # choices named by n
         if spaced:
             data["space"]["n"] = spaced
+        if stored["space"].get("kind") == "box":
+            data["space"].update(
+                kind="box",
+                low={d["name"]: d["low"] for d in dims},
+                high={d["name"]: d["high"] for d in dims},
+            )
+            if not stored["space"].get("grid", True):
+                del data["space"]["values"]
         return parse_config(data, path=path)
     except (KeyError, TypeError, IndexError) as exc:
         raise StoreError(f"{path}: its recorded configuration is not readable ({exc})") from None
@@ -688,7 +723,9 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
     names = list(dict.fromkeys([*initial, *target, *values]))
     if not names:
         raise err("space.initial", None, "is required", _SPACE_KEYS["initial"])
-    n_raw = space.get("n", 5)
+    kind = _space_kind(space, err)
+    gridded = kind == "grid" or "n" in space or bool(values)
+    n_raw = space.get("n", 5) if gridded else 2
     ends = (initial, target)
     given = [
         _listed_dimension(name, values[name], n_raw, ends, err)
@@ -704,7 +741,7 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
                     f"space.n.{name}", n_raw[name], "not a dimension of the space", ", ".join(names)
                 )
     size = math.prod(len(d.values) for d in dims)
-    if size > MAX_TASKS:
+    if gridded and size > MAX_TASKS:
         raise err(
             "space.n",
             n_raw,
@@ -714,7 +751,84 @@ def _parse_space(space: Any, err: _ErrorAt) -> SpaceConfig:
     distance = space.get("distance", "euclidean")
     if distance not in TaskSpace.DISTANCES:
         raise err("space.distance", distance, "unknown distance", _SPACE_KEYS["distance"])
-    return SpaceConfig(tuple(dims), distance, tuple(g for _, g in given))
+    if kind == "box":
+        dims = _boxed(space, names, dims, given, err)
+    return SpaceConfig(tuple(dims), distance, tuple(g for _, g in given), kind, gridded)
+
+
+def _space_kind(space: Mapping[str, Any], err: _ErrorAt) -> str:
+    """``space.kind``; ``space.low`` and ``space.high`` are refused on a grid."""
+    kind = space.get("kind", "grid")
+    if kind not in SPACE_KINDS:
+        raise err("space.kind", kind, "unknown kind of space", _SPACE_KEYS["kind"])
+    if kind != "box":
+        for key in ("low", "high"):
+            if key in space:
+                raise err(
+                    f"space.{key}",
+                    space[key],
+                    "bounds a box, but the space is a grid",
+                    'kind = "box" beside it, or no space.low and space.high',
+                )
+    return kind
+
+
+def _boxed(
+    space: Mapping[str, Any],
+    names: list[str],
+    dims: list[Dimension],
+    given: list[tuple[Dimension, GivenDimension]],
+    err: _ErrorAt,
+) -> list[Dimension]:
+    """A box's dimensions: each with ``low`` and ``high`` (default: the smallest and the
+    largest of its values), numbers only, every value inside."""
+    for _, g in given:
+        if g.named:
+            key, value = next(
+                (
+                    (f"space.{e}.{g.name}", v)
+                    for e, v in (("initial", g.initial), ("target", g.target))
+                    if isinstance(v, str)
+                ),
+                (g.key, list(g.values)),
+            )
+            raise err(
+                key,
+                value,
+                "names a choice, but a box's dimensions take numbers",
+                'numbers, or kind = "grid" for a choice parameter',
+            )
+    bounds = {}
+    for end in ("low", "high"):
+        table = _point(space.get(end, {}), f"space.{end}", err)
+        for name, v in table.items():
+            if name not in names:
+                raise err(
+                    f"space.{end}.{name}", v, "not a dimension of the space", ", ".join(names)
+                )
+            if isinstance(v, str):
+                raise err(f"space.{end}.{name}", v, "must be a finite number", "a number")
+        bounds[end] = table
+    out = []
+    for dim in dims:
+        low = float(bounds["low"].get(dim.name, min(dim.values)))
+        high = float(bounds["high"].get(dim.name, max(dim.values)))
+        if low > min(dim.values):
+            raise err(
+                f"space.low.{dim.name}",
+                low,
+                f"above {format_value(min(dim.values))}, a value of the space",
+                f"a number <= {format_value(min(dim.values))} (its initial, target and values)",
+            )
+        if high < max(dim.values):
+            raise err(
+                f"space.high.{dim.name}",
+                high,
+                f"below {format_value(max(dim.values))}, a value of the space",
+                f"a number >= {format_value(max(dim.values))} (its initial, target and values)",
+            )
+        out.append(Dimension(dim.name, dim.values, round(low, 10), round(high, 10)))
+    return out
 
 
 def _listed_dimension(

@@ -11,7 +11,9 @@ The loader parses ``[space]`` before any plugin exists, so it keeps each dimensi
 * maps a ``choice`` parameter's values, strings or numbers as declared, to their indices
   (``0.0, 1.0, ...``): the task space stays numeric, a label shows the indices and the distance
   between two choices is the distance between their indices. ``space.n`` spaces the indices
-  from the initial choice to the target's.
+  from the initial choice to the target's;
+* refuses a box (``space.kind = "box"``) over an ``int`` or a ``choice`` parameter: any point
+  of a box is a task, so its parameters must take any number in their range.
 
 Every refusal is a :class:`~acg_core.errors.ConfigError` naming the file and the key.
 """
@@ -38,11 +40,23 @@ def typed_space(config: Config, params: Mapping[str, ParameterSpec]) -> TaskSpac
     dimension ``params`` lacks is left as it is: the caller refuses it by name)."""
     space = config.space
     given = space.given or tuple(GivenDimension(d.name, None, None, "") for d in space.dimensions)
+    if space.kind == "box":
+        for dim in space.dimensions:
+            spec = params.get(dim.name)
+            if spec is not None and spec.kind != "float":
+                raise ConfigError(
+                    f"{dim.name} is {'an' if spec.kind == 'int' else 'a'} {spec.kind} "
+                    "parameter, but any point of a box is a task",
+                    file=config.path,
+                    key="space.kind",
+                    value=space.kind,
+                    accepted=f'"grid" (a box takes float parameters only; {dim.name} is not)',
+                )
     dims = [
         _typed(dim, g, params[dim.name], config.path) if dim.name in params else dim
         for dim, g in zip(space.dimensions, given, strict=True)
     ]
-    return TaskSpace(dims, distance=space.distance)
+    return TaskSpace(dims, distance=space.distance, grid=space.gridded)
 
 
 def choice_lines(space: TaskSpace, params: Mapping[str, ParameterSpec]) -> list[str]:

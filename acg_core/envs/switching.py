@@ -8,11 +8,14 @@ does not import the factory that imports it."""
 
 from __future__ import annotations
 
+import time
+from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any, Protocol, SupportsFloat
 
 import gymnasium
 
+from acg_core.envs.samples import SampledTasks
 from acg_core.errors import CurriculumError
 from acg_core.interfaces import (
     CurriculumSetup,
@@ -24,7 +27,13 @@ from acg_core.interfaces import (
 from acg_core.seeding import derive_seed
 from acg_core.task import Task, TaskSpace
 
-__all__ = ["SwitchingRecipe", "TaskSwitchingEnv"]
+__all__ = ["MAX_SAMPLES", "SwitchingRecipe", "TaskSwitchingEnv"]
+
+#: how many environments of points off the grid a box's training environment keeps open (the
+#: latest used; the others are closed and rebuilt if sampled again)
+KEPT_POINTS = 4
+#: how many sampled points ``curriculum_info`` records (the count of the rest is kept)
+MAX_SAMPLES = 20_000
 
 
 class SwitchingRecipe(Protocol):
@@ -47,6 +56,11 @@ class SwitchingRecipe(Protocol):
     @property
     def learner(self) -> str: ...
 
+    @property
+    def task(self) -> Task: ...
+
+    def factory(self, task: Task) -> EnvFactory: ...
+
 
 class TaskSwitchingEnv(gymnasium.Env):
     """One environment per task; the curriculum chooses the task of every episode."""
@@ -58,10 +72,16 @@ class TaskSwitchingEnv(gymnasium.Env):
     ) -> None:
         self.recipe = recipe
         self.curriculum = curriculum
+        self.space = space
         self._factories = {f.task: f for f in recipe.tasks}
         self._envs: dict[Task, Any] = {}
-        first = recipe.tasks[0].task
-        env = self._env(first, check=False)
+        #: environments of points off the grid, least recently used first
+        self._points: OrderedDict[Task, Any] = OrderedDict()
+        #: environments built for points off the grid, and the seconds that took
+        self.builds = 0
+        self.build_seconds = 0.0
+        self._first = recipe.tasks[0].task if recipe.tasks else recipe.task
+        env = self._env(self._first, check=False)
         self.observation_space = env.observation_space
         self.action_space = env.action_space
         self.metadata = dict(getattr(env, "metadata", {}) or {})
@@ -69,9 +89,14 @@ class TaskSwitchingEnv(gymnasium.Env):
         self._task: Task | None = None
         self._return = 0.0
         self._length = 0
-        #: training steps and finished episodes per task label
+        #: training steps and finished episodes per task label (a grid's tasks; on a box the
+        #: episodes' points are :attr:`samples`)
         self.trained: dict[str, int] = {}
         self.episodes: dict[str, int] = {}
+        #: on a box: every episode's point (values in dimension order) and its steps
+        self.samples: list[list[float]] = []
+        self.sample_steps: list[int] = []
+        self._dropped = 0
         curriculum.start(
             CurriculumSetup(
                 space=space,
@@ -80,6 +105,7 @@ class TaskSwitchingEnv(gymnasium.Env):
                 seed=derive_seed(recipe.seed, 0, f"curriculum:{recipe.method}"),
                 observation_space=self.observation_space,
                 action_space=self.action_space,
+                box=space if space.is_box else None,
             )
         )
 
@@ -87,34 +113,54 @@ class TaskSwitchingEnv(gymnasium.Env):
     def _env(self, task: Task, *, check: bool = True) -> Any:
         if task in self._envs:
             return self._envs[task]
+        if task in self._points:
+            self._points.move_to_end(task)
+            return self._points[task]
         factory = self._factories.get(task)
-        if factory is None:
-            raise CurriculumError(
-                f"curriculum method '{self.recipe.method}' chose task {task.label}, which is "
-                f"not a task of the space (accepted: "
-                f"{', '.join(f.task.label for f in self.recipe.tasks)})"
-            )
-        env = factory()
+        started = time.perf_counter()
+        env = (factory or self.recipe.factory(task))()
         if check and (
             env.observation_space != self.observation_space or env.action_space != self.action_space
         ):
             env.close()
             raise CurriculumError(
                 f"task {task.label}'s environment has other spaces than "
-                f"{self.recipe.tasks[0].task.label}'s ({env.observation_space}, "
+                f"{self._first.label}'s ({env.observation_space}, "
                 f"{env.action_space}); a curriculum method needs tasks that share them"
             )
         env.reset(seed=derive_seed(self.recipe.seed, 0, f"env:{task.label}"))
-        self._envs[task] = env
+        if factory is not None:
+            self._envs[task] = env
+            return env
+        self.builds += 1
+        self.build_seconds += time.perf_counter() - started
+        self._points[task] = env
+        while len(self._points) > KEPT_POINTS:
+            _, old = self._points.popitem(last=False)
+            old.close()
         return env
 
     def curriculum_info(self) -> dict[str, Any]:
         """What a learner may keep in its outcome's ``info``: training steps and finished
         episodes per task, and the curriculum's :meth:`~EpisodeCurriculum.summary`."""
+        if not self.space.is_box:
+            return {
+                "curriculum": {
+                    "trained": dict(self.trained),
+                    "episodes": dict(self.episodes),
+                    **self.curriculum.summary(),
+                }
+            }
         return {
             "curriculum": {
-                "trained": dict(self.trained),
-                "episodes": dict(self.episodes),
+                "samples": SampledTasks(
+                    self.space.names,
+                    tuple(tuple(p) for p in self.samples),
+                    tuple(self.sample_steps),
+                    self._dropped,
+                ).to_json(),
+                "env_builds": self.builds,
+                "env_build_seconds": round(self.build_seconds, 4),
                 **self.curriculum.summary(),
             }
         }
@@ -143,6 +189,12 @@ class TaskSwitchingEnv(gymnasium.Env):
         task = self.curriculum.sample()
         env = self._env(task)
         self._task, self._return, self._length = task, 0.0, 0
+        if self.space.is_box:
+            if len(self.samples) < MAX_SAMPLES:
+                self.samples.append(list(task.values))
+                self.sample_steps.append(0)
+            else:
+                self._dropped += 1
         obs, info = env.reset()
         return obs, {**info, "acg_task": task.label}
 
@@ -150,20 +202,27 @@ class TaskSwitchingEnv(gymnasium.Env):
         task = self._task
         if task is None:
             raise CurriculumError("step() before reset()")
-        obs, reward, terminated, truncated, info = self._envs[task].step(action)
+        env = self._envs[task] if task in self._envs else self._points[task]
+        obs, reward, terminated, truncated, info = env.step(action)
         self._return += float(reward)
         self._length += 1
         label = task.label
-        self.trained[label] = self.trained.get(label, 0) + 1
+        boxed = self.space.is_box
+        if not boxed:
+            self.trained[label] = self.trained.get(label, 0) + 1
+        elif self._dropped == 0:
+            self.sample_steps[-1] += 1
         done = bool(terminated or truncated)
         if self.curriculum.step_updates:
             self.curriculum.step(task, obs, float(reward), done)
         if done:
-            self.episodes[label] = self.episodes.get(label, 0) + 1
+            if not boxed:
+                self.episodes[label] = self.episodes.get(label, 0) + 1
             self.curriculum.update(Episode(task, self._return, self._length))
         return obs, reward, terminated, truncated, {**info, "acg_task": label}
 
     def close(self) -> None:
-        for env in self._envs.values():
+        for env in (*self._envs.values(), *self._points.values()):
             env.close()
         self._envs.clear()
+        self._points.clear()

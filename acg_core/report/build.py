@@ -30,6 +30,7 @@ from acg_core.report.figures import (
 )
 from acg_core.report.headline import BASELINES, baselines_hint, curriculum_lines, plan_only
 from acg_core.report.html import render_html
+from acg_core.report.samples import sample_map
 from acg_core.report.tables import CONFIDENCE, Tables, write_csv
 from acg_core.report.watch import Gifs, report_gifs
 
@@ -53,9 +54,39 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
     """The figures, in the report's order; ``notes`` gets one line per figure left out (a
     report of Algorithm 1 alone leaves the baselines' out without a word: the one line of
     :func:`baselines_hint` says how to add them)."""
+    quiet = plan_only(study)
+    gridless = study.space.grid is None
+    if gridless:
+        drawn: list[Drawn] = []
+        notes.append("heatmaps skipped: the space is a box without a grid")
+    else:
+        drawn = _grid_figures(study, quiet, notes)
+    if study.space.is_box:
+        drawn += _sample_maps(study, notes)
+    if any(run.path(m) for run in study.runs for m in study.methods):
+        drawn.append(target_curves(study, paper_style=paper_style))
+    else:
+        notes.append("learning curves skipped: no finished method")
+    extra: list[tuple[Drawn | None, str]] = [
+        (
+            transfer_heatmap(study),
+            "transfer map skipped: no direct baseline evaluated π₀ "
+            "at t = 0, or the space has more than 2 dimensions",
+        ),
+        (solved_fraction(study), "solved-fraction figure skipped: no finished method"),
+    ]
+    for figure, note in extra:
+        if figure is not None:
+            drawn.append(figure)
+        elif not quiet and not (gridless and note.startswith("transfer")):
+            notes.append(note)
+    return drawn
+
+
+def _grid_figures(study: StudyData, quiet: bool, notes: list[str]) -> list[Drawn]:
+    """The baselines' heatmaps and Algorithm 1's iteration maps (a space with a grid)."""
     drawn: list[Drawn] = []
     p = len(study.space.dimensions)
-    quiet = plan_only(study)
     for method in () if quiet else BASELINES:
         if p > 2:
             notes.append(
@@ -78,23 +109,23 @@ def _figures(study: StudyData, paper_style: bool, notes: list[str]) -> list[Draw
                         drawn.append(screened)
     if not any(run.results.get("plan") for run in study.runs):
         notes.append("iteration maps skipped: no seed has a finished Algorithm 1 run")
-    if any(run.path(m) for run in study.runs for m in study.methods):
-        drawn.append(target_curves(study, paper_style=paper_style))
-    else:
-        notes.append("learning curves skipped: no finished method")
-    extra: list[tuple[Drawn | None, str]] = [
-        (
-            transfer_heatmap(study),
-            "transfer map skipped: no direct baseline evaluated π₀ "
-            "at t = 0, or the space has more than 2 dimensions",
-        ),
-        (solved_fraction(study), "solved-fraction figure skipped: no finished method"),
-    ]
-    for figure, note in extra:
+    return drawn
+
+
+def _sample_maps(study: StudyData, notes: list[str]) -> list[Drawn]:
+    """Each curriculum method's sample map (a box: :mod:`acg_core.report.samples`)."""
+    drawn: list[Drawn] = []
+    p = len(study.space.dimensions)
+    for method in study.curricula:
+        figure = sample_map(study, method)
         if figure is not None:
             drawn.append(figure)
-        elif not quiet:
-            notes.append(note)
+        elif p > 2:
+            notes.append(
+                f"{method} sample map skipped: the space has {p} dimensions (drawn for 1 or 2)"
+            )
+        else:
+            notes.append(f"{method} sample map skipped: no seed recorded samples")
     return drawn
 
 

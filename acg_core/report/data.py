@@ -214,8 +214,12 @@ class StudyData:
     @property
     def methods(self) -> tuple[str, ...]:
         """The study's methods in the tables' order: scratch, direct, Algorithm 1, then the
-        curriculum methods (``study.json``'s order, then any other a store holds)."""
-        return study_methods(self.curricula)
+        curriculum methods (``study.json``'s order, then any other a store holds); on a box
+        without a grid, where Algorithm 1 and the direct baseline cannot run, not those two."""
+        names = study_methods(self.curricula)
+        if self.runs and self.space.grid is None:
+            return tuple(m for m in names if m not in ("plan", "direct"))
+        return names
 
     @property
     def curricula(self) -> tuple[str, ...]:
@@ -265,6 +269,8 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         config = store.config
         space = TaskSpace.from_dict(config["space"])
         names = study_methods(m for m in store.methods() if is_curriculum(m))
+        if space.grid is None:  # a box without a grid: Algorithm 1 and direct cannot run
+            names = tuple(m for m in names if m not in ("plan", "direct"))
         results: dict[str, MethodResult | None] = {m: store.result(m) for m in names}
         attempts: dict[str, list[Attempt]] = {}
         for a in store.attempts(include_speculative=False):

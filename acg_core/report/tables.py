@@ -146,7 +146,10 @@ def paired_rows(study: StudyData, rows: Rows | None = None) -> Rows:
     of ``study``, if computed already."""
     seeds = {(r["seed"], r["method"]): r for r in (seed_rows(study) if rows is None else rows)}
     out = []
+    methods = set(study.methods)
     for a, b in COMPARISONS:
+        if a not in methods or b not in methods:  # a box without a grid: no plan, no direct
+            continue
         for measure in MEASURES:
             diffs: dict[int, Any] = {}
             for run in study.runs:

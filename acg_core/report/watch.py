@@ -70,8 +70,11 @@ def choose_run(study: StudyData, seed: int | None) -> RunData:
 
 
 def choose_method(run: RunData, method: str | None) -> str:
-    """``method`` when the run has its result; default Algorithm 1's, else a baseline's."""
-    finished = [m.value for m in (Method.PLAN, Method.DIRECT, Method.SCRATCH) if run.results[m]]
+    """``method`` when the run has its result; default Algorithm 1's, else a baseline's, else a
+    curriculum method's (its one agent's policy on the target)."""
+    built_in = [m.value for m in (Method.PLAN, Method.DIRECT, Method.SCRATCH)]
+    finished = [m for m in built_in if run.results.get(m)]
+    finished += [m for m, r in run.results.items() if m not in built_in and r is not None]
     if not finished:
         raise StoreError(f"{run.directory}: no method has finished here yet; nothing to watch")
     if method is None:
@@ -93,7 +96,8 @@ def _attempted(run: RunData, method: str) -> list[str]:
         tasks |= {a.task for a in run.attempts.get("plan", [])}
     else:
         tasks |= set(run.baseline(method))
-    return [t.label for t in run.space.tasks if t in tasks]
+    # a box without a grid has no tasks but the target
+    return [t.label for t in (run.space.grid or (run.space.target,)) if t in tasks]
 
 
 def choose_task(run: RunData, method: str, label: str | None) -> tuple[Task, Attempt]:

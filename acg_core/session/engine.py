@@ -613,7 +613,8 @@ class Engine:
 
     def _scratch(self) -> list[Attempt]:
         cfg, space, kind = self.config, self.space, Method.SCRATCH.value
-        tasks = space.tasks if cfg.scratch_tasks == "all" else (space.target,)
+        # a box without a grid has no tasks but its target to train
+        tasks = space.grid if cfg.scratch_tasks == "all" and space.grid else (space.target,)
         self.emit(IterationStarted(kind, 0, None, tasks, cfg.scratch_budget))
         return self._run([self.jobs.attempt(kind, 0, t, None, cfg.scratch_budget) for t in tasks])
 

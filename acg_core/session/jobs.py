@@ -107,6 +107,8 @@ class Jobs:
             threshold=cfg.threshold,
             seed=seed,
             learner=cfg.learner.name,
+            target=self.c.env_factory(target),
+            parametriser=self.c.parametriser if space.is_box else None,
         )
         spec = AttemptSpec(
             task=target,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from acg_core.config.components import Components, build_components, probe_environments
 from acg_core.config.loader import Config
-from acg_core.errors import OptionError
+from acg_core.errors import ConfigError, OptionError
 from acg_core.events import Event
 from acg_core.execution import Executor, executor_for
 from acg_core.methods import Method, is_curriculum
@@ -29,6 +29,7 @@ __all__ = [
     "RunDirectory",
     "StudyDirectory",
     "check",
+    "check_grid",
     "check_libraries",
     "directory_kind",
     "open_store",
@@ -103,6 +104,29 @@ def check_libraries(components: Components, methods: Iterable[str] | None = None
         raise exc.located(components.config.path, prefix="learner") from None
 
 
+#: the built-in methods that work on the space's grid (Algorithm 1 and its strategies)
+GRID_METHODS = (Method.PLAN.value, Method.DIRECT.value)
+
+
+def check_grid(config: Config, methods: Iterable[str]) -> None:
+    """Refuse, before anything is started or written, Algorithm 1 or the direct baseline on a
+    box without a grid (``space.kind = "box"`` with neither ``n`` nor ``values``): one line
+    naming ``space`` and saying to add ``n``."""
+    if config.space.gridded:
+        return
+    for method in methods:
+        if method in GRID_METHODS:
+            name = "Algorithm 1 (plan)" if method == Method.PLAN.value else "the direct baseline"
+            raise ConfigError(
+                f"is a box without a grid, but {name} attempts the tasks of a grid",
+                file=config.path,
+                key="space",
+                value="kind = 'box'",
+                accepted="space.n (a grid inside the box, e.g. n = 4), or the methods scratch "
+                "and continuous curricula only",
+            )
+
+
 def run_method(
     config: Config,
     directory: RunDirectory | str | Path,
@@ -137,6 +161,7 @@ def run_method(
     name = method if is_curriculum(method) else Method.parse(method).value
     if workers is not None:
         config = config.with_overrides(workers=workers)
+    check_grid(config, [name])
     components = components or build_components(config, manager)
     check_libraries(components, [name])
     if probe:

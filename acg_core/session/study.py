@@ -38,7 +38,14 @@ from acg_core.methods import BUILT_IN, RUN_ORDER, STUDY_METHODS, run_order, stud
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodSummary, SeedRecord, StudyRecord, StudySettings, parse_json
 from acg_core.results.environment import capture
-from acg_core.session.run import check, check_libraries, open_store, run_method
+from acg_core.session.run import (
+    GRID_METHODS,
+    check,
+    check_grid,
+    check_libraries,
+    open_store,
+    run_method,
+)
 from acg_core.storage.directory import StudyDirectory, study_fingerprint, write_json
 from acg_core.storage.lock import RunLock
 from acg_core.validate import is_integer
@@ -105,8 +112,13 @@ class Study:
         self.config_path = config_path or config.path
         #: every method of this study, in ``study.json``'s order: the three, then the
         #: configured curriculum methods
-        self.all_methods = study_methods(c.method for c in config.curricula)
+        self.all_methods = tuple(
+            m
+            for m in study_methods(c.method for c in config.curricula)
+            if config.space.gridded or m not in GRID_METHODS  # a box without a grid: none
+        )
         chosen = config.methods if methods is None else tuple(methods)
+        check_grid(config, chosen)  # Algorithm 1 on a box without a grid: named, exit 2
         unknown = [m for m in chosen if m not in self.all_methods]
         if unknown:
             raise ConfigError(
@@ -131,6 +143,7 @@ class Study:
         """Refuse what cannot be continued before anything is written (a configuration whose
         components cannot be built, curricula included; another study in the directory);
         return the stored study record, if any."""
+        check_grid(self.config, self.methods)
         check_libraries(build_components(self.config, self.manager), self.methods)
         stored = None
         if self.path.exists():

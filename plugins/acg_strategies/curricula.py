@@ -1,7 +1,8 @@
 """Two episode-level curricula with no dependency: ``uniform`` (domain randomisation over the
-grid) and ``sequence`` (the grid from the initial task to the target, a stage gated by the solve
-rule). They are real methods of a study (``[study] methods``) and the fast test double of the
-curriculum kind; ``docs/curricula.md`` says what each does.
+grid, or over the box of a ``[space] kind = "box"``) and ``sequence`` (the grid from the
+initial task to the target, a stage gated by the solve rule). They are real methods of a study
+(``[study] methods``) and the fast test double of the curriculum kind; ``docs/curricula.md``
+says what each does.
 """
 
 from __future__ import annotations
@@ -20,20 +21,26 @@ __all__ = ["FixedSequence", "Uniform"]
 
 
 class Uniform(EpisodeCurriculum):
-    """Domain randomisation: every episode's task uniformly at random from the whole grid
-    (seeded from the run seed)."""
+    """Domain randomisation: every episode's task uniformly at random from the whole grid, or
+    on a box (``[space] kind = "box"``) any point of the box, uniformly (seeded from the run
+    seed)."""
 
     label = "domain randomisation (uniform)"
+    continuous = True
 
     def __init__(self) -> None:
         self._tasks: tuple[Task, ...] = ()
+        self._box: TaskSpace | None = None
         self._rng = random.Random(0)
 
     def start(self, setup: CurriculumSetup) -> None:
         self._tasks = setup.tasks
+        self._box = setup.box
         self._rng = random.Random(setup.seed)
 
     def sample(self) -> Task:
+        if self._box is not None:
+            return self._box.sample(self._rng)[0]
         return self._rng.choice(self._tasks)
 
     def update(self, episode: Episode) -> None:
