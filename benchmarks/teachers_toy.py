@@ -68,10 +68,16 @@ class ToyBenchmark:
     date: str
     machine: str
     versions: dict[str, str]
+    command: str = ""
     runs: list[ToyRun] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> ToyBenchmark:
+        runs = [ToyRun(**r) for r in data["runs"]]
+        return cls(**{**data, "runs": runs})
 
     def curves(self, teacher: str) -> np.ndarray:
         return np.array([r.scores for r in self.runs if r.teacher == teacher])
@@ -201,7 +207,7 @@ def _read_at(bench: ToyBenchmark) -> list[int]:
 def table(bench: ToyBenchmark) -> list[str]:
     read = _read_at(bench)
     head = "| teacher | seeds | " + " | ".join(f"{n // 1000}k episodes" for n in read)
-    lines = [head + " | first ≥ 90 % (per seed) | s / run |", "| --- " * (len(read) + 4) + "|"]
+    lines = [head + " | first ≥ 25 % (per seed) | s / run |", "| --- " * (len(read) + 4) + "|"]
     for teacher in bench.teachers():
         curves = bench.curves(teacher)
         cols = [_cell(curves[:, n // bench.score_step]) for n in _read_at(bench)]
@@ -209,7 +215,7 @@ def table(bench: ToyBenchmark) -> list[str]:
         lines.append(
             f"| {teacher} | {len(curves)} | "
             + " | ".join(cols)
-            + f" | {_first_at(curves, 90.0, bench.score_step)} | {secs:.1f} |"
+            + f" | {_first_at(curves, 25.0, bench.score_step)} | {secs:.1f} |"
         )
     return lines
 
@@ -231,14 +237,17 @@ def figure(bench: ToyBenchmark, path: Path) -> None:
     for teacher in bench.teachers():
         curves = bench.curves(teacher)
         color = colors.get(teacher)
-        ax.plot(x, curves.mean(axis=0), color=color, label=f"{teacher} (mean of {len(curves)})")
+        style = "--" if teacher.startswith("reference-") else "-"
+        ax.plot(
+            x, curves.mean(axis=0), style, color=color, label=f"{teacher} (mean of {len(curves)})"
+        )
         ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=color, alpha=0.2)
     ax.set_xlabel("episodes (× 1000)")
     ax.set_ylabel("% mastered cubes")
     ax.set_xlim(0, x[-1])
     ax.set_ylim(0, 100)
     ax.set_title("teachDeepRL toy space, 10 × 10 cubes: mean and min–max over seeds")
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -249,7 +258,9 @@ def markdown(bench: ToyBenchmark, command: str) -> str:
         [
             "# ALP-GMM on teachDeepRL's toy space",
             "",
-            f"`{command}` — {bench.date}, {bench.machine}; {bench.versions}.",
+            f"`{command}` — {bench.date}, {bench.machine}; "
+            + ", ".join(f"{k} {v}" for k, v in bench.versions.items())
+            + ".",
             "",
             f"{bench.cubes} × {bench.cubes} cubes, {bench.episodes:,} episodes, seeds "
             f"{bench.seeds}. Cells: % of mastered cubes, mean ± standard deviation over the "
@@ -273,7 +284,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=EPISODES)
     parser.add_argument("--reference", type=Path, help="a teachDeepRL checkout to run as well")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder for teachers_toy.*")
+    parser.add_argument(
+        "--redraw", action="store_true", help="rewrite the .md and .png from the .json, no runs"
+    )
     args = parser.parse_args(argv)
+    if args.redraw:
+        data = json.loads((args.out / "teachers_toy.json").read_text())
+        bench = ToyBenchmark.from_json(data)
+        figure(bench, args.out / "teachers_toy.png")
+        (args.out / "teachers_toy.md").write_text(markdown(bench, data["command"]))
+        return 0
     seeds = list(range(1, args.seeds + 1))  # the reference takes seed 0 for "unseeded"
     versions = {p: md.version(p) for p in ("numpy", "scikit-learn")}
     bench = ToyBenchmark(
@@ -304,12 +324,13 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "teachers_toy.json").write_text(json.dumps(bench.to_json(), indent=1) + "\n")
-    figure(bench, args.out / "teachers_toy.png")
-    command = "python benchmarks/teachers_toy.py " + " ".join(
+    bench.command = "python benchmarks/teachers_toy.py " + " ".join(
         a if not a.startswith("/") else "DIR" for a in (argv if argv is not None else sys.argv[1:])
     )
-    (args.out / "teachers_toy.md").write_text(markdown(bench, command.strip()))
+    bench.command = bench.command.strip()
+    (args.out / "teachers_toy.json").write_text(json.dumps(bench.to_json(), indent=1) + "\n")
+    figure(bench, args.out / "teachers_toy.png")
+    (args.out / "teachers_toy.md").write_text(markdown(bench, bench.command))
     print("\n".join(table(bench)))
     return 0
 
