@@ -4,12 +4,13 @@ the grid fallback, its options."""
 from __future__ import annotations
 
 import collections
+import sys
 
 import pytest
 from acg_teachers import ALPGMMCurriculum
 from acg_teachers.curriculum import FALLBACK, grid_box, snap
 
-from acg_core.errors import OptionError
+from acg_core.errors import OptionError, PluginError
 from acg_core.interfaces import Episode
 from acg_core.plugin.manager import PluginManager
 from acg_core.task import Dimension, TaskSpace
@@ -92,3 +93,9 @@ def test_bad_options_are_refused_when_built(options, key):
 
 def test_it_is_registered_as_alp_gmm():
     assert PluginManager().get("curriculum", "alp-gmm").factory is ALPGMMCurriculum
+
+
+def test_without_scikit_learn_it_is_refused_naming_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sklearn.mixture", None)  # import fails
+    with pytest.raises(PluginError, match=r"acg\[teachers\]"):
+        ALPGMMCurriculum()
