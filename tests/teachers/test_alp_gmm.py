@@ -61,6 +61,7 @@ def test_after_the_fit_sampling_concentrates_where_alp_is_high():
     assert state.means[top][0] < 0.3
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_tasks_and_another_seed_others():
     def run(seed: int) -> np.ndarray:
         teacher = ALPGMM([0.0, 0.0], [1.0, 1.0], seed=seed, fit_rate=50, max_k=4)
