@@ -216,3 +216,25 @@ def test_a_real_pendulum_box_study_trains_on_sampled_points_resumes_reports_and_
     )
     assert res.exit_code == 0, res.output
     assert gif.stat().st_size > 0
+
+
+def test_the_sample_map_bins_many_points_and_is_a_histogram_in_one_dimension(
+    box_study, tmp_path, monkeypatch
+):
+    from acg_core.report import samples
+    from acg_core.report.data import load
+
+    _, out = box_study
+    monkeypatch.setattr(samples, "SCATTER_POINTS", 10)
+    drawn = samples.sample_map(load(out), "uniform")
+    assert drawn is not None and "binned 20 × 20" in drawn.caption
+    cfg = _config(tmp_path)
+    text = (
+        cfg.read_text()
+        .replace("x = 0.0, y = 0.0", "x = 0.0")
+        .replace("x = 2.0, y = 2.0", "x = 2.0")
+    )
+    cfg.write_text(text.replace("curriculum_budget = 6000", "curriculum_budget = 500"))
+    _study(cfg, tmp_path / "one")
+    drawn = samples.sample_map(load(tmp_path / "one"), "uniform")
+    assert drawn is not None and "histogram" in drawn.caption
