@@ -13,6 +13,7 @@ from acg_core.config.resolve import resolve_options
 from acg_core.config.space_types import choice_lines
 from acg_core.formatting import count
 from acg_core.session.run import check_libraries
+from acg_core.task import TaskSpace
 
 __all__ = ["app"]
 
@@ -40,15 +41,8 @@ def check(
     check_libraries(comps)  # as for Algorithm 1, which transfers
     environments = probe_environments(comps)
     space = comps.space
-    dims = ", ".join(
-        f"{d.name} {count(len(d.values), 'value')} {d.values[0]:g}…{d.values[-1]:g}"
-        for d in space.dimensions
-    )
     typer.echo(f"{config}: ok")
-    typer.echo(
-        f"  space: {count(len(space), 'task')} ({dims}); initial {space.initial.label}, "
-        f"target {space.target.label}"
-    )
+    typer.echo(f"  space: {_space_line(space)}")
     for line in choice_lines(space, comps.parametriser.parameters()):
         typer.echo(f"  choices {line}")
     typer.echo(
@@ -72,3 +66,17 @@ def _show(lines: tuple[str, ...], options: dict[str, object]) -> None:
         lines = tuple(f"{k} = {v!r}  (user)" for k, v in options.items())
     for line in lines:
         typer.echo(f"    {line}")
+
+
+def _space_line(space: TaskSpace) -> str:
+    """``9 tasks (m 3 values 1…1.5, ...)``; a box: its ranges and its grid, if it has one."""
+    ends = f"initial {space.initial.label}, target {space.target.label}"
+    grid = ", ".join(
+        f"{d.name} {count(len(d.values), 'value')} {d.values[0]:g}…{d.values[-1]:g}"
+        for d in space.dimensions
+    )
+    if not space.is_box:
+        return f"{count(len(space), 'task')} ({grid}); {ends}"
+    ranges = ", ".join(f"{d.name} in [{d.bounds[0]:g}, {d.bounds[1]:g}]" for d in space.dimensions)
+    on = f"a grid of {count(len(space), 'task')} ({grid})" if space.grid else "no grid"
+    return f"a box ({ranges}), {on}; {ends}"

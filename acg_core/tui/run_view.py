@@ -373,6 +373,8 @@ def _grid(state: LiveState, cell_text: _CellText = _cell_text) -> RenderableType
     space = state.space
     assert space is not None
     dims = space.dimensions
+    if space.grid is None:  # a box without a grid: the tasks attempted (the target, scratch)
+        return _task_list(state, list(state.cells), cell_text)
     if len(dims) == 1:
         table = Table(show_header=True, box=None, pad_edge=False)
         for v in dims[0].values:
@@ -393,12 +395,15 @@ def _grid(state: LiveState, cell_text: _CellText = _cell_text) -> RenderableType
                 row.append(cell_text(task, state.cells[task], state))
             table.add_row(*row)
         return table
+    return _task_list(state, list(space.tasks), cell_text)
+
+
+def _task_list(state: LiveState, tasks: list[Task], cell_text: _CellText) -> RenderableType:
     table = Table(box=None, title="tasks")
     table.add_column("task")
     table.add_column("state")
-    for t in space.tasks:
-        cell = state.cells[t]
-        table.add_row(t.label, cell_text(t, cell, state))
+    for t in tasks:
+        table.add_row(t.label, cell_text(t, state.cells[t], state))
     return table
 
 

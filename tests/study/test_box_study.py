@@ -238,3 +238,15 @@ def test_the_sample_map_bins_many_points_and_is_a_histogram_in_one_dimension(
     _study(cfg, tmp_path / "one")
     drawn = samples.sample_map(load(tmp_path / "one"), "uniform")
     assert drawn is not None and "histogram" in drawn.caption
+
+
+def test_config_check_describes_the_box_and_its_grid(tmp_path):
+    """``acg config check`` names a box's ranges and whether it has a grid (it printed
+    "0 tasks" for a box without one)."""
+    res = runner.invoke(app, ["config", "check", str(_config(tmp_path))])
+    assert res.exit_code == 0, res.output
+    assert "space: a box (" in res.output and "no grid" in res.output, res.output
+    (tmp_path / "n").mkdir()
+    res = runner.invoke(app, ["config", "check", str(_config(tmp_path / "n", extra_space="n = 3"))])
+    assert res.exit_code == 0, res.output
+    assert "a grid of 9 tasks" in res.output, res.output

@@ -143,3 +143,21 @@ def test_skipped_cells_and_the_plain_line():
     assert out.count("skip ") >= 2 and "skipped 2 (could not be chosen)" in out
     log = PlainLog(io.StringIO())
     assert log.line(event).endswith("tasks skipped      iteration=1 skipped=0-2,2-0")
+
+
+def test_a_box_without_a_grid_lists_the_tasks_attempted():
+    """A box without a grid has no cells to draw: the view lists what ran (the target by
+    scratch), where it looked up the box's corner tasks before (KeyError)."""
+    box = TaskSpace(
+        [
+            Dimension("x", (0.0, 2.0), low=0.0, high=2.0),
+            Dimension("y", (0.0, 2.0), low=0.0, high=2.0),
+        ],
+        grid=False,
+    )
+    state = LiveState()
+    state.apply(RunStarted("scratch", box, 0, 1000, 1))
+    state.apply(IterationStarted("scratch", 0, None, (box.target,), 1000))
+    state.apply(AttemptStarted("scratch", 0, box.target, None, 1000, 1))
+    out = text_of(render(state))
+    assert "tasks" in out and "2-2" in out and "▶" in out
