@@ -24,7 +24,8 @@ import itertools
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from acg_core.config.loader import Config, GivenDimension
+from acg_core.config.loader import Config
+from acg_core.config.space_config import GivenDimension
 from acg_core.errors import ConfigError, OptionError
 from acg_core.interfaces import ParameterSpec
 from acg_core.task import Dimension, TaskSpace, format_value
