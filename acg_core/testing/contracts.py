@@ -221,3 +221,6 @@ class CurriculumContract:
 
     def test_curriculum_summary_is_json(self) -> None:
         curriculum_checks.check_curriculum_summary_serialisable(self.make_curriculum())
+
+    def test_a_continuous_curriculum_samples_the_box(self) -> None:
+        curriculum_checks.check_curriculum_on_a_box(self.make_curriculum())

@@ -19,7 +19,13 @@ from typing import Any
 from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum, ValueFunction
 from acg_core.task import Dimension, Task, TaskSpace
 
-__all__ = ["CURRICULUM_CHECKS", "check_curriculum", "curriculum_setup", "run_episodes"]
+__all__ = [
+    "CURRICULUM_CHECKS",
+    "box_setup",
+    "check_curriculum",
+    "curriculum_setup",
+    "run_episodes",
+]
 
 THRESHOLD = 100.0
 EPISODE_STEPS = 10
@@ -47,6 +53,25 @@ def curriculum_setup(seed: int = 0) -> CurriculumSetup:
     )
 
 
+def box_setup(seed: int = 0) -> CurriculumSetup:
+    """The checks' box: any point of ``[0, 3] x [0, 3]`` is a task, no grid (what a
+    :attr:`~acg_core.interfaces.EpisodeCurriculum.continuous` curriculum samples from)."""
+    import gymnasium
+    import numpy as np
+
+    dims = [Dimension(n, (0.0, 3.0), low=0.0, high=3.0) for n in ("a", "b")]
+    space = TaskSpace(dims, grid=False)
+    return CurriculumSetup(
+        space=space,
+        tasks=(),
+        threshold=THRESHOLD,
+        seed=seed,
+        observation_space=gymnasium.spaces.Box(-5.0, 5.0, shape=(2,), dtype=np.float32),
+        action_space=gymnasium.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32),
+        box=space,
+    )
+
+
 def _values(observations: Any) -> list[float]:
     import numpy as np
 
@@ -59,13 +84,15 @@ def run_episodes(
     episodes: int = 200,
     seed: int = 0,
     values: ValueFunction | None = _values,
+    *,
+    box: bool = False,
 ) -> list[Task]:
-    """Start ``curriculum`` on :func:`curriculum_setup` and drive it through ``episodes``
-    episodes of the synthetic stream the way the task-switching environment does; the tasks
-    it chose, in order."""
+    """Start ``curriculum`` on :func:`curriculum_setup` (``box``: on :func:`box_setup`) and
+    drive it through ``episodes`` episodes of the synthetic stream the way the task-switching
+    environment does; the tasks it chose, in order."""
     import numpy as np
 
-    setup = curriculum_setup(seed)
+    setup = box_setup(seed) if box else curriculum_setup(seed)
     curriculum.start(setup)
     if curriculum.needs_values and values is not None:
         curriculum.use_values(values)
@@ -74,7 +101,9 @@ def run_episodes(
     chosen: list[Task] = []
     for _ in range(episodes):
         task = curriculum.sample()
-        if task not in setup.tasks:
+        if box and not setup.space.contains(task):
+            raise _fail(f"sample() returned {task!r}, which is not inside setup.box")
+        if not box and task not in setup.tasks:
             raise _fail(f"sample() returned {task!r}, which is not one of setup.tasks")
         chosen.append(task)
         k = seen.get(task, 0)
@@ -133,6 +162,23 @@ def check_curriculum_checks_the_space(curriculum: EpisodeCurriculum) -> None:
     curriculum.check(curriculum_setup().space)
 
 
+def check_curriculum_on_a_box(curriculum: EpisodeCurriculum) -> None:
+    """A :attr:`~acg_core.interfaces.EpisodeCurriculum.continuous` curriculum samples points
+    inside ``setup.box`` (not a handful of them: at least 20 distinct in 200 episodes), the same
+    points for the same seed. A curriculum that is not continuous passes (it is refused on a
+    box without a grid before training)."""
+    if not curriculum.continuous:
+        return
+    first = run_episodes(copy.deepcopy(curriculum), seed=3, box=True)
+    if len(set(first)) < 20:
+        raise _fail(
+            f"on a box, sample() chose only {len(set(first))} distinct points in 200 episodes: "
+            "a continuous curriculum samples any point of setup.box (setup.box.point(values))"
+        )
+    if run_episodes(copy.deepcopy(curriculum), seed=3, box=True) != first:
+        raise _fail("on a box, two runs with seed 3 chose differently: seed from setup.seed")
+
+
 #: every check, in the order ``acg plugins check`` runs them
 CURRICULUM_CHECKS: tuple[Callable[[EpisodeCurriculum], None], ...] = (
     check_curriculum_picklable,
@@ -140,6 +186,7 @@ CURRICULUM_CHECKS: tuple[Callable[[EpisodeCurriculum], None], ...] = (
     check_curriculum_samples_tasks,
     check_curriculum_deterministic,
     check_curriculum_summary_serialisable,
+    check_curriculum_on_a_box,
 )
 
 

@@ -1,12 +1,12 @@
 """ALP-GMM as an acg episode-level curriculum (``alp-gmm``; docs/teachers.md).
 
-The teacher (:class:`~acg_teachers.alp_gmm.ALPGMM`) works in a box of task parameters. On
-today's grid spaces the box is the grid's bounding box (each dimension from its smallest to its
-largest value) and every sampled point is **snapped to the nearest grid task** (per dimension
-the nearest value, which on a product grid is the Euclidean nearest task); the teacher hears
-the task that was played, so its nearest-neighbour ALP compares returns of the same grid task.
-Where the point becomes a task is one function, :func:`snap`; sampling any point of a box
-instead is a change of that function and of :func:`grid_box` (docs/teachers.md, "On a box").
+The teacher (:class:`~acg_teachers.alp_gmm.ALPGMM`) works in a box of task parameters. On a
+box (``[space] kind = "box"``) it samples any point of the box (rounded as
+:meth:`~acg_core.task.TaskSpace.point` keeps points). On a grid the box is the grid's bounding
+box (each dimension from its smallest to its largest value) and every sampled point is
+**snapped to the nearest grid task** (per dimension the nearest value, which on a product grid
+is the Euclidean nearest task); the teacher hears the task that was played, so its
+nearest-neighbour ALP compares returns of the same grid task.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ __all__ = ["ALPGMMCurriculum", "grid_box", "snap"]
 
 #: how the summary names the way a point becomes a task
 FALLBACK = "a grid: snap to the nearest task"
+ON_A_BOX = "a box: the point itself"
 
 
 def grid_box(space: TaskSpace) -> tuple[list[float], list[float]]:
@@ -63,6 +64,7 @@ class ALPGMMCurriculum(EpisodeCurriculum):
     """
 
     label = "ALP-GMM"
+    continuous = True
 
     def __init__(
         self,
@@ -91,10 +93,15 @@ class ALPGMMCurriculum(EpisodeCurriculum):
         ALPGMM([0.0], [1.0], 0, **self.options)  # every option checked here: exit 2
         self._teacher: ALPGMM | None = None
         self._space: TaskSpace | None = None
+        self._box: TaskSpace | None = None
         self._threshold = 0.0
 
     def start(self, setup: CurriculumSetup) -> None:
-        low, high = grid_box(setup.space)
+        self._box = setup.box
+        if setup.box is not None:
+            low, high = list(setup.box.low), list(setup.box.high)
+        else:
+            low, high = grid_box(setup.space)
         self._space = setup.space
         self._threshold = setup.threshold
         self._teacher = ALPGMM(low, high, setup.seed, **self.options)
@@ -106,7 +113,10 @@ class ALPGMMCurriculum(EpisodeCurriculum):
 
     def sample(self) -> Task:
         teacher, space = self._started()
-        return snap(space, teacher.sample())
+        point = teacher.sample()
+        if self._box is not None:
+            return self._box.point([float(x) for x in point])
+        return snap(space, point)
 
     def update(self, episode: Episode) -> None:
         teacher, _ = self._started()
@@ -118,7 +128,8 @@ class ALPGMMCurriculum(EpisodeCurriculum):
     def summary(self) -> Mapping[str, Any]:
         teacher, _ = self._started()
         # nested: the engine merges the summary into its own record (trained, episodes)
-        return {"task_mapping": FALLBACK, "alp_gmm": teacher.state().to_json()}
+        mapping = ON_A_BOX if self._box is not None else FALLBACK
+        return {"task_mapping": mapping, "alp_gmm": teacher.state().to_json()}
 
     def __repr__(self) -> str:
         options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())

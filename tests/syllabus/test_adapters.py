@@ -84,6 +84,7 @@ def test_plugins_list_names_the_adapters():
         "syllabus-lp": "syllabus",
         "uniform": "strategies",
         "sequence": "strategies",
+        "alp-gmm": "teachers",
     }
 
 

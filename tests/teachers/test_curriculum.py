@@ -99,3 +99,18 @@ def test_without_scikit_learn_it_is_refused_naming_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "sklearn.mixture", None)  # import fails
     with pytest.raises(PluginError, match=r"acg\[teachers\]"):
         ALPGMMCurriculum()
+
+
+def test_on_a_box_it_samples_points_of_the_box_not_a_grid():
+    """``continuous``: on a box (``[space] kind = "box"``) the teacher's points are the tasks,
+    rounded as the box keeps points, not snapped to a grid."""
+    from acg_teachers.curriculum import ON_A_BOX
+
+    from acg_core.testing.curriculum_checks import box_setup
+
+    curriculum = ALPGMMCurriculum()
+    chosen = run_episodes(curriculum, episodes=100, seed=2, box=True)
+    box = box_setup().space
+    assert all(box.contains(t) for t in chosen)
+    assert len(set(chosen)) > 90  # uniform bootstrap over a continuum: (almost) all distinct
+    assert curriculum.summary()["task_mapping"] == ON_A_BOX
