@@ -1,9 +1,10 @@
 """The ``teachers`` plugin: the published teachers for reaching a target task, as acg
 curricula (study methods beside Algorithm 1; docs/teachers.md): ALP-GMM (Portelas et al.,
-CoRL 2019), and later CURROT, SPDL and GRADIENT.
+CoRL 2019), CURROT (Klink et al., ICML 2022), and later SPDL and GRADIENT.
 
 ``alp-gmm`` needs scikit-learn (the extra ``acg[teachers]``); without it the plugin is still
-listed and building the curriculum is refused with one line naming the extra.
+listed and building the curriculum is refused with one line naming the extra. ``currot`` needs only
+scipy.
 """
 
 from __future__ import annotations
@@ -12,9 +13,18 @@ from acg_core.plugin import Registry, impl
 
 from .alp_gmm import ALPGMM, ALPGMMState
 from .curriculum import ALPGMMCurriculum
+from .currot import CURROT, CURROTCurriculum, CURROTState
 from .toy_space import ToyCubes
 
-__all__ = ["ALPGMM", "ALPGMMCurriculum", "ALPGMMState", "ToyCubes"]
+__all__ = [
+    "ALPGMM",
+    "CURROT",
+    "ALPGMMCurriculum",
+    "ALPGMMState",
+    "CURROTCurriculum",
+    "CURROTState",
+    "ToyCubes",
+]
 
 
 @impl
@@ -24,4 +34,9 @@ def acg_register_curricula(register: Registry) -> None:
         "alp-gmm",
         ALPGMMCurriculum,
         description="ALP-GMM: tasks where absolute learning progress is high (a grid: snapped)",
+    )
+    register.add(
+        "currot",
+        CURROTCurriculum,
+        description="CURROT: particles moved to the target by constrained optimal transport",
     )
