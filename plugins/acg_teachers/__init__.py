@@ -14,6 +14,8 @@ from acg_core.plugin import Registry, impl
 from .alp_gmm import ALPGMM, ALPGMMState
 from .curriculum import ALPGMMCurriculum
 from .currot import CURROT, CURROTCurriculum, CURROTState
+from .gradient import GradientCurriculum
+from .spdl import SPDLCurriculum
 from .toy_space import ToyCubes
 
 __all__ = [
@@ -39,4 +41,14 @@ def acg_register_curricula(register: Registry) -> None:
         "currot",
         CURROTCurriculum,
         description="CURROT: particles moved to the target by constrained optimal transport",
+    )
+    register.add(
+        "gradient",
+        GradientCurriculum,
+        description="GRADIENT: stages on the Wasserstein geodesic to the target, each gated",
+    )
+    register.add(
+        "spdl",
+        SPDLCurriculum,
+        description="SPDL: a Gaussian moved to the target under KL and performance constraints",
     )
