@@ -170,7 +170,6 @@ episodes = 3
 """
 
 
-@pytest.mark.slow
 def test_a_box_study_runs_gradient(tmp_path: Path):
     """Needs ``register.add("gradient", GradientCurriculum, ...)`` in the teachers plugin."""
     cfg = tmp_path / "box.toml"
@@ -187,6 +186,8 @@ def test_a_box_study_runs_gradient(tmp_path: Path):
     assert curriculum["task_mapping"] == ON_A_BOX
     state = curriculum["gradient"]
     points = curriculum["samples"]["points"]
-    assert state["episodes"] == len(points) > 10 and state["num_stage"] == 4
+    # the last point sampled may be of an episode the budget cut short: never heard
+    assert len(points) - 1 <= state["episodes"] <= len(points) and state["num_stage"] == 4
+    assert state["episodes"] > 10
     assert all(0.0 <= x <= 3.0 and 0.0 <= y <= 2.0 for x, y in points)
     assert len(state["advanced_after_episodes"]) == state["stage"]

@@ -179,7 +179,6 @@ episodes_per_update = 20
 """
 
 
-@pytest.mark.slow
 def test_a_box_study_runs_spdl(tmp_path: Path):
     """Needs ``register.add("spdl", SPDLCurriculum, ...)`` in the teachers plugin."""
     cfg = tmp_path / "box.toml"
@@ -196,6 +195,7 @@ def test_a_box_study_runs_spdl(tmp_path: Path):
     assert curriculum["task_mapping"] == ON_A_BOX
     state = curriculum["spdl"]
     points = curriculum["samples"]["points"]
-    assert state["episodes"] == len(points) > 20
-    assert state["updates"] == len(points) // 20 == len(state["means"])
+    # the last point sampled may be of an episode the budget cut short: never heard
+    assert len(points) - 1 <= state["episodes"] <= len(points) and state["episodes"] > 20
+    assert state["updates"] == state["episodes"] // 20 == len(state["means"])
     assert all(0.0 <= x <= 3.0 and 0.0 <= y <= 2.0 for x, y in points)
