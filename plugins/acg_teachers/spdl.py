@@ -45,8 +45,8 @@ from .gradient import require_scipy
 
 __all__ = ["SPDLCurriculum", "SelfPaced", "SelfPacedState", "gaussian_kl"]
 
-#: the optimisers offered, with their settings: SLSQP (the default: seconds faster per update
-#: than trust-constr here) and the reference's trust-constr, with the reference's tolerances
+#: the optimisers offered, with their settings: SLSQP (the default: about 4 times faster per
+#: update than trust-constr here) and the reference's trust-constr, with the reference's tolerances
 OPTIONS: dict[str, dict[str, float]] = {
     "SLSQP": {"ftol": 1e-6, "maxiter": 200},
     "trust-constr": {"gtol": 1e-4, "xtol": 1e-6},
