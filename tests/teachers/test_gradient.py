@@ -191,3 +191,11 @@ def test_a_box_study_runs_gradient(tmp_path: Path):
     assert state["episodes"] > 10
     assert all(0.0 <= x <= 3.0 and 0.0 <= y <= 2.0 for x, y in points)
     assert len(state["advanced_after_episodes"]) == state["stage"]
+
+
+def test_a_bad_option_in_a_study_is_one_line_with_exit_2(tmp_path: Path):
+    cfg = tmp_path / "box.toml"
+    cfg.write_text(BOX.replace("num_stage = 4", "num_stage = 0"))
+    res = CliRunner().invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2, res.output
+    assert "curricula.gradient.num_stage" in res.output and "Traceback" not in res.output

@@ -199,3 +199,11 @@ def test_a_box_study_runs_spdl(tmp_path: Path):
     assert len(points) - 1 <= state["episodes"] <= len(points) and state["episodes"] > 20
     assert state["updates"] == state["episodes"] // 20 == len(state["means"])
     assert all(0.0 <= x <= 3.0 and 0.0 <= y <= 2.0 for x, y in points)
+
+
+def test_a_bad_option_in_a_study_is_one_line_with_exit_2(tmp_path: Path):
+    cfg = tmp_path / "box.toml"
+    cfg.write_text(BOX + 'method = "bfgs"\n')
+    res = CliRunner().invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2, res.output
+    assert "curricula.spdl.method" in res.output and "Traceback" not in res.output
