@@ -52,7 +52,7 @@ SMOKE = {
 SMOKE_METHODS = ("scratch", "alp-gmm")
 #: the teachers being written (docs/teachers.md): counted in the full run's estimate until
 #: the example's [study] methods lists them
-COMING = ("currot", "gradient", "spdl")
+COMING: tuple[str, ...] = ()
 
 
 @dataclass

@@ -1,10 +1,11 @@
 """The ``teachers`` plugin: the published teachers for reaching a target task, as acg
 curricula (study methods beside Algorithm 1; docs/teachers.md): ALP-GMM (Portelas et al.,
-CoRL 2019), CURROT (Klink et al., ICML 2022), and later SPDL and GRADIENT.
+CoRL 2019), CURROT (Klink et al., ICML 2022), GRADIENT (Huang et al., NeurIPS 2022) and SPDL
+(Klink et al., NeurIPS 2020).
 
 ``alp-gmm`` needs scikit-learn (the extra ``acg[teachers]``); without it the plugin is still
-listed and building the curriculum is refused with one line naming the extra. ``currot`` needs only
-scipy.
+listed and building the curriculum is refused with one line naming the extra. ``currot``,
+``gradient`` and ``spdl`` need only scipy.
 """
 
 from __future__ import annotations

@@ -85,6 +85,9 @@ def test_plugins_list_names_the_adapters():
         "uniform": "strategies",
         "sequence": "strategies",
         "alp-gmm": "teachers",
+        "currot": "teachers",
+        "gradient": "teachers",
+        "spdl": "teachers",
     }
 
 
