@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from acg_teachers import CURROT, CURROTCurriculum
 from acg_teachers.curriculum import ON_A_BOX
-from acg_teachers.currot import EPSILON, SuccessBuffer
+from acg_teachers.currot import EPSILON
+from acg_teachers.transport import SuccessBuffer
 from typer.testing import CliRunner
 
 from acg_core.cli import app
