@@ -11,43 +11,21 @@ nearest-neighbour ALP compares returns of the same grid task.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from acg_core.curricula import progress
-from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum
-from acg_core.task import Task, TaskSpace
+from acg_core.interfaces import CurriculumSetup, Episode
 
 from .alp_gmm import ALPGMM, require_sklearn
+from .points import FALLBACK, ON_A_BOX, PointCurriculum, grid_box, snap
 
-__all__ = ["ALPGMMCurriculum", "grid_box", "snap"]
-
-#: how the summary names the way a point becomes a task
-FALLBACK = "a grid: snap to the nearest task"
-ON_A_BOX = "a box: the point itself"
+__all__ = ["FALLBACK", "ON_A_BOX", "ALPGMMCurriculum", "grid_box", "snap"]
 
 
-def grid_box(space: TaskSpace) -> tuple[list[float], list[float]]:
-    """The grid's bounding box: per dimension the smallest and the largest value."""
-    return (
-        [min(d.values) for d in space.dimensions],
-        [max(d.values) for d in space.dimensions],
-    )
-
-
-def snap(space: TaskSpace, point: Sequence[float] | np.ndarray) -> Task:
-    """The grid task nearest ``point`` (per dimension the nearest value; a tie goes to the
-    value that comes first in the dimension)."""
-    params = []
-    for dim, x in zip(space.dimensions, np.asarray(point, dtype=float), strict=True):
-        values = np.asarray(dim.values, dtype=float)
-        params.append((dim.name, float(values[int(np.argmin(np.abs(values - x)))])))
-    return Task.of(params)
-
-
-class ALPGMMCurriculum(EpisodeCurriculum):
+class ALPGMMCurriculum(PointCurriculum):
     """ALP-GMM (Portelas et al., CoRL 2019): tasks sampled where the absolute learning
     progress of the agent's returns is high, modelled by a Gaussian mixture over
     ``[task, ALP]`` refitted every ``fit_rate`` episodes; uniform tasks for the first
@@ -64,7 +42,7 @@ class ALPGMMCurriculum(EpisodeCurriculum):
     """
 
     label = "ALP-GMM"
-    continuous = True
+    state_key = "alp_gmm"
 
     def __init__(
         self,
@@ -91,46 +69,14 @@ class ALPGMMCurriculum(EpisodeCurriculum):
             "reward_range": None if reward_range is None else list(reward_range),
         }
         ALPGMM([0.0], [1.0], 0, **self.options)  # every option checked here: exit 2
-        self._teacher: ALPGMM | None = None
-        self._space: TaskSpace | None = None
-        self._box: TaskSpace | None = None
         self._threshold = 0.0
 
-    def start(self, setup: CurriculumSetup) -> None:
-        self._box = setup.box
-        if setup.box is not None:
-            low, high = list(setup.box.low), list(setup.box.high)
-        else:
-            low, high = grid_box(setup.space)
-        self._space = setup.space
+    def _make_teacher(self, setup: CurriculumSetup, low: list[float], high: list[float]) -> ALPGMM:
         self._threshold = setup.threshold
-        self._teacher = ALPGMM(low, high, setup.seed, **self.options)
+        return ALPGMM(low, high, setup.seed, **self.options)
 
-    def _started(self) -> tuple[ALPGMM, TaskSpace]:
-        if self._teacher is None or self._space is None:
-            raise RuntimeError("ALPGMMCurriculum.start(setup) was not called")
-        return self._teacher, self._space
-
-    def sample(self) -> Task:
-        teacher, space = self._started()
-        point = teacher.sample()
-        if self._box is not None:
-            return self._box.point([float(x) for x in point])
-        return snap(space, point)
-
-    def update(self, episode: Episode) -> None:
-        teacher, _ = self._started()
+    def _feed(self, teacher: ALPGMM, episode: Episode) -> None:
         reward = episode.episode_return
         if self.options["reward_range"] is None:
             reward = progress(reward, self._threshold)
         teacher.update(np.asarray(episode.task.values, dtype=float), reward)
-
-    def summary(self) -> Mapping[str, Any]:
-        teacher, _ = self._started()
-        # nested: the engine merges the summary into its own record (trained, episodes)
-        mapping = ON_A_BOX if self._box is not None else FALLBACK
-        return {"task_mapping": mapping, "alp_gmm": teacher.state().to_json()}
-
-    def __repr__(self) -> str:
-        options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
-        return f"ALPGMMCurriculum({options})"

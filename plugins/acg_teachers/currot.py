@@ -12,18 +12,18 @@ box mapped onto ``[0, 1]^d`` (so ``epsilon`` and every distance are in shares of
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum
+from acg_core.interfaces import CurriculumSetup
 from acg_core.task import Task, TaskSpace
 from acg_core.validate import integer, number
 
-from .curriculum import FALLBACK, ON_A_BOX, grid_box, snap
+from .points import PointCurriculum
 from .transport import KernelRegression, SuccessBuffer, assign, sliced_wasserstein_step
 
 __all__ = ["CURROT", "EPSILON", "CURROTCurriculum", "CURROTState"]
@@ -221,7 +221,7 @@ def _fraction(key: str, value: Any, dims: int | None = None) -> list[float] | fl
 INITIALS = ("uniform", "initial")
 
 
-class CURROTCurriculum(EpisodeCurriculum):
+class CURROTCurriculum(PointCurriculum):
     """CURROT (Klink et al., ICML 2022): particles (tasks) moved towards the target task by
     constrained optimal transport, each step at most ``sqrt(epsilon)`` and only where a kernel
     regression of the returns predicts at least ``perf_lb``; every episode plays a particle.
@@ -248,7 +248,7 @@ class CURROTCurriculum(EpisodeCurriculum):
     """
 
     label = "CURROT"
-    continuous = True
+    state_key = "currot"
 
     def __init__(
         self,
@@ -298,9 +298,6 @@ class CURROTCurriculum(EpisodeCurriculum):
             "initial": initial,
             "initial_std": _fraction("initial_std", initial_std),
         }
-        self._teacher: CURROT | None = None
-        self._space: TaskSpace | None = None
-        self._box: TaskSpace | None = None
 
     def check(self, space: TaskSpace) -> None:
         for key in ("target_std", "initial_std"):
@@ -314,11 +311,10 @@ class CURROTCurriculum(EpisodeCurriculum):
         points = np.asarray(centre.values, dtype=float) + rng.normal(size=(n, low.size)) * std
         return np.clip(points, low, high)
 
-    def start(self, setup: CurriculumSetup) -> None:
+    def _make_teacher(self, setup: CurriculumSetup, low: list[float], high: list[float]) -> CURROT:
         self.check(setup.space)
-        self._box, self._space = setup.box, setup.space
         space = setup.box if setup.box is not None else setup.space
-        box = (list(space.low), list(space.high)) if setup.box is not None else grid_box(space)
+        box = (low, high)
         rng = np.random.default_rng([setup.seed, 1])  # the distributions; the teacher: seed
         n = self.options["n_samples"]
         if self.options["initial"] == "uniform":
@@ -327,7 +323,7 @@ class CURROTCurriculum(EpisodeCurriculum):
             initial = self._around(rng, space.initial, "initial_std", n, box)
         target = self._around(rng, space.target, "target_std", TARGET_POOL, box)
         perf_lb = self.options["perf_lb"]
-        self._teacher = CURROT(
+        return CURROT(
             box[0],
             box[1],
             initial,
@@ -338,28 +334,3 @@ class CURROTCurriculum(EpisodeCurriculum):
             episodes_per_update=self.options["episodes_per_update"],
             wait_until_threshold=self.options["wait_until_threshold"],
         )
-
-    def _started(self) -> tuple[CURROT, TaskSpace]:
-        if self._teacher is None or self._space is None:
-            raise RuntimeError("CURROTCurriculum.start(setup) was not called")
-        return self._teacher, self._space
-
-    def sample(self) -> Task:
-        teacher, space = self._started()
-        point = teacher.sample()
-        if self._box is not None:
-            return self._box.point([float(x) for x in point])
-        return snap(space, point)
-
-    def update(self, episode: Episode) -> None:
-        teacher, _ = self._started()
-        teacher.update(np.asarray(episode.task.values, dtype=float), episode.episode_return)
-
-    def summary(self) -> Mapping[str, Any]:
-        teacher, _ = self._started()
-        mapping = ON_A_BOX if self._box is not None else FALLBACK
-        return {"task_mapping": mapping, "currot": teacher.state().to_json()}
-
-    def __repr__(self) -> str:
-        options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
-        return f"CURROTCurriculum({options})"

@@ -24,18 +24,17 @@ interpolation). That is what :class:`Gradient` computes, once, in the unit box.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from acg_core.errors import OptionError, PluginError
-from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum
-from acg_core.task import Task, TaskSpace
+from acg_core.interfaces import CurriculumSetup, Episode
 from acg_core.validate import integer, number
 
-from .curriculum import FALLBACK, ON_A_BOX, grid_box, snap
+from .points import PointCurriculum
 
 __all__ = ["Gradient", "GradientCurriculum", "GradientState", "interpolate", "require_scipy"]
 
@@ -211,7 +210,7 @@ def _std(key: str, value: Any) -> float:
     return number(key, value, low=0.0, high=1.0, accepted="a share of the box's width in [0, 1]")
 
 
-class GradientCurriculum(EpisodeCurriculum):
+class GradientCurriculum(PointCurriculum):
     """GRADIENT (Huang et al., NeurIPS 2022): training moves through ``num_stage + 1`` task
     distributions on the Wasserstein geodesic from the initial distribution to the target's;
     a stage is passed by acg's solve rule (the mean return of its last ``episodes`` episodes
@@ -233,7 +232,7 @@ class GradientCurriculum(EpisodeCurriculum):
     """
 
     label = "GRADIENT"
-    continuous = True
+    state_key = "gradient"
 
     def __init__(
         self,
@@ -264,17 +263,9 @@ class GradientCurriculum(EpisodeCurriculum):
             "target_std": _std("target_std", target_std),
             "samples": integer("samples", samples, low=1, accepted="an integer >= 1"),
         }
-        self._teacher: Gradient | None = None
-        self._space: TaskSpace | None = None
-        self._box: TaskSpace | None = None
 
-    def start(self, setup: CurriculumSetup) -> None:
+    def _make_teacher(self, setup: CurriculumSetup, lo: list[float], hi: list[float]) -> Gradient:
         o = self.options
-        self._space, self._box = setup.space, setup.box
-        if setup.box is not None:
-            lo, hi = list(setup.box.low), list(setup.box.high)
-        else:
-            lo, hi = grid_box(setup.space)
         low, high = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         rng = np.random.default_rng(setup.seed)
         n = o["samples"]
@@ -288,7 +279,7 @@ class GradientCurriculum(EpisodeCurriculum):
             uniform=o["initial"] == "uniform",
         )
         target = _distribution(rng, setup.space.target.values, o["target_std"], low, high, n)
-        self._teacher = Gradient(
+        return Gradient(
             source,
             target,
             low,
@@ -300,27 +291,5 @@ class GradientCurriculum(EpisodeCurriculum):
             seed=int(rng.integers(2**32)),
         )
 
-    def _started(self) -> tuple[Gradient, TaskSpace]:
-        if self._teacher is None or self._space is None:
-            raise RuntimeError("GradientCurriculum.start(setup) was not called")
-        return self._teacher, self._space
-
-    def sample(self) -> Task:
-        teacher, space = self._started()
-        point = teacher.sample()
-        if self._box is not None:
-            return self._box.point([float(x) for x in point])
-        return snap(space, point)
-
-    def update(self, episode: Episode) -> None:
-        teacher, _ = self._started()
+    def _feed(self, teacher: Gradient, episode: Episode) -> None:
         teacher.update(episode.episode_return, episode.length)
-
-    def summary(self) -> Mapping[str, Any]:
-        teacher, _ = self._started()
-        mapping = ON_A_BOX if self._box is not None else FALLBACK
-        return {"task_mapping": mapping, "gradient": teacher.state().to_json()}
-
-    def __repr__(self) -> str:
-        options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
-        return f"GradientCurriculum({options})"

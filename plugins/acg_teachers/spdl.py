@@ -29,19 +29,18 @@ Everything works in the unit box (KL divergences do not change under that rescal
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import CurriculumSetup, Episode, EpisodeCurriculum
-from acg_core.task import Task, TaskSpace
+from acg_core.interfaces import CurriculumSetup
 from acg_core.validate import integer, number
 
-from .curriculum import FALLBACK, ON_A_BOX, grid_box, snap
 from .gradient import require_scipy
+from .points import PointCurriculum
 
 __all__ = ["SPDLCurriculum", "SelfPaced", "SelfPacedState", "gaussian_kl"]
 
@@ -342,7 +341,7 @@ def _share(key: str, value: Any) -> float:
     return _positive(key, checked, "a share of the box's width in (0, 1]")
 
 
-class SPDLCurriculum(EpisodeCurriculum):
+class SPDLCurriculum(PointCurriculum):
     """SPDL (Klink et al., NeurIPS 2020): tasks from a Gaussian context distribution that
     first moves to where the episodes' returns reach ``perf_lb`` and then towards a narrow
     Gaussian at the target, keeping ``KL(ν_old ‖ ν) ≤ max_kl`` per update and the expected
@@ -361,7 +360,7 @@ class SPDLCurriculum(EpisodeCurriculum):
     """
 
     label = "SPDL"
-    continuous = True
+    state_key = "spdl"
 
     def __init__(
         self,
@@ -393,20 +392,14 @@ class SPDLCurriculum(EpisodeCurriculum):
             ),
             "method": method,
         }
-        self._teacher: SelfPaced | None = None
-        self._space: TaskSpace | None = None
-        self._box: TaskSpace | None = None
 
-    def start(self, setup: CurriculumSetup) -> None:
-        self._space, self._box = setup.space, setup.box
-        if setup.box is not None:
-            low, high = list(setup.box.low), list(setup.box.high)
-        else:
-            low, high = grid_box(setup.space)
+    def _make_teacher(
+        self, setup: CurriculumSetup, low: list[float], high: list[float]
+    ) -> SelfPaced:
         options = dict(self.options)
         if options["perf_lb"] is None:
             options["perf_lb"] = setup.threshold
-        self._teacher = SelfPaced(
+        return SelfPaced(
             low,
             high,
             setup.space.initial.values,
@@ -414,28 +407,3 @@ class SPDLCurriculum(EpisodeCurriculum):
             seed=setup.seed,
             **options,
         )
-
-    def _started(self) -> tuple[SelfPaced, TaskSpace]:
-        if self._teacher is None or self._space is None:
-            raise RuntimeError("SPDLCurriculum.start(setup) was not called")
-        return self._teacher, self._space
-
-    def sample(self) -> Task:
-        teacher, space = self._started()
-        point = teacher.sample()
-        if self._box is not None:
-            return self._box.point([float(x) for x in point])
-        return snap(space, point)
-
-    def update(self, episode: Episode) -> None:
-        teacher, _ = self._started()
-        teacher.update(np.asarray(episode.task.values, dtype=float), episode.episode_return)
-
-    def summary(self) -> Mapping[str, Any]:
-        teacher, _ = self._started()
-        mapping = ON_A_BOX if self._box is not None else FALLBACK
-        return {"task_mapping": mapping, "spdl": teacher.state().to_json()}
-
-    def __repr__(self) -> str:
-        options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
-        return f"SPDLCurriculum({options})"
