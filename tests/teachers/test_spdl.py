@@ -5,20 +5,18 @@ distribution on synthetic returns, the acg curriculum (contract, box and grid, o
 from __future__ import annotations
 
 import itertools
-import json
-import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pytest
 from acg_teachers.curriculum import FALLBACK, ON_A_BOX
 from acg_teachers.spdl import SelfPaced, SPDLCurriculum, gaussian_kl
-from typer.testing import CliRunner
 
-from acg_core.cli import app
 from acg_core.errors import OptionError
 from acg_core.testing import CurriculumContract
 from acg_core.testing.curriculum_checks import curriculum_setup, run_episodes
+
+from .box_study import study
 
 pytest.importorskip("scipy")
 
@@ -146,52 +144,10 @@ def test_bad_options_are_option_errors_naming_the_key(options, key):
     assert err.value.key == key
 
 
-BOX = """
-[run]
-seed = 3
-budget = 3000
-initial_budget = 6000
-threshold = 100.0
-
-[space]
-kind = "box"
-initial = { x = 0.0, y = 0.0 }
-target = { x = 2.0, y = 2.0 }
-high = { x = 3.0 }
-
-[parametriser]
-name = "toy"
-
-[simulator]
-name = "toy"
-max_steps = 25
-
-[learner]
-name = "toy"
-eval_every = 100
-
-[study]
-methods = ["spdl"]
-curriculum_budget = 6000
-
-[curricula.spdl]
-episodes_per_update = 20
-"""
-
-
 def test_a_box_study_runs_spdl(tmp_path: Path):
     """Needs ``register.add("spdl", SPDLCurriculum, ...)`` in the teachers plugin."""
-    cfg = tmp_path / "box.toml"
-    cfg.write_text(BOX)
-    out = tmp_path / "out"
-    res = CliRunner().invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(out), "--plain"])
+    res, curriculum = study(tmp_path, "spdl", episodes_per_update=20)
     assert res.exit_code == 0, res.output
-    record = json.loads((out / "study.json").read_text())
-    assert record["methods"] == ["scratch", "spdl"]
-    assert record["runs"][0]["methods"]["spdl"]["status"] in ("solved", "unsolved")
-    with sqlite3.connect(out / record["runs"][0]["directory"] / "run.sqlite") as db:
-        ((info,),) = db.execute("SELECT info FROM attempts WHERE method = 'spdl'").fetchall()
-    curriculum = json.loads(info)["curriculum"]
     assert curriculum["task_mapping"] == ON_A_BOX
     state = curriculum["spdl"]
     points = curriculum["samples"]["points"]
@@ -202,8 +158,6 @@ def test_a_box_study_runs_spdl(tmp_path: Path):
 
 
 def test_a_bad_option_in_a_study_is_one_line_with_exit_2(tmp_path: Path):
-    cfg = tmp_path / "box.toml"
-    cfg.write_text(BOX + 'method = "bfgs"\n')
-    res = CliRunner().invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "o")])
+    res, _ = study(tmp_path, "spdl", episodes_per_update=20, method="bfgs")
     assert res.exit_code == 2, res.output
     assert "curricula.spdl.method" in res.output and "Traceback" not in res.output
