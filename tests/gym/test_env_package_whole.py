@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import base64
 import json
-import os
 import re
 import zipfile
 from pathlib import Path
@@ -25,9 +24,10 @@ from pathlib import Path
 import imageio.v3 as iio
 import pytest
 
-from acg_core.testing.kit import acg_process, config, environment, to_toml
+from acg_core.testing.kit import config, to_toml
 
-HERE = Path(__file__).parent
+from .packages import package_acg
+
 ENV_ID = "acg_testenvs/Goal-v0"
 PARAMETERS = {
     "size": {"set": "kwarg", "type": "int", "default": 4, "low": 2, "high": 6, "unit": "m"},
@@ -67,13 +67,6 @@ def _config(records: Path, marks: Path) -> dict:
     return data
 
 
-def _acg(*args: str | Path):
-    pythonpath = os.pathsep.join([str(HERE), environment()["PYTHONPATH"]])
-    res = acg_process(*args, env={"PYTHONPATH": pythonpath}, timeout=300)
-    assert res.returncode == 0, res.stdout + res.stderr
-    return res
-
-
 def _zip_data(policy: Path) -> tuple[dict, list[str]]:
     with zipfile.ZipFile(policy) as z:
         return json.loads(z.read("data")), z.namelist()
@@ -93,7 +86,7 @@ def test_one_env_package_through_plan_and_render(tmp_path: Path) -> None:
     marks.mkdir()
     path = tmp_path / "acg.toml"
     path.write_text(to_toml(_config(records, marks)))
-    _acg("plan", path, "--out", run, "--plain")
+    package_acg("plan", path, "--out", run, "--plain")
 
     # the curriculum: the initial task solved, the target reached by a transfer from a prior
     result = json.loads((run / "curriculum.json").read_text())
@@ -127,7 +120,7 @@ def test_one_env_package_through_plan_and_render(tmp_path: Path) -> None:
 
     # acg render of the run: the target's final policy rolled out into a real GIF
     gif = tmp_path / "goal.gif"
-    res = _acg("render", run, "--out", gif)
+    res = package_acg("render", run, "--out", gif)
     assert f"wrote {gif}" in res.stdout, res.stdout
     frames = iio.imread(gif.read_bytes(), index=None, extension=".gif")
     assert frames.ndim == 4 and frames.shape[1:] == (16, 64, 3), frames.shape

@@ -10,8 +10,6 @@ test, so that an env registered by one test does not make the next one pass.
 
 from __future__ import annotations
 
-import json
-import os
 import pickle
 import sys
 from pathlib import Path
@@ -24,9 +22,10 @@ from acg_gym import DERIVATIONS
 from acg_core.config.components import build_components
 from acg_core.config.loader import parse_config
 from acg_core.finite_env import FiniteEnv
-from acg_core.testing.kit import acg, acg_process, config, environment, error_line, to_toml
+from acg_core.testing.kit import acg, config, error_line, to_toml
 
-HERE = Path(__file__).parent
+from .packages import HERE, package_plan
+
 ENV_ID = "acg_testenvs/Reach-v0"
 WRAPPERS = "acg_testenvs.wrappers"
 GOAL = {"set": "attribute", "default": 1.0, "low": 0.2, "high": 2.0, "unit": "m"}
@@ -237,17 +236,7 @@ def plan(tmp_path: Path, **run: object) -> tuple[dict, set[str]]:
         wrappers=[{f"{WRAPPERS}.Mark": {"folder": str(marks)}}, f"{WRAPPERS}.Tag"],
     )
     data["run"].update(run)
-    pythonpath = os.pathsep.join([str(HERE), environment()["PYTHONPATH"]])
-    res = acg_process(
-        "plan",
-        write(tmp_path, data),
-        "--out",
-        tmp_path / "run",
-        "--plain",
-        env={"PYTHONPATH": pythonpath},
-    )
-    assert res.returncode == 0, res.stdout + res.stderr
-    result = json.loads((tmp_path / "run" / "curriculum.json").read_text())
+    result = package_plan(write(tmp_path, data), tmp_path / "run")
     return result, {p.name for p in marks.iterdir()}
 
 

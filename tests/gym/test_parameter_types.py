@@ -11,7 +11,6 @@ The env is :mod:`acg_testenvs.grid` (``acg_testenvs/Grid-v0``), imported through
 from __future__ import annotations
 
 import json
-import os
 import pickle
 import sys
 from pathlib import Path
@@ -27,9 +26,10 @@ from acg_core.errors import ConfigError, OptionError
 from acg_core.interfaces import ParameterSpec
 from acg_core.task import Task
 from acg_core.testing import check_parametriser, check_simulator
-from acg_core.testing.kit import acg, acg_process, config, environment, error_line, to_toml
+from acg_core.testing.kit import acg, config, error_line, to_toml
 
-HERE = Path(__file__).parent
+from .packages import HERE, package_plan
+
 GRID = "acg_testenvs/Grid-v0"
 MODULE = "acg_testenvs.grid"
 PARAMETERS = {
@@ -351,17 +351,7 @@ def test_plan_over_int_and_choice_dimensions(tmp_path):
     records = tmp_path / "records"
     records.mkdir()
     data = grid(wrappers=[{f"{MODULE}.Record": {"folder": str(records)}}])
-    pythonpath = os.pathsep.join([str(HERE), environment()["PYTHONPATH"]])
-    res = acg_process(
-        "plan",
-        write(tmp_path, data),
-        "--out",
-        tmp_path / "run",
-        "--plain",
-        env={"PYTHONPATH": pythonpath},
-    )
-    assert res.returncode == 0, res.stdout + res.stderr
-    result = json.loads((tmp_path / "run" / "curriculum.json").read_text())
+    result = package_plan(write(tmp_path, data), tmp_path / "run")
     assert result["status"] == "solved"
     labels = [stage["label"] for stage in result["curriculum"]]
     assert labels[0] == "4-0-2-2" and labels[-1] == "6-2-3-4", labels
