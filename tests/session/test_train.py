@@ -14,6 +14,7 @@ from acg_core.cli import app
 from acg_core.results import TrainResult
 from acg_core.seeding import derive_seed
 from acg_core.session.train import load_train
+from acg_core.testing.kit import error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 runner = CliRunner()
@@ -110,31 +111,25 @@ def test_the_record_round_trips(found, tmp_path):
     assert TrainResult.from_json(data).to_json() == data
 
 
-def _one_line(res) -> str:
-    lines = [line for line in res.output.splitlines() if line.strip()]
-    assert res.exit_code == 2 and len(lines) == 1, res.output
-    return lines[0]
-
-
-def test_bad_input_exits_2_with_one_line(found, tmp_path):
+def test_bad_input_exits_2_witherror_line(found, tmp_path):
     curriculum, cfg = found
-    assert "no such file" in _one_line(_train(str(tmp_path / "nope.json")))
-    assert "not readable JSON" in _one_line(_train(str(cfg)))
+    assert "no such file" in error_line(_train(str(tmp_path / "nope.json")))
+    assert "not readable JSON" in error_line(_train(str(cfg)))
     other = tmp_path / "other.json"
     other.write_text(json.dumps({"schema": "acg.baseline/1"}))
-    assert "schema = 'acg.baseline/1': not a curriculum" in _one_line(_train(str(other)))
+    assert "schema = 'acg.baseline/1': not a curriculum" in error_line(_train(str(other)))
     small = tmp_path / "small.toml"
     small.write_text(cfg.read_text().replace("n = 5 ", "n = 3 "))
-    line = _one_line(_train(str(curriculum), "--learner-config", str(small)))
+    line = error_line(_train(str(curriculum), "--learner-config", str(small)))
     assert "curriculum[1] = '1-1': task not in the space of" in line
     lonely = tmp_path / "lonely" / "curriculum.json"
     lonely.parent.mkdir()
     lonely.write_text(curriculum.read_text())
-    assert "no run store beside it" in _one_line(_train(str(lonely)))
+    assert "no run store beside it" in error_line(_train(str(lonely)))
     stuck = json.loads(curriculum.read_text()) | {"status": "stuck"}
     lonely.write_text(json.dumps(stuck))
-    assert "status = 'stuck'" in _one_line(_train(str(lonely)))
-    assert "--seeds = 0" in _one_line(_train(str(curriculum), "--seeds", "0"))
+    assert "status = 'stuck'" in error_line(_train(str(lonely)))
+    assert "--seeds = 0" in error_line(_train(str(curriculum), "--seeds", "0"))
 
 
 def test_the_committed_replay_round_trips():
@@ -172,4 +167,4 @@ def test_budget_overrides_give_every_step_until_solved_up_to_n(found, tmp_path):
     plain = tmp_path / "plain"
     assert _train(str(curriculum), "--seeds", "1", "--out", str(plain)).exit_code == 0
     assert load_train(plain / "train.json").config.fingerprint != result.config.fingerprint
-    assert "--budget = 0" in _one_line(_train(str(curriculum), "--budget", "0"))
+    assert "--budget = 0" in error_line(_train(str(curriculum), "--budget", "0"))

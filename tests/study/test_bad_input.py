@@ -11,54 +11,47 @@ from acg_core.cli import app
 from acg_core.config.resolve import load_config
 from acg_core.report import build_report
 from acg_core.session.study import Study
+from acg_core.testing.kit import error_line
 
 from .helpers import write_config
 
 runner = CliRunner()
 
 
-def one_line(res) -> str:
-    lines = [line for line in res.output.splitlines() if line.strip()]
-    assert res.exit_code == 2, res.output
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.output
-    assert "Traceback" not in res.output
-    return lines[0]
-
-
 def test_bad_study_and_report_input(tmp_path):
     cfg = write_config(tmp_path)
-    assert "--seeds = 0" in one_line(
+    assert "--seeds = 0" in error_line(
         runner.invoke(app, ["study", str(cfg), "--seeds", "0", "--out", str(tmp_path / "o")])
     )
     assert not (tmp_path / "o").exists()
-    assert "--workers = 0" in one_line(
+    assert "--workers = 0" in error_line(
         runner.invoke(app, ["study", str(cfg), "--workers", "0", "--out", str(tmp_path / "o")])
     )
-    assert "no such file" in one_line(runner.invoke(app, ["study", str(tmp_path / "nope.toml")]))
+    assert "no such file" in error_line(runner.invoke(app, ["study", str(tmp_path / "nope.toml")]))
     (tmp_path / "file").write_text("")
-    assert "not writable" in one_line(
+    assert "not writable" in error_line(
         runner.invoke(app, ["study", str(cfg), "--out", str(tmp_path / "file" / "s")])
     )
-    line = one_line(runner.invoke(app, ["report", str(tmp_path / "empty")]))
+    line = error_line(runner.invoke(app, ["report", str(tmp_path / "empty")]))
     assert "not a run directory" in line and "study" in line
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "run.sqlite").write_text("not a database")
-    assert "not a readable acg run store" in one_line(
+    assert "not a readable acg run store" in error_line(
         runner.invoke(app, ["report", str(tmp_path / "junk")])
     )
     res = runner.invoke(
         app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "s"), "--plain"]
     )
     assert res.exit_code == 0, res.output
-    line = one_line(runner.invoke(app, ["report", str(tmp_path / "s"), "--format", "pdf"]))
+    line = error_line(runner.invoke(app, ["report", str(tmp_path / "s"), "--format", "pdf"]))
     assert "--format = 'pdf'" in line and "png, svg, html" in line
     before = (tmp_path / "s" / "study.json").read_text()
-    assert "--resume" in one_line(
+    assert "--resume" in error_line(
         runner.invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "s")])
     )
     assert (tmp_path / "s" / "study.json").read_text() == before
     other = write_config(tmp_path, target={"x": 2.0, "y": 1.0}, name="other.toml")
-    line = one_line(
+    line = error_line(
         runner.invoke(app, ["study", str(other), "--out", str(tmp_path / "s"), "--resume"])
     )
     assert "different configuration" in line

@@ -14,6 +14,7 @@ import pytest
 from typer.testing import CliRunner
 
 from acg_core.cli import app
+from acg_core.testing.kit import error_line
 
 from .helpers import write_config
 
@@ -145,13 +146,6 @@ def test_report_tabulates_and_draws_the_curriculum_methods(study_dir, tmp_path):
     assert "episode curriculum" in figures["solved_fraction"]
 
 
-def one_line(res) -> str:
-    lines = [line for line in res.output.splitlines() if line.strip()]
-    assert res.exit_code == 2, res.output
-    assert len(lines) == 1 and lines[0].startswith("acg: error: "), res.output
-    return lines[0]
-
-
 @pytest.mark.parametrize(
     ("extra", "expected"),
     [
@@ -166,9 +160,9 @@ def one_line(res) -> str:
         ('[study]\nmethods = ["u"]\n[curricula.u]\nname = "uniform"\nwild = 1\n', "curricula.u"),
     ],
 )
-def test_bad_curriculum_configuration_is_one_line(tmp_path, extra, expected):
+def test_bad_curriculum_configuration_is_error_line(tmp_path, extra, expected):
     cfg = _config(tmp_path, "\n" + extra)
-    line = one_line(
+    line = error_line(
         runner.invoke(app, ["study", str(cfg), "--seeds", "1", "--out", str(tmp_path / "o")])
     )
     assert expected in line, line
@@ -177,7 +171,7 @@ def test_bad_curriculum_configuration_is_one_line(tmp_path, extra, expected):
 
 def test_unknown_method_on_the_command_line(tmp_path):
     cfg = _config(tmp_path)
-    line = one_line(
+    line = error_line(
         runner.invoke(
             app, ["study", str(cfg), "--out", str(tmp_path / "o"), "--methods", "plan,dr"]
         )
