@@ -305,6 +305,10 @@ class AttemptSpec:
         training environment's): an episode-level curriculum trains on an environment that
         switches tasks and is evaluated on the target. Only given to a learner whose
         :attr:`Learner.separate_evaluation` is true.
+    :param checkpoint_every: ``> 0``: also save the policy every this many training
+        timesteps, as checkpoints (:attr:`Learner.checkpoints`); ``0`` (the default): no
+        checkpoints. Only given to a learner that declares :attr:`Learner.checkpoints`; one
+        that does not ignores it.
     """
 
     task: Task
@@ -316,6 +320,7 @@ class AttemptSpec:
     prior_task: Task | None = None
     log_dir: str | None = None
     eval_env: EnvFactory | None = None
+    checkpoint_every: int = 0
 
 
 @dataclass(frozen=True)
@@ -329,10 +334,13 @@ class AttemptOutcome:
         evaluation, in order.
     :param policy: the policy file written, or ``None``.
     :param eval_timesteps: environment steps spent on evaluation (reported, not counted).
-    :param info: anything else worth keeping (JSON-serialisable).
-    :param files: other files the policy needs later (a replay buffer), as written. Every file
-        named here or in ``policy`` must lie inside the run directory; the engine records each
-        one's SHA-256 and checks it before a later attempt starts from this policy.
+    :param info: anything else worth keeping (JSON-serialisable). Under ``"checkpoints"``,
+        a learner that was asked for them (:attr:`AttemptSpec.checkpoint_every`) lists its
+        checkpoints, ``[[timesteps, path], ...]`` (:attr:`Learner.checkpoints`), and only then.
+    :param files: other files the policy needs later (a replay buffer, the checkpoints), as
+        written. Every file named here or in ``policy`` must lie inside the run directory; the
+        engine records each one's SHA-256 and checks it before a later attempt starts from this
+        policy.
 
     The engine checks every field (``acg_core.outcomes.check_outcome``); a violation is the
     attempt's error.
@@ -461,12 +469,25 @@ class Learner(ABC):
     ``spec.eval_env`` when it is given; and, after building its model, hands a value function to
     a training environment that is a :class:`ValueReceiver` (``accepts_values``).
 
-    Optionally it also trains several attempts as one computation (:meth:`learn_batch`).
+    Optionally it also trains several attempts as one computation (:meth:`learn_batch`), and
+    saves checkpoints of its policy over training (:attr:`checkpoints`).
     """
 
     #: Whether this learner honours :attr:`AttemptSpec.eval_env` (trains on ``make_env``,
     #: evaluates on ``spec.eval_env``). Curriculum methods refuse a learner without it.
     separate_evaluation: bool = False
+
+    #: Whether this learner saves checkpoints when :attr:`AttemptSpec.checkpoint_every` is
+    #: ``k > 0`` (the held-out test set's curve over training): its policy at the first training
+    #: step at or past each multiple of ``k`` (at most one per multiple, never at timestep 0, none
+    #: after the attempt ends), each a file next to ``spec.policy_path`` named
+    #: ``<policy_path>.ckpt-<timesteps><the policy's suffix>``, loadable as ``spec.prior_policy``
+    #: exactly like the final policy; listed in ``outcome.files`` and as
+    #: ``outcome.info["checkpoints"] = [[timesteps, path], ...]`` (increasing,
+    #: ``0 < timesteps <= outcome.timesteps``). Checked by
+    #: :func:`acg_core.testing.learner_checks.check_learner_checkpoints`. A learner without it
+    #: ignores ``checkpoint_every``; the engine refuses to ask it.
+    checkpoints: bool = False
 
     @abstractmethod
     def learn(

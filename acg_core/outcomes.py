@@ -27,13 +27,18 @@ from acg_core.interfaces import Attempt, AttemptOutcome, AttemptSpec, CostFuncti
 from acg_core.task import Task, TaskSpace
 
 __all__ = [
+    "CHECKPOINTS",
     "CheckedCost",
     "CostError",
     "NonFiniteObservation",
     "OutcomeError",
     "check_outcome",
+    "checked_checkpoints",
     "checked_curve",
 ]
+
+#: the key of :attr:`AttemptOutcome.info` under which a learner lists its checkpoints
+CHECKPOINTS = "checkpoints"
 
 
 def _integer(value: object) -> TypeGuard[int]:
@@ -76,14 +81,53 @@ def check_outcome(outcome: object, spec: AttemptSpec, learner: str) -> AttemptOu
     if not isinstance(outcome.info, Mapping):
         raise _fail(learner, "info", outcome.info, "a mapping")
     _check_files(outcome, learner)
+    info = {str(k): _plain(v) for k, v in outcome.info.items()}
+    if CHECKPOINTS in info:
+        info[CHECKPOINTS] = checked_checkpoints(info[CHECKPOINTS], outcome, spec, learner)
     return dataclasses.replace(
         outcome,
         solved=bool(outcome.solved),
         timesteps=int(t),
         eval_timesteps=int(e),
         curve=curve,
-        info={str(k): _plain(v) for k, v in outcome.info.items()},
+        info=info,
     )
+
+
+def checked_checkpoints(
+    checkpoints: Any, outcome: AttemptOutcome, spec: AttemptSpec, learner: str
+) -> list[list[int | str]]:
+    """``info["checkpoints"]`` as ``[[int timesteps, path], ...]`` when it keeps the contract
+    of :attr:`~acg_core.interfaces.Learner.checkpoints`: asked for (``spec.checkpoint_every``
+    ``k > 0``), each point a pair of integer timesteps and a path listed in ``outcome.files``;
+    timesteps increasing, ``k <= t <= outcome.timesteps``, at most one per multiple of ``k``.
+
+    :raises OutcomeError: naming ``info['checkpoints']`` (or the bad point) and its value.
+    """
+    field, k = f"info[{CHECKPOINTS!r}]", spec.checkpoint_every
+    if k <= 0:
+        raise _fail(learner, field, checkpoints, "none: the attempt asked for no checkpoints")
+    if not isinstance(checkpoints, (list, tuple)):
+        raise _fail(learner, field, checkpoints, "a list of [timesteps, path] pairs")
+    out: list[list[int | str]] = []
+    seen: set[str] = set()
+    last = 0
+    for i, point in enumerate(checkpoints):
+        ok = isinstance(point, (list, tuple)) and len(point) == 2
+        t, path = point if ok else (None, None)
+        if not (_integer(t) and k <= t <= outcome.timesteps and t // k > last // k):
+            accepted = (
+                f"[timesteps, path], timesteps an integer from checkpoint_every = {k} to the "
+                f"attempt's {outcome.timesteps}, increasing, at most one per multiple of {k}"
+            )
+            raise _fail(learner, f"{field}[{i}]", point, accepted)
+        if not (isinstance(path, str) and path in outcome.files) or path in seen:
+            accepted = "a path that outcome.files lists, each checkpoint its own"
+            raise _fail(learner, f"{field}[{i}]", point, accepted)
+        seen.add(path)
+        last = int(t)
+        out.append([last, path])
+    return out
 
 
 def _plain(value: Any) -> Any:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import pickle
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,7 @@ from acg_core.interfaces import (
     Learner,
     NullContext,
 )
+from acg_core.outcomes import CHECKPOINTS, OutcomeError, check_outcome
 from acg_core.task import Dimension, Task, TaskSpace
 from acg_core.testing.checks import contract_failure
 from acg_core.validate import is_finite_number
@@ -30,6 +32,7 @@ __all__ = [
     "check_learner_acts",
     "check_learner_batch_cancels",
     "check_learner_batches",
+    "check_learner_checkpoints",
     "check_learner_evaluates",
     "check_learner_scratch",
     "envs_per_step",
@@ -289,6 +292,66 @@ def check_learner_acts(
         raise contract_failure("policy() wrote a file; it must not (it only loads the policy)")
 
 
+def _checkpoint_points(out: AttemptOutcome, spec: AttemptSpec) -> list[tuple[int, str]]:
+    """The outcome's checkpoints as the engine reads them (:func:`check_outcome`'s rules),
+    each a file next to ``spec.policy_path`` named ``<its name>.ckpt-<timesteps>...``."""
+    try:
+        checked = check_outcome(out, spec, "under check")
+    except OutcomeError as exc:
+        raise contract_failure(f"the engine refuses the outcome: {exc}") from None
+    points = [(int(t), str(p)) for t, p in checked.info.get(CHECKPOINTS, [])]
+    k, name = spec.checkpoint_every, Path(spec.policy_path).name
+    for t, p in points:
+        path = Path(p)
+        if path.parent.resolve() != Path(spec.policy_path).parent.resolve() or not (
+            path.name.startswith(f"{name}.ckpt-{t}")
+        ):
+            raise contract_failure(
+                f"the checkpoint at {t} timesteps is {p}; accepted: a file next to "
+                f"spec.policy_path named {name}.ckpt-{t} plus the policy's suffix"
+            )
+    every = [m * k for m in range(1, checked.timesteps // k + 1)]
+    if every and (not points or points[-1][0] < every[-1]):
+        raise contract_failure(
+            f"an attempt of {checked.timesteps} timesteps asked for a checkpoint every {k} "
+            f"saved them at {[t for t, _ in points]}; accepted: one at the first step at or "
+            f"past each of {every}"
+        )
+    return points
+
+
+def check_learner_checkpoints(
+    learner: Learner, make_env: EnvFactory, workdir: Path, budget: int, threshold: float
+) -> None:
+    """The optional checkpoints (``Learner.checkpoints``), when declared: asked for one every
+    ``budget // 3`` timesteps, an unsolved attempt saves one at the first step at or past each
+    multiple, next to its policy, listed in ``files`` and ``info["checkpoints"]`` as the
+    engine accepts them; and a checkpoint loads as a prior, as the final policy does (through
+    ``evaluate()`` when offered, else as a transfer's prior)."""
+    if not learner.checkpoints:
+        return
+    (workdir / "ckpt").mkdir(exist_ok=True)
+    spec = replace(
+        _spec(make_env, workdir / "ckpt", "attempt", budget, _UNREACHABLE),
+        checkpoint_every=max(budget // 3, 1),
+    )
+    ctx = NullContext()
+    out = _check_outcome(learner.learn(spec, make_env, ctx), spec, ctx)
+    points = _checkpoint_points(out, spec)
+    if len(points) < 2:
+        raise contract_failure(
+            f"an attempt of {out.timesteps} timesteps asked for a checkpoint every "
+            f"{spec.checkpoint_every} saved {len(points)}"
+        )
+    _, first = points[0]
+    again = _spec(make_env, workdir, "ckpt-prior", budget, threshold, seed=3, prior=first)
+    if learner.evaluates:
+        _evaluation(learner, again, make_env)
+    else:
+        ctx = NullContext()
+        _check_outcome(learner.learn(again, make_env, ctx), again, ctx)
+
+
 def _batch(
     learner: Learner,
     specs: list[AttemptSpec],
@@ -396,6 +459,7 @@ LEARNER_CHECKS: list[Callable[..., None]] = [
     check_learner_deterministic,
     check_learner_evaluates,
     check_learner_acts,
+    check_learner_checkpoints,
     check_learner_batches,
     check_learner_batch_cancels,
 ]

@@ -16,7 +16,10 @@
   ``budget // n_envs * n_envs`` timesteps, up to ``n_envs - 1`` fewer than the budget, and
   reports that count (its final evaluation is at that step);
 * on transfer, gradient updates are held back for ``transfer_learning_starts`` timesteps while
-  the prior's own policy (plus noise) fills the replay buffer -- never random actions.
+  the prior's own policy (plus noise) fills the replay buffer -- never random actions;
+* with ``checkpoint_every = k > 0`` (``AttemptSpec.checkpoint_every``), the policy is saved as a
+  checkpoint at the first step whose count reaches or passes each multiple of ``k`` (the same
+  rule as evaluations), before that step's evaluation: the model saved is the model evaluated.
 
 SB3 calls ``_on_step`` right after each environment step, once ``num_timesteps`` counts it.
 """
@@ -105,6 +108,9 @@ class AttemptCallback:
     :param evaluator: ``() -> (mean return, environment steps)`` replacing
         ``evaluate(model, eval_env, eval_episodes)`` (a learner that evaluates elsewhere, e.g.
         on the JAX device); the rule around it is unchanged.
+    :param checkpoint_every: training timesteps between checkpoints (``0``: none).
+    :param checkpoint: ``timesteps -> path``: save the current policy as the checkpoint at
+        ``timesteps`` and return the file's path; each is kept in :attr:`checkpoints`.
     """
 
     model: Any
@@ -122,6 +128,8 @@ class AttemptCallback:
         hold_updates: int = 0,
         evaluator: Callable[[], tuple[float, int]] | None = None,
         n_envs: int = 1,
+        checkpoint_every: int = 0,
+        checkpoint: Callable[[int], str] | None = None,
     ) -> None:
         self.eval_env = eval_env
         self.budget = budget
@@ -133,6 +141,10 @@ class AttemptCallback:
         self.hold_updates = hold_updates
         self.evaluator = evaluator
         self.n_envs = n_envs
+        self.checkpoint_every = checkpoint_every if checkpoint is not None else 0
+        self.checkpoint = checkpoint
+        #: ``(timesteps, path)`` of every checkpoint saved, in order
+        self.checkpoints: list[tuple[int, str]] = []
         self.curve: list[tuple[int, float]] = []
         self.eval_timesteps = 0
         self.solved_at: int | None = None
@@ -152,6 +164,8 @@ class AttemptCallback:
         if self._gradient_steps is not None and t >= self.hold_updates:
             self.model.gradient_steps, self._gradient_steps = self._gradient_steps, None
         last = t + self.n_envs > self.budget  # the next step would pass the budget
+        if self.checkpoint is not None and self.checkpoint_every:
+            self._checkpoint(t, self.checkpoint)
         if self._crossed(t, self.eval_every) or last:
             if self.evaluator is not None:
                 mean, steps = self.evaluator()
@@ -169,6 +183,12 @@ class AttemptCallback:
             self.cancelled = True
             return False
         return not last
+
+    def _checkpoint(self, t: int, save: Callable[[int], str]) -> None:
+        """Save a checkpoint when this step's count ``t`` reached or passed a multiple of
+        ``checkpoint_every`` (never at 0: ``t >= n_envs``)."""
+        if self._crossed(t, self.checkpoint_every):
+            self.checkpoints.append((t, save(t)))
 
     def _crossed(self, t: int, every: int) -> bool:
         """This step's count ``t`` reached or passed a multiple of ``every`` (``t % every == 0``

@@ -23,6 +23,11 @@ One attempt, from scratch or by transfer::
     model.save(policy_path)                          (a zip that plain DDPG.load opens)
     VecNormalize statistics into the zip             (normalize: acg_vecnormalize.json)
 
+With ``spec.checkpoint_every = k > 0`` (torch only: ``checkpoints``), the callback saves the
+model as the final policy is saved (the zip, its VecNormalize statistics; not the replay buffer)
+at the first step at or past each multiple of ``k``, to ``<policy_path>.ckpt-<timesteps>.zip``;
+a checkpoint loads as a prior exactly like the final policy.
+
 :meth:`SB3Learner.evaluate` (zero-shot screening) builds the same model from the same spec and
 runs the same first evaluation (:meth:`SB3Learner._first_evaluation`, the one place for it), so
 its return is the attempt's return at t = 0. It and :meth:`SB3Learner.policy` (``acg render``)
@@ -32,6 +37,7 @@ depend on it) and use the prior's VecNormalize statistics frozen.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Mapping
@@ -89,9 +95,14 @@ class SB3Learner(Learner):
     #: evaluates on ``spec.eval_env`` when given (curriculum methods, docs/curricula.md)
     separate_evaluation = True
 
+    #: saves checkpoints (``spec.checkpoint_every``); the SBX backend does not (``__init__``)
+    checkpoints = True
+
     def __init__(self, **options: Any) -> None:
         self.given = dict(options)
         self.options = validate_options(self.algorithm, options)
+        if self.backend != "torch":
+            self.checkpoints = False
 
     @classmethod
     def resolve_config(
@@ -335,6 +346,7 @@ class SB3Learner(Learner):
                         "cancelled": False,
                         "solved_by_prior": True,
                         "wall_seconds": round(time.perf_counter() - start, 3),
+                        **({"checkpoints": []} if self._checkpoint_every(spec) else {}),
                     },
                 )
         else:
@@ -349,6 +361,8 @@ class SB3Learner(Learner):
             report_every=int(self.options["report_every"]),
             hold_updates=int(self.options["transfer_learning_starts"]) if transfer else 0,
             n_envs=int(self.options["n_envs"]),
+            checkpoint_every=self._checkpoint_every(spec),
+            checkpoint=functools.partial(self._save_checkpoint, model, spec.policy_path),
         )
         log = self._log_dir(spec)
         model.learn(
@@ -360,12 +374,13 @@ class SB3Learner(Learner):
         timesteps = callback.solved_at if callback.solved else min(callback.timesteps, spec.budget)
         context.report(timesteps)
         policy, files = self._save(model, spec.policy_path)
+        checkpoints = [[t, path] for t, path in callback.checkpoints]
         return AttemptOutcome(
             solved=callback.solved,
             timesteps=int(timesteps),
             curve=((t0,) if t0 else ()) + tuple(callback.curve),
             policy=policy,
-            files=files,
+            files=files + tuple(str(path) for _, path in checkpoints),
             eval_timesteps=int(callback.eval_timesteps) + first_steps,
             info={
                 "algorithm": self.algorithm,
@@ -377,8 +392,21 @@ class SB3Learner(Learner):
                     callback.timesteps / max(time.perf_counter() - start, 1e-9), 1
                 ),
                 **getattr(first, "curriculum_info", dict)(),
+                **({"checkpoints": checkpoints} if callback.checkpoint_every else {}),
             },
         )
+
+    def _checkpoint_every(self, spec: AttemptSpec) -> int:
+        """``spec.checkpoint_every`` for a learner that saves checkpoints, else 0 (ignored)."""
+        return int(spec.checkpoint_every) if self.checkpoints else 0
+
+    def _save_checkpoint(self, model: Any, policy_path: str, timesteps: int) -> str:
+        """Save ``model`` as the checkpoint at ``timesteps`` next to the policy (the zip and its
+        VecNormalize statistics, as :meth:`_save` saves the final policy); its path."""
+        base = policy_path[: -len(".zip")] if policy_path.endswith(".zip") else policy_path
+        path = f"{base}.ckpt-{timesteps}.zip"
+        _save_zip(model, path)
+        return path
 
     def _log_dir(self, spec: AttemptSpec) -> str | None:
         """The attempt's TensorBoard run (``tensorboard = true`` and a ``spec.log_dir``)."""
@@ -390,14 +418,9 @@ class SB3Learner(Learner):
         """Save the policy (and, with ``carry_replay_buffer``, its replay buffer); the policy's
         path and the other files, for :class:`AttemptOutcome`."""
         from .replay import save_replay
-        from .vecenv import save_statistics
 
         path = policy_path if policy_path.endswith(".zip") else policy_path + ".zip"
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        model.save(path)
-        norm = model.get_vec_normalize_env()
-        if norm is not None:
-            save_statistics(norm, path)
+        _save_zip(model, path)
         if self.options["carry_replay_buffer"]:
             return path, (save_replay(model, path + REPLAY_SUFFIX, path),)
         return path, ()
@@ -443,6 +466,18 @@ class DQNLearner(SB3Learner):
     exploration; Discrete actions only."""
 
     algorithm = "dqn"
+
+
+def _save_zip(model: Any, path: str) -> None:
+    """``model`` saved at ``path`` (a zip that plain SB3 ``load`` opens), its VecNormalize
+    statistics added as the zip's member ``acg_vecnormalize.json`` (``normalize``)."""
+    from .vecenv import save_statistics
+
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    model.save(path)
+    norm = model.get_vec_normalize_env()
+    if norm is not None:
+        save_statistics(norm, path)
 
 
 def _final_epsilon(cls: type, kwargs: dict[str, Any]) -> float:

@@ -187,7 +187,9 @@ class ToyLearner(Learner):
             need = self.timesteps_to_solve(spec.task, None, spec.seed)
             env.reset(seed=spec.seed)
             credit, t, curve, solved_at = 0.0, 0, [], None
+            saved: list[list[Any]] = []
             while t < spec.budget and solved_at is None:
+                last = t
                 for _ in range(min(self.eval_every, spec.budget - t)):
                     task = env.current_task
                     _, _, terminated, truncated, _ = env.step(env.action_space.sample())
@@ -195,6 +197,7 @@ class ToyLearner(Learner):
                     t += 1
                     if terminated or truncated:
                         env.reset()
+                self._checkpoint(spec, last, t, saved, {"learner": "toy", "task": spec.task.params})
                 ret = spec.threshold * min(1.0, credit / need) if math.isfinite(need) else 0.0
                 curve.append((t, ret))
                 context.report(t, ret)
@@ -212,8 +215,30 @@ class ToyLearner(Learner):
             timesteps=solved_at if solved_at is not None else t,
             curve=tuple(curve),
             policy=path,
-            info=trained,
+            info={**trained, **self._checkpoint_info(spec, saved)},
+            files=tuple(p for _, p in saved),
         )
+
+    #: saves a checkpoint at the first evaluation at or past each multiple of
+    #: ``spec.checkpoint_every``: its policy file as the final one is written, at
+    #: ``<policy_path>.ckpt-<timesteps>.toy.json``
+    checkpoints = True
+
+    def _checkpoint(
+        self, spec: AttemptSpec, last: int, t: int, saved: list[list[Any]], policy: Any
+    ) -> None:
+        """Write ``policy`` (a toy policy file's JSON) as the checkpoint at ``t`` when the
+        evaluation interval ``(last, t]`` reached or passed a multiple of
+        ``spec.checkpoint_every``; keep ``[t, path]`` in ``saved``."""
+        every = spec.checkpoint_every if self.checkpoints else 0
+        if every > 0 and t // every > last // every:
+            path = f"{spec.policy_path}.ckpt-{t}{POLICY_SUFFIX}"
+            Path(path).write_text(json.dumps(policy))
+            saved.append([t, path])
+
+    def _checkpoint_info(self, spec: AttemptSpec, saved: list[list[Any]]) -> dict[str, Any]:
+        """``{"checkpoints": saved}`` when the attempt was asked for checkpoints, else ``{}``."""
+        return {"checkpoints": saved} if self.checkpoints and spec.checkpoint_every > 0 else {}
 
     def learn(
         self, spec: AttemptSpec, make_env: EnvFactory, context: AttemptContext
@@ -223,10 +248,12 @@ class ToyLearner(Learner):
         prior = self._prior(spec)
         need = self.timesteps_to_solve(spec.task, prior, spec.seed)
         curve: list[tuple[int, float]] = []
+        saved: list[list[Any]] = []
         solved_at = None
         t = 0
         while t < spec.budget:
-            t = min(t + self.eval_every, spec.budget)
+            last, t = t, min(t + self.eval_every, spec.budget)
+            self._checkpoint(spec, last, t, saved, _policy(spec.task, prior, t))
             if self.seconds_per_eval:
                 time.sleep(self.seconds_per_eval)
             ret = spec.threshold * min(1.0, t / need) if math.isfinite(need) else 0.0
@@ -239,24 +266,30 @@ class ToyLearner(Learner):
                 break
         path = spec.policy_path + POLICY_SUFFIX
         used = solved_at if solved_at is not None else t
-        Path(path).write_text(
-            json.dumps(
-                {
-                    "learner": "toy",
-                    "task": spec.task.params,
-                    "prior": prior.params if prior else None,
-                    "trained_timesteps": used,
-                }
-            )
-        )
+        Path(path).write_text(json.dumps(_policy(spec.task, prior, used)))
         return AttemptOutcome(
             solved=solved_at is not None,
             timesteps=used,
             curve=tuple(curve),
             policy=path,
             eval_timesteps=0,
-            info={"timesteps_needed": need if math.isfinite(need) else None},
+            info={
+                "timesteps_needed": need if math.isfinite(need) else None,
+                **self._checkpoint_info(spec, saved),
+            },
+            files=tuple(p for _, p in saved),
         )
+
+
+def _policy(task: Task, prior: Task | None, timesteps: int) -> dict[str, Any]:
+    """A toy policy file's JSON: the task it was trained on (what a transfer and
+    :meth:`ToyLearner.evaluate` read), its prior and the timesteps trained."""
+    return {
+        "learner": "toy",
+        "task": task.params,
+        "prior": prior.params if prior else None,
+        "trained_timesteps": timesteps,
+    }
 
 
 def read_policy_task(path: str) -> Task:
