@@ -11,6 +11,7 @@ from acg_core.config.components import build_components, probe_environments
 from acg_core.config.loader import read_config
 from acg_core.config.resolve import resolve_options
 from acg_core.config.space_types import choice_lines
+from acg_core.evaluation.testset import held_out_set
 from acg_core.formatting import count
 from acg_core.session.run import check_libraries
 from acg_core.task import TaskSpace
@@ -54,6 +55,11 @@ def check(
         typer.echo(f"  {kind}: {c.name}" + (f" ({opts})" if opts else ""))
     for line in environments:
         typer.echo(f"  environment {line}")
+    if cfg.evaluation is not None:
+        every = cfg.evaluation.every
+        when = f"checkpoints every {every} timesteps" if every else "final policies only"
+        test_set = held_out_set(cfg.evaluation, space)
+        typer.echo(f"  held-out test set: {test_set.describe()} ({when})")
     typer.echo(f"  fingerprint {cfg.fingerprint()}")
     if show:
         _show(resolved.lines, cfg.learner.options)

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from acg_core.config.evaluation import check_evaluation
 from acg_core.config.loader import Config
 from acg_core.config.space_types import typed_space
 from acg_core.errors import AcgError, ConfigError, OptionError, PluginError
@@ -157,6 +158,16 @@ def _check_dimensions(
                 ) from None
 
 
+def _checkpointing(manager: PluginManager) -> list[str]:
+    """The installed learners whose class declares ``checkpoints = True`` (named when
+    ``evaluation.every > 0`` is refused)."""
+    return [
+        c.name
+        for c in manager.components("learner")
+        if getattr(c.factory, "checkpoints", False) is True
+    ]
+
+
 def build_components(config: Config, manager: PluginManager | None = None) -> Components:
     """Create one component of every plugin kind, and check the task space against the
     parametriser's parameters and ranges."""
@@ -193,6 +204,13 @@ def build_components(config: Config, manager: PluginManager | None = None) -> Co
         except OptionError as exc:
             where = ("space.initial", "space.target", "space.low", "space.high")
             raise exc.located(config.path, prefix=where[corners.index(task)]) from None
+    check_evaluation(
+        config.evaluation,
+        made["learner"],
+        file=config.path,
+        learner_name=config.learner.name,
+        checkpointing=_checkpointing(manager),
+    )
     for method, curriculum in curricula.items():
         if space.grid is None and not curriculum.continuous:
             raise ConfigError(

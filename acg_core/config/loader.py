@@ -43,10 +43,16 @@ Layout::
     [curricula.uniform]         # optional: a curriculum method's plugin and options
     name = "uniform"            # default: the plugin named like the method
 
+    [evaluation]                # optional: the held-out test set (docs/evaluation.md)
+    tasks = "grid"              # or an integer N: N points drawn from the box
+    every = 10000               # checkpoint interval of the one-attempt methods (0: final only)
+    seed = 0                    # the test set's sampling seed
+
 The plugin tables, and which of them may be left out, are the records of
 :data:`acg_core.plugin.kinds.KINDS`. ``[study]`` and ``[curricula]`` add methods beside the
 three and change none of their results, so they are not part of the fingerprint: a study made
-without them is resumed with them (``docs/curricula.md``).
+without them is resumed with them (``docs/curricula.md``). Nor is ``[evaluation]``
+(:mod:`acg_core.config.evaluation`): it evaluates stored policies and changes no attempt.
 """
 
 from __future__ import annotations
@@ -59,6 +65,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from acg_core.config.evaluation import EvaluationConfig, parse_evaluation
 from acg_core.config.located import ErrorAt
 from acg_core.config.space_config import (
     GivenDimension,
@@ -76,6 +83,7 @@ __all__ = [
     "ComponentConfig",
     "Config",
     "CurriculumConfig",
+    "EvaluationConfig",
     "GivenDimension",
     "SpaceConfig",
     "parse_config",
@@ -123,7 +131,7 @@ _STUDY_KEYS = {
     "methods": "a list of method names: plan, direct, scratch and curriculum methods",
     "curriculum_budget": "an integer > 0 (training timesteps of each curriculum method)",
 }
-_TOP_KEYS = ("run", "space", "search", "study", "curricula", *PER_RUN)
+_TOP_KEYS = ("run", "space", "search", "study", "curricula", "evaluation", *PER_RUN)
 
 
 @dataclass(frozen=True)
@@ -194,6 +202,9 @@ class Config:
     curricula: tuple[CurriculumConfig, ...] = ()
     #: ``[study] curriculum_budget``: the training cap of every curriculum method
     curriculum_budget: int = 0
+    #: ``[evaluation]``: the held-out test set (``None``: no table); it changes no attempt,
+    #: so it is not part of the fingerprint
+    evaluation: EvaluationConfig | None = None
 
     def curriculum(self, method: str) -> CurriculumConfig:
         """The curriculum method ``method``'s configuration (:class:`KeyError` if none)."""
@@ -361,7 +372,16 @@ def parse_config(data: Mapping[str, Any], path: str = "<config>") -> Config:
     study = _parse_study(
         data.get("study", {}), data.get("curricula", {}), run, err, gridded=space.gridded
     )
-    return Config(path=path, **run, space=space, components=components, **search, **study)
+    evaluation = parse_evaluation(data.get("evaluation"), space, err)
+    return Config(
+        path=path,
+        **run,
+        space=space,
+        components=components,
+        **search,
+        **study,
+        evaluation=evaluation,
+    )
 
 
 def _parse_study(

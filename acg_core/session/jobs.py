@@ -25,6 +25,7 @@ from acg_core.envs.curriculum import CurriculumEnvFactory
 from acg_core.errors import ConfigError
 from acg_core.execution import AttemptJob, ScreeningJob
 from acg_core.interfaces import Attempt, AttemptSpec, EnvFactory, EpisodeCurriculum
+from acg_core.methods import Method
 from acg_core.results.screening import screening_key
 from acg_core.seeding import derive_seed
 from acg_core.storage.directory import RunDirectory
@@ -73,8 +74,19 @@ class Jobs:
             prior_policy=self.directory.prior_policy(prior.policy, prior.files) if prior else None,
             prior_task=prior_task,
             log_dir=str(self.directory.log_dir(method, iteration, task, seed)),
+            checkpoint_every=self._checkpoint_every(
+                method == Method.SCRATCH.value and task == self.c.space.target
+            ),
         )
         return self._job(method, iteration, spec, self.c.env_factory(task), key)
+
+    def _checkpoint_every(self, evaluated: bool) -> int:
+        """``checkpoint_every`` of an attempt whose checkpoints the held-out test set
+        evaluates (the scratch baseline's on the target, a curriculum method's): ``[evaluation]
+        every``; 0 (the default: no checkpoints) for every other attempt, and without the
+        table."""
+        evaluation = self.config.evaluation
+        return evaluation.every if evaluated and evaluation is not None else 0
 
     def screening(
         self, method: str, iteration: int, task: Task, prior: Attempt, budget: int
@@ -117,6 +129,7 @@ class Jobs:
             threshold=cfg.threshold,
             policy_path=str(self.directory.policy_path(method, 0, target, key)),
             eval_env=self.c.env_factory(target),
+            checkpoint_every=self._checkpoint_every(True),
         )
         return self._job(method, 0, spec, recipe, key)
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from acg_core.config.components import Components, build_components, probe_environments
 from acg_core.config.loader import Config
 from acg_core.errors import ConfigError, OptionError
+from acg_core.evaluation.run import HeldOutRun, evaluate_held_out
 from acg_core.events import Event
 from acg_core.execution import Executor, executor_for
 from acg_core.methods import Method, is_curriculum
@@ -32,6 +33,7 @@ __all__ = [
     "check_grid",
     "check_libraries",
     "directory_kind",
+    "evaluate_method",
     "open_store",
     "run_method",
 ]
@@ -139,6 +141,7 @@ def run_method(
     manager: PluginManager | None = None,
     components: Components | None = None,
     probe: bool = False,
+    held_out: bool = False,
 ) -> MethodResult:
     """Run ``method`` (``plan``, ``scratch``, ``direct`` or a curriculum method) of ``config``
     in ``directory`` and return its result (also written to the directory's result file and store).
@@ -157,6 +160,9 @@ def run_method(
     :param components: already built components of ``config`` (default: built here).
     :param probe: step every environment once first (:func:`probe_environments`: a learner
         that cannot act here is refused before the run starts).
+    :param held_out: then evaluate the method's policies on the held-out test set, when the
+        configuration has ``[evaluation]`` (:func:`~acg_core.evaluation.run.evaluate_held_out`:
+        evaluations already stored are not run again).
     """
     name = method if is_curriculum(method) else Method.parse(method).value
     if workers is not None:
@@ -175,4 +181,35 @@ def run_method(
         stack.push(store)  # closed; a refusal (StoreError) leaves no event behind
         if resume:
             warn_if_environment_changed(store)
-        return Engine(components, store, executor, listeners).run(name)
+        result = Engine(components, store, executor, listeners).run(name)
+        if held_out:
+            evaluate_held_out(components, store, executor, name)
+        return result
+
+
+def evaluate_method(
+    config: Config,
+    directory: RunDirectory | str | Path,
+    method: str,
+    *,
+    executor: Executor | None = None,
+    manager: PluginManager | None = None,
+    components: Components | None = None,
+) -> HeldOutRun | None:
+    """Evaluate the stored policies of ``method`` (already run in ``directory``) on the
+    held-out test set of ``config``'s ``[evaluation]``, the evaluations already stored left
+    out; ``None`` (nothing opened) without the table or a result of ``method``.
+
+    :param executor: run the evaluations here (left open); default: a new one for this call.
+    """
+    if config.evaluation is None:
+        return None
+    folder = _run_directory(directory)
+    check(config, folder, resume=True, method=method)
+    components = components or build_components(config, manager)
+    with ExitStack() as stack:
+        if executor is None:
+            executor = stack.enter_context(executor_for(config))
+        store = open_store(config, folder, resume=True, method=method)
+        stack.push(store)
+        return evaluate_held_out(components, store, executor, method)

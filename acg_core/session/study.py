@@ -43,6 +43,7 @@ from acg_core.session.run import (
     check,
     check_grid,
     check_libraries,
+    evaluate_method,
     open_store,
     run_method,
 )
@@ -317,6 +318,9 @@ class Study:
                 for index, (method, seed) in enumerate(units, start=1)
                 if (seed, method) not in finished
             ]
+            for method, seed in units:  # finished before: evaluated if they were not
+                if (seed, method) in finished:
+                    self._evaluate(seed, method, executor)
             if executor.concurrent and len(self.seeds) > 1:
                 self._run_seeds_at_once(todo, total, executor)
             else:
@@ -415,4 +419,18 @@ class Study:
             self._write()
         self.emit(
             MethodFinished(seed, method, status, seconds, counts["trained"], counts["reused"])
+        )
+        self._evaluate(seed, method, executor)
+
+    def _evaluate(self, seed: int, method: str, executor: Executor) -> None:
+        """The held-out test set's evaluations of ``method``'s policies in seed ``seed``'s run
+        directory (``[evaluation]``; those stored are not run again)."""
+        if self.config.evaluation is None:
+            return
+        evaluate_method(
+            self.config.with_overrides(seed=seed),
+            self.directory.seed(seed),
+            method,
+            executor=executor,
+            manager=self.manager,
         )

@@ -29,6 +29,7 @@ from acg_core.files import FileDigest, sha256_of
 __all__ = [
     "APPLICATION_ID",
     "DDL",
+    "HELD_OUT_DDL",
     "LEGACY_SCHEMA",
     "SCHEMA",
     "VERSION",
@@ -98,6 +99,27 @@ CREATE TABLE runs (
     method TEXT PRIMARY KEY,
     status TEXT NOT NULL,
     result TEXT NOT NULL,
+    finished_at REAL NOT NULL
+);
+"""
+
+
+#: the held-out test set's evaluations (``acg_core.evaluation``): created by the first one
+#: recorded, so a store of a run without ``[evaluation]`` stays as it was, and an older store
+#: opened read only has none (:meth:`RunStore.held_out` gives no rows)
+HELD_OUT_DDL = """
+CREATE TABLE IF NOT EXISTS held_out (
+    key TEXT PRIMARY KEY,
+    method TEXT NOT NULL,
+    timesteps INTEGER NOT NULL,
+    policy TEXT NOT NULL,
+    label TEXT NOT NULL,
+    params TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    mean_return REAL NOT NULL,
+    eval_timesteps INTEGER NOT NULL,
+    threshold REAL NOT NULL,
+    wall_seconds REAL NOT NULL,
     finished_at REAL NOT NULL
 );
 """

@@ -31,6 +31,7 @@ from acg_core.files import folder, make_folder, open_new
 from acg_core.interfaces import Attempt
 from acg_core.results import MethodResult, result_from_json
 from acg_core.results.environment import Environment, capture
+from acg_core.results.held_out import HeldOutEvaluation
 from acg_core.results.screening import Screening, screening_key
 from acg_core.storage import schema
 from acg_core.storage.directory import POLICIES, STORE_FILE, RunDirectory
@@ -418,6 +419,80 @@ class RunStore:
             )
             for m, it, params, prior, seed, ret, steps, threshold, wall in cur.fetchall()
         ]
+
+    # -- the held-out test set -----------------------------------------------------------------
+    def record_held_out(self, evaluation: HeldOutEvaluation) -> None:
+        """Commit one test-set evaluation (replacing an earlier one with the same key); the
+        ``held_out`` table is made by the first one."""
+        e = evaluation
+        with self._db:
+            self._flush()
+            self._db.execute(schema.HELD_OUT_DDL)
+            self._db.execute(
+                "INSERT OR REPLACE INTO held_out VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
+                (
+                    e.key,
+                    e.method,
+                    e.timesteps,
+                    e.policy,
+                    e.task.label,
+                    e.task.key,
+                    e.seed,
+                    e.mean_return,
+                    e.eval_timesteps,
+                    e.threshold,
+                    e.wall_seconds,
+                    time.time(),
+                ),
+            )
+
+    def _has_held_out(self) -> bool:
+        row = self._db.execute(
+            "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'held_out'"
+        ).fetchone()
+        return row is not None
+
+    def held_out_keys(self) -> set[str]:
+        """The keys (:func:`~acg_core.results.held_out.held_out_key`) of every stored test-set
+        evaluation."""
+        if not self._has_held_out():
+            return set()
+        return {r[0] for r in self._db.execute("SELECT key FROM held_out")}
+
+    def held_out(self, method: str | None = None) -> list[HeldOutEvaluation]:
+        """Every stored test-set evaluation (of ``method``), in the order they finished; none
+        in a store without the ``held_out`` table (a run without ``[evaluation]``).
+
+        :raises StoreError: when a stored row is not a readable evaluation.
+        """
+        if not self._has_held_out():
+            return []
+        where, args = ("WHERE method = ?", (method,)) if method else ("", ())
+        cur = self._db.execute(
+            "SELECT method, timesteps, policy, params, seed, mean_return, eval_timesteps,"
+            f" threshold, wall_seconds FROM held_out {where} ORDER BY finished_at, rowid",
+            args,
+        )
+        try:
+            return [
+                HeldOutEvaluation(
+                    method=m,
+                    timesteps=int(t),
+                    policy=str(policy),
+                    task=Task.of(json.loads(params)),
+                    seed=int(seed),
+                    mean_return=float(ret),
+                    eval_timesteps=int(steps),
+                    threshold=float(threshold),
+                    wall_seconds=float(wall),
+                )
+                for m, t, policy, params, seed, ret, steps, threshold, wall in cur.fetchall()
+            ]
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise StoreError(
+                f"{self.path}: a stored held-out evaluation is not readable "
+                f"({type(exc).__name__}: {exc}); accepted: a store written by acg"
+            ) from None
 
     def __enter__(self) -> RunStore:
         return self
