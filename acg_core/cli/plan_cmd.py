@@ -78,7 +78,8 @@ def run_from_cli(
     """Load the configuration with the command line's overrides and
     :func:`~acg_core.session.run.run_method` it (which refuses what cannot run before anything
     is started) with the live view or the plain log; return the result and where its file
-    was written."""
+    was written. With ``[evaluation]`` the method's policies are then evaluated on the
+    held-out test set (``docs/evaluation.md``)."""
     cfg = load_config(config).with_overrides(
         seed=seed,
         workers=where.workers,
@@ -93,7 +94,9 @@ def run_from_cli(
     # open at once: the live view says "starting…" while the run is put together, and erases
     # it when the run is refused before its first event
     with view:
-        result = run_method(cfg, directory, method, resume=resume, listeners=[view], probe=True)
+        result = run_method(
+            cfg, directory, method, resume=resume, listeners=[view], probe=True, held_out=True
+        )
     return result, directory.result_file(method)
 
 
