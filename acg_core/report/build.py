@@ -29,6 +29,8 @@ from acg_core.report.figures import (
     transfer_heatmap,
 )
 from acg_core.report.headline import BASELINES, baselines_hint, curriculum_lines, plan_only
+from acg_core.report.held_out import HeldOutData
+from acg_core.report.held_out_figures import held_out_curve_figure, held_out_map_figure
 from acg_core.report.html import render_html
 from acg_core.report.samples import sample_map
 from acg_core.report.tables import CONFIDENCE, Tables, write_csv
@@ -129,6 +131,15 @@ def _sample_maps(study: StudyData, notes: list[str]) -> list[Drawn]:
     return drawn
 
 
+def _held_out(study: StudyData, held: HeldOutData | None, notes: list[str]) -> list[Drawn]:
+    """The held-out test set's two figures, and a note per missing evaluation (none of either
+    for a study without a test set)."""
+    if held is None:
+        return []
+    notes += [f"held-out test set: {line}" for line in held.missing]
+    return [held_out_curve_figure(held), held_out_map_figure(held, study.space)]
+
+
 def _clean(value: Any) -> Any:
     """JSON without NaN: non-finite floats become null; dict keys become strings."""
     if isinstance(value, float):
@@ -193,6 +204,7 @@ def build_report(
                 )
     drawn = _figures(study, paper_style, report.notes)
     tables = Tables.of(study) if tables is None else tables
+    drawn += _held_out(study, tables.held_out, report.notes)
     methods, paired, seeds = tables.methods, tables.paired, tables.seeds
     figure_files: dict[str, str] = {}
     gifs = Gifs((), ())
@@ -213,6 +225,8 @@ def build_report(
             "environment": _environment_line(study),
             "headline": " · ".join(line.strip() for line in tables.headline.lines()[1:]),
         }
+        if tables.held_out is not None:
+            summary["held-out test set"] = tables.held_out.test_set.describe()
         write_file(
             page,
             render_html(
@@ -264,6 +278,8 @@ def build_report(
         },
         "notes": report.notes,
     }
+    if tables.held_out is not None:  # a study without a test set: report.json as before
+        data["held_out"] = tables.held_out.to_json()
     json_path = target / "report.json"
     write_file(json_path, json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
     report.files.append(json_path)

@@ -24,6 +24,7 @@ from acg_core.results import (
     parse_json,
 )
 from acg_core.results.environment import Environment, differences
+from acg_core.results.held_out import HeldOutEvaluation
 from acg_core.storage.directory import (
     STORE_FILE,
     STUDY_FILE,
@@ -76,6 +77,8 @@ class RunData:
     attempts: dict[str, list[Attempt]]  # method (and "initial") -> non-speculative attempts
     summaries: dict[str, MethodSummary] = field(default_factory=dict)
     environment: Environment | None = None
+    #: the test-set evaluations of every method's policies (``[evaluation]``; none without)
+    held_out: tuple[HeldOutEvaluation, ...] = ()
 
     @property
     def threshold(self) -> float:
@@ -262,6 +265,12 @@ def _open(directory: Path) -> RunStore:
     return RunStore.read_only(directory)
 
 
+def _held_out(store: RunStore) -> tuple[HeldOutEvaluation, ...]:
+    """The store's test-set evaluations (none in a store without the ``held_out`` table)."""
+    read = getattr(store, "held_out", None)
+    return tuple(read()) if callable(read) else ()
+
+
 def load_run(directory: Path, seed: int | None = None) -> RunData:
     """One run directory, read from its store."""
     store = _open(directory)
@@ -276,6 +285,7 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         for a in store.attempts(include_speculative=False):
             attempts.setdefault(a.method, []).append(a)
         environment = store.environment
+        held_out = _held_out(store)
     finally:
         store.close()
     run = RunData(
@@ -286,6 +296,7 @@ def load_run(directory: Path, seed: int | None = None) -> RunData:
         results,
         attempts,
         environment=environment,
+        held_out=held_out,
     )
     run.summaries = {
         m: r.summary() if (r := results[m]) else MethodSummary.pending() for m in results

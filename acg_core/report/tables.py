@@ -9,6 +9,7 @@ budget. Methods not finished yet (an interrupted study) are left out the same wa
 from __future__ import annotations
 
 import csv
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,12 +19,15 @@ from acg_core.formatting import count, format_steps
 from acg_core.methods import STUDY_METHODS, label
 from acg_core.report.data import StudyData
 from acg_core.report.headline import Headline, headline
+from acg_core.report.held_out import HeldOutData, HeldOutStat, held_out_data, held_out_lines
 from acg_core.report.stats import mean_ci
 from acg_core.results import MethodResult
 
 __all__ = [
     "COMPARISONS",
     "CONFIDENCE",
+    "HELD_OUT_COLUMNS",
+    "HELD_OUT_MEASURE",
     "MEASURES",
     "METHOD_NAMES",
     "Tables",
@@ -40,6 +44,18 @@ METHOD_NAMES = {m.value: m.label for m in STUDY_METHODS}
 #: paired differences, each "a − b" per seed
 COMPARISONS = (("plan", "direct"), ("direct", "scratch"), ("plan", "scratch"))
 MEASURES = ("target_timesteps", "path_timesteps")
+#: methods.csv's columns of the held-out test set (only when the study has evaluations): the
+#: % of the test set the final policy masters, over seeds
+HELD_OUT_COLUMNS = (
+    "held_out_mastered_iqm",
+    "held_out_mastered_mean",
+    "held_out_mastered_ci_low",
+    "held_out_mastered_ci_high",
+    "held_out_mastered_n",
+    "held_out_mastered_per_seed",
+)
+#: paired.csv's measure of the held-out rows (percentage points, plan − the other method)
+HELD_OUT_MEASURE = "held_out_mastered_percent"
 
 
 def _wall(study: StudyData, seed: int, method: str, result: MethodResult | None) -> float | None:
@@ -160,7 +176,7 @@ def paired_rows(study: StudyData, rows: Rows | None = None) -> Rows:
     return out
 
 
-def _per_seed(values: dict[int, Any], missing: str = "not solved") -> str:
+def _per_seed(values: Mapping[int, Any], missing: str = "not solved") -> str:
     return ";".join(f"{s}:{missing if v is None else _num(v)}" for s, v in values.items())
 
 
@@ -180,17 +196,26 @@ class Tables:
     methods: Rows
     paired: Rows
     headline: Headline
+    #: the held-out test set's evaluations (``None``: the study has none)
+    held_out: HeldOutData | None = None
 
     @classmethod
     def of(cls, study: StudyData) -> Tables:
         seeds = seed_rows(study)
-        return cls(seeds, method_rows(study, seeds), paired_rows(study, seeds), headline(study))
+        return cls(
+            seeds,
+            method_rows(study, seeds),
+            paired_rows(study, seeds),
+            headline(study),
+            held_out_data(study),
+        )
 
 
 def write_csv(tables: Tables, out: Path) -> list[Path]:
     """``methods.csv``, ``seeds.csv``, ``paired.csv``, ``headline.csv`` in ``out``; returns
     their paths."""
     files = []
+    held = tables.held_out
     methods = out / "methods.csv"
     with replacing(methods, newline="") as f:
         w = csv.writer(f)
@@ -211,6 +236,7 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
                 "wall_seconds_per_seed",
                 "attempt_seconds_mean",
                 "attempt_seconds_per_seed",
+                *(HELD_OUT_COLUMNS if held is not None else ()),
             ]
         )
         for r in tables.methods:
@@ -241,6 +267,8 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
                 _num(r["attempt_seconds"]["mean"]),
                 _per_seed(r["attempt_seconds"]["per_seed"], "-"),
             ]
+            if held is not None:
+                cells += _held_out_cells(held.stats.get(r["method"]))
             w.writerow(cells)
     files.append(methods)
     seeds = out / "seeds.csv"
@@ -284,12 +312,38 @@ def write_csv(tables: Tables, out: Path) -> list[Path]:
                     _per_seed(r["per_seed"], "excluded"),
                 ]
             )
+        for p in held.paired if held is not None else ():
+            w.writerow(
+                [
+                    p.comparison,
+                    HELD_OUT_MEASURE,
+                    p.stat.n,
+                    ";".join(map(str, p.stat.excluded)),
+                    _num(p.stat.mean),
+                    _num(p.stat.ci_low),
+                    _num(p.stat.ci_high),
+                    _per_seed(p.stat.per_seed, "excluded"),
+                ]
+            )
     files.append(paired)
     top = out / "headline.csv"
     with replacing(top, newline="") as f:
         csv.writer(f).writerows(tables.headline.csv_rows())
     files.append(top)
     return files
+
+
+def _held_out_cells(s: HeldOutStat | None) -> list[Any]:
+    if s is None:
+        return ["", "", "", "", 0, ""]
+    return [
+        _num(s.iqm),
+        _num(s.mean),
+        _num(s.ci_low),
+        _num(s.ci_high),
+        s.n,
+        _per_seed(s.per_seed, "not evaluated"),
+    ]
 
 
 def _signed(v: float) -> str:
@@ -333,6 +387,8 @@ def text_summary(study: StudyData, tables: Tables | None = None) -> list[str]:
             f"  {r['comparison']}, {r['measure'].replace('_', ' ')}: "
             + _fmt_stat(r, signed=True, none="no seed where both solved the target")
         )
+    if tables.held_out is not None:
+        lines += held_out_lines(tables.held_out)
     lines += tables.headline.lines()
     env = next((r.environment for r in study.runs if r.environment is not None), None)
     if env is not None:
