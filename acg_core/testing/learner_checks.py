@@ -302,9 +302,10 @@ def _checkpoint_points(out: AttemptOutcome, spec: AttemptSpec) -> list[tuple[int
     points = [(int(t), str(p)) for t, p in checked.info.get(CHECKPOINTS, [])]
     k, name = spec.checkpoint_every, Path(spec.policy_path).name
     for t, p in points:
-        path = Path(p)
+        path, stem = Path(p), f"{name}.ckpt-{t}"
+        rest = path.name[len(stem) :] if path.name.startswith(stem) else "-"
         if path.parent.resolve() != Path(spec.policy_path).parent.resolve() or not (
-            path.name.startswith(f"{name}.ckpt-{t}")
+            rest == "" or rest.startswith(".")
         ):
             raise contract_failure(
                 f"the checkpoint at {t} timesteps is {p}; accepted: a file next to "
