@@ -130,9 +130,14 @@ def forms_of(make_envs: Sequence[EnvFactory]) -> list[Offered] | None:
 
 def on_device(options: Mapping[str, Any], make_envs: Sequence[EnvFactory]) -> Any:
     """The functional forms to train on (``on_device`` option: ``"auto"`` uses them when every
-    environment offers them, ``true`` requires them, ``false`` never), or ``None``."""
+    environment offers them, ``true`` requires them, ``false`` never), or ``None``. The
+    program does one gradient step per environment step: another ``train_freq`` or
+    ``gradient_steps`` keeps the batch on the CPU loop (``true`` with them is refused when
+    the options are validated)."""
     choice = options.get("on_device", "auto")
     if choice is False or options.get("algorithm", "ddpg") not in ON_DEVICE_ALGORITHMS:
+        return None
+    if (options.get("train_freq", 1), options.get("gradient_steps", 1)) != (1, 1):
         return None
     forms = forms_of(make_envs)
     if forms is None and choice is True:

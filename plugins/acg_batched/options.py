@@ -28,6 +28,7 @@ __all__ = [
     "check_spaces",
     "defaults_of",
     "ent_coef_of",
+    "updates_of",
     "validate_options",
 ]
 
@@ -42,6 +43,10 @@ DEFAULTS: dict[str, Any] = {
     "net_arch": list(_SB3["policy_kwargs"]["net_arch"]),
     "tau": 0.005,  # SB3's DDPG defaults
     "gamma": 0.99,
+    # SB3's update-to-data: a gradient phase after every ``train_freq`` environment steps
+    # (the "step" unit), of ``gradient_steps`` steps (-1: as many as steps collected)
+    "train_freq": 1,
+    "gradient_steps": 1,
     "noise_std": ACG_OPTIONS["noise_std"],
     "eval_every": ACG_OPTIONS["eval_every"],
     "eval_episodes": ACG_OPTIONS["eval_episodes"],
@@ -133,7 +138,10 @@ def validate_options(options: Mapping[str, Any], algorithm: str = "ddpg") -> dic
             accepted="a list of layer sizes, e.g. [64, 64] (actor and critic alike)",
         )
     merged["algorithm"] = algorithm
+    merged["train_freq"] = _train_freq(merged["train_freq"], algorithm)
+    _check_gradient_steps(merged["gradient_steps"])
     _check_on_device(merged["on_device"], algorithm)
+    _check_on_device_updates(merged)
     if not isinstance(merged["evaluate_prior"], bool):
         raise OptionError(
             "must be true or false",
@@ -194,6 +202,47 @@ def _check_td3(merged: Mapping[str, Any]) -> None:
             raise OptionError("invalid value", key=key, value=value, accepted="a number >= 0")
 
 
+def _train_freq(value: Any, algorithm: str) -> int:
+    """SB3's ``train_freq`` as its number of environment steps: ``n`` or ``[n, "step"]``;
+    the episode unit is refused (a batch's members end their episodes at different steps)."""
+    pair = isinstance(value, (list, tuple)) and len(value) == 2
+    n, unit = (value[0], value[1]) if pair else (value, "step")
+    ok_n = isinstance(n, int) and not isinstance(n, bool) and n >= 1
+    if pair and unit == "episode" and ok_n:
+        raise OptionError(
+            f"batched-{algorithm} trains every n environment steps, not every n episodes",
+            key="train_freq",
+            value=value,
+            accepted='an integer >= 1, or [n, "step"] (the SB3 learners take "episode")',
+        )
+    if not (ok_n and unit == "step"):
+        raise OptionError(
+            "invalid train frequency",
+            key="train_freq",
+            value=value,
+            accepted='an integer >= 1, or [n, "step"]',
+        )
+    return int(n)
+
+
+def _check_gradient_steps(value: Any) -> None:
+    ok = isinstance(value, int) and not isinstance(value, bool) and (value >= 1 or value == -1)
+    if not ok:
+        raise OptionError(
+            "invalid value",
+            key="gradient_steps",
+            value=value,
+            accepted="an integer >= 1, or -1 (as many as environment steps collected)",
+        )
+
+
+def updates_of(options: Mapping[str, Any]) -> tuple[int, int]:
+    """(``train_freq``, gradient steps per phase): ``gradient_steps = -1`` is ``train_freq``
+    (SB3: as many as the rollout's steps)."""
+    freq, steps = int(options["train_freq"]), int(options["gradient_steps"])
+    return freq, freq if steps == -1 else steps
+
+
 #: the algorithms whose program can run with the environments on the device
 ON_DEVICE_ALGORITHMS = ("ddpg", "td3")
 
@@ -210,6 +259,21 @@ def _check_on_device(choice: Any, algorithm: str) -> None:
             value=choice,
             accepted='"auto" or false (on device: batched-ddpg, batched-td3)',
         )
+
+
+def _check_on_device_updates(merged: Mapping[str, Any]) -> None:
+    """The on-device program does one gradient step per environment step: ``on_device =
+    true`` with another ratio is refused (``"auto"`` then keeps the batch on the CPU loop)."""
+    if merged["on_device"] is not True:
+        return
+    for key in ("train_freq", "gradient_steps"):
+        if merged[key] != 1:
+            raise OptionError(
+                "the on-device program does one gradient step per environment step",
+                key=key,
+                value=merged[key],
+                accepted='1 with on_device = true, or on_device = "auto" / false (the CPU loop)',
+            )
 
 
 def check_spaces(name: str, observation_space: Any, action_space: Any, task: str) -> None:

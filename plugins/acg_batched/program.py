@@ -20,7 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .ddpg import Hyper, Member, Minibatch, actor_forward, init_member, member_step
-from .sac import init_sac_member, sac_first_action, sac_step, sampling_key
+from .sac import init_sac_member, sac_advance, sac_first_action, sac_step, sampling_key
 
 __all__ = ["Program", "stack", "unstack"]
 
@@ -49,6 +49,7 @@ class Program:
             axes = (0, None, None)
         self._step = jax.jit(jax.vmap(step), donate_argnums=0)
         self._act = jax.jit(jax.vmap(first))
+        self._advance = jax.jit(jax.vmap(sac_advance), donate_argnums=0) if self.sac else None
         self._init = jax.jit(jax.vmap(init, in_axes=axes), static_argnums=(1, 2))
 
     def init(self, seed: int, obs_dim: int, act_dim: int) -> Any:
@@ -72,6 +73,15 @@ class Program:
     ) -> tuple[Any, np.ndarray]:
         """One gradient step of every lane whose ``train`` is set; the next actions."""
         new, actions = self._step(state, batch, next_input, train)
+        return new, np.asarray(actions)
+
+    def advance(self, state: Any, next_input: np.ndarray) -> tuple[Any, np.ndarray]:
+        """An environment step with no gradient step (between two of ``train_freq``): the
+        next actions, as :meth:`step` gives them with no lane trained (SAC: a sample, its key
+        advanced as there; DDPG, TD3: the actor's, the state unchanged)."""
+        if self._advance is None:
+            return state, np.asarray(self._act(state, next_input))
+        new, actions = self._advance(state, next_input)
         return new, np.asarray(actions)
 
     def act(self, state: Any, obs: np.ndarray) -> np.ndarray:

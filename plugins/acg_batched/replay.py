@@ -7,7 +7,15 @@ import numpy as np
 
 from .ddpg import Minibatch
 
-__all__ = ["Replay"]
+__all__ = ["Replay", "capacity_for"]
+
+
+def capacity_for(buffer_size: int, budget: int, carried: int = 0) -> int:
+    """The transitions to allocate: ``buffer_size``, or what the attempt can fill when that is
+    less -- one per training timestep of its ``budget``, plus ``carried`` ones a transfer
+    brings. Nothing the ring would keep is lost (it never wraps before ``buffer_size``), so the
+    numbers are those of a ``buffer_size`` ring."""
+    return max(1, min(buffer_size, budget + carried))
 
 
 class Replay:

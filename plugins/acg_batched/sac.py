@@ -33,6 +33,7 @@ __all__ = [
     "SACMember",
     "init_sac_member",
     "sac_act",
+    "sac_advance",
     "sac_first_action",
     "sac_step",
     "sampling_key",
@@ -196,6 +197,14 @@ def sac_step(
     trained = _update(m, batch, k_pi, k_next, hyper)
     new: Any = jax.tree.map(lambda x, y: jnp.where(train, x, y), trained, m)
     new = new._replace(key=key)
+    return new, sac_act(new, next_input, k_act)
+
+
+def sac_advance(m: SACMember, next_input: jax.Array) -> tuple[SACMember, jax.Array]:
+    """:func:`sac_step` with no gradient step (an environment step between two gradient
+    phases, ``train_freq`` > 1): the key advances as there, the action is sampled as there."""
+    key, _, _, k_act = jax.random.split(m.key, 4)
+    new = m._replace(key=key)
     return new, sac_act(new, next_input, k_act)
 
 

@@ -8,8 +8,10 @@ optimiser states (from ``spec.seed`` or the prior's file), and its
 :class:`acg_sb3.evaluation.AttemptCallback` -- the SB3 learner's rule for evaluation, solve
 detection, budget, progress and cancellation, applied unchanged. The loop follows SB3's
 ``collect_rollouts``: act (uniform at random during warm-up, else the actor plus Gaussian
-noise), step, count the timestep, run the callback, store the transition, then one gradient
-step once past ``learning_starts``. A member whose callback stops it (solved, budget, cancelled)
+noise), step, count the timestep, run the callback, store the transition; after every
+``train_freq``-th step, ``gradient_steps`` gradient steps (``-1``: ``train_freq``) of each
+member past ``learning_starts`` (SB3's ``learn()``; the defaults 1 and 1: one per step). A
+member's replay holds ``buffer_size`` transitions, or its budget's when that is less. A member whose callback stops it (solved, budget, cancelled)
 is saved and yielded at once; its lane stops training (masked) and its timesteps are its own.
 """
 
@@ -32,10 +34,10 @@ from acg_core.interfaces import (
 
 from .convert import refuse_normalised
 from .ddpg import Hyper, Member, Minibatch
-from .options import ent_coef_of
+from .options import ent_coef_of, updates_of
 from .policy import PolicyHeader, read_policy, write_policy
 from .program import Program, stack, unstack
-from .replay import Replay
+from .replay import Replay, capacity_for
 from .sb3 import AttemptCallback, eval_seed, evaluate
 
 __all__ = [
@@ -261,7 +263,8 @@ def _open(
         state=state,
         learning_starts=starts,
         rng=np.random.default_rng(spec.seed),
-        replay=Replay(int(options["buffer_size"]), obs_dim, act_dim),
+        # a ring of what the attempt can fill (a transfer carries no buffer here)
+        replay=Replay(capacity_for(int(options["buffer_size"]), spec.budget), obs_dim, act_dim),
         callback=callback,
         noise_std=float(options["noise_std"]),
     )
@@ -470,6 +473,7 @@ def _run(
     if not running:
         return
     groups = _Groups(members, program, hyper_batch=program.hyper.batch_size)
+    train_freq, gradient_steps = updates_of(options)
     actions = groups.actions()
     while running:
         for m in running:
@@ -485,7 +489,11 @@ def _run(
             yield m.index, member_outcome(m, options, _header(m, hyper))
         running = still
         if running:
-            actions = groups.step(running)
+            # SB3's learn(): a rollout of train_freq steps, then gradient_steps gradient steps
+            # (each lane past its learning_starts); every member is at the same t
+            t = running[0].t
+            rounds = gradient_steps if t % train_freq == 0 else 0
+            actions = groups.step(running, rounds)
 
 
 class _Groups:
@@ -533,24 +541,39 @@ class _Groups:
         out = [self.program.act(s, x) for s, x in zip(self.states, self.inputs, strict=True)]
         return {m.index: out[m.index // self.lanes][m.index % self.lanes] for m in self.members}
 
-    def step(self, running: list[_Member]) -> dict[int, np.ndarray]:
-        train = [np.zeros(self.lanes, bool) for _ in range(self.n)]
+    def step(self, running: list[_Member], rounds: int = 1) -> dict[int, np.ndarray]:
+        """``rounds`` gradient steps of every running lane past its ``learning_starts`` (each
+        on a minibatch of its own), and the next actions; ``rounds = 0``: the actions alone
+        (:meth:`Program.advance`). The calls depend on ``rounds`` only, never on the other
+        lanes, so a member's numbers stay its own."""
+        groups = sorted({m.index // self.lanes for m in running})
         for m in running:
             g, lane = divmod(m.index, self.lanes)
             self.inputs[g][lane] = m.obs
+        out = {}
+        if rounds == 0:
+            for g in groups:
+                self.states[g], out[g] = self.program.advance(self.states[g], self.inputs[g])
+        for _ in range(rounds):
+            train = self._sample(running)
+            for g in groups:
+                self.states[g], out[g] = self.program.step(
+                    self.states[g], self.batch[g], self.inputs[g], train[g]
+                )
+        return {m.index: out[m.index // self.lanes][m.index % self.lanes] for m in running}
+
+    def _sample(self, running: list[_Member]) -> list[np.ndarray]:
+        """One gradient step's minibatches, drawn by each lane that trains; the train masks."""
+        train = [np.zeros(self.lanes, bool) for _ in range(self.n)]
+        for m in running:
             if m.t > m.learning_starts:
+                g, lane = divmod(m.index, self.lanes)
                 train[g][lane] = True
                 batch = self.batch[g]
                 m.replay.sample_into(m.rng, batch, lane)
                 if batch.noise is not None:  # TD3's target smoothing, after the sample (SB3)
                     batch.noise[lane] = m.rng.normal(0.0, self.smoothing, batch.noise[lane].shape)
-        out = {}
-        for g in {m.index // self.lanes for m in running}:
-            self.states[g], acts = self.program.step(
-                self.states[g], self.batch[g], self.inputs[g], train[g]
-            )
-            out[g] = acts
-        return {m.index: out[m.index // self.lanes][m.index % self.lanes] for m in running}
+        return train
 
     def pull(self, m: _Member) -> None:
         """The member's final state, from its lane, for its policy file."""
