@@ -11,8 +11,9 @@ detection, budget, progress and cancellation, applied unchanged. The loop follow
 noise), step, count the timestep, run the callback, store the transition; after every
 ``train_freq``-th step, ``gradient_steps`` gradient steps (``-1``: ``train_freq``) of each
 member past ``learning_starts`` (SB3's ``learn()``; the defaults 1 and 1: one per step). A
-member's replay holds ``buffer_size`` transitions, or its budget's when that is less. A member whose callback stops it (solved, budget, cancelled)
-is saved and yielded at once; its lane stops training (masked) and its timesteps are its own.
+member's replay holds ``buffer_size`` transitions, or its budget's when that is less. A member
+whose callback stops it (solved, budget, cancelled) is saved and yielded at once; its lane
+stops training (masked) and its timesteps are its own.
 """
 
 from __future__ import annotations
