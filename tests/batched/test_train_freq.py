@@ -212,3 +212,30 @@ def test_a_member_at_another_ratio_is_the_same_alone_and_in_a_batch(tmp_path):
     outcomes = run_batch(sac, batch)
     assert curve_key(outcomes[1]) == curve_key(alone)
     assert outcomes[2].info["transfer"]
+
+
+@pytest.mark.parametrize(
+    "learner,key,words",
+    [
+        ({"train_freq": [2, "episode"]}, "train_freq", "not every n episodes"),
+        ({"gradient_steps": 2, "on_device": True}, "gradient_steps", "one gradient step per"),
+    ],
+)
+def test_a_refused_ratio_is_one_line_and_exit_2(tmp_path, learner, key, words):
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from acg_core.testing.kit import config, to_toml
+
+    path = tmp_path / "bad.toml"
+    path.write_text(to_toml(config("tiny-batched", learner=learner)))
+    exe = shutil.which("acg", path=str(Path(sys.executable).parent)) or "acg"
+    proc = subprocess.run(
+        [exe, "config", "check", str(path)], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert f"learner.{key}" in lines[0] and "bad.toml" in lines[0] and words in lines[0]
