@@ -241,6 +241,7 @@ def build_report(
                 gifs.why_none,
                 lead=lead,
                 compare=not quiet,
+                held_out=tables.held_out,
             ),
         )
         report.files.append(page)

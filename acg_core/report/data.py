@@ -267,8 +267,7 @@ def _open(directory: Path) -> RunStore:
 
 def _held_out(store: RunStore) -> tuple[HeldOutEvaluation, ...]:
     """The store's test-set evaluations (none in a store without the ``held_out`` table)."""
-    read = getattr(store, "held_out", None)
-    return tuple(read()) if callable(read) else ()
+    return tuple(store.held_out())
 
 
 def load_run(directory: Path, seed: int | None = None) -> RunData:

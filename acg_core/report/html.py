@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from acg_core.formatting import format_steps
 from acg_core.report.figures import Drawn, figure_bytes
+from acg_core.report.held_out import HeldOutData, HeldOutStat
 
 if TYPE_CHECKING:  # pragma: no cover
     from acg_core.report.watch import Gif
@@ -89,6 +90,7 @@ def render_html(
     *,
     lead: Sequence[str] = (),
     compare: bool = True,
+    held_out: HeldOutData | None = None,
 ) -> str:
     """The whole page: what was run, the curriculum found (``lead``: one line per seed), the
     tables, the final policies on the target (``gifs``; ``no_gifs`` says why there are none),
@@ -97,7 +99,8 @@ def render_html(
     ``compare`` false (Algorithm 1 alone, no baseline yet): the page leads with what exists --
     the curriculum, the notes (the one line that says how to add the baselines), the figures
     (the iteration maps, the learning curves), then the per-seed table and the policies -- and
-    leaves out the tables that compare methods, which would be empty."""
+    leaves out the tables that compare methods, which would be empty. ``held_out``: the
+    held-out test set's table (none without one)."""
     parts = [
         f"<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>{_e(title)}</title>"
         f"<style>{_CSS}</style></head><body>",
@@ -115,6 +118,8 @@ def render_html(
         parts += _figures(figures)
     if compare:
         parts += _comparisons(methods, paired)
+    if held_out is not None:
+        parts += _held_out(held_out)
     parts += _per_seed(seeds)
     parts += _gifs(gifs, no_gifs)
     if compare:
@@ -188,6 +193,34 @@ def _comparisons(methods: list[dict[str, Any]], paired: list[dict[str, Any]]) ->
         )
     )
     return parts
+
+
+def _percent(s: HeldOutStat, signed: bool = False) -> list[str]:
+    def f(v: float | None) -> str:
+        return "-" if v is None else (f"{v:+.1f}" if signed else f"{v:.1f}")
+
+    ci = "-" if s.ci_low is None else f"{f(s.ci_low)} – {f(s.ci_high)}"
+    per = ", ".join(
+        f"{seed}: {'<i>not evaluated</i>' if v is None else f(v)}" for seed, v in s.per_seed.items()
+    )
+    return [f(s.iqm), f(s.mean), ci, str(s.n), per]
+
+
+def _held_out(data: HeldOutData) -> list[str]:
+    """The held-out test set: each method's % mastered at the end, and the paired
+    differences against Algorithm 1."""
+    head = ["method", "IQM %", "mean %", "95 % CI", "seeds", "per seed"]
+    rows = [[_e(m), *_percent(s)] for m, s in data.stats.items()]
+    rows += [[_e(p.comparison), *_percent(p.stat, signed=True)] for p in data.paired]
+    return [
+        "<h2>The held-out test set</h2><p>"
+        + _e(data.test_set.describe())
+        + ": the % of the test set each method's final policy masters (mean return at or "
+        "above the threshold), over the seeds that evaluated it: interquartile mean, mean "
+        "and its 95 % percentile bootstrap interval; <i>plan − m</i>: paired per seed, in "
+        "percentage points, over the seeds both evaluated.</p>",
+        _table(head, rows),
+    ]
 
 
 def _per_seed(seeds: list[dict[str, Any]]) -> list[str]:

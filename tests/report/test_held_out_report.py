@@ -13,13 +13,15 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from acg_core.report import Tables, build_report, text_summary
+from acg_core.report import Tables, build_report, load, text_summary
 from acg_core.report.data import RunData, StudyData
 from acg_core.report.held_out import held_out_data, held_out_stat, step_values
 from acg_core.report.held_out_figures import mean_band
 from acg_core.results import MethodSummary
-from acg_core.results.held_out import HeldOutEvaluation, HeldOutPoint
+from acg_core.results.held_out import HeldOutEvaluation, HeldOutPoint, held_out_curve
+from acg_core.storage.store import RunStore
 from acg_core.task import Dimension, Task, TaskSpace
+from acg_core.testing.kit import Project
 
 THRESHOLD = 100.0
 
@@ -261,3 +263,45 @@ def test_the_html_report_shows_both_figures(tmp_path):
     assert "held-out test set: share mastered over training" in page
     assert "held-out test set: mastered per task" in page
     assert "<b>held-out test set</b>: 9 tasks: the space&#x27;s grid" in page
+    section = page[page.index("<h2>The held-out test set</h2>") : page.index("<h2>Per seed</h2>")]
+    assert "<td class='l'>plan - scratch</td>" in section
+    build_report(
+        tmp_path, tmp_path / "n", "html", study=_study([_run(0, _grid(), [], tmp_path)], tmp_path)
+    )
+    assert "held-out" not in (tmp_path / "n" / "report.html").read_text()
+
+
+# -- a real study's stores ---------------------------------------------------------------------
+@pytest.mark.slow
+def test_the_report_of_a_real_toy_study_with_a_test_set(tmp_path):
+    """``acg study`` with ``[evaluation] tasks = "grid"`` (the toy learner, checkpoints every
+    1000 timesteps), then ``acg report``: the shares are the stores' (``RunStore.held_out``)."""
+    project = Project(tmp_path, "toy", evaluation={"tasks": "grid", "every": 1000})
+    done = project.acg("study", "CONFIG", "--seeds", "2", "--out", "st", "--plain")
+    assert done.exit_code == 0, done.output
+    finals: dict[str, dict[int, float]] = {}
+    for seed in (0, 1):
+        store = RunStore.read_only(project.path("st", f"seed-{seed}"))
+        try:
+            rows = store.held_out()
+        finally:
+            store.close()
+        for m in ("scratch", "direct", "plan"):
+            finals.setdefault(m, {})[seed] = 100 * held_out_curve(rows, m)[-1].share
+    done = project.acg("report", "st", "--out", "rep")
+    assert done.exit_code == 0, done.output
+    lines = done.output.splitlines()
+    tasks = len(load(project.path("st")).space.tasks)
+    assert f"held-out test set: {tasks} tasks: the space's grid; % of the test set mastered " in (
+        done.output
+    )
+    assert not [line for line in lines if line.startswith("note: held-out")]  # none missing
+    for name in ("held_out_curve.png", "held_out_map.png"):
+        assert project.path("rep", name).stat().st_size > 1000
+    with project.path("rep", "methods.csv").open(newline="") as f:
+        rows_csv = {r["method"]: r for r in csv.DictReader(f)}
+    for m, per_seed in finals.items():
+        assert rows_csv[m]["held_out_mastered_n"] == "2"
+        assert float(rows_csv[m]["held_out_mastered_mean"]) == pytest.approx(
+            sum(per_seed.values()) / 2, abs=1e-4
+        )
