@@ -1,10 +1,10 @@
 """``train_freq`` and ``gradient_steps`` in the batched learners, with SB3's meaning: a real
-attempt of ``batched-ddpg`` (and ``batched-sac``) on the pendulum, and SB3's own
-``learn()`` from the same networks (the member's initial state converted to an SB3 zip), fed
-the minibatches the member drew (and, for SAC, its Gaussian draws), do their gradient steps
-at the same timesteps and end with the same networks, targets and Adam states -- at
-``train_freq`` 2 with one gradient step, 1 with two, and (SB3's ``-1``) 2 with as many as
-collected. The options are validated like the others (one line, exit 2)."""
+attempt of ``batched-ddpg`` (``-td3``, ``-sac``) on the pendulum, and SB3's own ``learn()``
+from the same networks (the member's initial state converted to an SB3 zip), fed the
+minibatches the member drew (and its TD3 smoothing noise, its SAC Gaussian draws), do their
+gradient steps at the same timesteps and end with the same networks, targets and Adam states
+-- at ``train_freq`` 2 with one gradient step, 1 with two, and (SB3's ``-1``) 2 with as many
+as collected. The options are validated like the others (one line, exit 2)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ pytest.importorskip("torch")
 
 import jax
 import torch
-from acg_batched import BatchedDDPGLearner, BatchedSACLearner
+from acg_batched import BatchedDDPGLearner, BatchedSACLearner, BatchedTD3Learner
 from acg_batched.convert import from_sb3, to_sb3
 from acg_batched.ddpg import Minibatch
 from acg_batched.policy import PolicyHeader, read_policy, write_policy
@@ -41,18 +41,20 @@ OPTIONS = dict(
     buffer_size=1000,
     lanes=4,
 )
-LEARNERS = {"ddpg": BatchedDDPGLearner, "sac": BatchedSACLearner}
-SB3_CLASSES = {"ddpg": "DDPG", "sac": "SAC"}
+LEARNERS = {"ddpg": BatchedDDPGLearner, "td3": BatchedTD3Learner, "sac": BatchedSACLearner}
+SB3_CLASSES = {"ddpg": "DDPG", "td3": "TD3", "sac": "SAC"}
 
 
 class _Record:
     """What the member did: each gradient step's timestep (the replay's size: it never
-    wraps), minibatch and, for SAC, the sampling key the step split."""
+    wraps), minibatch and, for SAC, the sampling key the step split (TD3: its target
+    smoothing noise)."""
 
     def __init__(self) -> None:
         self.times: list[int] = []
         self.batches: list[Minibatch] = []
         self.keys: list[np.ndarray] = []
+        self.noise: list[np.ndarray] = []
 
 
 def _batched_run(tmp_path, monkeypatch, algorithm, freq, steps):
@@ -65,12 +67,14 @@ def _batched_run(tmp_path, monkeypatch, algorithm, freq, steps):
         record.batches.append(Minibatch(*(np.array(x[lane]) for x in batch[:5])))
 
     monkeypatch.setattr(Replay, "sample_into", recording_sample)
-    if algorithm == "sac":
+    if algorithm != "ddpg":
         step = Program.step
 
         def recording_step(self, state, batch, next_input, train):
-            if train[0]:
+            if train[0] and algorithm == "sac":
                 record.keys.append(np.array(state.key[0]))
+            if train[0] and algorithm == "td3":
+                record.noise.append(np.array(batch.noise[0]))
             return step(self, state, batch, next_input, train)
 
         monkeypatch.setattr(Program, "step", recording_step)
@@ -134,6 +138,16 @@ def _sb3_run(tmp_path, monkeypatch, algorithm, freq, steps, record, zipped, env,
             return self.loc + self.scale * torch.as_tensor(draws.pop(0))
 
         monkeypatch.setattr(torch.distributions.Normal, "rsample", drawn)
+    if algorithm == "td3":  # the member's target smoothing noise, as SB3's normal_ draws it
+        noises = list(record.noise)
+        normal_ = torch.Tensor.normal_
+
+        def smoothing(self, mean=0.0, std=1.0, *, generator=None):
+            if tuple(self.shape) != (B, 1):
+                return normal_(self, mean, std, generator=generator)
+            return self.copy_(torch.as_tensor(noises.pop(0)))
+
+        monkeypatch.setattr(torch.Tensor, "normal_", smoothing)
 
     class Budget(BaseCallback):  # the attempt's rule: the step at the budget is the last
         def _on_step(self) -> bool:
@@ -153,7 +167,7 @@ def _expected_times(freq: int, steps: int) -> list[int]:
     return [t for t in range(freq, BUDGET, freq) if t > STARTS for _ in range(per)]
 
 
-@pytest.mark.parametrize("algorithm", ["ddpg", "sac"])
+@pytest.mark.parametrize("algorithm", ["ddpg", "td3", "sac"])
 @pytest.mark.parametrize("freq,steps", [(2, 1), (1, 2), (2, -1)])
 def test_updates_are_sb3s_step_for_step(tmp_path, monkeypatch, algorithm, freq, steps):
     outcome, record, zipped, env, lr = _batched_run(tmp_path, monkeypatch, algorithm, freq, steps)
