@@ -198,7 +198,8 @@ def evaluate_method(
 ) -> HeldOutRun | None:
     """Evaluate the stored policies of ``method`` (already run in ``directory``) on the
     held-out test set of ``config``'s ``[evaluation]``, the evaluations already stored left
-    out; ``None`` (nothing opened) without the table or a result of ``method``.
+    out (a method without a stored result has no policies: nothing is run); ``None``
+    (nothing opened) without the table.
 
     :param executor: run the evaluations here (left open); default: a new one for this call.
     """
