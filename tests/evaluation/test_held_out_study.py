@@ -209,3 +209,41 @@ def test_a_study_through_the_cli_evaluates_every_method(tmp_path: Path) -> None:
     again = project.acg("study", "CONFIG", "--seeds", "2", "--out", "st", "--plain", "--resume")
     assert again.exit_code == 0, again.output
     assert _held_out_rows(project.path("st")) == rows
+
+
+def test_a_study_made_without_the_table_is_evaluated_on_resume(tmp_path: Path) -> None:
+    """[evaluation] added to a finished study (it is not part of the fingerprint): --resume
+    runs no method again and evaluates their stored final policies."""
+    first = Project(tmp_path / "a", "toy", space=BOX, study={"methods": ["scratch", "direct"]})
+    done = first.acg("study", "CONFIG", "--seeds", "1", "--out", "st", "--plain")
+    assert done.exit_code == 0, done.output
+    store = first.path("st", "seed-0", "run.sqlite")
+    db = sqlite3.connect(store)
+    try:
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master")}
+        attempts = db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0]
+    finally:
+        db.close()
+    assert "held_out" not in tables
+    later = Project(
+        tmp_path / "a",
+        "toy",
+        space=BOX,
+        study={"methods": ["scratch", "direct"]},
+        evaluation={"tasks": "grid"},
+    )
+    again = later.acg("study", "CONFIG", "--seeds", "1", "--out", "st", "--plain", "--resume")
+    assert again.exit_code == 0, again.output
+    rows = _held_out_rows(first.path("st"))["seed-0"]
+    run = first.path("st", "seed-0")
+    final = _target_row(_result(run, "scratch"))
+    assert sorted({(t, p) for m, t, p, _, _ in rows if m == "scratch"}) == [
+        (final["timesteps"], final["policy"])
+    ]
+    assert sorted({(t, p) for m, t, p, _, _ in rows if m == "direct"}) == expected(run, "direct")
+    assert len(rows) == 9 * 3  # 3 policies, each on the 9 grid tasks
+    db = sqlite3.connect(store)
+    try:
+        assert db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0] == attempts
+    finally:
+        db.close()
