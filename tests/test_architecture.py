@@ -34,13 +34,14 @@ LAYERS: dict[str, int] = {
     "events": 2,
     "storage": 3,
     "execution": 4,
-    "session": 5,
-    "tui": 6,
-    "report": 6,
-    "cli": 7,
+    "evaluation": 5,
+    "session": 6,
+    "tui": 7,
+    "report": 7,
+    "cli": 8,
 }
 # modules whose rank is their own, not their room's: the test kit drives the CLI
-MODULE_LAYERS = {"acg_core.testing.kit": 8}
+MODULE_LAYERS = {"acg_core.testing.kit": 9}
 SHIMS = {"acg_core.run", "acg_core.directory", "acg_core.environment"}
 SDK = {
     "acg_core.curricula",
@@ -301,7 +302,7 @@ def test_the_checker_sees_a_room_looking_up_and_a_plugin_outside_the_sdk(tmp_pat
             "plugins/acg_y/__init__.py": "from acg_core.task import Task\n",
         },
     )
-    assert upward(t) == ["acg_core.storage.store (layer 3) imports acg_core.session.run (layer 5)"]
+    assert upward(t) == ["acg_core.storage.store (layer 3) imports acg_core.session.run (layer 6)"]
     assert plugin_findings(t) == [
         "acg_x imports acg_core.storage.store, which is not the plugin SDK",
         "acg_x imports acg_y: an undeclared plugin dependency",

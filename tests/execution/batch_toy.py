@@ -30,7 +30,10 @@ class _Member:
 
 
 class BatchToyLearner(ToyLearner):
-    """:class:`ToyLearner` whose attempts also run as batches of at most ``batch_size``."""
+    """:class:`ToyLearner` whose attempts also run as batches of at most ``batch_size``
+    (which, like the batched learners, save no checkpoints)."""
+
+    checkpoints = False
 
     def __init__(
         self, batch_size: int = 0, die_after: int = 0, die_marker: str = "", **options: object

@@ -24,6 +24,29 @@ def test_a_policy_travels_with_its_companions_and_nothing_else(tmp_path):
     assert (tmp_path / "elsewhere" / "01-a-1234.zip.replay.pkl").read_bytes() == b"buffer"
 
 
+def test_an_attempt_s_checkpoints_come_back_with_its_policy(tmp_path):
+    """A Ray worker sends back every file the attempt recorded beside its policy: checkpoints
+    (``P.ckpt-<t>.toy.json``) do not extend the policy's name, and were left behind."""
+    from acg_core.execution.ray.worker import policy_of
+    from acg_core.files import FileDigest
+    from acg_core.interfaces import Attempt
+    from acg_core.task import Task
+
+    folder = tmp_path / "policies"
+    folder.mkdir()
+    for name in ("00-t-k.toy.json", "00-t-k.ckpt-5.toy.json", "00-other.toy.json"):
+        (folder / name).write_text(name)
+    recorded = ("policies/00-t-k.toy.json", "policies/00-t-k.ckpt-5.toy.json")
+    attempt = Attempt(
+        "scratch", 0, Task.of([("x", 1.0)]), None, 10, 1, False, 10,
+        policy="policies/00-t-k.toy.json",
+        files=tuple(FileDigest(p, "0" * 64) for p in recorded),
+    )  # fmt: skip
+    _, files = policy_of(tmp_path, attempt)
+    assert files is not None
+    assert sorted(dict(files.files)) == ["00-t-k.ckpt-5.toy.json", "00-t-k.toy.json"]
+
+
 def test_names_that_would_leave_the_folder_are_refused(tmp_path):
     for name in ("../evil", "/etc/evil", "a/../../evil"):
         with pytest.raises(ValueError, match="would leave its folder"):

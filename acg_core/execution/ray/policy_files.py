@@ -3,13 +3,15 @@ with it (:mod:`acg_core.execution.ray.executor`).
 
 A policy is the file a learner returned in :attr:`~acg_core.interfaces.AttemptOutcome.policy`
 plus the files beside it whose names start with that file's name (a replay buffer saved as
-``NAME.zip.replay.pkl``). :class:`PolicyFiles` holds them by name; it does not know the run
-directory's layout: the driver reads a prior wherever it is and writes a new policy at the
-job's ``policy_path``.
+``NAME.zip.replay.pkl``) and, coming back from an attempt, every other file beside it that the
+attempt recorded (its checkpoints, ``NAME.ckpt-<t>.zip``: ``AttemptOutcome.files``).
+:class:`PolicyFiles` holds them by name; it does not know the run directory's layout: the
+driver reads a prior wherever it is and writes a new policy at the job's ``policy_path``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
@@ -38,13 +40,17 @@ class PolicyFiles:
         return sum(len(data) for _, data in self.files)
 
     @classmethod
-    def read(cls, policy: str | Path) -> PolicyFiles:
-        """The policy file at ``policy`` and the files beside it whose names extend its name."""
+    def read(cls, policy: str | Path, companions: Iterable[str] = ()) -> PolicyFiles:
+        """The policy file at ``policy``, the files beside it whose names extend its name, and
+        the files beside it named in ``companions`` (file names, no folders)."""
         path = Path(policy)
         if not path.is_file():
             raise FileNotFoundError(f"policy file {path} does not exist")
+        wanted = set(companions)
         names = sorted(
-            p.name for p in path.parent.iterdir() if p.is_file() and p.name.startswith(path.name)
+            p.name
+            for p in path.parent.iterdir()
+            if p.is_file() and (p.name.startswith(path.name) or p.name in wanted)
         )
         return cls(path.name, tuple((n, (path.parent / n).read_bytes()) for n in names))
 

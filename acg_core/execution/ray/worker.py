@@ -25,7 +25,7 @@ import threading
 import time
 from collections.abc import Iterator
 from dataclasses import replace
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 from acg_core.execution.api import run_job
@@ -190,12 +190,17 @@ def mirrored(job: AttemptJob, prior: PolicyFiles | None, root: Path) -> AttemptS
 
 
 def policy_of(root: Path, attempt: Attempt) -> tuple[Attempt, PolicyFiles | None]:
-    """``attempt`` and the bytes of the policy it wrote under ``root``; a policy that cannot be
-    read makes the attempt an error."""
+    """``attempt`` and the bytes of the policy it wrote under ``root`` with every file beside
+    it that the attempt recorded (checkpoints); a policy that cannot be read makes the attempt
+    an error."""
     if attempt.policy is None:
         return attempt, None
+    folder = PurePosixPath(attempt.policy).parent
+    beside = [
+        PurePosixPath(f.path).name for f in attempt.files if PurePosixPath(f.path).parent == folder
+    ]
     try:
-        return attempt, PolicyFiles.read(root / attempt.policy)
+        return attempt, PolicyFiles.read(root / attempt.policy, beside)
     except (OSError, ValueError) as exc:
         return attempt.with_(error=f"{type(exc).__name__}: {exc}", solved=False), None
 
