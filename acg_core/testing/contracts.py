@@ -165,7 +165,6 @@ class LearnerContract:
         self._run(learner_checks.check_learner_batches, tmp_path)
         self._run(learner_checks.check_learner_batch_cancels, tmp_path)
 
-
     def test_learner_checkpoints(self, tmp_path: Any) -> None:
         """The optional checkpoints (``Learner.checkpoints``), when declared: one policy file
         per multiple of ``spec.checkpoint_every``, recorded, loadable as a prior."""
@@ -174,6 +173,7 @@ class LearnerContract:
         if not self.make_learner().checkpoints:
             pytest.skip("the learner does not declare checkpoints")
         self._run(learner_checks.check_learner_checkpoints, tmp_path)
+
 
 class CostContract:
     """Override :meth:`make_cost`."""
