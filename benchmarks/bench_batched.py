@@ -9,7 +9,8 @@ hard.toml: DDPG, [64, 64], noise 0.1, evaluation every 1,000 steps x 5 episodes)
    from scratch within its initial budget, per seed, batched-ddpg (the seeds as one batch) and
    SB3 torch (one at a time);
 2. **throughput** -- attempt-timesteps per second per core: batched-ddpg with K in {1, 4, 16}
-   attempts per batch, SB3 torch and SBX one attempt at a time, on the family's tasks;
+   attempts per batch (``--ks``: others, e.g. ``1,4,16,64``), SB3 torch and SBX one attempt at
+   a time, on the family's tasks;
 3. **one iteration** -- the wall time of one 16-task iteration (every task of the family) with
    each learner, as an executor with one worker runs it: batched-ddpg as one batch of 16, SB3
    and SBX one attempt after another.
@@ -17,6 +18,12 @@ hard.toml: DDPG, [64, 64], noise 0.1, evaluation every 1,000 steps x 5 episodes)
 ``--algorithm sac --throughput-only --append`` measures 2 alone for ``batched-sac`` against SB3's
 torch SAC (the ``sac`` learner's options: no action noise, the config's network, evaluation and
 warm-up) and appends its table to ``--out`` as a section of its own.
+
+``--memory 16,64`` measures the batched learner's **peak memory** alone: for each K a fresh
+subprocess builds the family, runs one batch of K attempts of ``--budget`` timesteps (the
+throughput table's attempts) and reports its peak RSS (``resource.getrusage``) and its RSS
+before the batch (imports, the family, the learner: the members' share is the difference),
+appended to ``--out`` as a section of its own with ``--append``.
 
 In 2 and 3 the attempts start from new networks with ``learning_starts = 0``, so that every
 environment step is a gradient step as on a transfer (no prior file is needed, and SB3, SBX
@@ -44,8 +51,11 @@ os.environ.setdefault(
 )
 
 import argparse  # noqa: E402
+import json  # noqa: E402
 import platform  # noqa: E402
+import resource  # noqa: E402
 import statistics  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -279,6 +289,97 @@ def iteration(s: Setup, budget: int) -> list[str]:
     ]
 
 
+# -- 4. peak memory ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Memory:
+    """One batch's memory, measured in a process of its own: RSS (MiB) before the batch (the
+    imports, the family, the learner) and the process's peak RSS; wall and CPU seconds."""
+
+    k: int
+    budget: int
+    before_mib: float
+    peak_mib: float
+    wall: float
+    cpu: float
+
+    @property
+    def members_mib(self) -> float:
+        """The batch's share of the peak: the peak less what the process held before it."""
+        return self.peak_mib - self.before_mib
+
+
+def _rss_mib() -> float:
+    """This process's resident set now (``VmRSS``), in MiB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def _memory_child(k: int, budget: int, lanes: int | None, algorithm: str) -> int:
+    """Run one batch of ``k`` attempts and print its :class:`Memory` as one JSON line."""
+    with tempfile.TemporaryDirectory(prefix="acg-bench-memory-") as tmp:
+        s = setup(Path(tmp), lanes, algorithm)
+        tasks = list(s.components.space.tasks)
+        specs = [
+            _spec(s, tasks[i % len(tasks)], f"mem-{i}", budget, 100 + i, UNREACHABLE)
+            for i in range(k)
+        ]
+        learner = s.learner("batched", learning_starts=0)
+        import jax  # noqa: F401  (loaded by the learner's first batch; counted before it)
+
+        before = _rss_mib()
+        _, took = _batch(learner, specs, s)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+    print(json.dumps(Memory(k, budget, before, peak, took.wall, took.cpu).__dict__))
+    return 0
+
+
+def memory(ks: Sequence[int], budget: int, lanes: int | None, algorithm: str) -> list[Memory]:
+    """:class:`Memory` of one batch per K, each in a fresh subprocess (peak RSS is a process's
+    whole life, so a shared process would report the largest K for every K)."""
+    out = []
+    for k in ks:
+        command = [sys.executable, __file__, "--memory-child", str(k), "--budget", str(budget)]
+        command += ["--algorithm", algorithm] + ([] if lanes is None else ["--lanes", str(lanes)])
+        done = subprocess.run(command, capture_output=True, text=True, check=True)
+        out.append(Memory(**json.loads(done.stdout.strip().splitlines()[-1])))
+    return out
+
+
+def _memory_only(args: argparse.Namespace, argv: list[str] | None, started: float) -> int:
+    """The peak-memory table alone (``--memory``), as a report section."""
+    load_before = os.getloadavg()
+    rows = memory(args.memory, args.budget, args.lanes, args.algorithm)
+    lines = [
+        f"| batched-{args.algorithm}, K = {m.k} | {m.budget} | {m.before_mib:.0f} | "
+        f"{m.peak_mib:.0f} | {m.members_mib:.0f} | {m.members_mib / m.k:.1f} | {m.wall:.1f} |"
+        for m in rows
+    ]
+    marginal = ""
+    if len(rows) >= 2:
+        a, b = rows[0], rows[-1]
+        per = (b.peak_mib - a.peak_mib) / (b.k - a.k)
+        marginal = f"From K = {a.k} to K = {b.k}: {per:.2f} MiB of peak RSS per added member.\n"
+    command = "python benchmarks/bench_batched.py " + " ".join(argv or sys.argv[1:])
+    report = f"""
+## Peak memory of batched-{args.algorithm}: one batch of K attempts, {args.budget} timesteps each
+
+`{command.strip()}` (about {time.perf_counter() - started:.0f} s) on {time.strftime("%Y-%m-%d")}.
+
+Machine: {_machine()}. Each K in a fresh subprocess (peak RSS from `resource.getrusage`, RSS
+before the batch from `/proc/self/status`); load average (1, 5, 15 min) at the start
+{_load(load_before)}, at the end {_load(os.getloadavg())}. `learning_starts = 0`, threshold
+unreachable (every member its whole budget), the config's `buffer_size`. RSS in MiB.
+{marginal}
+| learner | steps per attempt | RSS before | peak RSS | batch's share | per member | wall s |
+| --- | ---: | ---: | ---: | ---: | ---: | ---: |
+{chr(10).join(lines)}
+"""
+    _publish(report, args)
+    return 0
+
+
 # -- the report ---------------------------------------------------------------------------------
 def _machine() -> str:
     cpu = platform.processor() or "?"
@@ -313,7 +414,7 @@ def _throughput_only(
     with tempfile.TemporaryDirectory(prefix="acg-bench-batched-") as tmp:
         s = setup(Path(tmp), args.lanes, args.algorithm)
         _warm_up(s, [n for n in LEARNERS if n in _BATCHED] + list(others))
-        tp_rows, rates = throughput(s, args.budget, [1, 4, 16], args.singles, others)
+        tp_rows, rates = throughput(s, args.budget, args.ks, args.singles, others)
         lanes = s.learner("batched").options["lanes"]
     name = f"batched-{args.algorithm}"
     sb3 = _SAC_LABEL["sb3"] if args.algorithm == "sac" else _LABEL["sb3"]
@@ -329,7 +430,7 @@ options with the {args.algorithm} learners' defaults (net_arch [64, 64], minibat
 evaluation every 1,000 steps x 5 episodes{", no action noise" if args.algorithm == "sac" else ""}),
 `learning_starts = 0` (every step a gradient step), threshold unreachable; {name} with
 `lanes = {lanes}`; {sb3} one attempt at a time is the baseline ("vs SB3": per CPU second).
-At K = 16: {rates["batched K=16"] / rates["sb3"]:.2f}x.
+At K = 16: {rates.get("batched K=16", float("nan")) / rates["sb3"]:.2f}x.
 
 | learner | attempts | attempt-timesteps | wall s | CPU s | per wall s | per CPU s | vs SB3 |
 | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |
@@ -373,6 +474,17 @@ of SB3's.
     return 0
 
 
+def _ints(text: str) -> list[int]:
+    """``"1,4,16"`` as ``[1, 4, 16]`` (each at least 1)."""
+    try:
+        values = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: integers separated by commas") from None
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: each at least 1")
+    return values
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5, help="sample efficiency seeds (default 5)")
@@ -409,7 +521,22 @@ def main(argv: list[str] | None = None) -> int:
         "--sample-only", action="store_true", help="measure the sample-efficiency table only"
     )
     p.add_argument("--append", action="store_true", help="append the report to --out")
+    p.add_argument(
+        "--ks",
+        type=_ints,
+        default=[1, 4, 16],
+        help="the batched learner's K of the throughput table, e.g. 1,4,16,64 (default 1,4,16)",
+    )
+    p.add_argument(
+        "--memory",
+        type=_ints,
+        default=None,
+        help="measure peak memory alone: one batch per K in a fresh process, e.g. 16,64",
+    )
+    p.add_argument("--memory-child", type=int, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.memory_child is not None:
+        return _memory_child(args.memory_child, args.budget, args.lanes, args.algorithm)
     if args.algorithm == "sac" and not (args.throughput_only or args.sample_only):
         p.error(
             "--algorithm sac: with --throughput-only or --sample-only (the full report is DDPG's)"
@@ -420,6 +547,8 @@ def main(argv: list[str] | None = None) -> int:
     LEARNERS.extend(["ondevice"] if args.mjx else [])
     started = time.perf_counter()
     load_before = os.getloadavg()
+    if args.memory is not None:
+        return _memory_only(args, argv, started)
     if args.throughput_only:
         return _throughput_only(args, argv, started, load_before)
     if args.sample_only:
@@ -431,7 +560,7 @@ def main(argv: list[str] | None = None) -> int:
         iteration_budget = args.iteration_budget or cfg.budget
         _warm_up(s)
         se_rows = sample_efficiency(s, args.seeds, sample_budget)
-        tp_rows, rates = throughput(s, args.budget, [1, 4, 16], args.singles)
+        tp_rows, rates = throughput(s, args.budget, args.ks, args.singles)
         it_rows = iteration(s, iteration_budget)
     lanes = s.learner("batched").options["lanes"]
     k16 = rates["batched K=16"] / rates["sb3"]
