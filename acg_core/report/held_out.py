@@ -15,10 +15,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from acg_core.errors import AcgError
 from acg_core.formatting import count, format_steps
 from acg_core.methods import label
 from acg_core.report.data import StudyData
@@ -165,17 +167,28 @@ class HeldOutData:
 
 
 # -- statistics --------------------------------------------------------------------------------
+def _stats() -> ModuleType:
+    """``scipy.stats``: only a study with a test set needs SciPy (one line, exit 2, without
+    it)."""
+    try:
+        from scipy import stats
+    except ImportError:
+        raise AcgError(
+            "the held-out test set's statistics need SciPy, which is not installed here: "
+            "pip install 'scipy>=1.10'"
+        ) from None
+    return stats
+
+
 def bootstrap_ci(values: Sequence[float] | np.ndarray) -> tuple[float | None, float | None]:
     """The 95 % percentile bootstrap interval of the mean of ``values`` (seeded); ``None``
     bounds with fewer than two values."""
-    from scipy import stats  # only a study with a test set needs SciPy
-
     data = np.asarray(values, dtype=float)
     if data.size < 2:
         return None, None
     if np.all(data == data[0]):  # every resample is the same
         return float(data[0]), float(data[0])
-    found = stats.bootstrap(
+    found = _stats().bootstrap(
         (data,),
         np.mean,
         n_resamples=BOOTSTRAP_RESAMPLES,
@@ -188,14 +201,12 @@ def bootstrap_ci(values: Sequence[float] | np.ndarray) -> tuple[float | None, fl
 
 def held_out_stat(per_seed: Mapping[int, float | None]) -> HeldOutStat:
     """IQM, mean and bootstrap interval of the seeds' values (``None``: left out)."""
-    from scipy import stats
-
     usable = [float(v) for v in per_seed.values() if v is not None]
     if not usable:
         return HeldOutStat(None, None, None, None, 0, dict(per_seed))
     low, high = bootstrap_ci(usable)
     return HeldOutStat(
-        float(stats.trim_mean(usable, 0.25)),
+        float(_stats().trim_mean(usable, 0.25)),
         float(np.mean(usable)),
         low,
         high,

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import stats
 
+from acg_core.errors import AcgError
 from acg_core.report import Tables, build_report, load, text_summary
 from acg_core.report.data import RunData, StudyData
 from acg_core.report.held_out import held_out_data, held_out_stat, step_values
@@ -186,6 +188,12 @@ def test_no_evaluations_no_held_out_data(tmp_path):
     study = _study([_run(0, _grid(), [], tmp_path)], tmp_path)
     assert held_out_data(study) is None
     assert Tables.of(study).held_out is None
+
+
+def test_without_scipy_a_test_sets_statistics_are_one_line(monkeypatch):
+    monkeypatch.setitem(sys.modules, "scipy", None)  # import scipy raises ImportError
+    with pytest.raises(AcgError, match=r"need SciPy, which is not installed here: pip install"):
+        held_out_stat({0: 10.0, 1: 20.0})
 
 
 # -- the report's files -----------------------------------------------------------------------
