@@ -43,6 +43,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import traceback
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -164,8 +165,8 @@ GPU = Sizes(
     attempt_steps=1000,
     sb3_steps=2000,
     sim_steps=200,
-    limits={"sb3": 60, "cpu-loop": 30, "cpu-loop-large": 75, "on-device": 100, "mjx": 45},
-    total_s=440,
+    limits={"sb3": 60, "cpu-loop": 30, "cpu-loop-large": 75, "on-device": 100, "mjx": 60},
+    total_s=430,
 )
 CPU = Sizes(
     ks=(1, 2),
@@ -179,7 +180,8 @@ CPU = Sizes(
 
 
 def plan(sizes: Sizes) -> list[Item]:
-    """Every item, in the order they run (the groups one after another)."""
+    """Every item, in the order they run (the groups one after another; the on-device group,
+    whose compilations are the least known, last, its largest K first)."""
     lim = sizes.limits
     n = sizes.attempt_steps
     items = [Item("SB3 DDPG", "sb3", "sb3-ddpg", "torch, CPU, one attempt", 1, sizes.sb3_steps,
@@ -189,12 +191,12 @@ def plan(sizes: Sizes) -> list[Item]:
             limit = lim["cpu-loop-large"] if k >= 64 else lim["cpu-loop"]
             items.append(Item(f"batched-{alg} CPU loop K={k}", f"cpu-{alg}", f"batched-{alg}",
                               "CPU loop", k, n, limit))  # fmt: skip
-    for k in sorted(sizes.ks, reverse=True):
-        items.append(Item(f"batched-ddpg on device K={k}", "device-ddpg", "batched-ddpg",
-                          "on device (MJX)", k, n, lim["on-device"]))  # fmt: skip
     for b in sizes.batches:
         items.append(Item(f"MJX simulation batch={b}", "mjx", "mjx", "simulation", b,
                           sizes.sim_steps, lim["mjx"]))  # fmt: skip
+    for k in sorted(sizes.ks, reverse=True):
+        items.append(Item(f"batched-ddpg on device K={k}", "device-ddpg", "batched-ddpg",
+                          "on device (MJX)", k, n, lim["on-device"]))  # fmt: skip
     return items
 
 
@@ -219,6 +221,7 @@ def _child(group: str, items: list[Item], results: Path) -> int:
             try:
                 record = _measure(item, Path(tmp), results)
             except Exception as e:  # recorded per item, the group goes on
+                traceback.print_exc()  # into gpu_check.log
                 reason = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
                 record = Record.of(item, status="failed", reason=reason[:300])
             _emit(results, {"event": "done", "record": asdict(record)})

@@ -99,6 +99,6 @@ def test_an_unknown_group_is_one_line_and_exit_code_2(tmp_path: Path) -> None:
     done = _run("--cpu", "--out", str(tmp_path), "--groups", "sb3,warp")
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "gpu_check.py: error: --groups: warp unknown; known: sb3, cpu-ddpg, cpu-sac, "
-        "device-ddpg, mjx"
+        "gpu_check.py: error: --groups: warp unknown; known: sb3, cpu-ddpg, cpu-sac, mjx, "
+        "device-ddpg"
     ]
