@@ -199,6 +199,8 @@ def test_update_options_are_checked(options, key):
     with pytest.raises(OptionError) as raised:
         BatchedDDPGLearner(**options)
     assert raised.value.key == key
+    assert "unknown option" not in str(raised.value)  # a known option, its value refused
+    assert "integer" in str(raised.value.accepted) or "on_device" in str(raised.value.accepted)
 
 
 def test_the_episode_unit_is_refused_in_one_line():
