@@ -31,6 +31,7 @@ __all__ = [
     "AttemptsDiscarded",
     "Event",
     "EventSink",
+    "HeldOutEvaluated",
     "IterationFinished",
     "IterationStarted",
     "Listener",
@@ -433,6 +434,46 @@ class RunFinished(Event):
         sink.finish(self.method, self.result)
 
 
+@dataclass(frozen=True)
+class HeldOutEvaluated(Event):
+    """A method's policies were evaluated on the held-out test set (docs/evaluation.md):
+    ``policies`` of its training on ``tasks`` test tasks, ``ran`` evaluations now, ``stored``
+    already in the store, ``failed`` whose learner raised; ``mastered`` the test tasks its last
+    policy masters (``None``: none of its evaluations is stored). A study event too: its line
+    names the run seed and the method itself (the method's run has finished)."""
+
+    seed: int
+    method: str
+    policies: int
+    tasks: int
+    ran: int
+    stored: int
+    failed: int
+    mastered: int | None
+    seconds: float
+    kind: str = field(init=False, default="held-out evaluated")
+
+    def describe(self) -> str:
+        final = "-" if self.mastered is None else f"{self.mastered}/{self.tasks}"
+        return (
+            f"seed={self.seed} method={self.method} policies={self.policies} "
+            f"tasks={self.tasks} evaluated={self.ran} reused={self.stored} "
+            f"failed={self.failed} mastered_at_end={final} wall={self.seconds:.2f}s"
+        )
+
+    def data(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "policies": self.policies,
+            "tasks": self.tasks,
+            "ran": self.ran,
+            "stored": self.stored,
+            "failed": self.failed,
+            "mastered": self.mastered,
+            "seconds": round(self.seconds, 3),
+        }
+
+
 # -- a study -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class StudyStarted(Event):
@@ -499,6 +540,6 @@ class StudyFinished(Event):
 
 
 #: study events: the study log prints them without a (seed, method) prefix
-STUDY_EVENTS = (StudyStarted, MethodStarted, MethodFinished, StudyFinished)
+STUDY_EVENTS = (StudyStarted, MethodStarted, MethodFinished, StudyFinished, HeldOutEvaluated)
 
 Listener = Callable[[Event], None]

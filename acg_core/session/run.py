@@ -7,6 +7,7 @@ run one method in one run directory; nothing else puts a run together.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable, Iterable
 from contextlib import ExitStack
 from pathlib import Path
@@ -15,12 +16,13 @@ from acg_core.config.components import Components, build_components, probe_envir
 from acg_core.config.loader import Config
 from acg_core.errors import ConfigError, OptionError
 from acg_core.evaluation.run import HeldOutRun, evaluate_held_out
-from acg_core.events import Event
+from acg_core.events import Event, HeldOutEvaluated
 from acg_core.execution import Executor, executor_for
 from acg_core.methods import Method, is_curriculum
 from acg_core.plugin.manager import PluginManager
 from acg_core.results import MethodResult
 from acg_core.results.environment import capture, differences
+from acg_core.results.held_out import held_out_curve
 from acg_core.session.engine import Engine
 from acg_core.storage.directory import RunDirectory, StudyDirectory, directory_kind
 from acg_core.storage.store import RunStore
@@ -181,10 +183,41 @@ def run_method(
         stack.push(store)  # closed; a refusal (StoreError) leaves no event behind
         if resume:
             warn_if_environment_changed(store)
+        listeners = list(listeners)
         result = Engine(components, store, executor, listeners).run(name)
         if held_out:
-            evaluate_held_out(components, store, executor, name)
+            _held_out(components, store, executor, name, listeners)
         return result
+
+
+def _held_out(
+    components: Components,
+    store: RunStore,
+    executor: Executor,
+    method: str,
+    listeners: Iterable[Callable[[Event], None]],
+) -> HeldOutRun | None:
+    """The method's held-out evaluation; the listeners and the store hear what it did
+    (:class:`~acg_core.events.HeldOutEvaluated`)."""
+    started = time.perf_counter()
+    run = evaluate_held_out(components, store, executor, method)
+    if run is None:
+        return None
+    curve = held_out_curve(store.held_out(method), method)
+    event = HeldOutEvaluated(
+        components.config.seed,
+        method,
+        len(run.points),
+        run.tasks,
+        run.ran,
+        run.stored,
+        run.failed,
+        curve[-1].mastered if curve else None,
+        time.perf_counter() - started,
+    )
+    for listener in (store.listener, *listeners):
+        listener(event)
+    return run
 
 
 def evaluate_method(
@@ -195,6 +228,7 @@ def evaluate_method(
     executor: Executor | None = None,
     manager: PluginManager | None = None,
     components: Components | None = None,
+    listeners: Iterable[Callable[[Event], None]] = (),
 ) -> HeldOutRun | None:
     """Evaluate the stored policies of ``method`` (already run in ``directory``) on the
     held-out test set of ``config``'s ``[evaluation]``, the evaluations already stored left
@@ -202,6 +236,8 @@ def evaluate_method(
     (nothing opened) without the table.
 
     :param executor: run the evaluations here (left open); default: a new one for this call.
+    :param listeners: hear what was done (:class:`~acg_core.events.HeldOutEvaluated`), after
+        the store.
     """
     if config.evaluation is None:
         return None
@@ -213,4 +249,4 @@ def evaluate_method(
             executor = stack.enter_context(executor_for(config))
         store = open_store(config, folder, resume=True, method=method)
         stack.push(store)
-        return evaluate_held_out(components, store, executor, method)
+        return _held_out(components, store, executor, method, listeners)

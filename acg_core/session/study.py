@@ -433,4 +433,5 @@ class Study:
             method,
             executor=executor,
             manager=self.manager,
+            listeners=[self.emit],
         )

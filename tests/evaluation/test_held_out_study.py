@@ -206,9 +206,15 @@ def test_a_study_through_the_cli_evaluates_every_method(tmp_path: Path) -> None:
             assert len({r[3] for r in mine}) == 4
     labels = {seed: {r[3] for r in found} for seed, found in rows.items()}
     assert labels["seed-0"] == labels["seed-1"]  # the same test set for every seed
+    said = [line for line in done.output.splitlines() if "held-out evaluated" in line]
+    assert len(said) == 2 * len(METHODS), done.output  # one line per seed and method
+    assert all("evaluated=" in line and "reused=0" in line for line in said)
+    assert {line.split("method=")[1].split()[0] for line in said} == set(METHODS)
     again = project.acg("study", "CONFIG", "--seeds", "2", "--out", "st", "--plain", "--resume")
     assert again.exit_code == 0, again.output
     assert _held_out_rows(project.path("st")) == rows
+    said = [line for line in again.output.splitlines() if "held-out evaluated" in line]
+    assert len(said) == 2 * len(METHODS) and all(" evaluated=0 " in line for line in said)
 
 
 def test_a_study_made_without_the_table_is_evaluated_on_resume(tmp_path: Path) -> None:
