@@ -54,6 +54,7 @@ def report(
     paired.csv and report.json.
     """
     from acg_core.report import FORMATS, Tables, build_report, load, text_summary
+    from acg_core.report.held_out import held_out_lines
 
     if fmt not in FORMATS:
         raise ConfigError(
@@ -73,6 +74,8 @@ def report(
     study = load(d)  # a bad store is refused before anything is printed
     tables = Tables.of(study)
     lines = text_summary(study, tables) if kind == "study" else run_summary(RunDirectory(d))
+    if kind == "run" and tables.held_out is not None:
+        lines.extend(held_out_lines(tables.held_out))
     if kind == "run" and study.runs[0].environment is not None:
         lines.append(f"environment: {study.runs[0].environment.summary()}")
     for line in lines:

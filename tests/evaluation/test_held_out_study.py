@@ -253,3 +253,18 @@ def test_a_study_made_without_the_table_is_evaluated_on_resume(tmp_path: Path) -
         assert db.execute("SELECT COUNT(*) FROM attempts").fetchone()[0] == attempts
     finally:
         db.close()
+
+
+@pytest.mark.slow
+def test_the_report_of_a_run_directory_says_its_test_set(tmp_path: Path) -> None:
+    """``acg report`` on an ``acg plan`` directory prints the held-out lines (it printed only
+    the run's summary) beside the two figures."""
+    project = Project(tmp_path, "toy", space=BOX, evaluation={"tasks": 4})
+    done = project.acg("plan", "CONFIG", "--out", "run", "--plain")
+    assert done.exit_code == 0, done.output
+    assert "held-out evaluated" in done.output
+    shown = project.acg("report", "run")
+    assert shown.exit_code == 0, shown.output
+    assert "held-out test set: 4 tasks sampled" in shown.output
+    assert "curriculum (Algorithm 1): IQM" in shown.output
+    assert "held_out_curve.png" in shown.output and "held_out_map.png" in shown.output
