@@ -640,11 +640,14 @@ class Episode:
     :param task: the task it ran on (the curriculum's choice).
     :param episode_return: the sum of its rewards.
     :param length: its environment steps.
+    :param initial_observation: the observation its reset returned (for a value estimate of
+        where it started: SPDL's ``performance = "values"``).
     """
 
     task: Task
     episode_return: float
     length: int
+    initial_observation: Any = None
 
 
 class EpisodeCurriculum(ABC):

@@ -86,6 +86,7 @@ class TaskSwitchingEnv(gymnasium.Env):
         self.action_space = env.action_space
         self.metadata = dict(getattr(env, "metadata", {}) or {})
         self._values: ValueFunction | None = None
+        self._initial: Any = None  # the episode's first observation
         self._task: Task | None = None
         self._return = 0.0
         self._length = 0
@@ -196,6 +197,7 @@ class TaskSwitchingEnv(gymnasium.Env):
             else:
                 self._dropped += 1
         obs, info = env.reset()
+        self._initial = obs
         return obs, {**info, "acg_task": task.label}
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -218,7 +220,7 @@ class TaskSwitchingEnv(gymnasium.Env):
         if done:
             if not boxed:
                 self.episodes[label] = self.episodes.get(label, 0) + 1
-            self.curriculum.update(Episode(task, self._return, self._length))
+            self.curriculum.update(Episode(task, self._return, self._length, self._initial))
         return obs, reward, terminated, truncated, {**info, "acg_task": label}
 
     def close(self) -> None:

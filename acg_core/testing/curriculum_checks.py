@@ -97,6 +97,7 @@ def run_episodes(
     if curriculum.needs_values and values is not None:
         curriculum.use_values(values)
     rng = random.Random(seed)
+    starts = random.Random(seed + 1)  # each episode's initial observation
     seen: dict[Task, int] = {}
     chosen: list[Task] = []
     for _ in range(episodes):
@@ -113,7 +114,8 @@ def run_episodes(
             if curriculum.step_updates:
                 obs = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1)], dtype=np.float32)
                 curriculum.step(task, obs, ret / EPISODE_STEPS, step == EPISODE_STEPS - 1)
-        curriculum.update(Episode(task, ret, EPISODE_STEPS))
+        initial = np.array([starts.uniform(-1, 1), starts.uniform(-1, 1)], dtype=np.float32)
+        curriculum.update(Episode(task, ret, EPISODE_STEPS, initial))
     return chosen
 
 

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from acg_core.errors import OptionError
-from acg_core.interfaces import CurriculumSetup
+from acg_core.interfaces import CurriculumSetup, Episode, ValueFunction
 from acg_core.validate import integer, number
 
 from .gradient import require_scipy
@@ -51,6 +51,8 @@ OPTIONS: dict[str, dict[str, float]] = {
     "trust-constr": {"gtol": 1e-4, "xtol": 1e-6},
 }
 METHODS = tuple(OPTIONS)
+#: what estimates an episode's performance (SPDLCurriculum's ``performance``)
+PERFORMANCE = ("returns", "values")
 #: the range of the Cholesky factor's diagonal the optimiser may use (unit box)
 _MIN_STD, _MAX_STD = 1e-6, 10.0
 #: how far past ``max_kl`` a result may land and be kept (SLSQP's tolerance)
@@ -357,6 +359,13 @@ class SPDLCurriculum(PointCurriculum):
         threshold, ``setup.threshold``).
     :param method: the optimiser: ``"SLSQP"`` (default) or ``"trust-constr"`` (the reference's;
         several times slower per update here, same results in the tests).
+    :param performance: what estimates an episode's performance: ``"returns"`` (default: its
+        return, as ``psclklnk/currot``'s ``SelfPacedWrapper`` gives it) or ``"values"``: the
+        learner's value estimate of the episode's initial observation, read at each update for
+        the update's episodes (SPDL's paper, through ``use_values``; the SB3 learners offer
+        ``V(s)`` for PPO/A2C and ``Q(s, μ(s))`` for DDPG/TD3/SAC). Values are discounted, so
+        ``perf_lb`` must then be given in their units; and they tell tasks apart only when the
+        observation shows the task (e.g. ``context_in_observation``).
     """
 
     label = "SPDL"
@@ -372,12 +381,31 @@ class SPDLCurriculum(PointCurriculum):
         kl_threshold: float = 8000.0,
         episodes_per_update: int = 20,
         method: str = "SLSQP",
+        performance: str = "returns",
     ) -> None:
         require_scipy("spdl")
         if method not in METHODS:
             raise OptionError(
                 "unknown optimiser", key="method", value=method, accepted=", ".join(METHODS)
             )
+        if performance not in PERFORMANCE:
+            raise OptionError(
+                "unknown performance estimate",
+                key="performance",
+                value=performance,
+                accepted=", ".join(PERFORMANCE),
+            )
+        if performance == "values" and perf_lb is None:
+            raise OptionError(
+                "value estimates are discounted: the solve threshold is no bound for them",
+                key="perf_lb",
+                value=perf_lb,
+                accepted='a number in the value estimates\' units with performance = "values"',
+            )
+        #: the learner's value function hands its estimates (performance = "values")
+        self.needs_values = performance == "values"
+        self._values: ValueFunction | None = None
+        self._pending: list[Episode] = []
         self.options: dict[str, Any] = {
             "perf_lb": None
             if perf_lb is None
@@ -391,12 +419,14 @@ class SPDLCurriculum(PointCurriculum):
                 "episodes_per_update", episodes_per_update, low=2, accepted="an integer >= 2"
             ),
             "method": method,
+            "performance": performance,
         }
 
     def _make_teacher(
         self, setup: CurriculumSetup, low: list[float], high: list[float]
     ) -> SelfPaced:
         options = dict(self.options)
+        del options["performance"]  # the curriculum's: the teacher hears numbers either way
         if options["perf_lb"] is None:
             options["perf_lb"] = setup.threshold
         return SelfPaced(
@@ -407,3 +437,20 @@ class SPDLCurriculum(PointCurriculum):
             seed=setup.seed,
             **options,
         )
+
+    def use_values(self, values: ValueFunction) -> None:
+        self._values = values
+
+    def _feed(self, teacher: SelfPaced, episode: Episode) -> None:
+        if not self.needs_values:
+            super()._feed(teacher, episode)
+            return
+        self._pending.append(episode)
+        if len(self._pending) < teacher.episodes_per_update:
+            return
+        if self._values is None:
+            raise RuntimeError("spdl: performance = 'values' before use_values()")
+        episodes, self._pending = self._pending, []
+        estimates = self._values(np.stack([np.asarray(e.initial_observation) for e in episodes]))
+        for e, v in zip(episodes, estimates, strict=True):
+            teacher.update(np.asarray(e.task.values, dtype=float), float(v))

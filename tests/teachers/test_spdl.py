@@ -13,6 +13,8 @@ from acg_teachers.curriculum import FALLBACK, ON_A_BOX
 from acg_teachers.spdl import SelfPaced, SPDLCurriculum, gaussian_kl
 
 from acg_core.errors import OptionError
+from acg_core.interfaces import Episode
+from acg_core.task import Task
 from acg_core.testing import CurriculumContract
 from acg_core.testing.curriculum_checks import curriculum_setup, run_episodes
 
@@ -28,6 +30,13 @@ class TestSPDLContract(CurriculumContract):
 
     def make_curriculum(self):
         return SPDLCurriculum(episodes_per_update=100)
+
+
+class TestSPDLValuesContract(CurriculumContract):
+    """Performance from the learner's value estimates of the episodes' initial observations."""
+
+    def make_curriculum(self):
+        return SPDLCurriculum(episodes_per_update=100, performance="values", perf_lb=0.5)
 
 
 @pytest.mark.slow
@@ -119,6 +128,35 @@ def test_on_a_grid_every_task_is_a_grid_task_and_perf_lb_is_the_threshold():
     assert c._teacher is not None and c._teacher.perf_lb == setup.threshold
 
 
+def test_values_mode_hears_the_value_estimates_of_the_initial_observations():
+    """``performance = "values"``: at each update the teacher hears, for each of the update's
+    episodes, the value function's estimate of its initial observation (read then, in one
+    batch), not its return."""
+    calls: list[int] = []
+
+    def values(observations):
+        obs = np.asarray(observations)
+        calls.append(len(obs))
+        return list(100.0 + obs.sum(axis=1))
+
+    c = SPDLCurriculum(episodes_per_update=10, performance="values", perf_lb=99.0)
+    assert c.needs_values
+    heard: list[float] = []
+    run_episodes(c, episodes=30, box=True, values=values)
+    teacher = c._teacher
+    assert teacher is not None and calls == [10, 10, 10]
+    original = teacher.update
+    teacher.update = lambda context, value: (heard.append(value), original(context, value))
+    run_episodes_more = [
+        Episode(Task.of([("a", 1.0), ("b", 1.0)]), 5000.0, 3, np.array([0.25, 0.5]))
+    ] * 10
+    for e in run_episodes_more:
+        c.update(e)
+    assert heard == [100.75] * 10  # the value of [0.25, 0.5], not the return 5000
+    assert c.summary()["spdl"]["updates"] == 4
+    assert not SPDLCurriculum().needs_values
+
+
 def test_on_a_box_the_summary_says_so():
     c = SPDLCurriculum(episodes_per_update=50, perf_lb=20.0)
     run_episodes(c, episodes=50, box=True)
@@ -136,6 +174,8 @@ def test_on_a_box_the_summary_says_so():
         ({"kl_threshold": -1}, "kl_threshold"),
         ({"episodes_per_update": 1}, "episodes_per_update"),
         ({"method": "nelder-mead"}, "method"),
+        ({"performance": "advantages"}, "performance"),
+        ({"performance": "values"}, "perf_lb"),  # the threshold is a return, not a value
     ],
 )
 def test_bad_options_are_option_errors_naming_the_key(options, key):
@@ -161,3 +201,57 @@ def test_a_bad_option_in_a_study_is_one_line_with_exit_2(tmp_path: Path):
     res, _ = study(tmp_path, "spdl", episodes_per_update=20, method="bfgs")
     assert res.exit_code == 2, res.output
     assert "curricula.spdl.method" in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.slow
+def test_values_mode_in_a_study_with_sb3_value_estimates(tmp_path: Path):
+    """``performance = "values"`` through ``acg study``: SB3 PPO hands its ``V(s)`` (the
+    observation carries the task: ``context_in_observation``) and SPDL updates from it."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from acg_core.cli import app
+    from acg_core.testing.kit import to_toml
+
+    data = {
+        "run": {"seed": 0, "budget": 400, "initial_budget": 400, "threshold": -150.0},
+        "space": {
+            "kind": "box",
+            "initial": {"l": 0.8},
+            "target": {"l": 1.2},
+            "low": {"l": 0.8},
+            "high": {"l": 1.2},
+        },
+        "parametriser": {
+            "name": "gymnasium",
+            "env_id": "Pendulum-v1",
+            "context_in_observation": True,
+        },
+        "simulator": {"name": "gymnasium"},
+        "learner": {
+            "name": "ppo",
+            "eval_every": 400,
+            "eval_episodes": 1,
+            "n_steps": 200,
+            "batch_size": 50,
+        },
+        "study": {"methods": ["spdl"], "curriculum_budget": 1200},
+        "curricula": {
+            "spdl": {"performance": "values", "perf_lb": -500.0, "episodes_per_update": 2}
+        },
+    }
+    config = tmp_path / "values.toml"
+    config.write_text(to_toml(data))
+    out = tmp_path / "out"
+    args = ["study", str(config), "--seeds", "1", "--out", str(out), "--plain"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    record = json.loads((out / "study.json").read_text())
+    assert record["runs"][0]["methods"]["spdl"]["status"] in ("solved", "unsolved")
+    import sqlite3
+
+    with sqlite3.connect(out / "seed-0" / "run.sqlite") as db:
+        ((info,),) = db.execute("SELECT info FROM attempts WHERE method = 'spdl'").fetchall()
+    state = json.loads(info)["curriculum"]["spdl"]
+    assert state["episodes"] == 6 and state["updates"] == 3
