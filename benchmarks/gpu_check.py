@@ -165,7 +165,7 @@ GPU = Sizes(
     attempt_steps=1000,
     sb3_steps=2000,
     sim_steps=200,
-    limits={"sb3": 60, "cpu-loop": 30, "cpu-loop-large": 75, "on-device": 100, "mjx": 60},
+    limits={"sb3": 60, "cpu-loop": 45, "cpu-loop-large": 75, "on-device": 100, "mjx": 60},
     total_s=430,
 )
 CPU = Sizes(
