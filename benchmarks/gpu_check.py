@@ -357,6 +357,8 @@ def _device_info() -> dict[str, Any]:
 
     import jax
 
+    import acg_core
+
     d = jax.devices()[0]
     info: dict[str, Any] = {
         "jax_backend": jax.default_backend(),
@@ -366,6 +368,7 @@ def _device_info() -> dict[str, Any]:
         "python": platform.python_version(),
         "cpu": _cpu_name(),
         "cores": os.cpu_count(),
+        "acg_from": str(Path(acg_core.__file__).parent.parent),  # the --wheels copy, or here
     }
     try:
         import torch
