@@ -201,7 +201,7 @@ class BatchRunner:
         try:
             while pending or self.batches():
                 self._submit(pending, emit, skip)
-                if not self.batches():
+                if not self.batches() and (self.stopped or not pending):
                     break
                 done = self.wait()
                 self.drain(by_key, emit, stop_when, skip)
@@ -218,16 +218,22 @@ class BatchRunner:
     def _submit(
         self, pending: list[list[AttemptJob]], emit: Callable[[Event], None], skip: Skip | None
     ) -> None:
-        while pending and len(self.batches()) < self.workers and not self.stopped:
-            batch = pending.pop(0)
-            retried = self.retried(batch)
-            batch = [j for j in batch if skip is None or not skip(j, list(self.results.values()))]
+        while pending and not self.stopped:
+            retried = self.retried(pending[0])
+            batch = [
+                j for j in pending[0] if skip is None or not skip(j, list(self.results.values()))
+            ]
             if not batch:
+                pending.pop(0)
                 continue
+            if not self.free():
+                return
+            pending.pop(0)
             if not retried:
                 for job in batch:
                     emit(job.started_event())
             self.send(batch)
+        self.sent_all()
 
     def finish(
         self,
@@ -262,12 +268,22 @@ class BatchRunner:
         """Whether ``batch`` is a rerun (its members' start was announced already)."""
         return False
 
+    def free(self) -> bool:
+        """Whether one more batch may start now (then :meth:`send` follows): default, while
+        fewer than ``workers`` of this run's are running. An executor whose slots several runs
+        share takes one here."""
+        return len(self.batches()) < self.workers
+
+    def sent_all(self) -> None:
+        """Nothing more to start for now (no batch left, or the run stopped)."""
+
     def send(self, batch: list[AttemptJob]) -> None:
         """Start ``batch``; it is in :meth:`batches` from now on."""
         raise NotImplementedError
 
     def wait(self) -> list[Any]:
-        """Wait a moment for batches to end; the handles of those that did."""
+        """Wait a moment for batches to end (or, with none running, for a slot: :meth:`free`);
+        the handles of those that did."""
         raise NotImplementedError
 
     def drain(

@@ -15,6 +15,23 @@ timeout's error, and the other attempts in flight are run again without using up
 Both the attempt loop and the batch loop (:class:`~acg_core.execution.local.BatchPool`) drive
 the pool through it, never through the executor's own attributes.
 
+Several runs may drive one pool at once, each from a thread of its own (a study's seeds: the
+executor is ``concurrent``); everything the handle keeps is under one lock:
+
+* **slots**: at most ``workers`` attempts or batches are in the pool at once, whoever sent them
+  (:meth:`WorkerPool.take` before each, the slot given back when its future is done); runs
+  that wait for a slot are served in turn, so none starves;
+* **inboxes**: the workers' one queue is read into one inbox per run, by job key
+  (:meth:`WorkerPool.listen`, :meth:`WorkerPool.messages`), so a run hears its own attempts'
+  progress and batch members, nothing is dropped for another, and a key nobody listens to is
+  dropped (job keys are unique across the runs in progress: each is a seed's run, and an
+  attempt's key holds its seed, derived from the run seed);
+* **generations**: a worker death breaks every run's futures in flight; each run retries its
+  own, and the pool is replaced once per break (:meth:`WorkerPool.rebuild` of a future of an
+  older pool does nothing);
+* **abort**: :meth:`WorkerPool.abort_all` makes every run's next look (:meth:`WorkerPool.check`)
+  raise :class:`KeyboardInterrupt`, as on Ray.
+
 :func:`kill_workers` kills every pool's processes at once: the second Ctrl-C.
 """
 
@@ -171,7 +188,8 @@ def kill_workers() -> None:
 class WorkerPool:
     """``workers`` ``spawn``-ed processes, the manager's progress queue and stop flags, the
     retries of attempts whose worker died, and the attempts whose worker was killed for
-    ``run.attempt_timeout`` (by job key)."""
+    ``run.attempt_timeout`` (by job key); the slots, inboxes and pool generation that let
+    several threads run on it at once (the module's docstring)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
@@ -189,6 +207,18 @@ class WorkerPool:
         #: pool through no fault of their own (run again without using up their retry)
         self.timed_out: set[str] = set()
         self.spared: set[str] = set()
+        self.lock = threading.RLock()
+        self._freed = threading.Condition(self.lock)
+        #: attempts or batches in the pool now (one slot each), and the runs waiting for one
+        self.busy = 0
+        self._turns: list[object] = []
+        #: the keys of each future in the pool, and the pool (generation) it went to
+        self._flying: dict[Future[Any], tuple[str, ...]] = {}
+        self._born: weakref.WeakKeyDictionary[Future[Any], int] = weakref.WeakKeyDictionary()
+        #: pools made so far after the first (each after a break)
+        self.generation = 0
+        self._inboxes: dict[str, list[Any]] = {}
+        self.aborted = threading.Event()
         self.pool = self._new_pool()
         _LIVE.add(self)
 
@@ -200,25 +230,92 @@ class WorkerPool:
             initargs=(os.getpid(),),
         )
 
-    def submit(self, fn: Callable[..., Any], work: Any, timeout: float | None) -> Future[Any]:
-        """``fn(work, progress, cancel, timeout)`` on a worker (:func:`worker_run`,
-        :func:`worker_run_batch`); a pool broken since the last look (a worker died: its
-        attempts come back broken and are retried) is replaced first."""
-        try:
-            return self.pool.submit(fn, work, self.progress, self.cancel, timeout)
-        except BrokenProcessPool:
-            self.rebuild()
-            return self.pool.submit(fn, work, self.progress, self.cancel, timeout)
+    # -- slots -------------------------------------------------------------------------------
+    def take(self, caller: object) -> bool:
+        """Whether ``caller`` (a run) gets a slot for one more attempt, batch or evaluation now
+        (then it must :meth:`submit` it, or :meth:`give` the slot back). Runs that found none
+        free are served in turn: a free slot goes to the first of them that asks."""
+        with self.lock:
+            if caller not in self._turns:
+                self._turns.append(caller)
+            if self._turns.index(caller) < self.workers - self.busy:
+                self._turns.remove(caller)
+                self.busy += 1
+                return True
+            return False
 
-    def rebuild(self) -> None:
-        """Replace a broken pool (a worker died) with a fresh one, once per break."""
-        if getattr(self.pool, "_broken", True):
-            self.pool.shutdown(wait=False, cancel_futures=True)
-            self.pool = self._new_pool()
+    def leave(self, caller: object) -> None:
+        """``caller`` wants no slot any more (nothing left to send, or it ended)."""
+        with self.lock:
+            if caller in self._turns:
+                self._turns.remove(caller)
+                self._freed.notify_all()
+
+    def give(self) -> None:
+        """A slot taken and not used (or whose future is done) is free again."""
+        with self.lock:
+            self.busy -= 1
+            self._freed.notify_all()
+
+    def idle(self, seconds: float) -> None:
+        """Wait up to ``seconds`` for a slot to be given back (a run with nothing in the pool
+        that waits for one)."""
+        with self._freed:
+            self._freed.wait(seconds)
+
+    def _landed(self, fut: Future[Any]) -> None:
+        with self.lock:
+            self._flying.pop(fut, None)
+        self.give()
+
+    # -- the pool -----------------------------------------------------------------------------
+    def submit(
+        self,
+        fn: Callable[..., Any],
+        work: Any,
+        timeout: float | None,
+        keys: Iterable[str] = (),
+    ) -> Future[Any]:
+        """``fn(work, progress, cancel, timeout)`` on a worker (:func:`worker_run`,
+        :func:`worker_run_batch`, or ``fn(work)`` with ``timeout`` ``None`` and no ``keys``:
+        a screening) in the slot the caller took; its job ``keys`` are in flight until it is
+        done. A pool broken since the last look (a worker died: its attempts come back broken
+        and are retried) is replaced first."""
+        keys = tuple(keys)
+        args = (work, self.progress, self.cancel, timeout) if keys else (work,)
+        try:
+            with self.lock:
+                try:
+                    fut = self.pool.submit(fn, *args)
+                except BrokenProcessPool:
+                    self.rebuild()
+                    fut = self.pool.submit(fn, *args)
+                self._flying[fut] = keys
+                self._born[fut] = self.generation
+        except BaseException:
+            self.give()
+            raise
+        fut.add_done_callback(self._landed)
+        return fut
+
+    def rebuild(self, fut: Future[Any] | None = None) -> None:
+        """Replace a broken pool (a worker died) with a fresh one, once per break: nothing
+        when ``fut``, a future that came back broken, was sent to a pool replaced since."""
+        with self.lock:
+            if fut is not None and self._born.get(fut, self.generation) != self.generation:
+                return
+            if getattr(self.pool, "_broken", True):
+                self.pool.shutdown(wait=False, cancel_futures=True)
+                self.pool = self._new_pool()
+                self.generation += 1
 
     def retry(self, key: str) -> bool:
         """Whether the attempt of ``key``, whose worker died, runs again (counted, unless the
         pool broke because another attempt's worker was killed for its timeout)."""
+        with self.lock:
+            return self._retry(key)
+
+    def _retry(self, key: str) -> bool:
         if key in self.spared:
             self.spared.discard(key)
         elif self.retries.get(key, 0) < RETRIES:
@@ -231,59 +328,95 @@ class WorkerPool:
 
     def retried(self, key: str) -> bool:
         """Whether the attempt of ``key`` is a rerun (its start was announced already)."""
-        return key in self.again
+        with self.lock:
+            return key in self.again
 
     def end_overdue(self, timeout: float, running: Iterable[str]) -> None:
         """Kill the worker of each attempt in ``running`` still going :data:`GRACE_SECONDS`
         after its ``timeout`` (it was told to stop at the timeout and did not): its future
-        fails with the pool broken, and :meth:`killed_for_timeout` says why."""
-        running = list(running)
+        fails with the pool broken, and :meth:`killed_for_timeout` says why; every other
+        attempt in flight, whichever run's, is spared (its rerun does not use up its retry)."""
         now = time.monotonic()
-        for key in running:
-            if key not in self.started or key in self.timed_out:
-                continue  # not started yet (or its start not seen yet), or killed already
-            pid, since = self.started[key]
-            if now - since <= timeout + GRACE_SECONDS:
-                continue
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.kill(pid, signal.SIGKILL)
-            self.timed_out.add(key)
-            self.spared |= set(running) - self.timed_out
+        with self.lock:
+            for key in list(running):
+                if key not in self.started or key in self.timed_out:
+                    continue  # not started yet (or its start not seen yet), or killed already
+                pid, since = self.started[key]
+                if now - since <= timeout + GRACE_SECONDS:
+                    continue
+                with contextlib.suppress(ProcessLookupError, PermissionError):
+                    os.kill(pid, signal.SIGKILL)
+                self.timed_out.add(key)
+                flying = {k for keys in self._flying.values() for k in keys}
+                self.spared |= flying - self.timed_out
 
     def killed_for_timeout(self, key: str) -> bool:
         """Whether the worker of ``key``'s attempt was killed because it ran past its timeout."""
-        return key in self.timed_out
+        with self.lock:
+            return key in self.timed_out
 
     def done(self, key: str) -> None:
         """The attempt of ``key`` has its result."""
-        self.started.pop(key, None)
+        with self.lock:
+            self.started.pop(key, None)
 
     def stop(self, keys: Iterable[str]) -> None:
         """Raise the stop flags of ``keys``."""
-        for key in keys:
-            self.cancel[key] = True
+        with self.lock:
+            for key in keys:
+                self.cancel[key] = True
 
     def told(self, key: str) -> bool:
         """Whether the stop flag of ``key`` is up."""
-        return bool(self.cancel.get(key))
+        with self.lock:
+            return bool(self.cancel.get(key))
 
     def abort(self, futures: Iterable[Future[Any]], keys: Iterable[str]) -> None:
-        """Interrupted: drop ``futures`` not started and raise the flags of ``keys``, so that
-        shutting the pool down does not wait for attempts to train to the end of their budget."""
+        """Interrupted: drop ``futures`` not started and raise the flags of ``keys`` (left up:
+        their attempts may still be running), so that shutting the pool down does not wait for
+        attempts to train to the end of their budget; close their inbox."""
+        keys = list(keys)
         for fut in futures:
             fut.cancel()
+        with self.lock:
+            for key in keys:
+                self._inboxes.pop(key, None)
         # the manager may have died with the same Ctrl-C; workers die with it too
         with contextlib.suppress(Exception):
             self.stop(keys)
 
     def forget(self, keys: Iterable[str]) -> None:
-        """The run of ``keys`` ended: lower their flags."""
-        for key in keys:
-            self.cancel.pop(key, None)
+        """The run of ``keys`` ended: lower their flags, close their inbox."""
+        with self.lock:
+            for key in keys:
+                self._inboxes.pop(key, None)
+                with contextlib.suppress(Exception):  # the manager may be gone (Ctrl-C)
+                    self.cancel.pop(key, None)
 
-    def messages(self) -> Iterator[Any]:
-        """The workers' messages put since the last look, in order (the :class:`Started` ones
-        are kept here, for :meth:`end_overdue`)."""
+    # -- messages and abort -------------------------------------------------------------------
+    def listen(self, keys: Iterable[str]) -> list[Any]:
+        """A run's inbox: the workers' messages about ``keys`` from now until :meth:`forget`
+        (read with :meth:`messages`)."""
+        inbox: list[Any] = []
+        with self.lock:
+            for key in keys:
+                self._inboxes[key] = inbox
+        return inbox
+
+    def messages(self, inbox: list[Any]) -> list[Any]:
+        """The messages put into ``inbox`` since the last look, in order (the workers' queue is
+        read first into every run's inbox; the :class:`Started` ones are kept here, for
+        :meth:`end_overdue`)."""
+        with self.lock:
+            for message in self._read():
+                box = self._inboxes.get(message[0] if isinstance(message, tuple) else message.key)
+                if box is not None:
+                    box.append(message)
+            out = list(inbox)
+            inbox.clear()
+        return out
+
+    def _read(self) -> Iterator[Any]:
         while True:
             try:
                 message = self.progress.get_nowait()
@@ -296,6 +429,18 @@ class WorkerPool:
                 continue
             yield message
 
+    def abort_all(self) -> None:
+        """Make every run on this pool stop its attempts and raise :class:`KeyboardInterrupt`
+        at its next :meth:`check` (for good: the executor is closed next)."""
+        self.aborted.set()
+        with self._freed:
+            self._freed.notify_all()
+
+    def check(self) -> None:
+        """Raise :class:`KeyboardInterrupt` once :meth:`abort_all` was called."""
+        if self.aborted.is_set():
+            raise KeyboardInterrupt("another run on this executor was interrupted")
+
     def kill(self) -> None:
         """Kill the workers and the manager now (SIGKILL), waiting for nothing."""
         processes = list((getattr(self.pool, "_processes", None) or {}).values())
@@ -307,8 +452,9 @@ class WorkerPool:
     def close(self) -> None:
         """Stop the workers: those still running an attempt get :data:`GRACE_SECONDS` to
         stop by themselves, then are terminated, so that closing never waits on a learner."""
-        processes = list((getattr(self.pool, "_processes", None) or {}).values())
-        self.pool.shutdown(wait=False, cancel_futures=True)
+        with self.lock:
+            processes = list((getattr(self.pool, "_processes", None) or {}).values())
+            self.pool.shutdown(wait=False, cancel_futures=True)
         deadline = time.monotonic() + GRACE_SECONDS
         try:
             for process in processes:

@@ -347,8 +347,10 @@ class Study:
         self, todo: list[tuple[int, str, int]], total: int, executor: Executor
     ) -> None:
         """Every seed's methods (in order) in a thread of its own, all submitting to the one
-        executor (a cluster): the results are the same as seed by seed, since every seed has its
-        own run directory and its attempts' seeds do not depend on what else runs."""
+        executor (a cluster, or the local process pool of several workers, whose slots the
+        seeds share): the results are the same as seed by seed, since every seed has its own
+        run directory and its attempts' seeds do not depend on what else runs. When one seed
+        ends with an error (Ctrl-C included), :meth:`Executor.abort` stops the others."""
         by_seed: dict[int, list[tuple[int, str]]] = {}
         for index, method, seed in todo:
             by_seed.setdefault(seed, []).append((index, method))
