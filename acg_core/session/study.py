@@ -17,7 +17,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import ThreadPoolExecutor, wait
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
@@ -362,7 +362,11 @@ class Study:
         with ThreadPoolExecutor(max_workers=len(by_seed), thread_name_prefix="acg-seed") as pool:
             futures = [pool.submit(one_seed, seed) for seed in by_seed]
             try:
-                for future in futures:
+                # the first seed that ends with an error stops the others now, not after the
+                # seeds listed before it have finished
+                wait(futures, return_when=FIRST_EXCEPTION)
+                failed = [f for f in futures if f.done() and f.exception() is not None]
+                for future in failed or futures:
                     future.result()
             except BaseException:
                 executor.abort()  # the other seeds' engines stop too (their attempts ended)

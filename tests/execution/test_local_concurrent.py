@@ -318,9 +318,52 @@ def test_an_interrupted_local_study_stops_every_seed_and_resumes(tmp_path, toy_m
             study.run(executor)
     stored = json.loads((tmp_path / "two" / "study.json").read_text())
     assert stored["status"] == "incomplete"
-    statuses = {m["status"] for run in stored["runs"] for m in run["methods"].values()}
-    assert "interrupted" in statuses
+    for run in stored["runs"]:  # both seeds were running: both stopped
+        assert "interrupted" in {m["status"] for m in run["methods"].values()}, run["seed"]
     with ProcessExecutor(2) as executor:
         record = Study(cfg, 2, tmp_path / "two", manager=toy_manager, resume=True).run(executor)
     assert record.status == "complete"
     assert _seed_results(tmp_path / "two", seeds) == _seed_results(tmp_path / "one", seeds)
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_acg_study_with_two_workers_exits_130_and_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    from acg_core.testing.kit import environment
+
+    cfg = write_config(tmp_path, seconds=0.01)
+    out = tmp_path / "study"
+    acg = [sys.executable, "-c", "from acg_core.cli.app import main; main()"]
+    args = [*acg, "study", str(cfg), "--seeds", "2"]
+    args += ["--workers", "2", "--plain", "--out", str(out)]
+    root = Path(__file__).resolve().parents[2]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment(), cwd=root
+    )
+    assert proc.stdout is not None
+    seeds_heard: set[str] = set()
+    deadline = time.monotonic() + 120
+    while len(seeds_heard) < 2:  # attempts of both seeds finished: they run at once
+        line = proc.stdout.readline()
+        assert line and time.monotonic() < deadline, "the study ended before it was interrupted"
+        assert " method finished " not in line, "seed by seed: one method ended first"
+        if "attempt finished" in line:
+            seeds_heard |= {w for w in line.split() if w.startswith("seed=")}
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err, err
+    assert json.loads((out / "study.json").read_text())["status"] == "incomplete"
+    done = subprocess.run(
+        [*args, "--resume"],
+        capture_output=True,
+        text=True,
+        env=environment(),
+        cwd=root,
+        timeout=240,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "study.json").read_text())["status"] == "complete"
