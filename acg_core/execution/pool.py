@@ -19,7 +19,7 @@ Several runs may drive one pool at once, each from a thread of its own (a study'
 executor is ``concurrent``); everything the handle keeps is under one lock:
 
 * **slots**: at most ``workers`` attempts or batches are in the pool at once, whoever sent them
-  (:meth:`WorkerPool.take` before each, the slot given back when its future is done); runs
+  (:meth:`WorkerPool.take` before each, the slot free again once its future is done); runs
   that wait for a slot are served in turn, so none starves;
 * **inboxes**: the workers' one queue is read into one inbox per run, by job key
   (:meth:`WorkerPool.listen`, :meth:`WorkerPool.messages`), so a run hears its own attempts'
@@ -209,8 +209,8 @@ class WorkerPool:
         self.spared: set[str] = set()
         self.lock = threading.RLock()
         self._freed = threading.Condition(self.lock)
-        #: attempts or batches in the pool now (one slot each), and the runs waiting for one
-        self.busy = 0
+        #: slots taken and not sent yet, and the runs waiting for one
+        self._taken = 0
         self._turns: list[object] = []
         #: the keys of each future in the pool, and the pool (generation) it went to
         self._flying: dict[Future[Any], tuple[str, ...]] = {}
@@ -231,6 +231,13 @@ class WorkerPool:
         )
 
     # -- slots -------------------------------------------------------------------------------
+    @property
+    def busy(self) -> int:
+        """Slots in use: taken, or holding a future not done (a done one frees its slot at
+        once, before its callbacks have run)."""
+        with self.lock:
+            return self._taken + sum(not fut.done() for fut in self._flying)
+
     def take(self, caller: object) -> bool:
         """Whether ``caller`` (a run) gets a slot for one more attempt, batch or evaluation now
         (then it must :meth:`submit` it, or :meth:`give` the slot back). Runs that found none
@@ -240,7 +247,7 @@ class WorkerPool:
                 self._turns.append(caller)
             if self._turns.index(caller) < self.workers - self.busy:
                 self._turns.remove(caller)
-                self.busy += 1
+                self._taken += 1
                 return True
             return False
 
@@ -252,9 +259,9 @@ class WorkerPool:
                 self._freed.notify_all()
 
     def give(self) -> None:
-        """A slot taken and not used (or whose future is done) is free again."""
+        """A slot taken and not used is free again."""
         with self.lock:
-            self.busy -= 1
+            self._taken -= 1
             self._freed.notify_all()
 
     def idle(self, seconds: float) -> None:
@@ -266,7 +273,7 @@ class WorkerPool:
     def _landed(self, fut: Future[Any]) -> None:
         with self.lock:
             self._flying.pop(fut, None)
-        self.give()
+            self._freed.notify_all()
 
     # -- the pool -----------------------------------------------------------------------------
     def submit(
@@ -292,6 +299,7 @@ class WorkerPool:
                     fut = self.pool.submit(fn, *args)
                 self._flying[fut] = keys
                 self._born[fut] = self.generation
+                self._taken -= 1
         except BaseException:
             self.give()
             raise

@@ -367,3 +367,43 @@ def test_ctrl_c_of_acg_study_with_two_workers_exits_130_and_resumes(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "study.json").read_text())["status"] == "complete"
+
+
+@pytest.mark.slow
+def test_a_hung_attempt_of_one_caller_is_killed_and_the_other_caller_is_unharmed(
+    tmp_path, watched_manager, monkeypatch
+):
+    from acg_core.execution import pool
+
+    from . import hanging
+
+    watched_manager.register(hanging, "hanging")
+    monkeypatch.setattr(pool, "GRACE_SECONDS", 1.0)
+    marker = tmp_path / "hung-marker"
+    hung = parse_config(
+        toy_config(
+            {"x": 0, "y": 0},
+            {"x": 2, "y": 2},
+            learner={"name": "hanging", "on": "1-1", "marker": str(marker)},
+        ),
+        path="hung.toml",
+    )
+    spans = tmp_path / "spans"
+    spans.mkdir()
+    living = _config(spans, budget=1700, seconds_per_eval=0.02)
+    reference = run_method(living, tmp_path / "reference", "scratch", manager=watched_manager)
+    with ProcessExecutor(2, attempt_timeout=1.0) as executor:
+        callers = _both(
+            executor,
+            watched_manager,
+            [(hung, tmp_path / "hung", "plan"), (living, tmp_path / "living", "scratch")],
+        )
+        generation = executor.pool.generation
+    assert marker.exists()
+    assert generation == 1  # the killed worker's pool, replaced once
+    for caller in callers:
+        assert caller.error is None, caller.error
+    failed, unharmed = (c.result or {} for c in callers)
+    assert failed["status"] == "failed"
+    assert "run.attempt_timeout = 1 s" in failed["error"], failed["error"]
+    assert _strip(unharmed) == _strip(reference.to_json())
