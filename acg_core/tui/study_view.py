@@ -57,8 +57,11 @@ class StudyState:
     run_started: float = 0.0
     run: LiveState = field(default_factory=LiveState)
     #: every running method's (state, index, start), by (seed, method): several at once when a
-    #: study's seeds run concurrently (on Ray); ``run`` is the one in focus
+    #: study's seeds run concurrently (on Ray, or the local pool with workers > 1); ``run`` is
+    #: the one in focus
     live: dict[tuple[int, str], tuple[LiveState, int, float]] = field(default_factory=dict)
+    #: the most methods seen running at once (seeds at once: on Ray, or locally with workers)
+    at_once: int = 1
 
     def focus(self, seed: int, method: str) -> None:
         """Engine events that follow are ``(seed, method)``'s."""
@@ -92,6 +95,7 @@ class StudyState:
         self.run_started = self.clock()
         self.run = LiveState(started=self.clock(), now=self.now)
         self.live[(event.seed, event.method)] = (self.run, self.index, self.run_started)
+        self.at_once = max(self.at_once, len(self.live))
 
     @apply.register
     def _(self, event: MethodFinished) -> None:
@@ -131,7 +135,9 @@ class StudyState:
             for source in (m, "direct") if m == "plan" else (m,):
                 if measured.get(source):
                     bases.add("measured")
-                    return sum(measured[source]) / len(measured[source])
+                    # runs that ran side by side (seeds at once) each took their wall time
+                    # with the others: the study waits for a share of each
+                    return sum(measured[source]) / len(measured[source]) / self.at_once
             if rate is None:
                 return None
             bases.add("budget bound")

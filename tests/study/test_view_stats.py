@@ -94,6 +94,19 @@ def test_estimate_uses_measured_methods():
     assert "complete" in text_of(render_study(state))
 
 
+def test_the_estimate_shares_the_wall_time_of_runs_that_ran_side_by_side():
+    """Seeds at once: two scratch runs of 10 s each ran together, so the two left take about
+    10 s, not 20 (the estimate summed their wall times as if one ran after the other)."""
+    state = StudyState(now=0.0, started=0.0)
+    state.apply(StudyStarted((0, 1, 2, 3), ("scratch",), (), 9, 1000, 2000, 2000, 2))
+    state.apply(MethodStarted(0, "scratch", 1, 4))
+    state.apply(MethodStarted(1, "scratch", 2, 4))
+    state.now = 10.0
+    state.apply(MethodFinished(0, "scratch", "solved", 10.0, 1000, 0))
+    state.apply(MethodFinished(1, "scratch", "solved", 10.0, 1000, 0))
+    assert state.estimate_left() == (pytest.approx(10.0), "measured")
+
+
 def test_plain_study_log_names_method_and_seed():
     stream = io.StringIO()
     log = StudyLog(stream)
