@@ -96,7 +96,7 @@ def held_out_curve_figure(data: HeldOutData) -> Drawn:
     ax.set_xlabel("the method's training timesteps (Algorithm 1's search counted in full)")
     ax.set_ylabel("share of the test set mastered")
     ax.set_title(f"Held-out test set ({data.test_set.describe()}): share mastered", fontsize=10)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left")
     caption = (
         "The share of the held-out test set each method's current policy masters (its mean "
         "return on a test task at or above the threshold), against the timesteps the method "
