@@ -295,8 +295,10 @@ def held_out_data(study: StudyData) -> HeldOutData | None:
                 rows.append(MethodHeldOut(run.seed, m, points))
                 final.setdefault(m, {})[run.seed] = _final_mastered(run.held_out, points[-1], m)
         methods[m] = tuple(rows)
+    n = len(test_set.tasks)
     percent = {
-        m: {run.seed: _final_percent(methods[m], run.seed) for run in study.runs} for m in names
+        m: {run.seed: _final_percent(methods[m], run.seed, n) for run in study.runs}
+        for m in names
     }
     stats = {m: held_out_stat(percent[m]) for m in names}
     paired = tuple(
@@ -310,9 +312,13 @@ def held_out_data(study: StudyData) -> HeldOutData | None:
     )
 
 
-def _final_percent(rows: Sequence[MethodHeldOut], seed: int) -> float | None:
+def _final_percent(rows: Sequence[MethodHeldOut], seed: int, tasks: int) -> float | None:
+    """The seed's % mastered by its last policy; ``None`` when that policy's evaluation is
+    not complete (an interrupted study: a share of some test tasks is no share of the set)."""
     mine = next((h for h in rows if h.seed == seed), None)
-    return 100.0 * mine.final.share if mine is not None else None
+    if mine is None or mine.final.tasks < tasks:
+        return None
+    return 100.0 * mine.final.share
 
 
 def _differences(

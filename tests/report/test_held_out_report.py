@@ -174,6 +174,21 @@ def test_missing_evaluations_are_named(tmp_path):
     )
 
 
+def test_a_last_policy_evaluated_on_part_of_the_test_set_has_no_share_at_the_end(tmp_path):
+    """An interrupted study: seed 1's last policy was evaluated on 5 of 9 tasks (all mastered);
+    5 of 5 is no 56 % of the set, so that seed has no value at the end (it read 100 %)."""
+    space = _grid()
+    tasks = list(space.grid or ())
+    whole = _evaluations("scratch", 1000, tasks, 3)
+    part = _evaluations("scratch", 500, tasks, 0) + _evaluations("scratch", 1000, tasks[:5], 5)
+    runs = [_run(0, space, whole, tmp_path), _run(1, space, part, tmp_path)]
+    data = held_out_data(_study(runs, tmp_path))
+    assert data is not None
+    s = data.stats["scratch"]
+    assert s.per_seed == {0: pytest.approx(100 / 3), 1: None} and s.n == 1
+    assert s.excluded == [1]
+
+
 def test_the_test_set_says_grid_or_sampled(tmp_path):
     grid = held_out_data(_shares_study(tmp_path, {"scratch": [1]}))
     assert grid is not None and grid.test_set.describe() == "9 tasks: the space's grid"
