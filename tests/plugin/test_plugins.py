@@ -552,8 +552,8 @@ def test_a_new_kind_needs_only_a_record_a_hookspec_and_an_interface():
     )
     assert "returned object, which does not implement Sampler" in out["wrong_type"]
     assert out["unknown_table"].endswith(
-        "(accepted: run, space, search, study, curricula, parametriser, simulator, learner, "
-        "cost, strategy, sampler)"
+        "(accepted: run, space, search, study, curricula, evaluation, parametriser, simulator, "
+        "learner, cost, strategy, sampler)"
     )
     assert out["cli_list"] == out["listed"]
     code, text = out["cli_check"]
