@@ -297,8 +297,7 @@ def held_out_data(study: StudyData) -> HeldOutData | None:
         methods[m] = tuple(rows)
     n = len(test_set.tasks)
     percent = {
-        m: {run.seed: _final_percent(methods[m], run.seed, n) for run in study.runs}
-        for m in names
+        m: {run.seed: _final_percent(methods[m], run.seed, n) for run in study.runs} for m in names
     }
     stats = {m: held_out_stat(percent[m]) for m in names}
     paired = tuple(
