@@ -9,7 +9,7 @@ One command::
 copies ``examples/point_mass.toml`` into ``OUT/point_mass.toml`` once (the snapshot every later
 call resumes from: editing the example does not change a study under way), runs
 
-    acg study OUT/point_mass.toml --seeds K --methods M,... --out OUT/study --resume --plain
+    acg study OUT/point_mass.toml --seeds K --methods M,... --out OUT/study --resume --plain --workers W
 
 and reads the study and its stores into ``docs/results/point_mass.md`` and ``.json``: per
 method, how many seeds reached the target's threshold, the timesteps to it, and the mean
@@ -99,6 +99,8 @@ class PointMassBenchmark:
     #: the full protocol's training timesteps per method and seed, and its estimated hours
     full_timesteps: dict[str, int] = field(default_factory=dict)
     full_hours_estimate: float | None = None
+    #: attempts the study ran at once (``acg study --workers``; its seeds run side by side)
+    workers: int = 1
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -233,10 +235,10 @@ def markdown(bench: PointMassBenchmark) -> str:
         lines += [
             "",
             f"The full protocol trains, per seed, {per} timesteps; at this run's "
-            f"{_num(_sps(bench), '{:.0f}')} steps/s (training and evaluation, one core) "
-            f"{len(bench.full_timesteps)} methods x 3 seeds take about "
-            f"{bench.full_hours_estimate:.0f} hours (one study process; the seeds and methods"
-            " run one after another). Not run yet.",
+            f"{_num(_sps(bench), '{:.0f}')} steps/s per attempt (training and evaluation, one"
+            f" core) {len(bench.full_timesteps)} methods x 3 seeds take about "
+            f"{bench.full_hours_estimate:.0f} hours with {bench.workers} worker(s) (the seeds"
+            " run side by side, one attempt per worker). Not run yet.",
         ]
     return "\n".join(lines) + "\n"
 
@@ -252,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--methods", default="", help="comma-separated (default: [study] methods)")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "point_mass-bench")
     ap.add_argument("--smoke", action="store_true", help="tiny budgets: the script works")
+    ap.add_argument("--workers", type=int, default=2, help="attempts at once (acg study --workers)")
     ap.add_argument("--results", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
 
@@ -265,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
         methods = list(config.get("study", {}).get("methods", ["scratch"]))
     study_dir = args.out / "study"
     cmd = ["acg", "study", str(config_path), "--seeds", str(args.seeds), "--methods",
-           ",".join(methods), "--out", str(study_dir), "--resume", "--plain"]  # fmt: skip
+           ",".join(methods), "--out", str(study_dir), "--resume", "--plain",
+           "--workers", str(args.workers)]  # fmt: skip
     start = dt.datetime.now(dt.UTC)
     rc = subprocess.run(cmd, check=False).returncode
     if rc not in (0,):
@@ -291,10 +295,11 @@ def main(argv: list[str] | None = None) -> int:
         results=results,
         summaries=summarise(results, methods),
         full_timesteps=full,
+        workers=args.workers,
     )
     sps = _sps(bench)
     if sps:
-        bench.full_hours_estimate = 3 * sum(full.values()) / sps / 3600
+        bench.full_hours_estimate = 3 * sum(full.values()) / sps / 3600 / args.workers
     args.results.mkdir(parents=True, exist_ok=True)
     (args.results / "point_mass.json").write_text(json.dumps(bench.to_json(), indent=1) + "\n")
     (args.results / "point_mass.md").write_text(markdown(bench))
