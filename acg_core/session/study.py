@@ -134,6 +134,11 @@ class Study:
         self._runs: dict[int, SeedRecord] = {}
         self._status = "running"
         self._lock = threading.RLock()
+        #: the study's elapsed wall time in earlier sittings, when this one started, and
+        #: whether it has run anything (a sitting that only replays adds nothing)
+        self._wall_before = 0.0
+        self._sitting: float | None = None
+        self._worked = False
 
     # -- the study file --------------------------------------------------------------------------
     @property
@@ -218,10 +223,16 @@ class Study:
             seeds=tuple(self._runs),
             methods=self.all_methods,
             runs=runs,
-            wall_seconds=round(sum(r.wall_seconds for r in runs), 3),
+            wall_seconds=self._wall(),
             updated=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             environment=capture(),
         )
+
+    def _wall(self) -> float:
+        """The study's elapsed wall time over its sittings: with seeds at once less than the
+        sum of the seeds' (each seed's ``wall_seconds`` is its own methods')."""
+        now = time.perf_counter() - self._sitting if self._worked and self._sitting else 0.0
+        return round(self._wall_before + now, 3)
 
     def _write(self) -> None:
         with self._lock:
@@ -274,7 +285,9 @@ class Study:
         A ``KeyboardInterrupt`` (or any error) leaves ``study.json`` describing what finished,
         the interrupted method marked ``interrupted``, and propagates.
         """
-        self._runs = self._initial_runs(self._check_directory())
+        stored = self._check_directory()
+        self._runs = self._initial_runs(stored)
+        self._wall_before = stored.wall_seconds if stored else 0.0
         self._status = "running"
         lock = RunLock(self.directory.path)
         try:
@@ -293,7 +306,8 @@ class Study:
             lock.release()
 
     def _run_units(self, executor: Executor | None) -> StudyRecord:
-        started = time.perf_counter()
+        started = self._sitting = time.perf_counter()
+        self._worked = False
         owned = executor is None
         executor = executor or executor_for(self.config)
         finished = {(s, m) for s, m in self._finished_in_stores() if m in self.methods}
@@ -339,6 +353,7 @@ class Study:
         finally:
             if owned:
                 executor.close()
+            self._wall_before, self._worked = self._wall(), False  # this sitting's, frozen
             self._write()
             self.emit(StudyFinished(self._status, time.perf_counter() - started))
         return self.record()
@@ -403,6 +418,7 @@ class Study:
                     counts["trained"] += event.attempt.timesteps
 
         self.emit(MethodStarted(seed, method, index, total))
+        self._worked = True
         t0 = time.perf_counter()
         status = "interrupted"
         summary = None
@@ -433,7 +449,7 @@ class Study:
         directory (``[evaluation]``; those stored are not run again)."""
         if self.config.evaluation is None:
             return
-        evaluate_method(
+        done = evaluate_method(
             self.config.with_overrides(seed=seed),
             self.directory.seed(seed),
             method,
@@ -441,3 +457,5 @@ class Study:
             manager=self.manager,
             listeners=[self.emit],
         )
+        if done is not None and (done.ran or done.failed):
+            self._worked = True

@@ -289,6 +289,26 @@ def test_a_local_study_runs_its_seeds_at_once_with_the_results_of_seed_by_seed(
     assert overlapping  # attempts of both seeds ran at the same time
 
 
+def test_a_study_of_seeds_at_once_records_its_elapsed_wall_time_not_the_seeds_sum(
+    tmp_path, toy_manager
+):
+    """study.json's ``totals.wall_seconds`` is how long the study took (it was the sum of the
+    seeds' wall times: with two seeds side by side about twice the elapsed time), and a
+    resume that runs nothing adds nothing."""
+    cfg = load_config(write_config(tmp_path, seconds=0.01))
+    started = time.perf_counter()
+    with ProcessExecutor(2) as executor:
+        record = Study(cfg, 2, tmp_path / "s", manager=toy_manager).run(executor)
+    elapsed = time.perf_counter() - started
+    seeds = sum(run.wall_seconds for run in record.runs)
+    assert record.wall_seconds <= elapsed
+    assert record.wall_seconds < 0.8 * seeds  # the seeds ran side by side
+    stored = json.loads((tmp_path / "s" / "study.json").read_text())
+    assert stored["totals"]["wall_seconds"] == record.wall_seconds
+    again = Study(cfg, 2, tmp_path / "s", manager=toy_manager, resume=True).run(SerialExecutor())
+    assert again.wall_seconds == record.wall_seconds
+
+
 class _InterruptSeed:
     """A study listener that interrupts (as Ctrl-C would) at seed ``seed``'s ``after``-th
     finished attempt, in that seed's own thread."""
