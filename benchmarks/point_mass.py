@@ -9,7 +9,8 @@ One command::
 copies ``examples/point_mass.toml`` into ``OUT/point_mass.toml`` once (the snapshot every later
 call resumes from: editing the example does not change a study under way), runs
 
-    acg study OUT/point_mass.toml --seeds K --methods M,... --out OUT/study --resume --plain --workers W
+    acg study OUT/point_mass.toml --seeds K --methods M,... --out OUT/study --resume --plain \
+        --workers W
 
 and reads the study and its stores into ``docs/results/point_mass.md`` and ``.json``: per
 method, how many seeds reached the target's threshold, the timesteps to it, and the mean
