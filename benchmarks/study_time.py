@@ -36,6 +36,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from acg_core.results.environment import capture
+
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_CONFIGS = ("examples/hard-sac.toml", "examples/hard-batched-sac.toml")
 
@@ -94,17 +96,6 @@ def run_study(config: str, out: Path, seeds: int, workers: int) -> Timing:
     return Timing(config, seeds, workers, wall, cpu, walls, solved, code)
 
 
-def _cpu_name() -> str:
-    """The CPU's model name where Linux says it (``platform.processor()`` is often empty)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def write_table(timings: list[Timing], md: Path) -> None:
     base = timings[0]
     lines = [
@@ -112,7 +103,7 @@ def write_table(timings: list[Timing], md: Path) -> None:
         "",
         f"Written by `python benchmarks/study_time.py --seeds {base.seeds} --workers "
         f"{base.workers}`: each config's `acg study` run one after the other on the same "
-        f"machine ({_cpu_name()}, {os.cpu_count()} cores, "
+        f"machine ({capture().cpu or platform.machine()}, {os.cpu_count()} cores, "
         "no GPU); CPU time is the study's and its workers'. Ratios against the first row, "
         "measured in the same run.",
         "",
